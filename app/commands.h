@@ -1,0 +1,16 @@
+// The subcommands of `vins`. Each takes its arguments (after the subcommand name) and
+// returns the process exit code: 0 success, 2 usage error, 3 config error, 10+ bad input
+// (datasets::InputErrorKind), 1 any other failure.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace vins::app {
+
+int run_command(const std::vector<std::string>& args);
+int eval_command(const std::vector<std::string>& args);
+int sim_command(const std::vector<std::string>& args);
+int init_bench_command(const std::vector<std::string>& args);
+
+}  // namespace vins::app

@@ -1,0 +1,46 @@
+// `vins`: monocular visual-inertial odometry, one binary with subcommands.
+#include <exception>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "app/commands.h"
+
+namespace {
+
+constexpr const char* kUsage =
+    "usage: vins <command> [options]\n"
+    "\n"
+    "commands:\n"
+    "  run         estimate a trajectory from a EuRoC/ASL folder\n"
+    "  eval        compare an estimated trajectory with ground truth (ATE, RPE, plot)\n"
+    "  sim         write a synthetic EuRoC/ASL sequence with exact ground truth\n"
+    "  init-bench  benchmark the visual-inertial initializers on windows of a sequence\n"
+    "\n"
+    "Run 'vins <command> --help' for the options of a command.\n";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::cerr << kUsage;
+    return 2;
+  }
+  const std::string command = argv[1];
+  if (command == "--help" || command == "-h" || command == "help") {
+    std::cout << kUsage;
+    return 0;
+  }
+  const std::vector<std::string> args(argv + 2, argv + argc);
+  try {
+    if (command == "run") return vins::app::run_command(args);
+    if (command == "eval") return vins::app::eval_command(args);
+    if (command == "sim") return vins::app::sim_command(args);
+    if (command == "init-bench") return vins::app::init_bench_command(args);
+  } catch (const std::exception& e) {
+    std::cerr << "vins " << command << ": internal error: " << e.what() << '\n';
+    return 1;
+  }
+  std::cerr << "vins: unknown command '" << command << "'\n\n" << kUsage;
+  return 2;
+}

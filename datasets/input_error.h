@@ -1,0 +1,32 @@
+// Typed errors for bad input data; app/ maps each kind to its exit code.
+#pragma once
+
+#include <stdexcept>
+#include <string>
+
+namespace vins::datasets {
+
+/// Category of a bad-input error. The numeric value is the process exit code.
+enum class InputErrorKind {
+  kMissingPath = 10,      ///< folder or file does not exist
+  kMalformedRow = 11,     ///< wrong column count, not a number, bad header
+  kNonFinite = 12,        ///< NaN or Inf in a value
+  kTimestampOrder = 13,   ///< timestamps not strictly increasing (or duplicated)
+  kImageUnreadable = 14,  ///< listed image missing or cannot be decoded
+  kImageSize = 15,        ///< image size differs from the calibration
+  kCalibration = 16,      ///< sensor.yaml missing keys or invalid values
+  kNoData = 17,           ///< a file has no data rows / sequences do not overlap
+};
+
+/// Bad input: what() is one line "FILE:LINE: message" (or "FILE: message").
+class InputError : public std::runtime_error {
+ public:
+  InputError(InputErrorKind kind, const std::string& file, int line, const std::string& message);
+  InputErrorKind kind() const { return kind_; }
+  int exit_code() const { return static_cast<int>(kind_); }
+
+ private:
+  InputErrorKind kind_;
+};
+
+}  // namespace vins::datasets

@@ -1,0 +1,1 @@
+vins_module(vins_estimator vins_factors vins_frontend vins_initial)

@@ -1,0 +1,38 @@
+#include "estimator/estimator_options.h"
+
+#include <cmath>
+
+namespace vins::estimator {
+
+std::vector<std::string> EstimatorOptions::validate() const {
+  std::vector<std::string> e;
+  if (window.window_size < 4 || window.window_size > 30)
+    e.push_back("window.window_size must be in [4, 30]");
+  if (!(window.keyframe_parallax_px > 0.0 && window.keyframe_parallax_px <= 100.0))
+    e.push_back("window.keyframe_parallax_px must be in (0, 100] px");
+  if (window.min_tracked_for_keyframe < 0)
+    e.push_back("window.min_tracked_for_keyframe must be >= 0");
+  if (solver.max_iterations < 1 || solver.max_iterations > 100)
+    e.push_back("solver.max_iterations must be in [1, 100]");
+  if (!(solver.max_solver_time_s >= 0.0 && solver.max_solver_time_s <= 10.0))
+    e.push_back("solver.max_solver_time_s must be in [0, 10] s");
+  if (solver.robust_loss != "huber" && solver.robust_loss != "cauchy" &&
+      solver.robust_loss != "none")
+    e.push_back("solver.robust_loss must be one of huber, cauchy, none");
+  if (!(solver.robust_loss_scale_px > 0.0 && solver.robust_loss_scale_px <= 50.0))
+    e.push_back("solver.robust_loss_scale_px must be in (0, 50] px");
+  if (!(solver.pixel_sigma > 0.0 && solver.pixel_sigma <= 20.0))
+    e.push_back("solver.pixel_sigma must be in (0, 20] px");
+  if (failure.min_tracked_features < 0)
+    e.push_back("failure.min_tracked_features must be >= 0");
+  if (!(failure.max_acc_bias > 0.0)) e.push_back("failure.max_acc_bias must be > 0");
+  if (!(failure.max_gyr_bias > 0.0)) e.push_back("failure.max_gyr_bias must be > 0");
+  if (!(failure.max_position_jump_m > 0.0)) e.push_back("failure.max_position_jump_m must be > 0");
+  if (!(failure.max_rotation_jump_deg > 0.0 && failure.max_rotation_jump_deg <= 180.0))
+    e.push_back("failure.max_rotation_jump_deg must be in (0, 180] deg");
+  if (!(std::abs(calibration.time_offset_s) <= 0.5))
+    e.push_back("calibration.time_offset_s must be in [-0.5, 0.5] s");
+  return e;
+}
+
+}  // namespace vins::estimator

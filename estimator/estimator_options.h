@@ -1,0 +1,52 @@
+// Options of the sliding-window estimator.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace vins::estimator {
+
+/// How the camera-IMU extrinsic is treated.
+enum class ExtrinsicMode { kFixed, kRefine, kCalibrate };
+/// How the camera-IMU time offset is treated.
+enum class TimeOffsetMode { kFixed, kEstimate };
+
+struct WindowOptions {
+  int window_size = 10;                ///< keyframes in the window
+  double keyframe_parallax_px = 10.0;  ///< mean parallax that makes a keyframe [px]
+  int min_tracked_for_keyframe = 50;   ///< fewer tracked features than this makes a keyframe
+};
+
+struct SolverOptions {
+  int max_iterations = 8;          ///< Ceres iterations per window solve
+  double max_solver_time_s = 0.04; ///< Ceres time limit per solve [s]; 0 = none
+  std::string robust_loss = "huber";  ///< huber | cauchy | none (visual terms)
+  double robust_loss_scale_px = 1.0;  ///< robust loss scale [px]
+  double pixel_sigma = 1.0;           ///< reprojection noise [px]
+};
+
+struct FailureOptions {
+  int min_tracked_features = 10;    ///< fewer triangulated features -> failure
+  double max_acc_bias = 2.5;        ///< |ba| above this -> failure [m/s^2]
+  double max_gyr_bias = 1.0;        ///< |bg| above this -> failure [rad/s]
+  double max_position_jump_m = 5.0; ///< position change in one frame [m]
+  double max_rotation_jump_deg = 50.0;  ///< rotation change in one frame [deg]
+};
+
+struct CalibrationOptions {
+  ExtrinsicMode extrinsic = ExtrinsicMode::kFixed;  ///< fixed | refine | calibrate
+  TimeOffsetMode time_offset = TimeOffsetMode::kFixed;  ///< fixed | estimate
+  double time_offset_s = 0.0;  ///< initial time offset: image stamp + td = IMU time [s]
+};
+
+struct EstimatorOptions {
+  WindowOptions window;
+  SolverOptions solver;
+  FailureOptions failure;
+  CalibrationOptions calibration;
+
+  /// Error strings (empty when valid), each naming the offending field.
+  std::vector<std::string> validate() const;
+};
+
+}  // namespace vins::estimator

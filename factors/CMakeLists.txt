@@ -1,0 +1,1 @@
+vins_module(vins_factors Eigen3::Eigen Ceres::ceres)

@@ -1,0 +1,112 @@
+#include "factors/rotation.h"
+
+#include <cmath>
+
+namespace vins::factors {
+
+namespace {
+constexpr double kSmallAngle = 1e-8;
+}
+
+Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
+  Eigen::Matrix3d m;
+  m << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
+  return m;
+}
+
+Eigen::Quaterniond exp_quat(const Eigen::Vector3d& phi) {
+  const double theta = phi.norm();
+  if (theta < kSmallAngle) {
+    Eigen::Quaterniond q(1.0, 0.5 * phi.x(), 0.5 * phi.y(), 0.5 * phi.z());
+    return q.normalized();
+  }
+  const double half = 0.5 * theta;
+  const Eigen::Vector3d axis = phi / theta;
+  const double s = std::sin(half);
+  return Eigen::Quaterniond(std::cos(half), s * axis.x(), s * axis.y(), s * axis.z());
+}
+
+Eigen::Matrix3d exp_so3(const Eigen::Vector3d& phi) {
+  const double theta2 = phi.squaredNorm();
+  const Eigen::Matrix3d K = skew(phi);
+  if (theta2 < kSmallAngle * kSmallAngle) {
+    return Eigen::Matrix3d::Identity() + K + 0.5 * K * K;
+  }
+  const double theta = std::sqrt(theta2);
+  return Eigen::Matrix3d::Identity() + (std::sin(theta) / theta) * K +
+         ((1.0 - std::cos(theta)) / theta2) * K * K;
+}
+
+Eigen::Vector3d log_quat(const Eigen::Quaterniond& q_in) {
+  Eigen::Quaterniond q = positive_w(q_in.normalized());
+  const Eigen::Vector3d v = q.vec();
+  const double sin_half = v.norm();
+  if (sin_half < kSmallAngle) {
+    return 2.0 * v / q.w();
+  }
+  const double half = std::atan2(sin_half, q.w());
+  return (2.0 * half / sin_half) * v;
+}
+
+Eigen::Vector3d log_so3(const Eigen::Matrix3d& R) { return log_quat(Eigen::Quaterniond(R)); }
+
+Eigen::Matrix3d right_jacobian(const Eigen::Vector3d& phi) {
+  const double theta2 = phi.squaredNorm();
+  const Eigen::Matrix3d K = skew(phi);
+  if (theta2 < 1e-10) {
+    return Eigen::Matrix3d::Identity() - 0.5 * K + K * K / 6.0;
+  }
+  const double theta = std::sqrt(theta2);
+  return Eigen::Matrix3d::Identity() - ((1.0 - std::cos(theta)) / theta2) * K +
+         ((theta - std::sin(theta)) / (theta2 * theta)) * K * K;
+}
+
+Eigen::Matrix3d right_jacobian_inv(const Eigen::Vector3d& phi) {
+  const double theta2 = phi.squaredNorm();
+  const Eigen::Matrix3d K = skew(phi);
+  if (theta2 < 1e-10) {
+    return Eigen::Matrix3d::Identity() + 0.5 * K + K * K / 12.0;
+  }
+  const double theta = std::sqrt(theta2);
+  const double c =
+      1.0 / theta2 - (1.0 + std::cos(theta)) / (2.0 * theta * std::sin(theta));
+  return Eigen::Matrix3d::Identity() + 0.5 * K + c * K * K;
+}
+
+Eigen::Matrix4d quat_left(const Eigen::Quaterniond& q) {
+  Eigen::Matrix4d m;
+  m(0, 0) = q.w();
+  m.block<1, 3>(0, 1) = -q.vec().transpose();
+  m.block<3, 1>(1, 0) = q.vec();
+  m.block<3, 3>(1, 1) = q.w() * Eigen::Matrix3d::Identity() + skew(q.vec());
+  return m;
+}
+
+Eigen::Matrix4d quat_right(const Eigen::Quaterniond& q) {
+  Eigen::Matrix4d m;
+  m(0, 0) = q.w();
+  m.block<1, 3>(0, 1) = -q.vec().transpose();
+  m.block<3, 1>(1, 0) = q.vec();
+  m.block<3, 3>(1, 1) = q.w() * Eigen::Matrix3d::Identity() - skew(q.vec());
+  return m;
+}
+
+Eigen::Quaterniond small_angle_quat(const Eigen::Vector3d& dtheta) {
+  const Eigen::Vector3d h = 0.5 * dtheta;
+  return Eigen::Quaterniond(1.0, h.x(), h.y(), h.z()).normalized();
+}
+
+Eigen::Quaterniond positive_w(const Eigen::Quaterniond& q) {
+  if (q.w() < 0.0) {
+    return Eigen::Quaterniond(-q.w(), -q.x(), -q.y(), -q.z());
+  }
+  return q;
+}
+
+double yaw_of(const Eigen::Matrix3d& R_w_b) { return std::atan2(R_w_b(1, 0), R_w_b(0, 0)); }
+
+Eigen::Matrix3d rotation_between(const Eigen::Vector3d& from, const Eigen::Vector3d& to) {
+  return Eigen::Quaterniond::FromTwoVectors(from, to).toRotationMatrix();
+}
+
+}  // namespace vins::factors

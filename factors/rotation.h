@@ -1,0 +1,49 @@
+// SO(3) and quaternion helpers: the only place in the project that implements them.
+// Conventions: Hamilton quaternions (Eigen), right perturbation R * Exp(phi).
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+namespace vins::factors {
+
+/// Skew-symmetric matrix [v]x such that skew(v) * w == v.cross(w).
+Eigen::Matrix3d skew(const Eigen::Vector3d& v);
+
+/// SO(3) exponential map of a rotation vector phi [rad].
+Eigen::Matrix3d exp_so3(const Eigen::Vector3d& phi);
+
+/// Unit quaternion of the rotation vector phi [rad].
+Eigen::Quaterniond exp_quat(const Eigen::Vector3d& phi);
+
+/// SO(3) logarithm: rotation vector [rad] with norm in [0, pi].
+Eigen::Vector3d log_so3(const Eigen::Matrix3d& R);
+
+/// Rotation vector [rad] of a unit quaternion (shortest, norm in [0, pi]).
+Eigen::Vector3d log_quat(const Eigen::Quaterniond& q);
+
+/// Right Jacobian Jr(phi): Exp(phi + d) ~= Exp(phi) * Exp(Jr(phi) * d).
+Eigen::Matrix3d right_jacobian(const Eigen::Vector3d& phi);
+
+/// Inverse of the right Jacobian.
+Eigen::Matrix3d right_jacobian_inv(const Eigen::Vector3d& phi);
+
+/// Left product matrix: coeffs4(q * p) == quat_left(q) * coeffs4(p), coeffs4 = [w, x, y, z].
+Eigen::Matrix4d quat_left(const Eigen::Quaterniond& q);
+
+/// Right product matrix: coeffs4(p * q) == quat_right(q) * coeffs4(p), coeffs4 = [w, x, y, z].
+Eigen::Matrix4d quat_right(const Eigen::Quaterniond& q);
+
+/// First-order small-angle quaternion [1, dtheta/2] (normalized).
+Eigen::Quaterniond small_angle_quat(const Eigen::Vector3d& dtheta);
+
+/// Quaternion with non-negative w representing the same rotation.
+Eigen::Quaterniond positive_w(const Eigen::Quaterniond& q);
+
+/// Yaw angle [rad] (rotation about world z) of a body rotation R_w_b, ZYX convention.
+double yaw_of(const Eigen::Matrix3d& R_w_b);
+
+/// Rotation that maps the unit vector `from` onto the unit vector `to` (minimal angle).
+Eigen::Matrix3d rotation_between(const Eigen::Vector3d& from, const Eigen::Vector3d& to);
+
+}  // namespace vins::factors

@@ -1,0 +1,1 @@
+vins_module(vins_frontend vins_factors ${OpenCV_LIBS})

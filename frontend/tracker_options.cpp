@@ -1,0 +1,24 @@
+#include "frontend/tracker_options.h"
+
+namespace vins::frontend {
+
+std::vector<std::string> TrackerOptions::validate() const {
+  std::vector<std::string> e;
+  if (max_features < 1 || max_features > 2000) e.push_back("max_features must be in [1, 2000]");
+  if (!(min_distance_px >= 1.0 && min_distance_px <= 200.0))
+    e.push_back("min_distance_px must be in [1, 200] px");
+  if (!(ransac_threshold_px > 0.0 && ransac_threshold_px <= 20.0))
+    e.push_back("ransac_threshold_px must be in (0, 20] px");
+  if (!(publish_rate_hz >= 0.0 && publish_rate_hz <= 1000.0))
+    e.push_back("publish_rate_hz must be in [0, 1000] Hz");
+  if (pyramid_levels < 0 || pyramid_levels > 6) e.push_back("pyramid_levels must be in [0, 6]");
+  if (window_px < 5 || window_px > 61 || window_px % 2 == 0)
+    e.push_back("window_px must be odd and in [5, 61] px");
+  if (!(forward_backward_px >= 0.0 && forward_backward_px <= 10.0))
+    e.push_back("forward_backward_px must be in [0, 10] px");
+  if (!(corner_quality > 0.0 && corner_quality < 1.0))
+    e.push_back("corner_quality must be in (0, 1)");
+  return e;
+}
+
+}  // namespace vins::frontend

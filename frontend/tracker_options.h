@@ -1,0 +1,24 @@
+// Options of the KLT feature tracker.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace vins::frontend {
+
+struct TrackerOptions {
+  int max_features = 150;             ///< features kept per image
+  double min_distance_px = 30.0;      ///< minimum distance between features [px]
+  double ransac_threshold_px = 1.0;   ///< fundamental-matrix RANSAC threshold [px]
+  bool equalize = true;               ///< CLAHE before tracking
+  double publish_rate_hz = 0.0;       ///< output rate [Hz]; 0 = every image
+  int pyramid_levels = 3;             ///< LK pyramid levels above the base image
+  int window_px = 21;                 ///< LK window side [px]
+  double forward_backward_px = 0.5;   ///< forward-backward check threshold [px]; 0 = off
+  double corner_quality = 0.01;       ///< Shi-Tomasi quality level (fraction of the best)
+
+  /// Error strings (empty when valid), each naming the offending field.
+  std::vector<std::string> validate() const;
+};
+
+}  // namespace vins::frontend

@@ -1,0 +1,1 @@
+vins_module(vins_initial vins_factors vins_frontend)
