@@ -1,4 +1,13 @@
 // Camera models: pixel <-> bearing, with the projection Jacobian.
+//
+// Conventions (Kalibr / EuRoC sensor.yaml, identical to OpenCV's):
+//  - radial-tangential (OpenCV pinhole "plumb bob" with k3 = 0): for x = X/Z, y = Y/Z,
+//    r2 = x^2 + y^2, xd = x (1 + k1 r2 + k2 r2^2) + 2 p1 x y + p2 (r2 + 2 x^2),
+//    yd = y (1 + k1 r2 + k2 r2^2) + p1 (r2 + 2 y^2) + 2 p2 x y, u = fu xd + cu, v = fv yd + cv.
+//  - equidistant / Kannala-Brandt (OpenCV fisheye): theta = atan2(sqrt(X^2 + Y^2), Z),
+//    theta_d = theta (1 + k1 theta^2 + k2 theta^4 + k3 theta^6 + k4 theta^8),
+//    (xd, yd) = theta_d (X, Y) / sqrt(X^2 + Y^2), u = fu xd + cu, v = fv yd + cv.
+// lift() inverts the distortion with Newton iterations to ~1e-14 on the normalized plane.
 #pragma once
 
 #include <memory>
@@ -12,20 +21,29 @@ namespace vins::frontend {
 /// Which distortion model a camera uses.
 enum class DistortionModel { kRadialTangential, kEquidistant };
 
+/// Parses a Kalibr/config name ("radial-tangential", "radtan", "equidistant", "fisheye",
+/// "kannala-brandt"); throws std::invalid_argument naming the accepted names otherwise.
+DistortionModel parse_distortion_model(const std::string& name);
+
+/// Canonical Kalibr name of a model ("radial-tangential" or "equidistant").
+std::string to_string(DistortionModel model);
+
 /// Intrinsic calibration of one camera (EuRoC sensor.yaml / Kalibr layout).
 struct CameraCalibration {
-  int width = 752;                                     ///< image width [px]
-  int height = 480;                                    ///< image height [px]
+  int width = 752;                                                 ///< image width [px]
+  int height = 480;                                                ///< image height [px]
   Eigen::Vector4d intrinsics{458.654, 457.296, 367.215, 248.375};  ///< fu, fv, cu, cv [px]
   DistortionModel distortion_model = DistortionModel::kRadialTangential;
   /// radial-tangential: k1, k2, p1, p2; equidistant: k1, k2, k3, k4.
   Eigen::Vector4d distortion{-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05};
 
-  /// Error strings (empty when valid).
+  /// Error strings (empty when valid). Besides ranges, checks that the distortion is
+  /// invertible over the whole image (lift then project returns every border pixel).
   std::vector<std::string> validate() const;
 };
 
-/// A calibrated camera. Implementations are immutable and thread-safe.
+/// A calibrated camera. Implementations are immutable and thread-safe; project() and lift()
+/// never allocate.
 class CameraModel {
  public:
   virtual ~CameraModel() = default;
@@ -35,13 +53,56 @@ class CameraModel {
                                   Eigen::Matrix<double, 2, 3>* J = nullptr) const = 0;
 
   /// Undistorted normalized-plane point (x, y) with (x, y, 1) along the ray of pixel uv.
+  /// NaN for a fisheye pixel whose ray is 90 deg or more off the axis (use lift_bearing).
   virtual Eigen::Vector2d lift(const Eigen::Vector2d& uv) const = 0;
 
-  /// Unit bearing of pixel uv.
-  Eigen::Vector3d lift_bearing(const Eigen::Vector2d& uv) const;
+  /// Unit bearing of pixel uv (valid for every pixel, also beyond 90 deg for fisheyes).
+  virtual Eigen::Vector3d lift_bearing(const Eigen::Vector2d& uv) const;
 
   /// The calibration this model was built from.
   virtual const CameraCalibration& calibration() const = 0;
+
+  /// Batch lift: xy[i] = lift(uv[i]); xy is resized to uv.size().
+  void undistort_points(const std::vector<Eigen::Vector2d>& uv,
+                        std::vector<Eigen::Vector2d>* xy) const;
+
+  /// Pixel of the undistorted pinhole camera with the same fu, fv, cu, cv (no distortion).
+  Eigen::Vector2d undistort_pixel(const Eigen::Vector2d& uv) const;
+
+  /// Mean focal length (fu + fv) / 2 [px], to convert pixel thresholds to the normalized plane.
+  double focal_length() const;
+
+  /// True when uv lies inside the image shrunk by border_px on each side.
+  bool in_image(const Eigen::Vector2d& uv, double border_px = 0.0) const;
+};
+
+/// Pinhole with radial-tangential distortion (k1, k2, p1, p2).
+class RadialTangentialCamera final : public CameraModel {
+ public:
+  /// Throws std::invalid_argument if calib is invalid or not radial-tangential.
+  explicit RadialTangentialCamera(const CameraCalibration& calib);
+  Eigen::Vector2d project(const Eigen::Vector3d& p_c,
+                          Eigen::Matrix<double, 2, 3>* J = nullptr) const override;
+  Eigen::Vector2d lift(const Eigen::Vector2d& uv) const override;
+  const CameraCalibration& calibration() const override { return calib_; }
+
+ private:
+  CameraCalibration calib_;
+};
+
+/// Equidistant / Kannala-Brandt fisheye (k1..k4 on theta).
+class EquidistantCamera final : public CameraModel {
+ public:
+  /// Throws std::invalid_argument if calib is invalid or not equidistant.
+  explicit EquidistantCamera(const CameraCalibration& calib);
+  Eigen::Vector2d project(const Eigen::Vector3d& p_c,
+                          Eigen::Matrix<double, 2, 3>* J = nullptr) const override;
+  Eigen::Vector2d lift(const Eigen::Vector2d& uv) const override;
+  Eigen::Vector3d lift_bearing(const Eigen::Vector2d& uv) const override;
+  const CameraCalibration& calibration() const override { return calib_; }
+
+ private:
+  CameraCalibration calib_;
 };
 
 /// Builds the model named by calib.distortion_model; throws std::invalid_argument if invalid.

@@ -1,0 +1,327 @@
+#include "frontend/camera_model.h"
+
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+namespace vins::frontend {
+namespace {
+
+constexpr int kMaxNewtonIterations = 30;
+constexpr double kNewtonStepTolerance = 1e-15;  // on the normalized plane / in radians
+
+/// Radial-tangential distortion of a normalized point; optional 2x2 Jacobian d(xd)/d(x).
+Eigen::Vector2d radtan_distort(const Eigen::Vector4d& d, const Eigen::Vector2d& p,
+                               Eigen::Matrix2d* J) {
+  const double k1 = d[0], k2 = d[1], p1 = d[2], p2 = d[3];
+  const double x = p.x(), y = p.y();
+  const double xx = x * x, yy = y * y, xy = x * y;
+  const double r2 = xx + yy;
+  const double radial = 1.0 + r2 * (k1 + k2 * r2);
+  if (J != nullptr) {
+    const double dradial_dr2 = k1 + 2.0 * k2 * r2;  // d(radial)/d(r2)
+    (*J)(0, 0) = radial + 2.0 * xx * dradial_dr2 + 2.0 * p1 * y + 6.0 * p2 * x;
+    (*J)(0, 1) = 2.0 * xy * dradial_dr2 + 2.0 * p1 * x + 2.0 * p2 * y;
+    (*J)(1, 0) = (*J)(0, 1);
+    (*J)(1, 1) = radial + 2.0 * yy * dradial_dr2 + 6.0 * p1 * y + 2.0 * p2 * x;
+  }
+  return {x * radial + 2.0 * p1 * xy + p2 * (r2 + 2.0 * xx),
+          y * radial + p1 * (r2 + 2.0 * yy) + 2.0 * p2 * xy};
+}
+
+/// Inverts radtan_distort by Newton's method from p = pd. Returns false if not converged or
+/// if the solution sits where the distortion folds over (non-positive Jacobian determinant).
+bool radtan_undistort(const Eigen::Vector4d& d, const Eigen::Vector2d& pd, Eigen::Vector2d* p) {
+  Eigen::Vector2d x = pd;
+  Eigen::Matrix2d J;
+  for (int it = 0; it < kMaxNewtonIterations; ++it) {
+    const Eigen::Vector2d r = radtan_distort(d, x, &J) - pd;
+    const double det = J(0, 0) * J(1, 1) - J(0, 1) * J(1, 0);
+    if (!(std::abs(det) > 1e-300)) break;
+    const Eigen::Vector2d step((J(1, 1) * r.x() - J(0, 1) * r.y()) / det,
+                               (-J(1, 0) * r.x() + J(0, 0) * r.y()) / det);
+    x -= step;
+    if (step.squaredNorm() < kNewtonStepTolerance * kNewtonStepTolerance) {
+      *p = x;
+      radtan_distort(d, x, &J);
+      return J(0, 0) * J(1, 1) - J(0, 1) * J(1, 0) > 0.0 && std::isfinite(x.x()) &&
+             std::isfinite(x.y());
+    }
+  }
+  *p = x;
+  return false;
+}
+
+/// theta_d(theta) of the equidistant model; optional derivative d(theta_d)/d(theta).
+double equidistant_theta_d(const Eigen::Vector4d& k, double theta, double* dtheta_d) {
+  const double t2 = theta * theta;
+  const double poly = 1.0 + t2 * (k[0] + t2 * (k[1] + t2 * (k[2] + t2 * k[3])));
+  if (dtheta_d != nullptr) {
+    *dtheta_d = 1.0 + t2 * (3.0 * k[0] + t2 * (5.0 * k[1] + t2 * (7.0 * k[2] + t2 * 9.0 * k[3])));
+  }
+  return theta * poly;
+}
+
+/// Solves theta_d(theta) = theta_d_target for theta >= 0 (on the increasing branch) by Newton.
+bool equidistant_theta(const Eigen::Vector4d& k, double theta_d_target, double* theta) {
+  double t = theta_d_target;
+  for (int it = 0; it < kMaxNewtonIterations; ++it) {
+    double deriv = 0.0;
+    const double r = equidistant_theta_d(k, t, &deriv) - theta_d_target;
+    if (!(std::abs(deriv) > 1e-300)) break;
+    const double step = r / deriv;
+    t -= step;
+    if (std::abs(step) < kNewtonStepTolerance) {
+      *theta = t;
+      equidistant_theta_d(k, t, &deriv);
+      return deriv > 0.0 && t >= 0.0 && t < M_PI;
+    }
+  }
+  *theta = t;
+  return false;
+}
+
+/// Pixel -> distorted normalized point.
+Eigen::Vector2d pixel_to_distorted(const Eigen::Vector4d& in, const Eigen::Vector2d& uv) {
+  return {(uv.x() - in[2]) / in[0], (uv.y() - in[3]) / in[1]};
+}
+
+/// Lifts uv to a unit bearing for either model; returns false when the inversion fails.
+bool lift_bearing_impl(const CameraCalibration& c, const Eigen::Vector2d& uv, Eigen::Vector3d* f) {
+  const Eigen::Vector2d pd = pixel_to_distorted(c.intrinsics, uv);
+  if (c.distortion_model == DistortionModel::kRadialTangential) {
+    Eigen::Vector2d xy;
+    const bool ok = radtan_undistort(c.distortion, pd, &xy);
+    *f = Eigen::Vector3d(xy.x(), xy.y(), 1.0).normalized();
+    return ok;
+  }
+  const double theta_d = pd.norm();
+  if (theta_d < 1e-12) {
+    *f = Eigen::Vector3d(pd.x(), pd.y(), 1.0).normalized();
+    return true;
+  }
+  double theta = 0.0;
+  const bool ok = equidistant_theta(c.distortion, theta_d, &theta);
+  const double s = std::sin(theta) / theta_d;
+  *f = Eigen::Vector3d(s * pd.x(), s * pd.y(), std::cos(theta));
+  return ok;
+}
+
+/// Projects the bearing f (any norm; less than 90 deg off axis for radial-tangential).
+Eigen::Vector2d project_bearing(const CameraCalibration& c, const Eigen::Vector3d& f) {
+  Eigen::Vector2d pd;
+  if (c.distortion_model == DistortionModel::kRadialTangential) {
+    pd = radtan_distort(c.distortion, f.head<2>() / f.z(), nullptr);
+  } else {
+    const double rho = f.head<2>().norm();
+    const double theta = std::atan2(rho, f.z());
+    pd = rho < 1e-12 * std::abs(f.z())
+             ? Eigen::Vector2d(f.head<2>() / f.z())
+             : Eigen::Vector2d(f.head<2>() *
+                               (equidistant_theta_d(c.distortion, theta, nullptr) / rho));
+  }
+  return {c.intrinsics[0] * pd.x() + c.intrinsics[2], c.intrinsics[1] * pd.y() + c.intrinsics[3]};
+}
+void require_valid(const CameraCalibration& calib, DistortionModel expected) {
+  std::vector<std::string> errors = calib.validate();
+  if (calib.distortion_model != expected) {
+    errors.push_back("distortion_model is " + to_string(calib.distortion_model) +
+                     ", this camera class implements " + to_string(expected));
+  }
+  if (errors.empty()) return;
+  std::ostringstream msg;
+  msg << "invalid camera calibration:";
+  for (const std::string& e : errors) msg << ' ' << e << ';';
+  throw std::invalid_argument(msg.str());
+}
+
+}  // namespace
+
+DistortionModel parse_distortion_model(const std::string& name) {
+  if (name == "radial-tangential" || name == "radtan" || name == "radial_tangential" ||
+      name == "plumb_bob") {
+    return DistortionModel::kRadialTangential;
+  }
+  if (name == "equidistant" || name == "fisheye" || name == "kannala-brandt" ||
+      name == "kannala_brandt") {
+    return DistortionModel::kEquidistant;
+  }
+  throw std::invalid_argument("unknown distortion model '" + name +
+                              "' (expected radial-tangential/radtan or "
+                              "equidistant/fisheye/kannala-brandt)");
+}
+
+std::string to_string(DistortionModel model) {
+  return model == DistortionModel::kRadialTangential ? "radial-tangential" : "equidistant";
+}
+
+std::vector<std::string> CameraCalibration::validate() const {
+  std::vector<std::string> e;
+  if (width < 1 || width > 100000 || height < 1 || height > 100000) {
+    e.push_back("resolution must be in [1, 100000] px (got " + std::to_string(width) + "x" +
+                std::to_string(height) + ")");
+  }
+  if (!(intrinsics[0] > 0.0 && intrinsics[1] > 0.0 && std::isfinite(intrinsics[0]) &&
+        std::isfinite(intrinsics[1]))) {
+    e.push_back("intrinsics fu, fv must be positive and finite [px]");
+  }
+  if (!(std::isfinite(intrinsics[2]) && std::isfinite(intrinsics[3]) && intrinsics[2] >= 0.0 &&
+        intrinsics[2] <= width && intrinsics[3] >= 0.0 && intrinsics[3] <= height)) {
+    e.push_back("principal point cu, cv must lie inside the image [px]");
+  }
+  if (!distortion.allFinite()) e.push_back("distortion coefficients must be finite");
+  if (!e.empty()) return e;
+
+  // The distortion must be invertible over the whole image: every border pixel (the
+  // extreme radii) must lift and project back to itself.
+  const int samples = 64;
+  for (int side = 0; side < 4; ++side) {
+    for (int i = 0; i <= samples; ++i) {
+      const double s = static_cast<double>(i) / samples;
+      const double w = width - 1.0, h = height - 1.0;
+      const Eigen::Vector2d uv = side == 0   ? Eigen::Vector2d(s * w, 0.0)
+                                 : side == 1 ? Eigen::Vector2d(s * w, h)
+                                 : side == 2 ? Eigen::Vector2d(0.0, s * h)
+                                             : Eigen::Vector2d(w, s * h);
+      Eigen::Vector3d f;
+      const bool ok = lift_bearing_impl(*this, uv, &f);
+      if (!ok || !f.allFinite() || (project_bearing(*this, f) - uv).norm() > 1e-6) {
+        std::ostringstream msg;
+        msg << "distortion coefficients are not invertible over the image (pixel " << uv.x() << ", "
+            << uv.y() << " has no unique undistorted position)";
+        e.push_back(msg.str());
+        return e;
+      }
+    }
+  }
+  return e;
+}
+
+Eigen::Vector3d CameraModel::lift_bearing(const Eigen::Vector2d& uv) const {
+  const Eigen::Vector2d xy = lift(uv);
+  return Eigen::Vector3d(xy.x(), xy.y(), 1.0).normalized();
+}
+
+void CameraModel::undistort_points(const std::vector<Eigen::Vector2d>& uv,
+                                   std::vector<Eigen::Vector2d>* xy) const {
+  xy->resize(uv.size());
+  for (std::size_t i = 0; i < uv.size(); ++i) (*xy)[i] = lift(uv[i]);
+}
+
+Eigen::Vector2d CameraModel::undistort_pixel(const Eigen::Vector2d& uv) const {
+  const Eigen::Vector4d& in = calibration().intrinsics;
+  const Eigen::Vector2d xy = lift(uv);
+  return {in[0] * xy.x() + in[2], in[1] * xy.y() + in[3]};
+}
+
+double CameraModel::focal_length() const {
+  const Eigen::Vector4d& in = calibration().intrinsics;
+  return 0.5 * (in[0] + in[1]);
+}
+
+bool CameraModel::in_image(const Eigen::Vector2d& uv, double border_px) const {
+  const CameraCalibration& c = calibration();
+  return uv.x() >= border_px && uv.y() >= border_px && uv.x() <= c.width - 1.0 - border_px &&
+         uv.y() <= c.height - 1.0 - border_px;
+}
+
+RadialTangentialCamera::RadialTangentialCamera(const CameraCalibration& calib) : calib_(calib) {
+  require_valid(calib_, DistortionModel::kRadialTangential);
+}
+
+Eigen::Vector2d RadialTangentialCamera::project(const Eigen::Vector3d& p_c,
+                                                Eigen::Matrix<double, 2, 3>* J) const {
+  const double inv_z = 1.0 / p_c.z();
+  const Eigen::Vector2d xy(p_c.x() * inv_z, p_c.y() * inv_z);
+  const Eigen::Vector4d& in = calib_.intrinsics;
+  Eigen::Matrix2d Jd;
+  const Eigen::Vector2d pd = radtan_distort(calib_.distortion, xy, J != nullptr ? &Jd : nullptr);
+  if (J != nullptr) {
+    // d(uv)/d(xd) * d(xd)/d(xy) * d(xy)/d(p_c), d(xy)/d(p_c) = [1/z 0 -x/z; 0 1/z -y/z].
+    for (int r = 0; r < 2; ++r) {
+      const double f = in[r];
+      const double a = f * Jd(r, 0) * inv_z;
+      const double b = f * Jd(r, 1) * inv_z;
+      (*J)(r, 0) = a;
+      (*J)(r, 1) = b;
+      (*J)(r, 2) = -(a * xy.x() + b * xy.y());
+    }
+  }
+  return {in[0] * pd.x() + in[2], in[1] * pd.y() + in[3]};
+}
+
+Eigen::Vector2d RadialTangentialCamera::lift(const Eigen::Vector2d& uv) const {
+  Eigen::Vector2d xy;
+  radtan_undistort(calib_.distortion, pixel_to_distorted(calib_.intrinsics, uv), &xy);
+  return xy;
+}
+
+EquidistantCamera::EquidistantCamera(const CameraCalibration& calib) : calib_(calib) {
+  require_valid(calib_, DistortionModel::kEquidistant);
+}
+
+Eigen::Vector2d EquidistantCamera::project(const Eigen::Vector3d& p_c,
+                                           Eigen::Matrix<double, 2, 3>* J) const {
+  const Eigen::Vector4d& in = calib_.intrinsics;
+  const double X = p_c.x(), Y = p_c.y(), Z = p_c.z();
+  const double rho2 = X * X + Y * Y;
+  const double rho = std::sqrt(rho2);
+  if (rho < 1e-9 * std::abs(Z)) {
+    // On the optical axis the model is a pinhole to first order (theta_d / rho -> 1 / Z).
+    const double inv_z = 1.0 / Z;
+    if (J != nullptr) {
+      *J << in[0] * inv_z, 0.0, -in[0] * X * inv_z * inv_z, 0.0, in[1] * inv_z,
+          -in[1] * Y * inv_z * inv_z;
+    }
+    return {in[0] * X * inv_z + in[2], in[1] * Y * inv_z + in[3]};
+  }
+  const double theta = std::atan2(rho, Z);
+  double dthd_dtheta = 0.0;
+  const double theta_d = equidistant_theta_d(calib_.distortion, theta, &dthd_dtheta);
+  const double s = theta_d / rho;  // (xd, yd) = s (X, Y)
+  if (J != nullptr) {
+    // d(theta)/d(X, Y, Z) = (Z X / (rho n2), Z Y / (rho n2), -rho / n2), n2 = rho^2 + Z^2.
+    const double n2 = rho2 + Z * Z;
+    const double dtheta_dX = Z * X / (rho * n2);
+    const double dtheta_dY = Z * Y / (rho * n2);
+    const double dtheta_dZ = -rho / n2;
+    // ds/dq = (dthd/dtheta * dtheta/dq) / rho - theta_d * drho/dq / rho^2.
+    const double inv_rho = 1.0 / rho;
+    const double ds_dX =
+        dthd_dtheta * dtheta_dX * inv_rho - theta_d * X * inv_rho * inv_rho * inv_rho;
+    const double ds_dY =
+        dthd_dtheta * dtheta_dY * inv_rho - theta_d * Y * inv_rho * inv_rho * inv_rho;
+    const double ds_dZ = dthd_dtheta * dtheta_dZ * inv_rho;
+    *J << in[0] * (s + X * ds_dX), in[0] * X * ds_dY, in[0] * X * ds_dZ,  //
+        in[1] * Y * ds_dX, in[1] * (s + Y * ds_dY), in[1] * Y * ds_dZ;
+  }
+  return {in[0] * s * X + in[2], in[1] * s * Y + in[3]};
+}
+
+Eigen::Vector2d EquidistantCamera::lift(const Eigen::Vector2d& uv) const {
+  const Eigen::Vector2d pd = pixel_to_distorted(calib_.intrinsics, uv);
+  const double theta_d = pd.norm();
+  if (theta_d < 1e-12) return pd;
+  double theta = 0.0;
+  equidistant_theta(calib_.distortion, theta_d, &theta);
+  if (!(theta < M_PI / 2.0)) {
+    return Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
+  }
+  return pd * (std::tan(theta) / theta_d);
+}
+
+Eigen::Vector3d EquidistantCamera::lift_bearing(const Eigen::Vector2d& uv) const {
+  Eigen::Vector3d f;
+  lift_bearing_impl(calib_, uv, &f);
+  return f;
+}
+
+std::unique_ptr<CameraModel> make_camera(const CameraCalibration& calib) {
+  if (calib.distortion_model == DistortionModel::kEquidistant) {
+    return std::make_unique<EquidistantCamera>(calib);
+  }
+  return std::make_unique<RadialTangentialCamera>(calib);
+}
+
+}  // namespace vins::frontend

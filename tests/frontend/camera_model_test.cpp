@@ -1,0 +1,276 @@
+// Camera models: round trips, Jacobians, agreement with OpenCV and the EuRoC sensor.yaml.
+#include <cmath>
+#include <random>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+
+#include "frontend/camera_model.h"
+
+namespace vins::frontend {
+namespace {
+
+const std::string kSensorYaml =
+    std::string(VINS_SHARED_DATA_DIR) + "/euroc_v101_static_clip/mav0/cam0/sensor.yaml";
+
+CameraCalibration euroc_calibration() { return CameraCalibration{}; }
+
+/// A TUM-VI-like 512x512 fisheye (Kalibr equidistant), corners beyond 90 deg off axis.
+CameraCalibration wide_fisheye_calibration() {
+  CameraCalibration c;
+  c.width = 512;
+  c.height = 512;
+  c.intrinsics << 190.978, 190.973, 254.932, 256.897;
+  c.distortion_model = DistortionModel::kEquidistant;
+  c.distortion << 0.0034823894, 0.0007150348, -0.0020532361, 0.0002029367;
+  return c;
+}
+
+/// A moderate fisheye on the EuRoC image size (every ray < 90 deg).
+CameraCalibration moderate_fisheye_calibration() {
+  CameraCalibration c;
+  c.intrinsics << 360.0, 361.0, 370.0, 245.0;
+  c.distortion_model = DistortionModel::kEquidistant;
+  c.distortion << -0.012, 0.025, -0.017, 0.004;
+  return c;
+}
+
+CameraCalibration read_sensor_yaml(const std::string& path) {
+  cv::FileStorage fs(path, cv::FileStorage::READ);
+  if (!fs.isOpened()) throw std::runtime_error("cannot open " + path);
+  std::vector<int> resolution;
+  std::vector<double> intrinsics, distortion;
+  std::string model;
+  fs["resolution"] >> resolution;
+  fs["intrinsics"] >> intrinsics;
+  fs["distortion_coefficients"] >> distortion;
+  fs["distortion_model"] >> model;
+  if (resolution.size() != 2 || intrinsics.size() != 4 || distortion.size() != 4) {
+    throw std::runtime_error("unexpected sensor.yaml layout in " + path);
+  }
+  CameraCalibration c;
+  c.width = resolution[0];
+  c.height = resolution[1];
+  c.intrinsics << intrinsics[0], intrinsics[1], intrinsics[2], intrinsics[3];
+  c.distortion << distortion[0], distortion[1], distortion[2], distortion[3];
+  c.distortion_model = parse_distortion_model(model);
+  return c;
+}
+
+cv::Mat camera_matrix(const CameraCalibration& c) {
+  return (cv::Mat_<double>(3, 3) << c.intrinsics[0], 0, c.intrinsics[2], 0, c.intrinsics[1],
+          c.intrinsics[3], 0, 0, 1);
+}
+
+cv::Mat dist_coeffs(const CameraCalibration& c) {
+  return (cv::Mat_<double>(1, 4) << c.distortion[0], c.distortion[1], c.distortion[2],
+          c.distortion[3]);
+}
+
+/// Max |project(lift(uv)) - uv| over a 2 px grid covering the whole image including borders.
+double max_round_trip_error(const CameraModel& cam, bool via_bearing) {
+  const CameraCalibration& c = cam.calibration();
+  double worst = 0.0;
+  for (double v = 0.0; v <= c.height - 1.0;
+       v += (v + 2.0 > c.height - 1.0 && v < c.height - 1.0) ? (c.height - 1.0 - v) : 2.0) {
+    for (double u = 0.0; u <= c.width - 1.0;
+         u += (u + 2.0 > c.width - 1.0 && u < c.width - 1.0) ? (c.width - 1.0 - u) : 2.0) {
+      const Eigen::Vector2d uv(u, v);
+      Eigen::Vector3d p;
+      if (via_bearing) {
+        p = 3.0 * cam.lift_bearing(uv);
+      } else {
+        const Eigen::Vector2d xy = cam.lift(uv);
+        p = Eigen::Vector3d(xy.x(), xy.y(), 1.0) * 2.5;
+      }
+      worst = std::max(worst, (cam.project(p) - uv).norm());
+    }
+  }
+  return worst;
+}
+
+TEST(CameraModel, RadialTangentialRoundTripWholeImage) {
+  const auto cam = make_camera(euroc_calibration());
+  EXPECT_LT(max_round_trip_error(*cam, false), 1e-6);
+  EXPECT_LT(max_round_trip_error(*cam, true), 1e-6);
+}
+
+TEST(CameraModel, EquidistantRoundTripWholeImage) {
+  const auto cam = make_camera(moderate_fisheye_calibration());
+  EXPECT_LT(max_round_trip_error(*cam, false), 1e-6);
+  EXPECT_LT(max_round_trip_error(*cam, true), 1e-6);
+}
+
+TEST(CameraModel, WideFisheyeBearingsBeyondNinetyDegrees) {
+  const auto cam = make_camera(wide_fisheye_calibration());
+  EXPECT_LT(max_round_trip_error(*cam, true), 1e-6);
+  // A corner looks backwards (z < 0): not on the normalized plane, lift says so with NaN.
+  const Eigen::Vector3d corner = cam->lift_bearing(Eigen::Vector2d(0.0, 0.0));
+  EXPECT_LT(corner.z(), 0.0);
+  EXPECT_NEAR(corner.norm(), 1.0, 1e-12);
+  EXPECT_TRUE(std::isnan(cam->lift(Eigen::Vector2d(0.0, 0.0)).x()));
+  // The centre region is fine on the plane.
+  const Eigen::Vector2d xy = cam->lift(Eigen::Vector2d(300.0, 200.0));
+  EXPECT_LT((cam->project(Eigen::Vector3d(xy.x(), xy.y(), 1.0)) - Eigen::Vector2d(300, 200)).norm(),
+            1e-9);
+}
+
+TEST(CameraModel, LiftOfPrincipalPointIsTheAxis) {
+  for (const CameraCalibration& c : {euroc_calibration(), moderate_fisheye_calibration()}) {
+    const auto cam = make_camera(c);
+    const Eigen::Vector2d pp(c.intrinsics[2], c.intrinsics[3]);
+    EXPECT_LT(cam->lift(pp).norm(), 1e-12);
+    EXPECT_LT((cam->lift_bearing(pp) - Eigen::Vector3d::UnitZ()).norm(), 1e-12);
+    EXPECT_LT((cam->project(Eigen::Vector3d(0, 0, 4.0)) - pp).norm(), 1e-12);
+  }
+}
+
+void check_jacobian(const CameraModel& cam, std::mt19937* rng) {
+  std::uniform_real_distribution<double> xy(-0.6, 0.6), z(0.3, 8.0);
+  for (int trial = 0; trial < 200; ++trial) {
+    const double depth = z(*rng);
+    Eigen::Vector3d p(xy(*rng) * depth, xy(*rng) * depth, depth);
+    if (trial == 0) p << 0.0, 0.0, 2.0;       // on the axis
+    if (trial == 1) p << 1e-12, -1e-12, 1.0;  // next to the axis
+    Eigen::Matrix<double, 2, 3> J;
+    cam.project(p, &J);
+    Eigen::Matrix<double, 2, 3> Jn;
+    const double h = 1e-6 * std::max(1.0, p.norm());
+    for (int k = 0; k < 3; ++k) {
+      Eigen::Vector3d dp = Eigen::Vector3d::Zero();
+      dp[k] = h;
+      Jn.col(k) = (cam.project(p + dp) - cam.project(p - dp)) / (2.0 * h);
+    }
+    EXPECT_LT((J - Jn).norm(), 1e-5 * std::max(1.0, Jn.norm())) << "p = " << p.transpose();
+  }
+}
+
+TEST(CameraModel, ProjectionJacobianMatchesNumeric) {
+  std::mt19937 rng(7);
+  check_jacobian(*make_camera(euroc_calibration()), &rng);
+  check_jacobian(*make_camera(moderate_fisheye_calibration()), &rng);
+  check_jacobian(*make_camera(wide_fisheye_calibration()), &rng);
+}
+
+TEST(CameraModel, ProjectMatchesOpenCv) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> xy(-0.5, 0.5), z(0.5, 5.0);
+  std::vector<cv::Point3d> pts;
+  for (int i = 0; i < 100; ++i) {
+    const double d = z(rng);
+    pts.emplace_back(xy(rng) * d, xy(rng) * d, d);
+  }
+  const cv::Mat zero = cv::Mat::zeros(3, 1, CV_64F);
+  for (const CameraCalibration& c : {euroc_calibration(), moderate_fisheye_calibration()}) {
+    const auto cam = make_camera(c);
+    std::vector<cv::Point2d> ref;
+    if (c.distortion_model == DistortionModel::kRadialTangential) {
+      cv::projectPoints(pts, zero, zero, camera_matrix(c), dist_coeffs(c), ref);
+    } else {
+      cv::fisheye::projectPoints(pts, ref, zero, zero, camera_matrix(c), dist_coeffs(c));
+    }
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+      const Eigen::Vector2d uv = cam->project(Eigen::Vector3d(pts[i].x, pts[i].y, pts[i].z));
+      EXPECT_NEAR(uv.x(), ref[i].x, 1e-9);
+      EXPECT_NEAR(uv.y(), ref[i].y, 1e-9);
+    }
+  }
+}
+
+TEST(CameraModel, EurocSensorYamlAgreesWithOpenCvUndistortPoints) {
+  const CameraCalibration c = read_sensor_yaml(kSensorYaml);
+  EXPECT_EQ(c.width, 752);
+  EXPECT_EQ(c.height, 480);
+  EXPECT_EQ(c.distortion_model, DistortionModel::kRadialTangential);
+  EXPECT_DOUBLE_EQ(c.intrinsics[0], 458.654);
+  EXPECT_DOUBLE_EQ(c.distortion[3], 1.76187114e-05);
+  EXPECT_TRUE(c.validate().empty());
+  const auto cam = make_camera(c);
+
+  std::vector<cv::Point2d> pix;
+  for (int v = 0; v < c.height; v += 8) {
+    for (int u = 0; u < c.width; u += 8) pix.emplace_back(u, v);
+  }
+  pix.emplace_back(c.width - 1, c.height - 1);
+  std::vector<cv::Point2d> ref;
+  cv::undistortPoints(pix, ref, camera_matrix(c), dist_coeffs(c), cv::noArray(), cv::noArray(),
+                      cv::TermCriteria(cv::TermCriteria::COUNT, 500, 0.0));
+  std::vector<Eigen::Vector2d> uv, xy;
+  for (const cv::Point2d& p : pix) uv.emplace_back(p.x, p.y);
+  cam->undistort_points(uv, &xy);
+  ASSERT_EQ(xy.size(), uv.size());
+  for (std::size_t i = 0; i < pix.size(); ++i) {
+    EXPECT_NEAR(xy[i].x(), ref[i].x, 1e-4) << "pixel " << pix[i];
+    EXPECT_NEAR(xy[i].y(), ref[i].y, 1e-4) << "pixel " << pix[i];
+    EXPECT_EQ(xy[i], cam->lift(uv[i]));
+  }
+  // undistort_pixel is the pinhole pixel of the same ray.
+  const Eigen::Vector2d up = cam->undistort_pixel(Eigen::Vector2d(10.0, 20.0));
+  const Eigen::Vector2d n = cam->lift(Eigen::Vector2d(10.0, 20.0));
+  EXPECT_NEAR(up.x(), c.intrinsics[0] * n.x() + c.intrinsics[2], 1e-9);
+  EXPECT_NEAR(up.y(), c.intrinsics[1] * n.y() + c.intrinsics[3], 1e-9);
+}
+
+TEST(CameraModel, FisheyeAgreesWithOpenCvUndistortPoints) {
+  const CameraCalibration c = moderate_fisheye_calibration();
+  const auto cam = make_camera(c);
+  std::vector<cv::Point2d> pix;
+  for (int v = 0; v < c.height; v += 16) {
+    for (int u = 0; u < c.width; u += 16) pix.emplace_back(u, v);
+  }
+  std::vector<cv::Point2d> ref;
+  cv::fisheye::undistortPoints(
+      pix, ref, camera_matrix(c), dist_coeffs(c), cv::noArray(), cv::noArray(),
+      cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 200, 1e-14));
+  for (std::size_t i = 0; i < pix.size(); ++i) {
+    const Eigen::Vector2d xy = cam->lift(Eigen::Vector2d(pix[i].x, pix[i].y));
+    EXPECT_NEAR(xy.x(), ref[i].x, 1e-6) << "pixel " << pix[i];
+    EXPECT_NEAR(xy.y(), ref[i].y, 1e-6) << "pixel " << pix[i];
+  }
+}
+
+TEST(CameraModel, ValidateRejectsBadCalibrations) {
+  CameraCalibration c;
+  c.intrinsics[0] = -1.0;
+  EXPECT_FALSE(c.validate().empty());
+  EXPECT_THROW(make_camera(c), std::invalid_argument);
+
+  c = CameraCalibration{};
+  c.width = 0;
+  EXPECT_FALSE(c.validate().empty());
+
+  c = CameraCalibration{};
+  c.intrinsics[2] = 2000.0;
+  EXPECT_FALSE(c.validate().empty());
+
+  c = CameraCalibration{};
+  c.distortion[0] = std::nan("");
+  EXPECT_FALSE(c.validate().empty());
+
+  // Strong barrel distortion folds over inside the image: not invertible.
+  c = CameraCalibration{};
+  c.distortion << -1.5, 0.0, 0.0, 0.0;
+  const std::vector<std::string> e = c.validate();
+  ASSERT_FALSE(e.empty());
+  EXPECT_NE(e[0].find("not invertible"), std::string::npos) << e[0];
+
+  // Asking a model class for the other model's calibration is an error.
+  EXPECT_THROW(EquidistantCamera{CameraCalibration{}}, std::invalid_argument);
+  EXPECT_THROW(RadialTangentialCamera{moderate_fisheye_calibration()}, std::invalid_argument);
+}
+
+TEST(CameraModel, ParseDistortionModelNames) {
+  EXPECT_EQ(parse_distortion_model("radial-tangential"), DistortionModel::kRadialTangential);
+  EXPECT_EQ(parse_distortion_model("radtan"), DistortionModel::kRadialTangential);
+  EXPECT_EQ(parse_distortion_model("equidistant"), DistortionModel::kEquidistant);
+  EXPECT_EQ(parse_distortion_model("fisheye"), DistortionModel::kEquidistant);
+  EXPECT_THROW(parse_distortion_model("omni"), std::invalid_argument);
+  EXPECT_EQ(to_string(DistortionModel::kEquidistant), "equidistant");
+}
+
+}  // namespace
+}  // namespace vins::frontend
