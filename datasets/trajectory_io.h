@@ -1,0 +1,98 @@
+// Trajectory files: writers (flushed per row) and readers for TUM text and EuRoC csv.
+//
+// TUM:       `t tx ty tz qx qy qz qw`, space separated, t in seconds (the writer prints the
+//            int64 nanoseconds exactly as seconds.nnnnnnnnn; the reader also accepts files whose
+//            first column is in nanoseconds and detects it). Lines starting with '#' are comments.
+// EuRoC csv: the layout of `state_groundtruth_estimate0/data.csv`:
+//            `t[ns], p_x, p_y, p_z, q_w, q_x, q_y, q_z, v_x, v_y, v_z, bg_x, bg_y, bg_z,
+//            ba_x, ba_y, ba_z` (note: quaternion w FIRST, gyro bias before accel bias). Our own
+//            trajectory.csv uses exactly this layout. The reader accepts 8 (pose only), 11 (+v)
+//            or 17 (+biases) or more columns, consistent over the file.
+// Every reader error is a datasets::InputError "FILE:LINE: message".
+#pragma once
+
+#include <cstdint>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "factors/nav_state.h"
+
+namespace vins::datasets {
+
+/// Writes a TUM trajectory (`t tx ty tz qx qy qz qw`, t in seconds with ns precision).
+class TumWriter {
+ public:
+  /// Creates/truncates `path` and writes a '#' header line; throws InputError kMissingPath.
+  explicit TumWriter(const std::string& path);
+  /// Appends one pose (body in world) and flushes the row.
+  void write(std::int64_t t_ns, const Eigen::Vector3d& p_w_b, const Eigen::Quaterniond& q_w_b);
+  /// Appends the pose of a NavState and flushes the row.
+  void write(const factors::NavState& state);
+
+ private:
+  std::string path_;
+  std::ofstream out_;
+};
+
+/// Writes the EuRoC state_groundtruth_estimate0 csv layout (ns, p, q wxyz, v, bg, ba).
+class EurocStateWriter {
+ public:
+  /// Creates/truncates `path` and writes the '#timestamp [ns], ...' header; throws
+  /// InputError kMissingPath.
+  explicit EurocStateWriter(const std::string& path);
+  /// Appends one state and flushes the row.
+  void write(const factors::NavState& state);
+
+ private:
+  std::string path_;
+  std::ofstream out_;
+};
+
+/// Unit of the timestamps found in a file.
+enum class TimeUnit { kSeconds, kNanoseconds };
+
+/// Layout of a trajectory file.
+enum class TrajectoryFormat { kTum, kEurocCsv };
+
+/// "seconds" / "nanoseconds".
+std::string to_string(TimeUnit unit);
+/// "TUM" / "EuRoC csv".
+std::string to_string(TrajectoryFormat format);
+
+/// The content of a trajectory file and what was detected about it.
+struct TrajectoryFile {
+  std::string path;                                  ///< file that was read
+  TrajectoryFormat format = TrajectoryFormat::kTum;  ///< detected or requested layout
+  TimeUnit unit = TimeUnit::kSeconds;                ///< unit of the time column in the file
+  int columns = 8;                                   ///< columns per data row
+  bool has_velocity = false;                         ///< velocities were in the file
+  bool has_biases = false;                           ///< IMU biases were in the file
+  std::vector<factors::NavState> states;             ///< strictly increasing t_ns [ns]
+  /// One-line description, e.g. "TUM, 8 columns, time in seconds, 2895 poses".
+  std::string describe() const;
+};
+
+/// Reads a TUM file; the time unit is detected (ns if |t| > 1e14 or the median step > 1000).
+/// Velocity and biases of the returned states are zero.
+TrajectoryFile read_tum(const std::string& path);
+
+/// Reads an EuRoC state csv (official state_groundtruth_estimate0 or our trajectory.csv).
+/// Tolerates CRLF, blank lines, a header with or without '#'.
+std::vector<factors::NavState> read_euroc_state_csv(const std::string& path);
+
+/// Same as read_euroc_state_csv, with the detection details.
+TrajectoryFile read_euroc_state_csv_file(const std::string& path);
+
+/// Detects the format (comma separated, >= 8 columns, integer first column: EuRoC csv;
+/// whitespace separated, 8 columns: TUM) and reads the file.
+TrajectoryFile read_trajectory(const std::string& path);
+
+/// Formats nanoseconds as exact decimal seconds, e.g. 1403715273262142976 ->
+/// "1403715273.262142976".
+std::string format_ns_as_seconds(std::int64_t t_ns);
+
+}  // namespace vins::datasets
