@@ -1,0 +1,530 @@
+#include "config/config.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "config/config_error.h"
+
+namespace vins::config {
+
+namespace {
+
+constexpr const char* kFromDataset = "from_dataset";
+
+/// A leaf of the YAML tree, with the line it came from (1-based; 0 for --set values).
+struct Leaf {
+  YAML::Node node;
+  int line = 0;
+  std::string origin;  ///< file name or "--set"
+};
+
+/// Binds every config key to its field. The same table drives reading, writing and docs.
+class KeyVisitor {
+ public:
+  virtual ~KeyVisitor() = default;
+  virtual void number(const std::string& key, double& value) = 0;
+  virtual void integer(const std::string& key, int& value) = 0;
+  virtual void boolean(const std::string& key, bool& value) = 0;
+  virtual void choice(const std::string& key, int& value,
+                      const std::vector<std::string>& names) = 0;
+  virtual void vector4(const std::string& key, Eigen::Vector4d& value) = 0;
+  virtual void pose(const std::string& key, Eigen::Isometry3d& value) = 0;
+  virtual void string_list(const std::string& key, std::vector<std::string>& value,
+                           const std::vector<std::string>& allowed) = 0;
+};
+
+template <class Enum>
+void enum_choice(KeyVisitor& v, const std::string& key, Enum& value,
+                 const std::vector<std::string>& names) {
+  int index = static_cast<int>(value);
+  v.choice(key, index, names);
+  value = static_cast<Enum>(index);
+}
+
+/// The camera section (only when the calibration comes from the config).
+void visit_camera(KeyVisitor& v, Config& c) {
+  v.integer("camera.width", c.camera.width);
+  v.integer("camera.height", c.camera.height);
+  enum_choice(v, "camera.distortion_model", c.camera.distortion_model,
+              {"radial-tangential", "equidistant"});
+  v.vector4("camera.intrinsics", c.camera.intrinsics);
+  v.vector4("camera.distortion", c.camera.distortion);
+  v.pose("camera.T_b_c", c.T_b_c);
+}
+
+/// Every key except the camera section.
+void visit_modules(KeyVisitor& v, Config& c) {
+  v.number("imu.acc_n", c.imu.acc_n);
+  v.number("imu.gyr_n", c.imu.gyr_n);
+  v.number("imu.acc_w", c.imu.acc_w);
+  v.number("imu.gyr_w", c.imu.gyr_w);
+  v.number("imu.g_norm", c.imu.g_norm);
+
+  auto& t = c.tracker;
+  v.integer("tracker.max_features", t.max_features);
+  v.number("tracker.min_distance_px", t.min_distance_px);
+  v.number("tracker.ransac_threshold_px", t.ransac_threshold_px);
+  v.boolean("tracker.equalize", t.equalize);
+  v.number("tracker.publish_rate_hz", t.publish_rate_hz);
+  v.integer("tracker.pyramid_levels", t.pyramid_levels);
+  v.integer("tracker.window_px", t.window_px);
+  v.number("tracker.forward_backward_px", t.forward_backward_px);
+  v.number("tracker.corner_quality", t.corner_quality);
+
+  auto& e = c.estimator;
+  v.integer("window.window_size", e.window.window_size);
+  v.number("window.keyframe_parallax_px", e.window.keyframe_parallax_px);
+  v.integer("window.min_tracked_for_keyframe", e.window.min_tracked_for_keyframe);
+  v.integer("solver.max_iterations", e.solver.max_iterations);
+  v.number("solver.max_solver_time_s", e.solver.max_solver_time_s);
+  int loss = e.solver.robust_loss == "huber" ? 0 : (e.solver.robust_loss == "cauchy" ? 1 : 2);
+  v.choice("solver.robust_loss", loss, {"huber", "cauchy", "none"});
+  e.solver.robust_loss = loss == 0 ? "huber" : (loss == 1 ? "cauchy" : "none");
+  v.number("solver.robust_loss_scale_px", e.solver.robust_loss_scale_px);
+  v.number("solver.pixel_sigma", e.solver.pixel_sigma);
+  v.integer("failure.min_tracked_features", e.failure.min_tracked_features);
+  v.number("failure.max_acc_bias", e.failure.max_acc_bias);
+  v.number("failure.max_gyr_bias", e.failure.max_gyr_bias);
+  v.number("failure.max_position_jump_m", e.failure.max_position_jump_m);
+  v.number("failure.max_rotation_jump_deg", e.failure.max_rotation_jump_deg);
+  enum_choice(v, "calibration.extrinsic", e.calibration.extrinsic,
+              {"fixed", "refine", "calibrate"});
+  enum_choice(v, "calibration.time_offset", e.calibration.time_offset, {"fixed", "estimate"});
+  v.number("calibration.time_offset_s", e.calibration.time_offset_s);
+
+  auto& i = c.initializer;
+  enum_choice(v, "initializer.method", i.method, {"drt_tight", "drt_loose", "sfm"});
+  v.integer("initializer.window_keyframes", i.window_keyframes);
+  v.number("initializer.keyframe_interval_s", i.keyframe_interval_s);
+  v.number("initializer.min_excitation", i.min_excitation);
+  v.integer("initializer.min_features", i.min_features);
+  v.number("initializer.max_gravity_error", i.max_gravity_error);
+
+  std::vector<std::string> formats;
+  if (c.output.write_tum) formats.push_back("tum");
+  if (c.output.write_csv) formats.push_back("csv");
+  v.string_list("output.formats", formats, {"tum", "csv"});
+  c.output.write_tum = std::find(formats.begin(), formats.end(), "tum") != formats.end();
+  c.output.write_csv = std::find(formats.begin(), formats.end(), "csv") != formats.end();
+  v.boolean("output.write_plot", c.output.write_plot);
+}
+
+/// Keys that must be present in every config file (no default fits every rig).
+const std::set<std::string>& required_keys() {
+  static const std::set<std::string> keys = {"imu.acc_n", "imu.gyr_n", "imu.acc_w", "imu.gyr_w"};
+  return keys;
+}
+
+std::string describe(const Leaf& leaf, const std::string& key) {
+  return leaf.line > 0 ? key + " (line " + std::to_string(leaf.line) + ")" : key;
+}
+
+/// Reads values from the flattened YAML tree, with strict types.
+class Reader : public KeyVisitor {
+ public:
+  Reader(const std::string& file, std::map<std::string, Leaf>& leaves)
+      : file_(file), leaves_(leaves) {}
+
+  void number(const std::string& key, double& value) override {
+    if (const Leaf* leaf = take(key)) value = as_number(*leaf, key);
+  }
+  void integer(const std::string& key, int& value) override {
+    const Leaf* leaf = take(key);
+    if (!leaf) return;
+    const double d = as_number(*leaf, key);
+    if (d != std::floor(d) || std::abs(d) > 1e9) {
+      fail(*leaf, key, "expected an integer, got '" + leaf->node.Scalar() + "'");
+    }
+    value = static_cast<int>(d);
+  }
+  void boolean(const std::string& key, bool& value) override {
+    const Leaf* leaf = take(key);
+    if (!leaf) return;
+    const std::string s = scalar(*leaf, key);
+    if (s == "true") {
+      value = true;
+    } else if (s == "false") {
+      value = false;
+    } else {
+      fail(*leaf, key, "expected true or false, got '" + s + "'");
+    }
+  }
+  void choice(const std::string& key, int& value, const std::vector<std::string>& names) override {
+    const Leaf* leaf = take(key);
+    if (!leaf) return;
+    const std::string s = scalar(*leaf, key);
+    const auto it = std::find(names.begin(), names.end(), s);
+    if (it == names.end()) {
+      fail(*leaf, key, "expected one of " + join(names) + ", got '" + s + "'");
+    }
+    value = static_cast<int>(it - names.begin());
+  }
+  void vector4(const std::string& key, Eigen::Vector4d& value) override {
+    const Leaf* leaf = take(key);
+    if (!leaf) return;
+    const std::vector<double> v = as_numbers(*leaf, key, 4);
+    value = Eigen::Vector4d(v[0], v[1], v[2], v[3]);
+  }
+  void pose(const std::string& key, Eigen::Isometry3d& value) override {
+    const Leaf* leaf = take(key);
+    if (!leaf) return;
+    const std::vector<double> v = as_numbers(*leaf, key, 16);
+    Eigen::Matrix4d m;
+    for (int r = 0; r < 4; ++r) {
+      for (int c = 0; c < 4; ++c) m(r, c) = v[4 * r + c];
+    }
+    if ((m.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).norm() > 1e-9) {
+      fail(*leaf, key, "last row must be [0, 0, 0, 1]");
+    }
+    const Eigen::Matrix3d R = m.topLeftCorner<3, 3>();
+    const double orth = (R.transpose() * R - Eigen::Matrix3d::Identity()).norm();
+    if (orth > 1e-5 || R.determinant() < 0.0) {
+      std::ostringstream msg;
+      msg << "the rotation part is not a rotation (|R^T R - I| = " << orth
+          << ", det = " << R.determinant() << ")";
+      fail(*leaf, key, msg.str());
+    }
+    value.setIdentity();
+    // Re-orthonormalize only what is visibly off, so that written values read back exactly.
+    value.linear() = orth > 1e-12 ? Eigen::Quaterniond(R).normalized().toRotationMatrix() : R;
+    value.translation() = m.block<3, 1>(0, 3);
+  }
+  void string_list(const std::string& key, std::vector<std::string>& value,
+                   const std::vector<std::string>& allowed) override {
+    const Leaf* leaf = take(key);
+    if (!leaf) return;
+    if (!leaf->node.IsSequence()) fail(*leaf, key, "expected a list such as [tum, csv]");
+    value.clear();
+    for (const auto& item : leaf->node) {
+      const std::string s = item.IsScalar() ? item.Scalar() : "";
+      if (std::find(allowed.begin(), allowed.end(), s) == allowed.end()) {
+        fail(*leaf, key, "unknown entry '" + s + "' (allowed: " + join(allowed) + ")");
+      }
+      value.push_back(s);
+    }
+  }
+
+ private:
+  const Leaf* take(const std::string& key) {
+    const auto it = leaves_.find(key);
+    if (it == leaves_.end()) {
+      if (required_keys().count(key)) {
+        throw ConfigError(file_, key, "missing required key");
+      }
+      return nullptr;
+    }
+    taken_.push_back(it->second);
+    leaves_.erase(it);
+    return &taken_.back();
+  }
+  [[noreturn]] void fail(const Leaf& leaf, const std::string& key, const std::string& msg) const {
+    throw ConfigError(leaf.origin, describe(leaf, key), msg);
+  }
+  std::string scalar(const Leaf& leaf, const std::string& key) const {
+    if (!leaf.node.IsScalar()) fail(leaf, key, "expected a single value");
+    return leaf.node.Scalar();
+  }
+  double parse_number(const Leaf& leaf, const std::string& key, const std::string& s) const {
+    try {
+      std::size_t used = 0;
+      const double d = std::stod(s, &used);
+      if (used == s.size() && std::isfinite(d)) return d;
+    } catch (const std::exception&) {
+    }
+    fail(leaf, key, "expected a finite number, got '" + s + "'");
+  }
+  double as_number(const Leaf& leaf, const std::string& key) const {
+    return parse_number(leaf, key, scalar(leaf, key));
+  }
+  std::vector<double> as_numbers(const Leaf& leaf, const std::string& key, std::size_t n) const {
+    if (!leaf.node.IsSequence() || leaf.node.size() != n) {
+      fail(leaf, key, "expected a list of " + std::to_string(n) + " numbers");
+    }
+    std::vector<double> out;
+    for (const auto& item : leaf.node) {
+      if (!item.IsScalar()) fail(leaf, key, "expected a list of numbers");
+      out.push_back(parse_number(leaf, key, item.Scalar()));
+    }
+    return out;
+  }
+  static std::string join(const std::vector<std::string>& names) {
+    std::string s;
+    for (const auto& n : names) s += (s.empty() ? "" : ", ") + n;
+    return s;
+  }
+
+  std::string file_;
+  std::map<std::string, Leaf>& leaves_;
+  std::vector<Leaf> taken_;
+};
+
+/// Writes values in YAML, one block per section.
+class Writer : public KeyVisitor {
+ public:
+  void number(const std::string& key, double& value) override {
+    std::ostringstream s;
+    s.precision(17);
+    s << value;
+    emit(key, s.str());
+  }
+  void integer(const std::string& key, int& value) override { emit(key, std::to_string(value)); }
+  void boolean(const std::string& key, bool& value) override {
+    emit(key, value ? "true" : "false");
+  }
+  void choice(const std::string& key, int& value, const std::vector<std::string>& names) override {
+    emit(key, names.at(static_cast<std::size_t>(value)));
+  }
+  void vector4(const std::string& key, Eigen::Vector4d& value) override {
+    emit(key, list(value.data(), 4));
+  }
+  void pose(const std::string& key, Eigen::Isometry3d& value) override {
+    Eigen::Matrix<double, 4, 4, Eigen::RowMajor> m = value.matrix();
+    emit(key, list(m.data(), 16));
+  }
+  void string_list(const std::string& key, std::vector<std::string>& value,
+                   const std::vector<std::string>& /*allowed*/) override {
+    std::string s = "[";
+    for (std::size_t i = 0; i < value.size(); ++i) s += (i ? ", " : "") + value[i];
+    emit(key, s + "]");
+  }
+  void raw(const std::string& line) { out_ << line << '\n'; }
+  std::string text() const { return out_.str(); }
+
+ private:
+  static std::string list(const double* v, int n) {
+    std::ostringstream s;
+    s.precision(17);
+    s << '[';
+    for (int i = 0; i < n; ++i) s << (i ? ", " : "") << v[i];
+    s << ']';
+    return s.str();
+  }
+  void emit(const std::string& key, const std::string& value) {
+    const auto dot = key.find('.');
+    const std::string section = key.substr(0, dot);
+    if (section != section_) {
+      out_ << section << ":\n";
+      section_ = section;
+    }
+    out_ << "  " << key.substr(dot + 1) << ": " << value << '\n';
+  }
+  std::ostringstream out_;
+  std::string section_;
+};
+
+/// Collects every key name.
+class KeyLister : public KeyVisitor {
+ public:
+  void number(const std::string& k, double&) override { keys.push_back(k); }
+  void integer(const std::string& k, int&) override { keys.push_back(k); }
+  void boolean(const std::string& k, bool&) override { keys.push_back(k); }
+  void choice(const std::string& k, int&, const std::vector<std::string>&) override {
+    keys.push_back(k);
+  }
+  void vector4(const std::string& k, Eigen::Vector4d&) override { keys.push_back(k); }
+  void pose(const std::string& k, Eigen::Isometry3d&) override { keys.push_back(k); }
+  void string_list(const std::string& k, std::vector<std::string>&,
+                   const std::vector<std::string>&) override {
+    keys.push_back(k);
+  }
+  std::vector<std::string> keys;
+};
+
+/// Flattens maps into dotted keys; sequences and scalars are leaves.
+void flatten(const YAML::Node& node, const std::string& prefix, const std::string& origin,
+             std::map<std::string, Leaf>& out) {
+  if (node.IsMap()) {
+    for (const auto& kv : node) {
+      if (!kv.first.IsScalar()) {
+        throw ConfigError(origin, prefix, "map keys must be plain names");
+      }
+      const std::string key = prefix.empty() ? kv.first.Scalar() : prefix + "." + kv.first.Scalar();
+      flatten(kv.second, key, origin, out);
+    }
+    return;
+  }
+  if (prefix.empty()) {
+    throw ConfigError(origin, "", "the top level must be a map of sections");
+  }
+  if (node.IsNull()) {
+    throw ConfigError(origin, prefix, "has no value");
+  }
+  out[prefix] = Leaf{node, node.Mark().line + 1, origin};
+}
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    throw ConfigError(path, "", "cannot open the config file");
+  }
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  std::string text = ss.str();
+  // OpenCV-style "%YAML:1.0" first lines (as in VINS-Mono configs) are not YAML 1.2: blank it.
+  if (text.rfind("%YAML:", 0) == 0) {
+    text.replace(0, text.find('\n'), "");
+  }
+  return text;
+}
+
+/// Levenshtein distance, for "did you mean" hints on unknown keys.
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    cur[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] != b[j - 1])});
+    }
+    std::swap(prev, cur);
+  }
+  return prev[b.size()];
+}
+
+void check_module(const std::string& file, const std::string& section,
+                  const std::vector<std::string>& errors) {
+  if (errors.empty()) return;
+  const std::string& msg = errors.front();
+  const std::string field = msg.substr(0, msg.find(' '));
+  const std::string key = section.empty() ? field : section + "." + field;
+  throw ConfigError(file, key, msg.substr(msg.find(' ') + 1));
+}
+
+}  // namespace
+
+std::string method_name(initial::InitMethod method) {
+  switch (method) {
+    case initial::InitMethod::kDrtTight:
+      return "drt_tight";
+    case initial::InitMethod::kDrtLoose:
+      return "drt_loose";
+    case initial::InitMethod::kSfm:
+      return "sfm";
+  }
+  return "unknown";
+}
+
+std::vector<std::string> known_keys() {
+  Config c;
+  KeyLister lister;
+  lister.keys.push_back("camera");
+  visit_camera(lister, c);
+  visit_modules(lister, c);
+  return lister.keys;
+}
+
+Config load_config(const std::string& path, const std::vector<std::string>& overrides) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(read_text(path));
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(path, "",
+                      "malformed YAML at line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
+  }
+  if (!root.IsMap()) {
+    throw ConfigError(path, "", "the top level must be a map of sections");
+  }
+  std::map<std::string, Leaf> leaves;
+  flatten(root, "", path, leaves);
+
+  for (const auto& item : overrides) {
+    const auto eq = item.find('=');
+    if (eq == std::string::npos || eq == 0) {
+      throw ConfigError("--set", item, "expected KEY=VALUE");
+    }
+    const std::string key = item.substr(0, eq);
+    YAML::Node value;
+    try {
+      value = YAML::Load(item.substr(eq + 1));
+    } catch (const YAML::Exception& e) {
+      throw ConfigError("--set", key, "malformed value: " + e.msg);
+    }
+    // An override replaces the whole subtree at that key.
+    for (auto it = leaves.begin(); it != leaves.end();) {
+      const bool inside = it->first == key || it->first.rfind(key + ".", 0) == 0 ||
+                          key.rfind(it->first + ".", 0) == 0;
+      it = inside ? leaves.erase(it) : std::next(it);
+    }
+    if (value.IsMap()) {
+      flatten(value, key, "--set", leaves);
+    } else {
+      leaves[key] = Leaf{value, 0, "--set"};
+    }
+  }
+
+  Config c;
+  c.source_file = path;
+  const auto camera = leaves.find("camera");
+  if (camera != leaves.end()) {
+    if (!camera->second.node.IsScalar() || camera->second.node.Scalar() != kFromDataset) {
+      throw ConfigError(camera->second.origin, describe(camera->second, "camera"),
+                        std::string("expected a camera section or '") + kFromDataset + "'");
+    }
+    c.camera_source = CameraSource::kDataset;
+    leaves.erase(camera);
+  } else {
+    const bool has_section = std::any_of(leaves.begin(), leaves.end(), [](const auto& kv) {
+      return kv.first.rfind("camera.", 0) == 0;
+    });
+    if (!has_section) {
+      throw ConfigError(
+          path, "camera",
+          std::string("missing required key (a camera section or '") + kFromDataset + "')");
+    }
+    Reader camera_reader(path, leaves);
+    for (const char* key : {"camera.intrinsics", "camera.distortion", "camera.T_b_c"}) {
+      if (!leaves.count(key)) throw ConfigError(path, key, "missing required key");
+    }
+    visit_camera(camera_reader, c);
+  }
+  Reader reader(path, leaves);
+  visit_modules(reader, c);
+
+  if (!leaves.empty()) {
+    const auto& [key, leaf] = *leaves.begin();
+    std::string hint;
+    std::size_t best = 4;
+    for (const auto& known : known_keys()) {
+      const std::size_t d = edit_distance(key, known);
+      if (d < best) {
+        best = d;
+        hint = " (did you mean '" + known + "'?)";
+      }
+    }
+    throw ConfigError(leaf.origin, describe(leaf, key), "unknown key" + hint);
+  }
+
+  if (c.camera_source == CameraSource::kConfig) {
+    check_module(path, "camera", c.camera.validate());
+  }
+  check_module(path, "imu", c.imu.validate());
+  check_module(path, "tracker", c.tracker.validate());
+  check_module(path, "initializer", c.initializer.validate());
+  check_module(path, "", c.estimator.validate());
+  if (!c.output.write_tum && !c.output.write_csv) {
+    throw ConfigError(path, "output.formats", "must name at least one of tum, csv");
+  }
+  return c;
+}
+
+std::string to_yaml(const Config& config) {
+  Config c = config;
+  Writer w;
+  w.raw("# Effective configuration of a vins run (every key, defaults included).");
+  if (c.camera_source == CameraSource::kDataset) {
+    w.raw(std::string("camera: ") + kFromDataset);
+  } else {
+    visit_camera(w, c);
+  }
+  visit_modules(w, c);
+  return w.text();
+}
+
+}  // namespace vins::config

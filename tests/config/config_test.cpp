@@ -1,0 +1,236 @@
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "config/config.h"
+#include "config/config_error.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using vins::config::Config;
+using vins::config::ConfigError;
+using vins::config::load_config;
+
+const std::string kSource = VINS_SOURCE_DIR;
+
+const char* kMinimal =
+    "camera: from_dataset\n"
+    "imu:\n"
+    "  acc_n: 0.01\n"
+    "  gyr_n: 0.001\n"
+    "  acc_w: 0.001\n"
+    "  gyr_w: 1.0e-5\n";
+
+class ConfigFileTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ =
+        fs::temp_directory_path() /
+        ("vins_config_test_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
+         "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string write(const std::string& text) {
+    const std::string path = (dir_ / "c.yaml").string();
+    std::ofstream(path) << text;
+    return path;
+  }
+  /// The message of the ConfigError that loading `text` throws ("" if none).
+  std::string error_of(const std::string& text, const std::vector<std::string>& sets = {}) {
+    const std::string path = write(text);
+    try {
+      load_config(path, sets);
+    } catch (const ConfigError& e) {
+      std::string msg = e.what();
+      const std::string prefix = path + ": ";
+      if (msg.rfind(prefix, 0) == 0) msg = "FILE: " + msg.substr(prefix.size());
+      return msg;
+    }
+    return "";
+  }
+  fs::path dir_;
+};
+
+TEST(ShippedConfigs, EurocLoadsWithItsCalibration) {
+  const Config c = load_config(kSource + "/config/euroc/euroc_mono_imu.yaml");
+  EXPECT_EQ(c.camera_source, vins::config::CameraSource::kConfig);
+  EXPECT_EQ(c.camera.width, 752);
+  EXPECT_EQ(c.camera.height, 480);
+  EXPECT_DOUBLE_EQ(c.camera.intrinsics[0], 458.654);
+  EXPECT_DOUBLE_EQ(c.camera.distortion[0], -0.28340811);
+  EXPECT_DOUBLE_EQ(c.T_b_c.translation().x(), -0.0216401454975);
+  EXPECT_NEAR(c.T_b_c.linear()(0, 1), -0.999880929698, 1e-9);
+  EXPECT_EQ(c.initializer.method, vins::initial::InitMethod::kDrtTight);
+  EXPECT_EQ(c.tracker.max_features, 150);
+}
+
+TEST(ShippedConfigs, EverySimConfigLoads) {
+  int count = 0;
+  for (const auto& entry : fs::directory_iterator(kSource + "/config/sim")) {
+    if (entry.path().extension() != ".yaml") continue;
+    EXPECT_NO_THROW(load_config(entry.path().string())) << entry.path();
+    ++count;
+  }
+  EXPECT_GE(count, 1);
+}
+
+TEST(ShippedConfigs, EffectiveConfigRoundTrips) {
+  const Config a = load_config(kSource + "/config/euroc/euroc_mono_imu.yaml",
+                               {"tracker.max_features=200", "initializer.method=sfm"});
+  EXPECT_EQ(a.tracker.max_features, 200);
+  const std::string text = vins::config::to_yaml(a);
+  const fs::path path = fs::temp_directory_path() / "vins_config_roundtrip.yaml";
+  std::ofstream(path) << text;
+  const Config b = load_config(path.string());
+  fs::remove(path);
+  EXPECT_EQ(vins::config::to_yaml(b), text);
+  EXPECT_EQ(b.tracker.max_features, 200);
+  EXPECT_EQ(b.initializer.method, vins::initial::InitMethod::kSfm);
+  EXPECT_TRUE(b.T_b_c.isApprox(a.T_b_c, 1e-15));
+  EXPECT_EQ(b.imu.acc_n, a.imu.acc_n);
+}
+
+TEST(ShippedConfigs, DocsListEveryKey) {
+  std::ifstream in(kSource + "/docs/config.md");
+  ASSERT_TRUE(in) << "docs/config.md missing";
+  const std::string docs((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  for (const auto& key : vins::config::known_keys()) {
+    EXPECT_NE(docs.find("`" + key + "`"), std::string::npos) << key << " undocumented";
+  }
+}
+
+TEST_F(ConfigFileTest, MinimalFileLoadsWithDefaults) {
+  EXPECT_EQ(error_of(kMinimal), "");
+  const Config c = load_config(write(kMinimal));
+  EXPECT_EQ(c.camera_source, vins::config::CameraSource::kDataset);
+  EXPECT_EQ(c.estimator.window.window_size, 10);
+  EXPECT_DOUBLE_EQ(c.imu.acc_n, 0.01);
+}
+
+TEST_F(ConfigFileTest, OpenCvYamlHeaderIsAccepted) {
+  EXPECT_EQ(error_of(std::string("%YAML:1.0\n") + kMinimal), "");
+}
+
+struct ErrorCase {
+  const char* name;
+  std::string text;
+  std::vector<std::string> sets;
+  std::string message;
+};
+
+class ConfigErrorTest : public ConfigFileTest, public ::testing::WithParamInterface<ErrorCase> {};
+
+TEST_P(ConfigErrorTest, ExactMessage) {
+  EXPECT_EQ(error_of(GetParam().text, GetParam().sets), GetParam().message);
+}
+
+const std::string kM = kMinimal;
+
+INSTANTIATE_TEST_SUITE_P(
+    Cases, ConfigErrorTest,
+    ::testing::Values(
+        ErrorCase{"MissingRequiredKey",
+                  "camera: from_dataset\nimu:\n  acc_n: 0.1\n",
+                  {},
+                  "FILE: imu.gyr_n: missing required key"},
+        ErrorCase{"MissingCamera",
+                  "imu:\n  acc_n: 1\n",
+                  {},
+                  "FILE: camera: missing required key (a camera section or 'from_dataset')"},
+        ErrorCase{"WrongType",
+                  kM + "tracker:\n  max_features: many\n",
+                  {},
+                  "FILE: tracker.max_features (line 8): expected a finite number, got 'many'"},
+        ErrorCase{"NotAnInteger",
+                  kM + "tracker:\n  max_features: 1.5\n",
+                  {},
+                  "FILE: tracker.max_features (line 8): expected an integer, got '1.5'"},
+        ErrorCase{"OutOfRange",
+                  kM + "tracker:\n  max_features: 0\n",
+                  {},
+                  "FILE: tracker.max_features: must be in [1, 2000]"},
+        ErrorCase{"UnknownKeyWithHint",
+                  kM + "tracker:\n  max_feature: 100\n",
+                  {},
+                  "FILE: tracker.max_feature (line 8): unknown key (did you mean "
+                  "'tracker.max_features'?)"},
+        ErrorCase{
+            "UnknownSection", kM + "bogus:\n  x: 1\n", {}, "FILE: bogus.x (line 8): unknown key"},
+        ErrorCase{"MalformedYaml",
+                  kM + "tracker: [1, 2\n",
+                  {},
+                  "FILE: malformed YAML at line 8: end of sequence flow not found"},
+        ErrorCase{"BadChoice",
+                  kM + "initializer:\n  method: magic\n",
+                  {},
+                  "FILE: initializer.method (line 8): expected one of drt_tight, drt_loose, sfm, "
+                  "got 'magic'"},
+        ErrorCase{"BadBool",
+                  kM + "tracker:\n  equalize: yes please\n",
+                  {},
+                  "FILE: tracker.equalize (line 8): expected true or false, got 'yes please'"},
+        ErrorCase{"NotARotation",
+                  "camera:\n  intrinsics: [1, 1, 1, 1]\n  distortion: [0, 0, 0, 0]\n"
+                  "  T_b_c: [1, 0, 0, 0,  0, 2, 0, 0,  0, 0, 1, 0,  0, 0, 0, 1]\n" +
+                      kM.substr(kM.find("imu:")),
+                  {},
+                  "FILE: camera.T_b_c (line 4): the rotation part is not a rotation "
+                  "(|R^T R - I| = 3, det = 2)"},
+        ErrorCase{"Reflection",
+                  "camera:\n  intrinsics: [1, 1, 1, 1]\n  distortion: [0, 0, 0, 0]\n"
+                  "  T_b_c: [-1, 0, 0, 0,  0, 1, 0, 0,  0, 0, 1, 0,  0, 0, 0, 1]\n" +
+                      kM.substr(kM.find("imu:")),
+                  {},
+                  "FILE: camera.T_b_c (line 4): the rotation part is not a rotation "
+                  "(|R^T R - I| = 0, det = -1)"},
+        ErrorCase{"WrongListLength",
+                  "camera:\n  intrinsics: [1, 1, 1]\n  distortion: [0, 0, 0, 0]\n"
+                  "  T_b_c: [1, 0, 0, 0,  0, 1, 0, 0,  0, 0, 1, 0,  0, 0, 0, 1]\n" +
+                      kM.substr(kM.find("imu:")),
+                  {},
+                  "FILE: camera.intrinsics (line 2): expected a list of 4 numbers"},
+        ErrorCase{"CameraScalarTypo",
+                  "camera: from_datset\n" + kM.substr(kM.find("imu:")),
+                  {},
+                  "FILE: camera (line 1): expected a camera section or 'from_dataset'"},
+        ErrorCase{"NanValue",
+                  kM + "imu:\n  g_norm: .nan\n",
+                  {},
+                  "FILE: imu.g_norm (line 8): expected a finite number, got '.nan'"},
+        ErrorCase{"SetUnknownKey",
+                  kM,
+                  {"tracker.maxfeatures=3"},
+                  "--set: tracker.maxfeatures: unknown key (did you mean "
+                  "'tracker.max_features'?)"},
+        ErrorCase{"SetWrongType",
+                  kM,
+                  {"window.window_size=big"},
+                  "--set: window.window_size: expected a finite number, got 'big'"},
+        ErrorCase{"SetNoEquals",
+                  kM,
+                  {"window.window_size"},
+                  "--set: window.window_size: expected KEY=VALUE"},
+        ErrorCase{"SetOutOfRange",
+                  kM,
+                  {"window.window_size=2"},
+                  "FILE: window.window_size: must be in [4, 30]"},
+        ErrorCase{"NoFormats",
+                  kM + "output:\n  formats: []\n",
+                  {},
+                  "FILE: output.formats: must name at least one of tum, csv"}),
+    [](const ::testing::TestParamInfo<ErrorCase>& info) { return std::string(info.param.name); });
+
+TEST(ConfigMissingFile, NamesTheFile) {
+  try {
+    load_config("/nonexistent/dir/c.yaml");
+    FAIL() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_STREQ(e.what(), "/nonexistent/dir/c.yaml: cannot open the config file");
+  }
+}
+
+}  // namespace
