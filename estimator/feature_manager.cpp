@@ -1,0 +1,221 @@
+#include "estimator/feature_manager.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <Eigen/SVD>
+
+namespace vins::estimator {
+
+namespace {
+
+Eigen::Vector3d homogeneous(const Eigen::Vector2d& xy) {
+  return Eigen::Vector3d(xy.x(), xy.y(), 1.0);
+}
+
+}  // namespace
+
+int FeatureManager::add_frame(FrameId frame, const frontend::FrameFeatures& features) {
+  int tracked = 0;
+  for (const frontend::FeatureObservation& f : features.features) {
+    auto it = tracks_.find(f.id);
+    if (it == tracks_.end()) {
+      Track track;
+      track.id = f.id;
+      it = tracks_.emplace(f.id, std::move(track)).first;
+    } else {
+      ++tracked;
+    }
+    it->second.observations[frame] = TrackObservation{f.xy, f.velocity};
+  }
+  return tracked;
+}
+
+ParallaxStats FeatureManager::parallax(FrameId a, FrameId b, const Eigen::Matrix3d& R_ca_cb) const {
+  ParallaxStats stats;
+  double sum = 0.0;
+  for (const auto& [id, track] : tracks_) {
+    auto ia = track.observations.find(a);
+    if (ia == track.observations.end()) continue;
+    auto ib = track.observations.find(b);
+    if (ib == track.observations.end()) continue;
+    const Eigen::Vector3d f = R_ca_cb * homogeneous(ib->second.xy);
+    if (f.z() <= 1e-9) continue;
+    sum += (ia->second.xy - f.head<2>() / f.z()).norm();
+    ++stats.common;
+  }
+  if (stats.common > 0) stats.mean_parallax = sum / stats.common;
+  return stats;
+}
+
+void FeatureManager::remove_frame(FrameId frame, const CameraPoses& T_w_c) {
+  for (auto it = tracks_.begin(); it != tracks_.end();) {
+    Track& track = it->second;
+    auto obs = track.observations.find(frame);
+    if (obs == track.observations.end()) {
+      ++it;
+      continue;
+    }
+    const bool was_anchor = obs == track.observations.begin();
+    Eigen::Vector3d p_w = Eigen::Vector3d::Zero();
+    bool have_point = false;
+    if (was_anchor && track.status == TrackStatus::kTriangulated && T_w_c.count(frame) > 0) {
+      p_w = world_point(track, T_w_c);
+      have_point = true;
+    }
+    track.observations.erase(obs);
+    if (track.observations.empty()) {
+      it = tracks_.erase(it);
+      continue;
+    }
+    if (was_anchor) {
+      auto pose = T_w_c.find(track.anchor());
+      if (have_point && pose != T_w_c.end()) {
+        const double depth = (pose->second.inverse() * p_w).z();
+        if (depth > 1e-6) {
+          track.inv_depth = 1.0 / depth;
+        } else {
+          track.status = TrackStatus::kUninitialized;
+        }
+      } else {
+        track.status = TrackStatus::kUninitialized;
+      }
+    }
+    ++it;
+  }
+}
+
+bool triangulate_point(const std::vector<Eigen::Vector2d>& xy,
+                       const std::vector<Eigen::Isometry3d>& T_w_c, Eigen::Vector3d* p_w) {
+  if (xy.size() < 2 || xy.size() != T_w_c.size()) return false;
+  Eigen::MatrixXd A(2 * xy.size(), 4);
+  for (std::size_t k = 0; k < xy.size(); ++k) {
+    const Eigen::Isometry3d T_c_w = T_w_c[k].inverse();
+    Eigen::Matrix<double, 3, 4> P;
+    P.leftCols<3>() = T_c_w.linear();
+    P.col(3) = T_c_w.translation();
+    A.row(2 * k) = xy[k].x() * P.row(2) - P.row(0);
+    A.row(2 * k + 1) = xy[k].y() * P.row(2) - P.row(1);
+  }
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(A, Eigen::ComputeFullV);
+  const Eigen::Vector4d h = svd.matrixV().col(3);
+  if (std::abs(h(3)) < 1e-12) return false;
+  *p_w = h.head<3>() / h(3);
+  return true;
+}
+
+int FeatureManager::triangulate(const CameraPoses& T_w_c, const TriangulationOptions& options) {
+  const double min_cos = std::cos(options.min_ray_angle_deg * M_PI / 180.0);
+  int count = 0;
+  for (auto& [id, track] : tracks_) {
+    if (track.status == TrackStatus::kTriangulated) continue;
+    if (static_cast<int>(track.observations.size()) < options.min_observations) continue;
+    auto anchor_pose = T_w_c.find(track.anchor());
+    if (anchor_pose == T_w_c.end()) continue;
+    std::vector<Eigen::Vector2d> xy;
+    std::vector<Eigen::Isometry3d> poses;
+    const Eigen::Vector3d ray_anchor =
+        (anchor_pose->second.linear() * homogeneous(track.observations.begin()->second.xy))
+            .normalized();
+    double best_cos = 1.0;
+    for (const auto& [frame, obs] : track.observations) {
+      auto pose = T_w_c.find(frame);
+      if (pose == T_w_c.end()) continue;
+      xy.push_back(obs.xy);
+      poses.push_back(pose->second);
+      const Eigen::Vector3d ray = (pose->second.linear() * homogeneous(obs.xy)).normalized();
+      best_cos = std::min(best_cos, ray.dot(ray_anchor));
+    }
+    if (static_cast<int>(xy.size()) < options.min_observations || best_cos > min_cos) continue;
+    Eigen::Vector3d p_w;
+    if (!triangulate_point(xy, poses, &p_w)) continue;
+    bool in_front = true;
+    for (const Eigen::Isometry3d& pose : poses) {
+      if ((pose.inverse() * p_w).z() < options.min_depth_m) in_front = false;
+    }
+    const double depth = (anchor_pose->second.inverse() * p_w).z();
+    if (!in_front || depth > options.max_depth_m) continue;
+    track.inv_depth = 1.0 / depth;
+    track.status = TrackStatus::kTriangulated;
+    ++count;
+  }
+  return count;
+}
+
+bool FeatureManager::set_world_point(std::uint64_t id, const Eigen::Vector3d& p_w,
+                                     const CameraPoses& T_w_c, double min_depth_m) {
+  auto it = tracks_.find(id);
+  if (it == tracks_.end()) return false;
+  auto pose = T_w_c.find(it->second.anchor());
+  if (pose == T_w_c.end()) return false;
+  const double depth = (pose->second.inverse() * p_w).z();
+  if (!(depth > min_depth_m)) return false;
+  it->second.inv_depth = 1.0 / depth;
+  it->second.status = TrackStatus::kTriangulated;
+  return true;
+}
+
+Eigen::Vector3d FeatureManager::world_point(const Track& track, const CameraPoses& T_w_c) const {
+  const Eigen::Vector3d p_c = homogeneous(track.observations.begin()->second.xy) / track.inv_depth;
+  return T_w_c.at(track.anchor()) * p_c;
+}
+
+double FeatureManager::reprojection_error(const Track& track, const CameraPoses& T_w_c) const {
+  const Eigen::Vector3d p_w = world_point(track, T_w_c);
+  double sum = 0.0;
+  int n = 0;
+  for (const auto& [frame, obs] : track.observations) {
+    auto pose = T_w_c.find(frame);
+    if (pose == T_w_c.end()) continue;
+    const Eigen::Vector3d p_c = pose->second.inverse() * p_w;
+    if (p_c.z() <= 1e-9) return std::numeric_limits<double>::infinity();
+    sum += (p_c.head<2>() / p_c.z() - obs.xy).norm();
+    ++n;
+  }
+  return n > 0 ? sum / n : 0.0;
+}
+
+std::vector<std::uint64_t> FeatureManager::remove_outliers(const CameraPoses& T_w_c,
+                                                           double max_error, double min_depth_m) {
+  std::vector<std::uint64_t> removed;
+  for (auto it = tracks_.begin(); it != tracks_.end();) {
+    const Track& track = it->second;
+    if (track.status != TrackStatus::kTriangulated || T_w_c.count(track.anchor()) == 0) {
+      ++it;
+      continue;
+    }
+    const bool bad_depth = !(track.inv_depth > 0.0) || 1.0 / track.inv_depth < min_depth_m;
+    if (bad_depth || reprojection_error(track, T_w_c) > max_error) {
+      removed.push_back(it->first);
+      it = tracks_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  return removed;
+}
+
+void FeatureManager::set_inverse_depth(std::uint64_t id, double inv_depth) {
+  auto it = tracks_.find(id);
+  if (it != tracks_.end()) it->second.inv_depth = inv_depth;
+}
+
+void FeatureManager::reset_depth(std::uint64_t id) {
+  auto it = tracks_.find(id);
+  if (it != tracks_.end()) it->second.status = TrackStatus::kUninitialized;
+}
+
+int FeatureManager::num_triangulated() const {
+  int n = 0;
+  for (const auto& [id, track] : tracks_) n += track.status == TrackStatus::kTriangulated ? 1 : 0;
+  return n;
+}
+
+int FeatureManager::num_observed_in(FrameId frame) const {
+  int n = 0;
+  for (const auto& [id, track] : tracks_) n += track.observations.count(frame) > 0 ? 1 : 0;
+  return n;
+}
+
+}  // namespace vins::estimator

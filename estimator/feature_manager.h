@@ -1,0 +1,120 @@
+// Feature tracks of the sliding window: observations per frame, anchor, inverse depth, status.
+//
+// A track is one frontend feature id. Its depth is parameterized by the inverse depth along
+// the anchor observation's normalized ray: p_c_anchor = xy_h / inv_depth, xy_h = (x, y, 1).
+// The anchor is the oldest frame of the window that observes the track; when that frame
+// leaves the window, the track is re-anchored to its next observation (depth transformed
+// with the camera poses when it is known).
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "frontend/frame_features.h"
+
+namespace vins::estimator {
+
+/// Identifier of a frame in the estimator (sequential, never reused).
+using FrameId = std::int64_t;
+
+/// Camera poses T_w_c per frame id, used for triangulation and re-anchoring.
+using CameraPoses = std::map<FrameId, Eigen::Isometry3d>;
+
+/// One observation of a track in one frame.
+struct TrackObservation {
+  Eigen::Vector2d xy = Eigen::Vector2d::Zero();        ///< undistorted normalized plane (z = 1)
+  Eigen::Vector2d velocity = Eigen::Vector2d::Zero();  ///< d(xy)/dt [1/s]
+};
+
+/// Whether a track has a usable depth.
+enum class TrackStatus { kUninitialized, kTriangulated };
+
+/// One feature track inside the window.
+struct Track {
+  std::uint64_t id = 0;                              ///< frontend feature id
+  std::map<FrameId, TrackObservation> observations;  ///< by frame id (ordered = time order)
+  double inv_depth = 0.0;                            ///< inverse depth in the anchor frame [1/m]
+  TrackStatus status = TrackStatus::kUninitialized;
+
+  /// Anchor frame: the oldest observing frame.
+  FrameId anchor() const { return observations.begin()->first; }
+};
+
+/// Parallax statistics between two frames over their common tracks.
+struct ParallaxStats {
+  int common = 0;              ///< tracks seen in both frames
+  double mean_parallax = 0.0;  ///< mean rotation-compensated parallax [normalized units]
+};
+
+/// Triangulation and outlier thresholds.
+struct TriangulationOptions {
+  int min_observations = 2;        ///< observations needed to triangulate
+  double min_depth_m = 0.1;        ///< closer points are rejected [m]
+  double max_depth_m = 200.0;      ///< farther points are rejected [m]
+  double min_ray_angle_deg = 0.5;  ///< largest ray angle needed to triangulate [deg]
+};
+
+/// Owner of all feature tracks in the window.
+class FeatureManager {
+ public:
+  /// Adds every observation of a frame; returns the number of features already tracked before.
+  int add_frame(FrameId frame, const frontend::FrameFeatures& features);
+
+  /// Rotation-compensated parallax between frames a and b; R_ca_cb rotates b's rays into a.
+  ParallaxStats parallax(FrameId a, FrameId b, const Eigen::Matrix3d& R_ca_cb) const;
+
+  /// Removes a frame's observations; re-anchors tracks whose anchor it was (poses may miss it:
+  /// then re-anchored tracks lose their depth). Tracks left without observations are erased.
+  void remove_frame(FrameId frame, const CameraPoses& T_w_c);
+
+  /// Triangulates every uninitialized track with enough observations in the given frames.
+  /// Returns the number of newly triangulated tracks.
+  int triangulate(const CameraPoses& T_w_c, const TriangulationOptions& options);
+
+  /// Sets a track's depth from a world point (ignored if the point is behind the anchor).
+  bool set_world_point(std::uint64_t id, const Eigen::Vector3d& p_w, const CameraPoses& T_w_c,
+                       double min_depth_m);
+
+  /// World point of a triangulated track (anchor pose must be in T_w_c).
+  Eigen::Vector3d world_point(const Track& track, const CameraPoses& T_w_c) const;
+
+  /// Erases triangulated tracks whose mean reprojection error exceeds max_error (normalized
+  /// units) or whose depth became non-positive; returns the erased ids.
+  std::vector<std::uint64_t> remove_outliers(const CameraPoses& T_w_c, double max_error,
+                                             double min_depth_m);
+
+  /// Mean reprojection error of a triangulated track over its observations [normalized units].
+  double reprojection_error(const Track& track, const CameraPoses& T_w_c) const;
+
+  /// Sets the inverse depth of a track (used to write back the solver result).
+  void set_inverse_depth(std::uint64_t id, double inv_depth);
+
+  /// Marks a track's depth unknown again.
+  void reset_depth(std::uint64_t id);
+
+  /// Erases every track.
+  void clear() { tracks_.clear(); }
+
+  /// All tracks by id.
+  const std::map<std::uint64_t, Track>& tracks() const { return tracks_; }
+
+  /// Number of triangulated tracks.
+  int num_triangulated() const;
+
+  /// Number of tracks observed in the given frame.
+  int num_observed_in(FrameId frame) const;
+
+ private:
+  std::map<std::uint64_t, Track> tracks_;
+};
+
+/// Triangulates a point from normalized observations and camera poses T_w_c (DLT via SVD).
+/// Returns false if fewer than two views are given.
+bool triangulate_point(const std::vector<Eigen::Vector2d>& xy,
+                       const std::vector<Eigen::Isometry3d>& T_w_c, Eigen::Vector3d* p_w);
+
+}  // namespace vins::estimator

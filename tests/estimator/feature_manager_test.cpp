@@ -1,0 +1,201 @@
+#include "estimator/feature_manager.h"
+
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "factors/rotation.h"
+
+namespace vins::estimator {
+namespace {
+
+Eigen::Isometry3d pose(const Eigen::Vector3d& p, const Eigen::Vector3d& rotvec) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = factors::exp_so3(rotvec);
+  T.translation() = p;
+  return T;
+}
+
+Eigen::Vector2d project(const Eigen::Isometry3d& T_w_c, const Eigen::Vector3d& p_w) {
+  const Eigen::Vector3d p_c = T_w_c.inverse() * p_w;
+  return p_c.head<2>() / p_c.z();
+}
+
+frontend::FrameFeatures frame_of(std::int64_t t_ns, const Eigen::Isometry3d& T_w_c,
+                                 const std::vector<Eigen::Vector3d>& points,
+                                 std::uint64_t first_id = 0) {
+  frontend::FrameFeatures f;
+  f.t_ns = t_ns;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    frontend::FeatureObservation o;
+    o.id = first_id + i;
+    o.xy = project(T_w_c, points[i]);
+    f.features.push_back(o);
+  }
+  return f;
+}
+
+std::vector<Eigen::Vector3d> random_points(int n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-2.0, 2.0), z(4.0, 8.0);
+  std::vector<Eigen::Vector3d> pts;
+  for (int i = 0; i < n; ++i) pts.emplace_back(u(rng), u(rng), z(rng));
+  return pts;
+}
+
+TEST(FeatureManager, AddCountsTrackedAndStoresObservationsPerFrame) {
+  FeatureManager fm;
+  const auto pts = random_points(5, 1);
+  const Eigen::Isometry3d T0 = Eigen::Isometry3d::Identity();
+  EXPECT_EQ(fm.add_frame(0, frame_of(0, T0, pts)), 0);
+  auto f1 = frame_of(1, T0, pts);
+  f1.features.resize(3);
+  EXPECT_EQ(fm.add_frame(1, f1), 3);
+  EXPECT_EQ(fm.tracks().size(), 5u);
+  EXPECT_EQ(fm.tracks().at(0).observations.size(), 2u);
+  EXPECT_EQ(fm.tracks().at(4).observations.size(), 1u);
+  EXPECT_EQ(fm.tracks().at(2).anchor(), 0);
+  EXPECT_EQ(fm.num_observed_in(1), 3);
+  EXPECT_EQ(fm.num_triangulated(), 0);
+}
+
+TEST(FeatureManager, ParallaxIsZeroForPureRotationWhenCompensated) {
+  const auto pts = random_points(30, 2);
+  const Eigen::Isometry3d Ta = Eigen::Isometry3d::Identity();
+  const Eigen::Isometry3d Tb = pose(Eigen::Vector3d::Zero(), Eigen::Vector3d(0.05, -0.1, 0.2));
+  FeatureManager fm;
+  fm.add_frame(0, frame_of(0, Ta, pts));
+  fm.add_frame(1, frame_of(1, Tb, pts));
+  const Eigen::Matrix3d R_ca_cb = Ta.linear().transpose() * Tb.linear();
+  const ParallaxStats compensated = fm.parallax(0, 1, R_ca_cb);
+  EXPECT_EQ(compensated.common, 30);
+  EXPECT_LT(compensated.mean_parallax, 1e-12);
+  const ParallaxStats raw = fm.parallax(0, 1, Eigen::Matrix3d::Identity());
+  EXPECT_GT(raw.mean_parallax, 0.05);
+}
+
+TEST(FeatureManager, ParallaxOfSidewaysTranslationMatchesDepth) {
+  // One point at depth 5 m, camera moves 0.1 m sideways: parallax = 0.1 / 5 = 0.02.
+  const std::vector<Eigen::Vector3d> pts{{0.0, 0.0, 5.0}};
+  FeatureManager fm;
+  fm.add_frame(0, frame_of(0, Eigen::Isometry3d::Identity(), pts));
+  fm.add_frame(1, frame_of(1, pose({0.1, 0, 0}, Eigen::Vector3d::Zero()), pts));
+  EXPECT_NEAR(fm.parallax(0, 1, Eigen::Matrix3d::Identity()).mean_parallax, 0.02, 1e-12);
+}
+
+TEST(FeatureManager, TriangulatesExactObservations) {
+  const auto pts = random_points(40, 3);
+  CameraPoses poses;
+  FeatureManager fm;
+  for (int k = 0; k < 4; ++k) {
+    poses[k] =
+        pose({0.15 * k, 0.05 * k * k, 0.02 * k}, Eigen::Vector3d(0.01 * k, -0.02 * k, 0.03 * k));
+    fm.add_frame(k, frame_of(k, poses[k], pts));
+  }
+  EXPECT_EQ(fm.triangulate(poses, TriangulationOptions{}), 40);
+  EXPECT_EQ(fm.num_triangulated(), 40);
+  for (const auto& [id, track] : fm.tracks()) {
+    EXPECT_LT((fm.world_point(track, poses) - pts[id]).norm(), 1e-8) << id;
+    EXPECT_LT(fm.reprojection_error(track, poses), 1e-10);
+  }
+}
+
+TEST(FeatureManager, TriangulationRejectsTinyBaselineAndPointsBehind) {
+  const std::vector<Eigen::Vector3d> pts{{0.0, 0.0, 5.0}};
+  CameraPoses poses{{0, Eigen::Isometry3d::Identity()},
+                    {1, pose({1e-4, 0, 0}, Eigen::Vector3d::Zero())}};
+  FeatureManager fm;
+  fm.add_frame(0, frame_of(0, poses[0], pts));
+  fm.add_frame(1, frame_of(1, poses[1], pts));
+  EXPECT_EQ(fm.triangulate(poses, TriangulationOptions{}), 0);
+
+  // Observations consistent only with a point behind the cameras.
+  FeatureManager behind;
+  CameraPoses wide{{0, Eigen::Isometry3d::Identity()},
+                   {1, pose({1.0, 0, 0}, Eigen::Vector3d::Zero())}};
+  frontend::FrameFeatures a, b;
+  frontend::FeatureObservation o;
+  o.id = 7;
+  a.features.push_back(o);
+  o.xy = Eigen::Vector2d(0.2, 0.0);  // camera moves right, image point moves right: behind
+  b.features.push_back(o);
+  behind.add_frame(0, a);
+  behind.add_frame(1, b);
+  EXPECT_EQ(behind.triangulate(wide, TriangulationOptions{}), 0);
+}
+
+TEST(FeatureManager, RemovingAnchorReanchorsAndKeepsWorldPoint) {
+  const auto pts = random_points(10, 4);
+  CameraPoses poses;
+  FeatureManager fm;
+  for (int k = 0; k < 3; ++k) {
+    poses[k] = pose({0.3 * k, 0.0, 0.0}, Eigen::Vector3d(0.0, 0.02 * k, 0.0));
+    fm.add_frame(k, frame_of(k, poses[k], pts));
+  }
+  ASSERT_EQ(fm.triangulate(poses, TriangulationOptions{}), 10);
+  fm.remove_frame(0, poses);
+  EXPECT_EQ(fm.tracks().size(), 10u);
+  for (const auto& [id, track] : fm.tracks()) {
+    EXPECT_EQ(track.anchor(), 1);
+    EXPECT_EQ(track.status, TrackStatus::kTriangulated);
+    EXPECT_LT((fm.world_point(track, poses) - pts[id]).norm(), 1e-8);
+  }
+  // Without the new anchor's pose the depth is dropped.
+  CameraPoses partial{{1, poses[1]}};
+  fm.remove_frame(1, partial);
+  for (const auto& [id, track] : fm.tracks()) {
+    EXPECT_EQ(track.anchor(), 2);
+    EXPECT_EQ(track.status, TrackStatus::kUninitialized);
+  }
+  fm.remove_frame(2, poses);
+  EXPECT_TRUE(fm.tracks().empty());
+}
+
+TEST(FeatureManager, RemovingMiddleFrameKeepsAnchorAndDepth) {
+  const auto pts = random_points(5, 5);
+  CameraPoses poses;
+  FeatureManager fm;
+  for (int k = 0; k < 3; ++k) {
+    poses[k] = pose({0.3 * k, 0.0, 0.0}, Eigen::Vector3d::Zero());
+    fm.add_frame(k, frame_of(k, poses[k], pts));
+  }
+  fm.triangulate(poses, TriangulationOptions{});
+  const double d = fm.tracks().at(2).inv_depth;
+  fm.remove_frame(1, poses);
+  EXPECT_EQ(fm.tracks().at(2).anchor(), 0);
+  EXPECT_EQ(fm.tracks().at(2).observations.size(), 2u);
+  EXPECT_EQ(fm.tracks().at(2).inv_depth, d);
+}
+
+TEST(FeatureManager, OutlierRemovalDropsOnlyBadTracks) {
+  const auto pts = random_points(20, 6);
+  CameraPoses poses;
+  FeatureManager fm;
+  for (int k = 0; k < 3; ++k) {
+    poses[k] = pose({0.3 * k, 0.0, 0.0}, Eigen::Vector3d::Zero());
+    auto f = frame_of(k, poses[k], pts);
+    if (k == 2) f.features[5].xy += Eigen::Vector2d(0.05, 0.0);  // a 20 px jump at f = 400
+    fm.add_frame(k, f);
+  }
+  CameraPoses first_two{{0, poses[0]}, {1, poses[1]}};
+  fm.triangulate(first_two, TriangulationOptions{});
+  fm.set_inverse_depth(7, -0.1);
+  const auto removed = fm.remove_outliers(poses, 3.0 / 400.0, 0.1);
+  ASSERT_EQ(removed.size(), 2u);
+  EXPECT_EQ(removed[0], 5u);
+  EXPECT_EQ(removed[1], 7u);
+  EXPECT_EQ(fm.num_triangulated(), 18);
+}
+
+TEST(FeatureManager, SetWorldPointUsesAnchor) {
+  FeatureManager fm;
+  CameraPoses poses{{3, pose({1.0, 0.0, 0.0}, Eigen::Vector3d::Zero())}};
+  const std::vector<Eigen::Vector3d> pts{{1.5, 0.2, 4.0}};
+  fm.add_frame(3, frame_of(3, poses[3], pts));
+  ASSERT_TRUE(fm.set_world_point(0, pts[0], poses, 0.1));
+  EXPECT_NEAR(fm.tracks().at(0).inv_depth, 0.25, 1e-12);
+  EXPECT_FALSE(fm.set_world_point(0, Eigen::Vector3d(1.0, 0.0, -1.0), poses, 0.1));
+}
+
+}  // namespace
+}  // namespace vins::estimator
