@@ -1,0 +1,223 @@
+#include "datasets/euroc_reader.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <stdexcept>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "datasets/csv.h"
+#include "datasets/input_error.h"
+
+namespace vins::datasets {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr double kGapFactor = 2.5;  ///< an IMU gap is longer than this many nominal periods
+
+/// Throws kTimestampOrder unless t is after the previous timestamp (prev_line > 0 if any).
+void check_order(const CsvTable& table, const CsvRow& row, std::int64_t t, std::int64_t prev_t,
+                 int prev_line) {
+  if (prev_line == 0 || t > prev_t) return;
+  if (t == prev_t) {
+    throw InputError(InputErrorKind::kTimestampOrder, table.path, row.line,
+                     "duplicate timestamp " + std::to_string(t) + " (same as line " +
+                         std::to_string(prev_line) + ")");
+  }
+  throw InputError(InputErrorKind::kTimestampOrder, table.path, row.line,
+                   "timestamp " + std::to_string(t) + " is earlier than " + std::to_string(prev_t) +
+                       " on line " + std::to_string(prev_line) + " (timestamps must increase)");
+}
+
+CsvTable read_nonempty(const std::string& path) {
+  CsvTable table = read_table(path);
+  if (table.rows.empty()) {
+    throw InputError(InputErrorKind::kNoData, path, 0, "no data rows");
+  }
+  return table;
+}
+
+std::vector<factors::ImuSample> read_imu_csv(const std::string& path) {
+  const CsvTable table = read_nonempty(path);
+  std::vector<factors::ImuSample> samples;
+  samples.reserve(table.rows.size());
+  int prev_line = 0;
+  for (const CsvRow& row : table.rows) {
+    expect_columns(table, row, 7);
+    factors::ImuSample s;
+    s.t_ns = parse_int64(table, row, 0);
+    for (int i = 0; i < 3; ++i) {
+      s.gyr[i] = parse_double(table, row, 1 + static_cast<std::size_t>(i));
+      s.acc[i] = parse_double(table, row, 4 + static_cast<std::size_t>(i));
+    }
+    check_order(table, row, s.t_ns, samples.empty() ? 0 : samples.back().t_ns, prev_line);
+    prev_line = row.line;
+    samples.push_back(s);
+  }
+  return samples;
+}
+
+std::vector<factors::NavState> read_groundtruth_csv(const std::string& path) {
+  const CsvTable table = read_nonempty(path);
+  std::vector<factors::NavState> states;
+  states.reserve(table.rows.size());
+  int prev_line = 0;
+  for (const CsvRow& row : table.rows) {
+    expect_columns(table, row, 17);
+    double v[17];
+    factors::NavState s;
+    s.t_ns = parse_int64(table, row, 0);
+    for (std::size_t i = 1; i < 17; ++i) v[i] = parse_double(table, row, i);
+    s.p_w_b = Eigen::Vector3d(v[1], v[2], v[3]);
+    Eigen::Quaterniond q(v[4], v[5], v[6], v[7]);
+    const double norm = q.norm();
+    if (std::abs(norm - 1.0) > 1e-2) {
+      throw InputError(InputErrorKind::kMalformedRow, table.path, row.line,
+                       "quaternion (w, x, y, z) has norm " + std::to_string(norm) + ", expected 1");
+    }
+    s.q_w_b = q.normalized();
+    s.v_w_b = Eigen::Vector3d(v[8], v[9], v[10]);
+    s.bg = Eigen::Vector3d(v[11], v[12], v[13]);
+    s.ba = Eigen::Vector3d(v[14], v[15], v[16]);
+    check_order(table, row, s.t_ns, states.empty() ? 0 : states.back().t_ns, prev_line);
+    prev_line = row.line;
+    states.push_back(s);
+  }
+  return states;
+}
+
+bool is_dir(const fs::path& p) {
+  std::error_code ec;
+  return fs::is_directory(p, ec);
+}
+
+bool is_file(const fs::path& p) {
+  std::error_code ec;
+  return fs::is_regular_file(p, ec);
+}
+
+std::string size_text(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
+
+}  // namespace
+
+EurocDataset EurocDataset::open(const std::string& dir) {
+  // Trailing separators only are removed: ".." is left alone (it may follow a symlink).
+  std::string trimmed = dir;
+  while (trimmed.size() > 1 && trimmed.back() == '/') trimmed.pop_back();
+  const fs::path given(trimmed);
+  std::error_code ec;
+  if (!fs::exists(given, ec)) {
+    throw InputError(InputErrorKind::kMissingPath, dir, 0, "dataset folder does not exist");
+  }
+  if (!is_dir(given)) {
+    throw InputError(InputErrorKind::kMissingPath, dir, 0, "not a folder");
+  }
+  EurocDataset ds;
+  fs::path mav0;
+  if (is_dir(given / "mav0")) {
+    mav0 = given / "mav0";
+    ds.root_ = given.string();
+  } else if (is_dir(given / "cam0") || is_dir(given / "imu0")) {
+    mav0 = given;
+    ds.root_ = given.has_parent_path() ? given.parent_path().string() : std::string(".");
+  } else {
+    throw InputError(InputErrorKind::kMissingPath, dir, 0,
+                     "no mav0/ folder (expected " + (given / "mav0").string() + ")");
+  }
+  ds.mav0_ = mav0.string();
+  const fs::path cam0 = mav0 / "cam0";
+  const fs::path imu0 = mav0 / "imu0";
+
+  ds.imu_sensor_ = read_imu_sensor((imu0 / "sensor.yaml").string());
+  ds.cam_yaml_ = (cam0 / "sensor.yaml").string();
+  ds.camera_ = read_camera_sensor(ds.cam_yaml_);
+  // Camera in the IMU frame: T_s_c = T_b_s^-1 T_b_c (the identity change for EuRoC).
+  ds.camera_.T_b_c = ds.imu_sensor_.T_b_s.inverse() * ds.camera_.T_b_c;
+
+  ds.imu_ = read_imu_csv((imu0 / "data.csv").string());
+  const double period_ns = 1e9 / ds.imu_sensor_.rate_hz;
+  for (std::size_t i = 1; i < ds.imu_.size(); ++i) {
+    const double dt_ns = static_cast<double>(ds.imu_[i].t_ns - ds.imu_[i - 1].t_ns);
+    if (dt_ns > kGapFactor * period_ns) ++ds.report_.imu_gaps;
+    ds.report_.longest_imu_gap_s = std::max(ds.report_.longest_imu_gap_s, dt_ns * 1e-9);
+  }
+
+  ds.cam_csv_ = (cam0 / "data.csv").string();
+  const CsvTable cam_table = read_nonempty(ds.cam_csv_);
+  const fs::path image_dir = cam0 / "data";
+  int prev_line = 0;
+  for (const CsvRow& row : cam_table.rows) {
+    expect_columns(cam_table, row, 2);
+    ImageEntry entry;
+    entry.t_ns = parse_int64(cam_table, row, 0);
+    const std::string& name = row.fields[1];
+    if (name.empty()) {
+      throw InputError(InputErrorKind::kMalformedRow, cam_table.path, row.line,
+                       cam_table.column_name(1) + ": empty file name");
+    }
+    check_order(cam_table, row, entry.t_ns, ds.images_.empty() ? 0 : ds.images_.back().t_ns,
+                prev_line);
+    entry.path = (image_dir / name).string();
+    if (!is_file(entry.path)) {
+      throw InputError(InputErrorKind::kImageUnreadable, cam_table.path, row.line,
+                       "listed image " + entry.path + " does not exist");
+    }
+    prev_line = row.line;
+    ds.images_.push_back(std::move(entry));
+    ds.image_lines_.push_back(row.line);
+  }
+
+  const fs::path gt = mav0 / "state_groundtruth_estimate0" / "data.csv";
+  if (fs::exists(gt, ec)) ds.ground_truth_ = read_groundtruth_csv(gt.string());
+
+  const std::int64_t imu_begin = ds.imu_.front().t_ns;
+  const std::int64_t imu_end = ds.imu_.back().t_ns;
+  for (const ImageEntry& image : ds.images_) {
+    if (image.t_ns < imu_begin) ++ds.report_.images_before_imu;
+    if (image.t_ns > imu_end) ++ds.report_.images_after_imu;
+  }
+  const int outside = ds.report_.images_before_imu + ds.report_.images_after_imu;
+  if (outside == static_cast<int>(ds.images_.size())) {
+    throw InputError(InputErrorKind::kNoData, ds.cam_csv_, 0,
+                     "no camera frame within the IMU time span [" + std::to_string(imu_begin) +
+                         ", " + std::to_string(imu_end) + "] ns (camera spans [" +
+                         std::to_string(ds.images_.front().t_ns) + ", " +
+                         std::to_string(ds.images_.back().t_ns) + "] ns)");
+  }
+  return ds;
+}
+
+cv::Mat EurocDataset::load_image(std::size_t index) const {
+  if (index >= images_.size()) {
+    throw std::out_of_range("EurocDataset::load_image: index " + std::to_string(index) +
+                            " >= " + std::to_string(images_.size()));
+  }
+  const std::string& path = images_[index].path;
+  const std::string listed =
+      " (listed at " + cam_csv_ + ":" + std::to_string(image_lines_[index]) + ")";
+  if (!is_file(path)) {
+    throw InputError(InputErrorKind::kImageUnreadable, path, 0, "image does not exist" + listed);
+  }
+  cv::Mat image;
+  try {
+    image = cv::imread(path, cv::IMREAD_GRAYSCALE);
+  } catch (const cv::Exception& e) {
+    throw InputError(InputErrorKind::kImageUnreadable, path, 0,
+                     "cannot decode image: " + e.err + listed);
+  }
+  if (image.empty()) {
+    throw InputError(InputErrorKind::kImageUnreadable, path, 0, "cannot decode image" + listed);
+  }
+  const frontend::CameraCalibration& calib = camera_.calib;
+  if (image.cols != calib.width || image.rows != calib.height) {
+    throw InputError(InputErrorKind::kImageSize, path, 0,
+                     "image is " + size_text(image.cols, image.rows) + " but " + cam_yaml_ +
+                         " resolution is " + size_text(calib.width, calib.height));
+  }
+  return image;
+}
+
+}  // namespace vins::datasets

@@ -1,0 +1,85 @@
+// Reader of EuRoC/ASL folders: mav0/cam0 (data.csv + data/*.png + sensor.yaml), mav0/imu0
+// (data.csv + sensor.yaml) and, when present, mav0/state_groundtruth_estimate0/data.csv.
+//
+// open() reads every csv and yaml and checks that each listed image file exists; images
+// themselves are decoded one at a time by load_image() (bounded memory). All bad input is an
+// InputError (datasets/input_error.h) with a one-line "FILE:LINE: message".
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "datasets/sensor_yaml.h"
+#include "factors/imu_types.h"
+#include "factors/nav_state.h"
+
+namespace vins::datasets {
+
+/// One camera frame listed in cam0/data.csv.
+struct ImageEntry {
+  std::int64_t t_ns = 0;  ///< timestamp [ns]
+  std::string path;       ///< full path of the png
+};
+
+/// Recoverable oddities found at open(); the pipeline reports and handles them.
+struct DatasetReport {
+  int imu_gaps = 0;                ///< IMU gaps longer than 2.5 nominal sample periods
+  double longest_imu_gap_s = 0.0;  ///< longest gap between consecutive IMU samples [s]
+  int images_before_imu = 0;       ///< images earlier than the first IMU sample (skipped)
+  int images_after_imu = 0;        ///< images later than the last IMU sample (skipped)
+};
+
+/// An opened EuRoC/ASL dataset. Cheap to move; holds no image data.
+class EurocDataset {
+ public:
+  /// Opens `dir`, the folder containing mav0/ or mav0/ itself. Throws InputError.
+  static EurocDataset open(const std::string& dir);
+
+  /// The dataset folder (the one containing mav0/).
+  const std::string& root() const { return root_; }
+  /// The mav0 folder.
+  const std::string& mav0_dir() const { return mav0_; }
+
+  /// Camera frames in strictly increasing time order.
+  const std::vector<ImageEntry>& images() const { return images_; }
+  /// IMU samples in strictly increasing time order.
+  const std::vector<factors::ImuSample>& imu() const { return imu_; }
+  /// Ground-truth body states (ns, p, q wxyz, v, bg, ba columns) if the file exists.
+  const std::optional<std::vector<factors::NavState>>& ground_truth() const {
+    return ground_truth_;
+  }
+
+  /// cam0 calibration; T_b_c is the camera pose in the IMU (body) frame.
+  const CameraSensor& camera() const { return camera_; }
+  /// imu0 noise densities, rate and T_BS.
+  const ImuSensor& imu_sensor() const { return imu_sensor_; }
+  /// Counts of recoverable oddities (IMU gaps, images outside the IMU span).
+  const DatasetReport& report() const { return report_; }
+
+  /// Decodes image `index` as 8-bit gray. Throws InputError kImageUnreadable (missing or
+  /// undecodable png) or kImageSize (size differs from the calibration); std::out_of_range
+  /// for a bad index.
+  cv::Mat load_image(std::size_t index) const;
+
+ private:
+  EurocDataset() = default;
+
+  std::string root_;
+  std::string mav0_;
+  std::string cam_csv_;
+  std::string cam_yaml_;
+  std::vector<ImageEntry> images_;
+  std::vector<int> image_lines_;  ///< cam0/data.csv line of each image
+  std::vector<factors::ImuSample> imu_;
+  std::optional<std::vector<factors::NavState>> ground_truth_;
+  CameraSensor camera_;
+  ImuSensor imu_sensor_;
+  DatasetReport report_;
+};
+
+}  // namespace vins::datasets

@@ -1,0 +1,248 @@
+#include "datasets/sensor_yaml.h"
+
+#include <cmath>
+#include <filesystem>
+#include <sstream>
+#include <vector>
+
+#include <Eigen/SVD>
+#include <opencv2/core.hpp>
+
+#include "datasets/input_error.h"
+
+namespace vins::datasets {
+
+namespace {
+
+constexpr double kRotationTolerance = 1e-4;  ///< max |R^T R - I| entry accepted as a rotation
+
+std::string format_number(double v) {
+  std::ostringstream out;
+  out.precision(6);
+  out << v;
+  return out.str();
+}
+
+/// One open sensor.yaml; every failure names the file and (when known) the key.
+class SensorFile {
+ public:
+  explicit SensorFile(const std::string& path) : path_(path) {
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec)) {
+      throw InputError(InputErrorKind::kMissingPath, path, 0, "file does not exist");
+    }
+    if (!std::filesystem::is_regular_file(path, ec)) {
+      throw InputError(InputErrorKind::kMissingPath, path, 0, "not a regular file");
+    }
+    if (std::filesystem::file_size(path, ec) == 0) {
+      throw InputError(InputErrorKind::kCalibration, path, 0, "empty file");
+    }
+    try {
+      fs_.open(path, cv::FileStorage::READ);
+    } catch (const cv::Exception& e) {
+      throw_parse_error(e);
+    }
+    if (!fs_.isOpened()) {
+      throw InputError(InputErrorKind::kCalibration, path, 0, "cannot be read as YAML");
+    }
+    if (!fs_.root().isMap()) {
+      throw InputError(InputErrorKind::kCalibration, path, 0,
+                       "malformed YAML: expected a mapping of sensor keys");
+    }
+  }
+
+  [[noreturn]] void fail(const std::string& key, const std::string& message) const {
+    throw InputError(InputErrorKind::kCalibration, path_, 0, "key '" + key + "': " + message);
+  }
+
+  cv::FileNode require(const std::string& key) const {
+    cv::FileNode node = fs_[key];
+    if (node.empty() || node.isNone()) {
+      throw InputError(InputErrorKind::kCalibration, path_, 0, "missing key '" + key + "'");
+    }
+    return node;
+  }
+
+  /// A finite number (int or real) under `key`.
+  double number(const std::string& key) const {
+    const cv::FileNode node = require(key);
+    if (!node.isInt() && !node.isReal()) fail(key, "must be a number");
+    const double v = node.real();
+    if (!std::isfinite(v)) fail(key, "must be finite");
+    return v;
+  }
+
+  double positive(const std::string& key) const {
+    const double v = number(key);
+    if (!(v > 0.0)) fail(key, "must be > 0 (found " + format_number(v) + ")");
+    return v;
+  }
+
+  std::string text(const std::string& key) const {
+    const cv::FileNode node = require(key);
+    if (!node.isString()) fail(key, "must be a string");
+    return node.string();
+  }
+
+  /// Checks `sensor_type` if present (catches swapped cam0/imu0 files).
+  void check_sensor_type(const std::string& expected) const {
+    const cv::FileNode node = fs_["sensor_type"];
+    if (node.empty() || node.isNone()) return;
+    if (!node.isString() || node.string() != expected) {
+      fail("sensor_type", "expected '" + expected + "', found '" +
+                              (node.isString() ? node.string() : std::string("?")) + "'");
+    }
+  }
+
+  /// A list of exactly n finite numbers under `key` (`key_label` names it in messages).
+  std::vector<double> numbers(const cv::FileNode& node, const std::string& key_label, std::size_t n,
+                              const std::string& what) const {
+    if (!node.isSeq()) fail(key_label, "expected a list of " + std::to_string(n) + " " + what);
+    if (node.size() != n) {
+      fail(key_label,
+           "expected " + std::to_string(n) + " " + what + ", found " + std::to_string(node.size()));
+    }
+    std::vector<double> values;
+    for (std::size_t i = 0; i < n; ++i) {
+      const cv::FileNode item = node[static_cast<int>(i)];
+      if (!item.isInt() && !item.isReal()) {
+        fail(key_label, "entry " + std::to_string(i + 1) + " is not a number");
+      }
+      const double v = item.real();
+      if (!std::isfinite(v)) fail(key_label, "entry " + std::to_string(i + 1) + " is not finite");
+      values.push_back(v);
+    }
+    return values;
+  }
+
+  std::vector<double> numbers(const std::string& key, std::size_t n,
+                              const std::string& what) const {
+    return numbers(require(key), key, n, what);
+  }
+
+  /// T_BS as a 4x4 {rows, cols, data} matrix, validated as a rigid transform.
+  void transform(Eigen::Matrix4d* raw, Eigen::Isometry3d* T) const {
+    const cv::FileNode node = require("T_BS");
+    if (!node.isMap()) fail("T_BS", "expected a matrix with rows, cols and data");
+    for (const char* dim : {"rows", "cols"}) {
+      const cv::FileNode d = node[dim];
+      if (!d.empty() && !d.isNone() && (!d.isInt() || d.real() != 4.0)) {
+        fail(std::string("T_BS.") + dim, "must be 4");
+      }
+    }
+    const cv::FileNode data = node["data"];
+    if (data.empty() || data.isNone()) {
+      throw InputError(InputErrorKind::kCalibration, path_, 0, "missing key 'T_BS.data'");
+    }
+    const std::vector<double> v = numbers(data, "T_BS.data", 16, "numbers (row-major 4x4)");
+    for (int r = 0; r < 4; ++r) {
+      for (int c = 0; c < 4; ++c) (*raw)(r, c) = v[static_cast<std::size_t>(4 * r + c)];
+    }
+    const Eigen::RowVector4d last = raw->row(3);
+    if ((last - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() > 1e-9) {
+      fail("T_BS", "last row must be [0, 0, 0, 1]");
+    }
+    const Eigen::Matrix3d R = raw->topLeftCorner<3, 3>();
+    const double err = (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+    const double det = R.determinant();
+    if (err > kRotationTolerance || det <= 0.0) {
+      fail("T_BS", "the 3x3 block is not a rotation (max |R^T R - I| = " + format_number(err) +
+                       ", det = " + format_number(det) + ")");
+    }
+    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(R, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    T->setIdentity();
+    T->linear() = svd.matrixU() * svd.matrixV().transpose();
+    T->translation() = raw->topRightCorner<3, 1>();
+  }
+
+  const std::string& path() const { return path_; }
+
+ private:
+  /// Converts an OpenCV parse failure ("FILE(LINE): message" in e.func) to InputError.
+  [[noreturn]] void throw_parse_error(const cv::Exception& e) const {
+    const std::string& where = e.func;
+    const std::string prefix = path_ + "(";
+    if (where.rfind(prefix, 0) == 0) {
+      const std::size_t close = where.find("): ", prefix.size());
+      if (close != std::string::npos) {
+        const std::string digits = where.substr(prefix.size(), close - prefix.size());
+        const bool all_digits = !digits.empty() && digits.size() < 9 &&
+                                digits.find_first_not_of("0123456789") == std::string::npos;
+        if (all_digits) {
+          throw InputError(InputErrorKind::kCalibration, path_, std::stoi(digits),
+                           "malformed YAML: " + where.substr(close + 3));
+        }
+      }
+    }
+    throw InputError(InputErrorKind::kCalibration, path_, 0, "malformed YAML: " + e.err);
+  }
+
+  std::string path_;
+  cv::FileStorage fs_;
+};
+
+frontend::DistortionModel distortion_model(const SensorFile& file) {
+  const std::string name = file.text("distortion_model");
+  if (name == "radial-tangential" || name == "radtan") {
+    return frontend::DistortionModel::kRadialTangential;
+  }
+  if (name == "equidistant" || name == "fisheye" || name == "kannala-brandt") {
+    return frontend::DistortionModel::kEquidistant;
+  }
+  file.fail("distortion_model",
+            "'" + name + "' is not supported (use 'radial-tangential' or 'equidistant')");
+}
+
+}  // namespace
+
+CameraSensor read_camera_sensor(const std::string& path) {
+  const SensorFile file(path);
+  file.check_sensor_type("camera");
+  CameraSensor sensor;
+  file.transform(&sensor.T_BS_file, &sensor.T_b_c);
+  sensor.rate_hz = file.positive("rate_hz");
+
+  const std::vector<double> res = file.numbers("resolution", 2, "integers (width, height)");
+  for (std::size_t i = 0; i < 2; ++i) {
+    if (res[i] != std::floor(res[i]) || res[i] < 1.0 || res[i] > 100000.0) {
+      file.fail("resolution", std::string(i == 0 ? "width" : "height") +
+                                  " must be a positive integer (found " + format_number(res[i]) +
+                                  ")");
+    }
+  }
+  sensor.calib.width = static_cast<int>(res[0]);
+  sensor.calib.height = static_cast<int>(res[1]);
+
+  const std::string camera_model = file.text("camera_model");
+  if (camera_model != "pinhole") {
+    file.fail("camera_model", "'" + camera_model + "' is not supported (only 'pinhole')");
+  }
+  const std::vector<double> k = file.numbers("intrinsics", 4, "numbers (fu, fv, cu, cv)");
+  const char* names[] = {"fu", "fv", "cu", "cv"};
+  for (std::size_t i = 0; i < 4; ++i) {
+    if (!(k[i] > 0.0)) {
+      file.fail("intrinsics",
+                std::string(names[i]) + " must be > 0 (found " + format_number(k[i]) + ")");
+    }
+    sensor.calib.intrinsics[static_cast<int>(i)] = k[i];
+  }
+  sensor.calib.distortion_model = distortion_model(file);
+  const std::vector<double> d = file.numbers("distortion_coefficients", 4, "numbers");
+  for (std::size_t i = 0; i < 4; ++i) sensor.calib.distortion[static_cast<int>(i)] = d[i];
+  return sensor;
+}
+
+ImuSensor read_imu_sensor(const std::string& path) {
+  const SensorFile file(path);
+  file.check_sensor_type("imu");
+  ImuSensor sensor;
+  file.transform(&sensor.T_BS_file, &sensor.T_b_s);
+  sensor.rate_hz = file.positive("rate_hz");
+  sensor.noise.gyr_n = file.positive("gyroscope_noise_density");
+  sensor.noise.gyr_w = file.positive("gyroscope_random_walk");
+  sensor.noise.acc_n = file.positive("accelerometer_noise_density");
+  sensor.noise.acc_w = file.positive("accelerometer_random_walk");
+  return sensor;
+}
+
+}  // namespace vins::datasets
