@@ -33,8 +33,9 @@ Eigen::Matrix3d exp_so3(const Eigen::Vector3d& phi) {
     return Eigen::Matrix3d::Identity() + K + 0.5 * K * K;
   }
   const double theta = std::sqrt(theta2);
+  const double s_half = std::sin(0.5 * theta);
   return Eigen::Matrix3d::Identity() + (std::sin(theta) / theta) * K +
-         ((1.0 - std::cos(theta)) / theta2) * K * K;
+         (2.0 * s_half * s_half / theta2) * K * K;
 }
 
 Eigen::Vector3d log_quat(const Eigen::Quaterniond& q_in) {
@@ -57,7 +58,9 @@ Eigen::Matrix3d right_jacobian(const Eigen::Vector3d& phi) {
     return Eigen::Matrix3d::Identity() - 0.5 * K + K * K / 6.0;
   }
   const double theta = std::sqrt(theta2);
-  return Eigen::Matrix3d::Identity() - ((1.0 - std::cos(theta)) / theta2) * K +
+  // 2 sin^2(theta/2) == 1 - cos(theta) without the cancellation at small angles.
+  const double s_half = std::sin(0.5 * theta);
+  return Eigen::Matrix3d::Identity() - (2.0 * s_half * s_half / theta2) * K +
          ((theta - std::sin(theta)) / (theta2 * theta)) * K * K;
 }
 
@@ -68,8 +71,7 @@ Eigen::Matrix3d right_jacobian_inv(const Eigen::Vector3d& phi) {
     return Eigen::Matrix3d::Identity() + 0.5 * K + K * K / 12.0;
   }
   const double theta = std::sqrt(theta2);
-  const double c =
-      1.0 / theta2 - (1.0 + std::cos(theta)) / (2.0 * theta * std::sin(theta));
+  const double c = 1.0 / theta2 - (1.0 + std::cos(theta)) / (2.0 * theta * std::sin(theta));
   return Eigen::Matrix3d::Identity() + 0.5 * K + c * K * K;
 }
 

@@ -5,7 +5,7 @@ foreach(module ${VINS_TEST_MODULES})
   file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*_test.cpp)
   if(sources)
     add_executable(test_${module} ${sources})
-    target_link_libraries(test_${module} PRIVATE vins_${module} GTest::gtest GTest::gtest_main)
+    target_link_libraries(test_${module} PRIVATE vins_${module} GTest::gmock GTest::gtest GTest::gtest_main)
     target_include_directories(test_${module} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
     target_compile_definitions(test_${module} PRIVATE
       VINS_SHARED_DATA_DIR="${VINS_SHARED_DATA_DIR}"

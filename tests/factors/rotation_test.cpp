@@ -1,0 +1,121 @@
+#include "factors/rotation.h"
+
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+
+namespace vins::factors {
+namespace {
+
+Eigen::Vector3d random_rotvec(std::mt19937& rng, double max_angle) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  std::uniform_real_distribution<double> u(0.0, max_angle);
+  return Eigen::Vector3d(n(rng), n(rng), n(rng)).normalized() * u(rng);
+}
+
+Eigen::Vector4d wxyz(const Eigen::Quaterniond& q) { return {q.w(), q.x(), q.y(), q.z()}; }
+
+TEST(Rotation, SkewIsCrossProduct) {
+  const Eigen::Vector3d a(0.3, -1.2, 2.0);
+  const Eigen::Vector3d b(-0.7, 0.4, 1.1);
+  EXPECT_LT((skew(a) * b - a.cross(b)).norm(), 1e-15);
+  EXPECT_LT((skew(a) + skew(a).transpose()).norm(), 1e-15);
+}
+
+TEST(Rotation, ExpLogRoundTrips) {
+  std::mt19937 rng(1);
+  for (int k = 0; k < 200; ++k) {
+    const Eigen::Vector3d phi = random_rotvec(rng, M_PI - 1e-3);
+    EXPECT_LT((log_quat(exp_quat(phi)) - phi).norm(), 1e-12) << phi.transpose();
+    EXPECT_LT((log_so3(exp_so3(phi)) - phi).norm(), 1e-9) << phi.transpose();
+    EXPECT_LT((exp_so3(phi) - exp_quat(phi).toRotationMatrix()).norm(), 1e-14);
+    EXPECT_LT(
+        (exp_so3(phi) - Eigen::AngleAxisd(phi.norm(), phi.normalized()).toRotationMatrix()).norm(),
+        1e-14);
+    const Eigen::Quaterniond q = exp_quat(phi);
+    EXPECT_LT((exp_quat(log_quat(q)).coeffs() - q.coeffs()).norm(), 1e-14);
+    // The negated quaternion is the same rotation: same log.
+    const Eigen::Quaterniond neg(-q.w(), -q.x(), -q.y(), -q.z());
+    EXPECT_LT((log_quat(neg) - phi).norm(), 1e-12);
+  }
+}
+
+TEST(Rotation, SmallAngleLimits) {
+  for (double angle : {1e-4, 1e-7, 1e-9, 1e-12, 0.0}) {
+    const Eigen::Vector3d phi = angle * Eigen::Vector3d(0.48, -0.6, 0.64);
+    EXPECT_LT((log_quat(exp_quat(phi)) - phi).norm(), 1e-15 + 1e-12 * angle) << angle;
+    EXPECT_LT((exp_so3(phi) - (Eigen::Matrix3d::Identity() + skew(phi))).norm(),
+              1e-15 + angle * angle);
+    EXPECT_LT((small_angle_quat(phi).coeffs() - exp_quat(phi).coeffs()).norm(),
+              1e-15 + angle * angle);
+    EXPECT_LT((right_jacobian(phi) - (Eigen::Matrix3d::Identity() - 0.5 * skew(phi))).norm(),
+              1e-15 + angle * angle);
+    EXPECT_LT((right_jacobian_inv(phi) * right_jacobian(phi) - Eigen::Matrix3d::Identity()).norm(),
+              1e-14);
+  }
+  // Series and closed-form branches agree around the switch-over.
+  const Eigen::Vector3d dir = Eigen::Vector3d(1.0, 2.0, -2.0) / 3.0;
+  EXPECT_LT((right_jacobian(0.99e-5 * dir) - right_jacobian(1.01e-5 * dir)).norm(), 1e-6);
+  EXPECT_LT((right_jacobian_inv(0.99e-5 * dir) - right_jacobian_inv(1.01e-5 * dir)).norm(), 1e-6);
+}
+
+// Exp(phi + d) ~= Exp(phi) Exp(Jr(phi) d), checked by central finite differences.
+TEST(Rotation, RightJacobianMatchesFiniteDifferences) {
+  std::mt19937 rng(2);
+  const double h = 1e-6;
+  for (int k = 0; k < 50; ++k) {
+    const Eigen::Vector3d phi = random_rotvec(rng, 3.0);
+    Eigen::Matrix3d numeric;
+    for (int c = 0; c < 3; ++c) {
+      const Eigen::Vector3d e = h * Eigen::Vector3d::Unit(c);
+      const Eigen::Quaterniond qp = exp_quat(phi).conjugate() * exp_quat(phi + e);
+      const Eigen::Quaterniond qm = exp_quat(phi).conjugate() * exp_quat(phi - e);
+      numeric.col(c) = (log_quat(qp) - log_quat(qm)) / (2.0 * h);
+    }
+    EXPECT_LT((numeric - right_jacobian(phi)).norm(), 1e-8) << phi.transpose();
+    EXPECT_LT((right_jacobian_inv(phi) * right_jacobian(phi) - Eigen::Matrix3d::Identity()).norm(),
+              1e-12);
+    // Log(Exp(phi) Exp(d)) ~= phi + Jr^-1(phi) d.
+    for (int c = 0; c < 3; ++c) {
+      const Eigen::Vector3d e = h * Eigen::Vector3d::Unit(c);
+      const Eigen::Vector3d col =
+          (log_quat(exp_quat(phi) * exp_quat(e)) - log_quat(exp_quat(phi) * exp_quat(-e))) /
+          (2.0 * h);
+      EXPECT_LT((col - right_jacobian_inv(phi).col(c)).norm(), 1e-7);
+    }
+  }
+}
+
+TEST(Rotation, QuaternionProductMatrices) {
+  std::mt19937 rng(3);
+  for (int k = 0; k < 20; ++k) {
+    const Eigen::Quaterniond q = exp_quat(random_rotvec(rng, 3.0));
+    const Eigen::Quaterniond p = exp_quat(random_rotvec(rng, 3.0));
+    EXPECT_LT((wxyz(q * p) - quat_left(q) * wxyz(p)).norm(), 1e-14);
+    EXPECT_LT((wxyz(p * q) - quat_right(q) * wxyz(p)).norm(), 1e-14);
+  }
+}
+
+TEST(Rotation, PositiveWYawAndRotationBetween) {
+  const Eigen::Quaterniond q(-0.5, 0.5, -0.5, 0.5);
+  const Eigen::Quaterniond pq = positive_w(q);
+  EXPECT_GE(pq.w(), 0.0);
+  EXPECT_LT((pq.toRotationMatrix() - q.toRotationMatrix()).norm(), 1e-15);
+
+  const double yaw = 2.5;
+  const Eigen::Matrix3d R = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
+                             Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitY()) *
+                             Eigen::AngleAxisd(-0.2, Eigen::Vector3d::UnitX()))
+                                .toRotationMatrix();
+  EXPECT_NEAR(yaw_of(R), yaw, 1e-12);
+
+  const Eigen::Vector3d from = Eigen::Vector3d(0.2, -0.5, 0.9).normalized();
+  const Eigen::Vector3d to = Eigen::Vector3d(-0.3, 0.1, 0.4).normalized();
+  const Eigen::Matrix3d Rb = rotation_between(from, to);
+  EXPECT_LT((Rb * from - to).norm(), 1e-14);
+  EXPECT_NEAR(log_so3(Rb).norm(), std::acos(from.dot(to)), 1e-12);
+}
+
+}  // namespace
+}  // namespace vins::factors
