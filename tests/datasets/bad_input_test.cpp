@@ -1,0 +1,401 @@
+// Table-driven suite of malformed EuRoC datasets: each case gets its own exact one-line message
+// and error kind (= exit code of `vins run`), and none crashes. Documented in docs/bad_input.md.
+//
+// Each case copies a small valid dataset (4 PNGs at the calibrated 752x480, 41 IMU rows,
+// 10 ground-truth rows, the real sensor.yaml files) into a fresh temp dir, breaks one thing
+// and opens it (or loads one image). With VINS_BAD_INPUT_TABLE=FILE set, the suite also
+// writes the markdown rows of the table in docs/bad_input.md to FILE.
+#include <cstdint>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <ostream>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "datasets/euroc_fixture.h"
+#include "datasets/euroc_reader.h"
+#include "datasets/input_error.h"
+
+namespace vins::datasets {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::read_lines;
+using testing::read_text;
+using testing::SmallDataset;
+using testing::TempDir;
+using testing::write_lines;
+using testing::write_text;
+
+/// Timestamp of image k / IMU sample i of the small dataset, as text.
+std::string image_t(int k) {
+  return std::to_string(SmallDataset::kT0 + k * SmallDataset::kImagePeriod);
+}
+std::string imu_t(int i) {
+  return std::to_string(SmallDataset::kT0 + i * SmallDataset::kImuPeriod);
+}
+
+void replace_text(const fs::path& p, const std::string& from, const std::string& to) {
+  std::string text = read_text(p);
+  const std::size_t at = text.find(from);
+  if (at == std::string::npos)
+    throw std::logic_error("test setup: '" + from + "' not in " + p.string());
+  text.replace(at, from.size(), to);
+  write_text(p, text);
+}
+
+/// Splits a csv line at commas (no trimming).
+std::vector<std::string> fields_of(const std::string& line) {
+  std::vector<std::string> f;
+  std::size_t start = 0;
+  for (std::size_t comma; (comma = line.find(',', start)) != std::string::npos; start = comma + 1) {
+    f.push_back(line.substr(start, comma - start));
+  }
+  f.push_back(line.substr(start));
+  return f;
+}
+
+std::string join(const std::vector<std::string>& f) {
+  std::string s;
+  for (std::size_t i = 0; i < f.size(); ++i) s += (i ? "," : "") + f[i];
+  return s;
+}
+
+/// Applies `edit` to the fields of 1-based line `line` of a csv file.
+void edit_fields(const fs::path& p, int line,
+                 const std::function<void(std::vector<std::string>&)>& edit) {
+  std::vector<std::string> lines = read_lines(p);
+  std::vector<std::string> f = fields_of(lines.at(static_cast<std::size_t>(line - 1)));
+  edit(f);
+  lines[static_cast<std::size_t>(line - 1)] = join(f);
+  write_lines(p, lines);
+}
+
+void set_field(const fs::path& p, int line, std::size_t col, const std::string& value) {
+  edit_fields(p, line, [&](std::vector<std::string>& f) { f.at(col) = value; });
+}
+
+void swap_lines(const fs::path& p, int a, int b) {
+  std::vector<std::string> lines = read_lines(p);
+  std::swap(lines.at(static_cast<std::size_t>(a - 1)), lines.at(static_cast<std::size_t>(b - 1)));
+  write_lines(p, lines);
+}
+
+struct BadCase {
+  BadCase(std::string name_, std::string description_,
+          std::function<void(const std::filesystem::path&)> mutate_, InputErrorKind kind_,
+          std::string message_, int load_index_ = -1, std::string open_arg_ = "")
+      : name(std::move(name_)),
+        description(std::move(description_)),
+        mutate(std::move(mutate_)),
+        kind(kind_),
+        message(std::move(message_)),
+        load_index(load_index_),
+        open_arg(std::move(open_arg_)) {}
+
+  std::string name;         ///< gtest name (and table row)
+  std::string description;  ///< what is broken, for the docs
+  std::function<void(const fs::path& mav0)> mutate;
+  InputErrorKind kind;
+  std::string message;   ///< exact what(); "{M}" = <root>/mav0, "{R}" = <root>
+  int load_index = -1;   ///< -1: error expected from open(); else from load_image(index)
+  std::string open_arg;  ///< path given to open(), relative to the root (default: the root)
+};
+
+/// gtest prints a case by its name.
+void PrintTo(const BadCase& c, std::ostream* os) { *os << c.name; }
+
+const std::string kImuCsv = "imu0/data.csv";
+const std::string kCamCsv = "cam0/data.csv";
+const std::string kGtCsv = "state_groundtruth_estimate0/data.csv";
+const std::string kCamYaml = "cam0/sensor.yaml";
+const std::string kImuYaml = "imu0/sensor.yaml";
+
+std::vector<BadCase> bad_cases() {
+  using K = InputErrorKind;
+  const std::string png1 = image_t(1) + ".png";
+  const std::string png2 = image_t(2) + ".png";
+  return {
+      {"MissingDatasetFolder", "dataset folder does not exist", [](const fs::path&) {},
+       K::kMissingPath, "{R}/nonexistent: dataset folder does not exist", -1, "nonexistent"},
+      {"DatasetIsAFile", "dataset path is a file", [](const fs::path&) {}, K::kMissingPath,
+       "{R}/mav0/cam0/data.csv: not a folder", -1, "mav0/cam0/data.csv"},
+      {"MissingMav0", "no mav0/ folder", [](const fs::path& m) { fs::remove_all(m); },
+       K::kMissingPath, "{R}: no mav0/ folder (expected {R}/mav0)"},
+      {"MissingCamCsv", "cam0/data.csv missing", [](const fs::path& m) { fs::remove(m / kCamCsv); },
+       K::kMissingPath, "{M}/cam0/data.csv: file does not exist"},
+      {"MissingImuCsv", "imu0/data.csv missing", [](const fs::path& m) { fs::remove(m / kImuCsv); },
+       K::kMissingPath, "{M}/imu0/data.csv: file does not exist"},
+      {"ImuCsvIsAFolder", "imu0/data.csv is a folder",
+       [](const fs::path& m) {
+         fs::remove(m / kImuCsv);
+         fs::create_directory(m / kImuCsv);
+       },
+       K::kMissingPath, "{M}/imu0/data.csv: not a regular file"},
+      {"MissingCamYaml", "cam0/sensor.yaml missing",
+       [](const fs::path& m) { fs::remove(m / kCamYaml); }, K::kMissingPath,
+       "{M}/cam0/sensor.yaml: file does not exist"},
+      {"MissingImuYaml", "imu0/sensor.yaml missing",
+       [](const fs::path& m) { fs::remove(m / kImuYaml); }, K::kMissingPath,
+       "{M}/imu0/sensor.yaml: file does not exist"},
+      {"EmptyImuCsv", "imu0/data.csv has only its header (and blank lines)",
+       [](const fs::path& m) {
+         write_text(m / kImuCsv, "#timestamp [ns],w_x,w_y,w_z,a_x,a_y,a_z\n\n\n");
+       },
+       K::kNoData, "{M}/imu0/data.csv: no data rows"},
+      {"EmptyCamCsv", "cam0/data.csv is an empty file",
+       [](const fs::path& m) { write_text(m / kCamCsv, ""); }, K::kNoData,
+       "{M}/cam0/data.csv: no data rows"},
+      {"ImuShortRow", "IMU row with 6 of 7 columns",
+       [](const fs::path& m) { edit_fields(m / kImuCsv, 5, [](auto& f) { f.pop_back(); }); },
+       K::kMalformedRow, "{M}/imu0/data.csv:5: expected 7 columns, found 6"},
+      {"CamExtraColumn", "image row with an extra column",
+       [](const fs::path& m) {
+         edit_fields(m / kCamCsv, 3, [](auto& f) { f.push_back("extra"); });
+       },
+       K::kMalformedRow, "{M}/cam0/data.csv:3: expected 2 columns, found 3"},
+      {"ImuNonNumeric", "IMU value that is not a number",
+       [](const fs::path& m) { set_field(m / kImuCsv, 4, 2, "0.01a74"); }, K::kMalformedRow,
+       "{M}/imu0/data.csv:4: column 3 (w_RS_S_y [rad s^-1]): '0.01a74' is not a number"},
+      {"CamTimestampNotInteger", "image timestamp in seconds instead of integer ns",
+       [](const fs::path& m) { set_field(m / kCamCsv, 2, 0, "1403715273.262142976"); },
+       K::kMalformedRow,
+       "{M}/cam0/data.csv:2: column 1 (timestamp [ns]): '1403715273.262142976' is not an integer"},
+      {"CamEmptyFileName", "image row with an empty file name",
+       [](const fs::path& m) { set_field(m / kCamCsv, 5, 1, ""); }, K::kMalformedRow,
+       "{M}/cam0/data.csv:5: column 2 (filename): empty file name"},
+      {"ImuNaN", "NaN in an IMU value",
+       [](const fs::path& m) { set_field(m / kImuCsv, 6, 4, "nan"); }, K::kNonFinite,
+       "{M}/imu0/data.csv:6: column 5 (a_RS_S_x [m s^-2]): 'nan' is not finite"},
+      {"ImuInf", "-Inf in an IMU value",
+       [](const fs::path& m) { set_field(m / kImuCsv, 7, 6, "-inf"); }, K::kNonFinite,
+       "{M}/imu0/data.csv:7: column 7 (a_RS_S_z [m s^-2]): '-inf' is not finite"},
+      {"ImuOverflow", "IMU value that overflows a double",
+       [](const fs::path& m) { set_field(m / kImuCsv, 8, 1, "1e999"); }, K::kNonFinite,
+       "{M}/imu0/data.csv:8: column 2 (w_RS_S_x [rad s^-1]): '1e999' overflows a double"},
+      {"ImuDuplicateTimestamp", "two IMU rows with the same timestamp",
+       [](const fs::path& m) { set_field(m / kImuCsv, 11, 0, imu_t(8)); }, K::kTimestampOrder,
+       "{M}/imu0/data.csv:11: duplicate timestamp " + imu_t(8) + " (same as line 10)"},
+      {"ImuDecreasingTimestamp", "IMU rows out of order",
+       [](const fs::path& m) { swap_lines(m / kImuCsv, 20, 21); }, K::kTimestampOrder,
+       "{M}/imu0/data.csv:21: timestamp " + imu_t(18) + " is earlier than " + imu_t(19) +
+           " on line 20 (timestamps must increase)"},
+      {"CamDuplicateTimestamp", "two images with the same timestamp",
+       [](const fs::path& m) { set_field(m / kCamCsv, 4, 0, image_t(1)); }, K::kTimestampOrder,
+       "{M}/cam0/data.csv:4: duplicate timestamp " + image_t(1) + " (same as line 3)"},
+      {"CamDecreasingTimestamp", "image rows out of order",
+       [](const fs::path& m) { swap_lines(m / kCamCsv, 3, 4); }, K::kTimestampOrder,
+       "{M}/cam0/data.csv:4: timestamp " + image_t(1) + " is earlier than " + image_t(2) +
+           " on line 3 (timestamps must increase)"},
+      {"ListedImageMissing", "a png listed in cam0/data.csv does not exist",
+       [png2](const fs::path& m) { fs::remove(m / "cam0/data" / png2); }, K::kImageUnreadable,
+       "{M}/cam0/data.csv:4: listed image {M}/cam0/data/" + png2 + " does not exist"},
+      {"CorruptPng", "a truncated png (checked when the image is loaded)",
+       [png1](const fs::path& m) { fs::resize_file(m / "cam0/data" / png1, 64); },
+       K::kImageUnreadable,
+       "{M}/cam0/data/" + png1 + ": cannot decode image (listed at {M}/cam0/data.csv:3)", 1},
+      {"NotAPng", "a text file named .png (checked when loaded)",
+       [](const fs::path& m) { write_text(m / "cam0/data" / (image_t(0) + ".png"), "hello\n"); },
+       K::kImageUnreadable,
+       "{M}/cam0/data/" + image_t(0) + ".png: cannot decode image (listed at {M}/cam0/data.csv:2)",
+       0},
+      {"WrongImageSize", "a 640x480 image where the calibration says 752x480",
+       [png2](const fs::path& m) {
+         cv::imwrite((m / "cam0/data" / png2).string(), cv::Mat(480, 640, CV_8UC1, cv::Scalar(9)));
+       },
+       K::kImageSize,
+       "{M}/cam0/data/" + png2 +
+           ": image is 640x480 but {M}/cam0/sensor.yaml resolution is 752x480",
+       2},
+      {"MalformedCamYaml", "cam0/sensor.yaml with an unclosed list",
+       [](const fs::path& m) {
+         replace_text(m / kCamYaml, "248.375] #fu, fv, cu, cv", "248.375 #fu, fv, cu, cv");
+       },
+       K::kCalibration, "{M}/cam0/sensor.yaml:20: malformed YAML: Incorrect indentation"},
+      {"EmptyImuYaml", "imu0/sensor.yaml is an empty file",
+       [](const fs::path& m) { write_text(m / kImuYaml, ""); }, K::kCalibration,
+       "{M}/imu0/sensor.yaml: empty file"},
+      {"YamlNotAMapping", "imu0/sensor.yaml holds a list, not keys",
+       [](const fs::path& m) { write_text(m / kImuYaml, "%YAML:1.0\n- 1\n- 2\n"); },
+       K::kCalibration, "{M}/imu0/sensor.yaml: malformed YAML: expected a mapping of sensor keys"},
+      {"TbsNotARotation", "cam0 T_BS rotation block not orthonormal",
+       [](const fs::path& m) { replace_text(m / kCamYaml, "0.999557249008", "0.899557249008"); },
+       K::kCalibration,
+       "{M}/cam0/sensor.yaml: key 'T_BS': the 3x3 block is not a rotation (max |R^T R - I| = "
+       "0.189911, det = 0.900044)"},
+      {"TbsWrongCount", "cam0 T_BS with 15 numbers",
+       [](const fs::path& m) {
+         replace_text(m / kCamYaml, "0.0, 0.0, 0.0, 1.0]", "0.0, 0.0, 0.0]");
+       },
+       K::kCalibration,
+       "{M}/cam0/sensor.yaml: key 'T_BS.data': expected 16 numbers (row-major 4x4), found 15"},
+      {"TbsBadLastRow", "imu0 T_BS last row not [0, 0, 0, 1]",
+       [](const fs::path& m) {
+         replace_text(m / kImuYaml, "0.0, 0.0, 0.0, 1.0]", "0.0, 0.0, 0.5, 1.0]");
+       },
+       K::kCalibration, "{M}/imu0/sensor.yaml: key 'T_BS': last row must be [0, 0, 0, 1]"},
+      {"IntrinsicsWrongCount", "3 intrinsics instead of 4",
+       [](const fs::path& m) { replace_text(m / kCamYaml, ", 248.375]", "]"); }, K::kCalibration,
+       "{M}/cam0/sensor.yaml: key 'intrinsics': expected 4 numbers (fu, fv, cu, cv), found 3"},
+      {"IntrinsicsNegative", "negative focal length",
+       [](const fs::path& m) { replace_text(m / kCamYaml, "[458.654", "[-458.654"); },
+       K::kCalibration, "{M}/cam0/sensor.yaml: key 'intrinsics': fu must be > 0 (found -458.654)"},
+      {"DistortionWrongCount", "5 distortion coefficients",
+       [](const fs::path& m) {
+         replace_text(m / kCamYaml, "1.76187114e-05]", "1.76187114e-05, 0.0]");
+       },
+       K::kCalibration,
+       "{M}/cam0/sensor.yaml: key 'distortion_coefficients': expected 4 numbers, found 5"},
+      {"UnknownDistortionModel", "distortion_model: omnidir",
+       [](const fs::path& m) { replace_text(m / kCamYaml, "radial-tangential", "omnidir"); },
+       K::kCalibration,
+       "{M}/cam0/sensor.yaml: key 'distortion_model': 'omnidir' is not supported (use "
+       "'radial-tangential' or 'equidistant')"},
+      {"CameraModelNotPinhole", "camera_model: omni",
+       [](const fs::path& m) {
+         replace_text(m / kCamYaml, "camera_model: pinhole", "camera_model: omni");
+       },
+       K::kCalibration,
+       "{M}/cam0/sensor.yaml: key 'camera_model': 'omni' is not supported (only 'pinhole')"},
+      {"ResolutionZero", "resolution: [752, 0]",
+       [](const fs::path& m) { replace_text(m / kCamYaml, "[752, 480]", "[752, 0]"); },
+       K::kCalibration,
+       "{M}/cam0/sensor.yaml: key 'resolution': height must be a positive integer (found 0)"},
+      {"ImuMissingNoiseKey", "imu0 without gyroscope_noise_density",
+       [](const fs::path& m) {
+         replace_text(m / kImuYaml, "gyroscope_noise_density:", "gyro_noise:");
+       },
+       K::kCalibration, "{M}/imu0/sensor.yaml: missing key 'gyroscope_noise_density'"},
+      {"ImuNoiseNotANumber", "accelerometer_noise_density: abc",
+       [](const fs::path& m) {
+         replace_text(m / kImuYaml, "accelerometer_noise_density: 2.0000e-3",
+                      "accelerometer_noise_density: abc");
+       },
+       K::kCalibration,
+       "{M}/imu0/sensor.yaml: key 'accelerometer_noise_density': must be a number"},
+      {"ImuRateZero", "imu0 rate_hz: 0",
+       [](const fs::path& m) { replace_text(m / kImuYaml, "rate_hz: 200", "rate_hz: 0"); },
+       K::kCalibration, "{M}/imu0/sensor.yaml: key 'rate_hz': must be > 0 (found 0)"},
+      {"SwappedSensorYaml", "imu0's sensor.yaml copied into cam0/",
+       [](const fs::path& m) {
+         fs::copy_file(m / kImuYaml, m / kCamYaml, fs::copy_options::overwrite_existing);
+       },
+       K::kCalibration, "{M}/cam0/sensor.yaml: key 'sensor_type': expected 'camera', found 'imu'"},
+      {"NoCameraImuOverlap", "IMU recorded 10 s after the last image",
+       [](const fs::path& m) {
+         std::vector<std::string> lines = read_lines(m / kImuCsv);
+         for (std::size_t l = 1; l < lines.size(); ++l) {
+           std::vector<std::string> f = fields_of(lines[l]);
+           f[0] = std::to_string(std::stoll(f[0]) + 10000000000LL);
+           lines[l] = join(f);
+         }
+         write_lines(m / kImuCsv, lines);
+       },
+       K::kNoData,
+       "{M}/cam0/data.csv: no camera frame within the IMU time span [" +
+           std::to_string(SmallDataset::kT0 + 10000000000LL) + ", " +
+           std::to_string(SmallDataset::kT0 + 10000000000LL + 40 * SmallDataset::kImuPeriod) +
+           "] ns (camera spans [" + image_t(0) + ", " + image_t(3) + "] ns)"},
+      {"GroundTruthShortRow", "ground-truth row with 16 of 17 columns",
+       [](const fs::path& m) { edit_fields(m / kGtCsv, 3, [](auto& f) { f.pop_back(); }); },
+       K::kMalformedRow,
+       "{M}/state_groundtruth_estimate0/data.csv:3: expected 17 columns, found 16"},
+      {"GroundTruthNaN", "NaN position in the ground truth",
+       [](const fs::path& m) { set_field(m / kGtCsv, 4, 1, "NaN"); }, K::kNonFinite,
+       "{M}/state_groundtruth_estimate0/data.csv:4: column 2 (p_RS_R_x [m]): 'NaN' is not finite"},
+      {"GroundTruthZeroQuaternion", "ground-truth quaternion (0, 0, 0, 0)",
+       [](const fs::path& m) {
+         edit_fields(m / kGtCsv, 5, [](auto& f) { f[4] = f[5] = f[6] = f[7] = "0"; });
+       },
+       K::kMalformedRow,
+       "{M}/state_groundtruth_estimate0/data.csv:5: quaternion (w, x, y, z) has norm 0.000000, "
+       "expected 1"},
+      {"GroundTruthEmpty", "ground-truth file with its header only",
+       [](const fs::path& m) { write_lines(m / kGtCsv, {"#timestamp"}); }, K::kNoData,
+       "{M}/state_groundtruth_estimate0/data.csv: no data rows"},
+  };
+}
+
+/// The valid base dataset, written once and copied for every case.
+const fs::path& base_dataset() {
+  static const TempDir dir("bad_input_base");
+  static const bool written = (testing::write_small_dataset(dir.path()), true);
+  (void)written;
+  return dir.path();
+}
+
+std::string expand(std::string text, const fs::path& root) {
+  const std::string M = (root / "mav0").string();
+  for (const auto& [key, value] : {std::pair<std::string, std::string>{"{M}", M},
+                                   std::pair<std::string, std::string>{"{R}", root.string()}}) {
+    for (std::size_t at; (at = text.find(key)) != std::string::npos;)
+      text.replace(at, key.size(), value);
+  }
+  return text;
+}
+
+class BadInput : public ::testing::TestWithParam<BadCase> {};
+
+TEST(BadInputBase, BaseDatasetIsValid) {
+  const EurocDataset ds = EurocDataset::open(base_dataset().string());
+  EXPECT_EQ(ds.images().size(), static_cast<std::size_t>(SmallDataset::kImages));
+  EXPECT_EQ(ds.imu().size(), static_cast<std::size_t>(SmallDataset::kImuRows));
+  ASSERT_TRUE(ds.ground_truth().has_value());
+  for (std::size_t i = 0; i < ds.images().size(); ++i) EXPECT_EQ(ds.load_image(i).cols, 752);
+}
+
+TEST(BadInputBase, AtLeastTwentyDistinctCases) {
+  const std::vector<BadCase> cases = bad_cases();
+  EXPECT_GE(cases.size(), 20u);
+  std::vector<std::string> messages;
+  for (const BadCase& c : cases) {
+    for (const std::string& m : messages) EXPECT_NE(m, c.message) << c.name;
+    messages.push_back(c.message);
+  }
+}
+
+TEST_P(BadInput, ExactMessageAndKind) {
+  const BadCase& c = GetParam();
+  TempDir tmp("bad_" + c.name);
+  const fs::path root = tmp.path() / "ds";
+  fs::copy(base_dataset(), root, fs::copy_options::recursive);
+  c.mutate(root / "mav0");
+  const std::string arg = c.open_arg.empty() ? root.string() : (root / c.open_arg).string();
+  const std::string expected = expand(c.message, root);
+  try {
+    const EurocDataset ds = EurocDataset::open(arg);
+    ASSERT_GE(c.load_index, 0) << "open() accepted the dataset; expected: " << expected;
+    ds.load_image(static_cast<std::size_t>(c.load_index));
+    FAIL() << "load_image accepted the image; expected: " << expected;
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), expected);
+    EXPECT_EQ(e.kind(), c.kind);
+    EXPECT_EQ(e.exit_code(), static_cast<int>(c.kind));
+    EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << "not one line";
+  }
+  if (const char* table = std::getenv("VINS_BAD_INPUT_TABLE")) {
+    std::ofstream out(table, std::ios::app);
+    std::string shown = c.message;
+    for (std::size_t at; (at = shown.find("{R}")) != std::string::npos;) shown.replace(at, 3, "D");
+    for (std::size_t at; (at = shown.find("{M}")) != std::string::npos;)
+      shown.replace(at, 3, "D/mav0");
+    for (std::size_t at; (at = shown.find('|')) != std::string::npos;) shown.replace(at, 1, "\\|");
+    out << "| " << c.name << " | " << c.description << " | "
+        << (c.load_index >= 0 ? "load" : "open") << " | `" << shown << "` | "
+        << static_cast<int>(c.kind) << " |\n";
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Cases, BadInput, ::testing::ValuesIn(bad_cases()),
+                         [](const ::testing::TestParamInfo<BadCase>& info) {
+                           return info.param.name;
+                         });
+
+}  // namespace
+}  // namespace vins::datasets
