@@ -1,0 +1,597 @@
+#include "app/evaluation.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <numeric>
+#include <sstream>
+
+#include <Eigen/SVD>
+
+#include "factors/rotation.h"
+
+namespace vins::app {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kRadToDeg = 180.0 / M_PI;
+
+double seconds(std::int64_t t_ns) { return static_cast<double>(t_ns) * 1e-9; }
+
+/// Rotation angle [deg] of a unit quaternion.
+double angle_deg(const Eigen::Quaterniond& q) {
+  return 2.0 * std::atan2(q.vec().norm(), std::abs(q.w())) * kRadToDeg;
+}
+
+/// v rounded to 2 significant digits.
+double round_2_significant(double v) {
+  const double magnitude = std::pow(10.0, std::floor(std::log10(v)) - 1.0);
+  return std::round(v / magnitude) * magnitude;
+}
+
+std::string fmt(const char* format, double value) {
+  if (!std::isfinite(value)) return "-";
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), format, value);
+  return buffer;
+}
+
+/// Explains why few poses matched: unit mix-up, disjoint time bases or too small max_dt.
+std::string mismatch_hint(const std::vector<factors::NavState>& gt,
+                          const std::vector<factors::NavState>& est, double max_dt_s) {
+  const double g0 = seconds(gt.front().t_ns);
+  const double g1 = seconds(gt.back().t_ns);
+  const double e0 = seconds(est.front().t_ns);
+  const double e1 = seconds(est.back().t_ns);
+  const double gt_mid = 0.5 * (g0 + g1);
+  const double est_mid = 0.5 * (e0 + e1);
+  std::ostringstream hint;
+  if (gt_mid > 0.0 && est_mid > 0.0) {
+    const double decades = std::log10(gt_mid / est_mid);
+    const double nearest = std::round(decades / 3.0) * 3.0;
+    if (std::abs(nearest) >= 3.0 && std::abs(decades - nearest) < 1.0) {
+      if (nearest == 9.0) {
+        hint << "estimate times look like seconds while ground truth is in nanoseconds";
+      } else if (nearest == -9.0) {
+        hint << "estimate times look like nanoseconds while ground truth is in seconds";
+      } else {
+        hint << "estimate and ground-truth times differ by a factor of about 1e"
+             << static_cast<int>(std::abs(nearest)) << " (different time units?)";
+      }
+      hint << " (estimate " << fmt("%.6g", e0) << " .. " << fmt("%.6g", e1) << " s, ground truth "
+           << fmt("%.6g", g0) << " .. " << fmt("%.6g", g1) << " s)";
+      return hint.str();
+    }
+  }
+  if (e1 < g0 || e0 > g1) {
+    hint << "time bases differ by " << fmt("%.3f", e0 - g0) << " s (estimate starts at "
+         << fmt("%.3f", e0) << " s, ground truth at " << fmt("%.3f", g0)
+         << " s; the time spans do not overlap)";
+    return hint.str();
+  }
+  std::vector<double> nearest_dt;
+  for (const auto& s : est) {
+    const auto it =
+        std::lower_bound(gt.begin(), gt.end(), s.t_ns,
+                         [](const factors::NavState& a, std::int64_t t) { return a.t_ns < t; });
+    double best = std::numeric_limits<double>::infinity();
+    if (it != gt.end()) best = std::abs(seconds(it->t_ns - s.t_ns));
+    if (it != gt.begin()) best = std::min(best, std::abs(seconds(s.t_ns - (it - 1)->t_ns)));
+    nearest_dt.push_back(best);
+  }
+  std::nth_element(nearest_dt.begin(), nearest_dt.begin() + nearest_dt.size() / 2,
+                   nearest_dt.end());
+  const double overlap = std::min(e1, g1) - std::max(e0, g0);
+  hint << "the time spans overlap for " << fmt("%.3f", overlap)
+       << " s but the nearest ground-truth pose is typically "
+       << fmt("%.4f", nearest_dt[nearest_dt.size() / 2]) << " s away (median); raise max-dt (now "
+       << fmt("%.4g", max_dt_s) << " s) or check the time offset between the files";
+  return hint.str();
+}
+
+void relative_pose(const Eigen::Vector3d& p_i, const Eigen::Quaterniond& q_i,
+                   const Eigen::Vector3d& p_j, const Eigen::Quaterniond& q_j, Eigen::Vector3d& p,
+                   Eigen::Quaterniond& q) {
+  q = q_i.conjugate() * q_j;
+  p = q_i.conjugate() * (p_j - p_i);
+}
+
+/// Relative pose error between matches i and j: translation [m] and rotation [deg].
+void relative_error(const MatchedPose& a, const MatchedPose& b, double& trans_m, double& rot_deg) {
+  Eigen::Vector3d p_gt, p_est;
+  Eigen::Quaterniond q_gt, q_est;
+  relative_pose(a.p_gt, a.q_gt, b.p_gt, b.q_gt, p_gt, q_gt);
+  relative_pose(a.p_est, a.q_est, b.p_est, b.q_est, p_est, q_est);
+  trans_m = (q_gt.conjugate() * (p_est - p_gt)).norm();
+  rot_deg = angle_deg(q_gt.conjugate() * q_est);
+}
+
+RpeEntry distance_rpe(const std::vector<MatchedPose>& m, const std::vector<double>& dist,
+                      double length) {
+  RpeEntry entry;
+  entry.kind = RpeEntry::Kind::kDistance;
+  entry.delta = length;
+  std::vector<double> trans, rot, pct, deg_per_m;
+  for (std::size_t i = 0; i < m.size(); ++i) {
+    const auto it = std::lower_bound(dist.begin() + static_cast<std::ptrdiff_t>(i), dist.end(),
+                                     dist[i] + length);
+    if (it == dist.end()) break;
+    const std::size_t j = static_cast<std::size_t>(it - dist.begin());
+    const double travelled = dist[j] - dist[i];
+    if (travelled <= 0.0) continue;
+    double t_err = 0.0;
+    double r_err = 0.0;
+    relative_error(m[i], m[j], t_err, r_err);
+    trans.push_back(t_err);
+    rot.push_back(r_err);
+    pct.push_back(100.0 * t_err / travelled);
+    deg_per_m.push_back(r_err / travelled);
+  }
+  entry.trans_m = compute_stats(trans);
+  entry.rot_deg = compute_stats(rot);
+  entry.trans_pct = compute_stats(pct).mean;
+  entry.rot_deg_per_m = compute_stats(deg_per_m).mean;
+  return entry;
+}
+
+RpeEntry time_rpe(const std::vector<MatchedPose>& m, double delta_s, double max_dt_s) {
+  RpeEntry entry;
+  entry.kind = RpeEntry::Kind::kTime;
+  entry.delta = delta_s;
+  const auto delta_ns = static_cast<std::int64_t>(std::llround(delta_s * 1e9));
+  const auto slack_ns =
+      static_cast<std::int64_t>(std::llround(std::max(0.1 * delta_s, 2.0 * max_dt_s) * 1e9));
+  std::vector<double> trans, rot;
+  for (std::size_t i = 0; i < m.size(); ++i) {
+    const auto it =
+        std::lower_bound(m.begin() + static_cast<std::ptrdiff_t>(i), m.end(), m[i].t_ns + delta_ns,
+                         [](const MatchedPose& a, std::int64_t t) { return a.t_ns < t; });
+    if (it == m.end()) break;
+    if (it->t_ns - m[i].t_ns - delta_ns > slack_ns) continue;
+    double t_err = 0.0;
+    double r_err = 0.0;
+    relative_error(m[i], *it, t_err, r_err);
+    trans.push_back(t_err);
+    rot.push_back(r_err);
+  }
+  entry.trans_m = compute_stats(trans);
+  entry.rot_deg = compute_stats(rot);
+  entry.trans_pct = kNaN;
+  entry.rot_deg_per_m = kNaN;
+  return entry;
+}
+
+JsonValue stats_number(double v) { return std::isfinite(v) ? JsonValue(v) : JsonValue(); }
+
+}  // namespace
+
+std::string to_string(Alignment align) {
+  switch (align) {
+    case Alignment::kSe3:
+      return "se3";
+    case Alignment::kSim3:
+      return "sim3";
+    case Alignment::kPosYaw:
+      return "posyaw";
+    case Alignment::kNone:
+      return "none";
+  }
+  return "?";
+}
+
+Alignment parse_alignment(const std::string& text) {
+  for (const Alignment a :
+       {Alignment::kSe3, Alignment::kSim3, Alignment::kPosYaw, Alignment::kNone}) {
+    if (text == to_string(a)) return a;
+  }
+  throw std::invalid_argument("unknown alignment '" + text +
+                              "' (expected se3, sim3, posyaw or none)");
+}
+
+std::vector<std::string> EvalOptions::validate() const {
+  std::vector<std::string> errors;
+  if (!(max_dt_s > 0.0) || !std::isfinite(max_dt_s)) {
+    errors.push_back("max_dt_s must be > 0 s");
+  }
+  for (const double l : rpe_lengths_m) {
+    if (!(l > 0.0) || !std::isfinite(l)) errors.push_back("rpe lengths must be > 0 m");
+  }
+  for (const double d : rpe_deltas_s) {
+    if (!(d > 0.0) || !std::isfinite(d)) errors.push_back("rpe time deltas must be > 0 s");
+  }
+  if (min_matches < 3) errors.push_back("min_matches must be >= 3");
+  if (!(min_match_fraction >= 0.0 && min_match_fraction <= 1.0)) {
+    errors.push_back("min_match_fraction must be in [0, 1]");
+  }
+  return errors;
+}
+
+Similarity3 umeyama_alignment(const std::vector<Eigen::Vector3d>& src,
+                              const std::vector<Eigen::Vector3d>& dst, bool with_scale) {
+  if (src.size() != dst.size() || src.size() < 3) {
+    throw std::invalid_argument("umeyama_alignment needs >= 3 point pairs");
+  }
+  const double n = static_cast<double>(src.size());
+  Eigen::Vector3d mu_src = Eigen::Vector3d::Zero();
+  Eigen::Vector3d mu_dst = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < src.size(); ++i) {
+    mu_src += src[i];
+    mu_dst += dst[i];
+  }
+  mu_src /= n;
+  mu_dst /= n;
+  Eigen::Matrix3d sigma = Eigen::Matrix3d::Zero();
+  double var_src = 0.0;
+  for (std::size_t i = 0; i < src.size(); ++i) {
+    const Eigen::Vector3d a = src[i] - mu_src;
+    sigma += (dst[i] - mu_dst) * a.transpose();
+    var_src += a.squaredNorm();
+  }
+  sigma /= n;
+  var_src /= n;
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(sigma, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Vector3d d = Eigen::Vector3d::Ones();
+  if (svd.matrixU().determinant() * svd.matrixV().determinant() < 0.0) d.z() = -1.0;
+  Similarity3 T;
+  T.R = svd.matrixU() * d.asDiagonal() * svd.matrixV().transpose();
+  if (with_scale) {
+    if (!(var_src > 0.0)) {
+      throw std::invalid_argument("umeyama_alignment: all estimate positions coincide");
+    }
+    T.scale = svd.singularValues().dot(d) / var_src;
+  }
+  T.t = mu_dst - T.scale * (T.R * mu_src);
+  return T;
+}
+
+Similarity3 pos_yaw_alignment(const std::vector<Eigen::Vector3d>& src,
+                              const std::vector<Eigen::Vector3d>& dst) {
+  if (src.size() != dst.size() || src.size() < 2) {
+    throw std::invalid_argument("pos_yaw_alignment needs >= 2 point pairs");
+  }
+  const double n = static_cast<double>(src.size());
+  Eigen::Vector3d mu_src = Eigen::Vector3d::Zero();
+  Eigen::Vector3d mu_dst = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < src.size(); ++i) {
+    mu_src += src[i];
+    mu_dst += dst[i];
+  }
+  mu_src /= n;
+  mu_dst /= n;
+  // Maximize sum d . Rz(yaw) s over yaw: cos * sum(sx dx + sy dy) + sin * sum(sx dy - sy dx).
+  double a = 0.0;
+  double b = 0.0;
+  for (std::size_t i = 0; i < src.size(); ++i) {
+    const Eigen::Vector3d s = src[i] - mu_src;
+    const Eigen::Vector3d d = dst[i] - mu_dst;
+    a += s.x() * d.x() + s.y() * d.y();
+    b += s.x() * d.y() - s.y() * d.x();
+  }
+  Similarity3 T;
+  T.R = Eigen::AngleAxisd(std::atan2(b, a), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  T.t = mu_dst - T.R * mu_src;
+  return T;
+}
+
+Similarity3 align_points(const std::vector<Eigen::Vector3d>& src,
+                         const std::vector<Eigen::Vector3d>& dst, Alignment align) {
+  switch (align) {
+    case Alignment::kSe3:
+      return umeyama_alignment(src, dst, false);
+    case Alignment::kSim3:
+      return umeyama_alignment(src, dst, true);
+    case Alignment::kPosYaw:
+      return pos_yaw_alignment(src, dst);
+    case Alignment::kNone:
+      break;
+  }
+  return Similarity3{};
+}
+
+Association associate(const std::vector<factors::NavState>& gt,
+                      const std::vector<factors::NavState>& est, double max_dt_s) {
+  Association result;
+  const auto max_dt_ns = static_cast<std::int64_t>(std::llround(max_dt_s * 1e9));
+  std::vector<std::int64_t> dts;
+  for (std::size_t k = 0; k < est.size(); ++k) {
+    const std::int64_t t = est[k].t_ns;
+    const auto it =
+        std::lower_bound(gt.begin(), gt.end(), t,
+                         [](const factors::NavState& a, std::int64_t v) { return a.t_ns < v; });
+    std::size_t best = gt.size();
+    std::int64_t best_dt = std::numeric_limits<std::int64_t>::max();
+    if (it != gt.end()) {
+      best = static_cast<std::size_t>(it - gt.begin());
+      best_dt = it->t_ns - t;
+    }
+    if (it != gt.begin() && t - (it - 1)->t_ns < best_dt) {
+      best = static_cast<std::size_t>(it - gt.begin()) - 1;
+      best_dt = t - (it - 1)->t_ns;
+    }
+    if (best == gt.size() || best_dt > max_dt_ns) continue;
+    if (!result.gt_index.empty() && result.gt_index.back() == best) {
+      if (best_dt < dts.back()) {
+        result.est_index.back() = k;
+        dts.back() = best_dt;
+      }
+      continue;
+    }
+    result.gt_index.push_back(best);
+    result.est_index.push_back(k);
+    dts.push_back(best_dt);
+  }
+  for (const auto dt : dts) result.max_abs_dt_s = std::max(result.max_abs_dt_s, seconds(dt));
+  return result;
+}
+
+ErrorStats compute_stats(std::vector<double> values) {
+  ErrorStats s;
+  s.count = values.size();
+  if (values.empty()) {
+    s.rmse = s.mean = s.median = s.std_dev = s.min = s.max = kNaN;
+    return s;
+  }
+  const double n = static_cast<double>(values.size());
+  double sum = 0.0;
+  double sum_sq = 0.0;
+  for (const double v : values) {
+    sum += v;
+    sum_sq += v * v;
+  }
+  s.mean = sum / n;
+  s.rmse = std::sqrt(sum_sq / n);
+  double var = 0.0;
+  for (const double v : values) var += (v - s.mean) * (v - s.mean);
+  s.std_dev = std::sqrt(var / n);
+  std::sort(values.begin(), values.end());
+  s.min = values.front();
+  s.max = values.back();
+  const std::size_t mid = values.size() / 2;
+  s.median = values.size() % 2 == 1 ? values[mid] : 0.5 * (values[mid - 1] + values[mid]);
+  return s;
+}
+
+EvalResult evaluate(const std::vector<factors::NavState>& gt,
+                    const std::vector<factors::NavState>& est, const EvalOptions& options) {
+  const auto errors = options.validate();
+  if (!errors.empty()) throw std::invalid_argument("evaluation options: " + errors.front());
+  if (gt.empty()) throw EvalError("the ground truth has no poses");
+  if (est.empty()) throw EvalError("the estimate has no poses");
+
+  EvalResult r;
+  r.align = options.align;
+  r.max_dt_s = options.max_dt_s;
+  r.gt_poses = gt.size();
+  r.est_poses = est.size();
+  const Association assoc = associate(gt, est, options.max_dt_s);
+  r.matched = assoc.gt_index.size();
+  r.max_abs_dt_s = assoc.max_abs_dt_s;
+  const std::size_t smaller = std::min(gt.size(), est.size());
+  const auto needed = std::max<std::size_t>(
+      options.min_matches, static_cast<std::size_t>(std::ceil(options.min_match_fraction *
+                                                              static_cast<double>(smaller))));
+  if (r.matched < needed) {
+    std::ostringstream msg;
+    msg << "only " << r.matched << " of " << est.size()
+        << " estimate poses match a ground-truth pose within " << options.max_dt_s << " s (need "
+        << needed << "): " << mismatch_hint(gt, est, options.max_dt_s);
+    throw EvalError(msg.str());
+  }
+
+  r.gt_span_s = seconds(gt.back().t_ns - gt.front().t_ns);
+  r.matched_span_s = seconds(gt[assoc.gt_index.back()].t_ns - gt[assoc.gt_index.front()].t_ns);
+  r.coverage = r.gt_span_s > 0.0 ? r.matched_span_s / r.gt_span_s : 1.0;
+
+  std::vector<Eigen::Vector3d> src, dst;
+  for (std::size_t k = 0; k < r.matched; ++k) {
+    src.push_back(est[assoc.est_index[k]].p_w_b);
+    dst.push_back(gt[assoc.gt_index[k]].p_w_b);
+  }
+  r.transform = align_points(src, dst, options.align);
+  double spread = 0.0;
+  for (const auto& p : src) spread = std::max(spread, (p - src.front()).norm());
+  r.sim3_scale = spread > 0.0 ? umeyama_alignment(src, dst, true).scale : kNaN;
+
+  const Eigen::Quaterniond q_align(r.transform.R);
+  std::vector<double> pos_err, rot_err;
+  for (std::size_t k = 0; k < r.matched; ++k) {
+    const auto& g = gt[assoc.gt_index[k]];
+    const auto& e = est[assoc.est_index[k]];
+    MatchedPose m;
+    m.t_ns = g.t_ns;
+    m.p_gt = g.p_w_b;
+    m.q_gt = g.q_w_b.normalized();
+    m.p_est = r.transform.apply(e.p_w_b);
+    m.q_est = (q_align * e.q_w_b).normalized();
+    m.pos_err_m = (m.p_gt - m.p_est).norm();
+    m.rot_err_deg = angle_deg(m.q_gt.conjugate() * m.q_est);
+    pos_err.push_back(m.pos_err_m);
+    rot_err.push_back(m.rot_err_deg);
+    r.matches.push_back(m);
+  }
+  r.ate_m = compute_stats(pos_err);
+  r.rot_deg = compute_stats(rot_err);
+
+  std::vector<double> dist(r.matched, 0.0);
+  for (std::size_t k = 1; k < r.matched; ++k) {
+    dist[k] = dist[k - 1] + (r.matches[k].p_gt - r.matches[k - 1].p_gt).norm();
+  }
+  r.path_length_m = dist.back();
+
+  std::vector<double> lengths = options.rpe_lengths_m;
+  if (lengths.empty() && r.path_length_m > 0.0) {
+    for (int pct = 10; pct <= 50; pct += 10) {
+      const double l = round_2_significant(r.path_length_m * pct / 100.0);
+      if (l > 0.0 && (lengths.empty() || l > lengths.back())) lengths.push_back(l);
+    }
+  }
+  double drift_sum = 0.0;
+  int drift_count = 0;
+  for (const double l : lengths) {
+    r.rpe.push_back(distance_rpe(r.matches, dist, l));
+    if (std::isfinite(r.rpe.back().trans_pct)) {
+      drift_sum += r.rpe.back().trans_pct;
+      ++drift_count;
+    }
+  }
+  r.drift_pct = drift_count > 0 ? drift_sum / drift_count : kNaN;
+  for (const double d : options.rpe_deltas_s) {
+    r.rpe.push_back(time_rpe(r.matches, d, options.max_dt_s));
+  }
+  return r;
+}
+
+std::string format_summary_line(const EvalResult& r) {
+  std::ostringstream out;
+  out << "ATE " << fmt("%.4f", r.ate_m.rmse) << " m rmse, rotation " << fmt("%.3f", r.rot_deg.rmse)
+      << " deg rmse (" << to_string(r.align) << ", " << r.matched << " poses, "
+      << fmt("%.1f", 100.0 * r.coverage) << " % coverage), drift "
+      << (std::isfinite(r.drift_pct) ? fmt("%.2f", r.drift_pct) + " %" : std::string("-"))
+      << ", Sim3 scale " << fmt("%.4f", r.sim3_scale);
+  return out.str();
+}
+
+std::string format_report(const EvalResult& r) {
+  std::ostringstream out;
+  const double yaw_deg = factors::yaw_of(r.transform.R) * kRadToDeg;
+  const double angle = Eigen::AngleAxisd(r.transform.R).angle() * kRadToDeg;
+  out << "association  " << r.matched << " of " << r.est_poses << " estimate poses matched to "
+      << r.gt_poses << " ground-truth poses within " << fmt("%.4g", r.max_dt_s)
+      << " s (largest |dt| " << fmt("%.4f", r.max_abs_dt_s) << " s)\n";
+  out << "coverage     " << fmt("%.1f", 100.0 * r.coverage) << " % of the ground-truth span ("
+      << fmt("%.2f", r.matched_span_s) << " of " << fmt("%.2f", r.gt_span_s) << " s), path "
+      << fmt("%.2f", r.path_length_m) << " m\n";
+  out << "alignment    " << to_string(r.align);
+  switch (r.align) {
+    case Alignment::kSe3:
+      out << " (rotation " << fmt("%.3f", angle) << " deg";
+      break;
+    case Alignment::kSim3:
+      out << " (rotation " << fmt("%.3f", angle) << " deg, scale "
+          << fmt("%.5f", r.transform.scale);
+      break;
+    case Alignment::kPosYaw:
+      out << " (yaw " << fmt("%.3f", yaw_deg) << " deg";
+      break;
+    case Alignment::kNone:
+      out << " (identity";
+      break;
+  }
+  out << ", t = [" << fmt("%.3f", r.transform.t.x()) << ", " << fmt("%.3f", r.transform.t.y())
+      << ", " << fmt("%.3f", r.transform.t.z()) << "] m); Sim3 scale " << fmt("%.5f", r.sim3_scale)
+      << "\n\n";
+
+  char line[256];
+  std::snprintf(line, sizeof(line), "%-22s %10s %10s %10s %10s %10s\n", "ATE", "rmse", "mean",
+                "median", "std", "max");
+  out << line;
+  const auto stats_row = [&](const char* name, const ErrorStats& s, const char* f) {
+    std::snprintf(line, sizeof(line), "%-22s %10s %10s %10s %10s %10s\n", name,
+                  fmt(f, s.rmse).c_str(), fmt(f, s.mean).c_str(), fmt(f, s.median).c_str(),
+                  fmt(f, s.std_dev).c_str(), fmt(f, s.max).c_str());
+    out << line;
+  };
+  stats_row("  position [m]", r.ate_m, "%.4f");
+  stats_row("  rotation [deg]", r.rot_deg, "%.3f");
+
+  bool header_distance = false;
+  bool header_time = false;
+  for (const auto& e : r.rpe) {
+    if (e.kind == RpeEntry::Kind::kDistance) {
+      if (!header_distance) {
+        std::snprintf(line, sizeof(line), "\n%-22s %10s %10s %10s %10s %10s\n",
+                      "RPE over length [m]", "pairs", "trans [m]", "trans [%]", "rot [deg]",
+                      "rot [deg/m]");
+        out << line;
+        header_distance = true;
+      }
+      std::snprintf(line, sizeof(line), "  %-20s %10zu %10s %10s %10s %10s\n",
+                    fmt("%.3g", e.delta).c_str(), e.trans_m.count,
+                    fmt("%.4f", e.trans_m.mean).c_str(), fmt("%.3f", e.trans_pct).c_str(),
+                    fmt("%.3f", e.rot_deg.mean).c_str(), fmt("%.4f", e.rot_deg_per_m).c_str());
+    } else {
+      if (!header_time) {
+        std::snprintf(line, sizeof(line), "\n%-22s %10s %10s %10s %10s %10s\n", "RPE over time [s]",
+                      "pairs", "trans [m]", "rmse [m]", "rot [deg]", "rmse [deg]");
+        out << line;
+        header_time = true;
+      }
+      std::snprintf(line, sizeof(line), "  %-20s %10zu %10s %10s %10s %10s\n",
+                    fmt("%.3g", e.delta).c_str(), e.trans_m.count,
+                    fmt("%.4f", e.trans_m.mean).c_str(), fmt("%.4f", e.trans_m.rmse).c_str(),
+                    fmt("%.3f", e.rot_deg.mean).c_str(), fmt("%.3f", e.rot_deg.rmse).c_str());
+    }
+    out << line;
+  }
+  out << "  (trans/rot: mean over all segments starting at every matched pose)\n";
+  out << "\ndrift        "
+      << (std::isfinite(r.drift_pct) ? fmt("%.3f", r.drift_pct) + " % of distance travelled"
+                                     : std::string("- (path too short for RPE segments)"))
+      << " (mean over the RPE lengths of the mean translation error / distance)\n";
+  return out.str();
+}
+
+JsonValue to_json(const EvalResult& r) {
+  JsonValue j = JsonValue::object();
+  j.set("align", to_string(r.align));
+  j.set("max_dt_s", r.max_dt_s);
+  j.set("gt_poses", r.gt_poses);
+  j.set("est_poses", r.est_poses);
+  j.set("matched", r.matched);
+  j.set("max_assoc_dt_s", r.max_abs_dt_s);
+  j.set("coverage", r.coverage);
+  j.set("gt_span_s", r.gt_span_s);
+  j.set("matched_span_s", r.matched_span_s);
+  j.set("path_length_m", r.path_length_m);
+  j.set("ate_rmse_m", stats_number(r.ate_m.rmse));
+  j.set("ate_mean_m", stats_number(r.ate_m.mean));
+  j.set("ate_median_m", stats_number(r.ate_m.median));
+  j.set("ate_std_m", stats_number(r.ate_m.std_dev));
+  j.set("ate_max_m", stats_number(r.ate_m.max));
+  j.set("rot_rmse_deg", stats_number(r.rot_deg.rmse));
+  j.set("rot_mean_deg", stats_number(r.rot_deg.mean));
+  j.set("rot_median_deg", stats_number(r.rot_deg.median));
+  j.set("rot_max_deg", stats_number(r.rot_deg.max));
+  j.set("scale", stats_number(r.sim3_scale));
+  j.set("drift_pct", stats_number(r.drift_pct));
+  JsonValue transform = JsonValue::object();
+  transform.set("scale", r.transform.scale);
+  transform.set("yaw_deg", factors::yaw_of(r.transform.R) * kRadToDeg);
+  transform.set("rotation_deg", Eigen::AngleAxisd(r.transform.R).angle() * kRadToDeg);
+  JsonValue t = JsonValue::array();
+  for (int i = 0; i < 3; ++i) t.push(r.transform.t[i]);
+  transform.set("t_m", t);
+  JsonValue rot = JsonValue::array();
+  for (int i = 0; i < 3; ++i) {
+    JsonValue row = JsonValue::array();
+    for (int c = 0; c < 3; ++c) row.push(r.transform.R(i, c));
+    rot.push(row);
+  }
+  transform.set("R", rot);
+  j.set("transform", transform);
+  JsonValue rpe = JsonValue::array();
+  for (const auto& e : r.rpe) {
+    JsonValue item = JsonValue::object();
+    const bool distance = e.kind == RpeEntry::Kind::kDistance;
+    item.set("kind", distance ? "distance" : "time");
+    item.set(distance ? "delta_m" : "delta_s", e.delta);
+    item.set("pairs", e.trans_m.count);
+    item.set("trans_rmse_m", stats_number(e.trans_m.rmse));
+    item.set("trans_mean_m", stats_number(e.trans_m.mean));
+    item.set("trans_median_m", stats_number(e.trans_m.median));
+    item.set("trans_max_m", stats_number(e.trans_m.max));
+    item.set("rot_rmse_deg", stats_number(e.rot_deg.rmse));
+    item.set("rot_mean_deg", stats_number(e.rot_deg.mean));
+    if (distance) {
+      item.set("trans_pct", stats_number(e.trans_pct));
+      item.set("rot_deg_per_m", stats_number(e.rot_deg_per_m));
+    }
+    rpe.push(item);
+  }
+  j.set("rpe", rpe);
+  return j;
+}
+
+}  // namespace vins::app

@@ -1,0 +1,168 @@
+// Trajectory evaluation: association by timestamp, alignment (SE3, Sim3, 4-DoF, none),
+// ATE, RPE over path-length segments and time deltas, drift. Used by `vins eval` and at the
+// end of `vins run`.
+//
+// Conventions: both trajectories are body (IMU) poses in their own world frame, t_ns in
+// nanoseconds. The alignment maps the ESTIMATE world into the GROUND-TRUTH world:
+// p_gt ~= s * R * p_est + t (s = 1 except for Sim3).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "app/json.h"
+#include "factors/nav_state.h"
+
+namespace vins::app {
+
+/// How the estimate is aligned to the ground truth before the errors are computed.
+enum class Alignment {
+  kSe3,     ///< rotation + translation (Umeyama without scale)
+  kSim3,    ///< rotation + translation + scale (Umeyama)
+  kPosYaw,  ///< 4-DoF: translation + rotation about gravity (z); the right one for VIO
+  kNone,    ///< compare as is
+};
+
+/// "se3", "sim3", "posyaw", "none".
+std::string to_string(Alignment align);
+/// Parses one of "se3|sim3|posyaw|none"; throws std::invalid_argument otherwise.
+Alignment parse_alignment(const std::string& text);
+
+/// Settings of evaluate().
+struct EvalOptions {
+  Alignment align = Alignment::kPosYaw;  ///< alignment applied before ATE/RPE
+  /// Association tolerance [s]: an estimate pose is matched to the nearest ground-truth pose
+  /// if their times differ by at most this. 10 ms: well below the 50 ms camera period and
+  /// above the 2.5 ms half period of 200 Hz ground truth.
+  double max_dt_s = 0.01;
+  /// RPE segment lengths [m] along the ground-truth path; empty: 10,20,30,40,50 % of the
+  /// matched ground-truth path length (rounded to 2 significant digits).
+  std::vector<double> rpe_lengths_m;
+  std::vector<double> rpe_deltas_s = {1.0};  ///< RPE time deltas [s]
+  std::size_t min_matches = 10;              ///< refuse with fewer matched poses
+  /// Refuse when matched < this fraction of min(#estimate, #ground truth) poses.
+  double min_match_fraction = 0.1;
+
+  /// Error strings for invalid values (empty if valid).
+  std::vector<std::string> validate() const;
+};
+
+/// Similarity transform x -> scale * R * x + t.
+struct Similarity3 {
+  double scale = 1.0;                               ///< scale factor [-]
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();  ///< rotation
+  Eigen::Vector3d t = Eigen::Vector3d::Zero();      ///< translation [m]
+  /// Applies the transform to a point.
+  Eigen::Vector3d apply(const Eigen::Vector3d& x) const { return scale * (R * x) + t; }
+};
+
+/// Umeyama least squares fit dst ~= s R src + t (s = 1 unless with_scale). Needs >= 3 points.
+Similarity3 umeyama_alignment(const std::vector<Eigen::Vector3d>& src,
+                              const std::vector<Eigen::Vector3d>& dst, bool with_scale);
+/// 4-DoF least squares fit dst ~= Rz(yaw) src + t (closed form). Needs >= 2 points.
+Similarity3 pos_yaw_alignment(const std::vector<Eigen::Vector3d>& src,
+                              const std::vector<Eigen::Vector3d>& dst);
+/// Fit of the given kind (kNone: identity).
+Similarity3 align_points(const std::vector<Eigen::Vector3d>& src,
+                         const std::vector<Eigen::Vector3d>& dst, Alignment align);
+
+/// Matched index pairs, sorted by time; each index appears at most once.
+struct Association {
+  std::vector<std::size_t> gt_index;   ///< index into the ground truth
+  std::vector<std::size_t> est_index;  ///< index into the estimate
+  double max_abs_dt_s = 0.0;           ///< largest |t_est - t_gt| among the pairs [s]
+};
+
+/// Matches every estimate pose to the nearest ground-truth pose within max_dt_s (one-to-one:
+/// when two estimates pick the same ground truth, the closer one wins). Inputs sorted by time.
+Association associate(const std::vector<factors::NavState>& gt,
+                      const std::vector<factors::NavState>& est, double max_dt_s);
+
+/// Summary statistics of a list of non-negative errors (NaN fields if empty).
+struct ErrorStats {
+  std::size_t count = 0;  ///< number of values
+  double rmse = 0.0;      ///< root mean square
+  double mean = 0.0;      ///< mean
+  double median = 0.0;    ///< median
+  double std_dev = 0.0;   ///< standard deviation around the mean
+  double min = 0.0;       ///< smallest
+  double max = 0.0;       ///< largest
+};
+
+/// Statistics of `values`.
+ErrorStats compute_stats(std::vector<double> values);
+
+/// Relative pose error for one segment length or time delta.
+struct RpeEntry {
+  enum class Kind { kDistance, kTime };
+  Kind kind = Kind::kDistance;  ///< segments by path length or by time
+  double delta = 0.0;           ///< segment length [m] or time delta [s]
+  ErrorStats trans_m;           ///< translation error of the relative pose [m]
+  ErrorStats rot_deg;           ///< rotation error of the relative pose [deg]
+  double trans_pct = 0.0;      ///< mean translation error / ground-truth distance [%] (NaN if none)
+  double rot_deg_per_m = 0.0;  ///< mean rotation error / ground-truth distance [deg/m]
+};
+
+/// One matched pose after alignment (the plot and per-pose outputs).
+struct MatchedPose {
+  std::int64_t t_ns = 0;                                      ///< ground-truth time [ns]
+  Eigen::Vector3d p_gt = Eigen::Vector3d::Zero();             ///< ground-truth position [m]
+  Eigen::Quaterniond q_gt = Eigen::Quaterniond::Identity();   ///< ground-truth rotation
+  Eigen::Vector3d p_est = Eigen::Vector3d::Zero();            ///< aligned estimate position [m]
+  Eigen::Quaterniond q_est = Eigen::Quaterniond::Identity();  ///< aligned estimate rotation
+  double pos_err_m = 0.0;                                     ///< |p_gt - p_est| [m]
+  double rot_err_deg = 0.0;                                   ///< angle of q_gt^-1 q_est [deg]
+};
+
+/// Everything evaluate() computes.
+struct EvalResult {
+  Alignment align = Alignment::kPosYaw;  ///< alignment that was applied
+  double max_dt_s = 0.0;                 ///< association tolerance used [s]
+  std::size_t gt_poses = 0;              ///< poses in the ground truth
+  std::size_t est_poses = 0;             ///< poses in the estimate
+  std::size_t matched = 0;               ///< associated pairs
+  double max_abs_dt_s = 0.0;             ///< largest time difference of a pair [s]
+  double gt_span_s = 0.0;                ///< ground-truth time span [s]
+  double matched_span_s = 0.0;           ///< time span of the matched poses [s]
+  double coverage = 0.0;                 ///< matched_span_s / gt_span_s [0..1]
+  Similarity3 transform;                 ///< applied alignment: p_gt ~= transform(p_est)
+  double sim3_scale = 1.0;               ///< Sim3 scale, always computed
+  ErrorStats ate_m;                      ///< absolute position error [m]
+  ErrorStats rot_deg;                    ///< absolute rotation error [deg]
+  double path_length_m = 0.0;            ///< ground-truth path length over the matched poses [m]
+  /// Drift [% of distance travelled]: the mean over the path-length RPE entries of their
+  /// mean translation error in % (KITTI's average translational error); NaN if the path is
+  /// too short for any segment.
+  double drift_pct = 0.0;
+  std::vector<RpeEntry> rpe;         ///< path-length entries first, then time deltas
+  std::vector<MatchedPose> matches;  ///< matched poses, time order
+};
+
+/// The trajectories cannot be compared (too few matches); what() carries a hint.
+class EvalError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Associates, aligns and computes all metrics. Throws EvalError when fewer than
+/// options.min_matches poses (or fewer than min_match_fraction) match, with a hint such as
+/// "estimate times look like seconds while ground truth is in nanoseconds" or "time bases
+/// differ by N s"; std::invalid_argument for invalid options.
+EvalResult evaluate(const std::vector<factors::NavState>& gt,
+                    const std::vector<factors::NavState>& est, const EvalOptions& options);
+
+/// Human-readable multi-line table of a result.
+std::string format_report(const EvalResult& result);
+/// One line: "ATE 0.052 m rmse (posyaw, 1423 poses, 98.1 % coverage), drift 0.84 %".
+std::string format_summary_line(const EvalResult& result);
+/// The result as JSON: align, matched, coverage, ate_*_m, rot_rmse_deg, scale, drift_pct,
+/// rpe (array), transform, ...
+JsonValue to_json(const EvalResult& result);
+
+}  // namespace vins::app
