@@ -8,8 +8,8 @@
 
 namespace vins::app {
 
-int run_guarded(const std::string& command, ArgParser& parser,
-                const std::vector<std::string>& args, const std::function<int()>& body) {
+int run_guarded(const std::string& command, ArgParser& parser, const std::vector<std::string>& args,
+                const std::function<int()>& body) {
   try {
     if (!parser.parse(args)) {
       std::cout << parser.usage();

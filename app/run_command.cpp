@@ -1,12 +1,50 @@
 #include <iostream>
 
+#include "app/command_runner.h"
 #include "app/commands.h"
+#include "app/run_pipeline.h"
+#include "config/config.h"
 
 namespace vins::app {
 
-int run_command(const std::vector<std::string>& /*args*/) {
-  std::cerr << "vins: this subcommand is being written\n";
-  return 1;
+int run_command(const std::vector<std::string>& args) {
+  ArgParser parser("run",
+                   "Estimates the body trajectory of a EuRoC/ASL recording and writes\n"
+                   "trajectory.tum, trajectory.csv, summary.json and config.yaml into the output\n"
+                   "folder (rows are flushed as they are computed).");
+  parser.add_value("config", "FILE", "YAML configuration (see docs/config.md)", true);
+  parser.add_value("dataset", "DIR", "EuRoC/ASL folder (containing mav0/)", true);
+  parser.add_value("output", "DIR", "output folder, created if missing (default: vins_output)");
+  parser.add_value("set", "KEY=VALUE", "override a config key, e.g. tracker.max_features=200",
+                   false, true);
+  parser.add_value("start", "S", "skip the first S seconds of images (default 0)");
+  parser.add_value("end", "S", "stop S seconds after the first image (default: the end)");
+  parser.add_flag("quiet", "no progress line and no summary on stdout");
+  parser.add_flag("save-tracks", "also write tracks.csv (t_ns,id,u,v,x_norm,y_norm)");
+  parser.add_flag("save-track-images", "also write tracks/<t_ns>.png overlays of the tracks");
+  parser.add_flag("no-eval", "do not evaluate against the dataset's ground truth");
+  return run_guarded("run", parser, args, [&parser]() {
+    RunRequest request;
+    request.config = config::load_config(parser.get("config"), parser.get_all("set"));
+    request.dataset_dir = parser.get("dataset");
+    request.output_dir = parser.get("output", "vins_output");
+    request.start_s = parser.get_double("start", 0.0);
+    request.end_s = parser.get_double("end", -1.0);
+    if (request.start_s < 0.0) throw UsageError("option '--start' must be >= 0");
+    if (parser.has("end") && request.end_s <= request.start_s) {
+      throw UsageError("option '--end' must be greater than --start");
+    }
+    const bool quiet = parser.has("quiet");
+    request.show_progress = !quiet;
+    request.save_tracks = parser.has("save-tracks");
+    request.save_track_images = parser.has("save-track-images");
+    request.evaluate = !parser.has("no-eval");
+    const JsonValue summary = run_pipeline(request);
+    if (!quiet) {
+      std::cout << format_run_summary(summary) << "outputs in " << request.output_dir << '\n';
+    }
+    return 0;
+  });
 }
 
 }  // namespace vins::app

@@ -1,0 +1,243 @@
+#include "app/run_pipeline.h"
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <sstream>
+
+#include "app/evaluation.h"
+#include "app/progress.h"
+#include "app/stage_timer.h"
+#include "datasets/euroc_reader.h"
+#include "datasets/input_error.h"
+#include "datasets/trajectory_io.h"
+#include "frontend/camera_model.h"
+#include "frontend/feature_tracker.h"
+
+namespace vins::app {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr std::int64_t kNsPerS = 1000000000LL;
+
+JsonValue timing_json(const TimingSummary& t) {
+  JsonValue o = JsonValue::object();
+  o.set("count", static_cast<unsigned long long>(t.count));
+  o.set("mean", t.mean);
+  o.set("p50", t.p50);
+  o.set("p99", t.p99);
+  o.set("max", t.max);
+  return o;
+}
+
+JsonValue pose_json(const Eigen::Isometry3d& T) {
+  JsonValue rows = JsonValue::array();
+  for (int r = 0; r < 4; ++r) {
+    JsonValue row = JsonValue::array();
+    for (int c = 0; c < 4; ++c) row.push(T.matrix()(r, c));
+    rows.push(row);
+  }
+  return rows;
+}
+
+void write_text(const fs::path& path, const std::string& text) {
+  std::ofstream out(path);
+  if (!out) {
+    throw datasets::InputError(datasets::InputErrorKind::kMissingPath, path.string(), 0,
+                               "cannot write file");
+  }
+  out << text;
+}
+
+/// The camera calibration of the run: from the config, or from the dataset's sensor.yaml.
+/// Checks that a configured camera agrees with the dataset's image size.
+void resolve_camera(const config::Config& cfg, const datasets::EurocDataset& data,
+                    frontend::CameraCalibration* calib, Eigen::Isometry3d* T_b_c) {
+  if (cfg.camera_source == config::CameraSource::kDataset) {
+    *calib = data.camera().calib;
+    *T_b_c = data.camera().T_b_c;
+    return;
+  }
+  *calib = cfg.camera;
+  *T_b_c = cfg.T_b_c;
+  const auto& ds = data.camera().calib;
+  if (ds.width != calib->width || ds.height != calib->height) {
+    throw datasets::InputError(datasets::InputErrorKind::kImageSize, cfg.source_file, 0,
+                               "camera.width/height " + std::to_string(calib->width) + "x" +
+                                   std::to_string(calib->height) + " differ from the dataset's " +
+                                   std::to_string(ds.width) + "x" + std::to_string(ds.height));
+  }
+}
+
+}  // namespace
+
+JsonValue run_pipeline(const RunRequest& request) {
+  const auto wall_start = std::chrono::steady_clock::now();
+  const config::Config& cfg = request.config;
+  const datasets::EurocDataset data = datasets::EurocDataset::open(request.dataset_dir);
+
+  frontend::CameraCalibration calib;
+  Eigen::Isometry3d T_b_c;
+  resolve_camera(cfg, data, &calib, &T_b_c);
+  const std::shared_ptr<const frontend::CameraModel> camera = frontend::make_camera(calib);
+
+  const fs::path out_dir = request.output_dir;
+  std::error_code ec;
+  fs::create_directories(out_dir, ec);
+  if (ec || !fs::is_directory(out_dir)) {
+    throw datasets::InputError(datasets::InputErrorKind::kMissingPath, out_dir.string(), 0,
+                               "cannot create the output folder");
+  }
+  write_text(out_dir / "config.yaml", config::to_yaml(cfg));
+
+  std::optional<datasets::TumWriter> tum;
+  std::optional<datasets::EurocStateWriter> csv;
+  if (cfg.output.write_tum) tum.emplace((out_dir / "trajectory.tum").string());
+  if (cfg.output.write_csv) csv.emplace((out_dir / "trajectory.csv").string());
+
+  frontend::FeatureTracker tracker(cfg.tracker, camera);
+
+  const auto& images = data.images();
+  const auto& imu = data.imu();
+  const std::int64_t td_ns =
+      static_cast<std::int64_t>(std::llround(cfg.estimator.calibration.time_offset_s * 1e9));
+  const std::int64_t first_t = images.empty() ? 0 : images.front().t_ns;
+  const std::int64_t start_t = first_t + static_cast<std::int64_t>(request.start_s * 1e9);
+  const std::int64_t end_t = request.end_s < 0.0
+                                 ? std::numeric_limits<std::int64_t>::max()
+                                 : first_t + static_cast<std::int64_t>(request.end_s * 1e9);
+
+  StageTimer decode_timer, track_timer, frame_timer;
+  ProgressLine progress(request.show_progress, images.size());
+  std::size_t processed = 0, published = 0, skipped_outside_imu = 0, features_sum = 0;
+  std::size_t imu_index = 0;
+  std::vector<factors::NavState> estimate;
+
+  for (std::size_t i = 0; i < images.size(); ++i) {
+    const std::int64_t t_img = images[i].t_ns;
+    if (t_img < start_t || t_img > end_t) continue;
+    const std::int64_t t_imu = t_img + td_ns;
+    if (imu.empty() || t_imu < imu.front().t_ns || t_imu > imu.back().t_ns) {
+      ++skipped_outside_imu;
+      continue;
+    }
+    const auto frame_scope = frame_timer.scope();
+    // IMU up to and including the first sample at or after the frame time.
+    while (imu_index < imu.size() && (imu_index == 0 || imu[imu_index - 1].t_ns < t_imu)) {
+      ++imu_index;
+    }
+    cv::Mat gray;
+    {
+      const auto s = decode_timer.scope();
+      gray = data.load_image(i);
+    }
+    frontend::FrameFeatures features;
+    {
+      const auto s = track_timer.scope();
+      features = tracker.track(t_img, gray);
+    }
+    ++processed;
+    if (tracker.last_published()) {
+      ++published;
+      features_sum += features.features.size();
+    }
+    progress.update(processed, "features " + std::to_string(features.features.size()));
+  }
+  progress.finish();
+
+  const double wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  const double data_span_s =
+      images.size() > 1 ? static_cast<double>(images.back().t_ns - images.front().t_ns) / kNsPerS
+                        : 0.0;
+
+  JsonValue summary = JsonValue::object();
+  summary.set("dataset", request.dataset_dir);
+  summary.set("config", cfg.source_file);
+  summary.set("frames", static_cast<unsigned long long>(images.size()));
+  summary.set("frames_processed", static_cast<unsigned long long>(processed));
+  summary.set("frames_published", static_cast<unsigned long long>(published));
+  summary.set("mean_features",
+              published ? static_cast<double>(features_sum) / static_cast<double>(published) : 0.0);
+  summary.set("poses_written", static_cast<unsigned long long>(estimate.size()));
+  summary.set("initialized", false);
+  summary.set("init_time_s", JsonValue());
+  summary.set("init_method", config::method_name(cfg.initializer.method));
+  summary.set("resets", JsonValue::array());
+  summary.set("wall_s", wall_s);
+  summary.set("dataset_span_s", data_span_s);
+  summary.set("realtime_factor", wall_s > 0.0 ? data_span_s / wall_s : 0.0);
+  JsonValue report = JsonValue::object();
+  report.set("imu_gaps", data.report().imu_gaps);
+  report.set("longest_imu_gap_s", data.report().longest_imu_gap_s);
+  report.set("images_outside_imu", static_cast<unsigned long long>(skipped_outside_imu));
+  summary.set("dataset_report", report);
+  JsonValue calibration = JsonValue::object();
+  calibration.set("time_offset_s", cfg.estimator.calibration.time_offset_s);
+  calibration.set("time_offset_s_initial", cfg.estimator.calibration.time_offset_s);
+  calibration.set("T_b_c", pose_json(T_b_c));
+  calibration.set("T_b_c_initial", pose_json(T_b_c));
+  summary.set("calibration", calibration);
+  JsonValue timing = JsonValue::object();
+  timing.set("decode", timing_json(decode_timer.summary()));
+  timing.set("tracking", timing_json(track_timer.summary()));
+  timing.set("frame", timing_json(frame_timer.summary()));
+  summary.set("timing_ms", timing);
+
+  if (request.evaluate && data.ground_truth() && estimate.size() >= 2) {
+    try {
+      const EvalResult result = evaluate(*data.ground_truth(), estimate, EvalOptions{});
+      summary.set("evaluation", to_json(result));
+    } catch (const EvalError& e) {
+      summary.set("evaluation_error", e.what());
+    }
+  }
+  write_text(out_dir / "summary.json", summary.dump(2) + "\n");
+  return summary;
+}
+
+std::string format_run_summary(const JsonValue& s) {
+  std::ostringstream out;
+  const auto num = [&s](const char* key) {
+    const JsonValue* v = s.find(key);
+    return v ? v->number() : 0.0;
+  };
+  out.setf(std::ios::fixed);
+  out.precision(1);
+  out << "frames        " << static_cast<long long>(num("frames_processed")) << " of "
+      << static_cast<long long>(num("frames")) << " processed, "
+      << static_cast<long long>(num("frames_published")) << " published, " << num("mean_features")
+      << " features on average\n";
+  const JsonValue* init = s.find("initialized");
+  const bool initialized =
+      init && init->kind() == JsonValue::Kind::kBool && init->dump(0) == "true";
+  out << "initialized   ";
+  if (initialized) {
+    out.precision(2);
+    out << "yes, " << num("init_time_s") << " s after the first frame ("
+        << s.find("init_method")->text() << ")\n";
+  } else {
+    out << "no (no pose written)\n";
+  }
+  out << "poses         " << static_cast<long long>(num("poses_written")) << " written\n";
+  const JsonValue* resets = s.find("resets");
+  out << "resets        " << (resets ? resets->size() : 0) << '\n';
+  out.precision(2);
+  out << "time          " << num("wall_s") << " s wall for " << num("dataset_span_s")
+      << " s of data (" << num("realtime_factor") << "x real time)\n";
+  if (const JsonValue* eval = s.find("evaluation")) {
+    const JsonValue* ate = eval->find("ate_rmse_m");
+    const JsonValue* align = eval->find("align");
+    out.precision(4);
+    out << "ATE           " << (ate ? ate->number() : 0.0) << " m RMSE ("
+        << (align ? align->text() : "") << " alignment)\n";
+  } else if (const JsonValue* err = s.find("evaluation_error")) {
+    out << "evaluation    " << err->text() << '\n';
+  }
+  return out.str();
+}
+
+}  // namespace vins::app

@@ -1,0 +1,35 @@
+// The offline pipeline behind `vins run`: dataset -> tracker -> estimator -> trajectory files.
+// One thread, deterministic: the same input gives the same output bit for bit.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "app/json.h"
+#include "config/config.h"
+
+namespace vins::app {
+
+/// What to run.
+struct RunRequest {
+  config::Config config;           ///< loaded and validated configuration
+  std::string dataset_dir;         ///< EuRoC/ASL folder
+  std::string output_dir;          ///< created if missing
+  double start_s = 0.0;            ///< skip images before first image + start_s [s]
+  double end_s = -1.0;             ///< stop after first image + end_s [s]; < 0: to the end
+  bool show_progress = true;       ///< progress line on a terminal
+  bool save_tracks = false;        ///< write tracks.csv
+  bool save_track_images = false;  ///< write tracks/<ns>.png overlays
+  bool evaluate = true;            ///< evaluate against ground truth when the dataset has it
+};
+
+/// Runs the pipeline, writing every output file into request.output_dir as it goes.
+/// Returns summary.json's content. Throws InputError / ConfigError on bad input.
+JsonValue run_pipeline(const RunRequest& request);
+
+/// One-screen human summary of a finished run's summary.json.
+std::string format_run_summary(const JsonValue& summary);
+
+}  // namespace vins::app
