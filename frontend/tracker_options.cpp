@@ -18,6 +18,18 @@ std::vector<std::string> TrackerOptions::validate() const {
     e.push_back("forward_backward_px must be in [0, 10] px");
   if (!(corner_quality > 0.0 && corner_quality < 1.0))
     e.push_back("corner_quality must be in (0, 1)");
+  if (!(border_px >= 0.0 && border_px <= 100.0)) e.push_back("border_px must be in [0, 100] px");
+  if (!(clahe_clip_limit > 0.0 && clahe_clip_limit <= 100.0))
+    e.push_back("clahe_clip_limit must be in (0, 100]");
+  if (clahe_tiles < 1 || clahe_tiles > 64) e.push_back("clahe_tiles must be in [1, 64]");
+  if (lk_max_iterations < 1 || lk_max_iterations > 1000)
+    e.push_back("lk_max_iterations must be in [1, 1000]");
+  if (!(lk_epsilon_px > 0.0 && lk_epsilon_px <= 1.0))
+    e.push_back("lk_epsilon_px must be in (0, 1] px");
+  if (!(ransac_confidence > 0.0 && ransac_confidence < 1.0))
+    e.push_back("ransac_confidence must be in (0, 1)");
+  if (corner_block_px < 3 || corner_block_px > 31 || corner_block_px % 2 == 0)
+    e.push_back("corner_block_px must be odd and in [3, 31] px");
   return e;
 }
 

@@ -7,15 +7,22 @@
 namespace vins::frontend {
 
 struct TrackerOptions {
-  int max_features = 150;             ///< features kept per image
-  double min_distance_px = 30.0;      ///< minimum distance between features [px]
-  double ransac_threshold_px = 1.0;   ///< fundamental-matrix RANSAC threshold [px]
-  bool equalize = true;               ///< CLAHE before tracking
-  double publish_rate_hz = 0.0;       ///< output rate [Hz]; 0 = every image
-  int pyramid_levels = 3;             ///< LK pyramid levels above the base image
-  int window_px = 21;                 ///< LK window side [px]
-  double forward_backward_px = 0.5;   ///< forward-backward check threshold [px]; 0 = off
-  double corner_quality = 0.01;       ///< Shi-Tomasi quality level (fraction of the best)
+  int max_features = 150;            ///< features kept per image
+  double min_distance_px = 30.0;     ///< minimum distance between features [px]
+  double ransac_threshold_px = 1.0;  ///< fundamental-matrix RANSAC threshold [px]
+  bool equalize = true;              ///< CLAHE before tracking
+  double publish_rate_hz = 0.0;      ///< output rate [Hz]; 0 = every image
+  int pyramid_levels = 3;            ///< LK pyramid levels above the base image
+  int window_px = 21;                ///< LK window side [px]
+  double forward_backward_px = 0.5;  ///< forward-backward check threshold [px]; 0 = off
+  double corner_quality = 0.01;      ///< Shi-Tomasi quality level (fraction of the best)
+  double border_px = 1.0;         ///< features closer than this to the image edge are dropped [px]
+  double clahe_clip_limit = 3.0;  ///< CLAHE contrast limit (OpenCV clipLimit) [-]
+  int clahe_tiles = 8;            ///< CLAHE grid: tiles per image side [-]
+  int lk_max_iterations = 30;     ///< LK iterations per pyramid level [-]
+  double lk_epsilon_px = 0.01;    ///< LK convergence: stop when the update is below this [px]
+  double ransac_confidence = 0.99;  ///< fundamental-matrix RANSAC confidence [-]
+  int corner_block_px = 3;          ///< Shi-Tomasi averaging block side [px]
 
   /// Error strings (empty when valid), each naming the offending field.
   std::vector<std::string> validate() const;

@@ -1,0 +1,286 @@
+#include "frontend/feature_tracker.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <sstream>
+#include <stdexcept>
+#include <utility>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/video/tracking.hpp>
+
+namespace vins::frontend {
+namespace {
+
+constexpr int kMinRansacPoints = 8;  // findFundamentalMat(FM_RANSAC) needs at least 8
+
+bool finite(const cv::Point2f& p) { return std::isfinite(p.x) && std::isfinite(p.y); }
+
+}  // namespace
+
+FeatureTracker::FeatureTracker(const TrackerOptions& options,
+                               std::shared_ptr<const CameraModel> camera)
+    : options_(options), camera_(std::move(camera)) {
+  std::vector<std::string> errors = options_.validate();
+  if (camera_ == nullptr) errors.push_back("camera model is null");
+  if (!errors.empty()) {
+    std::ostringstream msg;
+    msg << "invalid tracker options:";
+    for (const std::string& e : errors) msg << ' ' << e << ';';
+    throw std::invalid_argument(msg.str());
+  }
+  if (options_.equalize) {
+    clahe_ = cv::createCLAHE(options_.clahe_clip_limit,
+                             cv::Size(options_.clahe_tiles, options_.clahe_tiles));
+  }
+}
+
+void FeatureTracker::set_predictions(const std::map<std::uint64_t, Eigen::Vector2d>& predicted_uv) {
+  predictions_ = predicted_uv;
+}
+
+bool FeatureTracker::decide_publish(std::int64_t t_ns) {
+  if (options_.publish_rate_hz <= 0.0) return true;
+  const auto period_ns = static_cast<std::int64_t>(std::llround(1e9 / options_.publish_rate_hz));
+  if (!has_published_) {
+    next_publish_ns_ = t_ns + period_ns;
+    return true;
+  }
+  // Publish the image closest to the schedule: accept up to half a camera period early.
+  const std::int64_t half_interval = (t_ns - prev_t_ns_) / 2;
+  if (t_ns < next_publish_ns_ - half_interval) return false;
+  next_publish_ns_ += period_ns;
+  if (next_publish_ns_ <= t_ns) next_publish_ns_ = t_ns + period_ns;  // after a gap
+  return true;
+}
+
+FrameFeatures FeatureTracker::track(std::int64_t t_ns, const cv::Mat& gray) {
+  const CameraCalibration& calib = camera_->calibration();
+  if (gray.empty()) throw std::invalid_argument("feature tracker: empty image");
+  if (gray.type() != CV_8UC1) {
+    std::ostringstream msg;
+    msg << "feature tracker: image must be 8-bit single-channel (got " << gray.channels()
+        << " channel(s) of depth code " << gray.depth() << ")";
+    throw std::invalid_argument(msg.str());
+  }
+  if (gray.cols != calib.width || gray.rows != calib.height) {
+    std::ostringstream msg;
+    msg << "feature tracker: image is " << gray.cols << "x" << gray.rows
+        << " px but the camera calibration is " << calib.width << "x" << calib.height << " px";
+    throw std::invalid_argument(msg.str());
+  }
+  if (has_prev_ && t_ns <= prev_t_ns_) {
+    std::ostringstream msg;
+    msg << "feature tracker: image time " << t_ns << " ns is not after the previous image ("
+        << prev_t_ns_ << " ns)";
+    throw std::invalid_argument(msg.str());
+  }
+
+  stats_ = TrackerStats{};
+  stats_.previous = static_cast<int>(tracks_.size());
+  const cv::Mat* img = &gray;
+  if (clahe_) {
+    clahe_->apply(gray, equalized_);
+    img = &equalized_;
+  }
+  const cv::Size win(options_.window_px, options_.window_px);
+  const cv::TermCriteria criteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS,
+                                  options_.lk_max_iterations, options_.lk_epsilon_px);
+  std::vector<cv::Mat> pyramid;
+  cv::buildOpticalFlowPyramid(*img, pyramid, win, options_.pyramid_levels, true);
+
+  if (has_prev_ && !tracks_.empty()) {
+    const std::size_t n = tracks_.size();
+    std::vector<cv::Point2f> prev_pts(n), cur_pts(n);
+    std::vector<bool> predicted(n, false);
+    for (std::size_t i = 0; i < n; ++i) {
+      prev_pts[i] = tracks_[i].uv;
+      cur_pts[i] = tracks_[i].uv;
+      const auto it = predictions_.find(tracks_[i].id);
+      if (it != predictions_.end() && it->second.allFinite()) {
+        cur_pts[i] =
+            cv::Point2f(static_cast<float>(it->second.x()), static_cast<float>(it->second.y()));
+        predicted[i] = true;
+      }
+    }
+    std::vector<uchar> status;
+    std::vector<float> err;
+    cv::calcOpticalFlowPyrLK(prev_pyramid_, pyramid, prev_pts, cur_pts, status, err, win,
+                             options_.pyramid_levels, criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
+    // A predicted seed that failed gets a second chance from its previous position.
+    std::vector<std::size_t> retry;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (predicted[i] && !status[i]) retry.push_back(i);
+    }
+    if (!retry.empty()) {
+      std::vector<cv::Point2f> p0, p1;
+      for (std::size_t i : retry) p0.push_back(prev_pts[i]);
+      p1 = p0;
+      std::vector<uchar> s;
+      std::vector<float> e;
+      cv::calcOpticalFlowPyrLK(prev_pyramid_, pyramid, p0, p1, s, e, win, options_.pyramid_levels,
+                               criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
+      for (std::size_t k = 0; k < retry.size(); ++k) {
+        cur_pts[retry[k]] = p1[k];
+        status[retry[k]] = s[k];
+      }
+    }
+
+    std::vector<bool> keep(n, false);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!status[i] || !finite(cur_pts[i])) {
+        ++stats_.lost_flow;
+      } else if (!camera_->in_image(Eigen::Vector2d(cur_pts[i].x, cur_pts[i].y),
+                                    options_.border_px)) {
+        ++stats_.lost_border;
+      } else {
+        keep[i] = true;
+      }
+    }
+
+    if (options_.forward_backward_px > 0.0) {
+      std::vector<std::size_t> idx;
+      std::vector<cv::Point2f> fwd, back;
+      for (std::size_t i = 0; i < n; ++i) {
+        if (!keep[i]) continue;
+        idx.push_back(i);
+        fwd.push_back(cur_pts[i]);
+        back.push_back(prev_pts[i]);
+      }
+      if (!idx.empty()) {
+        std::vector<uchar> s;
+        std::vector<float> e;
+        cv::calcOpticalFlowPyrLK(pyramid, prev_pyramid_, fwd, back, s, e, win,
+                                 options_.pyramid_levels, criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
+        const double thr2 = options_.forward_backward_px * options_.forward_backward_px;
+        for (std::size_t k = 0; k < idx.size(); ++k) {
+          const cv::Point2f d = back[k] - prev_pts[idx[k]];
+          if (!s[k] || !finite(back[k]) || d.x * d.x + d.y * d.y > thr2) {
+            keep[idx[k]] = false;
+            ++stats_.lost_fb;
+          }
+        }
+      }
+    }
+
+    // Fundamental-matrix RANSAC on the undistorted pinhole pixels of the survivors.
+    std::vector<std::size_t> idx;
+    std::vector<cv::Point2f> un_prev, un_cur;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!keep[i]) continue;
+      const Eigen::Vector2d a =
+          camera_->undistort_pixel(Eigen::Vector2d(prev_pts[i].x, prev_pts[i].y));
+      const Eigen::Vector2d b =
+          camera_->undistort_pixel(Eigen::Vector2d(cur_pts[i].x, cur_pts[i].y));
+      if (!a.allFinite() || !b.allFinite()) {
+        keep[i] = false;
+        ++stats_.lost_border;
+        continue;
+      }
+      idx.push_back(i);
+      un_prev.emplace_back(static_cast<float>(a.x()), static_cast<float>(a.y()));
+      un_cur.emplace_back(static_cast<float>(b.x()), static_cast<float>(b.y()));
+    }
+    if (static_cast<int>(idx.size()) >= kMinRansacPoints) {
+      std::vector<uchar> inlier;
+      const cv::Mat F =
+          cv::findFundamentalMat(un_prev, un_cur, cv::FM_RANSAC, options_.ransac_threshold_px,
+                                 options_.ransac_confidence, inlier);
+      if (!F.empty() && inlier.size() == idx.size()) {
+        for (std::size_t k = 0; k < idx.size(); ++k) {
+          if (!inlier[k]) {
+            keep[idx[k]] = false;
+            ++stats_.lost_ransac;
+          }
+        }
+      }
+    }
+
+    std::vector<Track> survivors;
+    survivors.reserve(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (keep[i]) survivors.push_back(Track{tracks_[i].id, cur_pts[i], tracks_[i].length + 1});
+    }
+    tracks_ = std::move(survivors);
+  } else {
+    tracks_.clear();
+  }
+  predictions_.clear();
+
+  detect_new(*img);
+  prev_pyramid_ = std::move(pyramid);
+
+  FrameFeatures out;
+  out.t_ns = t_ns;
+  out.features.reserve(tracks_.size());
+  const bool publish = decide_publish(t_ns);
+  const double dt = has_published_ ? 1e-9 * static_cast<double>(t_ns - prev_published_t_ns_) : 0.0;
+  for (const Track& t : tracks_) {
+    FeatureObservation f;
+    f.id = t.id;
+    f.uv = Eigen::Vector2d(t.uv.x, t.uv.y);
+    f.xy = camera_->lift(f.uv);
+    f.track_length = t.length;
+    const auto it = prev_published_xy_.find(t.id);
+    if (dt > 0.0 && it != prev_published_xy_.end()) f.velocity = (f.xy - it->second) / dt;
+    out.features.push_back(f);
+  }
+  if (publish) {
+    prev_published_xy_.clear();
+    for (const FeatureObservation& f : out.features) prev_published_xy_.emplace(f.id, f.xy);
+    prev_published_t_ns_ = t_ns;
+    has_published_ = true;
+  }
+  stats_.published = publish;
+  stats_.total = static_cast<int>(out.features.size());
+  prev_t_ns_ = t_ns;
+  has_prev_ = true;
+  return out;
+}
+
+void FeatureTracker::detect_new(const cv::Mat& img) {
+  // Allowed region: inside the border; each kept track blocks a disc of min_distance_px.
+  mask_.create(img.size(), CV_8UC1);
+  mask_.setTo(0);
+  const int b = static_cast<int>(std::ceil(options_.border_px));
+  if (img.cols > 2 * b && img.rows > 2 * b) {
+    mask_(cv::Rect(b, b, img.cols - 2 * b, img.rows - 2 * b)).setTo(255);
+  }
+  std::vector<std::size_t> order(tracks_.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [this](std::size_t a, std::size_t c) {
+    return tracks_[a].length > tracks_[c].length;  // ties keep id order (older first)
+  });
+  const int radius = std::max(1, static_cast<int>(std::lround(options_.min_distance_px)));
+  std::vector<bool> keep(tracks_.size(), false);
+  int kept_count = 0;
+  for (std::size_t i : order) {
+    const cv::Point p(static_cast<int>(std::lround(tracks_[i].uv.x)),
+                      static_cast<int>(std::lround(tracks_[i].uv.y)));
+    const bool inside = p.x >= 0 && p.y >= 0 && p.x < img.cols && p.y < img.rows;
+    if (!inside || mask_.at<uchar>(p) == 0 || kept_count >= options_.max_features) {
+      ++stats_.lost_crowded;
+      continue;
+    }
+    keep[i] = true;
+    ++kept_count;
+    cv::circle(mask_, p, radius, cv::Scalar(0), cv::FILLED);
+  }
+  std::vector<Track> kept;
+  kept.reserve(options_.max_features);
+  for (std::size_t i = 0; i < tracks_.size(); ++i) {
+    if (keep[i]) kept.push_back(tracks_[i]);
+  }
+  tracks_ = std::move(kept);
+
+  const int wanted = options_.max_features - static_cast<int>(tracks_.size());
+  if (wanted <= 0) return;
+  std::vector<cv::Point2f> corners;
+  cv::goodFeaturesToTrack(img, corners, wanted, options_.corner_quality, options_.min_distance_px,
+                          mask_, options_.corner_block_px, false, 0.04);
+  for (const cv::Point2f& c : corners) tracks_.push_back(Track{next_id_++, c, 1});
+  stats_.detected = static_cast<int>(corners.size());
+}
+
+}  // namespace vins::frontend

@@ -1,0 +1,93 @@
+// KLT feature tracker: one call per image, returns the features of that image.
+//
+// Per image: optional CLAHE -> pyramidal Lucas-Kanade from the previous image (seeded by
+// predictions if set) -> drop points outside the image border or failing the forward-backward
+// check -> fundamental-matrix RANSAC on undistorted points (threshold in pixels of a pinhole
+// with the camera's focal length) -> keep tracks at least min_distance_px apart, longest first
+// -> top up to max_features with Shi-Tomasi corners -> undistort, velocities.
+//
+// Publish rate: with publish_rate_hz > 0 every image is still tracked (KLT needs small
+// motion), but only images at about that rate are marked published (last_published()); only
+// those should go to the estimator. Velocities are taken between published images, and
+// track_length counts every tracked image. Deterministic: same images -> same output.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "frontend/camera_model.h"
+#include "frontend/frame_features.h"
+#include "frontend/tracker_options.h"
+
+namespace vins::frontend {
+
+/// Per-image counts of what the tracker did (for diagnostics and benchmarks).
+struct TrackerStats {
+  int previous = 0;        ///< features of the previous image
+  int lost_flow = 0;       ///< LK did not converge
+  int lost_border = 0;     ///< tracked outside the image border
+  int lost_fb = 0;         ///< failed the forward-backward check
+  int lost_ransac = 0;     ///< fundamental-matrix outliers
+  int lost_crowded = 0;    ///< closer than min_distance_px to a longer track
+  int detected = 0;        ///< new Shi-Tomasi corners
+  int total = 0;           ///< features of this image
+  bool published = false;  ///< whether this image is published
+};
+
+/// Tracks Shi-Tomasi corners from image to image with pyramidal LK.
+class FeatureTracker {
+ public:
+  /// Throws std::invalid_argument if options are invalid or camera is null.
+  FeatureTracker(const TrackerOptions& options, std::shared_ptr<const CameraModel> camera);
+
+  /// Tracks into the 8-bit single-channel image gray taken at t_ns; returns its features
+  /// sorted by id. Throws std::invalid_argument on a wrong size/type or non-increasing time.
+  FrameFeatures track(std::int64_t t_ns, const cv::Mat& gray);
+
+  /// Predicted pixel positions in the NEXT image (by feature id), used as LK seeds once.
+  void set_predictions(const std::map<std::uint64_t, Eigen::Vector2d>& predicted_uv);
+
+  /// Whether the image of the last track() call is published (always true at rate 0).
+  bool last_published() const { return stats_.published; }
+
+  /// Counts of the last track() call.
+  const TrackerStats& last_stats() const { return stats_; }
+
+  /// The options in use.
+  const TrackerOptions& options() const { return options_; }
+
+ private:
+  struct Track {
+    std::uint64_t id;
+    cv::Point2f uv;
+    int length;
+  };
+
+  void detect_new(const cv::Mat& img);
+  bool decide_publish(std::int64_t t_ns);
+
+  TrackerOptions options_;
+  std::shared_ptr<const CameraModel> camera_;
+  cv::Ptr<cv::CLAHE> clahe_;
+  std::vector<cv::Mat> prev_pyramid_;
+  std::vector<Track> tracks_;
+  std::map<std::uint64_t, Eigen::Vector2d> predictions_;
+  std::map<std::uint64_t, Eigen::Vector2d> prev_published_xy_;
+  std::int64_t prev_t_ns_ = 0;
+  std::int64_t prev_published_t_ns_ = 0;
+  std::int64_t next_publish_ns_ = 0;
+  bool has_prev_ = false;
+  bool has_published_ = false;
+  std::uint64_t next_id_ = 1;
+  TrackerStats stats_;
+  cv::Mat equalized_;
+  cv::Mat mask_;
+};
+
+}  // namespace vins::frontend
