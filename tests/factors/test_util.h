@@ -48,6 +48,7 @@ inline ::testing::AssertionResult gradients_match(
     const ceres::CostFunction& cost, const std::vector<const ceres::Manifold*>& manifolds,
     const std::vector<const double*>& parameters, double relative) {
   ceres::NumericDiffOptions options;
+  options.ridders_relative_initial_step_size = 1e-4;  // the default 1e-2 * |x| is metres here
   ceres::GradientChecker checker(&cost, &manifolds, options);
   ceres::GradientChecker::ProbeResults results;
   checker.Probe(parameters.data(), relative, &results);
