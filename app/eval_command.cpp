@@ -1,12 +1,124 @@
+// `vins eval`: compare an estimated trajectory with ground truth (ATE, RPE, drift, plot).
+#include <cmath>
+#include <filesystem>
 #include <iostream>
+#include <sstream>
 
+#include "app/command_runner.h"
 #include "app/commands.h"
+#include "app/evaluation.h"
+#include "app/json.h"
+#include "app/plot.h"
+#include "datasets/input_error.h"
+#include "datasets/trajectory_io.h"
 
 namespace vins::app {
 
-int eval_command(const std::vector<std::string>& /*args*/) {
-  std::cerr << "vins: this subcommand is being written\n";
-  return 1;
+namespace {
+
+/// Parses "a,b,c" into positive numbers; throws UsageError naming the option.
+std::vector<double> parse_positive_list(const std::string& option, const std::string& text) {
+  std::vector<double> values;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    try {
+      std::size_t used = 0;
+      const double v = std::stod(item, &used);
+      if (used == item.size() && v > 0.0 && std::isfinite(v)) {
+        values.push_back(v);
+        continue;
+      }
+    } catch (const std::exception&) {
+    }
+    throw UsageError("option '--" + option + "' expects comma-separated positive numbers, got '" +
+                     text + "'");
+  }
+  if (values.empty()) {
+    throw UsageError("option '--" + option + "' expects comma-separated positive numbers");
+  }
+  return values;
+}
+
+JsonValue file_json(const datasets::TrajectoryFile& f) {
+  JsonValue j = JsonValue::object();
+  j.set("path", f.path);
+  j.set("format", datasets::to_string(f.format));
+  j.set("time_unit", datasets::to_string(f.unit));
+  j.set("columns", f.columns);
+  j.set("poses", f.states.size());
+  return j;
+}
+
+std::string file_name(const std::string& path) {
+  return std::filesystem::path(path).filename().string();
+}
+
+}  // namespace
+
+int eval_command(const std::vector<std::string>& args) {
+  ArgParser parser("eval",
+                   "Compares an estimated trajectory with ground truth. Both files may be EuRoC "
+                   "state csv (state_groundtruth_estimate0, or our trajectory.csv; integer ns) or "
+                   "TUM text (t x y z qx qy qz qw; t in seconds or nanoseconds, detected). Poses "
+                   "are body (IMU) poses; they are associated by nearest timestamp, aligned, and "
+                   "the absolute (ATE) and relative (RPE) errors are reported. Drift = mean over "
+                   "the RPE lengths of the mean translation error in % of the distance.");
+  parser.add_value("groundtruth", "FILE", "ground-truth trajectory (EuRoC csv or TUM)", true);
+  parser.add_value("estimate", "FILE", "estimated trajectory (EuRoC csv or TUM)", true);
+  parser.add_value("align", "MODE",
+                   "se3 | sim3 (reports scale) | posyaw (4-DoF: position + yaw, default; right "
+                   "for VIO) | none");
+  parser.add_value("max-dt", "S", "association tolerance in seconds (default 0.01)");
+  parser.add_value("rpe", "M,M,...",
+                   "RPE segment lengths in m (default 10,20,30,40,50 % of the path length)");
+  parser.add_value("rpe-dt", "S,S,...", "RPE time deltas in s (default 1)");
+  parser.add_value("plot", "PNG", "write a figure: top-down, x/y/z over time, error over time");
+  parser.add_flag("json", "print one JSON object instead of the table");
+  return run_guarded("eval", parser, args, [&]() {
+    EvalOptions options;
+    const std::string align = parser.get("align", "posyaw");
+    try {
+      options.align = parse_alignment(align);
+    } catch (const std::invalid_argument&) {
+      throw UsageError("option '--align' expects se3, sim3, posyaw or none, got '" + align + "'");
+    }
+    options.max_dt_s = parser.get_double("max-dt", options.max_dt_s);
+    if (!(options.max_dt_s > 0.0)) {
+      throw UsageError("option '--max-dt' must be > 0 s");
+    }
+    if (parser.has("rpe")) options.rpe_lengths_m = parse_positive_list("rpe", parser.get("rpe"));
+    if (parser.has("rpe-dt")) {
+      options.rpe_deltas_s = parse_positive_list("rpe-dt", parser.get("rpe-dt"));
+    }
+    const auto gt = datasets::read_trajectory(parser.get("groundtruth"));
+    const auto est = datasets::read_trajectory(parser.get("estimate"));
+    EvalResult result;
+    try {
+      result = evaluate(gt.states, est.states, options);
+    } catch (const EvalError& e) {
+      throw datasets::InputError(datasets::InputErrorKind::kNoData, est.path, 0,
+                                 std::string(e.what()) + " [ground truth: " + gt.describe() +
+                                     "; estimate: " + est.describe() + "]");
+    }
+    if (parser.has("plot")) {
+      write_png(render_eval_plot(result, file_name(est.path) + " vs " + file_name(gt.path)),
+                parser.get("plot"));
+    }
+    if (parser.has("json")) {
+      JsonValue j = to_json(result);
+      j.set("groundtruth", file_json(gt));
+      j.set("estimate", file_json(est));
+      if (parser.has("plot")) j.set("plot", parser.get("plot"));
+      std::cout << j.dump(2) << '\n';
+      return 0;
+    }
+    std::cout << "ground truth " << gt.path << "\n             " << gt.describe() << '\n'
+              << "estimate     " << est.path << "\n             " << est.describe() << "\n"
+              << format_report(result);
+    if (parser.has("plot")) std::cout << "plot         " << parser.get("plot") << '\n';
+    return 0;
+  });
 }
 
 }  // namespace vins::app

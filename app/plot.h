@@ -1,0 +1,25 @@
+// PNG figures drawn with OpenCV: ground truth vs aligned estimate (top-down x-y, x/y/z over
+// time, position error over time), or an estimate alone.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "app/evaluation.h"
+#include "factors/nav_state.h"
+
+namespace vins::app {
+
+/// Renders the evaluation figure (1600x1200 BGR): top-down x-y, x/y/z over time, error.
+cv::Mat render_eval_plot(const EvalResult& result, const std::string& title);
+
+/// Renders an estimated trajectory without ground truth (top-down x-y, x/y/z over time).
+cv::Mat render_trajectory_plot(const std::vector<factors::NavState>& states,
+                               const std::string& title);
+
+/// Writes `image` as PNG; throws std::runtime_error naming the path if it cannot.
+void write_png(const cv::Mat& image, const std::string& path);
+
+}  // namespace vins::app

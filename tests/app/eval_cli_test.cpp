@@ -1,0 +1,193 @@
+// Runs the `vins eval` binary: exit codes, detected formats, --json keys, --plot.
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "datasets/trajectory_io.h"
+
+namespace vins::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kGroundTruth =
+    std::string(VINS_SHARED_DATA_DIR) + "/groundtruth/V1_02_medium_state_groundtruth_estimate0.csv";
+
+struct RunResult {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+};
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+/// Extracts the number after "key": in a JSON text (NaN if absent).
+double json_number(const std::string& json, const std::string& key) {
+  const auto at = json.find("\"" + key + "\":");
+  if (at == std::string::npos) return std::nan("");
+  return std::strtod(json.c_str() + at + key.size() + 3, nullptr);
+}
+
+class EvalCliTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = fs::temp_directory_path() /
+           (std::string("vins_eval_cli_") + info->name() + "_" + std::to_string(getpid()));
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  RunResult run(const std::string& args) {
+    const fs::path out = dir_ / "stdout.txt";
+    const fs::path err = dir_ / "stderr.txt";
+    const std::string cmd = std::string("'") + VINS_BINARY + "' eval " + args + " >'" +
+                            out.string() + "' 2>'" + err.string() + "'";
+    const int status = std::system(cmd.c_str());
+    RunResult r;
+    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    r.out = slurp(out);
+    r.err = slurp(err);
+    return r;
+  }
+
+  /// The V1_02 ground truth at 20 Hz, yaw-rotated and shifted, as TUM with ns timestamps.
+  std::string write_transformed_estimate() {
+    const auto gt = datasets::read_euroc_state_csv(kGroundTruth);
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(0.9, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    const std::string path = (dir_ / "est_ns.tum").string();
+    std::ofstream out(path);
+    out.precision(12);
+    for (std::size_t i = 0; i < gt.size(); i += 10) {
+      const Eigen::Vector3d p = R * gt[i].p_w_b + Eigen::Vector3d(5, -3, 1);
+      const Eigen::Quaterniond q = Eigen::Quaterniond(R) * gt[i].q_w_b;
+      out << gt[i].t_ns << ' ' << p.x() << ' ' << p.y() << ' ' << p.z() << ' ' << q.x() << ' '
+          << q.y() << ' ' << q.z() << ' ' << q.w() << '\n';
+    }
+    return path;
+  }
+
+  fs::path dir_;
+};
+
+TEST_F(EvalCliTest, GroundTruthAgainstItselfJson) {
+  const RunResult r = run("--groundtruth '" + kGroundTruth + "' --estimate '" + kGroundTruth +
+                          "' --align se3 --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+  for (const char* key :
+       {"align", "matched", "coverage", "ate_rmse_m", "ate_mean_m", "ate_median_m", "ate_max_m",
+        "rot_rmse_deg", "scale", "drift_pct", "rpe", "groundtruth", "estimate"}) {
+    EXPECT_NE(r.out.find("\"" + std::string(key) + "\":"), std::string::npos) << key;
+  }
+  EXPECT_NE(r.out.find("\"align\": \"se3\""), std::string::npos);
+  EXPECT_EQ(json_number(r.out, "matched"), 16702.0);
+  EXPECT_EQ(json_number(r.out, "coverage"), 1.0);
+  EXPECT_LT(json_number(r.out, "ate_rmse_m"), 1e-9);
+  EXPECT_NEAR(json_number(r.out, "scale"), 1.0, 1e-9);
+  // Exactly one JSON object on stdout.
+  EXPECT_EQ(r.out.front(), '{');
+  EXPECT_EQ(r.out.substr(r.out.size() - 2), "}\n");
+}
+
+TEST_F(EvalCliTest, TransformedNanosecondTumIsDetectedAndAlignedByDefault) {
+  const std::string est = write_transformed_estimate();
+  const RunResult r = run("--groundtruth '" + kGroundTruth + "' --estimate '" + est + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("EuRoC csv, 17 columns, time in nanoseconds, 16702 poses"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("TUM, 8 columns, time in nanoseconds, 1671 poses"), std::string::npos);
+  EXPECT_NE(r.out.find("alignment    posyaw (yaw -51.566 deg"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("1671 of 1671 estimate poses matched"), std::string::npos);
+  const RunResult j = run("--groundtruth '" + kGroundTruth + "' --estimate '" + est +
+                          "' --json --rpe 5,10 --rpe-dt 0.5,2");
+  ASSERT_EQ(j.exit_code, 0) << j.err;
+  EXPECT_LT(json_number(j.out, "ate_rmse_m"), 1e-6);
+  EXPECT_LT(json_number(j.out, "rot_rmse_deg"), 1e-4);
+  EXPECT_NE(j.out.find("\"delta_m\": 5,"), std::string::npos) << j.out;
+  EXPECT_NE(j.out.find("\"delta_m\": 10,"), std::string::npos);
+  EXPECT_NE(j.out.find("\"delta_s\": 0.5,"), std::string::npos);
+  EXPECT_NE(j.out.find("\"delta_s\": 2,"), std::string::npos);
+  // No alignment: the offset shows.
+  const RunResult none =
+      run("--groundtruth '" + kGroundTruth + "' --estimate '" + est + "' --json --align none");
+  ASSERT_EQ(none.exit_code, 0) << none.err;
+  EXPECT_GT(json_number(none.out, "ate_rmse_m"), 3.0);
+}
+
+TEST_F(EvalCliTest, PlotIsWritten) {
+  const std::string est = write_transformed_estimate();
+  const std::string png = (dir_ / "eval.png").string();
+  const RunResult r =
+      run("--groundtruth '" + kGroundTruth + "' --estimate '" + est + "' --plot '" + png + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const cv::Mat image = cv::imread(png);
+  ASSERT_FALSE(image.empty());
+  EXPECT_EQ(image.cols, 1600);
+  EXPECT_EQ(image.rows, 1200);
+  // Not blank: drawn lines and text cover a good part of the figure.
+  cv::Mat gray;
+  cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
+  EXPECT_GT(cv::countNonZero(gray < 200), 20000);
+  const RunResult bad = run("--groundtruth '" + kGroundTruth + "' --estimate '" + est +
+                            "' --plot '" + (dir_ / "missing_dir" / "x.png").string() + "'");
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.err.find("vins eval: error: cannot write plot"), std::string::npos) << bad.err;
+}
+
+TEST_F(EvalCliTest, MismatchedTimeBasesRefusedWithHint) {
+  const std::string tum =
+      std::string(VINS_SHARED_DATA_DIR) + "/groundtruth/V1_01_easy_body_tum_20hz.txt";
+  const RunResult r = run("--groundtruth '" + kGroundTruth + "' --estimate '" + tum + "'");
+  EXPECT_EQ(r.exit_code, 17);  // InputErrorKind::kNoData
+  EXPECT_EQ(r.out, "");
+  EXPECT_EQ(r.err.rfind("vins eval: error: " + tum +
+                            ": only 0 of 2895 estimate poses match a ground-truth pose within "
+                            "0.01 s (need 290): time bases differ by -251.645 s",
+                        0),
+            0u)
+      << r.err;
+  EXPECT_NE(r.err.find("estimate: TUM, 8 columns, time in seconds, 2895 poses"), std::string::npos);
+}
+
+TEST_F(EvalCliTest, BadInputsAndUsageExitCodes) {
+  EXPECT_EQ(run("--help").exit_code, 0);
+  EXPECT_EQ(run("--groundtruth '" + kGroundTruth + "'").exit_code, 2);  // --estimate missing
+  EXPECT_EQ(run("--groundtruth a --estimate b --align se2").exit_code, 2);
+  EXPECT_EQ(run("--groundtruth a --estimate b --max-dt -1").exit_code, 2);
+  EXPECT_EQ(run("--groundtruth a --estimate b --rpe 5,x").exit_code, 2);
+  EXPECT_EQ(run("--groundtruth a --estimate b --bogus").exit_code, 2);
+  const RunResult missing =
+      run("--groundtruth '" + (dir_ / "nope.csv").string() + "' --estimate '" + kGroundTruth + "'");
+  EXPECT_EQ(missing.exit_code, 10);
+  EXPECT_EQ(missing.err, "vins eval: error: " + (dir_ / "nope.csv").string() +
+                             ": cannot open trajectory file\n");
+  const std::string bad = (dir_ / "bad.tum").string();
+  std::ofstream(bad) << "1.0 0 0 0 0 0 0 1\n2.0 0 0 0 0 0 1\n";
+  const RunResult malformed = run("--groundtruth '" + kGroundTruth + "' --estimate '" + bad + "'");
+  EXPECT_EQ(malformed.exit_code, 11);
+  EXPECT_EQ(malformed.err, "vins eval: error: " + bad +
+                               ":2: expected 8 space-separated columns (t tx ty tz qx qy qz qw), "
+                               "got 7\n");
+  const std::string nan = (dir_ / "nan.tum").string();
+  std::ofstream(nan) << "1.0 0 0 0 0 0 0 1\n2.0 0 0 nan 0 0 0 1\n";
+  EXPECT_EQ(run("--groundtruth '" + kGroundTruth + "' --estimate '" + nan + "'").exit_code, 12);
+}
+
+}  // namespace
+}  // namespace vins::app
