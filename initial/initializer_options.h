@@ -9,13 +9,31 @@ namespace vins::initial {
 /// Which initializer to run.
 enum class InitMethod { kDrtTight, kDrtLoose, kSfm };
 
+/// Name of a method as used in configs and on the command line ("drt_tight", ...).
+std::string to_string(InitMethod method);
+
+/// Parses "drt_tight" | "drt_loose" | "sfm"; false (and *method untouched) otherwise.
+bool parse_init_method(const std::string& name, InitMethod* method);
+
 struct InitializerOptions {
   InitMethod method = InitMethod::kDrtTight;  ///< drt_tight | drt_loose | sfm
   int window_keyframes = 10;                  ///< keyframes in an initialization window
   double keyframe_interval_s = 0.22;          ///< target spacing of keyframes [s]
-  double min_excitation = 0.25;  ///< minimum std-dev of specific force over the window [m/s^2]
-  int min_features = 20;         ///< features seen in at least 3 keyframes
+  double min_excitation = 0.25;    ///< minimum std-dev of specific force over the window [m/s^2]
+  int min_features = 20;           ///< features seen in at least 3 keyframes
   double max_gravity_error = 0.5;  ///< allowed | |G| - g_norm | before refinement [m/s^2]
+
+  int min_pair_features = 15;          ///< common features for a keyframe pair in the DRT gyro cost
+  double gyro_robust_scale = 1e-4;     ///< Cauchy scale on the per-pair smallest eigenvalue [-]
+  int gyro_max_iterations = 100;       ///< L-BFGS iterations of the DRT gyro-bias solve
+  double max_gyro_bias = 0.5;          ///< larger estimated |bg| is a failure [rad/s]
+  double min_feature_angle_deg = 0.3;  ///< a feature's best two rays must differ by this [deg]
+  double max_speed = 30.0;             ///< larger estimated speed means a wrong scale [m/s]
+  double sfm_min_parallax_deg = 3.7;   ///< sfm: mean parallax of the reference pair (~30 px) [deg]
+  int sfm_min_correspondences = 20;    ///< sfm: correspondences of the reference pair
+  int sfm_ba_iterations = 20;          ///< sfm: vision-only bundle adjustment iterations
+  double sfm_ransac_threshold =
+      0.002;  ///< sfm: essential-matrix RANSAC threshold (~1 px at 460 px) [normalized]
 
   /// Error strings (empty when valid), each naming the offending field.
   std::vector<std::string> validate() const;
