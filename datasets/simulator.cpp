@@ -1,0 +1,405 @@
+#include "datasets/simulator.h"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "datasets/input_error.h"
+#include "datasets/sim_random.h"
+#include "datasets/trajectory_io.h"
+
+namespace vins::datasets {
+
+namespace {
+
+/// Shortest decimal text that reads back to exactly the same double.
+std::string num(double v) {
+  char buf[64];
+  const auto res = std::to_chars(buf, buf + sizeof(buf), v);
+  return std::string(buf, res.ptr);
+}
+
+std::string vec3(const Eigen::Vector3d& v) {
+  return "[" + num(v.x()) + ", " + num(v.y()) + ", " + num(v.z()) + "]";
+}
+
+std::ofstream open_out(const std::string& path) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  if (!out) throw InputError(InputErrorKind::kMissingPath, path, 0, "cannot create file");
+  return out;
+}
+
+void check_written(std::ofstream& out, const std::string& path) {
+  out.flush();
+  if (!out) throw InputError(InputErrorKind::kMissingPath, path, 0, "write failed");
+}
+
+std::string matrix_data(const Eigen::Matrix4d& T, const std::string& indent) {
+  std::string s = "[";
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) {
+      s += num(T(r, c));
+      if (r < 3 || c < 3) s += ", ";
+    }
+    if (r < 3) s += "\n" + indent;
+  }
+  return s + "]";
+}
+
+std::string kind_name(SceneObject::Kind k) {
+  switch (k) {
+    case SceneObject::Kind::kRoom:
+      return "room";
+    case SceneObject::Kind::kBox:
+      return "box";
+    case SceneObject::Kind::kPillar:
+      return "pillar";
+  }
+  return "?";
+}
+
+}  // namespace
+
+SimImuData simulate_imu(const SimTrajectory& trajectory, std::int64_t start_ns, std::int64_t end_ns,
+                        const SimOptions& options) {
+  const auto period_ns = static_cast<std::int64_t>(std::llround(1e9 / options.imu_rate_hz));
+  const factors::ImuNoiseOptions& n = options.imu_noise;
+  const double dt = static_cast<double>(period_ns) * 1e-9;
+  const bool noisy = options.add_noise;
+  const double sg = n.gyr_n / std::sqrt(dt);
+  const double sa = n.acc_n / std::sqrt(dt);
+  const double sbg = n.gyr_w * std::sqrt(dt);
+  const double sba = n.acc_w * std::sqrt(dt);
+  SimRandom rng(options.seed, kStreamImu);
+  auto gauss3 = [&rng](double sigma) -> Eigen::Vector3d {
+    Eigen::Vector3d v;
+    for (int i = 0; i < 3; ++i) v[i] = sigma * rng.normal();
+    return v;
+  };
+  Eigen::Vector3d bg = options.initial_gyr_bias;
+  Eigen::Vector3d ba = options.initial_acc_bias;
+  SimImuData data;
+  for (std::int64_t t = start_ns; t <= end_ns; t += period_ns) {
+    const BodyKinematics k = trajectory.at(static_cast<double>(t - start_ns) * 1e-9);
+    factors::NavState s;
+    s.t_ns = t;
+    s.p_w_b = k.p_w_b;
+    s.q_w_b = k.q_w_b;
+    s.v_w_b = k.v_w_b;
+    s.bg = bg;
+    s.ba = ba;
+    data.truth.push_back(s);
+    factors::ImuSample m;
+    m.t_ns = t;
+    m.gyr = k.omega_b + bg;
+    m.acc = specific_force(k, n.g_norm) + ba;
+    if (noisy) {
+      m.gyr += gauss3(sg);
+      m.acc += gauss3(sa);
+      bg += gauss3(sbg);
+      ba += gauss3(sba);
+    }
+    data.measurements.push_back(m);
+  }
+  return data;
+}
+
+Simulator::Simulator(const SimOptions& options) : options_(options) {
+  const auto errors = options_.validate();
+  if (!errors.empty()) {
+    std::string msg = "invalid simulator options: ";
+    for (std::size_t i = 0; i < errors.size(); ++i) msg += (i ? "; " : "") + errors[i];
+    throw std::invalid_argument(msg);
+  }
+  trajectory_ = make_trajectory(options_);
+  double duration = options_.duration_s;
+  const double available = trajectory_->max_duration_s();
+  if (duration <= 0.0) duration = available;
+  if (duration > available + 1e-9) {
+    std::ostringstream msg;
+    msg << "the trajectory covers " << available << " s after the start offset; duration "
+        << duration << " s is longer";
+    throw InputError(InputErrorKind::kNoData, options_.trajectory_file, 0, msg.str());
+  }
+  camera_ = frontend::make_camera(options_.camera);
+  T_b_c_.matrix() = options_.T_b_c;
+  T_b_c_.linear() =
+      Eigen::Quaterniond(options_.T_b_c.topLeftCorner<3, 3>()).normalized().toRotationMatrix();
+  start_ns_ =
+      options_.start_time_ns >= 0 ? options_.start_time_ns : trajectory_->natural_start_ns();
+  const auto duration_ns = static_cast<std::int64_t>(std::llround(duration * 1e9));
+  end_ns_ = start_ns_ + duration_ns;
+  imu_period_ns_ = static_cast<std::int64_t>(std::llround(1e9 / options_.imu_rate_hz));
+  const auto cam_period_ns = static_cast<std::int64_t>(std::llround(1e9 / options_.cam_rate_hz));
+
+  // IMU and ground truth.
+  SimImuData data = simulate_imu(*trajectory_, start_ns_, end_ns_, options_);
+  imu_ = std::move(data.measurements);
+  truth_ = std::move(data.truth);
+  std::vector<Eigen::Vector3d> positions;
+  for (const auto& s : truth_) {
+    positions.push_back(s.p_w_b);
+    positions.push_back(s.p_w_b + s.q_w_b * T_b_c_.translation());
+  }
+
+  // Camera frames.
+  const auto td_ns = static_cast<std::int64_t>(std::llround(options_.time_offset_s * 1e9));
+  for (std::int64_t c = start_ns_; c <= end_ns_; c += cam_period_ns) {
+    const std::int64_t stamp = c - td_ns;
+    if (stamp < start_ns_ || stamp > end_ns_) continue;
+    frames_.push_back(SimFrame{stamp, c});
+  }
+
+  scene_ = std::make_unique<SimScene>(positions, options_);
+  min_surface_distance_ = std::numeric_limits<double>::infinity();
+  for (const auto& p : positions) {
+    min_surface_distance_ = std::min(min_surface_distance_, scene_->distance_to_surfaces(p));
+  }
+  renderer_ = std::make_unique<SimRenderer>(*scene_, *camera_, options_.supersample);
+}
+
+Simulator::~Simulator() = default;
+
+double Simulator::seconds_since_start(std::int64_t t_ns) const {
+  return static_cast<double>(t_ns - start_ns_) * 1e-9;
+}
+
+BodyKinematics Simulator::kinematics(std::int64_t t_ns) const {
+  return trajectory_->at(seconds_since_start(t_ns));
+}
+
+factors::NavState Simulator::true_state(std::int64_t t_ns) const {
+  const BodyKinematics k = kinematics(t_ns);
+  factors::NavState s;
+  s.t_ns = t_ns;
+  s.p_w_b = k.p_w_b;
+  s.q_w_b = k.q_w_b;
+  s.v_w_b = k.v_w_b;
+  if (!truth_.empty()) {
+    std::int64_t i = (t_ns - start_ns_) / imu_period_ns_;
+    i = std::clamp<std::int64_t>(i, 0, static_cast<std::int64_t>(truth_.size()) - 1);
+    s.bg = truth_[i].bg;
+    s.ba = truth_[i].ba;
+  }
+  return s;
+}
+
+Eigen::Isometry3d Simulator::T_w_b(std::int64_t t_ns) const {
+  const BodyKinematics k = kinematics(t_ns);
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = k.q_w_b.toRotationMatrix();
+  T.translation() = k.p_w_b;
+  return T;
+}
+
+Eigen::Isometry3d Simulator::T_w_c(std::int64_t t_ns) const { return T_w_b(t_ns) * T_b_c_; }
+
+double Simulator::brightness_gain(std::int64_t t_ns) const {
+  return 1.0 +
+         options_.brightness_amplitude *
+             std::sin(6.283185307179586 * seconds_since_start(t_ns) / options_.brightness_period_s);
+}
+
+cv::Mat Simulator::render_frame(std::size_t index) const {
+  const SimFrame& f = frames_.at(index);
+  std::vector<Eigen::Isometry3d> poses;
+  if (options_.exposure_s > 0.0 && options_.blur_samples > 1) {
+    const int n = options_.blur_samples;
+    for (int i = 0; i < n; ++i) {
+      const double dt = options_.exposure_s * ((i + 0.5) / n - 0.5);
+      poses.push_back(T_w_c(f.capture_ns + static_cast<std::int64_t>(std::llround(dt * 1e9))));
+    }
+  } else {
+    poses.push_back(T_w_c(f.capture_ns));
+  }
+  const double sigma = options_.add_noise ? options_.pixel_noise_sigma : 0.0;
+  const std::uint64_t noise_seed = sim_mix64(sim_stream_seed(options_.seed, kStreamPixelNoise) +
+                                             static_cast<std::uint64_t>(index));
+  return renderer_->render(poses, brightness_gain(f.capture_ns), sigma, noise_seed);
+}
+
+std::optional<Eigen::Vector3d> Simulator::landmark_at_pixel(std::size_t index,
+                                                            const Eigen::Vector2d& uv) const {
+  const Eigen::Isometry3d T = T_w_c(frames_.at(index).capture_ns);
+  const Eigen::Vector3d ray = T.linear() * camera_->lift_bearing(uv);
+  const auto hit = scene_->intersect(T.translation(), ray);
+  if (!hit) return std::nullopt;
+  return hit->p_w;
+}
+
+std::optional<Eigen::Vector2d> Simulator::project_visible(std::size_t index,
+                                                          const Eigen::Vector3d& p_w) const {
+  const Eigen::Isometry3d T = T_w_c(frames_.at(index).capture_ns);
+  const Eigen::Vector3d p_c = T.inverse() * p_w;
+  if (p_c.z() < 0.05) return std::nullopt;
+  const Eigen::Vector2d uv = camera_->project(p_c);
+  if (!camera_->in_image(uv)) return std::nullopt;
+  const Eigen::Vector3d ray = p_w - T.translation();
+  const auto hit = scene_->intersect(T.translation(), ray);
+  if (!hit || hit->distance < ray.norm() - 1e-5) return std::nullopt;
+  return uv;
+}
+
+void Simulator::write(const std::string& output_dir,
+                      const std::function<void(std::size_t, std::size_t)>& progress) const {
+  namespace fs = std::filesystem;
+  const fs::path mav0 = fs::path(output_dir) / "mav0";
+  std::error_code ec;
+  for (const char* sub : {"cam0/data", "imu0", "state_groundtruth_estimate0"}) {
+    fs::create_directories(mav0 / sub, ec);
+    if (ec) {
+      throw InputError(InputErrorKind::kMissingPath, (mav0 / sub).string(), 0,
+                       "cannot create directory: " + ec.message());
+    }
+  }
+  const SimOptions& o = options_;
+
+  {  // cam0
+    const std::string path = (mav0 / "cam0" / "sensor.yaml").string();
+    std::ofstream out = open_out(path);
+    const frontend::CameraCalibration& c = o.camera;
+    out << "%YAML:1.0\n"
+        << "# General sensor definitions.\n"
+        << "sensor_type: camera\n"
+        << "comment: vins sim synthetic cam0 (EuRoC VI-Sensor layout)\n\n"
+        << "# Sensor extrinsics wrt. the body-frame.\n"
+        << "T_BS:\n  cols: 4\n  rows: 4\n  data: " << matrix_data(o.T_b_c, "         ") << "\n\n"
+        << "# Camera specific definitions.\n"
+        << "rate_hz: " << num(o.cam_rate_hz) << "\n"
+        << "resolution: [" << c.width << ", " << c.height << "]\n"
+        << "camera_model: pinhole\n"
+        << "intrinsics: [" << num(c.intrinsics[0]) << ", " << num(c.intrinsics[1]) << ", "
+        << num(c.intrinsics[2]) << ", " << num(c.intrinsics[3]) << "] #fu, fv, cu, cv\n"
+        << "distortion_model: " << frontend::to_string(c.distortion_model) << "\n"
+        << "distortion_coefficients: [" << num(c.distortion[0]) << ", " << num(c.distortion[1])
+        << ", " << num(c.distortion[2]) << ", " << num(c.distortion[3]) << "]\n";
+    check_written(out, path);
+  }
+  {  // imu0
+    const std::string path = (mav0 / "imu0" / "sensor.yaml").string();
+    std::ofstream out = open_out(path);
+    out << "%YAML:1.0\n"
+        << "#Default imu sensor yaml file\n"
+        << "sensor_type: imu\n"
+        << "comment: vins sim synthetic IMU (ADIS16448 noise model)\n\n"
+        << "# Sensor extrinsics wrt. the body-frame.\n"
+        << "T_BS:\n  cols: 4\n  rows: 4\n  data: "
+        << matrix_data(Eigen::Matrix4d::Identity(), "         ") << "\n"
+        << "rate_hz: " << num(o.imu_rate_hz) << "\n\n"
+        << "# inertial sensor noise model parameters (static)\n"
+        << "gyroscope_noise_density: " << num(o.imu_noise.gyr_n)
+        << "     # [ rad / s / sqrt(Hz) ]   ( gyro \"white noise\" )\n"
+        << "gyroscope_random_walk: " << num(o.imu_noise.gyr_w)
+        << "       # [ rad / s^2 / sqrt(Hz) ] ( gyro bias diffusion )\n"
+        << "accelerometer_noise_density: " << num(o.imu_noise.acc_n)
+        << "  # [ m / s^2 / sqrt(Hz) ]   ( accel \"white noise\" )\n"
+        << "accelerometer_random_walk: " << num(o.imu_noise.acc_w)
+        << "    # [ m / s^3 / sqrt(Hz) ].  ( accel bias diffusion )\n";
+    check_written(out, path);
+  }
+  {
+    const std::string path = (mav0 / "imu0" / "data.csv").string();
+    std::ofstream out = open_out(path);
+    out << "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],"
+           "a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n";
+    std::string line;
+    for (const auto& m : imu_) {
+      line = std::to_string(m.t_ns);
+      for (int i = 0; i < 3; ++i) line += "," + num(m.gyr[i]);
+      for (int i = 0; i < 3; ++i) line += "," + num(m.acc[i]);
+      line += '\n';
+      out << line;
+    }
+    check_written(out, path);
+  }
+  {
+    EurocStateWriter gt((mav0 / "state_groundtruth_estimate0" / "data.csv").string());
+    for (const auto& s : truth_) gt.write(s);
+  }
+  {
+    const std::string path = (mav0 / "body.yaml").string();
+    std::ofstream out = open_out(path);
+    out << "%YAML:1.0\ncomment: vins sim synthetic body (body frame = IMU frame imu0)\n";
+    check_written(out, path);
+  }
+  {
+    const std::string path = (mav0 / "sim_truth.yaml").string();
+    std::ofstream out = open_out(path);
+    const Eigen::AlignedBox3d room = scene_->room();
+    out << "# Hidden truth of a `vins sim` sequence (what an estimator must not be told).\n"
+        << "generator: vins sim\n"
+        << "seed: " << o.seed << "\n"
+        << "trajectory: \"" << trajectory_->name() << "\"\n"
+        << "trajectory_file_start_s: " << num(o.trajectory_file_start_s) << "\n"
+        << "start_time_ns: " << start_ns_ << "\n"
+        << "end_time_ns: " << end_ns_ << "\n"
+        << "duration_s: " << num(seconds_since_start(end_ns_)) << "\n"
+        << "imu_rate_hz: " << num(o.imu_rate_hz) << "\n"
+        << "cam_rate_hz: " << num(o.cam_rate_hz) << "\n"
+        << "# VINS convention: image stamp + time_offset_s = capture time on the IMU clock.\n"
+        << "time_offset_s: " << num(o.time_offset_s) << "\n"
+        << "noise: " << (o.add_noise ? "true" : "false") << "\n"
+        << "gyroscope_noise_density: " << num(o.imu_noise.gyr_n) << "\n"
+        << "gyroscope_random_walk: " << num(o.imu_noise.gyr_w) << "\n"
+        << "accelerometer_noise_density: " << num(o.imu_noise.acc_n) << "\n"
+        << "accelerometer_random_walk: " << num(o.imu_noise.acc_w) << "\n"
+        << "g_norm: " << num(o.imu_noise.g_norm) << "\n"
+        << "initial_gyr_bias: " << vec3(o.initial_gyr_bias) << "\n"
+        << "initial_acc_bias: " << vec3(o.initial_acc_bias) << "\n"
+        << "final_gyr_bias: " << vec3(truth_.back().bg) << "\n"
+        << "final_acc_bias: " << vec3(truth_.back().ba) << "\n"
+        << "pixel_noise_sigma: " << num(o.add_noise ? o.pixel_noise_sigma : 0.0) << "\n"
+        << "brightness_amplitude: " << num(o.brightness_amplitude) << "\n"
+        << "brightness_period_s: " << num(o.brightness_period_s) << "\n"
+        << "exposure_s: " << num(o.exposure_s) << "\n"
+        << "supersample: " << o.supersample << "\n"
+        << "texel_size_m: " << num(o.texel_size_m) << "\n"
+        << "texture_contrast: " << num(o.texture_contrast) << "\n"
+        << "low_texture_fraction: " << num(o.low_texture_fraction) << "\n"
+        << "room_min: " << vec3(room.min()) << "\n"
+        << "room_max: " << vec3(room.max()) << "\n"
+        << "min_clearance_m: " << num(o.min_clearance_m) << "\n"
+        << "min_surface_distance_m: " << num(min_surface_distance_) << "\n"
+        << "obstacles_not_placed: " << scene_->obstacles_not_placed() << "\n"
+        << "obstacles:\n";
+    const auto& objects = scene_->objects();
+    for (std::size_t i = 1; i < objects.size(); ++i) {
+      out << "  - {kind: " << kind_name(objects[i].kind) << ", min: " << vec3(objects[i].min)
+          << ", max: " << vec3(objects[i].max) << "}\n";
+    }
+    if (objects.size() == 1) out << "  []\n";
+    check_written(out, path);
+  }
+  {
+    const std::string path = (mav0 / "cam0" / "data.csv").string();
+    std::ofstream out = open_out(path);
+    out << "#timestamp [ns],filename\n";
+    for (const auto& f : frames_) out << f.stamp_ns << ',' << f.stamp_ns << ".png\n";
+    check_written(out, path);
+  }
+  if (o.write_images) {
+    const std::vector<int> params = {cv::IMWRITE_PNG_COMPRESSION, o.png_compression};
+    for (std::size_t i = 0; i < frames_.size(); ++i) {
+      const std::string path =
+          (mav0 / "cam0" / "data" / (std::to_string(frames_[i].stamp_ns) + ".png")).string();
+      if (!cv::imwrite(path, render_frame(i), params)) {
+        throw InputError(InputErrorKind::kMissingPath, path, 0, "cannot write image");
+      }
+      if (progress) progress(i + 1, frames_.size());
+    }
+  }
+}
+
+void write_sim_sequence(const SimOptions& options, const std::string& output_dir,
+                        const std::function<void(std::size_t, std::size_t)>& progress) {
+  Simulator(options).write(output_dir, progress);
+}
+
+}  // namespace vins::datasets

@@ -1,0 +1,209 @@
+// Simulator scene and rendering: ray intersection, landmark <-> pixel consistency, clearance,
+// determinism, and the real test of the images: KLT finds points where the truth projects them.
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
+
+#include "datasets/sim_random.h"
+#include "datasets/simulator.h"
+
+namespace vins::datasets {
+namespace {
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 1e9 : v[v.size() / 2];
+}
+
+TEST(SimScene, RayHitsTheRightSurfaceAtTheRightDistance) {
+  SimOptions options;
+  const Eigen::AlignedBox3d room(Eigen::Vector3d(-4, -3, 0), Eigen::Vector3d(4, 3, 3));
+  SceneObject box;
+  box.kind = SceneObject::Kind::kBox;
+  box.min = Eigen::Vector3d(2, -0.5, 0);
+  box.max = Eigen::Vector3d(3, 0.5, 1);
+  const SimScene scene(room, {box}, options);
+  ASSERT_EQ(scene.surfaces().size(), 12u);
+  // Along +x at z = 0.5 the box front face (x = 2, object 1, side 0) comes first.
+  auto hit = scene.intersect(Eigen::Vector3d(0, 0, 0.5), Eigen::Vector3d(1, 0, 0));
+  ASSERT_TRUE(hit.has_value());
+  EXPECT_NEAR(hit->distance, 2.0, 1e-12);
+  EXPECT_EQ(hit->object, 1);
+  EXPECT_EQ(hit->surface, 6 + 0 + 0);
+  EXPECT_EQ(hit->normal_w, Eigen::Vector3d(-1, 0, 0));
+  // Above the box: the room wall x = 4 (object 0, axis 0, side 1).
+  hit = scene.intersect(Eigen::Vector3d(0, 0, 1.5), Eigen::Vector3d(2, 0, 0));
+  ASSERT_TRUE(hit.has_value());
+  EXPECT_NEAR(hit->distance, 4.0, 1e-12);
+  EXPECT_EQ(hit->surface, 1);
+  // Straight down: the floor.
+  hit = scene.intersect(Eigen::Vector3d(-1, 1, 1.5), Eigen::Vector3d(0, 0, -1));
+  ASSERT_TRUE(hit.has_value());
+  EXPECT_EQ(hit->surface, 4);
+  EXPECT_NEAR(hit->p_w.z(), 0.0, 1e-12);
+  // Outside the free space there is no answer.
+  EXPECT_FALSE(scene.intersect(Eigen::Vector3d(2.5, 0, 0.5), Eigen::Vector3d(1, 0, 0)));
+  EXPECT_NEAR(scene.distance_to_surfaces(Eigen::Vector3d(0, 0, 1.5)), 1.5, 1e-12);
+  EXPECT_NEAR(scene.distance_to_surfaces(Eigen::Vector3d(1.5, 0, 0.5)), 0.5, 1e-12);
+}
+
+class SimFigure8 : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    SimOptions options;
+    options.trajectory = "figure8";
+    options.duration_s = 3.0;
+    options.add_noise = false;
+    options.seed = 1;
+    sim_ = std::make_unique<Simulator>(options);
+  }
+  static void TearDownTestSuite() { sim_.reset(); }
+  static std::unique_ptr<Simulator> sim_;
+};
+std::unique_ptr<Simulator> SimFigure8::sim_;
+
+TEST_F(SimFigure8, SceneKeepsItsDistanceFromTheCamera) {
+  EXPECT_GE(sim_->min_surface_distance_m(), sim_->options().min_clearance_m);
+  EXPECT_GE(sim_->scene().objects().size(), 6u);  // room + several obstacles were placed
+  const Eigen::AlignedBox3d room = sim_->scene().room();
+  for (const auto& s : sim_->groundtruth()) EXPECT_TRUE(room.contains(s.p_w_b));
+}
+
+TEST_F(SimFigure8, LandmarkAndProjectionAreConsistent) {
+  SimRandom rng(9, 0);
+  int checked = 0;
+  for (int i = 0; i < 200; ++i) {
+    const Eigen::Vector2d uv(rng.uniform(0, 751), rng.uniform(0, 479));
+    const auto p = sim_->landmark_at_pixel(10, uv);
+    ASSERT_TRUE(p.has_value());
+    const auto back = sim_->project_visible(10, *p);
+    ASSERT_TRUE(back.has_value());
+    EXPECT_LT((*back - uv).norm(), 1e-6);
+    EXPECT_GT((*p - sim_->T_w_c(sim_->frames()[10].capture_ns).translation()).norm(),
+              sim_->options().min_clearance_m);
+    ++checked;
+  }
+  EXPECT_EQ(checked, 200);
+}
+
+TEST_F(SimFigure8, RenderingIsDeterministicAndTextured) {
+  const cv::Mat a = sim_->render_frame(7);
+  const cv::Mat b = sim_->render_frame(7);
+  ASSERT_EQ(a.type(), CV_8UC1);
+  ASSERT_EQ(a.cols, 752);
+  ASSERT_EQ(a.rows, 480);
+  EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0);
+  cv::Scalar mean, stddev;
+  cv::meanStdDev(a, mean, stddev);
+  EXPECT_GT(mean[0], 60.0);
+  EXPECT_LT(mean[0], 190.0);
+  EXPECT_GT(stddev[0], 25.0);
+  std::vector<cv::Point2f> corners;
+  cv::goodFeaturesToTrack(a, corners, 500, 0.01, 10);
+  EXPECT_GE(corners.size(), 400u);  // rich in corners everywhere
+}
+
+/// Median KLT error against the true projection, frame i -> frame j.
+double klt_median_error(const Simulator& sim, std::size_t i, std::size_t j, std::size_t* used) {
+  const cv::Mat a = sim.render_frame(i);
+  const cv::Mat b = sim.render_frame(j);
+  std::vector<cv::Point2f> corners;
+  cv::goodFeaturesToTrack(a, corners, 300, 0.01, 15, cv::noArray(), 3);
+  std::vector<cv::Point2f> from;
+  std::vector<Eigen::Vector2d> expected;
+  for (const auto& c : corners) {
+    const auto p = sim.landmark_at_pixel(i, Eigen::Vector2d(c.x, c.y));
+    if (!p) continue;
+    const auto uv = sim.project_visible(j, *p);
+    if (!uv || !sim.camera().in_image(*uv, 12.0)) continue;
+    from.push_back(c);
+    expected.push_back(*uv);
+  }
+  std::vector<cv::Point2f> to;
+  std::vector<unsigned char> status;
+  std::vector<float> err;
+  cv::calcOpticalFlowPyrLK(
+      a, b, from, to, status, err, cv::Size(21, 21), 3,
+      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50, 0.001));
+  std::vector<double> errors;
+  for (std::size_t k = 0; k < from.size(); ++k) {
+    if (!status[k]) continue;
+    errors.push_back((Eigen::Vector2d(to[k].x, to[k].y) - expected[k]).norm());
+  }
+  *used = errors.size();
+  return median(errors);
+}
+
+TEST_F(SimFigure8, KltTracksToTheTrueProjection) {
+  for (std::size_t i : {5u, 23u, 41u}) {
+    SCOPED_TRACE(i);
+    std::size_t used = 0;
+    const double med = klt_median_error(*sim_, i, i + 1, &used);
+    EXPECT_GE(used, 150u);
+    EXPECT_LT(med, 0.1);
+  }
+}
+
+TEST(SimRender, KltStaysAccurateWithNoiseAndTwoFramesApart) {
+  SimOptions options;
+  options.duration_s = 2.0;
+  options.seed = 2;
+  options.pixel_noise_sigma = 1.0;
+  const Simulator sim(options);
+  std::size_t used = 0;
+  const double med = klt_median_error(sim, 10, 12, &used);
+  EXPECT_GE(used, 150u);
+  EXPECT_LT(med, 0.15);
+}
+
+TEST(SimRender, OptionsChangeTheImagesAsAdvertised) {
+  SimOptions base;
+  base.duration_s = 1.0;
+  base.add_noise = false;
+  base.num_boxes = 2;
+  base.num_pillars = 0;
+  const Simulator plain(base);
+  const cv::Mat ref = plain.render_frame(10);
+
+  SimOptions bright = base;
+  bright.brightness_amplitude = 0.3;
+  bright.brightness_period_s = 2.0;  // frame 10 at t = 0.5 s: gain 1.3
+  const Simulator sb(bright);
+  EXPECT_NEAR(cv::mean(sb.render_frame(10))[0] / cv::mean(ref)[0], 1.3, 0.03);
+
+  SimOptions noisy = base;
+  noisy.add_noise = true;
+  noisy.pixel_noise_sigma = 3.0;
+  const Simulator sn(noisy);
+  cv::Mat diff;
+  cv::subtract(sn.render_frame(10), ref, diff, cv::noArray(), CV_32F);
+  cv::Scalar m, sd;
+  cv::meanStdDev(diff, m, sd);
+  EXPECT_NEAR(sd[0], 3.0, 0.3);
+
+  SimOptions blur = base;
+  blur.exposure_s = 0.02;
+  const Simulator sbl(blur);
+  cv::Mat lap_ref, lap_blur;
+  cv::Laplacian(ref, lap_ref, CV_32F);
+  cv::Laplacian(sbl.render_frame(10), lap_blur, CV_32F);
+  cv::Scalar m1, s1, m2, s2;
+  cv::meanStdDev(lap_ref, m1, s1);
+  cv::meanStdDev(lap_blur, m2, s2);
+  EXPECT_LT(s2[0], 0.9 * s1[0]);  // motion blur removes detail
+
+  SimOptions flat = base;
+  flat.low_texture_fraction = 1.0;
+  const Simulator sf(flat);
+  cv::Scalar mf, sdf;
+  cv::meanStdDev(sf.render_frame(10), mf, sdf);
+  EXPECT_LT(sdf[0], 20.0);  // only the light differs between faces
+}
+
+}  // namespace
+}  // namespace vins::datasets
