@@ -64,7 +64,7 @@ void ImuPreintegration::step(const ImuSample& s0, const ImuSample& s1) {
   alpha_ += beta_ * dt + 0.5 * acc * dt2;
   beta_ += acc * dt;
   gamma_ = gamma1;
-  dt_s_ += dt;
+  dt_s_ = static_cast<double>(s1.t_ns - samples_.front().t_ns) * kNsToS;
 
   const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
   const Eigen::Matrix3d dR_T = exp_so3(wdt).transpose();

@@ -23,7 +23,7 @@
 // noise (n_0 + n_1) / 2 have variance sigma_d^2 = density^2 / dt, which reproduces the
 // continuous-time covariance (checked against a Monte Carlo with per-sample noise in the tests).
 // The bias random walk increment over one step has sigma = density * sqrt(dt) and enters with an
-// identity block.
+// identity block. Derivations of F, V and of the Jacobians: factors/DERIVATIONS.md.
 #pragma once
 
 #include <cstdint>

@@ -71,7 +71,8 @@ Eigen::Matrix3d right_jacobian_inv(const Eigen::Vector3d& phi) {
     return Eigen::Matrix3d::Identity() + 0.5 * K + K * K / 12.0;
   }
   const double theta = std::sqrt(theta2);
-  const double c = 1.0 / theta2 - (1.0 + std::cos(theta)) / (2.0 * theta * std::sin(theta));
+  // (1 + cos) / sin == cot(theta / 2), written so that it stays finite up to theta = pi.
+  const double c = 1.0 / theta2 - std::cos(0.5 * theta) / (2.0 * theta * std::sin(0.5 * theta));
   return Eigen::Matrix3d::Identity() + 0.5 * K + c * K * K;
 }
 

@@ -87,6 +87,17 @@ TEST(Rotation, RightJacobianMatchesFiniteDifferences) {
   }
 }
 
+// Near pi the inverse right Jacobian stays finite and still inverts Jr.
+TEST(Rotation, RightJacobianInverseNearPi) {
+  const Eigen::Vector3d axis = Eigen::Vector3d(1.0, -2.0, 2.0) / 3.0;
+  for (double angle : {M_PI - 1e-3, M_PI - 1e-9, M_PI}) {
+    const Eigen::Matrix3d inv = right_jacobian_inv(angle * axis);
+    EXPECT_TRUE(inv.allFinite()) << angle;
+    EXPECT_LT((inv * right_jacobian(angle * axis) - Eigen::Matrix3d::Identity()).norm(), 1e-9)
+        << angle;
+  }
+}
+
 TEST(Rotation, QuaternionProductMatrices) {
   std::mt19937 rng(3);
   for (int k = 0; k < 20; ++k) {
