@@ -9,6 +9,7 @@
 #include <optional>
 #include <sstream>
 
+#include "datasets/csv.h"
 #include "datasets/input_error.h"
 
 namespace vins::datasets {
@@ -35,14 +36,6 @@ struct Decimal {
   std::string digits;  // no leading zeros; empty means zero
   int exponent = 0;
 };
-
-std::string trim(const std::string& s) {
-  std::size_t begin = 0;
-  std::size_t end = s.size();
-  while (begin < end && std::isspace(static_cast<unsigned char>(s[begin]))) ++begin;
-  while (end > begin && std::isspace(static_cast<unsigned char>(s[end - 1]))) --end;
-  return s.substr(begin, end - begin);
-}
 
 std::string lower(std::string s) {
   for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
@@ -139,147 +132,79 @@ bool is_integral(const Decimal& d) {
   return d.digits.find_first_not_of('0', d.digits.size() - drop) == std::string::npos;
 }
 
-std::vector<std::string> split_csv(const std::string& line) {
-  std::vector<std::string> fields;
-  std::string field;
-  std::istringstream in(line);
-  while (std::getline(in, field, ',')) fields.push_back(trim(field));
-  if (!line.empty() && line.back() == ',') fields.emplace_back();
-  return fields;
-}
-
-std::vector<std::string> split_whitespace(const std::string& line) {
-  std::vector<std::string> fields;
-  std::istringstream in(line);
-  std::string field;
-  while (in >> field) fields.push_back(field);
-  return fields;
-}
-
-bool looks_numeric(const std::string& token) {
-  return parse_decimal(token).has_value() || is_non_finite_word(token);
-}
-
-/// Reads the lines of `path` that carry data: strips CR, skips blank lines, '#' comments and a
-/// first line whose first field is not a number (a header without '#').
-std::vector<std::pair<int, std::string>> read_data_lines(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    throw InputError(InputErrorKind::kMissingPath, path, 0, "cannot open trajectory file");
+/// Whether a table has data rows; kNoData otherwise.
+void expect_rows(const CsvTable& table) {
+  if (table.rows.empty()) {
+    throw InputError(InputErrorKind::kNoData, table.path, 0, "no trajectory rows");
   }
-  std::vector<std::pair<int, std::string>> lines;
-  std::string text;
-  int number = 0;
-  bool first_content = true;
-  while (std::getline(in, text)) {
-    ++number;
-    if (number == 1 && text.rfind("\xEF\xBB\xBF", 0) == 0) text.erase(0, 3);  // UTF-8 BOM
-    while (!text.empty() && (text.back() == '\r' || text.back() == '\n')) text.pop_back();
-    const std::string t = trim(text);
-    if (t.empty() || t[0] == '#') continue;
-    if (first_content) {
-      first_content = false;
-      const std::size_t end = t.find_first_of(", \t");
-      if (!looks_numeric(t.substr(0, end))) continue;  // header line without '#'
-    }
-    lines.emplace_back(number, t);
-  }
-  if (lines.empty()) {
-    throw InputError(InputErrorKind::kNoData, path, 0, "no trajectory rows");
-  }
-  return lines;
 }
 
-/// Parses a finite double field; errors name the column.
-double parse_value(const std::string& token, const char* column, const std::string& path,
-                   int line) {
+Decimal parse_time(const CsvTable& table, const CsvRow& row) {
+  const std::string& token = row.fields[0];
   if (is_non_finite_word(token)) {
-    throw InputError(InputErrorKind::kNonFinite, path, line,
-                     std::string("column ") + column + " is not finite ('" + token + "')");
-  }
-  if (!parse_decimal(token)) {
-    throw InputError(InputErrorKind::kMalformedRow, path, line,
-                     std::string("column ") + column + " is not a number ('" + token + "')");
-  }
-  const double value = std::strtod(token.c_str(), nullptr);
-  if (!std::isfinite(value)) {
-    throw InputError(InputErrorKind::kNonFinite, path, line,
-                     std::string("column ") + column + " is not finite ('" + token + "')");
-  }
-  return value;
-}
-
-Decimal parse_time(const std::string& token, const std::string& path, int line) {
-  if (is_non_finite_word(token)) {
-    throw InputError(InputErrorKind::kNonFinite, path, line,
-                     "timestamp is not finite ('" + token + "')");
+    throw InputError(InputErrorKind::kNonFinite, table.path, row.line,
+                     table.column_name(0) + ": '" + token + "' is not finite");
   }
   const auto d = parse_decimal(token);
   if (!d) {
-    throw InputError(InputErrorKind::kMalformedRow, path, line,
-                     "timestamp is not a number ('" + token + "')");
+    throw InputError(InputErrorKind::kMalformedRow, table.path, row.line,
+                     table.column_name(0) + ": '" + token + "' is not a number");
   }
   return *d;
 }
 
-Eigen::Quaterniond make_quaternion(double w, double x, double y, double z, const std::string& path,
-                                   int line) {
+Eigen::Quaterniond make_quaternion(double w, double x, double y, double z, const CsvTable& table,
+                                   const CsvRow& row) {
   Eigen::Quaterniond q(w, x, y, z);
   const double norm = q.norm();
   if (std::abs(norm - 1.0) > kQuaternionNormTolerance) {
     std::ostringstream msg;
     msg << "quaternion norm " << norm << " is not 1 (wrong column order or not a rotation)";
-    throw InputError(InputErrorKind::kMalformedRow, path, line, msg.str());
+    throw InputError(InputErrorKind::kMalformedRow, table.path, row.line, msg.str());
   }
   q.normalize();
   return q;
 }
 
-void check_increasing(const std::vector<factors::NavState>& states,
-                      const std::vector<std::string>& time_tokens,
-                      const std::vector<int>& line_numbers, const std::string& path) {
+void check_increasing(const std::vector<factors::NavState>& states, const CsvTable& table) {
   for (std::size_t i = 1; i < states.size(); ++i) {
     if (states[i].t_ns <= states[i - 1].t_ns) {
       const bool duplicate = states[i].t_ns == states[i - 1].t_ns;
-      throw InputError(InputErrorKind::kTimestampOrder, path, line_numbers[i],
-                       "timestamp " + time_tokens[i] + (duplicate ? " duplicates" : " is before") +
-                           " the previous row's " + time_tokens[i - 1]);
+      throw InputError(InputErrorKind::kTimestampOrder, table.path, table.rows[i].line,
+                       "timestamp " + table.rows[i].fields[0] +
+                           (duplicate ? " duplicates" : " is before") + " the previous row's " +
+                           table.rows[i - 1].fields[0]);
     }
   }
 }
 
-TrajectoryFile parse_tum(const std::string& path,
-                         const std::vector<std::pair<int, std::string>>& lines) {
-  static const char* kColumns[] = {"t", "tx", "ty", "tz", "qx", "qy", "qz", "qw"};
+TrajectoryFile parse_tum(CsvTable table) {
+  expect_rows(table);
+  table.header = {"t", "tx", "ty", "tz", "qx", "qy", "qz", "qw"};  // names for messages
   TrajectoryFile file;
-  file.path = path;
+  file.path = table.path;
   file.format = TrajectoryFormat::kTum;
   file.columns = 8;
   std::vector<Decimal> times;
-  std::vector<std::string> tokens;
-  std::vector<int> numbers;
-  for (const auto& [number, text] : lines) {
-    const auto fields = split_whitespace(text);
-    if (fields.size() != 8) {
-      throw InputError(InputErrorKind::kMalformedRow, path, number,
+  for (const CsvRow& row : table.rows) {
+    if (row.fields.size() != 8) {
+      throw InputError(InputErrorKind::kMalformedRow, table.path, row.line,
                        "expected 8 space-separated columns (t tx ty tz qx qy qz qw), got " +
-                           std::to_string(fields.size()));
+                           std::to_string(row.fields.size()));
     }
-    times.push_back(parse_time(fields[0], path, number));
+    times.push_back(parse_time(table, row));
     double v[8];
-    for (int c = 1; c < 8; ++c) v[c] = parse_value(fields[c], kColumns[c], path, number);
+    for (std::size_t c = 1; c < 8; ++c) v[c] = parse_double(table, row, c);
     factors::NavState s;
     s.p_w_b = Eigen::Vector3d(v[1], v[2], v[3]);
-    s.q_w_b = make_quaternion(v[7], v[4], v[5], v[6], path, number);
+    s.q_w_b = make_quaternion(v[7], v[4], v[5], v[6], table, row);
     file.states.push_back(s);
-    tokens.push_back(fields[0]);
-    numbers.push_back(number);
   }
   // Time unit from magnitude and median step.
   std::vector<double> approx(times.size());
   double max_abs = 0.0;
   for (std::size_t i = 0; i < times.size(); ++i) {
-    approx[i] = std::strtod(tokens[i].c_str(), nullptr);
+    approx[i] = std::strtod(table.rows[i].fields[0].c_str(), nullptr);
     max_abs = std::max(max_abs, std::abs(approx[i]));
   }
   std::vector<double> steps;
@@ -296,72 +221,65 @@ TrajectoryFile parse_tum(const std::string& path,
   for (std::size_t i = 0; i < times.size(); ++i) {
     const auto t_ns = decimal_to_int64(times[i], shift);
     if (!t_ns) {
-      throw InputError(InputErrorKind::kMalformedRow, path, numbers[i],
-                       "timestamp " + tokens[i] + " is out of range for " + to_string(file.unit));
+      throw InputError(
+          InputErrorKind::kMalformedRow, table.path, table.rows[i].line,
+          "timestamp " + table.rows[i].fields[0] + " is out of range for " + to_string(file.unit));
     }
     file.states[i].t_ns = *t_ns;
   }
-  check_increasing(file.states, tokens, numbers, path);
+  check_increasing(file.states, table);
   return file;
 }
 
-TrajectoryFile parse_euroc(const std::string& path,
-                           const std::vector<std::pair<int, std::string>>& lines) {
-  static const char* kColumns[] = {"timestamp", "p_x",  "p_y",  "p_z",  "q_w", "q_x",
-                                   "q_y",       "q_z",  "v_x",  "v_y",  "v_z", "bg_x",
-                                   "bg_y",      "bg_z", "ba_x", "ba_y", "ba_z"};
+TrajectoryFile parse_euroc(CsvTable table) {
+  expect_rows(table);
+  if (table.header.size() < 8) {
+    table.header = {"timestamp", "p_x", "p_y",  "p_z",  "q_w",  "q_x",  "q_y",  "q_z", "v_x",
+                    "v_y",       "v_z", "bg_x", "bg_y", "bg_z", "ba_x", "ba_y", "ba_z"};
+  }
   TrajectoryFile file;
-  file.path = path;
+  file.path = table.path;
   file.format = TrajectoryFormat::kEurocCsv;
   file.unit = TimeUnit::kNanoseconds;
-  std::vector<std::string> tokens;
-  std::vector<int> numbers;
-  std::size_t expected = 0;
-  for (const auto& [number, text] : lines) {
-    const auto fields = split_csv(text);
-    if (expected == 0) {
-      if (fields.size() < 8) {
-        throw InputError(InputErrorKind::kMalformedRow, path, number,
-                         "expected at least 8 comma-separated columns (t[ns], p xyz, q wxyz), "
-                         "got " +
-                             std::to_string(fields.size()));
-      }
-      expected = fields.size();
-    } else if (fields.size() != expected) {
-      throw InputError(InputErrorKind::kMalformedRow, path, number,
-                       "expected " + std::to_string(expected) +
-                           " columns like the first row, got " + std::to_string(fields.size()));
+  const std::size_t expected = table.rows.front().fields.size();
+  for (const CsvRow& row : table.rows) {
+    if (row.fields.size() < 8) {
+      throw InputError(InputErrorKind::kMalformedRow, table.path, row.line,
+                       "expected at least 8 comma-separated columns (t[ns], p xyz, q wxyz), "
+                       "got " +
+                           std::to_string(row.fields.size()));
     }
-    const Decimal t = parse_time(fields[0], path, number);
+    if (row.fields.size() != expected) {
+      throw InputError(InputErrorKind::kMalformedRow, table.path, row.line,
+                       "expected " + std::to_string(expected) +
+                           " columns like the first row, got " + std::to_string(row.fields.size()));
+    }
+    const Decimal t = parse_time(table, row);
     if (!is_integral(t)) {
-      throw InputError(InputErrorKind::kMalformedRow, path, number,
-                       "timestamp '" + fields[0] + "' is not integer nanoseconds");
+      throw InputError(InputErrorKind::kMalformedRow, table.path, row.line,
+                       "timestamp '" + row.fields[0] + "' is not integer nanoseconds");
     }
     const auto t_ns = decimal_to_int64(t, 0);
     if (!t_ns) {
-      throw InputError(InputErrorKind::kMalformedRow, path, number,
-                       "timestamp " + fields[0] + " is out of range");
+      throw InputError(InputErrorKind::kMalformedRow, table.path, row.line,
+                       "timestamp " + row.fields[0] + " is out of range");
     }
     const std::size_t used = expected >= 17 ? 17 : (expected >= 11 ? 11 : 8);
     double v[17] = {};
-    for (std::size_t c = 1; c < used; ++c) {
-      v[c] = parse_value(fields[c], kColumns[c], path, number);
-    }
+    for (std::size_t c = 1; c < used; ++c) v[c] = parse_double(table, row, c);
     factors::NavState s;
     s.t_ns = *t_ns;
     s.p_w_b = Eigen::Vector3d(v[1], v[2], v[3]);
-    s.q_w_b = make_quaternion(v[4], v[5], v[6], v[7], path, number);
+    s.q_w_b = make_quaternion(v[4], v[5], v[6], v[7], table, row);
     s.v_w_b = Eigen::Vector3d(v[8], v[9], v[10]);
     s.bg = Eigen::Vector3d(v[11], v[12], v[13]);
     s.ba = Eigen::Vector3d(v[14], v[15], v[16]);
     file.states.push_back(s);
-    tokens.push_back(fields[0]);
-    numbers.push_back(number);
   }
   file.columns = static_cast<int>(expected);
   file.has_velocity = expected >= 11;
   file.has_biases = expected >= 17;
-  check_increasing(file.states, tokens, numbers, path);
+  check_increasing(file.states, table);
   return file;
 }
 
@@ -448,10 +366,12 @@ std::string TrajectoryFile::describe() const {
   return out.str();
 }
 
-TrajectoryFile read_tum(const std::string& path) { return parse_tum(path, read_data_lines(path)); }
+TrajectoryFile read_tum(const std::string& path) {
+  return parse_tum(read_table(path, CsvDelimiter::kWhitespace));
+}
 
 TrajectoryFile read_euroc_state_csv_file(const std::string& path) {
-  return parse_euroc(path, read_data_lines(path));
+  return parse_euroc(read_table(path, CsvDelimiter::kComma));
 }
 
 std::vector<factors::NavState> read_euroc_state_csv(const std::string& path) {
@@ -459,28 +379,29 @@ std::vector<factors::NavState> read_euroc_state_csv(const std::string& path) {
 }
 
 TrajectoryFile read_trajectory(const std::string& path) {
-  const auto lines = read_data_lines(path);
-  const auto& [number, text] = lines.front();
-  if (text.find(',') != std::string::npos) {
-    const auto fields = split_csv(text);
-    const auto t = parse_decimal(fields[0]);
-    if (fields.size() >= 8 && t && is_integral(*t)) {
-      return parse_euroc(path, lines);
+  const CsvTable csv = read_table(path, CsvDelimiter::kComma);
+  if (!csv.rows.empty() && csv.rows.front().fields.size() > 1) {
+    const CsvRow& row = csv.rows.front();
+    const auto t = parse_decimal(row.fields[0]);
+    if (row.fields.size() >= 8 && t && is_integral(*t)) {
+      return parse_euroc(csv);
     }
-    throw InputError(InputErrorKind::kMalformedRow, path, number,
+    throw InputError(InputErrorKind::kMalformedRow, path, row.line,
                      "cannot detect the trajectory format: comma separated but not EuRoC csv "
                      "(needs >= 8 columns and integer nanoseconds first, got " +
-                         std::to_string(fields.size()) + " columns, first '" + fields[0] +
+                         std::to_string(row.fields.size()) + " columns, first '" + row.fields[0] +
                          "'); TUM files are space separated");
   }
-  const auto fields = split_whitespace(text);
-  if (fields.size() == 8) {
-    return parse_tum(path, lines);
+  const CsvTable tum = read_table(path, CsvDelimiter::kWhitespace);
+  expect_rows(tum);
+  const CsvRow& row = tum.rows.front();
+  if (row.fields.size() == 8) {
+    return parse_tum(tum);
   }
-  throw InputError(InputErrorKind::kMalformedRow, path, number,
+  throw InputError(InputErrorKind::kMalformedRow, path, row.line,
                    "cannot detect the trajectory format: expected TUM (8 space-separated "
                    "columns t tx ty tz qx qy qz qw) or EuRoC csv (comma separated), got " +
-                       std::to_string(fields.size()) + " space-separated columns");
+                       std::to_string(row.fields.size()) + " space-separated columns");
 }
 
 }  // namespace vins::datasets

@@ -175,8 +175,8 @@ TEST_F(EvalCliTest, BadInputsAndUsageExitCodes) {
   const RunResult missing =
       run("--groundtruth '" + (dir_ / "nope.csv").string() + "' --estimate '" + kGroundTruth + "'");
   EXPECT_EQ(missing.exit_code, 10);
-  EXPECT_EQ(missing.err, "vins eval: error: " + (dir_ / "nope.csv").string() +
-                             ": cannot open trajectory file\n");
+  EXPECT_EQ(missing.err,
+            "vins eval: error: " + (dir_ / "nope.csv").string() + ": file does not exist\n");
   const std::string bad = (dir_ / "bad.tum").string();
   std::ofstream(bad) << "1.0 0 0 0 0 0 0 1\n2.0 0 0 0 0 0 1\n";
   const RunResult malformed = run("--groundtruth '" + kGroundTruth + "' --estimate '" + bad + "'");

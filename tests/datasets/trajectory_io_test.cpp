@@ -152,6 +152,13 @@ TEST_F(TrajectoryIoTest, TumInNanosecondsIsDetectedAndEqualsSeconds) {
   EXPECT_EQ(a.states[1].t_ns, b.states[1].t_ns);
 }
 
+TEST_F(TrajectoryIoTest, SingleRowTumIsDetected) {
+  const auto file = read_trajectory(write_file("one.tum", "1403715273.5 1 2 3 0 0 0 1\n"));
+  EXPECT_EQ(file.format, TrajectoryFormat::kTum);
+  ASSERT_EQ(file.states.size(), 1u);
+  EXPECT_EQ(file.states[0].t_ns, 1403715273500000000LL);
+}
+
 TEST_F(TrajectoryIoTest, SmallNanosecondTimesDetectedByStep) {
   // A simulated sequence starting at t = 0: magnitudes are small, the 50 ms step is not.
   const std::string p = write_file("sim.tum",
@@ -217,7 +224,7 @@ TEST(TrajectoryIoReal, TumGroundTruthFiles) {
 TEST_F(TrajectoryIoTest, ReaderErrorsNameFileLineAndCause) {
   const std::string missing = path("nope.tum");
   expect_input_error([&] { read_trajectory(missing); }, InputErrorKind::kMissingPath,
-                     missing + ": cannot open trajectory file");
+                     missing + ": file does not exist");
 
   const std::string empty = write_file("empty.tum", "# only a header\n\n");
   expect_input_error([&] { read_tum(empty); }, InputErrorKind::kNoData,
@@ -230,11 +237,18 @@ TEST_F(TrajectoryIoTest, ReaderErrorsNameFileLineAndCause) {
 
   const std::string nan = write_file("nan.tum", "1.0 0 0 0 0 0 0 1\n2.0 0 nan 0 0 0 0 1\n");
   expect_input_error([&] { read_tum(nan); }, InputErrorKind::kNonFinite,
-                     nan + ":2: column ty is not finite ('nan')");
+                     nan + ":2: column 3 (ty): 'nan' is not finite");
 
   const std::string word = write_file("word.tum", "1.0 0 0 0 0 0 0 1\n2.0 0 0 0 0 x 0 1\n");
   expect_input_error([&] { read_tum(word); }, InputErrorKind::kMalformedRow,
-                     word + ":2: column qy is not a number ('x')");
+                     word + ":2: column 6 (qy): 'x' is not a number");
+
+  const std::string named = write_file(
+      "named.csv",
+      "#timestamp, p_RS_R_x [m], p_RS_R_y [m], p_RS_R_z [m], q_RS_w [], q_RS_x [], q_RS_y [], "
+      "q_RS_z []\n10,0,zero,0,1,0,0,0\n");
+  expect_input_error([&] { read_trajectory(named); }, InputErrorKind::kMalformedRow,
+                     named + ":2: column 3 (p_RS_R_y [m]): 'zero' is not a number");
 
   const std::string order =
       write_file("order.tum", "1.0 0 0 0 0 0 0 1\n3.0 0 0 0 0 0 0 1\n2.5 0 0 0 0 0 0 1\n");
