@@ -21,7 +21,11 @@ bool finite(const cv::Point2f& p) { return std::isfinite(p.x) && std::isfinite(p
 
 FeatureTracker::FeatureTracker(const TrackerOptions& options,
                                std::shared_ptr<const CameraModel> camera)
-    : options_(options), camera_(std::move(camera)) {
+    : options_(options),
+      camera_(std::move(camera)),
+      detector_(options.corner_block_px >= 3 && options.corner_block_px % 2 == 1
+                    ? options.corner_block_px
+                    : 3) {
   std::vector<std::string> errors = options_.validate();
   if (camera_ == nullptr) errors.push_back("camera model is null");
   if (!errors.empty()) {
@@ -151,8 +155,11 @@ FrameFeatures FeatureTracker::track(std::int64_t t_ns, const cv::Mat& gray) {
       if (!idx.empty()) {
         std::vector<uchar> s;
         std::vector<float> e;
+        // Seeded at the previous positions (the answer if the forward match is right), so
+        // one pyramid level above the base is enough to expose a wrong match.
         cv::calcOpticalFlowPyrLK(pyramid, prev_pyramid_, fwd, back, s, e, win,
-                                 options_.pyramid_levels, criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
+                                 std::min(1, options_.pyramid_levels), criteria,
+                                 cv::OPTFLOW_USE_INITIAL_FLOW);
         const double thr2 = options_.forward_backward_px * options_.forward_backward_px;
         for (std::size_t k = 0; k < idx.size(); ++k) {
           const cv::Point2f d = back[k] - prev_pts[idx[k]];
@@ -276,11 +283,10 @@ void FeatureTracker::detect_new(const cv::Mat& img) {
 
   const int wanted = options_.max_features - static_cast<int>(tracks_.size());
   if (wanted <= 0) return;
-  std::vector<cv::Point2f> corners;
-  cv::goodFeaturesToTrack(img, corners, wanted, options_.corner_quality, options_.min_distance_px,
-                          mask_, options_.corner_block_px, false, 0.04);
-  for (const cv::Point2f& c : corners) tracks_.push_back(Track{next_id_++, c, 1});
-  stats_.detected = static_cast<int>(corners.size());
+  detector_.detect(img, mask_, wanted, options_.corner_quality, options_.min_distance_px,
+                   &corners_);
+  for (const cv::Point2f& c : corners_) tracks_.push_back(Track{next_id_++, c, 1});
+  stats_.detected = static_cast<int>(corners_.size());
 }
 
 }  // namespace vins::frontend

@@ -22,6 +22,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "frontend/camera_model.h"
+#include "frontend/corner_detector.h"
 #include "frontend/frame_features.h"
 #include "frontend/tracker_options.h"
 
@@ -88,6 +89,8 @@ class FeatureTracker {
   TrackerStats stats_;
   cv::Mat equalized_;
   cv::Mat mask_;
+  CornerDetector detector_;
+  std::vector<cv::Point2f> corners_;
 };
 
 }  // namespace vins::frontend
