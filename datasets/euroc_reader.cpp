@@ -113,7 +113,8 @@ EurocDataset EurocDataset::open(const std::string& dir) {
     throw InputError(InputErrorKind::kMissingPath, dir, 0, "dataset folder does not exist");
   }
   if (!is_dir(given)) {
-    throw InputError(InputErrorKind::kMissingPath, dir, 0, "not a folder");
+    throw InputError(InputErrorKind::kMissingPath, dir, 0,
+                     "not a folder (give the folder containing mav0/)");
   }
   EurocDataset ds;
   fs::path mav0;

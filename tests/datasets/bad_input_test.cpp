@@ -11,6 +11,7 @@
 #include <fstream>
 #include <functional>
 #include <ostream>
+#include <random>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -125,7 +126,8 @@ std::vector<BadCase> bad_cases() {
       {"MissingDatasetFolder", "dataset folder does not exist", [](const fs::path&) {},
        K::kMissingPath, "{R}/nonexistent: dataset folder does not exist", -1, "nonexistent"},
       {"DatasetIsAFile", "dataset path is a file", [](const fs::path&) {}, K::kMissingPath,
-       "{R}/mav0/cam0/data.csv: not a folder", -1, "mav0/cam0/data.csv"},
+       "{R}/mav0/cam0/data.csv: not a folder (give the folder containing mav0/)", -1,
+       "mav0/cam0/data.csv"},
       {"MissingMav0", "no mav0/ folder", [](const fs::path& m) { fs::remove_all(m); },
        K::kMissingPath, "{R}: no mav0/ folder (expected {R}/mav0)"},
       {"MissingCamCsv", "cam0/data.csv missing", [](const fs::path& m) { fs::remove(m / kCamCsv); },
@@ -330,14 +332,17 @@ const fs::path& base_dataset() {
   return dir.path();
 }
 
-std::string expand(std::string text, const fs::path& root) {
-  const std::string M = (root / "mav0").string();
-  for (const auto& [key, value] : {std::pair<std::string, std::string>{"{M}", M},
-                                   std::pair<std::string, std::string>{"{R}", root.string()}}) {
-    for (std::size_t at; (at = text.find(key)) != std::string::npos;)
-      text.replace(at, key.size(), value);
+/// Replaces every occurrence of `from` (left to right, never rescanning inserted text).
+std::string replace_all(std::string text, const std::string& from, const std::string& to) {
+  for (std::size_t at = text.find(from); at != std::string::npos;
+       at = text.find(from, at + to.size())) {
+    text.replace(at, from.size(), to);
   }
   return text;
+}
+
+std::string expand(const std::string& text, const fs::path& root) {
+  return replace_all(replace_all(text, "{M}", (root / "mav0").string()), "{R}", root.string());
 }
 
 class BadInput : public ::testing::TestWithParam<BadCase> {};
@@ -381,15 +386,63 @@ TEST_P(BadInput, ExactMessageAndKind) {
   }
   if (const char* table = std::getenv("VINS_BAD_INPUT_TABLE")) {
     std::ofstream out(table, std::ios::app);
-    std::string shown = c.message;
-    for (std::size_t at; (at = shown.find("{R}")) != std::string::npos;) shown.replace(at, 3, "D");
-    for (std::size_t at; (at = shown.find("{M}")) != std::string::npos;)
-      shown.replace(at, 3, "D/mav0");
-    for (std::size_t at; (at = shown.find('|')) != std::string::npos;) shown.replace(at, 1, "\\|");
+    const std::string shown =
+        replace_all(replace_all(replace_all(c.message, "|", "\\|"), "{M}", "D/mav0"), "{R}", "D");
     out << "| " << c.name << " | " << c.description << " | "
         << (c.load_index >= 0 ? "load" : "open") << " | `" << shown << "` | "
         << static_cast<int>(c.kind) << " |\n";
   }
+}
+
+/// Seeded random damage to the text files: open() either succeeds or throws InputError.
+TEST(BadInputFuzz, RandomDamageNeverCrashes) {
+  TempDir tmp("bad_fuzz");
+  const fs::path root = tmp.path() / "ds";
+  fs::copy(base_dataset(), root, fs::copy_options::recursive);
+  const fs::path mav0 = root / "mav0";
+  const std::vector<fs::path> files = {mav0 / kImuCsv, mav0 / kCamCsv, mav0 / kGtCsv,
+                                       mav0 / kCamYaml, mav0 / kImuYaml};
+  std::vector<std::string> originals;
+  for (const fs::path& f : files) originals.push_back(read_text(f));
+  const std::string alphabet = "0123456789,.-+eE#: \t\r\n[]{}'\"%naifx";
+  std::mt19937 rng(20240601);
+  int accepted = 0;
+  int rejected = 0;
+  for (int iter = 0; iter < 400; ++iter) {
+    const std::size_t which = rng() % files.size();
+    std::string text = originals[which];
+    const int edits = 1 + static_cast<int>(rng() % 3);
+    for (int e = 0; e < edits && !text.empty(); ++e) {
+      const std::size_t at = rng() % text.size();
+      switch (rng() % 4) {
+        case 0:
+          text[at] = alphabet[rng() % alphabet.size()];
+          break;
+        case 1:
+          text.erase(at, 1 + rng() % 8);
+          break;
+        case 2:
+          text.insert(at, 1, alphabet[rng() % alphabet.size()]);
+          break;
+        default:
+          text.resize(at);
+          break;
+      }
+    }
+    write_text(files[which], text);
+    try {
+      const EurocDataset ds = EurocDataset::open(root.string());
+      ++accepted;
+    } catch (const InputError& e) {
+      ++rejected;
+      EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << e.what();
+    } catch (const std::exception& e) {
+      ADD_FAILURE() << "iteration " << iter << ": not an InputError: " << e.what();
+    }
+    write_text(files[which], originals[which]);
+  }
+  EXPECT_GT(rejected, 100);
+  EXPECT_GT(accepted, 0);
 }
 
 INSTANTIATE_TEST_SUITE_P(Cases, BadInput, ::testing::ValuesIn(bad_cases()),
