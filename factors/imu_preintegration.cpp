@@ -28,7 +28,12 @@ ImuSample interpolate_sample(const ImuSample& a, const ImuSample& b, std::int64_
 
 ImuPreintegration::ImuPreintegration(const ImuNoiseOptions& noise, const Eigen::Vector3d& ba_lin,
                                      const Eigen::Vector3d& bg_lin, const ImuSample& first)
-    : noise_(noise), ba_lin_(ba_lin), bg_lin_(bg_lin), samples_{first} {}
+    : noise_(noise), ba_lin_(ba_lin), bg_lin_(bg_lin), samples_{first} {
+  const std::vector<std::string> errors = noise.validate();
+  if (!errors.empty()) {
+    throw std::invalid_argument("ImuPreintegration: invalid noise options: " + errors.front());
+  }
+}
 
 void ImuPreintegration::reset() {
   dt_s_ = 0.0;

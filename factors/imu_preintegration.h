@@ -54,7 +54,7 @@ class ImuPreintegration {
   using Vector15 = Eigen::Matrix<double, 15, 1>;   ///< error-state vector
 
   /// Starts an empty preintegration at first.t_ns, linearized at the biases ba_lin [m/s^2], bg_lin
-  /// [rad/s].
+  /// [rad/s]; throws std::invalid_argument if noise.validate() reports errors.
   ImuPreintegration(const ImuNoiseOptions& noise, const Eigen::Vector3d& ba_lin,
                     const Eigen::Vector3d& bg_lin, const ImuSample& first);
 

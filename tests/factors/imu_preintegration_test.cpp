@@ -69,6 +69,11 @@ TEST(ImuPreintegration, InterpolatesAtFrameTimes) {
                std::invalid_argument);
   ImuPreintegration copy = pre;
   EXPECT_THROW(copy.add(samples.front()), std::invalid_argument);
+  ImuNoiseOptions bad;
+  bad.acc_n = -1.0;
+  EXPECT_THROW(
+      ImuPreintegration(bad, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), samples.front()),
+      std::invalid_argument);
 }
 
 // append() of two consecutive intervals equals one preintegration over the union.
