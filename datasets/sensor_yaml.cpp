@@ -229,6 +229,14 @@ CameraSensor read_camera_sensor(const std::string& path) {
   sensor.calib.distortion_model = distortion_model(file);
   const std::vector<double> d = file.numbers("distortion_coefficients", 4, "numbers");
   for (std::size_t i = 0; i < 4; ++i) sensor.calib.distortion[static_cast<int>(i)] = d[i];
+  // The camera model's own checks (principal point inside the image, invertible distortion).
+  const std::vector<std::string> errors = sensor.calib.validate();
+  if (!errors.empty()) {
+    std::string joined;
+    for (const std::string& e : errors) joined += (joined.empty() ? "" : "; ") + e;
+    throw InputError(InputErrorKind::kCalibration, path, 0,
+                     "invalid camera calibration: " + joined);
+  }
   return sensor;
 }
 

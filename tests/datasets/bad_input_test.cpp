@@ -104,7 +104,8 @@ struct BadCase {
   std::string description;  ///< what is broken, for the docs
   std::function<void(const fs::path& mav0)> mutate;
   InputErrorKind kind;
-  std::string message;   ///< exact what(); "{M}" = <root>/mav0, "{R}" = <root>
+  std::string
+      message;  ///< exact what() (ending in "...": its prefix); "{M}" = <root>/mav0, "{R}" = <root>
   int load_index = -1;   ///< -1: error expected from open(); else from load_image(index)
   std::string open_arg;  ///< path given to open(), relative to the root (default: the root)
 };
@@ -269,6 +270,15 @@ std::vector<BadCase> bad_cases() {
        [](const fs::path& m) { replace_text(m / kCamYaml, "[752, 480]", "[752, 0]"); },
        K::kCalibration,
        "{M}/cam0/sensor.yaml: key 'resolution': height must be a positive integer (found 0)"},
+      {"PrincipalPointOutsideImage", "cu = 900 px on a 752 px wide image",
+       [](const fs::path& m) { replace_text(m / kCamYaml, "367.215", "900.0"); }, K::kCalibration,
+       "{M}/cam0/sensor.yaml: invalid camera calibration: principal point cu, cv must lie inside "
+       "the image [px]"},
+      {"DistortionNotInvertible", "k1 = -5: distortion folds over inside the image",
+       [](const fs::path& m) { replace_text(m / kCamYaml, "-0.28340811", "-5.0"); },
+       K::kCalibration,
+       "{M}/cam0/sensor.yaml: invalid camera calibration: distortion coefficients are not "
+       "invertible over the image (pixel ..."},
       {"ImuMissingNoiseKey", "imu0 without gyroscope_noise_density",
        [](const fs::path& m) {
          replace_text(m / kImuYaml, "gyroscope_noise_density:", "gyro_noise:");
@@ -379,7 +389,14 @@ TEST_P(BadInput, ExactMessageAndKind) {
     ds.load_image(static_cast<std::size_t>(c.load_index));
     FAIL() << "load_image accepted the image; expected: " << expected;
   } catch (const InputError& e) {
-    EXPECT_EQ(std::string(e.what()), expected);
+    const std::string what = e.what();
+    const std::string dots = "...";
+    if (expected.size() > dots.size() && expected.compare(expected.size() - 3, 3, dots) == 0) {
+      // The rest of the message comes from another module (frontend/); pin the distinctive part.
+      EXPECT_EQ(what.substr(0, expected.size() - 3), expected.substr(0, expected.size() - 3));
+    } else {
+      EXPECT_EQ(what, expected);
+    }
     EXPECT_EQ(e.kind(), c.kind);
     EXPECT_EQ(e.exit_code(), static_cast<int>(c.kind));
     EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << "not one line";

@@ -290,6 +290,15 @@ TEST(EurocReader, SensorYamlReadersStandAlone) {
   write_text(tmp.path() / "fisheye.yaml", text);
   EXPECT_EQ(read_camera_sensor((tmp.path() / "fisheye.yaml").string()).calib.distortion_model,
             frontend::DistortionModel::kEquidistant);
+
+  // T_BS written by OpenCV's own writer (!!opencv-matrix with dt) reads the same.
+  text = read_text(real_clip() / "mav0/cam0/sensor.yaml");
+  text.replace(text.find("T_BS:"), 5, "T_BS: !!opencv-matrix");
+  text.replace(text.find("  rows: 4"), 9, "  rows: 4\n  dt: d");
+  write_text(tmp.path() / "opencv_matrix.yaml", text);
+  const CameraSensor cv_cam = read_camera_sensor((tmp.path() / "opencv_matrix.yaml").string());
+  EXPECT_EQ(cv_cam.T_BS_file, cam.T_BS_file);
+  EXPECT_TRUE(cv_cam.T_b_c.isApprox(cam.T_b_c, 1e-15));
 }
 
 // ---- csv helpers -------------------------------------------------------------------------
