@@ -57,13 +57,16 @@ std::string file_name(const std::string& path) {
 }  // namespace
 
 int eval_command(const std::vector<std::string>& args) {
-  ArgParser parser("eval",
-                   "Compares an estimated trajectory with ground truth. Both files may be EuRoC "
-                   "state csv (state_groundtruth_estimate0, or our trajectory.csv; integer ns) or "
-                   "TUM text (t x y z qx qy qz qw; t in seconds or nanoseconds, detected). Poses "
-                   "are body (IMU) poses; they are associated by nearest timestamp, aligned, and "
-                   "the absolute (ATE) and relative (RPE) errors are reported. Drift = mean over "
-                   "the RPE lengths of the mean translation error in % of the distance.");
+  ArgParser parser(
+      "eval",
+      "Compares an estimated trajectory with ground truth. Both files may be EuRoC "
+      "state csv (state_groundtruth_estimate0, or our trajectory.csv; integer ns) or "
+      "TUM text (t x y z qx qy qz qw; t in seconds or nanoseconds, detected). Poses "
+      "are body (IMU) poses; they are associated by nearest timestamp, aligned, and "
+      "the absolute (ATE) and relative (RPE) errors are reported. Drift = mean over "
+      "the RPE lengths of the mean translation error in % of the distance. Exit codes: 0 ok, "
+      "2 usage, 10-16 unreadable or malformed file, 17 too few poses match in time "
+      "(the message says why: s vs ns, time offset, --max-dt).");
   parser.add_value("groundtruth", "FILE", "ground-truth trajectory (EuRoC csv or TUM)", true);
   parser.add_value("estimate", "FILE", "estimated trajectory (EuRoC csv or TUM)", true);
   parser.add_value("align", "MODE",

@@ -389,9 +389,14 @@ EvalResult evaluate(const std::vector<factors::NavState>& gt,
     src.push_back(est[assoc.est_index[k]].p_w_b);
     dst.push_back(gt[assoc.gt_index[k]].p_w_b);
   }
-  r.transform = align_points(src, dst, options.align);
   double spread = 0.0;
   for (const auto& p : src) spread = std::max(spread, (p - src.front()).norm());
+  if (options.align == Alignment::kSim3 && !(spread > 0.0)) {
+    throw EvalError(
+        "sim3 alignment needs a moving estimate (all matched estimate positions "
+        "coincide); use se3, posyaw or none");
+  }
+  r.transform = align_points(src, dst, options.align);
   r.sim3_scale = spread > 0.0 ? umeyama_alignment(src, dst, true).scale : kNaN;
 
   const Eigen::Quaterniond q_align(r.transform.R);
