@@ -65,8 +65,9 @@ int eval_command(const std::vector<std::string>& args) {
       "are body (IMU) poses; they are associated by nearest timestamp, aligned, and "
       "the absolute (ATE) and relative (RPE) errors are reported. Drift = mean over "
       "the RPE lengths of the mean translation error in % of the distance. Exit codes: 0 ok, "
-      "2 usage, 10-16 unreadable or malformed file, 17 too few poses match in time "
-      "(the message says why: s vs ns, time offset, --max-dt).");
+      "2 usage, 10-16 unreadable or malformed file, 17 the trajectories cannot be compared (too "
+      "few poses match in time, the message says why: s vs ns, time offset, --max-dt; or sim3 "
+      "on an estimate that does not move).");
   parser.add_value("groundtruth", "FILE", "ground-truth trajectory (EuRoC csv or TUM)", true);
   parser.add_value("estimate", "FILE", "estimated trajectory (EuRoC csv or TUM)", true);
   parser.add_value("align", "MODE",

@@ -144,7 +144,8 @@ struct EvalResult {
   std::vector<MatchedPose> matches;  ///< matched poses, time order
 };
 
-/// The trajectories cannot be compared (too few matches); what() carries a hint.
+/// The trajectories cannot be compared (too few matches, with a hint in what(); or a Sim3
+/// alignment of an estimate that does not move).
 class EvalError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
