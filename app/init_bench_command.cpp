@@ -1,12 +1,404 @@
+// `vins init-bench`: the DRT paper's initialization protocol on a sequence with ground truth.
+// A window starts every --step seconds (default 0.5); each has `initializer.window_keyframes`
+// keyframes about `initializer.keyframe_interval_s` apart (published tracker frames nearest to
+// the target times). Every method runs on every window; every window is counted: a window
+// without enough data or without excitation is reported as such, never dropped.
+//
+// Excitation is judged once per window, independently of the methods: std-dev of the mean
+// accelerations with the gyro corrected by the ground-truth bias, against
+// initializer.min_excitation. A success is a claimed success with scale error < 10 % and
+// gravity error < 3 deg; a claimed success outside those bounds is a "wrong_success".
+// A benchmark, not a test: it prints numbers and asserts nothing.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <iostream>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
 
+#include <opencv2/core.hpp>
+
+#include "app/command_runner.h"
 #include "app/commands.h"
+#include "app/evaluation.h"
+#include "app/json.h"
+#include "config/config.h"
+#include "datasets/euroc_reader.h"
+#include "datasets/input_error.h"
+#include "factors/imu_preintegration.h"
+#include "frontend/camera_model.h"
+#include "frontend/feature_tracker.h"
+#include "initial/init_window.h"
+#include "initial/initializer.h"
 
 namespace vins::app {
+namespace {
 
-int init_bench_command(const std::vector<std::string>& /*args*/) {
-  std::cerr << "vins: this subcommand is being written\n";
-  return 1;
+constexpr double kMaxScaleError = 0.10;  ///< success bound on the scale error [-]
+constexpr double kMaxGravityDeg = 3.0;   ///< success bound on the gravity error [deg]
+
+double angle_deg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::atan2(a.cross(b).norm(), a.dot(b)) * 180.0 / M_PI;
+}
+
+/// Ground truth interpolated at t_ns (linear in p, v; slerp in q; nearest for biases).
+bool gt_at(const std::vector<factors::NavState>& gt, std::int64_t t_ns, factors::NavState* out) {
+  if (gt.size() < 2 || t_ns < gt.front().t_ns || t_ns > gt.back().t_ns) return false;
+  auto it = std::lower_bound(gt.begin(), gt.end(), t_ns,
+                             [](const factors::NavState& s, std::int64_t t) { return s.t_ns < t; });
+  if (it == gt.begin()) {
+    *out = *it;
+    return true;
+  }
+  const factors::NavState& b = *it;
+  const factors::NavState& a = *(it - 1);
+  if (b.t_ns - a.t_ns > 100000000) return false;  // > 0.1 s gap in the ground truth
+  const double u = static_cast<double>(t_ns - a.t_ns) / static_cast<double>(b.t_ns - a.t_ns);
+  *out = u < 0.5 ? a : b;
+  out->t_ns = t_ns;
+  out->p_w_b = (1.0 - u) * a.p_w_b + u * b.p_w_b;
+  out->v_w_b = (1.0 - u) * a.v_w_b + u * b.v_w_b;
+  out->q_w_b = a.q_w_b.slerp(u, b.q_w_b).normalized();
+  return true;
+}
+
+/// Errors of one method on one window.
+struct WindowRow {
+  int window = 0;
+  double t0_s = 0.0;
+  bool excited = false;
+  double excitation = 0.0;
+  std::string method;
+  std::string outcome;  ///< success | wrong_success | failed | no_data
+  std::string reason;   ///< the initializer's failure reason (or why no data)
+  double gyro_bias_error_pct = NAN;
+  double gyro_bias_angle_deg = NAN;
+  double gravity_deg = NAN;
+  double velocity_rmse = NAN;
+  double scale_error = NAN;
+  double position_rmse = NAN;
+  double rotation_deg = NAN;
+  double time_ms = NAN;  ///< CPU time of initialize() (the machine may be shared)
+  double wall_ms = NAN;  ///< wall time of initialize()
+};
+
+void fill_errors(const initial::InitResult& r, const std::vector<factors::NavState>& truth,
+                 WindowRow* row) {
+  const Eigen::Vector3d bg_gt = truth.front().bg;
+  row->gyro_bias_error_pct = 100.0 * (r.bg - bg_gt).norm() / std::max(bg_gt.norm(), 1e-9);
+  row->gyro_bias_angle_deg = angle_deg(r.bg, bg_gt);
+  const Eigen::Matrix3d Re0 = r.states.front().q_w_b.toRotationMatrix();
+  const Eigen::Matrix3d Rg0 = truth.front().q_w_b.toRotationMatrix();
+  row->gravity_deg = angle_deg(Re0.transpose() * Eigen::Vector3d::UnitZ(),
+                               Rg0.transpose() * Eigen::Vector3d::UnitZ());
+  double sv = 0.0;
+  double sr = 0.0;
+  std::vector<Eigen::Vector3d> pe;
+  std::vector<Eigen::Vector3d> pg;
+  for (std::size_t k = 0; k < truth.size(); ++k) {
+    const Eigen::Matrix3d Rek = r.states[k].q_w_b.toRotationMatrix();
+    const Eigen::Matrix3d Rgk = truth[k].q_w_b.toRotationMatrix();
+    sv += (Re0.transpose() * r.states[k].v_w_b - Rg0.transpose() * truth[k].v_w_b).squaredNorm();
+    const Eigen::AngleAxisd d((Rg0.transpose() * Rgk).transpose() * (Re0.transpose() * Rek));
+    sr += d.angle() * d.angle();
+    pe.push_back(r.states[k].p_w_b);
+    pg.push_back(truth[k].p_w_b);
+  }
+  const double n = static_cast<double>(truth.size());
+  row->velocity_rmse = std::sqrt(sv / n);
+  row->rotation_deg = std::sqrt(sr / n) * 180.0 / M_PI;
+  const Similarity3 sim = umeyama_alignment(pe, pg, true);
+  row->scale_error = std::abs(sim.scale - 1.0);
+  const Similarity3 se3 = umeyama_alignment(pe, pg, false);
+  double sp = 0.0;
+  for (std::size_t k = 0; k < pe.size(); ++k) sp += (se3.apply(pe[k]) - pg[k]).squaredNorm();
+  row->position_rmse = std::sqrt(sp / n);
+}
+
+double percentile(std::vector<double> v, double q) {
+  v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return !std::isfinite(x); }), v.end());
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  const double pos = q * static_cast<double>(v.size() - 1);
+  const std::size_t i = static_cast<std::size_t>(std::floor(pos));
+  const std::size_t j = std::min(i + 1, v.size() - 1);
+  return v[i] + (pos - static_cast<double>(i)) * (v[j] - v[i]);
+}
+
+JsonValue row_json(const WindowRow& r) {
+  JsonValue o = JsonValue::object();
+  o.set("window", r.window);
+  o.set("t0_s", r.t0_s);
+  o.set("excited", r.excited);
+  o.set("excitation", r.excitation);
+  o.set("method", r.method);
+  o.set("outcome", r.outcome);
+  o.set("reason", r.reason);
+  o.set("gyro_bias_error_pct", r.gyro_bias_error_pct);
+  o.set("gyro_bias_angle_deg", r.gyro_bias_angle_deg);
+  o.set("gravity_deg", r.gravity_deg);
+  o.set("velocity_rmse", r.velocity_rmse);
+  o.set("scale_error", r.scale_error);
+  o.set("position_rmse", r.position_rmse);
+  o.set("rotation_deg", r.rotation_deg);
+  o.set("time_ms", r.time_ms);
+  o.set("wall_ms", r.wall_ms);
+  return o;
+}
+
+}  // namespace
+
+int init_bench_command(const std::vector<std::string>& args) {
+  ArgParser parser("init-bench",
+                   "Runs the initializers on overlapping windows of a sequence with ground truth\n"
+                   "(a window every --step s; initializer.window_keyframes keyframes about\n"
+                   "initializer.keyframe_interval_s apart) and reports, per method, success rate\n"
+                   "over the excited windows, error medians/percentiles and time. Every window is\n"
+                   "counted. --json prints {methods: {...}, windows: [...]} to stdout.");
+  parser.add_value("config", "FILE", "configuration (tracker, IMU noise, initializer options)",
+                   true);
+  parser.add_value("dataset", "DIR", "EuRoC/ASL folder with state_groundtruth_estimate0", true);
+  parser.add_value("method", "M", "drt_tight | drt_loose | sfm | all (default all)");
+  parser.add_value("set", "KEY=VALUE", "override a config key", false, true);
+  parser.add_value("step", "S", "seconds between window starts (default 0.5)");
+  parser.add_flag("json", "print only the JSON object");
+  return run_guarded("init-bench", parser, args, [&parser]() {
+    const config::Config cfg = config::load_config(parser.get("config"), parser.get_all("set"));
+    std::vector<initial::InitMethod> methods;
+    const std::string mname = parser.get("method", "all");
+    if (mname == "all") {
+      methods = {initial::InitMethod::kDrtTight, initial::InitMethod::kDrtLoose,
+                 initial::InitMethod::kSfm};
+    } else {
+      initial::InitMethod m;
+      if (!initial::parse_init_method(mname, &m)) {
+        throw UsageError("option '--method' must be drt_tight, drt_loose, sfm or all");
+      }
+      methods = {m};
+    }
+    const double step_s = parser.get_double("step", 0.5);
+    if (!(step_s >= 0.05 && step_s <= 60.0))
+      throw UsageError("option '--step' must be in [0.05, 60] s");
+    const bool json_only = parser.has("json");
+
+    const datasets::EurocDataset data = datasets::EurocDataset::open(parser.get("dataset"));
+    if (!data.ground_truth() || data.ground_truth()->size() < 2) {
+      throw datasets::InputError(datasets::InputErrorKind::kMissingPath, data.mav0_dir(), 0,
+                                 "init-bench needs state_groundtruth_estimate0/data.csv");
+    }
+    const std::vector<factors::NavState>& gt = *data.ground_truth();
+    frontend::CameraCalibration calib = cfg.camera;
+    Eigen::Isometry3d T_b_c = cfg.T_b_c;
+    if (cfg.camera_source == config::CameraSource::kDataset) {
+      calib = data.camera().calib;
+      T_b_c = data.camera().T_b_c;
+    }
+    const std::shared_ptr<const frontend::CameraModel> camera = frontend::make_camera(calib);
+
+    // Track the whole sequence once; keep the published frames.
+    cv::setNumThreads(1);
+    frontend::FeatureTracker tracker(cfg.tracker, camera);
+    std::vector<frontend::FrameFeatures> frames;
+    for (std::size_t i = 0; i < data.images().size(); ++i) {
+      const std::int64_t t = data.images()[i].t_ns;
+      if (t < data.imu().front().t_ns || t > data.imu().back().t_ns) continue;
+      frontend::FrameFeatures f = tracker.track(t, data.load_image(i));
+      if (tracker.last_published()) frames.push_back(std::move(f));
+    }
+
+    const initial::InitializerOptions& base = cfg.initializer;
+    const int nkf = base.window_keyframes;
+    const std::int64_t interval_ns =
+        static_cast<std::int64_t>(std::llround(base.keyframe_interval_s * 1e9));
+    const std::int64_t step_ns = static_cast<std::int64_t>(std::llround(step_s * 1e9));
+    std::vector<WindowRow> rows;
+    int num_windows = 0;
+    if (!frames.empty()) {
+      const std::int64_t t_first = frames.front().t_ns;
+      const std::int64_t t_last = frames.back().t_ns;
+      for (std::int64_t t0 = t_first; t0 + interval_ns * (nkf - 1) <= t_last; t0 += step_ns) {
+        const int w = num_windows++;
+        WindowRow proto;
+        proto.window = w;
+        proto.t0_s = 1e-9 * static_cast<double>(t0 - t_first);
+        // Keyframes: the published frame nearest to each target time, strictly increasing.
+        initial::InitWindow window;
+        window.T_b_c = T_b_c;
+        window.g_norm = cfg.imu.g_norm;
+        std::vector<factors::NavState> truth;
+        std::string no_data;
+        std::size_t next = 0;
+        for (int k = 0; k < nkf && no_data.empty(); ++k) {
+          const std::int64_t target = t0 + interval_ns * k;
+          auto it = std::lower_bound(
+              frames.begin() + static_cast<long>(next), frames.end(), target,
+              [](const frontend::FrameFeatures& f, std::int64_t t) { return f.t_ns < t; });
+          std::size_t idx = static_cast<std::size_t>(it - frames.begin());
+          if (idx > next &&
+              (idx == frames.size() || target - frames[idx - 1].t_ns < frames[idx].t_ns - target)) {
+            --idx;
+          }
+          if (idx >= frames.size() || std::llabs(frames[idx].t_ns - target) > interval_ns / 2) {
+            no_data = "no frame near a keyframe time";
+            break;
+          }
+          factors::NavState s;
+          if (!gt_at(gt, frames[idx].t_ns, &s)) {
+            no_data = "no ground truth at a keyframe time";
+            break;
+          }
+          truth.push_back(s);
+          window.keyframes.push_back({frames[idx].t_ns, frames[idx].features});
+          next = idx + 1;
+        }
+        if (no_data.empty()) {
+          try {
+            for (int k = 0; k + 1 < nkf; ++k) {
+              window.preint.push_back(factors::ImuPreintegration::from_samples(
+                  data.imu(), window.keyframes[k].t_ns, window.keyframes[k + 1].t_ns, cfg.imu,
+                  Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()));
+            }
+          } catch (const std::exception& e) {
+            no_data = std::string("imu: ") + e.what();
+          }
+        }
+        if (no_data.empty()) {
+          proto.excitation = initial::window_excitation(window, truth.front().bg);
+          proto.excited = proto.excitation >= base.min_excitation;
+        }
+        for (initial::InitMethod m : methods) {
+          WindowRow row = proto;
+          row.method = initial::to_string(m);
+          if (!no_data.empty()) {
+            row.outcome = "no_data";
+            row.reason = no_data;
+            rows.push_back(row);
+            continue;
+          }
+          initial::InitializerOptions opt = base;
+          opt.method = m;
+          try {
+            const initial::InitResult r = initial::initialize(window, opt);
+            row.time_ms = r.diagnostics.cpu_ms;
+            row.wall_ms = r.diagnostics.time_ms;
+            row.reason = initial::to_string(r.reason);
+            if (r.success) {
+              fill_errors(r, truth, &row);
+              row.outcome = row.scale_error < kMaxScaleError && row.gravity_deg < kMaxGravityDeg
+                                ? "success"
+                                : "wrong_success";
+            } else {
+              row.outcome = "failed";
+            }
+          } catch (const std::exception& e) {
+            row.outcome = "failed";
+            row.reason = std::string("error: ") + e.what();
+          }
+          rows.push_back(row);
+        }
+      }
+    }
+
+    // Per-method summary.
+    JsonValue jmethods = JsonValue::object();
+    char buf[512];
+    std::string table;
+    std::snprintf(buf, sizeof(buf), "%-10s %7s %7s %7s %7s %7s %8s %8s %8s %8s %8s %8s %8s\n",
+                  "method", "windows", "excited", "success", "rate", "wrong", "grav50", "grav90",
+                  "scale50", "scale90", "bg%50", "vel50", "ms50");
+    table += buf;
+    for (initial::InitMethod m : methods) {
+      const std::string name = initial::to_string(m);
+      int windows = 0, excited = 0, successes = 0, wrong = 0, claimed_unexcited = 0,
+          rejected_low = 0;
+      std::vector<double> grav, scale, bias, bias_angle, vel, pos, rot, time_ms, wall_ms;
+      std::map<std::string, int> reasons;
+      for (const WindowRow& r : rows) {
+        if (r.method != name) continue;
+        ++windows;
+        if (std::isfinite(r.time_ms)) time_ms.push_back(r.time_ms);
+        if (std::isfinite(r.wall_ms)) wall_ms.push_back(r.wall_ms);
+        if (r.outcome == "failed") ++reasons[r.reason];
+        if (r.reason == "low_excitation") ++rejected_low;
+        if (!r.excited) {
+          if (r.outcome == "success" || r.outcome == "wrong_success") ++claimed_unexcited;
+          continue;
+        }
+        ++excited;
+        if (r.outcome == "success") ++successes;
+        if (r.outcome == "wrong_success") ++wrong;
+        if (r.outcome == "success" || r.outcome == "wrong_success") {
+          grav.push_back(r.gravity_deg);
+          scale.push_back(r.scale_error);
+          bias.push_back(r.gyro_bias_error_pct);
+          bias_angle.push_back(r.gyro_bias_angle_deg);
+          vel.push_back(r.velocity_rmse);
+          pos.push_back(r.position_rmse);
+          rot.push_back(r.rotation_deg);
+        }
+      }
+      const double rate = excited > 0 ? static_cast<double>(successes) / excited : NAN;
+      JsonValue o = JsonValue::object();
+      o.set("windows", windows);
+      o.set("excited_windows", excited);
+      o.set("successes", successes);
+      o.set("success_rate", rate);
+      o.set("wrong_successes", wrong);
+      o.set("claimed_on_unexcited", claimed_unexcited);
+      o.set("rejected_low_excitation", rejected_low);
+      o.set("median_gravity_deg", percentile(grav, 0.5));
+      o.set("p90_gravity_deg", percentile(grav, 0.9));
+      o.set("median_scale_error", percentile(scale, 0.5));
+      o.set("p90_scale_error", percentile(scale, 0.9));
+      o.set("median_gyro_bias_error_pct", percentile(bias, 0.5));
+      o.set("p90_gyro_bias_error_pct", percentile(bias, 0.9));
+      o.set("median_gyro_bias_angle_deg", percentile(bias_angle, 0.5));
+      o.set("median_velocity_rmse", percentile(vel, 0.5));
+      o.set("median_position_rmse", percentile(pos, 0.5));
+      o.set("median_rotation_deg", percentile(rot, 0.5));
+      o.set("median_time_ms", percentile(time_ms, 0.5));
+      o.set("p90_time_ms", percentile(time_ms, 0.9));
+      o.set("median_wall_ms", percentile(wall_ms, 0.5));
+      JsonValue jr = JsonValue::object();
+      for (const auto& [k, v] : reasons) jr.set(k, v);
+      o.set("failures", jr);
+      jmethods.set(name, o);
+      std::snprintf(buf, sizeof(buf),
+                    "%-10s %7d %7d %7d %6.1f%% %7d %8.3f %8.3f %8.4f %8.4f %8.2f %8.4f %8.3f\n",
+                    name.c_str(), windows, excited, successes, 100.0 * rate, wrong,
+                    percentile(grav, 0.5), percentile(grav, 0.9), percentile(scale, 0.5),
+                    percentile(scale, 0.9), percentile(bias, 0.5), percentile(vel, 0.5),
+                    percentile(time_ms, 0.5));
+      table += buf;
+    }
+    JsonValue json = JsonValue::object();
+    json.set("dataset", parser.get("dataset"));
+    json.set("config", parser.get("config"));
+    json.set("window_step_s", step_s);
+    json.set("window_keyframes", nkf);
+    json.set("keyframe_interval_s", base.keyframe_interval_s);
+    json.set("min_excitation", base.min_excitation);
+    json.set("num_windows", num_windows);
+    json.set("methods", jmethods);
+    JsonValue jw = JsonValue::array();
+    for (const WindowRow& r : rows) jw.push(row_json(r));
+    json.set("windows", jw);
+    if (json_only) {
+      std::cout << json.dump(2) << '\n';
+    } else {
+      std::cout << "init-bench: " << parser.get("dataset") << "\n  " << num_windows
+                << " windows (every " << step_s << " s, " << nkf << " keyframes ~"
+                << base.keyframe_interval_s << " s apart), " << frames.size()
+                << " tracked frames; success = scale error < 10 % and gravity < 3 deg\n\n"
+                << table
+                << "\n  rate = successes / excited windows; grav [deg], scale [-], bg% [%], vel "
+                   "[m/s] over claimed successes on excited windows; ms = CPU time of initialize() "
+                   "over all attempts\n";
+    }
+    return 0;
+  });
 }
 
 }  // namespace vins::app

@@ -45,7 +45,8 @@ std::string to_string(InitFailure reason);
 
 /// Numbers describing one attempt (filled as far as the attempt got).
 struct InitDiagnostics {
-  double time_ms = 0.0;            ///< wall time of initialize() [ms]
+  double time_ms = 0.0;  ///< wall time of initialize() [ms]
+  double cpu_ms = 0.0;   ///< CPU time of the calling thread in initialize() [ms] (robust to load)
   double excitation = 0.0;         ///< std-dev of acceleration [m/s^2]
   double parallax_deg = 0.0;       ///< median rotation-free parallax [deg]
   int num_pairs = 0;               ///< keyframe pairs used by the gyro-bias cost

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include <time.h>
+
 #include "factors/rotation.h"
 #include "initial/drt_velocity_gravity.h"
 #include "initial/gyro_bias_drt.h"
@@ -32,6 +34,12 @@ std::string to_string(InitFailure reason) {
 }
 
 namespace {
+
+double thread_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
+}
 
 double excitation_of(const std::vector<ImuInterval>& intervals,
                      const std::vector<Eigen::Matrix3d>& R_0k) {
@@ -81,6 +89,7 @@ double window_excitation(const InitWindow& window, const Eigen::Vector3d& bg) {
 
 InitResult initialize(const InitWindow& window, const InitializerOptions& options) {
   const auto start = std::chrono::steady_clock::now();
+  const double cpu_start = thread_cpu_ms();
   const auto errors = options.validate();
   if (!errors.empty()) throw std::invalid_argument("initializer options: " + errors.front());
   const int n = static_cast<int>(window.keyframes.size());
@@ -95,6 +104,7 @@ InitResult initialize(const InitWindow& window, const InitializerOptions& option
     r.reason = reason;
     r.diagnostics.time_ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    r.diagnostics.cpu_ms = thread_cpu_ms() - cpu_start;
     return r;
   };
 
