@@ -316,7 +316,7 @@ std::unique_ptr<SimTrajectory> fit_recorded_trajectory(const std::string& name,
   std::vector<std::vector<double>> values(6);
   double max_pitch = 0.0;
   for (std::size_t i = 0; i < poses.size(); ++i) {
-    times.push_back(static_cast<double>(poses[i].t_ns - t0_ns) * 1e-9);
+    times.push_back(static_cast<double>(poses[i].t_ns - t0_ns) / 1e9);
     for (int a = 0; a < 3; ++a) values[a].push_back(poses[i].p_w_b[a]);
     const Eigen::Matrix3d E = poses[i].q_w_b.normalized().toRotationMatrix() * R_ref.transpose();
     double yaw = std::atan2(E(1, 0), E(0, 0));

@@ -71,7 +71,7 @@ SimImuData simulate_imu(const SimTrajectory& trajectory, std::int64_t start_ns, 
                         const SimOptions& options) {
   const auto period_ns = static_cast<std::int64_t>(std::llround(1e9 / options.imu_rate_hz));
   const factors::ImuNoiseOptions& n = options.imu_noise;
-  const double dt = static_cast<double>(period_ns) * 1e-9;
+  const double dt = static_cast<double>(period_ns) / 1e9;
   const bool noisy = options.add_noise;
   const double sg = n.gyr_n / std::sqrt(dt);
   const double sa = n.acc_n / std::sqrt(dt);
@@ -87,7 +87,7 @@ SimImuData simulate_imu(const SimTrajectory& trajectory, std::int64_t start_ns, 
   Eigen::Vector3d ba = options.initial_acc_bias;
   SimImuData data;
   for (std::int64_t t = start_ns; t <= end_ns; t += period_ns) {
-    const BodyKinematics k = trajectory.at(static_cast<double>(t - start_ns) * 1e-9);
+    const BodyKinematics k = trajectory.at(static_cast<double>(t - start_ns) / 1e9);
     factors::NavState s;
     s.t_ns = t;
     s.p_w_b = k.p_w_b;
@@ -168,7 +168,7 @@ Simulator::Simulator(const SimOptions& options) : options_(options) {
 Simulator::~Simulator() = default;
 
 double Simulator::seconds_since_start(std::int64_t t_ns) const {
-  return static_cast<double>(t_ns - start_ns_) * 1e-9;
+  return static_cast<double>(t_ns - start_ns_) / 1e9;
 }
 
 BodyKinematics Simulator::kinematics(std::int64_t t_ns) const {

@@ -157,6 +157,57 @@ TEST_F(SimOutput, RecordedTrajectoryStaysInsideItsRoom) {
                           (std::to_string(sim.frames()[0].stamp_ns) + ".png")));
 }
 
+TEST(SimRealData, ImuDerivedFromTheV101GroundTruthMatchesTheRealImu) {
+  // Flying the real V1_01 ground truth gives an IMU that agrees with the real ADIS16448 of that
+  // flight (0.25 s averages) up to its biases: conventions (gravity, body frame, time) and the
+  // smoothing are right.
+  SimOptions options;
+  options.trajectory_file =
+      std::string(VINS_SHARED_DATA_DIR) + "/groundtruth/V1_01_easy_body_tum_20hz.txt";
+  options.duration_s = 0.0;
+  options.add_noise = false;
+  options.initial_gyr_bias.setZero();
+  options.initial_acc_bias.setZero();
+  options.num_boxes = 0;
+  options.num_pillars = 0;
+  const Simulator sim(options);
+  const EurocDataset real =
+      EurocDataset::open(std::string(VINS_SHARED_DATA_DIR) + "/euroc_v101_static_clip");
+  const auto& r = real.imu();
+  std::vector<Eigen::Vector3d> dg, da;
+  std::size_t j = 0;
+  for (std::size_t k = 0; k < sim.imu().size(); k += 10) {
+    const factors::ImuSample& m = sim.imu()[k];
+    const double t = sim.seconds_since_start(m.t_ns);
+    if (t < 2.0 || t > sim.seconds_since_start(sim.end_ns()) - 2.0) continue;
+    while (j < r.size() && r[j].t_ns < m.t_ns) ++j;
+    ASSERT_TRUE(j >= 25 && j + 25 < r.size());
+    Eigen::Vector3d g = Eigen::Vector3d::Zero(), a = Eigen::Vector3d::Zero();
+    for (std::size_t q = j - 25; q < j + 25; ++q) {
+      g += r[q].gyr / 50.0;
+      a += r[q].acc / 50.0;
+    }
+    dg.push_back(g - m.gyr);
+    da.push_back(a - m.acc);
+  }
+  ASSERT_GT(dg.size(), 2500u);
+  Eigen::Vector3d mg = Eigen::Vector3d::Zero(), ma = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < dg.size(); ++i) {
+    mg += dg[i] / static_cast<double>(dg.size());
+    ma += da[i] / static_cast<double>(da.size());
+  }
+  double sg = 0.0, sa = 0.0;
+  for (std::size_t i = 0; i < dg.size(); ++i) {
+    sg += (dg[i] - mg).squaredNorm() / static_cast<double>(dg.size());
+    sa += (da[i] - ma).squaredNorm() / static_cast<double>(da.size());
+  }
+  // The mean difference is the real gyro bias of V1_01 (official: -0.0022, 0.0210, 0.0768).
+  EXPECT_LT((mg - Eigen::Vector3d(-0.0022, 0.021, 0.0766)).norm(), 0.003) << mg.transpose();
+  EXPECT_LT(ma.norm(), 0.3) << ma.transpose();
+  EXPECT_LT(std::sqrt(sg), 0.03);  // [rad/s]
+  EXPECT_LT(std::sqrt(sa), 0.15);  // [m/s^2]
+}
+
 TEST(SimInput, BadTrajectoryFileIsAnInputError) {
   SimOptions options;
   options.trajectory_file = "/nonexistent/trajectory.txt";

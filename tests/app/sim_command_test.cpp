@@ -1,0 +1,110 @@
+// `vins sim` as a user calls it: usage errors, exit codes, and a short sequence in a temp dir.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int code = -1;
+  std::string out;  ///< stdout and stderr together
+};
+
+Result run_sim(const std::string& args) {
+  const std::string cmd = std::string(VINS_BINARY) + " sim " + args + " 2>&1";
+  Result r;
+  FILE* pipe = popen(cmd.c_str(), "r");
+  if (!pipe) return r;
+  std::array<char, 4096> buf{};
+  while (fgets(buf.data(), buf.size(), pipe)) r.out += buf.data();
+  const int status = pclose(pipe);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+fs::path temp_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("vins_sim_cmd_test_" + name);
+  fs::remove_all(d);
+  return d;
+}
+
+TEST(SimCommand, HelpListsTheOptions) {
+  const Result r = run_sim("--help");
+  EXPECT_EQ(r.code, 0);
+  for (const char* opt :
+       {"--trajectory NAME", "--trajectory-file FILE", "--duration S", "--seed N", "--output DIR",
+        "--no-noise", "--time-offset-ms MS", "figure8", "random_long"}) {
+    EXPECT_NE(r.out.find(opt), std::string::npos) << opt;
+  }
+}
+
+TEST(SimCommand, BadCommandLinesExit2WithOneLine) {
+  Result r = run_sim("--trajectory figure8");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.out.find("missing required option '--output'"), std::string::npos) << r.out;
+  r = run_sim("--trajectory loop --output /tmp/x");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.out.find("trajectory 'loop' is not a built-in"), std::string::npos) << r.out;
+  r = run_sim("--duration soon --output /tmp/x");
+  EXPECT_EQ(r.code, 2);
+  r = run_sim("--gyr-bias 1,2 --output /tmp/x");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.out.find("--gyr-bias"), std::string::npos) << r.out;
+  r = run_sim("--trajectory figure8 --trajectory-file f.txt --output /tmp/x");
+  EXPECT_EQ(r.code, 2);
+}
+
+TEST(SimCommand, MissingTrajectoryFileIsBadInput) {
+  const fs::path dir = temp_dir("missing");
+  const Result r = run_sim("--trajectory-file /nonexistent/gt.txt --output " + dir.string());
+  EXPECT_EQ(r.code, 10) << r.out;
+  EXPECT_NE(r.out.find("/nonexistent/gt.txt"), std::string::npos) << r.out;
+  fs::remove_all(dir);
+}
+
+TEST(SimCommand, WritesAEurocFolder) {
+  const fs::path dir = temp_dir("figure8");
+  const Result r = run_sim(
+      "--trajectory figure8 --duration 1 --seed 3 --time-offset-ms 5 "
+      "--gyr-bias 0,0,0 --acc-bias 0,0,0 --no-noise --output " +
+      dir.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_EQ(r.out.find("\r"), std::string::npos);  // no progress line when not on a terminal
+  const fs::path mav0 = dir / "mav0";
+  for (const char* f : {"cam0/data.csv", "cam0/sensor.yaml", "imu0/data.csv", "imu0/sensor.yaml",
+                        "state_groundtruth_estimate0/data.csv", "body.yaml", "sim_truth.yaml"}) {
+    EXPECT_TRUE(fs::exists(mav0 / f)) << f;
+  }
+  std::size_t pngs = 0;
+  for (const auto& e : fs::directory_iterator(mav0 / "cam0" / "data")) {
+    pngs += e.path().extension() == ".png";
+  }
+  EXPECT_EQ(pngs, 20u);
+  const std::string truth = slurp(mav0 / "sim_truth.yaml");
+  EXPECT_NE(truth.find("seed: 3\n"), std::string::npos);
+  EXPECT_NE(truth.find("time_offset_s: 0.005\n"), std::string::npos);
+  EXPECT_NE(truth.find("noise: false\n"), std::string::npos);
+  EXPECT_NE(truth.find("initial_gyr_bias: [0, 0, 0]\n"), std::string::npos);
+  const std::string imu = slurp(mav0 / "imu0" / "data.csv");
+  EXPECT_EQ(std::count(imu.begin(), imu.end(), '\n'), 202);  // header + 201 samples
+  fs::remove_all(dir);
+}
+
+}  // namespace
