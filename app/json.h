@@ -51,6 +51,8 @@ class JsonValue {
   std::size_t size() const;
   /// Numeric value (NaN if not a number).
   double number() const;
+  /// Value of a bool (false if not a bool).
+  bool boolean() const { return kind_ == Kind::kBool && bool_; }
   /// Text of a string value (empty if not a string).
   const std::string& text() const { return text_; }
 
