@@ -23,8 +23,15 @@ std::vector<std::string> EstimatorOptions::validate() const {
     e.push_back("solver.robust_loss_scale_px must be in (0, 50] px");
   if (!(solver.pixel_sigma > 0.0 && solver.pixel_sigma <= 20.0))
     e.push_back("solver.pixel_sigma must be in (0, 20] px");
-  if (failure.min_tracked_features < 0)
-    e.push_back("failure.min_tracked_features must be >= 0");
+  if (!(solver.outlier_reprojection_px > 0.0))
+    e.push_back("solver.outlier_reprojection_px must be > 0 px");
+  if (triangulation.min_observations < 2)
+    e.push_back("triangulation.min_observations must be >= 2");
+  if (!(triangulation.min_depth_m > 0.0 && triangulation.max_depth_m > triangulation.min_depth_m))
+    e.push_back("triangulation.min_depth_m must be > 0 and < triangulation.max_depth_m");
+  if (!(triangulation.min_ray_angle_deg >= 0.0 && triangulation.min_ray_angle_deg < 90.0))
+    e.push_back("triangulation.min_ray_angle_deg must be in [0, 90) deg");
+  if (failure.min_tracked_features < 0) e.push_back("failure.min_tracked_features must be >= 0");
   if (!(failure.max_acc_bias > 0.0)) e.push_back("failure.max_acc_bias must be > 0");
   if (!(failure.max_gyr_bias > 0.0)) e.push_back("failure.max_gyr_bias must be > 0");
   if (!(failure.max_position_jump_m > 0.0)) e.push_back("failure.max_position_jump_m must be > 0");

@@ -18,23 +18,33 @@ struct WindowOptions {
 };
 
 struct SolverOptions {
-  int max_iterations = 8;          ///< Ceres iterations per window solve
-  double max_solver_time_s = 0.04; ///< Ceres time limit per solve [s]; 0 = none
+  int max_iterations = 8;             ///< Ceres iterations per window solve
+  double max_solver_time_s = 0.04;    ///< Ceres time limit per solve [s]; 0 = none
   std::string robust_loss = "huber";  ///< huber | cauchy | none (visual terms)
   double robust_loss_scale_px = 1.0;  ///< robust loss scale [px]
   double pixel_sigma = 1.0;           ///< reprojection noise [px]
+  double outlier_reprojection_px =
+      3.0;                    ///< tracks with a larger mean error after a solve are removed [px]
+  bool sparse_schur = false;  ///< SPARSE_SCHUR instead of DENSE_SCHUR
+};
+
+struct TriangulationOptions {
+  int min_observations = 2;        ///< observations needed to triangulate
+  double min_depth_m = 0.1;        ///< closer points are rejected [m]
+  double max_depth_m = 200.0;      ///< farther points are rejected [m]
+  double min_ray_angle_deg = 0.5;  ///< largest ray angle needed to triangulate [deg]
 };
 
 struct FailureOptions {
-  int min_tracked_features = 10;    ///< fewer triangulated features -> failure
-  double max_acc_bias = 2.5;        ///< |ba| above this -> failure [m/s^2]
-  double max_gyr_bias = 1.0;        ///< |bg| above this -> failure [rad/s]
-  double max_position_jump_m = 5.0; ///< position change in one frame [m]
+  int min_tracked_features = 10;        ///< fewer triangulated features -> failure
+  double max_acc_bias = 2.5;            ///< |ba| above this -> failure [m/s^2]
+  double max_gyr_bias = 1.0;            ///< |bg| above this -> failure [rad/s]
+  double max_position_jump_m = 5.0;     ///< position change in one frame [m]
   double max_rotation_jump_deg = 50.0;  ///< rotation change in one frame [deg]
 };
 
 struct CalibrationOptions {
-  ExtrinsicMode extrinsic = ExtrinsicMode::kFixed;  ///< fixed | refine | calibrate
+  ExtrinsicMode extrinsic = ExtrinsicMode::kFixed;      ///< fixed | refine | calibrate
   TimeOffsetMode time_offset = TimeOffsetMode::kFixed;  ///< fixed | estimate
   double time_offset_s = 0.0;  ///< initial time offset: image stamp + td = IMU time [s]
 };
@@ -44,6 +54,7 @@ struct EstimatorOptions {
   SolverOptions solver;
   FailureOptions failure;
   CalibrationOptions calibration;
+  TriangulationOptions triangulation;
 
   /// Error strings (empty when valid), each naming the offending field.
   std::vector<std::string> validate() const;

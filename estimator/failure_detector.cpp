@@ -16,8 +16,8 @@ std::optional<std::string> detect_failure(const FailureCheckInput& input,
                                           const FailureOptions& options) {
   std::ostringstream why;
   if (!input.solver_ok || !is_finite(input.after)) return std::string("solver breakdown");
-  if (input.num_triangulated < options.min_tracked_features) {
-    why << "too few features (" << input.num_triangulated << " < " << options.min_tracked_features
+  if (input.num_tracked < options.min_tracked_features) {
+    why << "too few features (" << input.num_tracked << " < " << options.min_tracked_features
         << ")";
     return why.str();
   }

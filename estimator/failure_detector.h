@@ -11,7 +11,7 @@ namespace vins::estimator {
 
 /// What the detector looks at after one solve.
 struct FailureCheckInput {
-  int num_triangulated = 0;  ///< tracks with a depth after the solve
+  int num_tracked = 0;       ///< triangulated tracks observed in the newest frame after the solve
   bool solver_ok = true;     ///< false when the solver failed or returned non-finite values
   factors::NavState before;  ///< newest state as predicted before the solve
   factors::NavState after;   ///< newest state after the solve

@@ -218,4 +218,12 @@ int FeatureManager::num_observed_in(FrameId frame) const {
   return n;
 }
 
+int FeatureManager::num_triangulated_in(FrameId frame) const {
+  int n = 0;
+  for (const auto& [id, track] : tracks_) {
+    n += track.status == TrackStatus::kTriangulated && track.observations.count(frame) > 0 ? 1 : 0;
+  }
+  return n;
+}
+
 }  // namespace vins::estimator

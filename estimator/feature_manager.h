@@ -14,6 +14,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "estimator/estimator_options.h"
 #include "frontend/frame_features.h"
 
 namespace vins::estimator {
@@ -48,14 +49,6 @@ struct Track {
 struct ParallaxStats {
   int common = 0;              ///< tracks seen in both frames
   double mean_parallax = 0.0;  ///< mean rotation-compensated parallax [normalized units]
-};
-
-/// Triangulation and outlier thresholds.
-struct TriangulationOptions {
-  int min_observations = 2;        ///< observations needed to triangulate
-  double min_depth_m = 0.1;        ///< closer points are rejected [m]
-  double max_depth_m = 200.0;      ///< farther points are rejected [m]
-  double min_ray_angle_deg = 0.5;  ///< largest ray angle needed to triangulate [deg]
 };
 
 /// Owner of all feature tracks in the window.
@@ -107,6 +100,9 @@ class FeatureManager {
 
   /// Number of tracks observed in the given frame.
   int num_observed_in(FrameId frame) const;
+
+  /// Number of triangulated tracks observed in the given frame.
+  int num_triangulated_in(FrameId frame) const;
 
  private:
   std::map<std::uint64_t, Track> tracks_;

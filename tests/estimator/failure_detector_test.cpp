@@ -11,7 +11,7 @@ namespace {
 
 FailureCheckInput healthy() {
   FailureCheckInput in;
-  in.num_triangulated = 100;
+  in.num_tracked = 100;
   in.after.p_w_b = Eigen::Vector3d(0.1, 0.0, 0.0);
   in.after.ba = Eigen::Vector3d(0.1, 0.0, 0.0);
   in.after.bg = Eigen::Vector3d(0.0, 0.01, 0.0);
@@ -25,10 +25,10 @@ TEST(FailureDetector, HealthyStatePasses) {
 TEST(FailureDetector, EachThresholdTriggersAtItsBoundary) {
   FailureOptions opt;
   auto in = healthy();
-  in.num_triangulated = opt.min_tracked_features - 1;
+  in.num_tracked = opt.min_tracked_features - 1;
   ASSERT_TRUE(detect_failure(in, opt).has_value());
   EXPECT_NE(detect_failure(in, opt)->find("too few features"), std::string::npos);
-  in.num_triangulated = opt.min_tracked_features;
+  in.num_tracked = opt.min_tracked_features;
   EXPECT_FALSE(detect_failure(in, opt).has_value());
 
   in = healthy();

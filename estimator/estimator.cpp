@@ -1,0 +1,275 @@
+#include "estimator/estimator.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+#include "estimator/failure_detector.h"
+#include "estimator/keyframe_policy.h"
+#include "initial/initializer.h"
+
+namespace vins::estimator {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+std::string join(const std::vector<std::string>& errors) {
+  std::string s;
+  for (const std::string& e : errors) s += (s.empty() ? "" : "; ") + e;
+  return s;
+}
+
+}  // namespace
+
+Estimator::Estimator(const EstimatorOptions& options,
+                     const initial::InitializerOptions& init_options,
+                     const factors::ImuNoiseOptions& noise, const Eigen::Isometry3d& T_b_c,
+                     double focal_length_px)
+    : options_(options),
+      init_options_(init_options),
+      noise_(noise),
+      focal_length_px_(focal_length_px),
+      T_b_c0_(T_b_c),
+      G_(0.0, 0.0, noise.g_norm),
+      td0_ns_(static_cast<std::int64_t>(std::llround(options.calibration.time_offset_s * 1e9))),
+      calib_{T_b_c, options.calibration.time_offset_s},
+      optimizer_(options, noise, focal_length_px),
+      marginalizer_(options, noise, focal_length_px) {
+  std::vector<std::string> errors = options.validate();
+  for (const std::string& e : init_options.validate()) errors.push_back(e);
+  for (const std::string& e : noise.validate()) errors.push_back(e);
+  if (!(focal_length_px > 0.0)) errors.push_back("focal_length_px must be > 0");
+  if (!errors.empty()) throw std::invalid_argument("Estimator: " + join(errors));
+  init_window_.T_b_c = T_b_c;
+  init_window_.g_norm = noise.g_norm;
+}
+
+void Estimator::add_imu(const factors::ImuSample& sample) {
+  if (!imu_.empty() && sample.t_ns <= imu_.back().t_ns)
+    throw std::invalid_argument("Estimator::add_imu: IMU times must strictly increase");
+  imu_.push_back(sample);
+}
+
+std::optional<factors::NavState> Estimator::latest_state() const {
+  if (!initialized_ || window_.empty()) return std::nullopt;
+  return window_.newest().state;
+}
+
+factors::ImuPreintegration Estimator::preintegrate(std::int64_t t0_ns, std::int64_t t1_ns,
+                                                   const Eigen::Vector3d& ba,
+                                                   const Eigen::Vector3d& bg) {
+  const auto start = Clock::now();
+  // Samples from the last one at or before t0 to the first one at or after t1; the ends are
+  // held constant where the buffer does not reach.
+  auto first =
+      std::upper_bound(imu_.begin(), imu_.end(), t0_ns,
+                       [](std::int64_t t, const factors::ImuSample& s) { return t < s.t_ns; });
+  if (first != imu_.begin()) --first;
+  auto last =
+      std::lower_bound(imu_.begin(), imu_.end(), t1_ns,
+                       [](const factors::ImuSample& s, std::int64_t t) { return s.t_ns < t; });
+  if (last != imu_.end()) ++last;
+  std::vector<factors::ImuSample> samples(first, last);
+  if (samples.front().t_ns > t0_ns) {
+    factors::ImuSample s = samples.front();
+    s.t_ns = t0_ns;
+    samples.insert(samples.begin(), s);
+  }
+  if (samples.back().t_ns < t1_ns) {
+    factors::ImuSample s = samples.back();
+    s.t_ns = t1_ns;
+    samples.push_back(s);
+  }
+  factors::ImuPreintegration preint =
+      factors::ImuPreintegration::from_samples(samples, t0_ns, t1_ns, noise_, ba, bg);
+  timings_.add("preintegration", ms_since(start));
+  return preint;
+}
+
+void Estimator::trim_imu(std::int64_t keep_from_ns) {
+  auto it =
+      std::upper_bound(imu_.begin(), imu_.end(), keep_from_ns,
+                       [](std::int64_t t, const factors::ImuSample& s) { return t < s.t_ns; });
+  if (it != imu_.begin()) --it;
+  imu_.erase(imu_.begin(), it);
+}
+
+FrameResult Estimator::add_frame(const frontend::FrameFeatures& frame) {
+  if (have_frame_ && frame.t_ns <= last_frame_ns_)
+    throw std::invalid_argument("Estimator::add_frame: frame times must strictly increase");
+  have_frame_ = true;
+  last_frame_ns_ = frame.t_ns;
+  ++frames_;
+  const std::int64_t t_imu_ns = frame.t_ns + td0_ns_;
+  if (imu_.empty()) return FrameResult{};
+  return initialized_ ? add_frame_tracking(frame, t_imu_ns)
+                      : add_frame_initializing(frame, t_imu_ns);
+}
+
+FrameResult Estimator::add_frame_initializing(const frontend::FrameFeatures& frame,
+                                              std::int64_t t_imu_ns) {
+  FrameResult result;
+  const std::int64_t interval_ns =
+      static_cast<std::int64_t>(std::llround(init_options_.keyframe_interval_s * 1e9));
+  if (!init_window_.keyframes.empty()) {
+    if (t_imu_ns - init_imu_t_ns_.back() < interval_ns) return result;
+    init_window_.preint.push_back(preintegrate(init_imu_t_ns_.back(), t_imu_ns,
+                                               Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()));
+  }
+  init_window_.keyframes.push_back(initial::InitKeyframe{frame.t_ns, frame.features});
+  init_imu_t_ns_.push_back(t_imu_ns);
+  result.is_keyframe = true;
+  if (static_cast<int>(init_window_.keyframes.size()) > init_options_.window_keyframes) {
+    init_window_.keyframes.erase(init_window_.keyframes.begin());
+    init_window_.preint.erase(init_window_.preint.begin());
+    init_imu_t_ns_.erase(init_imu_t_ns_.begin());
+  }
+  trim_imu(t_imu_ns);
+  if (static_cast<int>(init_window_.keyframes.size()) < init_options_.window_keyframes)
+    return result;
+
+  const auto start = Clock::now();
+  ++init_attempts_;
+  const initial::InitResult init = initial::initialize(init_window_, init_options_);
+  timings_.add("init", ms_since(start));
+  if (!init.success) {
+    last_init_failure_ = initial::to_string(init.reason);
+    return result;
+  }
+  start_tracking(init);
+  if (!initialized_) return result;  // the first solve already failed
+  if (!init_event_) {
+    init_event_ = InitEvent{frame.t_ns, initial::to_string(init_options_.method), init_attempts_};
+  }
+  result.initialized_now = true;
+  result.state = window_.newest().state;
+  return result;
+}
+
+void Estimator::start_tracking(const initial::InitResult& init) {
+  window_.clear();
+  features_.clear();
+  marginalizer_.clear();
+  const int n = static_cast<int>(init_window_.keyframes.size());
+  const int first = std::max(0, n - (options_.window.window_size + 1));
+  for (int k = first; k < n; ++k) {
+    factors::NavState state = init.states[static_cast<std::size_t>(k)];
+    state.t_ns = init_imu_t_ns_[static_cast<std::size_t>(k)];
+    state.ba.setZero();
+    state.bg = init.bg;
+    std::optional<factors::ImuPreintegration> preint;
+    if (k > first) {
+      preint = init_window_.preint[static_cast<std::size_t>(k - 1)];
+      preint->repropagate(Eigen::Vector3d::Zero(), init.bg);
+    }
+    const FrameId id = next_id_++;
+    window_.push(id, state, std::move(preint));
+    const initial::InitKeyframe& kf = init_window_.keyframes[static_cast<std::size_t>(k)];
+    features_.add_frame(id, frontend::FrameFeatures{kf.t_ns, kf.features});
+  }
+  keyframes_ += window_.size();
+  newest_imu_ns_ = init_imu_t_ns_.back();
+  const CameraPoses poses = window_.camera_poses(calib_.T_b_c);
+  const TriangulationOptions& tri = options_.triangulation;
+  for (const auto& [id, p_w] : init.landmarks_w)
+    features_.set_world_point(id, p_w, poses, tri.min_depth_m);
+  init_window_ = initial::InitWindow{};
+  init_window_.T_b_c = calib_.T_b_c;
+  init_window_.g_norm = noise_.g_norm;
+  init_imu_t_ns_.clear();
+  initialized_ = true;
+
+  const factors::NavState before = window_.newest().state;
+  const SolveReport report = solve_and_clean();
+  FailureCheckInput check{features_.num_triangulated_in(window_.newest().id), report.ok, before,
+                          window_.newest().state};
+  if (const auto why = detect_failure(check, options_.failure))
+    reset(window_.newest().state.t_ns, *why);
+}
+
+FrameResult Estimator::add_frame_tracking(const frontend::FrameFeatures& frame,
+                                          std::int64_t t_imu_ns) {
+  FrameResult result;
+  const factors::NavState& last = window_.newest().state;
+  factors::ImuPreintegration preint = preintegrate(newest_imu_ns_, t_imu_ns, last.ba, last.bg);
+  factors::NavState predicted = preint.predict(last, G_);
+  predicted.t_ns = t_imu_ns;
+  const FrameId id = next_id_++;
+  window_.push(id, predicted, std::move(preint));
+  newest_imu_ns_ = t_imu_ns;
+  trim_imu(t_imu_ns);
+  features_.add_frame(id, frame);
+
+  // Is the second-newest frame a keyframe? Parallax to the last keyframe before it.
+  const int n = window_.size();
+  KeyframeDecision decision;
+  decision.is_keyframe = true;
+  if (n >= 3) {
+    const Eigen::Matrix3d R_b_c = calib_.T_b_c.linear();
+    const Eigen::Matrix3d R_w_ca = window_.at(n - 3).state.q_w_b.toRotationMatrix() * R_b_c;
+    const Eigen::Matrix3d R_w_cb = window_.at(n - 2).state.q_w_b.toRotationMatrix() * R_b_c;
+    decision = decide_keyframe(
+        features_.parallax(window_.at(n - 3).id, window_.at(n - 2).id, R_w_ca.transpose() * R_w_cb),
+        options_.window, focal_length_px_);
+  }
+
+  const SolveReport report = solve_and_clean();
+  FailureCheckInput check{features_.num_triangulated_in(window_.newest().id), report.ok, predicted,
+                          window_.newest().state};
+  if (const auto why = detect_failure(check, options_.failure)) {
+    reset(frame.t_ns, *why);
+    return result;
+  }
+
+  const auto start = Clock::now();
+  const SlideAction action = slide_action(decision, window_.size(), options_.window);
+  if (action == SlideAction::kMarginalizeOldest) {
+    marginalizer_.marginalize_oldest(window_, features_, calib_);
+    const CameraPoses poses = window_.camera_poses(calib_.T_b_c);
+    features_.remove_frame(window_.remove_oldest(), poses);
+  } else if (action == SlideAction::kDropSecondNewest && n >= 3) {
+    const FrameId dropped = window_.at(n - 2).id;
+    marginalizer_.drop_frame(dropped, window_, features_, calib_);
+    const CameraPoses poses = window_.camera_poses(calib_.T_b_c);
+    features_.remove_frame(window_.drop_second_newest(), poses);
+  }
+  if (decision.is_keyframe && n >= 3) ++keyframes_;
+  timings_.add("marginalization", ms_since(start));
+
+  result.is_keyframe = decision.is_keyframe;
+  result.state = window_.newest().state;
+  return result;
+}
+
+void Estimator::reset(std::int64_t t_ns, const std::string& reason) {
+  resets_.push_back(ResetEvent{t_ns, reason});
+  initialized_ = false;
+  window_.clear();
+  features_.clear();
+  marginalizer_.clear();
+  init_window_ = initial::InitWindow{};
+  init_window_.T_b_c = calib_.T_b_c;
+  init_window_.g_norm = noise_.g_norm;
+  init_imu_t_ns_.clear();
+  calib_ = Calibration{T_b_c0_, options_.calibration.time_offset_s};
+  init_window_.T_b_c = calib_.T_b_c;
+}
+
+SolveReport Estimator::solve_and_clean() {
+  const TriangulationOptions& tri = options_.triangulation;
+  features_.triangulate(window_.camera_poses(calib_.T_b_c), tri);
+  const SolveReport report = optimizer_.solve(window_, features_, marginalizer_.prior(), calib_);
+  timings_.add("solve", report.time_ms);
+  features_.remove_outliers(window_.camera_poses(calib_.T_b_c),
+                            options_.solver.outlier_reprojection_px / focal_length_px_,
+                            tri.min_depth_m);
+  return report;
+}
+
+}  // namespace vins::estimator

@@ -1,0 +1,141 @@
+// The sliding-window visual-inertial estimator: one synchronous call per frame.
+//
+// States: initializing (collect keyframes ~keyframe_interval_s apart with the IMU
+// preintegration between them; when window_keyframes are there call initial::initialize,
+// on failure slide the init window and retry at the next keyframe) -> tracking (add the
+// frame, predict it with the IMU, triangulate, solve, remove outliers, check for failure,
+// marginalize, slide) -> on failure: record a ResetEvent, clear, initialize again.
+// The Estimator only orchestrates; the state lives in SlidingWindow (NavStates and
+// preintegrations), FeatureManager (tracks), Marginalizer (the prior) and Calibration.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "estimator/estimator_options.h"
+#include "estimator/feature_manager.h"
+#include "estimator/marginalizer.h"
+#include "estimator/sliding_window.h"
+#include "estimator/stage_timings.h"
+#include "estimator/window_optimizer.h"
+#include "factors/imu_options.h"
+#include "factors/imu_types.h"
+#include "factors/nav_state.h"
+#include "frontend/frame_features.h"
+#include "initial/init_window.h"
+#include "initial/initializer_options.h"
+
+namespace vins::estimator {
+
+/// What add_frame() produced.
+struct FrameResult {
+  bool initialized_now = false;            ///< this frame completed the initialization
+  bool is_keyframe = false;                ///< the frame was kept as (init or window) keyframe
+  std::optional<factors::NavState> state;  ///< body state at this frame once initialized
+};
+
+/// A reset of the estimator after a detected failure.
+struct ResetEvent {
+  std::int64_t t_ns = 0;  ///< frame time of the failure [ns]
+  std::string reason;     ///< what the failure detector saw
+};
+
+/// The first successful initialization.
+struct InitEvent {
+  std::int64_t t_ns = 0;  ///< frame time at which it succeeded [ns]
+  std::string method;     ///< drt_tight | drt_loose | sfm
+  int attempts = 0;       ///< initialize() calls up to and including the successful one
+};
+
+/// Orchestrates initializer, window, feature manager, optimizer, marginalizer and failure
+/// detector. Deterministic: the same calls give bit-identical results.
+class Estimator {
+ public:
+  /// Throws std::invalid_argument if any options are invalid or focal_length_px <= 0.
+  Estimator(const EstimatorOptions& options, const initial::InitializerOptions& init_options,
+            const factors::ImuNoiseOptions& noise, const Eigen::Isometry3d& T_b_c,
+            double focal_length_px);
+
+  /// Buffers one IMU sample; throws std::invalid_argument unless times strictly increase.
+  void add_imu(const factors::ImuSample& sample);
+
+  /// Processes one frame (IMU up to the frame time should have been added; missing samples at
+  /// the end are extrapolated by holding the last one). Throws std::invalid_argument unless
+  /// frame times strictly increase.
+  FrameResult add_frame(const frontend::FrameFeatures& frame);
+
+  /// True while tracking.
+  bool initialized() const { return initialized_; }
+  /// Body state at the newest frame while tracking.
+  std::optional<factors::NavState> latest_state() const;
+  /// Resets so far.
+  const std::vector<ResetEvent>& resets() const { return resets_; }
+  /// The first successful initialization, if any.
+  std::optional<InitEvent> init_event() const { return init_event_; }
+  /// initialize() attempts so far (all, including those after resets).
+  int init_attempts() const { return init_attempts_; }
+  /// Reason of the last failed initialize() call (empty if none).
+  const std::string& last_init_failure() const { return last_init_failure_; }
+  /// Per-stage timing samples [ms].
+  const StageTimings& timings() const { return timings_; }
+  /// Current camera-IMU extrinsic (camera pose in body).
+  Eigen::Isometry3d T_b_c() const { return calib_.T_b_c; }
+  /// Current time offset: image stamp + td = IMU time [s].
+  double time_offset_s() const { return calib_.td_s; }
+  /// Frames processed, and frames kept as window keyframes (init keyframes included).
+  int frames() const { return frames_; }
+  /// Window keyframes so far (marginalized oldest frames plus the initial window).
+  int keyframes() const { return keyframes_; }
+  /// The window (read-only, for diagnostics and tests).
+  const SlidingWindow& window() const { return window_; }
+  /// The feature tracks (read-only, for diagnostics and tests).
+  const FeatureManager& features() const { return features_; }
+
+ private:
+  FrameResult add_frame_initializing(const frontend::FrameFeatures& frame, std::int64_t t_imu_ns);
+  FrameResult add_frame_tracking(const frontend::FrameFeatures& frame, std::int64_t t_imu_ns);
+  void start_tracking(const initial::InitResult& result);
+  void reset(std::int64_t t_ns, const std::string& reason);
+  SolveReport solve_and_clean();
+  factors::ImuPreintegration preintegrate(std::int64_t t0_ns, std::int64_t t1_ns,
+                                          const Eigen::Vector3d& ba, const Eigen::Vector3d& bg);
+  void trim_imu(std::int64_t keep_from_ns);
+
+  EstimatorOptions options_;
+  initial::InitializerOptions init_options_;
+  factors::ImuNoiseOptions noise_;
+  double focal_length_px_;
+  Eigen::Isometry3d T_b_c0_;  ///< configured extrinsic (restored on reset)
+  Eigen::Vector3d G_;
+  std::int64_t td0_ns_;  ///< time offset at which IMU intervals are cut [ns]
+
+  std::vector<factors::ImuSample> imu_;
+  std::int64_t last_frame_ns_ = 0;
+  bool have_frame_ = false;
+
+  bool initialized_ = false;
+  initial::InitWindow init_window_;
+  std::vector<std::int64_t> init_imu_t_ns_;  ///< IMU time of each init keyframe [ns]
+
+  FrameId next_id_ = 0;
+  std::int64_t newest_imu_ns_ = 0;
+  SlidingWindow window_;
+  FeatureManager features_;
+  Calibration calib_;
+  WindowOptimizer optimizer_;
+  Marginalizer marginalizer_;
+
+  std::vector<ResetEvent> resets_;
+  std::optional<InitEvent> init_event_;
+  int init_attempts_ = 0;
+  std::string last_init_failure_;
+  StageTimings timings_;
+  int frames_ = 0;
+  int keyframes_ = 0;
+};
+
+}  // namespace vins::estimator

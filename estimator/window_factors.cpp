@@ -1,0 +1,120 @@
+#include "estimator/window_factors.h"
+
+#include <cmath>
+
+#include <ceres/autodiff_cost_function.h>
+
+#include "factors/imu_factor.h"
+#include "factors/projection_factor.h"
+
+namespace vins::estimator {
+
+namespace {
+
+/// Position and yaw of a pose block pinned to reference values (autodiff).
+struct GaugeResidual {
+  GaugeResidual(const double* pose, double weight) : weight_(weight) {
+    for (int k = 0; k < 3; ++k) p0_[k] = pose[k];
+    yaw0_ = yaw(pose);
+  }
+
+  template <typename T>
+  static T yaw(const T* pose) {
+    const T& x = pose[3];
+    const T& y = pose[4];
+    const T& z = pose[5];
+    const T& w = pose[6];
+    using std::atan2;
+    return atan2(T(2) * (w * z + x * y), T(1) - T(2) * (y * y + z * z));
+  }
+
+  template <typename T>
+  bool operator()(const T* pose, T* r) const {
+    for (int k = 0; k < 3; ++k) r[k] = T(weight_) * (pose[k] - T(p0_[k]));
+    T d = yaw(pose) - T(yaw0_);
+    if (d > T(M_PI)) d -= T(2.0 * M_PI);
+    if (d < T(-M_PI)) d += T(2.0 * M_PI);
+    r[3] = T(weight_) * d;
+    return true;
+  }
+
+  double p0_[3];
+  double yaw0_;
+  double weight_;
+};
+
+constexpr double kGaugeWeight = 1e3;  // 1 mm / 1 mrad
+
+}  // namespace
+
+WindowFactors::WindowFactors(const EstimatorOptions& options, const factors::ImuNoiseOptions& noise,
+                             double focal_length_px)
+    : options_(options),
+      G_(0.0, 0.0, noise.g_norm),
+      focal_length_px_(focal_length_px),
+      td0_s_(options.calibration.time_offset_s),
+      use_td_(options.calibration.time_offset == TimeOffsetMode::kEstimate) {}
+
+std::shared_ptr<ceres::CostFunction> WindowFactors::imu(
+    const factors::ImuPreintegration& preint) const {
+  return std::make_shared<factors::ImuFactor>(
+      std::make_shared<const factors::ImuPreintegration>(preint), G_);
+}
+
+std::vector<VisualTerm> WindowFactors::visual(const Track& track,
+                                              const WindowBlocks& blocks) const {
+  std::vector<VisualTerm> terms;
+  if (blocks.inv_depth.count(track.id) == 0) return terms;
+  const FrameId anchor = track.anchor();
+  if (blocks.pose.count(anchor) == 0) return terms;
+  const TrackObservation& obs_i = track.observations.begin()->second;
+  const Eigen::Matrix2d sqrt_info =
+      (focal_length_px_ / options_.solver.pixel_sigma) * Eigen::Matrix2d::Identity();
+  for (auto it = std::next(track.observations.begin()); it != track.observations.end(); ++it) {
+    if (blocks.pose.count(it->first) == 0) continue;
+    VisualTerm term;
+    term.track_id = track.id;
+    term.anchor = anchor;
+    term.frame = it->first;
+    if (use_td_) {
+      term.cost = std::make_shared<factors::ProjectionTdFactor>(
+          obs_i.xy, it->second.xy, obs_i.velocity, it->second.velocity, td0_s_, td0_s_, sqrt_info);
+    } else {
+      term.cost = std::make_shared<factors::ProjectionFactor>(obs_i.xy, it->second.xy, sqrt_info);
+    }
+    terms.push_back(std::move(term));
+  }
+  return terms;
+}
+
+std::vector<double*> WindowFactors::block_pointers(const VisualTerm& term,
+                                                   WindowBlocks& blocks) const {
+  std::vector<double*> p{blocks.pose.at(term.anchor).data(), blocks.pose.at(term.frame).data(),
+                         blocks.extrinsic.data(), blocks.inv_depth.at(term.track_id).data()};
+  if (use_td_) p.push_back(blocks.td.data());
+  return p;
+}
+
+std::vector<factors::BlockKey> WindowFactors::block_keys(const VisualTerm& term) const {
+  using factors::BlockKind;
+  std::vector<factors::BlockKey> keys{{term.anchor, BlockKind::kPose, 0},
+                                      {term.frame, BlockKind::kPose, 0},
+                                      {0, BlockKind::kExtrinsic, 0},
+                                      {0, BlockKind::kInverseDepth, term.track_id}};
+  if (use_td_) keys.push_back({0, BlockKind::kTimeOffset, 0});
+  return keys;
+}
+
+std::shared_ptr<ceres::LossFunction> WindowFactors::visual_loss() const {
+  const double scale = options_.solver.robust_loss_scale_px / options_.solver.pixel_sigma;
+  if (options_.solver.robust_loss == "huber") return std::make_shared<ceres::HuberLoss>(scale);
+  if (options_.solver.robust_loss == "cauchy") return std::make_shared<ceres::CauchyLoss>(scale);
+  return nullptr;
+}
+
+std::shared_ptr<ceres::CostFunction> WindowFactors::gauge(const double* pose_block) const {
+  return std::make_shared<ceres::AutoDiffCostFunction<GaugeResidual, 4, 7>>(
+      std::make_unique<GaugeResidual>(pose_block, kGaugeWeight).release());
+}
+
+}  // namespace vins::estimator

@@ -1,0 +1,63 @@
+// The residual terms of the window, built the same way for the solve and the marginalization.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include <ceres/cost_function.h>
+#include <ceres/loss_function.h>
+
+#include "estimator/estimator_options.h"
+#include "estimator/feature_manager.h"
+#include "estimator/window_blocks.h"
+#include "factors/imu_preintegration.h"
+#include "factors/marginalization.h"
+
+namespace vins::estimator {
+
+/// One visual term: track observed in its anchor frame and in another frame.
+struct VisualTerm {
+  std::uint64_t track_id = 0;                 ///< feature id
+  FrameId anchor = 0;                         ///< anchor frame (pose_i)
+  FrameId frame = 0;                          ///< other observing frame (pose_j)
+  std::shared_ptr<ceres::CostFunction> cost;  ///< parameter blocks: see block_pointers()
+};
+
+/// Builds the residual terms from options (pixel noise, robust loss, time-offset mode).
+class WindowFactors {
+ public:
+  WindowFactors(const EstimatorOptions& options, const factors::ImuNoiseOptions& noise,
+                double focal_length_px);
+
+  /// IMU term between consecutive frames (blocks: pose_i, speed_bias_i, pose_j, speed_bias_j).
+  std::shared_ptr<ceres::CostFunction> imu(const factors::ImuPreintegration& preint) const;
+
+  /// Visual terms of one track over the frames present in blocks (blocks: pose_i, pose_j,
+  /// extrinsic, inverse depth, and the time offset when uses_time_offset()).
+  std::vector<VisualTerm> visual(const Track& track, const WindowBlocks& blocks) const;
+
+  /// Parameter block pointers of a visual term, in the cost function's order.
+  std::vector<double*> block_pointers(const VisualTerm& term, WindowBlocks& blocks) const;
+
+  /// Marginalization keys of a visual term, in the cost function's order.
+  std::vector<factors::BlockKey> block_keys(const VisualTerm& term) const;
+
+  /// The robust loss of visual terms (nullptr for "none").
+  std::shared_ptr<ceres::LossFunction> visual_loss() const;
+
+  /// Gauge term on a pose block: position and yaw pinned to their current values
+  /// (residual = weight * [p - p0, yaw - yaw0]); used while no prior exists.
+  std::shared_ptr<ceres::CostFunction> gauge(const double* pose_block) const;
+
+  /// True when visual terms carry the time-offset block.
+  bool uses_time_offset() const { return use_td_; }
+
+ private:
+  EstimatorOptions options_;
+  Eigen::Vector3d G_;
+  double focal_length_px_;
+  double td0_s_;
+  bool use_td_;
+};
+
+}  // namespace vins::estimator

@@ -1,0 +1,117 @@
+#include "estimator/window_optimizer.h"
+
+#include <chrono>
+
+#include <ceres/ceres.h>
+
+#include "factors/pose_manifold.h"
+
+namespace vins::estimator {
+
+WindowOptimizer::WindowOptimizer(const EstimatorOptions& options,
+                                 const factors::ImuNoiseOptions& noise, double focal_length_px)
+    : options_(options), factors_(options, noise, focal_length_px) {}
+
+SolveReport WindowOptimizer::solve(SlidingWindow& window, FeatureManager& features,
+                                   std::shared_ptr<const factors::MarginalizationPrior> prior,
+                                   Calibration& calib) const {
+  const auto start = std::chrono::steady_clock::now();
+  SolveReport report;
+  if (window.size() < 2) return report;
+  WindowBlocks blocks = WindowBlocks::from(window, features, calib);
+
+  factors::PoseManifold pose_manifold;
+  const std::shared_ptr<ceres::LossFunction> loss = factors_.visual_loss();
+  std::vector<std::shared_ptr<ceres::CostFunction>> costs;  // alive for the problem's lifetime
+  ceres::Problem::Options problem_options;
+  problem_options.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(problem_options);
+
+  for (const WindowFrame& f : window.frames()) {
+    problem.AddParameterBlock(blocks.pose.at(f.id).data(), 7, &pose_manifold);
+    problem.AddParameterBlock(blocks.speed_bias.at(f.id).data(), 9);
+  }
+  problem.AddParameterBlock(blocks.extrinsic.data(), 7, &pose_manifold);
+  const bool estimate_extrinsic = options_.calibration.extrinsic != ExtrinsicMode::kFixed;
+  if (!estimate_extrinsic) problem.SetParameterBlockConstant(blocks.extrinsic.data());
+  const bool estimate_td = factors_.uses_time_offset();
+  if (estimate_td) {
+    problem.AddParameterBlock(blocks.td.data(), 1);
+  }
+
+  for (int k = 1; k < window.size(); ++k) {
+    const WindowFrame& f = window.at(k);
+    if (!f.preint) continue;
+    const FrameId i = window.at(k - 1).id;
+    costs.push_back(factors_.imu(*f.preint));
+    problem.AddResidualBlock(costs.back().get(), nullptr, blocks.pose.at(i).data(),
+                             blocks.speed_bias.at(i).data(), blocks.pose.at(f.id).data(),
+                             blocks.speed_bias.at(f.id).data());
+  }
+
+  int visual_terms = 0;
+  for (const auto& [id, track] : features.tracks()) {
+    std::vector<VisualTerm> terms = factors_.visual(track, blocks);
+    if (terms.empty()) continue;
+    problem.AddParameterBlock(blocks.inv_depth.at(id).data(), 1);
+    for (VisualTerm& term : terms) {
+      const std::vector<double*> ptrs = factors_.block_pointers(term, blocks);
+      costs.push_back(term.cost);
+      problem.AddResidualBlock(term.cost.get(), loss.get(), ptrs);
+      ++visual_terms;
+    }
+  }
+  // Tracks with a depth but no second observation in the window stay out of the problem.
+  for (auto it = blocks.inv_depth.begin(); it != blocks.inv_depth.end();) {
+    it = problem.HasParameterBlock(it->second.data()) ? std::next(it) : blocks.inv_depth.erase(it);
+  }
+
+  if (prior != nullptr) {
+    std::vector<double*> ptrs;
+    bool complete = true;
+    for (const factors::BlockKey& key : prior->keys) {
+      double* p = blocks.block(key);
+      if (p == nullptr || !problem.HasParameterBlock(p)) complete = false;
+      ptrs.push_back(p);
+    }
+    if (complete) {
+      costs.push_back(std::make_shared<factors::MarginalizationFactor>(prior));
+      problem.AddResidualBlock(costs.back().get(), nullptr, ptrs);
+      report.used_prior = true;
+    }
+  }
+  if (!report.used_prior) {
+    double* oldest = blocks.pose.at(window.at(0).id).data();
+    costs.push_back(factors_.gauge(oldest));
+    problem.AddResidualBlock(costs.back().get(), nullptr, oldest);
+  }
+
+  ceres::Solver::Options solver_options;
+  solver_options.linear_solver_type =
+      options_.solver.sparse_schur ? ceres::SPARSE_SCHUR : ceres::DENSE_SCHUR;
+  // No explicit ParameterBlockOrdering: its groups are sets ordered by block ADDRESS, which
+  // would make the elimination order (and the rounding) differ between runs. Ceres' own Schur
+  // ordering is stable in the insertion order and eliminates the inverse depths.
+  solver_options.trust_region_strategy_type = ceres::DOGLEG;
+  solver_options.max_num_iterations = options_.solver.max_iterations;
+  if (options_.solver.max_solver_time_s > 0.0)
+    solver_options.max_solver_time_in_seconds = options_.solver.max_solver_time_s;
+  solver_options.num_threads = 1;
+  solver_options.logging_type = ceres::SILENT;
+  solver_options.minimizer_progress_to_stdout = false;
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver_options, &problem, &summary);
+
+  report.iterations = static_cast<int>(summary.iterations.size());
+  report.initial_cost = summary.initial_cost;
+  report.final_cost = summary.final_cost;
+  report.ok = summary.IsSolutionUsable() && blocks.all_finite() && visual_terms > 0;
+  if (report.ok) blocks.write_back(window, features, calib, estimate_extrinsic, estimate_td);
+  report.time_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  return report;
+}
+
+}  // namespace vins::estimator

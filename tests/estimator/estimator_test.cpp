@@ -1,0 +1,134 @@
+#include "estimator/estimator.h"
+
+#include <cstring>
+
+#include <gtest/gtest.h>
+
+#include "synthetic_scene.h"
+
+namespace vins::estimator {
+namespace {
+
+struct RunOutput {
+  std::vector<factors::NavState> states;  ///< per frame after initialization
+  std::vector<factors::NavState> truth;   ///< matching ground truth
+  std::optional<InitEvent> init;
+  std::vector<ResetEvent> resets;
+  int frames = 0;
+  int keyframes = 0;
+};
+
+RunOutput run(const testing::Scene& scene, const EstimatorOptions& options,
+              const initial::InitializerOptions& init_options) {
+  factors::ImuNoiseOptions noise;
+  noise.acc_n = 2.0e-3;
+  noise.gyr_n = 1.7e-4;
+  noise.acc_w = 3.0e-3;
+  noise.gyr_w = 2.0e-5;
+  Estimator estimator(options, init_options, noise, scene.T_b_c, 460.0);
+  RunOutput out;
+  std::size_t next_imu = 0;
+  for (std::size_t f = 0; f < scene.frames.size(); ++f) {
+    const frontend::FrameFeatures& frame = scene.frames[f];
+    while (next_imu < scene.imu.size() && scene.imu[next_imu].t_ns <= frame.t_ns) {
+      estimator.add_imu(scene.imu[next_imu++]);
+    }
+    if (next_imu < scene.imu.size()) estimator.add_imu(scene.imu[next_imu++]);
+    const FrameResult r = estimator.add_frame(frame);
+    if (r.state) {
+      out.states.push_back(*r.state);
+      out.truth.push_back(scene.truth[f]);
+    }
+  }
+  out.init = estimator.init_event();
+  out.resets = estimator.resets();
+  out.frames = estimator.frames();
+  out.keyframes = estimator.keyframes();
+  return out;
+}
+
+double ate(const RunOutput& out) {
+  std::vector<Eigen::Vector3d> est, gt;
+  for (std::size_t k = 0; k < out.states.size(); ++k) {
+    est.push_back(out.states[k].p_w_b);
+    gt.push_back(out.truth[k].p_w_b);
+  }
+  return testing::ate_rmse_se3(est, gt);
+}
+
+TEST(Estimator, SyntheticFigureEightIsAccurateAndDeterministic) {
+  testing::SceneOptions scene_options;
+  scene_options.duration_s = 10.0;
+  const testing::Scene scene = testing::make_scene(scene_options);
+  EstimatorOptions options;
+  options.solver.max_solver_time_s = 0.0;  // iteration limit only: deterministic
+  initial::InitializerOptions init_options;
+  init_options.window_keyframes = 8;
+  init_options.keyframe_interval_s = 0.2;
+
+  const RunOutput a = run(scene, options, init_options);
+  ASSERT_TRUE(a.init.has_value());
+  EXPECT_LT(a.init->t_ns, 3'000'000'000);
+  EXPECT_TRUE(a.resets.empty()) << a.resets.front().reason;
+  ASSERT_GT(a.states.size(), 100u);
+  const double rmse = ate(a);
+  EXPECT_LT(rmse, 0.05) << "ATE RMSE " << rmse;
+  // Biases converge towards the truth.
+  EXPECT_LT((a.states.back().bg - scene_options.bg).norm(), 2e-3);
+  EXPECT_LT((a.states.back().ba - scene_options.ba).norm(), 0.1);
+  EXPECT_GT(a.keyframes, 10);
+
+  const RunOutput b = run(scene, options, init_options);
+  ASSERT_EQ(a.states.size(), b.states.size());
+  for (std::size_t k = 0; k < a.states.size(); ++k) {
+    const factors::NavState& x = a.states[k];
+    const factors::NavState& y = b.states[k];
+    ASSERT_EQ(x.t_ns, y.t_ns);
+    ASSERT_EQ(0, std::memcmp(x.p_w_b.data(), y.p_w_b.data(), sizeof(double) * 3)) << "state " << k;
+    ASSERT_EQ(0, std::memcmp(x.q_w_b.coeffs().data(), y.q_w_b.coeffs().data(), sizeof(double) * 4));
+    ASSERT_EQ(0, std::memcmp(x.v_w_b.data(), y.v_w_b.data(), sizeof(double) * 3));
+    ASSERT_EQ(0, std::memcmp(x.ba.data(), y.ba.data(), sizeof(double) * 3));
+    ASSERT_EQ(0, std::memcmp(x.bg.data(), y.bg.data(), sizeof(double) * 3));
+  }
+}
+
+TEST(Estimator, FeaturelessFramesResetWithReason) {
+  testing::SceneOptions scene_options;
+  scene_options.duration_s = 6.0;
+  testing::Scene scene = testing::make_scene(scene_options);
+  // Blind the camera from 4 s on: the tracker loses every feature.
+  for (frontend::FrameFeatures& f : scene.frames)
+    if (f.t_ns > 4'000'000'000) f.features.clear();
+  EstimatorOptions options;
+  options.solver.max_solver_time_s = 0.0;
+  initial::InitializerOptions init_options;
+  init_options.window_keyframes = 8;
+  init_options.keyframe_interval_s = 0.2;
+  const RunOutput out = run(scene, options, init_options);
+  ASSERT_TRUE(out.init.has_value());
+  ASSERT_FALSE(out.resets.empty());
+  EXPECT_GT(out.resets.front().t_ns, 4'000'000'000);
+  EXPECT_LT(out.resets.front().t_ns, 4'200'000'000);
+}
+
+TEST(Estimator, RejectsInvalidInput) {
+  const Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  EstimatorOptions bad;
+  bad.window.window_size = 1;
+  EXPECT_THROW(Estimator(bad, {}, {}, T, 460.0), std::invalid_argument);
+  EXPECT_THROW(Estimator({}, {}, {}, T, 0.0), std::invalid_argument);
+  Estimator e({}, {}, {}, T, 460.0);
+  factors::ImuSample s;
+  s.t_ns = 10;
+  e.add_imu(s);
+  EXPECT_THROW(e.add_imu(s), std::invalid_argument);
+  frontend::FrameFeatures f;
+  f.t_ns = 5;
+  e.add_frame(f);
+  EXPECT_THROW(e.add_frame(f), std::invalid_argument);
+  EXPECT_FALSE(e.initialized());
+  EXPECT_FALSE(e.latest_state().has_value());
+}
+
+}  // namespace
+}  // namespace vins::estimator
