@@ -1,0 +1,120 @@
+// `vins run` as a user calls it: exit codes, one-line errors, outputs on the real static clip.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int code = -1;
+  std::string out;  ///< stdout and stderr together
+};
+
+Result run(const std::string& args) {
+  const std::string cmd = std::string(VINS_BINARY) + " " + args + " 2>&1";
+  Result r;
+  FILE* pipe = popen(cmd.c_str(), "r");
+  if (!pipe) return r;
+  std::array<char, 4096> buf{};
+  while (fgets(buf.data(), buf.size(), pipe)) r.out += buf.data();
+  const int status = pclose(pipe);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::string read_file(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+const std::string kClip = std::string(VINS_SHARED_DATA_DIR) + "/euroc_v101_static_clip";
+const std::string kEurocConfig = std::string(VINS_SOURCE_DIR) + "/config/euroc/euroc_mono_imu.yaml";
+
+fs::path temp_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("vins_run_test_" + name);
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+TEST(VinsCommand, NoArgumentsPrintsUsageAndExits2) {
+  const Result r = run("");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.out.find("usage: vins <command>"), std::string::npos);
+}
+
+TEST(VinsCommand, UnknownCommandExits2) {
+  const Result r = run("fly");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.out.find("vins: unknown command 'fly'"), std::string::npos);
+}
+
+TEST(VinsCommand, HelpExits0) {
+  EXPECT_EQ(run("--help").code, 0);
+  for (const char* cmd : {"run", "eval", "sim", "init-bench"}) {
+    const Result r = run(std::string(cmd) + " --help");
+    EXPECT_EQ(r.code, 0) << cmd;
+    EXPECT_NE(r.out.find(std::string("usage: vins ") + cmd), std::string::npos) << r.out;
+  }
+}
+
+TEST(VinsRun, MissingRequiredOptionExits2) {
+  const Result r = run("run --dataset " + kClip);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(r.out.substr(0, r.out.find('\n')), "vins run: missing required option '--config'");
+}
+
+TEST(VinsRun, UnknownOptionExits2) {
+  const Result r = run("run --config x --dataset y --bogus");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(r.out.substr(0, r.out.find('\n')), "vins run: unknown option '--bogus'");
+}
+
+TEST(VinsRun, BadSetOverrideExits3WithKey) {
+  const fs::path out = temp_dir("badset");
+  const Result r = run("run --config " + kEurocConfig + " --dataset " + kClip + " --output " +
+                       out.string() + " --set tracker.max_features=0");
+  EXPECT_EQ(r.code, 3);
+  EXPECT_EQ(r.out,
+            "vins run: error: " + kEurocConfig + ": tracker.max_features: must be in [1, 2000]\n");
+}
+
+TEST(VinsRun, MissingDatasetExits10) {
+  const fs::path out = temp_dir("nodata");
+  const Result r =
+      run("run --config " + kEurocConfig + " --dataset /nonexistent/seq --output " + out.string());
+  EXPECT_EQ(r.code, 10);
+  EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
+  EXPECT_EQ(r.out.rfind("vins run: error: /nonexistent/seq", 0), 0u) << r.out;
+}
+
+TEST(VinsRun, StaticClipRunsToTheEndAndNeverInitializes) {
+  const fs::path out = temp_dir("static");
+  const Result r = run("run --config " + kEurocConfig + " --dataset " + kClip + " --output " +
+                       out.string() + " --set tracker.max_features=100");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("frames        95 of 95 processed"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("initialized   no"), std::string::npos) << r.out;
+  const std::string summary = read_file(out / "summary.json");
+  EXPECT_NE(summary.find("\"frames\": 95,"), std::string::npos);
+  EXPECT_NE(summary.find("\"initialized\": false"), std::string::npos);
+  EXPECT_NE(summary.find("\"timing_ms\""), std::string::npos);
+  // Nothing estimated while the drone sits still: header lines only.
+  const std::string tum = read_file(out / "trajectory.tum");
+  EXPECT_EQ(std::count(tum.begin(), tum.end(), '\n'), 1) << tum;
+  // The effective config records the override.
+  EXPECT_NE(read_file(out / "config.yaml").find("max_features: 100"), std::string::npos);
+}
+
+}  // namespace
