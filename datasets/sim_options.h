@@ -65,7 +65,7 @@ struct SimOptions {
   double exposure_s = 0.0;  ///< motion blur: exposure time centred on the capture time [s]; 0 = off
   int blur_samples = 5;     ///< renders averaged over the exposure when exposure_s > 0
   int supersample = 1;      ///< rays per pixel along each axis (1: one ray at the pixel centre)
-  bool write_images = true;  ///< false: write_sim_sequence writes csv/yaml but no PNGs
+  bool write_images = true;  ///< false: no PNGs (cam0/data.csv still lists every frame)
   int png_compression = 1;   ///< cv::imwrite PNG compression level [0, 9]
 
   /// Error strings (empty when valid), each naming the offending field.
