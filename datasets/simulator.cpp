@@ -92,6 +92,10 @@ SimImuData simulate_imu(const SimTrajectory& trajectory, std::int64_t start_ns, 
     s.t_ns = t;
     s.p_w_b = k.p_w_b;
     s.q_w_b = k.q_w_b;
+    // Sign-continuous quaternions (w >= 0 at the start), as in EuRoC's ground truth.
+    const double ref =
+        data.truth.empty() ? s.q_w_b.w() : s.q_w_b.coeffs().dot(data.truth.back().q_w_b.coeffs());
+    if (ref < 0.0) s.q_w_b.coeffs() *= -1.0;
     s.v_w_b = k.v_w_b;
     s.bg = bg;
     s.ba = ba;

@@ -82,7 +82,8 @@ class Simulator {
 
   /// IMU measurements (noisy unless options().add_noise is false).
   const std::vector<factors::ImuSample>& imu() const { return imu_; }
-  /// True states at the IMU timestamps (p, q, v, and the biases contained in that sample).
+  /// True states at the IMU timestamps (p, q, v, and the biases contained in that sample);
+  /// quaternion signs are continuous along the sequence.
   const std::vector<factors::NavState>& groundtruth() const { return truth_; }
   /// Camera frames in time order.
   const std::vector<SimFrame>& frames() const { return frames_; }

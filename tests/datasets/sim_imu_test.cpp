@@ -103,6 +103,21 @@ TEST(SimImu, NoiseFreeIsIdealPlusConstantBias) {
   EXPECT_GT(f.x(), 9.7);
 }
 
+TEST(SimImu, GroundTruthQuaternionsAreSignContinuous) {
+  SimOptions options;
+  const auto traj = make_builtin_trajectory("random_long", options);
+  const SimImuData data = simulate_imu(*traj, 0, 120'000'000'000LL, options);
+  EXPECT_GE(data.truth.front().q_w_b.w(), 0.0);
+  int raw_flips = 0;  // sign changes of the trajectory's own quaternions, to prove the point
+  for (std::size_t k = 1; k < data.truth.size(); ++k) {
+    raw_flips +=
+        traj->at(k * 0.005).q_w_b.coeffs().dot(traj->at((k - 1) * 0.005).q_w_b.coeffs()) < 0;
+    ASSERT_GT(data.truth[k].q_w_b.coeffs().dot(data.truth[k - 1].q_w_b.coeffs()), 0.99);
+    ASSERT_LT(data.truth[k].q_w_b.angularDistance(traj->at(k * 0.005).q_w_b), 1e-12);
+  }
+  EXPECT_GT(raw_flips, 0);
+}
+
 TEST(SimImu, SameSeedSameNoiseOtherSeedOtherNoise) {
   SimOptions a;
   a.seed = 3;
