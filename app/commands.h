@@ -12,5 +12,6 @@ int run_command(const std::vector<std::string>& args);
 int eval_command(const std::vector<std::string>& args);
 int sim_command(const std::vector<std::string>& args);
 int init_bench_command(const std::vector<std::string>& args);
+int track_bench_command(const std::vector<std::string>& args);
 
 }  // namespace vins::app

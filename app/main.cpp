@@ -16,6 +16,7 @@ constexpr const char* kUsage =
     "  eval        compare an estimated trajectory with ground truth (ATE, RPE, plot)\n"
     "  sim         write a synthetic EuRoC/ASL sequence with exact ground truth\n"
     "  init-bench  benchmark the visual-inertial initializers on windows of a sequence\n"
+    "  track-bench time the KLT feature tracker alone on a EuRoC/ASL folder\n"
     "\n"
     "Run 'vins <command> --help' for the options of a command.\n";
 
@@ -37,6 +38,7 @@ int main(int argc, char** argv) {
     if (command == "eval") return vins::app::eval_command(args);
     if (command == "sim") return vins::app::sim_command(args);
     if (command == "init-bench") return vins::app::init_bench_command(args);
+    if (command == "track-bench") return vins::app::track_bench_command(args);
   } catch (const std::exception& e) {
     std::cerr << "vins " << command << ": internal error: " << e.what() << '\n';
     return 1;

@@ -1,0 +1,181 @@
+// `vins track-bench`: speed of the KLT tracker alone (ms per image) on a EuRoC/ASL folder.
+// A benchmark, not a test: it prints numbers and asserts nothing.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "app/command_runner.h"
+#include "app/commands.h"
+#include "app/json.h"
+#include "config/config.h"
+#include "datasets/euroc_reader.h"
+#include "frontend/camera_model.h"
+#include "frontend/feature_tracker.h"
+
+namespace vins::app {
+namespace {
+
+/// mean / p50 / p99 (nearest rank) / max of samples [ms].
+struct Summary {
+  double mean = 0.0, p50 = 0.0, p99 = 0.0, max = 0.0;
+};
+
+Summary summarize(std::vector<double> ms) {
+  Summary s;
+  if (ms.empty()) return s;
+  std::sort(ms.begin(), ms.end());
+  double sum = 0.0;
+  for (double v : ms) sum += v;
+  const auto rank = [&](double q) {
+    const auto k = static_cast<std::size_t>(std::ceil(q * static_cast<double>(ms.size())));
+    return ms[std::min(ms.size() - 1, k == 0 ? 0 : k - 1)];
+  };
+  s.mean = sum / static_cast<double>(ms.size());
+  s.p50 = rank(0.5);
+  s.p99 = rank(0.99);
+  s.max = ms.back();
+  return s;
+}
+
+JsonValue to_json(const Summary& t) {
+  JsonValue o = JsonValue::object();
+  o.set("mean", t.mean);
+  o.set("p50", t.p50);
+  o.set("p99", t.p99);
+  o.set("max", t.max);
+  return o;
+}
+
+/// CPU time of the calling thread [ms] (unaffected by other processes on a busy machine).
+double thread_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
+}
+
+}  // namespace
+
+int track_bench_command(const std::vector<std::string>& args) {
+  ArgParser parser("track-bench",
+                   "Times FeatureTracker::track() over the cam0 images of a EuRoC/ASL folder\n"
+                   "(decoding excluded) and prints ms per image (mean, p50, p99, max) as a\n"
+                   "table and as JSON. Single-threaded OpenCV unless --threads is given.");
+  parser.add_value("dataset", "DIR", "EuRoC/ASL folder (containing mav0/)", true);
+  parser.add_value("config", "FILE", "take tracker options from this config (default: built-in)");
+  parser.add_value("set", "KEY=VALUE", "override a config key (needs --config)", false, true);
+  parser.add_value("max-features", "N", "override tracker max_features (default 150)");
+  parser.add_value("frames", "N", "use only the first N images (default: all)");
+  parser.add_value("repeat", "R", "run the sequence R times with a fresh tracker (default 1)");
+  parser.add_value("threads", "N", "OpenCV threads (default 1: one core)");
+  parser.add_flag("json", "print only the JSON");
+  return run_guarded("track-bench", parser, args, [&parser]() {
+    frontend::TrackerOptions options;
+    if (parser.has("config")) {
+      options = config::load_config(parser.get("config"), parser.get_all("set")).tracker;
+    } else if (parser.has("set")) {
+      throw UsageError("option '--set' needs --config");
+    }
+    if (parser.has("max-features")) {
+      options.max_features = static_cast<int>(parser.get_int("max-features", 150));
+    }
+    const long long frames_limit = parser.get_int("frames", -1);
+    const long long repeat = parser.get_int("repeat", 1);
+    const long long threads = parser.get_int("threads", 1);
+    if (repeat < 1 || repeat > 1000) throw UsageError("option '--repeat' must be in [1, 1000]");
+    if (threads < 1 || threads > 256) throw UsageError("option '--threads' must be in [1, 256]");
+    if (parser.has("frames") && frames_limit < 2) {
+      throw UsageError("option '--frames' must be at least 2");
+    }
+    const std::vector<std::string> errors = options.validate();
+    if (!errors.empty()) throw UsageError("tracker options: " + errors.front());
+    cv::setNumThreads(static_cast<int>(threads));
+
+    const datasets::EurocDataset data = datasets::EurocDataset::open(parser.get("dataset"));
+    const std::shared_ptr<const frontend::CameraModel> camera =
+        frontend::make_camera(data.camera().calib);
+    std::size_t n = data.images().size();
+    if (frames_limit > 0 && static_cast<std::size_t>(frames_limit) < n) {
+      n = static_cast<std::size_t>(frames_limit);
+    }
+
+    std::vector<double> wall_ms, cpu_ms;
+    double features = 0.0, detected = 0.0, lost_flow = 0.0, lost_border = 0.0, lost_fb = 0.0,
+           lost_ransac = 0.0, lost_crowded = 0.0;
+    for (long long r = 0; r < repeat; ++r) {
+      frontend::FeatureTracker tracker(options, camera);
+      for (std::size_t i = 0; i < n; ++i) {
+        const cv::Mat gray = data.load_image(i);
+        const double cpu0 = thread_cpu_ms();
+        const auto wall0 = std::chrono::steady_clock::now();
+        tracker.track(data.images()[i].t_ns, gray);
+        const auto wall1 = std::chrono::steady_clock::now();
+        cpu_ms.push_back(thread_cpu_ms() - cpu0);
+        wall_ms.push_back(std::chrono::duration<double, std::milli>(wall1 - wall0).count());
+        const frontend::TrackerStats& s = tracker.last_stats();
+        features += s.total;
+        detected += s.detected;
+        lost_flow += s.lost_flow;
+        lost_border += s.lost_border;
+        lost_fb += s.lost_fb;
+        lost_ransac += s.lost_ransac;
+        lost_crowded += s.lost_crowded;
+      }
+    }
+    const double count = static_cast<double>(wall_ms.size());
+    const Summary t = summarize(wall_ms);
+    const Summary c = summarize(cpu_ms);
+
+    JsonValue json = JsonValue::object();
+    json.set("dataset", parser.get("dataset"));
+    json.set("images", static_cast<unsigned long long>(n));
+    json.set("repeat", repeat);
+    json.set("threads", threads);
+    json.set("max_features", options.max_features);
+    json.set("equalize", options.equalize);
+    json.set("track_wall_ms", to_json(t));
+    json.set("track_cpu_ms", to_json(c));
+    JsonValue per_image = JsonValue::object();
+    per_image.set("features", features / count);
+    per_image.set("detected", detected / count);
+    per_image.set("lost_flow", lost_flow / count);
+    per_image.set("lost_border", lost_border / count);
+    per_image.set("lost_forward_backward", lost_fb / count);
+    per_image.set("lost_ransac", lost_ransac / count);
+    per_image.set("lost_crowded", lost_crowded / count);
+    json.set("per_image", per_image);
+
+    if (!parser.has("json")) {
+      char buf[256];
+      std::cout << "track-bench: " << parser.get("dataset") << "\n  " << n << " images x " << repeat
+                << ", max_features " << options.max_features << ", equalize "
+                << (options.equalize ? "on" : "off") << ", " << threads << " OpenCV thread(s)\n\n";
+      std::snprintf(buf, sizeof(buf), "  %-14s %8s %8s %8s %8s\n", "ms per image", "mean", "p50",
+                    "p99", "max");
+      std::cout << buf;
+      std::snprintf(buf, sizeof(buf), "  %-14s %8.3f %8.3f %8.3f %8.3f\n", "track() wall", t.mean,
+                    t.p50, t.p99, t.max);
+      std::cout << buf;
+      std::snprintf(buf, sizeof(buf), "  %-14s %8.3f %8.3f %8.3f %8.3f\n\n", "track() cpu", c.mean,
+                    c.p50, c.p99, c.max);
+      std::cout << buf;
+      std::snprintf(buf, sizeof(buf),
+                    "  per image: %.1f features, %.1f new; lost %.1f flow, %.1f border, %.1f "
+                    "forward-backward, %.1f ransac, %.1f crowded\n\n",
+                    features / count, detected / count, lost_flow / count, lost_border / count,
+                    lost_fb / count, lost_ransac / count, lost_crowded / count);
+      std::cout << buf;
+    }
+    std::cout << json.dump(parser.has("json") ? 2 : 0) << '\n';
+    return 0;
+  });
+}
+
+}  // namespace vins::app
