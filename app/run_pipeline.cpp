@@ -1,5 +1,6 @@
 #include "app/run_pipeline.h"
 
+#include <array>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -12,6 +13,7 @@
 #include "datasets/euroc_reader.h"
 #include "datasets/input_error.h"
 #include "datasets/trajectory_io.h"
+#include "estimator/estimator.h"
 #include "frontend/camera_model.h"
 #include "frontend/feature_tracker.h"
 
@@ -23,9 +25,9 @@ namespace {
 
 constexpr std::int64_t kNsPerS = 1000000000LL;
 
-JsonValue timing_json(const TimingSummary& t) {
+JsonValue timing_json(const estimator::TimingStats& t) {
   JsonValue o = JsonValue::object();
-  o.set("count", static_cast<unsigned long long>(t.count));
+  o.set("count", t.count);
   o.set("mean", t.mean);
   o.set("p50", t.p50);
   o.set("p99", t.p99);
@@ -99,6 +101,8 @@ JsonValue run_pipeline(const RunRequest& request) {
   if (cfg.output.write_csv) csv.emplace((out_dir / "trajectory.csv").string());
 
   frontend::FeatureTracker tracker(cfg.tracker, camera);
+  estimator::Estimator estimator(cfg.estimator, cfg.initializer, cfg.imu, T_b_c,
+                                 calib.intrinsics[0]);
 
   const auto& images = data.images();
   const auto& imu = data.imu();
@@ -110,7 +114,7 @@ JsonValue run_pipeline(const RunRequest& request) {
                                  ? std::numeric_limits<std::int64_t>::max()
                                  : first_t + static_cast<std::int64_t>(request.end_s * 1e9);
 
-  StageTimer decode_timer, track_timer, frame_timer;
+  estimator::StageTimings app_timings;
   ProgressLine progress(request.show_progress, images.size());
   std::size_t processed = 0, published = 0, skipped_outside_imu = 0, features_sum = 0;
   std::size_t imu_index = 0;
@@ -124,27 +128,36 @@ JsonValue run_pipeline(const RunRequest& request) {
       ++skipped_outside_imu;
       continue;
     }
-    const auto frame_scope = frame_timer.scope();
+    const ScopedStageTime frame_time(app_timings, "frame");
     // IMU up to and including the first sample at or after the frame time.
     while (imu_index < imu.size() && (imu_index == 0 || imu[imu_index - 1].t_ns < t_imu)) {
-      ++imu_index;
+      estimator.add_imu(imu[imu_index++]);
     }
     cv::Mat gray;
     {
-      const auto s = decode_timer.scope();
+      const ScopedStageTime t(app_timings, "decode");
       gray = data.load_image(i);
     }
     frontend::FrameFeatures features;
     {
-      const auto s = track_timer.scope();
+      const ScopedStageTime t(app_timings, "tracking");
       features = tracker.track(t_img, gray);
     }
     ++processed;
     if (tracker.last_published()) {
       ++published;
       features_sum += features.features.size();
+      const estimator::FrameResult result = estimator.add_frame(features);
+      if (result.state) {
+        // Poses are stamped with the image time, as the user's ground truth expects.
+        factors::NavState state = *result.state;
+        state.t_ns = t_img;
+        if (tum) tum->write(state.t_ns, state.p_w_b, state.q_w_b);
+        if (csv) csv->write(state);
+        estimate.push_back(state);
+      }
     }
-    progress.update(processed, "features " + std::to_string(features.features.size()));
+    progress.update(processed, estimator.initialized() ? "tracking" : "initializing");
   }
   progress.finish();
 
@@ -163,10 +176,26 @@ JsonValue run_pipeline(const RunRequest& request) {
   summary.set("mean_features",
               published ? static_cast<double>(features_sum) / static_cast<double>(published) : 0.0);
   summary.set("poses_written", static_cast<unsigned long long>(estimate.size()));
-  summary.set("initialized", false);
-  summary.set("init_time_s", JsonValue());
+  summary.set("keyframes", estimator.keyframes());
+  const auto init = estimator.init_event();
+  summary.set("initialized", init.has_value());
+  summary.set("init_time_s",
+              init && !estimate.empty()
+                  ? JsonValue(static_cast<double>(estimate.front().t_ns - first_t) / kNsPerS)
+                  : JsonValue());
   summary.set("init_method", config::method_name(cfg.initializer.method));
-  summary.set("resets", JsonValue::array());
+  summary.set("init_attempts", estimator.init_attempts());
+  if (!init && !estimator.last_init_failure().empty()) {
+    summary.set("last_init_failure", estimator.last_init_failure());
+  }
+  JsonValue resets = JsonValue::array();
+  for (const auto& r : estimator.resets()) {
+    JsonValue item = JsonValue::object();
+    item.set("t_s", static_cast<double>(r.t_ns - first_t) / kNsPerS);
+    item.set("reason", r.reason);
+    resets.push(item);
+  }
+  summary.set("resets", resets);
   summary.set("wall_s", wall_s);
   summary.set("dataset_span_s", data_span_s);
   summary.set("realtime_factor", wall_s > 0.0 ? data_span_s / wall_s : 0.0);
@@ -176,15 +205,19 @@ JsonValue run_pipeline(const RunRequest& request) {
   report.set("images_outside_imu", static_cast<unsigned long long>(skipped_outside_imu));
   summary.set("dataset_report", report);
   JsonValue calibration = JsonValue::object();
-  calibration.set("time_offset_s", cfg.estimator.calibration.time_offset_s);
+  calibration.set("time_offset_s", estimator.time_offset_s());
   calibration.set("time_offset_s_initial", cfg.estimator.calibration.time_offset_s);
-  calibration.set("T_b_c", pose_json(T_b_c));
+  calibration.set("T_b_c", pose_json(estimator.T_b_c()));
   calibration.set("T_b_c_initial", pose_json(T_b_c));
   summary.set("calibration", calibration);
   JsonValue timing = JsonValue::object();
-  timing.set("decode", timing_json(decode_timer.summary()));
-  timing.set("tracking", timing_json(track_timer.summary()));
-  timing.set("frame", timing_json(frame_timer.summary()));
+  const std::array<const estimator::StageTimings*, 2> sources = {&app_timings,
+                                                                 &estimator.timings()};
+  for (const estimator::StageTimings* source : sources) {
+    for (const auto& [stage, samples] : source->all()) {
+      timing.set(stage, timing_json(estimator::summarize(samples)));
+    }
+  }
   summary.set("timing_ms", timing);
 
   if (request.evaluate && data.ground_truth() && estimate.size() >= 2) {
