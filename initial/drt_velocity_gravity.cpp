@@ -103,12 +103,21 @@ VelocityGravityResult solve_drt_tight(const std::map<std::uint64_t, Track>& trac
   std::vector<Eigen::Vector3d> A;
   std::vector<Eigen::Vector3d> B;
   chain_imu(intervals, R_0k, &A, &B);
-  // c_k = P_k x + a_k.
-  std::vector<Eigen::Matrix<double, 3, 6>> P(n);
+  // First-order dependence of A_k, B_k on ba (used when estimate_acc_bias).
+  std::vector<Eigen::Matrix3d> QA(n, Eigen::Matrix3d::Zero());
+  std::vector<Eigen::Matrix3d> QB(n, Eigen::Matrix3d::Zero());
+  for (std::size_t k = 0; k + 1 < n; ++k) {
+    QA[k + 1] = QA[k] + QB[k] * intervals[k].dt + R_0k[k] * intervals[k].dalpha_dba;
+    QB[k + 1] = QB[k] + R_0k[k] * intervals[k].dbeta_dba;
+  }
+  // c_k = P_k x + a_k with x = [v_0; (ba;) G].
+  const int dim = params.estimate_acc_bias ? 9 : 6;
+  std::vector<Eigen::MatrixXd> P(n, Eigen::MatrixXd::Zero(3, dim));
   std::vector<Eigen::Vector3d> a(n);
   for (std::size_t k = 0; k < n; ++k) {
-    P[k] << t_s[k] * Eigen::Matrix3d::Identity(),
-        -0.5 * t_s[k] * t_s[k] * Eigen::Matrix3d::Identity();
+    P[k].leftCols<3>() = t_s[k] * Eigen::Matrix3d::Identity();
+    if (params.estimate_acc_bias) P[k].middleCols<3>(3) = QA[k];
+    P[k].rightCols<3>() = -0.5 * t_s[k] * t_s[k] * Eigen::Matrix3d::Identity();
     a[k] = A[k] + R_0k[k] * p_b_c;
   }
   const auto geoms = build_geometry(tracks, R_0k, params.min_ray_sine);
@@ -117,20 +126,25 @@ VelocityGravityResult solve_drt_tight(const std::map<std::uint64_t, Track>& trac
     res.reason = InitFailure::kTooFewFeatures;
     return res;
   }
-  Eigen::Matrix<double, 6, 6> N = Eigen::Matrix<double, 6, 6>::Zero();
-  Eigen::Matrix<double, 6, 1> rhs = Eigen::Matrix<double, 6, 1>::Zero();
+  Eigen::MatrixXd N = Eigen::MatrixXd::Zero(dim, dim);
+  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(dim);
+  Eigen::MatrixXd H(3, dim);
   for (const auto& fg : geoms) {
     for (const auto& vc : fg.views) {
-      Eigen::Matrix<double, 3, 6> H = Eigen::Matrix<double, 3, 6>::Zero();
+      H.setZero();
       Eigen::Vector3d b = Eigen::Vector3d::Zero();
       for (int t = 0; t < 3; ++t) {
         H += vc.C[t] * P[vc.frame[t]];
         b -= vc.C[t] * a[vc.frame[t]];
       }
-      N += H.transpose() * H;
-      rhs += H.transpose() * b;
+      N.noalias() += H.transpose() * H;
+      rhs.noalias() += H.transpose() * b;
       ++res.num_constraints;
     }
+  }
+  if (params.estimate_acc_bias) {
+    const double ridge = params.acc_bias_prior * N.block<3, 3>(3, 3).trace() / 3.0;
+    N.block<3, 3>(3, 3) += ridge * Eigen::Matrix3d::Identity();
   }
   const ConstrainedLsResult ls = solve_norm_constrained(N, rhs, params.g_norm);
   if (!ls.ok) {
@@ -143,12 +157,13 @@ VelocityGravityResult solve_drt_tight(const std::map<std::uint64_t, Track>& trac
     return res;
   }
   const Eigen::Vector3d v0 = ls.x.head<3>();
+  if (params.estimate_acc_bias) res.ba = ls.x.segment<3>(3);
   res.G = ls.x.tail<3>();
   res.p_b0.resize(n);
   res.v_b0.resize(n);
   for (std::size_t k = 0; k < n; ++k) {
-    res.p_b0[k] = v0 * t_s[k] - 0.5 * res.G * t_s[k] * t_s[k] + A[k];
-    res.v_b0[k] = v0 - res.G * t_s[k] + B[k];
+    res.p_b0[k] = v0 * t_s[k] - 0.5 * res.G * t_s[k] * t_s[k] + A[k] + QA[k] * res.ba;
+    res.v_b0[k] = v0 - res.G * t_s[k] + B[k] + QB[k] * res.ba;
   }
   res.reason = InitFailure::kNone;
   return res;

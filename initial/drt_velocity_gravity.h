@@ -28,12 +28,13 @@ struct VelocityGravityResult {
   InitFailure reason = InitFailure::kNotConverged;  ///< kNone on success
   Eigen::Vector3d G = Eigen::Vector3d::Zero();      ///< gravity vector in b0, |G| = g_norm
   Eigen::Vector3d G_unconstrained = Eigen::Vector3d::Zero();  ///< before |G| was enforced
-  double scale = 1.0;                 ///< metric / visual (loose), 1 (tight)
-  double scale_unconstrained = 1.0;   ///< scale before |G| was enforced (loose)
-  std::vector<Eigen::Vector3d> p_b0;  ///< body positions in b0 (p_b0[0] = 0) [m]
-  std::vector<Eigen::Vector3d> v_b0;  ///< body velocities in b0 [m/s]
-  int num_features = 0;               ///< features that gave constraints
-  int num_constraints = 0;            ///< 3-row constraint blocks
+  Eigen::Vector3d ba = Eigen::Vector3d::Zero();  ///< accelerometer bias (0 unless estimated)
+  double scale = 1.0;                            ///< metric / visual (loose), 1 (tight)
+  double scale_unconstrained = 1.0;              ///< scale before |G| was enforced (loose)
+  std::vector<Eigen::Vector3d> p_b0;             ///< body positions in b0 (p_b0[0] = 0) [m]
+  std::vector<Eigen::Vector3d> v_b0;             ///< body velocities in b0 [m/s]
+  int num_features = 0;                          ///< features that gave constraints
+  int num_constraints = 0;                       ///< 3-row constraint blocks
 };
 
 /// Tuning shared by the DRT velocity/gravity solvers.
@@ -42,6 +43,8 @@ struct DrtSolveParams {
   double max_gravity_error = 0.5;  ///< allowed | |G_unconstrained| - g_norm | [m/s^2]
   double min_ray_sine = 0.005;     ///< minimum |r_r x r_l| of a feature's best pair
   int min_features = 20;           ///< minimum features giving constraints
+  bool estimate_acc_bias = false;  ///< tight only: also solve for ba (first order, ridge prior)
+  double acc_bias_prior = 0.01;    ///< ridge on ba relative to the mean diagonal of its block
 };
 
 /// Tightly coupled solve for [v_0; G].

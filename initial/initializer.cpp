@@ -121,6 +121,8 @@ InitResult initialize(const InitWindow& window, const InitializerOptions& option
   params.max_gravity_error = options.max_gravity_error;
   params.min_ray_sine = std::sin(options.min_feature_angle_deg * M_PI / 180.0);
   params.min_features = options.min_features;
+  params.estimate_acc_bias = options.estimate_acc_bias && options.method == InitMethod::kDrtTight;
+  params.acc_bias_prior = options.acc_bias_prior;
 
   // DRT gyro bias: rotation only (no accelerometer, no translation needed). The sfm baseline
   // uses it only for the excitation check below and estimates its own bias.
@@ -187,7 +189,7 @@ InitResult initialize(const InitWindow& window, const InitializerOptions& option
     s.p_w_b = R_w_0 * (vg.p_b0[k] - vg.p_b0[0]);
     s.q_w_b = Eigen::Quaterniond(R_w_0 * R_0k[k]).normalized();
     s.v_w_b = R_w_0 * vg.v_b0[k];
-    s.ba.setZero();
+    s.ba = vg.ba;
     s.bg = bg;
   }
 

@@ -54,6 +54,8 @@ std::vector<std::string> InitializerOptions::validate() const {
     e.push_back("sfm_ba_iterations must be in [0, 1000]");
   if (!(sfm_ransac_threshold > 0.0 && sfm_ransac_threshold <= 0.1))
     e.push_back("sfm_ransac_threshold must be in (0, 0.1] (normalized image units)");
+  if (!(acc_bias_prior >= 0.0 && acc_bias_prior <= 1e6))
+    e.push_back("acc_bias_prior must be in [0, 1e6]");
   return e;
 }
 

@@ -14,6 +14,8 @@ ImuInterval make_interval(const factors::ImuPreintegration& p) {
   in.dalpha_dbg = J.template block<3, 3>(0, 12);
   in.dgamma_dbg = J.template block<3, 3>(3, 12);
   in.dbeta_dbg = J.template block<3, 3>(6, 12);
+  in.dalpha_dba = J.template block<3, 3>(0, 9);
+  in.dbeta_dba = J.template block<3, 3>(6, 9);
   return in;
 }
 

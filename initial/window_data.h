@@ -22,6 +22,8 @@ struct ImuInterval {
   Eigen::Quaterniond gamma = Eigen::Quaterniond::Identity();  ///< rotation body k+1 -> body k
   Eigen::Matrix3d dalpha_dbg = Eigen::Matrix3d::Zero();       ///< d alpha / d bg
   Eigen::Matrix3d dbeta_dbg = Eigen::Matrix3d::Zero();        ///< d beta / d bg
+  Eigen::Matrix3d dalpha_dba = Eigen::Matrix3d::Zero();       ///< d alpha / d ba
+  Eigen::Matrix3d dbeta_dba = Eigen::Matrix3d::Zero();        ///< d beta / d ba
   Eigen::Matrix3d dgamma_dbg = Eigen::Matrix3d::Zero();  ///< d gamma / d bg (right perturbation)
 };
 

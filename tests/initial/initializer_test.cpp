@@ -58,7 +58,7 @@ void expect_consistent_output(const InitResult& r, const InitWindow& w) {
   EXPECT_NEAR(factors::yaw_of(r.states[0].q_w_b.toRotationMatrix()), 0.0, 1e-9);
   for (std::size_t k = 0; k < r.states.size(); ++k) {
     EXPECT_EQ(r.states[k].t_ns, w.keyframes[k].t_ns);
-    EXPECT_TRUE(r.states[k].ba.isZero(0.0));
+    EXPECT_TRUE(r.states[k].ba.isZero(0.0));  // ba held at zero by default
     EXPECT_EQ(r.states[k].bg, r.bg);
   }
   EXPECT_GE(r.landmarks_w.size(), 20u);
@@ -115,6 +115,23 @@ TEST(Initializer, RecoversStateWithNoise) {
       EXPECT_LT(e.scale_err, c.scale) << to_string(c.method) << " seed " << seed;
     }
   }
+}
+
+TEST(Initializer, OptionalAccBiasEstimateReducesScaleError) {
+  synth::SyntheticSpec spec;
+  spec.ba = Eigen::Vector3d(-0.1, 0.15, 0.1);
+  const auto sw = synth::make_synthetic_window(spec);
+  InitializerOptions held = options_for(InitMethod::kDrtTight);
+  InitializerOptions est = held;
+  est.estimate_acc_bias = true;
+  const InitResult r_held = initialize(sw.window, held);
+  const InitResult r_est = initialize(sw.window, est);
+  ASSERT_TRUE(r_held.success);
+  ASSERT_TRUE(r_est.success);
+  EXPECT_TRUE(r_held.states[0].ba.isZero(0.0));
+  // ba itself is weakly observable in a 2 s window (shrunk by the ridge); the state improves.
+  EXPECT_LT((r_est.states[0].ba - spec.ba).norm(), spec.ba.norm());
+  EXPECT_LT(errors_of(r_est, sw).velocity_rmse, errors_of(r_held, sw).velocity_rmse);
 }
 
 TEST(Initializer, LandmarksMatchTruthUpToTheGauge) {

@@ -27,6 +27,7 @@ struct SyntheticSpec {
   double pixel_noise_px = 0.0;     ///< bearing noise (sigma, at f = 460 px)
   bool imu_noise = false;          ///< add white IMU noise at the noise densities
   Eigen::Vector3d bg = Eigen::Vector3d(0.02, -0.015, 0.01);  ///< true gyro bias [rad/s]
+  Eigen::Vector3d ba = Eigen::Vector3d::Zero();              ///< true accelerometer bias [m/s^2]
   unsigned seed = 7;                                         ///< random seed
 };
 
@@ -126,7 +127,7 @@ inline SyntheticWindow make_synthetic_window(const SyntheticSpec& spec) {
     factors::ImuSample s;
     s.t_ns = t;
     s.gyr = w + spec.bg;
-    s.acc = R.transpose() * (a + G);
+    s.acc = R.transpose() * (a + G) + spec.ba;
     if (spec.imu_noise) {
       for (int i = 0; i < 3; ++i) {
         s.gyr(i) += noise.gyr_n * sd * gauss(rng);
@@ -147,6 +148,7 @@ inline SyntheticWindow make_synthetic_window(const SyntheticSpec& spec) {
     s.v_w_b = v;
     s.q_w_b = Eigen::Quaterniond(R);
     s.bg = spec.bg;
+    s.ba = spec.ba;
     out.truth.push_back(s);
     InitKeyframe kf;
     kf.t_ns = t;
