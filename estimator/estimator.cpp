@@ -136,10 +136,18 @@ FrameResult Estimator::add_frame_initializing(const frontend::FrameFeatures& fra
 
   const auto start = Clock::now();
   ++init_attempts_;
-  const initial::InitResult init = initial::initialize(init_window_, init_options_);
+  initial::InitResult init;
+  std::string why;
+  try {
+    init = initial::initialize(init_window_, init_options_);
+    why = initial::to_string(init.reason);
+  } catch (const std::exception& e) {
+    init.success = false;
+    why = e.what();
+  }
   timings_.add("init", ms_since(start));
   if (!init.success) {
-    last_init_failure_ = initial::to_string(init.reason);
+    last_init_failure_ = why;
     return result;
   }
   start_tracking(init);
@@ -186,11 +194,16 @@ void Estimator::start_tracking(const initial::InitResult& init) {
   initialized_ = true;
 
   const factors::NavState before = window_.newest().state;
-  const SolveReport report = solve_and_clean();
+  SolveReport report;
+  try {
+    report = solve_and_clean();
+  } catch (const std::exception& e) {
+    reset(last_frame_ns_, std::string("solver breakdown: ") + e.what());
+    return;
+  }
   FailureCheckInput check{features_.num_triangulated_in(window_.newest().id), report.ok, before,
                           window_.newest().state};
-  if (const auto why = detect_failure(check, options_.failure))
-    reset(window_.newest().state.t_ns, *why);
+  if (const auto why = detect_failure(check, options_.failure)) reset(last_frame_ns_, *why);
 }
 
 FrameResult Estimator::add_frame_tracking(const frontend::FrameFeatures& frame,
@@ -219,7 +232,13 @@ FrameResult Estimator::add_frame_tracking(const frontend::FrameFeatures& frame,
         options_.window, focal_length_px_);
   }
 
-  const SolveReport report = solve_and_clean();
+  SolveReport report;
+  try {
+    report = solve_and_clean();
+  } catch (const std::exception& e) {
+    reset(frame.t_ns, std::string("solver breakdown: ") + e.what());
+    return result;
+  }
   FailureCheckInput check{features_.num_triangulated_in(window_.newest().id), report.ok, predicted,
                           window_.newest().state};
   if (const auto why = detect_failure(check, options_.failure)) {
@@ -229,6 +248,22 @@ FrameResult Estimator::add_frame_tracking(const frontend::FrameFeatures& frame,
 
   const auto start = Clock::now();
   const SlideAction action = slide_action(decision, window_.size(), options_.window);
+  try {
+    slide(action);
+  } catch (const std::exception& e) {
+    reset(frame.t_ns, std::string("marginalization breakdown: ") + e.what());
+    return result;
+  }
+  if (decision.is_keyframe && n >= 3) ++keyframes_;
+  timings_.add("marginalization", ms_since(start));
+
+  result.is_keyframe = decision.is_keyframe;
+  result.state = window_.newest().state;
+  return result;
+}
+
+void Estimator::slide(SlideAction action) {
+  const int n = window_.size();
   if (action == SlideAction::kMarginalizeOldest) {
     marginalizer_.marginalize_oldest(window_, features_, calib_);
     const CameraPoses poses = window_.camera_poses(calib_.T_b_c);
@@ -239,12 +274,6 @@ FrameResult Estimator::add_frame_tracking(const frontend::FrameFeatures& frame,
     const CameraPoses poses = window_.camera_poses(calib_.T_b_c);
     features_.remove_frame(window_.drop_second_newest(), poses);
   }
-  if (decision.is_keyframe && n >= 3) ++keyframes_;
-  timings_.add("marginalization", ms_since(start));
-
-  result.is_keyframe = decision.is_keyframe;
-  result.state = window_.newest().state;
-  return result;
 }
 
 void Estimator::reset(std::int64_t t_ns, const std::string& reason) {
@@ -266,6 +295,8 @@ SolveReport Estimator::solve_and_clean() {
   features_.triangulate(window_.camera_poses(calib_.T_b_c), tri);
   const SolveReport report = optimizer_.solve(window_, features_, marginalizer_.prior(), calib_);
   timings_.add("solve", report.time_ms);
+  window_.repropagate_drifted(options_.solver.repropagate_acc_bias_change,
+                              options_.solver.repropagate_gyr_bias_change);
   features_.remove_outliers(window_.camera_poses(calib_.T_b_c),
                             options_.solver.outlier_reprojection_px / focal_length_px_,
                             tri.min_depth_m);

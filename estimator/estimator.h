@@ -18,6 +18,7 @@
 
 #include "estimator/estimator_options.h"
 #include "estimator/feature_manager.h"
+#include "estimator/keyframe_policy.h"
 #include "estimator/marginalizer.h"
 #include "estimator/sliding_window.h"
 #include "estimator/stage_timings.h"
@@ -101,6 +102,7 @@ class Estimator {
   void start_tracking(const initial::InitResult& result);
   void reset(std::int64_t t_ns, const std::string& reason);
   SolveReport solve_and_clean();
+  void slide(SlideAction action);
   factors::ImuPreintegration preintegrate(std::int64_t t0_ns, std::int64_t t1_ns,
                                           const Eigen::Vector3d& ba, const Eigen::Vector3d& bg);
   void trim_imu(std::int64_t keep_from_ns);

@@ -24,7 +24,11 @@ struct SolverOptions {
   double robust_loss_scale_px = 1.0;  ///< robust loss scale [px]
   double pixel_sigma = 1.0;           ///< reprojection noise [px]
   double outlier_reprojection_px =
-      3.0;                    ///< tracks with a larger mean error after a solve are removed [px]
+      3.0;  ///< tracks with a larger mean error after a solve are removed [px]
+  double repropagate_acc_bias_change =
+      0.05;  ///< re-integrate an interval when ba moved more [m/s^2]
+  double repropagate_gyr_bias_change =
+      0.005;                  ///< re-integrate an interval when bg moved more [rad/s]
   bool sparse_schur = false;  ///< SPARSE_SCHUR instead of DENSE_SCHUR
 };
 

@@ -58,11 +58,19 @@ CameraPoses SlidingWindow::camera_poses(const Eigen::Isometry3d& T_b_c) const {
   return poses;
 }
 
-void SlidingWindow::repropagate_all() {
+int SlidingWindow::repropagate_drifted(double max_dba, double max_dbg) {
+  int count = 0;
   for (std::size_t k = 1; k < frames_.size(); ++k) {
-    if (frames_[k].preint)
-      frames_[k].preint->repropagate(frames_[k - 1].state.ba, frames_[k - 1].state.bg);
+    std::optional<factors::ImuPreintegration>& preint = frames_[k].preint;
+    const factors::NavState& start = frames_[k - 1].state;
+    if (!preint) continue;
+    if ((preint->ba_lin() - start.ba).norm() > max_dba ||
+        (preint->bg_lin() - start.bg).norm() > max_dbg) {
+      preint->repropagate(start.ba, start.bg);
+      ++count;
+    }
   }
+  return count;
 }
 
 }  // namespace vins::estimator

@@ -55,8 +55,9 @@ class SlidingWindow {
   /// Camera poses T_w_c = T_w_b * T_b_c of every frame.
   CameraPoses camera_poses(const Eigen::Isometry3d& T_b_c) const;
 
-  /// Re-integrates every preintegration at the biases of its start frame.
-  void repropagate_all();
+  /// Re-integrates the preintegrations whose linearization biases differ from their start
+  /// frame's biases by more than max_dba [m/s^2] or max_dbg [rad/s]; returns how many.
+  int repropagate_drifted(double max_dba, double max_dbg);
 
  private:
   std::deque<WindowFrame> frames_;
