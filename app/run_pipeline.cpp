@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "app/evaluation.h"
+#include "app/plot.h"
 #include "app/progress.h"
 #include "app/stage_timer.h"
 #include "datasets/euroc_reader.h"
@@ -118,6 +119,7 @@ JsonValue run_pipeline(const RunRequest& request) {
   ProgressLine progress(request.show_progress, images.size());
   std::size_t processed = 0, published = 0, skipped_outside_imu = 0, features_sum = 0;
   std::size_t imu_index = 0;
+  std::int64_t first_processed_t = 0, last_processed_t = 0;
   std::vector<factors::NavState> estimate;
 
   for (std::size_t i = 0; i < images.size(); ++i) {
@@ -143,7 +145,8 @@ JsonValue run_pipeline(const RunRequest& request) {
       const ScopedStageTime t(app_timings, "tracking");
       features = tracker.track(t_img, gray);
     }
-    ++processed;
+    if (processed++ == 0) first_processed_t = t_img;
+    last_processed_t = t_img;
     if (tracker.last_published()) {
       ++published;
       features_sum += features.features.size();
@@ -164,8 +167,7 @@ JsonValue run_pipeline(const RunRequest& request) {
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   const double data_span_s =
-      images.size() > 1 ? static_cast<double>(images.back().t_ns - images.front().t_ns) / kNsPerS
-                        : 0.0;
+      processed > 1 ? static_cast<double>(last_processed_t - first_processed_t) / kNsPerS : 0.0;
 
   JsonValue summary = JsonValue::object();
   summary.set("dataset", request.dataset_dir);
@@ -197,7 +199,7 @@ JsonValue run_pipeline(const RunRequest& request) {
   }
   summary.set("resets", resets);
   summary.set("wall_s", wall_s);
-  summary.set("dataset_span_s", data_span_s);
+  summary.set("processed_span_s", data_span_s);
   summary.set("realtime_factor", wall_s > 0.0 ? data_span_s / wall_s : 0.0);
   JsonValue report = JsonValue::object();
   report.set("imu_gaps", data.report().imu_gaps);
@@ -220,13 +222,23 @@ JsonValue run_pipeline(const RunRequest& request) {
   }
   summary.set("timing_ms", timing);
 
+  const fs::path plot_path = out_dir / "trajectory.png";
+  bool plotted = false;
   if (request.evaluate && data.ground_truth() && estimate.size() >= 2) {
     try {
       const EvalResult result = evaluate(*data.ground_truth(), estimate, EvalOptions{});
       summary.set("evaluation", to_json(result));
+      if (cfg.output.write_plot) {
+        write_png(render_eval_plot(result, "vins run: " + request.dataset_dir), plot_path.string());
+        plotted = true;
+      }
     } catch (const EvalError& e) {
       summary.set("evaluation_error", e.what());
     }
+  }
+  if (cfg.output.write_plot && !plotted && estimate.size() >= 2) {
+    write_png(render_trajectory_plot(estimate, "vins run: " + request.dataset_dir),
+              plot_path.string());
   }
   write_text(out_dir / "summary.json", summary.dump(2) + "\n");
   return summary;
@@ -259,7 +271,7 @@ std::string format_run_summary(const JsonValue& s) {
   const JsonValue* resets = s.find("resets");
   out << "resets        " << (resets ? resets->size() : 0) << '\n';
   out.precision(2);
-  out << "time          " << num("wall_s") << " s wall for " << num("dataset_span_s")
+  out << "time          " << num("wall_s") << " s wall for " << num("processed_span_s")
       << " s of data (" << num("realtime_factor") << "x real time)\n";
   if (const JsonValue* eval = s.find("evaluation")) {
     const JsonValue* ate = eval->find("ate_rmse_m");

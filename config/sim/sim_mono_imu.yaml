@@ -18,6 +18,10 @@ window:
   window_size: 10
   keyframe_parallax_px: 10
 
+solver:
+  max_iterations: 8
+  max_solver_time_s: 0   # iteration limit only: same input, same output
+
 initializer:
   method: drt_tight
 

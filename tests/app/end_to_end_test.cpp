@@ -1,0 +1,106 @@
+// End to end as a user runs it: `vins sim` writes a sequence, `vins run` estimates it twice,
+// `vins eval` compares with the ground truth. Asserts accuracy and bit-identical reruns.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int code = -1;
+  std::string out;
+};
+
+Result run(const std::string& args) {
+  const std::string cmd = std::string(VINS_BINARY) + " " + args + " 2>&1";
+  Result r;
+  FILE* pipe = popen(cmd.c_str(), "r");
+  if (!pipe) return r;
+  std::array<char, 4096> buf{};
+  while (fgets(buf.data(), buf.size(), pipe)) r.out += buf.data();
+  const int status = pclose(pipe);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::string read_file(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+/// Value of `"key": number` in a JSON text (first occurrence); NaN if absent.
+double json_number(const std::string& json, const std::string& key) {
+  const auto pos = json.find("\"" + key + "\":");
+  if (pos == std::string::npos) return std::nan("");
+  return std::stod(json.substr(pos + key.size() + 3));
+}
+
+class EndToEnd : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = fs::temp_directory_path() / "vins_end_to_end";
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    const Result sim = run("sim --trajectory figure8 --duration 12 --seed 7 --quiet --output " +
+                           (dir_ / "seq").string());
+    ASSERT_EQ(sim.code, 0) << sim.out;
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+
+  static Result run_estimator(const std::string& name) {
+    return run("run --quiet --config " + std::string(VINS_SOURCE_DIR) +
+               "/config/sim/sim_mono_imu.yaml --dataset " + (dir_ / "seq").string() + " --output " +
+               (dir_ / name).string());
+  }
+  static fs::path dir_;
+};
+
+fs::path EndToEnd::dir_;
+
+TEST_F(EndToEnd, Figure8IsAccurateAndRerunsAreBitIdentical) {
+  const Result a = run_estimator("run_a");
+  ASSERT_EQ(a.code, 0) << a.out;
+  const Result b = run_estimator("run_b");
+  ASSERT_EQ(b.code, 0) << b.out;
+
+  const std::string tum_a = read_file(dir_ / "run_a" / "trajectory.tum");
+  EXPECT_EQ(tum_a, read_file(dir_ / "run_b" / "trajectory.tum"));
+  EXPECT_EQ(read_file(dir_ / "run_a" / "trajectory.csv"),
+            read_file(dir_ / "run_b" / "trajectory.csv"));
+  // One pose per frame after initialization: 12 s at 20 Hz minus the initialization time.
+  const std::string summary = read_file(dir_ / "run_a" / "summary.json");
+  EXPECT_NE(summary.find("\"initialized\": true"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"resets\": []"), std::string::npos) << summary;
+  const double init_time = json_number(summary, "init_time_s");
+  EXPECT_LT(init_time, 3.0);
+  const double poses = json_number(summary, "poses_written");
+  EXPECT_NEAR(poses, (12.0 - init_time) * 20.0, 2.0);
+  EXPECT_EQ(static_cast<double>(std::count(tum_a.begin(), tum_a.end(), '\n')), poses + 1.0);
+
+  // Every output pose counts, including those right after initialization.
+  const std::string gt =
+      (dir_ / "seq" / "mav0" / "state_groundtruth_estimate0" / "data.csv").string();
+  const Result se3 = run("eval --json --align se3 --groundtruth " + gt + " --estimate " +
+                         (dir_ / "run_a" / "trajectory.tum").string());
+  ASSERT_EQ(se3.code, 0) << se3.out;
+  EXPECT_EQ(json_number(se3.out, "matched"), poses);
+  EXPECT_LT(json_number(se3.out, "ate_rmse_m"), 0.05) << se3.out;
+  EXPECT_LT(json_number(se3.out, "rot_rmse_deg"), 2.0) << se3.out;
+  // Metric scale is observable with the IMU: Sim3 finds (almost) no scale correction.
+  EXPECT_NEAR(json_number(se3.out, "scale"), 1.0, 0.03) << se3.out;
+}
+
+}  // namespace
