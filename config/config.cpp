@@ -77,6 +77,13 @@ void visit_modules(KeyVisitor& v, Config& c) {
   v.integer("tracker.window_px", t.window_px);
   v.number("tracker.forward_backward_px", t.forward_backward_px);
   v.number("tracker.corner_quality", t.corner_quality);
+  v.integer("tracker.corner_block_px", t.corner_block_px);
+  v.number("tracker.border_px", t.border_px);
+  v.number("tracker.clahe_clip_limit", t.clahe_clip_limit);
+  v.integer("tracker.clahe_tiles", t.clahe_tiles);
+  v.integer("tracker.lk_max_iterations", t.lk_max_iterations);
+  v.number("tracker.lk_epsilon_px", t.lk_epsilon_px);
+  v.number("tracker.ransac_confidence", t.ransac_confidence);
 
   auto& e = c.estimator;
   v.integer("window.window_size", e.window.window_size);
@@ -106,6 +113,18 @@ void visit_modules(KeyVisitor& v, Config& c) {
   v.number("initializer.min_excitation", i.min_excitation);
   v.integer("initializer.min_features", i.min_features);
   v.number("initializer.max_gravity_error", i.max_gravity_error);
+  v.integer("initializer.min_pair_features", i.min_pair_features);
+  v.number("initializer.gyro_robust_scale", i.gyro_robust_scale);
+  v.integer("initializer.gyro_max_iterations", i.gyro_max_iterations);
+  v.number("initializer.max_gyro_bias", i.max_gyro_bias);
+  v.number("initializer.min_feature_angle_deg", i.min_feature_angle_deg);
+  v.number("initializer.max_speed", i.max_speed);
+  v.number("initializer.sfm_min_parallax_deg", i.sfm_min_parallax_deg);
+  v.integer("initializer.sfm_min_correspondences", i.sfm_min_correspondences);
+  v.integer("initializer.sfm_ba_iterations", i.sfm_ba_iterations);
+  v.number("initializer.sfm_ransac_threshold", i.sfm_ransac_threshold);
+  v.boolean("initializer.estimate_acc_bias", i.estimate_acc_bias);
+  v.number("initializer.acc_bias_prior", i.acc_bias_prior);
 
   std::vector<std::string> formats;
   if (c.output.write_tum) formats.push_back("tum");
