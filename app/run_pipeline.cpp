@@ -257,8 +257,7 @@ std::string format_run_summary(const JsonValue& s) {
       << static_cast<long long>(num("frames_published")) << " published, " << num("mean_features")
       << " features on average\n";
   const JsonValue* init = s.find("initialized");
-  const bool initialized =
-      init && init->kind() == JsonValue::Kind::kBool && init->dump(0) == "true";
+  const bool initialized = init && init->boolean();
   out << "initialized   ";
   if (initialized) {
     out.precision(2);
