@@ -13,5 +13,6 @@ int eval_command(const std::vector<std::string>& args);
 int sim_command(const std::vector<std::string>& args);
 int init_bench_command(const std::vector<std::string>& args);
 int track_bench_command(const std::vector<std::string>& args);
+int bench_command(const std::vector<std::string>& args);
 
 }  // namespace vins::app

@@ -17,6 +17,7 @@ constexpr const char* kUsage =
     "  sim         write a synthetic EuRoC/ASL sequence with exact ground truth\n"
     "  init-bench  benchmark the visual-inertial initializers on windows of a sequence\n"
     "  track-bench time the KLT feature tracker alone on a EuRoC/ASL folder\n"
+    "  bench       end-to-end benchmark: simulated suite, run, evaluate, results table\n"
     "\n"
     "Run 'vins <command> --help' for the options of a command.\n";
 
@@ -39,6 +40,7 @@ int main(int argc, char** argv) {
     if (command == "sim") return vins::app::sim_command(args);
     if (command == "init-bench") return vins::app::init_bench_command(args);
     if (command == "track-bench") return vins::app::track_bench_command(args);
+    if (command == "bench") return vins::app::bench_command(args);
   } catch (const std::exception& e) {
     std::cerr << "vins " << command << ": internal error: " << e.what() << '\n';
     return 1;

@@ -1,0 +1,459 @@
+// `vins bench`: the end-to-end benchmark of issue 8. Generates a fixed suite of simulated
+// sequences (fixed seeds, EuRoC-like noise and calibration), runs the whole pipeline on each
+// in-process (run_pipeline), evaluates against the ground truth with SE3 and 4-DoF (posyaw)
+// alignment and prints a table; the JSON goes to WORK/bench_results.json (and to stdout with
+// --json). Timing uses the thread CPU clock (robust to other load) and the wall clock.
+// A benchmark, not a test: it prints numbers and the target checks, and asserts nothing.
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "app/command_runner.h"
+#include "app/commands.h"
+#include "app/evaluation.h"
+#include "app/json.h"
+#include "app/run_pipeline.h"
+#include "config/config.h"
+#include "datasets/input_error.h"
+#include "datasets/simulator.h"
+#include "datasets/trajectory_io.h"
+
+namespace vins::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
+constexpr double kMotionSpeed = 0.05;  ///< motion starts when |v| exceeds this [m/s] ...
+constexpr double kMotionRate = 0.05;   ///< ... or |omega| exceeds this [rad/s]
+
+/// One sequence of the suite.
+struct SequenceSpec {
+  std::string name;              ///< row label and folder name
+  datasets::SimOptions options;  ///< what to simulate
+};
+
+/// Seconds of CPU time of the calling thread (or of the process).
+double cpu_s(clockid_t clock) {
+  timespec ts{};
+  clock_gettime(clock, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+/// Wall and CPU clocks started together.
+class Stopwatch {
+ public:
+  Stopwatch()
+      : wall0_(std::chrono::steady_clock::now()),
+        thread0_(cpu_s(CLOCK_THREAD_CPUTIME_ID)),
+        process0_(cpu_s(CLOCK_PROCESS_CPUTIME_ID)) {}
+  /// Elapsed wall time [s].
+  double wall() const {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0_).count();
+  }
+  /// Elapsed CPU time of this thread [s].
+  double thread_cpu() const { return cpu_s(CLOCK_THREAD_CPUTIME_ID) - thread0_; }
+  /// Elapsed CPU time of the whole process [s].
+  double process_cpu() const { return cpu_s(CLOCK_PROCESS_CPUTIME_ID) - process0_; }
+
+ private:
+  std::chrono::steady_clock::time_point wall0_;
+  double thread0_;
+  double process0_;
+};
+
+datasets::SimOptions builtin(const std::string& trajectory, double duration_s, std::uint64_t seed) {
+  datasets::SimOptions o;
+  o.trajectory = trajectory;
+  o.duration_s = duration_s;
+  o.seed = seed;
+  return o;
+}
+
+/// The sequences of a suite. The real trajectory needs `shared_data`.
+std::vector<SequenceSpec> make_suite(const std::string& suite, const std::string& shared_data) {
+  std::vector<SequenceSpec> specs;
+  if (suite == "quick") {
+    specs.push_back({"figure8_10s", builtin("figure8", 10.0, 1)});
+    return specs;
+  }
+  specs.push_back({"figure8", builtin("figure8", 30.0, 1)});
+  specs.push_back({"fast_rotation", builtin("fast_rotation", 30.0, 2)});
+  datasets::SimOptions still = builtin("static_start", 30.0, 3);
+  still.static_duration_s = 5.0;
+  specs.push_back({"static_start", still});
+  specs.push_back({"random_long", builtin("random_long", 180.0, 4)});
+  const fs::path file = fs::path(shared_data) / "groundtruth" / "V1_01_easy_body_tum_20hz.txt";
+  if (!fs::is_regular_file(file)) {
+    throw datasets::InputError(datasets::InputErrorKind::kMissingPath, file.string(), 0,
+                               "real trajectory for the benchmark not found (give --shared-data "
+                               "DIR, the folder holding groundtruth/)");
+  }
+  datasets::SimOptions real;
+  real.trajectory_file = file.string();
+  real.duration_s = 0.0;
+  real.seed = 5;
+  specs.push_back({"v101_traj", real});
+  return specs;
+}
+
+/// Seconds after the first camera frame at which the body starts moving.
+double motion_start_s(const datasets::Simulator& sim) {
+  const auto& frames = sim.frames();
+  if (frames.empty()) return 0.0;
+  const std::int64_t first = frames.front().capture_ns;
+  for (std::int64_t t = sim.start_ns(); t <= sim.end_ns(); t += 5000000) {
+    const datasets::BodyKinematics k = sim.kinematics(t);
+    if (k.v_w_b.norm() > kMotionSpeed || k.omega_b.norm() > kMotionRate) {
+      return std::max(0.0, static_cast<double>(t - first) * 1e-9);
+    }
+  }
+  return static_cast<double>(sim.end_ns() - first) * 1e-9;
+}
+
+/// Number of a summary member (NaN if absent or not a number).
+double num(const JsonValue& o, const char* key) {
+  const JsonValue* v = o.find(key);
+  return v ? v->number() : kNan;
+}
+
+JsonValue eval_json(const std::vector<factors::NavState>& gt,
+                    const std::vector<factors::NavState>& est, Alignment align) {
+  JsonValue o = JsonValue::object();
+  EvalOptions options;
+  options.align = align;
+  try {
+    const EvalResult r = evaluate(gt, est, options);
+    o.set("ate_rmse_m", r.ate_m.rmse);
+    o.set("ate_max_m", r.ate_m.max);
+    o.set("rot_rmse_deg", r.rot_deg.rmse);
+    o.set("path_length_m", r.path_length_m);
+    o.set("ate_pct_of_distance",
+          r.path_length_m > 0.0 ? 100.0 * r.ate_m.rmse / r.path_length_m : kNan);
+    o.set("drift_pct", r.drift_pct);
+    o.set("matched", static_cast<unsigned long long>(r.matched));
+    o.set("coverage", r.coverage);
+  } catch (const EvalError& e) {
+    o.set("error", e.what());
+  }
+  return o;
+}
+
+/// A named check against a target of the issues.
+struct Check {
+  std::string name;
+  double value;
+  std::string op;  ///< "<", "<=", ">=", "=="
+  double threshold;
+};
+
+bool passes(const Check& c) {
+  if (!std::isfinite(c.value)) return false;
+  if (c.op == "<") return c.value < c.threshold;
+  if (c.op == "<=") return c.value <= c.threshold;
+  if (c.op == ">=") return c.value >= c.threshold;
+  return c.value == c.threshold;
+}
+
+/// Targets of issues 3 and 8 that apply to a sequence result.
+std::vector<Check> checks_for(const std::string& name, const JsonValue& row) {
+  const JsonValue& sim = *row.find("sim");
+  const JsonValue& run = *row.find("run");
+  const JsonValue& se3 = *row.find("eval_se3");
+  const JsonValue& posyaw = *row.find("eval_posyaw");
+  std::vector<Check> checks;
+  checks.push_back(
+      {"issue 3: rendering >= 30 frames per CPU second", num(sim, "fps_cpu"), ">=", 30});
+  checks.push_back({"issue 8: real-time factor (thread CPU) >= 3", num(run, "rtf_cpu"), ">=", 3});
+  checks.push_back({"issue 8: every camera frame processed (unprocessed frames)",
+                    num(run, "frames") - num(run, "frames_processed"), "==", 0});
+  if (name == "figure8") {
+    checks.push_back({"issue 8: ATE RMSE SE3 < 0.05 m", num(se3, "ate_rmse_m"), "<", 0.05});
+    checks.push_back({"issue 8: init within 1.5 s of motion start [s]",
+                      num(run, "init_after_motion_s"), "<=", 1.5});
+  }
+  if (name == "random_long" || name == "v101_traj") {
+    checks.push_back({"issue 8: no reset (resets)", num(run, "resets"), "==", 0});
+    checks.push_back({"issue 8: ATE RMSE posyaw < 1 % of distance [%]",
+                      num(posyaw, "ate_pct_of_distance"), "<", 1.0});
+    checks.push_back(
+        {"issue 8: ATE RMSE SE3 < 1 % of distance [%]", num(se3, "ate_pct_of_distance"), "<", 1.0});
+  }
+  if (name == "static_start") {
+    checks.push_back({"issue 8: no init while still (init after motion start [s])",
+                      num(run, "init_after_motion_s"), ">=", 0.0});
+    checks.push_back({"issue 8: init within 1.5 s after motion starts [s]",
+                      num(run, "init_after_motion_s"), "<=", 1.5});
+  }
+  return checks;
+}
+
+JsonValue checks_json(const std::vector<Check>& checks) {
+  JsonValue a = JsonValue::array();
+  for (const Check& c : checks) {
+    JsonValue o = JsonValue::object();
+    o.set("target", c.name);
+    o.set("value", c.value);
+    o.set("op", c.op);
+    o.set("threshold", c.threshold);
+    o.set("met", passes(c));
+    a.push(o);
+  }
+  return a;
+}
+
+/// The result of one sequence: its JSON row and its target checks.
+struct BenchRow {
+  JsonValue json;             ///< everything measured
+  std::vector<Check> checks;  ///< targets that apply to it
+};
+
+/// Simulates, runs and evaluates one sequence.
+BenchRow bench_one(const SequenceSpec& spec, const config::Config& cfg, const fs::path& work,
+                   bool keep, bool tty) {
+  const fs::path data_dir = work / spec.name / "data";
+  const fs::path run_dir = work / spec.name / "run";
+  std::error_code ec;
+  fs::remove_all(work / spec.name, ec);
+  if (tty) std::fprintf(stderr, "vins bench: %s: simulating\n", spec.name.c_str());
+
+  JsonValue row = JsonValue::object();
+  row.set("name", spec.name);
+  row.set("trajectory", spec.options.trajectory_file.empty()
+                            ? spec.options.trajectory
+                            : fs::path(spec.options.trajectory_file).filename().string());
+  row.set("seed", static_cast<unsigned long long>(spec.options.seed));
+
+  const Stopwatch sim_clock;
+  const datasets::Simulator sim(spec.options);
+  const double build_cpu = sim_clock.thread_cpu();
+  const Stopwatch write_clock;
+  sim.write(data_dir.string());
+  const double write_cpu = write_clock.thread_cpu();
+  const double write_wall = write_clock.wall();
+  const double frames = static_cast<double>(sim.frames().size());
+  const double motion_s =
+      spec.options.trajectory_file.empty() && spec.options.trajectory == "static_start"
+          ? spec.options.static_duration_s
+          : motion_start_s(sim);
+  row.set("duration_s", sim.seconds_since_start(sim.end_ns()));
+  row.set("motion_start_s", motion_s);
+  JsonValue sim_json = JsonValue::object();
+  sim_json.set("frames", sim.frames().size());
+  sim_json.set("setup_cpu_s", build_cpu);
+  sim_json.set("write_cpu_s", write_cpu);
+  sim_json.set("write_wall_s", write_wall);
+  sim_json.set("fps_cpu", write_cpu > 0.0 ? frames / write_cpu : kNan);
+  sim_json.set("fps_wall", write_wall > 0.0 ? frames / write_wall : kNan);
+  row.set("sim", sim_json);
+
+  if (tty) std::fprintf(stderr, "vins bench: %s: running\n", spec.name.c_str());
+  RunRequest request;
+  request.config = cfg;
+  request.config.output.write_plot = false;
+  request.dataset_dir = data_dir.string();
+  request.output_dir = run_dir.string();
+  request.show_progress = tty;
+  request.evaluate = false;
+  const Stopwatch run_clock;
+  const JsonValue summary = run_pipeline(request);
+  const double run_cpu = run_clock.thread_cpu();
+  const double run_process_cpu = run_clock.process_cpu();
+  const double run_wall = run_clock.wall();
+
+  const double processed = num(summary, "frames_processed");
+  const double span = num(summary, "dataset_span_s");
+  const double init_s = num(summary, "init_time_s");
+  const JsonValue* resets = summary.find("resets");
+  JsonValue run = JsonValue::object();
+  run.set("frames", num(summary, "frames"));
+  run.set("frames_processed", processed);
+  run.set("poses_written", num(summary, "poses_written"));
+  run.set("keyframes", num(summary, "keyframes"));
+  const JsonValue* initialized = summary.find("initialized");
+  run.set("initialized", initialized && initialized->boolean());
+  run.set("init_time_s", init_s);
+  run.set("init_after_motion_s", init_s - motion_s);
+  if (const JsonValue* method = summary.find("init_method")) run.set("init_method", *method);
+  run.set("init_attempts", num(summary, "init_attempts"));
+  run.set("resets", resets ? static_cast<unsigned long long>(resets->size()) : 0ULL);
+  if (resets) run.set("reset_events", *resets);
+  run.set("thread_cpu_s", run_cpu);
+  run.set("process_cpu_s", run_process_cpu);
+  run.set("wall_s", run_wall);
+  run.set("data_span_s", span);
+  run.set("ms_per_frame_cpu", processed > 0 ? 1e3 * run_cpu / processed : kNan);
+  run.set("ms_per_frame_wall", processed > 0 ? 1e3 * run_wall / processed : kNan);
+  run.set("rtf_cpu", run_cpu > 0.0 ? span / run_cpu : kNan);
+  run.set("rtf_wall", run_wall > 0.0 ? span / run_wall : kNan);
+  if (const JsonValue* timing = summary.find("timing_ms")) run.set("timing_ms", *timing);
+  row.set("run", run);
+
+  std::vector<factors::NavState> estimate;
+  const fs::path csv = run_dir / "trajectory.csv";
+  if (fs::is_regular_file(csv)) estimate = datasets::read_euroc_state_csv(csv.string());
+  const std::vector<factors::NavState> gt = datasets::read_euroc_state_csv(
+      (data_dir / "mav0" / "state_groundtruth_estimate0" / "data.csv").string());
+  row.set("eval_se3", eval_json(gt, estimate, Alignment::kSe3));
+  row.set("eval_posyaw", eval_json(gt, estimate, Alignment::kPosYaw));
+  std::vector<Check> checks = checks_for(spec.name, row);
+  row.set("targets", checks_json(checks));
+  if (!keep) fs::remove_all(data_dir, ec);
+  return {row, checks};
+}
+
+std::string fmt(double v, int precision) {
+  if (!std::isfinite(v)) return "-";
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%.*f", precision, v);
+  return buf;
+}
+
+std::string format_table(const std::vector<BenchRow>& rows) {
+  std::ostringstream out;
+  char buf[512];
+  const char* layout = "%-14s %6s %6s %7s %6s %6s %6s %8s %8s %7s %7s %7s %7s %7s %6s %6s\n";
+  std::snprintf(buf, sizeof(buf), layout, "sequence", "span", "frames", "sim fps", "init", "+mot",
+                "resets", "ATE se3", "ATE 4d", "ATE%d", "drift%", "path", "ms cpu", "ms wall",
+                "RTFcpu", "RTFwal");
+  out << buf;
+  std::snprintf(buf, sizeof(buf), layout, "", "[s]", "", "[cpu]", "[s]", "[s]", "", "[m]", "[m]",
+                "[4d]", "[4d]", "[m]", "/frame", "/frame", "", "");
+  out << buf;
+  for (const BenchRow& r : rows) {
+    const JsonValue& sim = *r.json.find("sim");
+    const JsonValue& run = *r.json.find("run");
+    const JsonValue& se3 = *r.json.find("eval_se3");
+    const JsonValue& py = *r.json.find("eval_posyaw");
+    std::snprintf(
+        buf, sizeof(buf), layout, r.json.find("name")->text().c_str(),
+        fmt(num(run, "data_span_s"), 1).c_str(), fmt(num(run, "frames_processed"), 0).c_str(),
+        fmt(num(sim, "fps_cpu"), 1).c_str(), fmt(num(run, "init_time_s"), 2).c_str(),
+        fmt(num(run, "init_after_motion_s"), 2).c_str(), fmt(num(run, "resets"), 0).c_str(),
+        fmt(num(se3, "ate_rmse_m"), 4).c_str(), fmt(num(py, "ate_rmse_m"), 4).c_str(),
+        fmt(num(py, "ate_pct_of_distance"), 3).c_str(), fmt(num(py, "drift_pct"), 2).c_str(),
+        fmt(num(py, "path_length_m"), 1).c_str(), fmt(num(run, "ms_per_frame_cpu"), 2).c_str(),
+        fmt(num(run, "ms_per_frame_wall"), 2).c_str(), fmt(num(run, "rtf_cpu"), 2).c_str(),
+        fmt(num(run, "rtf_wall"), 2).c_str());
+    out << buf;
+  }
+  out << "\n(init: s after the first frame to the first pose; +mot: relative to the start of "
+         "motion;\n ATE%d / drift%: posyaw alignment, % of the distance travelled; ms and RTF: "
+         "whole run_pipeline\n on one thread, PNG decode included; sim fps: render + PNG write "
+         "per CPU second)\n\ntargets:\n";
+  for (const BenchRow& r : rows) {
+    for (const Check& c : r.checks) {
+      std::snprintf(buf, sizeof(buf), "  [%s] %-14s %s: %s (target %s %s)\n",
+                    passes(c) ? "  met  " : "NOT met", r.json.find("name")->text().c_str(),
+                    c.name.c_str(), fmt(c.value, 3).c_str(), c.op.c_str(),
+                    fmt(c.threshold, 2).c_str());
+      out << buf;
+    }
+  }
+  return out.str();
+}
+
+}  // namespace
+
+int bench_command(const std::vector<std::string>& args) {
+  ArgParser parser(
+      "bench",
+      "End-to-end benchmark: simulates a fixed suite of sequences (fixed seeds, EuRoC-like\n"
+      "noise and calibration), runs the whole pipeline on each in this process (one thread),\n"
+      "evaluates against the ground truth (SE3 and 4-DoF posyaw alignment) and prints a table\n"
+      "with the targets of issues 3 and 8. Always writes WORK/bench_results.json.\n"
+      "full: figure8 30 s, fast_rotation 30 s, static_start (5 s still + 25 s), random_long\n"
+      "180 s, V1_01_easy flown in the simulator (~144 s). quick: figure8 10 s.");
+  parser.add_value("suite", "NAME", "full or quick (default full)");
+  parser.add_value("work", "DIR", "work folder for sequences and runs (default vins_bench)");
+  parser.add_value("config", "FILE", "configuration (default config/sim/sim_mono_imu.yaml)");
+  parser.add_value("set", "KEY=VALUE", "override a config key", false, true);
+  parser.add_value("shared-data", "DIR",
+                   "folder with groundtruth/V1_01_easy_body_tum_20hz.txt (default ../shared/data)");
+  parser.add_value("only", "NAME", "run only this sequence of the suite", false, true);
+  parser.add_flag("json", "print only the JSON object");
+  parser.add_flag("keep", "keep the simulated datasets (WORK/<sequence>/data)");
+  return run_guarded("bench", parser, args, [&parser]() {
+    const std::string suite = parser.get("suite", "full");
+    if (suite != "full" && suite != "quick") {
+      throw UsageError("option '--suite' must be 'full' or 'quick', got '" + suite + "'");
+    }
+    const std::string config_path = parser.get("config", "config/sim/sim_mono_imu.yaml");
+    const config::Config cfg = config::load_config(config_path, parser.get_all("set"));
+    std::vector<SequenceSpec> specs =
+        make_suite(suite, parser.get("shared-data", "../shared/data"));
+    const std::vector<std::string> only = parser.get_all("only");
+    if (!only.empty()) {
+      std::vector<SequenceSpec> kept;
+      for (const std::string& name : only) {
+        bool found = false;
+        for (const SequenceSpec& s : specs) {
+          if (s.name == name) {
+            kept.push_back(s);
+            found = true;
+          }
+        }
+        if (!found) throw UsageError("option '--only': no sequence '" + name + "' in the suite");
+      }
+      specs = kept;
+    }
+    const fs::path work = parser.get("work", "vins_bench");
+    std::error_code ec;
+    fs::create_directories(work, ec);
+    if (!fs::is_directory(work)) {
+      throw datasets::InputError(datasets::InputErrorKind::kMissingPath, work.string(), 0,
+                                 "cannot create the work folder");
+    }
+    cv::setNumThreads(1);
+    const bool tty = ::isatty(STDERR_FILENO) != 0;
+
+    JsonValue result = JsonValue::object();
+    char date[32];
+    const std::time_t now = std::time(nullptr);
+    std::strftime(date, sizeof(date), "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
+    result.set("date_utc", date);
+    result.set("suite", suite);
+    result.set("config", config_path);
+    result.set("hardware_threads", static_cast<int>(std::thread::hardware_concurrency()));
+    result.set("opencv_threads", 1);
+    std::vector<BenchRow> rows;
+    JsonValue sequences = JsonValue::array();
+    bool all_met = true;
+    for (const SequenceSpec& spec : specs) {
+      rows.push_back(bench_one(spec, cfg, work, parser.has("keep"), tty));
+      for (const Check& c : rows.back().checks) all_met = all_met && passes(c);
+      sequences.push(rows.back().json);
+    }
+    result.set("sequences", sequences);
+    result.set("all_targets_met", all_met);
+    {
+      std::ofstream out(work / "bench_results.json");
+      out << result.dump(2) << '\n';
+    }
+    if (parser.has("json")) {
+      std::cout << result.dump(2) << '\n';
+    } else {
+      std::cout << "vins bench (" << suite << " suite, " << date << ", config " << config_path
+                << ")\n\n"
+                << format_table(rows) << "\nJSON: " << (work / "bench_results.json").string()
+                << '\n';
+    }
+    return 0;
+  });
+}
+
+}  // namespace vins::app
