@@ -17,6 +17,7 @@
 #include "estimator/estimator.h"
 #include "frontend/camera_model.h"
 #include "frontend/feature_tracker.h"
+#include "frontend/track_writer.h"
 
 namespace vins::app {
 
@@ -102,6 +103,11 @@ JsonValue run_pipeline(const RunRequest& request) {
   if (cfg.output.write_csv) csv.emplace((out_dir / "trajectory.csv").string());
 
   frontend::FeatureTracker tracker(cfg.tracker, camera);
+  std::optional<frontend::TrackWriter> track_writer;
+  if (request.save_tracks || request.save_track_images) {
+    track_writer.emplace((out_dir / "tracks.csv").string(),
+                         request.save_track_images ? (out_dir / "tracks").string() : "");
+  }
   estimator::Estimator estimator(cfg.estimator, cfg.initializer, cfg.imu, T_b_c,
                                  calib.intrinsics[0]);
 
@@ -145,6 +151,7 @@ JsonValue run_pipeline(const RunRequest& request) {
       const ScopedStageTime t(app_timings, "tracking");
       features = tracker.track(t_img, gray);
     }
+    if (track_writer) track_writer->write(features, gray);
     if (processed++ == 0) first_processed_t = t_img;
     last_processed_t = t_img;
     if (tracker.last_published()) {

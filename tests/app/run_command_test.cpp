@@ -3,6 +3,7 @@
 
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <filesystem>
@@ -102,7 +103,7 @@ TEST(VinsRun, MissingDatasetExits10) {
 TEST(VinsRun, StaticClipRunsToTheEndAndNeverInitializes) {
   const fs::path out = temp_dir("static");
   const Result r = run("run --config " + kEurocConfig + " --dataset " + kClip + " --output " +
-                       out.string() + " --set tracker.max_features=100");
+                       out.string() + " --set tracker.max_features=100 --save-tracks");
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("frames        95 of 95 processed"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("initialized   no"), std::string::npos) << r.out;
@@ -113,6 +114,12 @@ TEST(VinsRun, StaticClipRunsToTheEndAndNeverInitializes) {
   // Nothing estimated while the drone sits still: header lines only.
   const std::string tum = read_file(out / "trajectory.tum");
   EXPECT_EQ(std::count(tum.begin(), tum.end(), '\n'), 1) << tum;
+  // Every frame's tracks are in tracks.csv, at most 100 per frame.
+  const std::string tracks = read_file(out / "tracks.csv");
+  EXPECT_EQ(tracks.rfind("t_ns,id,u,v,x_norm,y_norm\n", 0), 0u);
+  const auto rows = std::count(tracks.begin(), tracks.end(), '\n') - 1;
+  EXPECT_GT(rows, 95 * 80);
+  EXPECT_LE(rows, 95 * 100);
   // The effective config records the override.
   EXPECT_NE(read_file(out / "config.yaml").find("max_features: 100"), std::string::npos);
 }
