@@ -96,6 +96,14 @@ void visit_modules(KeyVisitor& v, Config& c) {
   e.solver.robust_loss = loss == 0 ? "huber" : (loss == 1 ? "cauchy" : "none");
   v.number("solver.robust_loss_scale_px", e.solver.robust_loss_scale_px);
   v.number("solver.pixel_sigma", e.solver.pixel_sigma);
+  v.number("solver.outlier_reprojection_px", e.solver.outlier_reprojection_px);
+  v.number("solver.repropagate_acc_bias_change", e.solver.repropagate_acc_bias_change);
+  v.number("solver.repropagate_gyr_bias_change", e.solver.repropagate_gyr_bias_change);
+  v.boolean("solver.sparse_schur", e.solver.sparse_schur);
+  v.integer("triangulation.min_observations", e.triangulation.min_observations);
+  v.number("triangulation.min_depth_m", e.triangulation.min_depth_m);
+  v.number("triangulation.max_depth_m", e.triangulation.max_depth_m);
+  v.number("triangulation.min_ray_angle_deg", e.triangulation.min_ray_angle_deg);
   v.integer("failure.min_tracked_features", e.failure.min_tracked_features);
   v.number("failure.max_acc_bias", e.failure.max_acc_bias);
   v.number("failure.max_gyr_bias", e.failure.max_gyr_bias);

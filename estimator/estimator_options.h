@@ -19,7 +19,7 @@ struct WindowOptions {
 
 struct SolverOptions {
   int max_iterations = 8;             ///< Ceres iterations per window solve
-  double max_solver_time_s = 0.04;    ///< Ceres time limit per solve [s]; 0 = none
+  double max_solver_time_s = 0.0;     ///< Ceres time limit per solve [s]; 0 = none (deterministic)
   std::string robust_loss = "huber";  ///< huber | cauchy | none (visual terms)
   double robust_loss_scale_px = 1.0;  ///< robust loss scale [px]
   double pixel_sigma = 1.0;           ///< reprojection noise [px]
