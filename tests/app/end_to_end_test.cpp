@@ -2,6 +2,8 @@
 // `vins eval` compares with the ground truth. Asserts accuracy and bit-identical reruns.
 #include <gtest/gtest.h>
 
+#include "app/cli_test_util.h"
+
 #include <sys/wait.h>
 
 #include <algorithm>
@@ -16,37 +18,11 @@
 namespace {
 
 namespace fs = std::filesystem;
+using vins::test::json_number;
+using vins::test::read_file;
+using Result = vins::test::CliResult;
 
-struct Result {
-  int code = -1;
-  std::string out;
-};
-
-Result run(const std::string& args) {
-  const std::string cmd = std::string(VINS_BINARY) + " " + args + " 2>&1";
-  Result r;
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (!pipe) return r;
-  std::array<char, 4096> buf{};
-  while (fgets(buf.data(), buf.size(), pipe)) r.out += buf.data();
-  const int status = pclose(pipe);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
-std::string read_file(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-/// Value of `"key": number` in a JSON text (first occurrence); NaN if absent.
-double json_number(const std::string& json, const std::string& key) {
-  const auto pos = json.find("\"" + key + "\":");
-  if (pos == std::string::npos) return std::nan("");
-  return std::stod(json.substr(pos + key.size() + 3));
-}
+Result run(const std::string& args) { return vins::test::run_vins(args); }
 
 class EndToEnd : public ::testing::Test {
  protected:

@@ -1,6 +1,8 @@
 // `vins run` as a user calls it: exit codes, one-line errors, outputs on the real static clip.
 #include <gtest/gtest.h>
 
+#include "app/cli_test_util.h"
+
 #include <sys/wait.h>
 
 #include <algorithm>
@@ -14,30 +16,10 @@
 namespace {
 
 namespace fs = std::filesystem;
+using vins::test::read_file;
+using Result = vins::test::CliResult;
 
-struct Result {
-  int code = -1;
-  std::string out;  ///< stdout and stderr together
-};
-
-Result run(const std::string& args) {
-  const std::string cmd = std::string(VINS_BINARY) + " " + args + " 2>&1";
-  Result r;
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (!pipe) return r;
-  std::array<char, 4096> buf{};
-  while (fgets(buf.data(), buf.size(), pipe)) r.out += buf.data();
-  const int status = pclose(pipe);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
-std::string read_file(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+Result run(const std::string& args) { return vins::test::run_vins(args); }
 
 const std::string kClip = std::string(VINS_SHARED_DATA_DIR) + "/euroc_v101_static_clip";
 const std::string kEurocConfig = std::string(VINS_SOURCE_DIR) + "/config/euroc/euroc_mono_imu.yaml";

@@ -1,6 +1,8 @@
 // `vins sim` as a user calls it: usage errors, exit codes, and a short sequence in a temp dir.
 #include <gtest/gtest.h>
 
+#include "app/cli_test_util.h"
+
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -15,30 +17,10 @@
 namespace {
 
 namespace fs = std::filesystem;
+using Result = vins::test::CliResult;
 
-struct Result {
-  int code = -1;
-  std::string out;  ///< stdout and stderr together
-};
-
-Result run_sim(const std::string& args) {
-  const std::string cmd = std::string(VINS_BINARY) + " sim " + args + " 2>&1";
-  Result r;
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (!pipe) return r;
-  std::array<char, 4096> buf{};
-  while (fgets(buf.data(), buf.size(), pipe)) r.out += buf.data();
-  const int status = pclose(pipe);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+Result run_sim(const std::string& args) { return vins::test::run_vins("sim " + args); }
+std::string slurp(const fs::path& p) { return vins::test::read_file(p); }
 
 fs::path temp_dir(const std::string& name) {
   const fs::path d =
