@@ -208,20 +208,25 @@ std::vector<std::string> EvalOptions::validate() const {
   return errors;
 }
 
+namespace {
+
+/// Mean of a non-empty point list.
+Eigen::Vector3d centroid(const std::vector<Eigen::Vector3d>& points) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (const auto& p : points) sum += p;
+  return sum / static_cast<double>(points.size());
+}
+
+}  // namespace
+
 Similarity3 umeyama_alignment(const std::vector<Eigen::Vector3d>& src,
                               const std::vector<Eigen::Vector3d>& dst, bool with_scale) {
   if (src.size() != dst.size() || src.size() < 3) {
     throw std::invalid_argument("umeyama_alignment needs >= 3 point pairs");
   }
   const double n = static_cast<double>(src.size());
-  Eigen::Vector3d mu_src = Eigen::Vector3d::Zero();
-  Eigen::Vector3d mu_dst = Eigen::Vector3d::Zero();
-  for (std::size_t i = 0; i < src.size(); ++i) {
-    mu_src += src[i];
-    mu_dst += dst[i];
-  }
-  mu_src /= n;
-  mu_dst /= n;
+  const Eigen::Vector3d mu_src = centroid(src);
+  const Eigen::Vector3d mu_dst = centroid(dst);
   Eigen::Matrix3d sigma = Eigen::Matrix3d::Zero();
   double var_src = 0.0;
   for (std::size_t i = 0; i < src.size(); ++i) {
@@ -251,15 +256,8 @@ Similarity3 pos_yaw_alignment(const std::vector<Eigen::Vector3d>& src,
   if (src.size() != dst.size() || src.size() < 2) {
     throw std::invalid_argument("pos_yaw_alignment needs >= 2 point pairs");
   }
-  const double n = static_cast<double>(src.size());
-  Eigen::Vector3d mu_src = Eigen::Vector3d::Zero();
-  Eigen::Vector3d mu_dst = Eigen::Vector3d::Zero();
-  for (std::size_t i = 0; i < src.size(); ++i) {
-    mu_src += src[i];
-    mu_dst += dst[i];
-  }
-  mu_src /= n;
-  mu_dst /= n;
+  const Eigen::Vector3d mu_src = centroid(src);
+  const Eigen::Vector3d mu_dst = centroid(dst);
   // Maximize sum d . Rz(yaw) s over yaw: cos * sum(sx dx + sy dy) + sin * sum(sx dy - sy dx).
   double a = 0.0;
   double b = 0.0;
