@@ -276,7 +276,7 @@ BenchRow bench_one(const SequenceSpec& spec, const config::Config& cfg, const fs
   const double run_wall = run_clock.wall();
 
   const double processed = num(summary, "frames_processed");
-  const double span = num(summary, "dataset_span_s");
+  const double span = num(summary, "processed_span_s");
   const double init_s = num(summary, "init_time_s");
   const JsonValue* resets = summary.find("resets");
   JsonValue run = JsonValue::object();
