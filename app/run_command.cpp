@@ -12,7 +12,7 @@ int run_command(const std::vector<std::string>& args) {
                    "Estimates the body trajectory of a EuRoC/ASL recording and writes\n"
                    "trajectory.tum, trajectory.csv, summary.json and config.yaml into the output\n"
                    "folder (rows are flushed as they are computed).");
-  parser.add_value("config", "FILE", "YAML configuration (see docs/config.md)", true);
+  parser.add_value("config", "FILE", "YAML configuration (see config/README.md)", true);
   parser.add_value("dataset", "DIR", "EuRoC/ASL folder (containing mav0/)", true);
   parser.add_value("output", "DIR", "output folder, created if missing (default: vins_output)");
   parser.add_value("set", "KEY=VALUE", "override a config key, e.g. tracker.max_features=200",

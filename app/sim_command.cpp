@@ -51,7 +51,7 @@ int sim_command(const std::vector<std::string>& args) {
       "Writes a synthetic EuRoC/ASL sequence (cam0 752x480 @ 20 Hz, imu0 @ 200 Hz, ground truth\n"
       "@ 200 Hz, sim_truth.yaml with the hidden truth) of a textured room, flown along a\n"
       "built-in or recorded trajectory. Same options and seed: byte-identical output.\n"
-      "See docs/simulator.md.");
+      "See datasets/SIMULATOR.md.");
   parser.add_value("trajectory", "NAME",
                    "built-in trajectory: " + builtin_list() + " (default figure8)");
   parser.add_value("trajectory-file", "FILE",

@@ -1,5 +1,5 @@
 // The synthetic EuRoC-format sequence generator: trajectory + IMU model + textured room +
-// ray-cast camera, with exact ground truth. See docs/simulator.md.
+// ray-cast camera, with exact ground truth. See datasets/SIMULATOR.md.
 //
 // Time: IMU samples and ground truth at start_ns + k / imu_rate_hz (k = 0.. while <= end_ns).
 // Camera frames are captured (on the IMU clock) at start_ns + j / cam_rate_hz; each image is
@@ -114,7 +114,7 @@ class Simulator {
   /// Smallest distance from the camera or body to any surface over all IMU timestamps [m].
   double min_surface_distance_m() const { return min_surface_distance_; }
 
-  /// Writes the EuRoC/ASL folder (see docs/simulator.md) under output_dir, creating it.
+  /// Writes the EuRoC/ASL folder (see datasets/SIMULATOR.md) under output_dir, creating it.
   /// progress(done, total) is called after each image. Throws InputError kMissingPath if a
   /// file cannot be written.
   void write(const std::string& output_dir,

@@ -9,7 +9,7 @@
 // value). Optionally a constant gyro bias is fitted too (pairs given with their preintegration
 // bias Jacobian), alternating with the SVD. Convergence: enough inlier pairs and the
 // second-smallest singular value of the weighted system above a threshold (rotation about at
-// least two axes). Derivation and choices: docs/calibration.md.
+// least two axes). Derivation and choices: initial/CALIBRATION.md.
 #pragma once
 
 #include <deque>

@@ -6,7 +6,7 @@
 
 namespace vins::initial {
 
-/// Hand-eye rotation calibrator settings (see docs/calibration.md).
+/// Hand-eye rotation calibrator settings (see initial/CALIBRATION.md).
 struct ExtrinsicRotationOptions {
   int min_pairs = 20;                  ///< informative pairs needed before convergence [-]
   int max_pairs = 500;                 ///< oldest pairs are dropped beyond this many [-]

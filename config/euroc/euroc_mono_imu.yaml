@@ -1,5 +1,5 @@
 # vins-drt configuration for EuRoC MAV (cam0 + ADIS16448), monocular + IMU.
-# Units are in the key names or in docs/config.md; every key not given takes its default.
+# Units are in the key names or in config/README.md; every key not given takes its default.
 
 # cam0 of the EuRoC VI-Sensor (from mav0/cam0/sensor.yaml). Use `camera: from_dataset`
 # instead of this section to read the calibration from the dataset folder.

@@ -95,8 +95,8 @@ TEST(ShippedConfigs, EffectiveConfigRoundTrips) {
 }
 
 TEST(ShippedConfigs, DocsListEveryKey) {
-  std::ifstream in(kSource + "/docs/config.md");
-  ASSERT_TRUE(in) << "docs/config.md missing";
+  std::ifstream in(kSource + "/config/README.md");
+  ASSERT_TRUE(in) << "config/README.md missing";
   const std::string docs((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   for (const auto& key : vins::config::known_keys()) {
     EXPECT_NE(docs.find("`" + key + "`"), std::string::npos) << key << " undocumented";

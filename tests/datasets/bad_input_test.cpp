@@ -1,10 +1,10 @@
 // Table-driven suite of malformed EuRoC datasets: each case gets its own exact one-line message
-// and error kind (= exit code of `vins run`), and none crashes. Documented in docs/bad_input.md.
+// and error kind (= exit code of `vins run`), and none crashes. Documented in datasets/BAD_INPUT.md.
 //
 // Each case copies a small valid dataset (4 PNGs at the calibrated 752x480, 41 IMU rows,
 // 10 ground-truth rows, the real sensor.yaml files) into a fresh temp dir, breaks one thing
 // and opens it (or loads one image). With VINS_BAD_INPUT_TABLE=FILE set, the suite also
-// writes the markdown rows of the table in docs/bad_input.md to FILE.
+// writes the markdown rows of the table in datasets/BAD_INPUT.md to FILE.
 #include <cstdint>
 #include <cstdlib>
 #include <filesystem>
