@@ -8,7 +8,8 @@
 
 namespace vins::factors {
 
-/// Body pose, velocity and IMU biases at one instant. World frame: z up; the gravity acceleration is -G, G = (0, 0, g_norm).
+/// Body pose, velocity and IMU biases at one instant. World frame: z up; the gravity acceleration
+/// is -G, G = (0, 0, g_norm).
 struct NavState {
   std::int64_t t_ns = 0;                                      ///< timestamp [ns]
   Eigen::Vector3d p_w_b = Eigen::Vector3d::Zero();            ///< position of body in world [m]

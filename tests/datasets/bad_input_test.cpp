@@ -1,5 +1,6 @@
 // Table-driven suite of malformed EuRoC datasets: each case gets its own exact one-line message
-// and error kind (= exit code of `vins run`), and none crashes. Documented in datasets/BAD_INPUT.md.
+// and error kind (= exit code of `vins run`), and none crashes. Documented in
+// datasets/BAD_INPUT.md.
 //
 // Each case copies a small valid dataset (4 PNGs at the calibrated 752x480, 41 IMU rows,
 // 10 ground-truth rows, the real sensor.yaml files) into a fresh temp dir, breaks one thing
