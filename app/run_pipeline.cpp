@@ -27,16 +27,6 @@ namespace {
 
 constexpr std::int64_t kNsPerS = 1000000000LL;
 
-JsonValue timing_json(const estimator::TimingStats& t) {
-  JsonValue o = JsonValue::object();
-  o.set("count", t.count);
-  o.set("mean", t.mean);
-  o.set("p50", t.p50);
-  o.set("p99", t.p99);
-  o.set("max", t.max);
-  return o;
-}
-
 JsonValue pose_json(const Eigen::Isometry3d& T) {
   JsonValue rows = JsonValue::array();
   for (int r = 0; r < 4; ++r) {

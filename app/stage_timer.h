@@ -5,6 +5,7 @@
 #include <chrono>
 #include <string>
 
+#include "app/json.h"
 #include "estimator/stage_timings.h"
 
 namespace vins::app {
@@ -26,5 +27,16 @@ class ScopedStageTime {
   std::string stage_;
   std::chrono::steady_clock::time_point start_;
 };
+
+/// {count, mean, p50, p99, max} [ms] as a JSON object (summary.json, benchmarks).
+inline JsonValue timing_json(const estimator::TimingStats& t) {
+  JsonValue o = JsonValue::object();
+  o.set("count", t.count);
+  o.set("mean", t.mean);
+  o.set("p50", t.p50);
+  o.set("p99", t.p99);
+  o.set("max", t.max);
+  return o;
+}
 
 }  // namespace vins::app

@@ -15,6 +15,7 @@
 #include "app/command_runner.h"
 #include "app/commands.h"
 #include "app/json.h"
+#include "app/stage_timer.h"
 #include "config/config.h"
 #include "datasets/euroc_reader.h"
 #include "frontend/camera_model.h"
@@ -22,37 +23,6 @@
 
 namespace vins::app {
 namespace {
-
-/// mean / p50 / p99 (nearest rank) / max of samples [ms].
-struct Summary {
-  double mean = 0.0, p50 = 0.0, p99 = 0.0, max = 0.0;
-};
-
-Summary summarize(std::vector<double> ms) {
-  Summary s;
-  if (ms.empty()) return s;
-  std::sort(ms.begin(), ms.end());
-  double sum = 0.0;
-  for (double v : ms) sum += v;
-  const auto rank = [&](double q) {
-    const auto k = static_cast<std::size_t>(std::ceil(q * static_cast<double>(ms.size())));
-    return ms[std::min(ms.size() - 1, k == 0 ? 0 : k - 1)];
-  };
-  s.mean = sum / static_cast<double>(ms.size());
-  s.p50 = rank(0.5);
-  s.p99 = rank(0.99);
-  s.max = ms.back();
-  return s;
-}
-
-JsonValue to_json(const Summary& t) {
-  JsonValue o = JsonValue::object();
-  o.set("mean", t.mean);
-  o.set("p50", t.p50);
-  o.set("p99", t.p99);
-  o.set("max", t.max);
-  return o;
-}
 
 /// CPU time of the calling thread [ms] (unaffected by other processes on a busy machine).
 double thread_cpu_ms() {
@@ -130,8 +100,8 @@ int track_bench_command(const std::vector<std::string>& args) {
       }
     }
     const double count = static_cast<double>(wall_ms.size());
-    const Summary t = summarize(wall_ms);
-    const Summary c = summarize(cpu_ms);
+    const estimator::TimingStats t = estimator::summarize(wall_ms);
+    const estimator::TimingStats c = estimator::summarize(cpu_ms);
 
     JsonValue json = JsonValue::object();
     json.set("dataset", parser.get("dataset"));
@@ -140,8 +110,8 @@ int track_bench_command(const std::vector<std::string>& args) {
     json.set("threads", threads);
     json.set("max_features", options.max_features);
     json.set("equalize", options.equalize);
-    json.set("track_wall_ms", to_json(t));
-    json.set("track_cpu_ms", to_json(c));
+    json.set("track_wall_ms", timing_json(t));
+    json.set("track_cpu_ms", timing_json(c));
     JsonValue per_image = JsonValue::object();
     per_image.set("features", features / count);
     per_image.set("detected", detected / count);
