@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <ctime>
 #include <iostream>
+#include <map>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -36,8 +37,9 @@ double thread_cpu_ms() {
 int track_bench_command(const std::vector<std::string>& args) {
   ArgParser parser("track-bench",
                    "Times FeatureTracker::track() over the cam0 images of a EuRoC/ASL folder\n"
-                   "(decoding excluded) and prints ms per image (mean, p50, p99, max) as a\n"
-                   "table and as JSON. Single-threaded OpenCV unless --threads is given.");
+                   "(decoding excluded) and prints ms per image (mean, p50, p99, max), in total\n"
+                   "and per tracker stage (thread CPU time), as a table and as JSON.\n"
+                   "Single-threaded OpenCV unless --threads is given.");
   parser.add_value("dataset", "DIR", "EuRoC/ASL folder (containing mav0/)", true);
   parser.add_value("config", "FILE", "take tracker options from this config (default: built-in)");
   parser.add_value("set", "KEY=VALUE", "override a config key (needs --config)", false, true);
@@ -77,20 +79,34 @@ int track_bench_command(const std::vector<std::string>& args) {
     }
 
     std::vector<double> wall_ms, cpu_ms;
+    // Per-stage thread CPU time reported by the tracker, in the order of the pipeline.
+    const std::vector<std::string> stage_names = {"equalize", "pyramid", "flow",  "check",
+                                                  "ransac",   "detect",  "output"};
+    std::vector<std::vector<double>> stage_ms(stage_names.size());
     double features = 0.0, detected = 0.0, lost_flow = 0.0, lost_border = 0.0, lost_fb = 0.0,
-           lost_ransac = 0.0, lost_crowded = 0.0;
+           lost_ransac = 0.0, lost_crowded = 0.0, age_sum = 0.0;
+    std::map<std::uint64_t, int> observations_per_id;  // over all repeats (ids restart)
+    double tracks = 0.0, track_observations = 0.0;
     for (long long r = 0; r < repeat; ++r) {
       frontend::FeatureTracker tracker(options, camera);
+      observations_per_id.clear();
       for (std::size_t i = 0; i < n; ++i) {
         const cv::Mat gray = data.load_image(i);
         const double cpu0 = thread_cpu_ms();
         const auto wall0 = std::chrono::steady_clock::now();
-        tracker.track(data.images()[i].t_ns, gray);
+        const frontend::FrameFeatures f = tracker.track(data.images()[i].t_ns, gray);
         const auto wall1 = std::chrono::steady_clock::now();
         cpu_ms.push_back(thread_cpu_ms() - cpu0);
         wall_ms.push_back(std::chrono::duration<double, std::milli>(wall1 - wall0).count());
         const frontend::TrackerStats& s = tracker.last_stats();
+        const double stages[] = {s.ms.equalize, s.ms.pyramid, s.ms.flow,  s.ms.check,
+                                 s.ms.ransac,   s.ms.detect,  s.ms.output};
+        for (std::size_t k = 0; k < stage_names.size(); ++k) stage_ms[k].push_back(stages[k]);
         features += s.total;
+        for (const frontend::FeatureObservation& o : f.features) {
+          ++observations_per_id[o.id];
+          age_sum += o.track_length;
+        }
         detected += s.detected;
         lost_flow += s.lost_flow;
         lost_border += s.lost_border;
@@ -98,6 +114,8 @@ int track_bench_command(const std::vector<std::string>& args) {
         lost_ransac += s.lost_ransac;
         lost_crowded += s.lost_crowded;
       }
+      tracks += static_cast<double>(observations_per_id.size());
+      for (const auto& [id, k] : observations_per_id) track_observations += k;
     }
     const double count = static_cast<double>(wall_ms.size());
     const estimator::TimingStats t = estimator::summarize(wall_ms);
@@ -112,8 +130,16 @@ int track_bench_command(const std::vector<std::string>& args) {
     json.set("equalize", options.equalize);
     json.set("track_wall_ms", timing_json(t));
     json.set("track_cpu_ms", timing_json(c));
+    JsonValue stages_json = JsonValue::object();
+    std::vector<estimator::TimingStats> stage_stats;
+    for (std::size_t k = 0; k < stage_names.size(); ++k) {
+      stage_stats.push_back(estimator::summarize(stage_ms[k]));
+      stages_json.set(stage_names[k], timing_json(stage_stats.back()));
+    }
+    json.set("stage_cpu_ms", stages_json);
     JsonValue per_image = JsonValue::object();
     per_image.set("features", features / count);
+    per_image.set("mean_feature_age", features > 0.0 ? age_sum / features : 0.0);
     per_image.set("detected", detected / count);
     per_image.set("lost_flow", lost_flow / count);
     per_image.set("lost_border", lost_border / count);
@@ -121,6 +147,7 @@ int track_bench_command(const std::vector<std::string>& args) {
     per_image.set("lost_ransac", lost_ransac / count);
     per_image.set("lost_crowded", lost_crowded / count);
     json.set("per_image", per_image);
+    json.set("mean_track_length", tracks > 0.0 ? track_observations / tracks : 0.0);
 
     if (!parser.has("json")) {
       char buf[256];
@@ -133,14 +160,26 @@ int track_bench_command(const std::vector<std::string>& args) {
       std::snprintf(buf, sizeof(buf), "  %-14s %8.3f %8.3f %8.3f %8.3f\n", "track() wall", t.mean,
                     t.p50, t.p99, t.max);
       std::cout << buf;
-      std::snprintf(buf, sizeof(buf), "  %-14s %8.3f %8.3f %8.3f %8.3f\n\n", "track() cpu", c.mean,
+      std::snprintf(buf, sizeof(buf), "  %-14s %8.3f %8.3f %8.3f %8.3f\n", "track() cpu", c.mean,
                     c.p50, c.p99, c.max);
       std::cout << buf;
+      for (std::size_t k = 0; k < stage_names.size(); ++k) {
+        const estimator::TimingStats& st = stage_stats[k];
+        std::snprintf(buf, sizeof(buf), "    %-12s %8.3f %8.3f %8.3f %8.3f\n",
+                      (stage_names[k] + " cpu").c_str(), st.mean, st.p50, st.p99, st.max);
+        std::cout << buf;
+      }
+      std::cout << '\n';
       std::snprintf(buf, sizeof(buf),
                     "  per image: %.1f features, %.1f new; lost %.1f flow, %.1f border, %.1f "
-                    "forward-backward, %.1f ransac, %.1f crowded\n\n",
+                    "forward-backward, %.1f ransac, %.1f crowded\n",
                     features / count, detected / count, lost_flow / count, lost_border / count,
                     lost_fb / count, lost_ransac / count, lost_crowded / count);
+      std::cout << buf;
+      std::snprintf(buf, sizeof(buf),
+                    "  mean track length %.2f images (over ids), mean feature age %.2f images\n\n",
+                    tracks > 0.0 ? track_observations / tracks : 0.0,
+                    features > 0.0 ? age_sum / features : 0.0);
       std::cout << buf;
     }
     std::cout << json.dump(parser.has("json") ? 2 : 0) << '\n';

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <ctime>
 #include <numeric>
 #include <sstream>
 #include <stdexcept>
@@ -16,6 +17,28 @@ namespace {
 constexpr int kMinRansacPoints = 8;  // findFundamentalMat(FM_RANSAC) needs at least 8
 
 bool finite(const cv::Point2f& p) { return std::isfinite(p.x) && std::isfinite(p.y); }
+
+/// CPU time of the calling thread [ms].
+double thread_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
+}
+
+/// Adds the thread CPU time since the last call to a stage.
+class StageClock {
+ public:
+  StageClock() : last_(thread_cpu_ms()) {}
+  /// Adds the time since the previous lap (or construction) to *stage_ms.
+  void lap(double* stage_ms) {
+    const double now = thread_cpu_ms();
+    *stage_ms += now - last_;
+    last_ = now;
+  }
+
+ private:
+  double last_;
+};
 
 }  // namespace
 
@@ -83,16 +106,19 @@ FrameFeatures FeatureTracker::track(std::int64_t t_ns, const cv::Mat& gray) {
 
   stats_ = TrackerStats{};
   stats_.previous = static_cast<int>(tracks_.size());
+  StageClock clock;
   const cv::Mat* img = &gray;
   if (clahe_) {
     clahe_->apply(gray, equalized_);
     img = &equalized_;
   }
+  clock.lap(&stats_.ms.equalize);
   const cv::Size win(options_.window_px, options_.window_px);
   const cv::TermCriteria criteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS,
                                   options_.lk_max_iterations, options_.lk_epsilon_px);
   std::vector<cv::Mat> pyramid;
   cv::buildOpticalFlowPyramid(*img, pyramid, win, options_.pyramid_levels, true);
+  clock.lap(&stats_.ms.pyramid);
 
   if (has_prev_ && !tracks_.empty()) {
     const std::size_t n = tracks_.size();
@@ -131,6 +157,7 @@ FrameFeatures FeatureTracker::track(std::int64_t t_ns, const cv::Mat& gray) {
       }
     }
 
+    clock.lap(&stats_.ms.flow);
     std::vector<bool> keep(n, false);
     for (std::size_t i = 0; i < n; ++i) {
       if (!status[i] || !finite(cur_pts[i])) {
@@ -171,6 +198,7 @@ FrameFeatures FeatureTracker::track(std::int64_t t_ns, const cv::Mat& gray) {
       }
     }
 
+    clock.lap(&stats_.ms.check);
     // Fundamental-matrix RANSAC on the undistorted pinhole pixels of the survivors.
     std::vector<std::size_t> idx;
     std::vector<cv::Point2f> un_prev, un_cur;
@@ -204,6 +232,7 @@ FrameFeatures FeatureTracker::track(std::int64_t t_ns, const cv::Mat& gray) {
       }
     }
 
+    clock.lap(&stats_.ms.ransac);
     std::vector<Track> survivors;
     survivors.reserve(n);
     for (std::size_t i = 0; i < n; ++i) {
@@ -215,8 +244,10 @@ FrameFeatures FeatureTracker::track(std::int64_t t_ns, const cv::Mat& gray) {
   }
   predictions_.clear();
 
+  clock.lap(&stats_.ms.check);
   detect_new(*img);
   prev_pyramid_ = std::move(pyramid);
+  clock.lap(&stats_.ms.detect);
 
   FrameFeatures out;
   out.t_ns = t_ns;
@@ -239,6 +270,7 @@ FrameFeatures FeatureTracker::track(std::int64_t t_ns, const cv::Mat& gray) {
     prev_published_t_ns_ = t_ns;
     has_published_ = true;
   }
+  clock.lap(&stats_.ms.output);
   stats_.published = publish;
   stats_.total = static_cast<int>(out.features.size());
   prev_t_ns_ = t_ns;

@@ -39,6 +39,16 @@ struct TrackerStats {
   int detected = 0;        ///< new Shi-Tomasi corners
   int total = 0;           ///< features of this image
   bool published = false;  ///< whether this image is published
+  /// Thread CPU time of the stages of this call [ms].
+  struct {
+    double equalize = 0.0;  ///< CLAHE
+    double pyramid = 0.0;   ///< image pyramid (with derivatives)
+    double flow = 0.0;      ///< forward LK (and the retry of failed predictions)
+    double check = 0.0;     ///< border and forward-backward checks
+    double ransac = 0.0;    ///< undistortion + fundamental-matrix RANSAC
+    double detect = 0.0;    ///< min-distance mask + Shi-Tomasi top-up
+    double output = 0.0;    ///< lift, velocities, FrameFeatures
+  } ms;
 };
 
 /// Tracks Shi-Tomasi corners from image to image with pyramidal LK.
