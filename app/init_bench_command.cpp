@@ -1,8 +1,10 @@
 // `vins init-bench`: the DRT paper's initialization protocol on a sequence with ground truth.
-// A window starts every --step seconds (default 0.5); each has `initializer.window_keyframes`
-// keyframes about `initializer.keyframe_interval_s` apart (published tracker frames nearest to
-// the target times). Every method runs on every window; every window is counted: a window
-// without enough data or without excitation is reported as such, never dropped.
+// A window starts every --step seconds (default 0.5); each has --keyframes keyframes (default
+// 10) about --interval seconds apart (default 0.22): the paper's protocol, independent of the
+// run's own initializer.window_keyframes / initializer.keyframe_interval_s, which init-bench
+// refuses in --set so that nobody believes they changed the benchmark (published tracker
+// frames nearest to the target times). Every method runs on every window; every window is counted:
+// a window without enough data or without excitation is reported as such, never dropped.
 //
 // Excitation is judged once per window, independently of the methods: std-dev of the mean
 // accelerations with the gyro corrected by the ground-truth bias, against
@@ -153,19 +155,31 @@ JsonValue row_json(const WindowRow& r) {
 int init_bench_command(const std::vector<std::string>& args) {
   ArgParser parser("init-bench",
                    "Runs the initializers on overlapping windows of a sequence with ground truth\n"
-                   "(a window every --step s; initializer.window_keyframes keyframes about\n"
-                   "initializer.keyframe_interval_s apart) and reports, per method, success rate\n"
-                   "over the excited windows, error medians/percentiles and time. Every window is\n"
-                   "counted. --json prints {methods: {...}, windows: [...]} to stdout.");
+                   "(a window every --step s, --keyframes keyframes about --interval s apart:\n"
+                   "the paper's protocol, whatever the config's initializer window is) and\n"
+                   "reports, per method, success rate over the excited windows, error\n"
+                   "medians/percentiles and time. Every window is counted. --json prints\n"
+                   "{methods: {...}, windows: [...]} to stdout.");
   parser.add_value("config", "FILE", "configuration (tracker, IMU noise, initializer options)",
                    true);
   parser.add_value("dataset", "DIR", "EuRoC/ASL folder with state_groundtruth_estimate0", true);
   parser.add_value("method", "M", "drt_tight | drt_loose | sfm | all (default all)");
   parser.add_value("set", "KEY=VALUE", "override a config key", false, true);
   parser.add_value("step", "S", "seconds between window starts (default 0.5)");
+  parser.add_value("keyframes", "N", "keyframes per window (default 10)");
+  parser.add_value("interval", "S", "target keyframe spacing in s (default 0.22)");
   parser.add_flag("json", "print only the JSON object");
   return run_guarded("init-bench", parser, args, [&parser]() {
-    const config::Config cfg = config::load_config(parser.get("config"), parser.get_all("set"));
+    for (const std::string& kv : parser.get_all("set")) {
+      for (const char* key : {"initializer.window_keyframes", "initializer.keyframe_interval_s"}) {
+        if (kv.rfind(std::string(key) + "=", 0) == 0) {
+          throw UsageError(std::string("the window geometry comes from --keyframes "
+                                       "and --interval, not from --set ") +
+                           key);
+        }
+      }
+    }
+    config::Config cfg = config::load_config(parser.get("config"), parser.get_all("set"));
     std::vector<initial::InitMethod> methods;
     const std::string mname = parser.get("method", "all");
     if (mname == "all") {
@@ -181,6 +195,14 @@ int init_bench_command(const std::vector<std::string>& args) {
     const double step_s = parser.get_double("step", 0.5);
     if (!(step_s >= 0.05 && step_s <= 60.0))
       throw UsageError("option '--step' must be in [0.05, 60] s");
+    const long long keyframes = parser.get_int("keyframes", 10);
+    if (!(keyframes >= 4 && keyframes <= 30))
+      throw UsageError("option '--keyframes' must be in [4, 30]");
+    const double interval_s = parser.get_double("interval", 0.22);
+    if (!(interval_s >= 0.02 && interval_s <= 2.0))
+      throw UsageError("option '--interval' must be in [0.02, 2] s");
+    cfg.initializer.window_keyframes = static_cast<int>(keyframes);
+    cfg.initializer.keyframe_interval_s = interval_s;
     const bool json_only = parser.has("json");
 
     const datasets::EurocDataset data = datasets::EurocDataset::open(parser.get("dataset"));

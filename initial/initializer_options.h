@@ -18,7 +18,7 @@ bool parse_init_method(const std::string& name, InitMethod* method);
 struct InitializerOptions {
   InitMethod method = InitMethod::kDrtTight;  ///< drt_tight | drt_loose | sfm
   int window_keyframes = 10;                  ///< keyframes in an initialization window
-  double keyframe_interval_s = 0.22;          ///< target spacing of keyframes [s]
+  double keyframe_interval_s = 0.15;          ///< target spacing of keyframes [s]
   double min_excitation = 0.25;    ///< minimum std-dev of specific force over the window [m/s^2]
   int min_features = 20;           ///< features seen in at least 3 keyframes
   double max_gravity_error = 0.5;  ///< allowed | |G| - g_norm | before refinement [m/s^2]

@@ -1,0 +1,79 @@
+// `vins init-bench` as a user calls it: the paper's window geometry by default, its own flags to
+// change it, one-line usage errors.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <string>
+
+#include "app/cli_test_util.h"
+
+namespace {
+
+using vins::test::json_number;
+using Result = vins::test::CliResult;
+
+namespace fs = std::filesystem;
+
+const std::string kSimConfig = std::string(VINS_SOURCE_DIR) + "/config/sim/sim_mono_imu.yaml";
+
+std::string first_line(const std::string& s) { return s.substr(0, s.find('\n')); }
+
+// A 3 s figure8 (61 frames, 0 to 3.0 s), rendered once for the whole suite.
+class InitBenchCli : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    // One folder per process: ctest runs the cases of this suite in parallel processes.
+    dir_ = fs::temp_directory_path() /
+           ("vins_init_bench_cli_test_" + std::to_string(static_cast<long>(getpid())));
+    fs::remove_all(dir_);
+    const Result sim = vins::test::run_vins(
+        "sim --trajectory figure8 --duration 3 --seed 11 --quiet --output " + dir_.string());
+    ASSERT_EQ(sim.code, 0) << sim.out;
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+  static std::string base() {
+    return "init-bench --config " + kSimConfig + " --dataset " + dir_.string() +
+           " --method drt_tight ";
+  }
+  static fs::path dir_;
+};
+
+fs::path InitBenchCli::dir_;
+
+TEST_F(InitBenchCli, DefaultsToThePaperProtocolWhateverTheRunsWindow) {
+  const Result r = vins::test::run_vins(base() + "--json");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_EQ(json_number(r.out, "window_keyframes"), 10.0);
+  EXPECT_EQ(json_number(r.out, "keyframe_interval_s"), 0.22);
+  // Windows of 9 x 0.22 = 1.98 s starting every 0.5 s within [0, 3] s: at 0, 0.5, 1.0 -> 3.
+  EXPECT_EQ(json_number(r.out, "windows"), 3.0) << r.out;
+}
+
+TEST_F(InitBenchCli, KeyframesAndIntervalFlagsSetTheWindow) {
+  const Result r = vins::test::run_vins(base() + "--json --keyframes 8 --interval 0.15");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_EQ(json_number(r.out, "window_keyframes"), 8.0);
+  EXPECT_EQ(json_number(r.out, "keyframe_interval_s"), 0.15);
+  // 7 x 0.15 = 1.05 s per window: starts at 0, 0.5, 1.0, 1.5 -> 4 windows.
+  EXPECT_EQ(json_number(r.out, "windows"), 4.0) << r.out;
+}
+
+TEST_F(InitBenchCli, BadWindowFlagsAreUsageErrors) {
+  Result r = vins::test::run_vins(base() + "--keyframes 3");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(first_line(r.out), "vins init-bench: option '--keyframes' must be in [4, 30]");
+  r = vins::test::run_vins(base() + "--interval 0");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(first_line(r.out), "vins init-bench: option '--interval' must be in [0.02, 2] s");
+}
+
+TEST_F(InitBenchCli, RefusesTheRunsWindowKeysInSet) {
+  const Result r = vins::test::run_vins(base() + "--set initializer.keyframe_interval_s=0.3");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(first_line(r.out),
+            "vins init-bench: the window geometry comes from --keyframes and "
+            "--interval, not from --set initializer.keyframe_interval_s");
+}
+
+}  // namespace
