@@ -1,1 +1,6 @@
 vins_module(vins_frontend vins_factors ${OpenCV_LIBS})
+# Lets the detector's loops vectorize: square roots of non-negative sums, max reductions and
+# comparisons of finite values (the eigenvalues come from 8-bit images, never NaN or Inf).
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  set_source_files_properties(corner_detector.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-ffinite-math-only;-fno-signed-zeros")
+endif()

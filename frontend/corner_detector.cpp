@@ -7,10 +7,171 @@
 #include <opencv2/imgproc.hpp>
 
 namespace vins::frontend {
+namespace {
 
-CornerDetector::CornerDetector(int block_px, int tile_px) : block_px_(block_px), tile_px_(tile_px) {
+int reflect101(int p, int len) {
+  if (p >= 0 && p < len) return p;
+  return cv::borderInterpolate(p, len, cv::BORDER_REFLECT_101);
+}
+
+/// acc[i] |= m[i] for n bytes.
+void or_row(const uchar* __restrict m, int n, uchar* __restrict acc) {
+  for (int i = 0; i < n; ++i) acc[i] |= m[i];
+}
+
+/// h[o] = sum of c[o .. o + block - 1] for the three planes xx, xy, yy of sums (stride width).
+void block_sums(const float* __restrict sums, int width, int n, int block, float* __restrict hxx,
+                float* __restrict hxy, float* __restrict hyy) {
+  const float* cxx = sums;
+  const float* cxy = sums + width;
+  const float* cyy = sums + 2 * width;
+  for (int o = 0; o < n; ++o) {
+    hxx[o] = cxx[o];
+    hxy[o] = cxy[o];
+    hyy[o] = cyy[o];
+  }
+  for (int t = 1; t < block; ++t) {
+    for (int o = 0; o < n; ++o) {
+      hxx[o] += cxx[o + t];
+      hxy[o] += cxy[o + t];
+      hyy[o] += cyy[o + t];
+    }
+  }
+}
+
+/// Min eigenvalue of [[xx, xy], [xy, yy]] / 2 per element, in OpenCV's formula.
+void min_eigenvalue_row(const float* __restrict hxx, const float* __restrict hxy,
+                        const float* __restrict hyy, int n, float* __restrict out) {
+  for (int o = 0; o < n; ++o) {
+    const float a = 0.5F * hxx[o], b = hxy[o], c = 0.5F * hyy[o];
+    out[o] = (a + c) - std::sqrt((a - c) * (a - c) + b * b);
+  }
+}
+
+/// 3x3 Sobel derivatives of the middle row r1 at columns [x0, x1] (no border handling).
+void sobel_row(const uchar* __restrict r0, const uchar* __restrict r1, const uchar* __restrict r2,
+               int x0, int x1, int* __restrict dx, int* __restrict dy) {
+  for (int x = x0; x <= x1; ++x) {
+    dx[x - x0] = (r0[x + 1] - r0[x - 1]) + 2 * (r1[x + 1] - r1[x - 1]) + (r2[x + 1] - r2[x - 1]);
+    dy[x - x0] = (r2[x - 1] + 2 * r2[x] + r2[x + 1]) - (r0[x - 1] + 2 * r0[x] + r0[x + 1]);
+  }
+}
+
+/// Products xx, xy, yy of n gradients (integer valued, exact in float).
+void products_row(const int* __restrict dx, const int* __restrict dy, int n, float* __restrict pxx,
+                  float* __restrict pxy, float* __restrict pyy) {
+  for (int j = 0; j < n; ++j) {
+    const float fx = static_cast<float>(dx[j]), fy = static_cast<float>(dy[j]);
+    pxx[j] = fx * fx;
+    pxy[j] = fx * fy;
+    pyy[j] = fy * fy;
+  }
+}
+
+/// Max of v over the n elements where m is non-zero (0 if none is larger).
+float masked_max(const uchar* __restrict m, const float* __restrict v, int n) {
+  float best = 0.0F;
+  for (int i = 0; i < n; ++i) {
+    const float x = m[i] != 0 ? v[i] : 0.0F;
+    best = x > best ? x : best;
+  }
+  return best;
+}
+
+/// flags[i] = 1 where m[i] != 0, row[i] > threshold and row[i] >= its 8 neighbours (row pointers
+/// may be read at [-1] and [n]).
+void local_maxima(const uchar* __restrict m, const float* __restrict up,
+                  const float* __restrict row, const float* __restrict down, int n, float threshold,
+                  uchar* __restrict flags) {
+  for (int i = 0; i < n; ++i) {
+    const float v = row[i];
+    const bool keep = (m[i] != 0) & (v > threshold) & (v >= row[i - 1]) & (v >= row[i + 1]) &
+                      (v >= up[i - 1]) & (v >= up[i]) & (v >= up[i + 1]) & (v >= down[i - 1]) &
+                      (v >= down[i]) & (v >= down[i + 1]);
+    flags[i] = keep ? 1 : 0;
+  }
+}
+
+}  // namespace
+
+CornerDetector::CornerDetector(int block_px, int cell_px) : block_px_(block_px), cell_px_(cell_px) {
   if (block_px < 3 || block_px % 2 == 0) throw std::invalid_argument("block_px must be odd, >= 3");
-  if (tile_px < 8) throw std::invalid_argument("tile_px must be >= 8");
+  if (cell_px < 4) throw std::invalid_argument("cell_px must be >= 4");
+}
+
+void CornerDetector::min_eigenvalues(const cv::Mat& img, const cv::Rect& rect, cv::Mat* eig) {
+  if (img.type() != CV_8UC1) throw std::invalid_argument("CornerDetector: need an 8-bit image");
+  const cv::Rect r = rect & cv::Rect(0, 0, img.cols, img.rows);
+  if (r.empty()) return;
+  eig->create(img.size(), CV_32FC1);
+  const int half = block_px_ / 2;
+  const int width = r.width + 2 * half;  // product columns
+  const int cols = img.cols, rows = img.rows;
+  // Gradients are needed on the in-image columns [g0, g1]; product columns outside the image
+  // reuse the reflected in-image products (the box filter's reflect-101 border).
+  const int g0 = std::max(0, r.x - half), g1 = std::min(cols - 1, r.x + r.width - 1 + half);
+  const int gw = g1 - g0 + 1;
+  column_.resize(static_cast<std::size_t>(width));
+  for (int j = 0; j < width; ++j) {
+    const int x = r.x - half + j;
+    column_[j] = (x >= g0 && x <= g1 ? x : std::clamp(reflect101(x, cols), g0, g1)) - g0;
+  }
+  dx_.resize(static_cast<std::size_t>(gw));
+  dy_.resize(static_cast<std::size_t>(gw));
+  products_.resize(static_cast<std::size_t>(3 * width * block_px_));
+  sums_.resize(static_cast<std::size_t>(3 * width));
+  hxx_.resize(static_cast<std::size_t>(r.width));
+  hxy_.resize(static_cast<std::size_t>(r.width));
+  hyy_.resize(static_cast<std::size_t>(r.width));
+
+  const int lo = std::max(g0, 1), hi = std::min(g1, cols - 2);  // no column reflection inside
+  const int product_rows = r.height + 2 * half;
+  for (int k = 0; k < product_rows; ++k) {
+    // 3x3 Sobel derivatives of image row py (reflect-101 image border).
+    const int py = reflect101(r.y - half + k, rows);
+    const uchar* r0 = img.ptr<uchar>(reflect101(py - 1, rows));
+    const uchar* r1 = img.ptr<uchar>(py);
+    const uchar* r2 = img.ptr<uchar>(reflect101(py + 1, rows));
+    int* dx = dx_.data();
+    int* dy = dy_.data();
+    if (lo <= hi) sobel_row(r0, r1, r2, lo, hi, dx + (lo - g0), dy + (lo - g0));
+    const auto edge_gradient = [&](int x) {
+      const int xl = reflect101(x - 1, cols), xr = reflect101(x + 1, cols);
+      dx[x - g0] = (r0[xr] - r0[xl]) + 2 * (r1[xr] - r1[xl]) + (r2[xr] - r2[xl]);
+      dy[x - g0] = (r2[xl] + 2 * r2[x] + r2[xr]) - (r0[xl] + 2 * r0[x] + r0[xr]);
+    };
+    for (int x = g0; x <= std::min(g1, lo - 1); ++x) edge_gradient(x);
+    for (int x = std::max(g0, hi + 1); x <= g1; ++x) edge_gradient(x);
+
+    // Products (integer valued, exact in float); columns outside [g0, g1] are reflected.
+    float* p = products_.data() + static_cast<std::size_t>(3 * width * (k % block_px_));
+    const int j0 = g0 - (r.x - half);  // product column of image column g0
+    products_row(dx, dy, gw, p + j0, p + width + j0, p + 2 * width + j0);
+    for (int j = 0; j < width; ++j) {
+      if (j == j0) j += gw;  // skip the contiguous part
+      if (j >= width) break;
+      const float fx = static_cast<float>(dx[column_[j]]);
+      const float fy = static_cast<float>(dy[column_[j]]);
+      p[j] = fx * fx;
+      p[width + j] = fx * fy;
+      p[2 * width + j] = fy * fy;
+    }
+    if (k < 2 * half) continue;
+
+    // Output row k - 2 half: box sums over the ring (exact below 2^24), then the eigenvalue.
+    float* __restrict sums = sums_.data();
+    {
+      const float* __restrict q = products_.data();
+      for (int j = 0; j < 3 * width; ++j) sums[j] = q[j];
+    }
+    for (int t = 1; t < block_px_; ++t) {
+      const float* __restrict q = products_.data() + static_cast<std::size_t>(3 * width * t);
+      for (int j = 0; j < 3 * width; ++j) sums[j] += q[j];
+    }
+    block_sums(sums_.data(), width, r.width, block_px_, hxx_.data(), hxy_.data(), hyy_.data());
+    min_eigenvalue_row(hxx_.data(), hxy_.data(), hyy_.data(), r.width,
+                       eig->ptr<float>(r.y + k - 2 * half) + r.x);
+  }
 }
 
 void CornerDetector::detect(const cv::Mat& img, const cv::Mat& mask, int max_corners,
@@ -26,50 +187,57 @@ void CornerDetector::detect(const cv::Mat& img, const cv::Mat& mask, int max_cor
   if (inner.width <= 0 || inner.height <= 0) return;
   eig_.create(img.size(), CV_32FC1);
 
-  // 1. Min eigenvalue on tiles with free pixels. OpenCV's derivative filters read the parent
-  //    image outside an ROI; the structure-tensor box filter does not, hence the margin.
-  const int margin = block_px_ / 2 + 3;
-  tiles_.clear();
+  // 1. Runs of cells holding free pixels, per row of cells; min eigenvalue on each run + 1 px.
+  rects_.clear();
+  const int cells_x = (inner.width + cell_px_ - 1) / cell_px_;
+  std::vector<uchar> active(static_cast<std::size_t>(cells_x));
+  band_or_.resize(static_cast<std::size_t>(inner.width));
+  for (int y0 = inner.y; y0 < inner.y + inner.height; y0 += cell_px_) {
+    const int y1 = std::min(y0 + cell_px_, inner.y + inner.height);
+    std::fill(band_or_.begin(), band_or_.end(), 0);
+    for (int y = y0; y < y1; ++y)
+      or_row(mask.ptr<uchar>(y) + inner.x, inner.width, band_or_.data());
+    for (int c = 0; c < cells_x; ++c) {
+      const int x0 = c * cell_px_, x1 = std::min(x0 + cell_px_, inner.width);
+      uchar any = 0;
+      for (int x = x0; x < x1; ++x) any |= band_or_[x];
+      active[c] = any;
+    }
+    for (int c = 0; c < cells_x;) {
+      if (!active[c]) {
+        ++c;
+        continue;
+      }
+      int e = c;
+      while (e < cells_x && active[e]) ++e;
+      const int x0 = inner.x + c * cell_px_;
+      const int x1 = std::min(inner.x + e * cell_px_, inner.x + inner.width);
+      rects_.emplace_back(x0, y0, x1 - x0, y1 - y0);
+      c = e;
+    }
+  }
   double best = 0.0;
-  for (int y0 = 0; y0 < img.rows; y0 += tile_px_) {
-    // Bands of full width (OpenCV's filters are much faster on wide ROIs), cropped to the
-    // bounding box of their free pixels.
-    const cv::Rect band = cv::Rect(0, y0, img.cols, tile_px_) & inner;
-    if (band.empty()) continue;
-    const cv::Rect free = cv::boundingRect(mask(band));  // of the non-zero pixels
-    if (free.empty()) continue;
-    const cv::Rect tile = free + band.tl();
-    const cv::Rect padded = cv::Rect(tile.x - margin, tile.y - margin, tile.width + 2 * margin,
-                                     tile.height + 2 * margin) &
-                            image_rect;
-    cv::cornerMinEigenVal(img(padded), tile_eig_, block_px_, 3);
-    const cv::Rect keep =
-        cv::Rect(tile.x - 1, tile.y - 1, tile.width + 2, tile.height + 2) & image_rect;
-    tile_eig_(keep - padded.tl()).copyTo(eig_(keep));
-    double tile_best = 0.0;
-    cv::minMaxLoc(eig_(tile), nullptr, &tile_best, nullptr, nullptr, mask(tile));
-    best = std::max(best, tile_best);
-    tiles_.push_back(tile);
+  for (const cv::Rect& rect : rects_) {
+    min_eigenvalues(img, cv::Rect(rect.x - 1, rect.y - 1, rect.width + 2, rect.height + 2), &eig_);
+    for (int y = rect.y; y < rect.y + rect.height; ++y) {
+      const float row_best =
+          masked_max(mask.ptr<uchar>(y) + rect.x, eig_.ptr<float>(y) + rect.x, rect.width);
+      best = std::max(best, static_cast<double>(row_best));
+    }
   }
   if (!(best > 0.0)) return;
   const float threshold = static_cast<float>(best * quality);
 
   // 2. Free pixels above the threshold that are 3x3 local maxima.
   candidates_.clear();
-  for (const cv::Rect& tile : tiles_) {
-    for (int y = tile.y; y < tile.y + tile.height; ++y) {
-      const uchar* m = mask.ptr<uchar>(y);
-      const float* up = eig_.ptr<float>(y - 1);
+  for (const cv::Rect& rect : rects_) {
+    flags_.resize(static_cast<std::size_t>(rect.width));
+    for (int y = rect.y; y < rect.y + rect.height; ++y) {
       const float* row = eig_.ptr<float>(y);
-      const float* down = eig_.ptr<float>(y + 1);
-      for (int x = tile.x; x < tile.x + tile.width; ++x) {
-        const float v = row[x];
-        if (m[x] == 0 || !(v > threshold)) continue;
-        if (v < row[x - 1] || v < row[x + 1] || v < up[x - 1] || v < up[x] || v < up[x + 1] ||
-            v < down[x - 1] || v < down[x] || v < down[x + 1]) {
-          continue;
-        }
-        candidates_.push_back(Candidate{v, y, x});
+      local_maxima(mask.ptr<uchar>(y) + rect.x, eig_.ptr<float>(y - 1) + rect.x, row + rect.x,
+                   eig_.ptr<float>(y + 1) + rect.x, rect.width, threshold, flags_.data());
+      for (int i = 0; i < rect.width; ++i) {
+        if (flags_[i] != 0) candidates_.push_back(Candidate{row[rect.x + i], y, rect.x + i});
       }
     }
   }

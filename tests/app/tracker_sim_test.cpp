@@ -4,6 +4,7 @@
 // landmark.
 #include <algorithm>
 #include <cstdint>
+#include <cstdio>
 #include <map>
 #include <memory>
 #include <optional>
@@ -118,6 +119,9 @@ TEST(TrackerOnSimulation, RunsOfTwentyTriangulateWithTruePoses) {
       if (jumped) ++runs_jumped;
     }
   }
+  std::printf("runs %d, under 1 px %d of %d (%.2f %%), id jumps %d of %d\n", runs, under_1px,
+              observations, 100.0 * under_1px / std::max(1, observations), runs_jumped,
+              runs_checked);
   ASSERT_GE(runs, 300);
   EXPECT_GE(under_1px, 0.98 * observations) << under_1px << " of " << observations;
   ASSERT_GE(runs_checked, 0.9 * runs);

@@ -1,4 +1,5 @@
-// CornerDetector: the same corners as cv::goodFeaturesToTrack, also with a sparse mask.
+// CornerDetector: the same corners as cv::goodFeaturesToTrack, also with a sparse mask, and
+// OpenCV's min eigenvalues up to the derivative scale.
 #include <string>
 #include <vector>
 
@@ -55,6 +56,28 @@ TEST(CornerDetector, MatchesGoodFeaturesToTrackWithSparseMask) {
   mask.col(0).setTo(0);
   mask.col(mask.cols - 1).setTo(0);
   expect_same_as_opencv(img, mask, 20, 30.0);
+}
+
+TEST(CornerDetector, MinEigenvaluesMatchOpenCvUpToScale) {
+  const cv::Mat img = real_frame();
+  cv::Mat ref;
+  cv::cornerMinEigenVal(img, ref, 3, 3);
+  CornerDetector detector;
+  cv::Mat ours(img.size(), CV_32FC1, cv::Scalar(-1.0F));
+  // Whole image (borders included) and a small rect touching the right edge.
+  detector.min_eigenvalues(img, cv::Rect(0, 0, img.cols, img.rows), &ours);
+  const double scale = 1.0 / (4.0 * 3.0 * 255.0);  // OpenCV's derivative scale for 8-bit, 3x3
+  double ref_max = 0.0;
+  cv::minMaxLoc(ref, nullptr, &ref_max);
+  ASSERT_GT(ref_max, 0.0);
+  cv::Mat scaled;
+  ours.convertTo(scaled, CV_32FC1, scale * scale);
+  EXPECT_LT(cv::norm(scaled, ref, cv::NORM_INF), 1e-5 * ref_max);
+  cv::Mat part(img.size(), CV_32FC1, cv::Scalar(0.0F));
+  const cv::Rect rect(img.cols - 20, 100, 20, 13);
+  detector.min_eigenvalues(img, rect, &part);
+  EXPECT_EQ(cv::norm(part(rect), ours(rect), cv::NORM_INF), 0.0);
+  EXPECT_EQ(cv::countNonZero(part(cv::Rect(0, 0, img.cols, 100))), 0);
 }
 
 TEST(CornerDetector, EmptyInputs) {
