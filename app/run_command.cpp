@@ -23,6 +23,9 @@ int run_command(const std::vector<std::string>& args) {
   parser.add_flag("save-tracks", "also write tracks.csv (t_ns,id,u,v,x_norm,y_norm)");
   parser.add_flag("save-track-images", "also write tracks/<t_ns>.png overlays of the tracks");
   parser.add_flag("no-eval", "do not evaluate against the dataset's ground truth");
+  parser.add_value("write-calibration", "FILE",
+                   "write the run's config with the calibrated camera.T_b_c and\n"
+                   "calibration.time_offset_s (modes set to fixed) to FILE, for --config");
   return run_guarded("run", parser, args, [&parser]() {
     RunRequest request;
     request.config = config::load_config(parser.get("config"), parser.get_all("set"));
@@ -39,6 +42,7 @@ int run_command(const std::vector<std::string>& args) {
     request.save_tracks = parser.has("save-tracks");
     request.save_track_images = parser.has("save-track-images");
     request.evaluate = !parser.has("no-eval");
+    request.write_calibration = parser.get("write-calibration", "");
     const JsonValue summary = run_pipeline(request);
     if (!quiet) {
       std::cout << format_run_summary(summary) << "outputs in " << request.output_dir << '\n';

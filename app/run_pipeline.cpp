@@ -66,7 +66,100 @@ void resolve_camera(const config::Config& cfg, const datasets::EurocDataset& dat
   }
 }
 
+/// Rotation angle between two extrinsics [deg].
+double rotation_change_deg(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
+  return Eigen::Quaterniond(a.linear()).angularDistance(Eigen::Quaterniond(b.linear())) * 180.0 /
+         M_PI;
+}
+
+/// summary.json "calibration": initial and final values, modes, and when the estimates settled.
+JsonValue calibration_json(const config::Config& cfg, const estimator::Estimator& estimator,
+                           const Eigen::Isometry3d& T_b_c_initial, std::int64_t first_t) {
+  const estimator::CalibrationOptions& o = cfg.estimator.calibration;
+  JsonValue c = JsonValue::object();
+  c.set("extrinsic_mode",
+        o.extrinsic == estimator::ExtrinsicMode::kFixed
+            ? "fixed"
+            : (o.extrinsic == estimator::ExtrinsicMode::kRefine ? "refine" : "calibrate"));
+  c.set("time_offset_mode",
+        o.time_offset == estimator::TimeOffsetMode::kEstimate ? "estimate" : "fixed");
+  c.set("time_offset_s", estimator.time_offset_s());
+  c.set("time_offset_s_initial", o.time_offset_s);
+  c.set("T_b_c", pose_json(estimator.T_b_c()));
+  c.set("T_b_c_initial", pose_json(T_b_c_initial));
+  c.set("rotation_change_deg", rotation_change_deg(estimator.T_b_c(), T_b_c_initial));
+  c.set("translation_change_m",
+        (estimator.T_b_c().translation() - T_b_c_initial.translation()).norm());
+  const auto seconds = [first_t](std::int64_t t_ns) {
+    return static_cast<double>(t_ns - first_t) / kNsPerS;
+  };
+  const estimator::CalibrationHistory& history = estimator.calibration_history();
+  estimator::SettleTest test = estimator::settle_test(o);
+  if (test.extrinsic) {
+    test.time_offset = false;
+    const auto at = history.settled_at(test);
+    c.set("extrinsic_converged_at_s", at ? JsonValue(seconds(*at)) : JsonValue());
+    test = estimator::settle_test(o);
+  }
+  if (test.time_offset) {
+    test.extrinsic = false;
+    const auto at = history.settled_at(test);
+    c.set("time_offset_converged_at_s", at ? JsonValue(seconds(*at)) : JsonValue());
+  }
+  if (const estimator::HandEyeBootstrap* he = estimator.hand_eye()) {
+    JsonValue h = JsonValue::object();
+    const auto at = estimator.hand_eye_converged_ns();
+    h.set("converged", at.has_value());
+    h.set("converged_at_s", at ? JsonValue(seconds(*at)) : JsonValue());
+    const initial::ExtrinsicRotationDiagnostics& d = he->calibrator().diagnostics();
+    h.set("pairs_used", d.pairs_used);
+    h.set("inliers", d.inliers);
+    h.set("condition", d.condition);
+    h.set("visual_failures", he->visual_failures());
+    if (const auto q = he->calibrator().q_b_c()) {
+      Eigen::Isometry3d T = T_b_c_initial;
+      T.linear() = q->normalized().toRotationMatrix();
+      h.set("rotation_change_deg", rotation_change_deg(T, T_b_c_initial));
+    }
+    c.set("hand_eye", h);
+  }
+  return c;
+}
+
+/// calibration.csv: one row per tracked frame with the estimates at that time.
+void write_calibration_history(const std::string& path,
+                               const estimator::CalibrationHistory& history, std::int64_t first_t) {
+  std::ostringstream out;
+  out.precision(12);
+  out << "# t_s (since the first image), td_s, t_bc x y z [m], q_bc x y z w\n";
+  for (const estimator::CalibrationSample& s : history.samples()) {
+    const Eigen::Quaterniond q(s.T_b_c.linear());
+    const Eigen::Vector3d& p = s.T_b_c.translation();
+    out << static_cast<double>(s.t_ns - first_t) / kNsPerS << ',' << s.td_s << ',' << p.x() << ','
+        << p.y() << ',' << p.z() << ',' << q.x() << ',' << q.y() << ',' << q.z() << ',' << q.w()
+        << '\n';
+  }
+  write_text(path, out.str());
+}
+
 }  // namespace
+
+std::string calibrated_config_yaml(const config::Config& cfg,
+                                   const frontend::CameraCalibration& camera,
+                                   const Eigen::Isometry3d& T_b_c, double time_offset_s) {
+  config::Config c = cfg;
+  c.camera_source = config::CameraSource::kConfig;
+  c.camera = camera;
+  c.T_b_c = T_b_c;
+  c.estimator.calibration.time_offset_s = time_offset_s;
+  c.estimator.calibration.extrinsic = estimator::ExtrinsicMode::kFixed;
+  c.estimator.calibration.time_offset = estimator::TimeOffsetMode::kFixed;
+  return "# Calibrated camera-IMU extrinsic (camera.T_b_c) and time offset\n"
+         "# (calibration.time_offset_s) written by `vins run --write-calibration`, with the\n"
+         "# calibration switched to fixed; set calibration.extrinsic: refine and\n"
+         "# calibration.time_offset: estimate to keep refining them.\n" +
+         config::to_yaml(c);
+}
 
 JsonValue run_pipeline(const RunRequest& request) {
   const auto wall_start = std::chrono::steady_clock::now();
@@ -103,8 +196,14 @@ JsonValue run_pipeline(const RunRequest& request) {
 
   const auto& images = data.images();
   const auto& imu = data.imu();
+  const estimator::CalibrationOptions& calib_options = cfg.estimator.calibration;
   const std::int64_t td_ns =
-      static_cast<std::int64_t>(std::llround(cfg.estimator.calibration.time_offset_s * 1e9));
+      static_cast<std::int64_t>(std::llround(calib_options.time_offset_s * 1e9));
+  // With an estimated time offset frames are cut at stamp + td for td up to the range away.
+  const std::int64_t imu_ahead_ns =
+      calib_options.time_offset == estimator::TimeOffsetMode::kEstimate
+          ? static_cast<std::int64_t>(std::llround(calib_options.time_offset_range_s * 1e9))
+          : 0;
   const std::int64_t first_t = images.empty() ? 0 : images.front().t_ns;
   const std::int64_t start_t = first_t + static_cast<std::int64_t>(request.start_s * 1e9);
   const std::int64_t end_t = request.end_s < 0.0
@@ -128,7 +227,8 @@ JsonValue run_pipeline(const RunRequest& request) {
     }
     const ScopedStageTime frame_time(app_timings, "frame");
     // IMU up to and including the first sample at or after the frame time.
-    while (imu_index < imu.size() && (imu_index == 0 || imu[imu_index - 1].t_ns < t_imu)) {
+    while (imu_index < imu.size() &&
+           (imu_index == 0 || imu[imu_index - 1].t_ns < t_imu + imu_ahead_ns)) {
       estimator.add_imu(imu[imu_index++]);
     }
     cv::Mat gray;
@@ -203,12 +303,15 @@ JsonValue run_pipeline(const RunRequest& request) {
   report.set("longest_imu_gap_s", data.report().longest_imu_gap_s);
   report.set("images_outside_imu", static_cast<unsigned long long>(skipped_outside_imu));
   summary.set("dataset_report", report);
-  JsonValue calibration = JsonValue::object();
-  calibration.set("time_offset_s", estimator.time_offset_s());
-  calibration.set("time_offset_s_initial", cfg.estimator.calibration.time_offset_s);
-  calibration.set("T_b_c", pose_json(estimator.T_b_c()));
-  calibration.set("T_b_c_initial", pose_json(T_b_c));
-  summary.set("calibration", calibration);
+  summary.set("calibration", calibration_json(cfg, estimator, T_b_c, first_t));
+  if (!estimator.calibration_history().samples().empty()) {
+    write_calibration_history((out_dir / "calibration.csv").string(),
+                              estimator.calibration_history(), first_t);
+  }
+  if (!request.write_calibration.empty()) {
+    write_text(request.write_calibration,
+               calibrated_config_yaml(cfg, calib, estimator.T_b_c(), estimator.time_offset_s()));
+  }
   JsonValue timing = JsonValue::object();
   const std::array<const estimator::StageTimings*, 2> sources = {&app_timings,
                                                                  &estimator.timings()};

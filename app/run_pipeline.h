@@ -9,6 +9,7 @@
 
 #include "app/json.h"
 #include "config/config.h"
+#include "frontend/camera_model.h"
 
 namespace vins::app {
 
@@ -23,11 +24,19 @@ struct RunRequest {
   bool save_tracks = false;        ///< write tracks.csv
   bool save_track_images = false;  ///< write tracks/<ns>.png overlays
   bool evaluate = true;            ///< evaluate against ground truth when the dataset has it
+  std::string write_calibration;   ///< if set: write the calibrated config (YAML) to this file
 };
 
 /// Runs the pipeline, writing every output file into request.output_dir as it goes.
 /// Returns summary.json's content. Throws InputError / ConfigError on bad input.
 JsonValue run_pipeline(const RunRequest& request);
+
+/// The run's configuration with the camera section filled in (intrinsics of `camera`,
+/// T_b_c), calibration.time_offset_s set and both calibration modes switched to fixed: a
+/// complete config that `vins run --config` accepts.
+std::string calibrated_config_yaml(const config::Config& cfg,
+                                   const frontend::CameraCalibration& camera,
+                                   const Eigen::Isometry3d& T_b_c, double time_offset_s);
 
 /// One-screen human summary of a finished run's summary.json.
 std::string format_run_summary(const JsonValue& summary);

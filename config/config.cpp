@@ -113,6 +113,16 @@ void visit_modules(KeyVisitor& v, Config& c) {
               {"fixed", "refine", "calibrate"});
   enum_choice(v, "calibration.time_offset", e.calibration.time_offset, {"fixed", "estimate"});
   v.number("calibration.time_offset_s", e.calibration.time_offset_s);
+  v.number("calibration.extrinsic_prior_rotation_deg", e.calibration.extrinsic_prior_rotation_deg);
+  v.number("calibration.extrinsic_prior_translation_m",
+           e.calibration.extrinsic_prior_translation_m);
+  v.number("calibration.time_offset_range_s", e.calibration.time_offset_range_s);
+  v.number("calibration.time_offset_recut_s", e.calibration.time_offset_recut_s);
+  v.number("calibration.settle_window_s", e.calibration.settle_window_s);
+  v.number("calibration.settle_rotation_deg", e.calibration.settle_rotation_deg);
+  v.number("calibration.settle_translation_m", e.calibration.settle_translation_m);
+  v.number("calibration.settle_time_offset_s", e.calibration.settle_time_offset_s);
+  v.integer("calibration.hand_eye_pair_depth", e.calibration.hand_eye_pair_depth);
 
   auto& i = c.initializer;
   enum_choice(v, "initializer.method", i.method, {"drt_tight", "drt_loose", "sfm"});

@@ -7,6 +7,7 @@
 
 #include "estimator/failure_detector.h"
 #include "estimator/keyframe_policy.h"
+#include "factors/rotation.h"
 #include "initial/initializer.h"
 
 namespace vins::estimator {
@@ -38,7 +39,9 @@ Estimator::Estimator(const EstimatorOptions& options,
       T_b_c0_(T_b_c),
       G_(0.0, 0.0, noise.g_norm),
       td0_ns_(static_cast<std::int64_t>(std::llround(options.calibration.time_offset_s * 1e9))),
-      calib_{T_b_c, options.calibration.time_offset_s},
+      calib_{T_b_c, options.calibration.time_offset_s, T_b_c, {}},
+      td_restart_s_(options.calibration.time_offset_s),
+      T_b_c_prior0_(T_b_c),
       optimizer_(options, noise, focal_length_px),
       marginalizer_(options, noise, focal_length_px) {
   std::vector<std::string> errors = options.validate();
@@ -48,6 +51,22 @@ Estimator::Estimator(const EstimatorOptions& options,
   if (!errors.empty()) throw std::invalid_argument("Estimator: " + join(errors));
   init_window_.T_b_c = T_b_c;
   init_window_.g_norm = noise.g_norm;
+  if (options.calibration.extrinsic == ExtrinsicMode::kCalibrate) {
+    hand_eye_.emplace(options.calibration.hand_eye_pair_depth);
+    extrinsic_ready_ = false;
+  }
+}
+
+std::int64_t Estimator::cut_offset_ns() const {
+  return estimating_td() ? static_cast<std::int64_t>(std::llround(calib_.td_s * 1e9)) : td0_ns_;
+}
+
+bool Estimator::estimating_td() const {
+  return options_.calibration.time_offset == TimeOffsetMode::kEstimate;
+}
+
+bool Estimator::estimating_calibration() const {
+  return estimating_td() || options_.calibration.extrinsic != ExtrinsicMode::kFixed;
 }
 
 void Estimator::add_imu(const factors::ImuSample& sample) {
@@ -75,6 +94,10 @@ factors::ImuPreintegration Estimator::preintegrate(std::int64_t t0_ns, std::int6
       std::lower_bound(imu_.begin(), imu_.end(), t1_ns,
                        [](const factors::ImuSample& s, std::int64_t t) { return s.t_ns < t; });
   if (last != imu_.end()) ++last;
+  if (imu_.empty() || first >= last || t1_ns <= t0_ns) {
+    throw std::runtime_error("no IMU samples for the interval " + std::to_string(t0_ns) + " .. " +
+                             std::to_string(t1_ns));
+  }
   std::vector<factors::ImuSample> samples(first, last);
   if (samples.front().t_ns > t0_ns) {
     factors::ImuSample s = samples.front();
@@ -106,10 +129,30 @@ FrameResult Estimator::add_frame(const frontend::FrameFeatures& frame) {
   have_frame_ = true;
   last_frame_ns_ = frame.t_ns;
   ++frames_;
-  const std::int64_t t_imu_ns = frame.t_ns + td0_ns_;
+  const std::int64_t t_imu_ns = frame.t_ns + cut_offset_ns();
+  if (!estimating_td()) {
+    if (imu_.empty()) return FrameResult{};
+    return initialized_ ? add_frame_tracking(frame, t_imu_ns)
+                        : add_frame_initializing(frame, t_imu_ns);
+  }
+  // The frontend's velocity (xy_k - xy_k-1) / dt shares the noise of xy_k, which biases td
+  // towards +dt/2 for slow features (errors in variables). The previous frame's velocity is
+  // independent of it; the lag only scales the small td - td_cut shifts.
+  frontend::FrameFeatures shifted = frame;
+  std::map<std::uint64_t, Eigen::Vector2d> velocities;
+  for (frontend::FeatureObservation& o : shifted.features) {
+    velocities[o.id] = o.velocity;
+    const auto it = previous_velocity_.find(o.id);
+    o.velocity = it == previous_velocity_.end() ? Eigen::Vector2d::Zero() : it->second;
+  }
+  previous_velocity_ = std::move(velocities);
   if (imu_.empty()) return FrameResult{};
-  return initialized_ ? add_frame_tracking(frame, t_imu_ns)
-                      : add_frame_initializing(frame, t_imu_ns);
+  if (initialized_ && t_imu_ns <= newest_imu_ns_) {
+    reset(frame.t_ns, "time offset moved the frame before the previous one");
+    return FrameResult{};
+  }
+  return initialized_ ? add_frame_tracking(shifted, t_imu_ns)
+                      : add_frame_initializing(shifted, t_imu_ns);
 }
 
 FrameResult Estimator::add_frame_initializing(const frontend::FrameFeatures& frame,
@@ -130,7 +173,14 @@ FrameResult Estimator::add_frame_initializing(const frontend::FrameFeatures& fra
     init_window_.preint.erase(init_window_.preint.begin());
     init_imu_t_ns_.erase(init_imu_t_ns_.begin());
   }
-  trim_imu(t_imu_ns);
+  if (estimating_td()) {
+    // Keep the IMU of the whole init window: its intervals are re-cut once td moves.
+    const double range_s = options_.calibration.time_offset_range_s;
+    trim_imu(init_imu_t_ns_.front() - static_cast<std::int64_t>(std::llround(2.0 * range_s * 1e9)));
+  } else {
+    trim_imu(t_imu_ns);
+  }
+  if (!extrinsic_ready_ && !feed_hand_eye(frame)) return result;
   if (static_cast<int>(init_window_.keyframes.size()) < init_options_.window_keyframes)
     return result;
 
@@ -157,7 +207,28 @@ FrameResult Estimator::add_frame_initializing(const frontend::FrameFeatures& fra
   }
   result.initialized_now = true;
   result.state = window_.newest().state;
+  record_calibration(frame.t_ns);
   return result;
+}
+
+bool Estimator::feed_hand_eye(const frontend::FrameFeatures& frame) {
+  const bool first = init_window_.keyframes.size() < 2;
+  hand_eye_->add_keyframe(frame.features, first ? nullptr : &init_window_.preint.back());
+  if (!hand_eye_->converged()) return false;
+  // The rotation from scratch replaces the configured one; the translation stays as given.
+  calib_.T_b_c.linear() = hand_eye_->q_b_c()->normalized().toRotationMatrix();
+  calib_.T_b_c_prior = calib_.T_b_c;
+  T_b_c0_ = calib_.T_b_c;
+  T_b_c_prior0_ = calib_.T_b_c;
+  init_window_.T_b_c = calib_.T_b_c;
+  extrinsic_ready_ = true;
+  hand_eye_converged_ns_ = frame.t_ns;
+  return true;
+}
+
+void Estimator::record_calibration(std::int64_t t_ns) {
+  if (!estimating_calibration()) return;
+  history_.add(CalibrationSample{t_ns, calib_.T_b_c, calib_.td_s});
 }
 
 void Estimator::start_tracking(const initial::InitResult& init) {
@@ -179,6 +250,7 @@ void Estimator::start_tracking(const initial::InitResult& init) {
     const FrameId id = next_id_++;
     window_.push(id, state, std::move(preint));
     const initial::InitKeyframe& kf = init_window_.keyframes[static_cast<std::size_t>(k)];
+    if (estimating_td()) calib_.td_cut_ns[id] = state.t_ns - kf.t_ns;
     features_.add_frame(id, frontend::FrameFeatures{kf.t_ns, kf.features});
   }
   keyframes_ += window_.size();
@@ -216,7 +288,14 @@ FrameResult Estimator::add_frame_tracking(const frontend::FrameFeatures& frame,
   const FrameId id = next_id_++;
   window_.push(id, predicted, std::move(preint));
   newest_imu_ns_ = t_imu_ns;
-  trim_imu(t_imu_ns);
+  if (estimating_td()) {
+    calib_.td_cut_ns[id] = t_imu_ns - frame.t_ns;
+    const double range_s = options_.calibration.time_offset_range_s;
+    trim_imu(window_.at(0).state.t_ns -
+             static_cast<std::int64_t>(std::llround(2.0 * range_s * 1e9)));
+  } else {
+    trim_imu(t_imu_ns);
+  }
   features_.add_frame(id, frame);
 
   // Is the second-newest frame a keyframe? Parallax to the last keyframe before it.
@@ -257,6 +336,12 @@ FrameResult Estimator::add_frame_tracking(const frontend::FrameFeatures& frame,
   if (decision.is_keyframe && n >= 3) ++keyframes_;
   timings_.add("marginalization", ms_since(start));
 
+  if (estimating_td()) {
+    for (auto it = calib_.td_cut_ns.begin(); it != calib_.td_cut_ns.end();)
+      it = window_.index_of(it->first) < 0 ? calib_.td_cut_ns.erase(it) : std::next(it);
+  }
+  record_calibration(frame.t_ns);
+
   result.is_keyframe = decision.is_keyframe;
   result.state = window_.newest().state;
   return result;
@@ -286,8 +371,63 @@ void Estimator::reset(std::int64_t t_ns, const std::string& reason) {
   init_window_.T_b_c = calib_.T_b_c;
   init_window_.g_norm = noise_.g_norm;
   init_imu_t_ns_.clear();
-  calib_ = Calibration{T_b_c0_, options_.calibration.time_offset_s};
+  // A calibration estimate that has settled is kept for the restart; otherwise the start values
+  // come back.
+  if (estimating_calibration() &&
+      history_.settled_for(
+          static_cast<std::int64_t>(std::llround(options_.calibration.settle_window_s * 1e9)),
+          settle_test(options_.calibration))) {
+    T_b_c0_ = calib_.T_b_c;
+    td_restart_s_ = calib_.td_s;
+  }
+  calib_ = Calibration{T_b_c0_, td_restart_s_, T_b_c_prior0_, {}};
   init_window_.T_b_c = calib_.T_b_c;
+}
+
+void Estimator::recut_time_offset() {
+  const std::int64_t td_ns = static_cast<std::int64_t>(std::llround(calib_.td_s * 1e9));
+  const std::int64_t threshold_ns =
+      static_cast<std::int64_t>(std::llround(options_.calibration.time_offset_recut_s * 1e9));
+  const int n = window_.size();
+  std::vector<bool> moved(static_cast<std::size_t>(n), false);
+  std::vector<std::int64_t> new_t(static_cast<std::size_t>(n));
+  bool any = false;
+  for (int k = 0; k < n; ++k) {
+    const WindowFrame& f = window_.at(k);
+    const auto cut = calib_.td_cut_ns.find(f.id);
+    new_t[static_cast<std::size_t>(k)] = f.state.t_ns;
+    if (cut == calib_.td_cut_ns.end() || std::abs(td_ns - cut->second) <= threshold_ns) continue;
+    new_t[static_cast<std::size_t>(k)] = f.state.t_ns + (td_ns - cut->second);
+    moved[static_cast<std::size_t>(k)] = true;
+    any = true;
+  }
+  if (!any) return;
+  for (int k = 1; k < n; ++k) {
+    if (new_t[static_cast<std::size_t>(k)] <= new_t[static_cast<std::size_t>(k - 1)]) return;
+  }
+  for (int k = 0; k < n; ++k) {
+    if (!moved[static_cast<std::size_t>(k)]) continue;
+    WindowFrame& f = window_.at(k);
+    // Move the state to the new cut time to first order: p += v dt, q *= Exp((gyr - bg) dt).
+    const std::int64_t shift_ns = new_t[static_cast<std::size_t>(k)] - f.state.t_ns;
+    const double dt = static_cast<double>(shift_ns) * 1e-9;
+    auto s =
+        std::lower_bound(imu_.begin(), imu_.end(), f.state.t_ns,
+                         [](const factors::ImuSample& x, std::int64_t t) { return x.t_ns < t; });
+    if (s == imu_.end() && !imu_.empty()) --s;
+    f.state.p_w_b += f.state.v_w_b * dt;
+    if (s != imu_.end()) {
+      f.state.q_w_b = (f.state.q_w_b * factors::exp_quat((s->gyr - f.state.bg) * dt)).normalized();
+    }
+    f.state.t_ns = new_t[static_cast<std::size_t>(k)];
+    calib_.td_cut_ns[f.id] += shift_ns;
+  }
+  for (int k = 1; k < n; ++k) {
+    if (!moved[static_cast<std::size_t>(k)] && !moved[static_cast<std::size_t>(k - 1)]) continue;
+    const factors::NavState& prev = window_.at(k - 1).state;
+    window_.at(k).preint = preintegrate(prev.t_ns, window_.at(k).state.t_ns, prev.ba, prev.bg);
+  }
+  newest_imu_ns_ = window_.newest().state.t_ns;
 }
 
 SolveReport Estimator::solve_and_clean() {
@@ -295,6 +435,7 @@ SolveReport Estimator::solve_and_clean() {
   features_.triangulate(window_.camera_poses(calib_.T_b_c), tri);
   const SolveReport report = optimizer_.solve(window_, features_, marginalizer_.prior(), calib_);
   timings_.add("solve", report.time_ms);
+  if (estimating_td() && report.ok) recut_time_offset();
   window_.repropagate_drifted(options_.solver.repropagate_acc_bias_change,
                               options_.solver.repropagate_gyr_bias_change);
   features_.remove_outliers(window_.camera_poses(calib_.T_b_c),

@@ -10,12 +10,14 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include <Eigen/Geometry>
 
+#include "estimator/calibration.h"
 #include "estimator/estimator_options.h"
 #include "estimator/feature_manager.h"
 #include "estimator/keyframe_policy.h"
@@ -87,6 +89,12 @@ class Estimator {
   Eigen::Isometry3d T_b_c() const { return calib_.T_b_c; }
   /// Current time offset: image stamp + td = IMU time [s].
   double time_offset_s() const { return calib_.td_s; }
+  /// Calibration estimates after every tracked frame (empty when nothing is estimated).
+  const CalibrationHistory& calibration_history() const { return history_; }
+  /// The hand-eye bootstrap (calibration.extrinsic: calibrate), else nullptr.
+  const HandEyeBootstrap* hand_eye() const { return hand_eye_ ? &*hand_eye_ : nullptr; }
+  /// Image time at which the hand-eye rotation converged (calibrate mode), if it did.
+  std::optional<std::int64_t> hand_eye_converged_ns() const { return hand_eye_converged_ns_; }
   /// Frames processed, and frames kept as window keyframes (init keyframes included).
   int frames() const { return frames_; }
   /// Window keyframes so far (marginalized oldest frames plus the initial window).
@@ -106,6 +114,12 @@ class Estimator {
   factors::ImuPreintegration preintegrate(std::int64_t t0_ns, std::int64_t t1_ns,
                                           const Eigen::Vector3d& ba, const Eigen::Vector3d& bg);
   void trim_imu(std::int64_t keep_from_ns);
+  std::int64_t cut_offset_ns() const;
+  bool estimating_td() const;
+  bool estimating_calibration() const;
+  bool feed_hand_eye(const frontend::FrameFeatures& frame);
+  void recut_time_offset();
+  void record_calibration(std::int64_t t_ns);
 
   EstimatorOptions options_;
   initial::InitializerOptions init_options_;
@@ -128,6 +142,13 @@ class Estimator {
   SlidingWindow window_;
   FeatureManager features_;
   Calibration calib_;
+  double td_restart_s_;                       ///< td restored on reset [s]
+  Eigen::Isometry3d T_b_c_prior0_;            ///< centre of the refine prior
+  std::optional<HandEyeBootstrap> hand_eye_;  ///< calibrate mode only
+  bool extrinsic_ready_ = true;               ///< false until the hand-eye rotation converged
+  std::optional<std::int64_t> hand_eye_converged_ns_;
+  CalibrationHistory history_;
+  std::map<std::uint64_t, Eigen::Vector2d> previous_velocity_;  ///< td: last frame's velocities
   WindowOptimizer optimizer_;
   Marginalizer marginalizer_;
 

@@ -43,6 +43,25 @@ std::vector<std::string> EstimatorOptions::validate() const {
     e.push_back("failure.max_rotation_jump_deg must be in (0, 180] deg");
   if (!(std::abs(calibration.time_offset_s) <= 0.5))
     e.push_back("calibration.time_offset_s must be in [-0.5, 0.5] s");
+  const CalibrationOptions& c = calibration;
+  if (!(c.extrinsic_prior_rotation_deg >= 0.0 && c.extrinsic_prior_rotation_deg <= 180.0))
+    e.push_back("calibration.extrinsic_prior_rotation_deg must be in [0, 180] deg");
+  if (!(c.extrinsic_prior_translation_m >= 0.0 && c.extrinsic_prior_translation_m <= 10.0))
+    e.push_back("calibration.extrinsic_prior_translation_m must be in [0, 10] m");
+  if (!(c.time_offset_range_s > 0.0 && c.time_offset_range_s <= 0.5))
+    e.push_back("calibration.time_offset_range_s must be in (0, 0.5] s");
+  if (!(c.time_offset_recut_s > 0.0 && c.time_offset_recut_s <= 0.1))
+    e.push_back("calibration.time_offset_recut_s must be in (0, 0.1] s");
+  if (!(c.settle_window_s > 0.0 && c.settle_window_s <= 600.0))
+    e.push_back("calibration.settle_window_s must be in (0, 600] s");
+  if (!(c.settle_rotation_deg > 0.0))
+    e.push_back("calibration.settle_rotation_deg must be > 0 deg");
+  if (!(c.settle_translation_m > 0.0))
+    e.push_back("calibration.settle_translation_m must be > 0 m");
+  if (!(c.settle_time_offset_s > 0.0))
+    e.push_back("calibration.settle_time_offset_s must be > 0 s");
+  if (c.hand_eye_pair_depth < 1 || c.hand_eye_pair_depth > 5)
+    e.push_back("calibration.hand_eye_pair_depth must be in [1, 5]");
   return e;
 }
 

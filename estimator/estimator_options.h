@@ -51,6 +51,20 @@ struct CalibrationOptions {
   ExtrinsicMode extrinsic = ExtrinsicMode::kFixed;      ///< fixed | refine | calibrate
   TimeOffsetMode time_offset = TimeOffsetMode::kFixed;  ///< fixed | estimate
   double time_offset_s = 0.0;  ///< initial time offset: image stamp + td = IMU time [s]
+  double extrinsic_prior_rotation_deg =
+      5.0;  ///< refine: sigma of the prior on R_bc around its start value [deg]; 0 = no prior
+  double extrinsic_prior_translation_m =
+      0.02;  ///< refine: sigma of the prior on t_bc around its start value [m]; 0 = no prior
+  double time_offset_range_s = 0.05;  ///< estimate: td stays within time_offset_s +- this [s]
+  double time_offset_recut_s =
+      0.0005;  ///< estimate: re-cut a frame's IMU intervals when td moved more from its cut [s]
+  double settle_window_s = 3.0;          ///< an estimate that moved less than the tolerances below
+                                         ///< for this long has settled (kept across resets) [s]
+  double settle_rotation_deg = 0.1;      ///< settle tolerance of R_bc [deg]
+  double settle_translation_m = 0.005;   ///< settle tolerance of t_bc [m]
+  double settle_time_offset_s = 0.0002;  ///< settle tolerance of td [s]
+  int hand_eye_pair_depth = 2;           ///< calibrate: each init keyframe is paired with this many
+                                         ///< previous ones for the hand-eye rotation
 };
 
 struct EstimatorOptions {

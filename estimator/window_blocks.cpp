@@ -22,6 +22,8 @@ WindowBlocks WindowBlocks::from(const SlidingWindow& window, const FeatureManage
   factors::pose_to_array(calib.T_b_c.translation(), Eigen::Quaterniond(calib.T_b_c.linear()),
                          b.extrinsic.data());
   b.td[0] = calib.td_s;
+  for (const auto& [id, cut_ns] : calib.td_cut_ns)
+    b.td_cut_s[id] = static_cast<double>(cut_ns) * 1e-9;
   return b;
 }
 

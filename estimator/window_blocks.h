@@ -19,6 +19,10 @@ namespace vins::estimator {
 struct Calibration {
   Eigen::Isometry3d T_b_c = Eigen::Isometry3d::Identity();  ///< camera pose in body
   double td_s = 0.0;  ///< time offset: image stamp + td = IMU time [s]
+  Eigen::Isometry3d T_b_c_prior = Eigen::Isometry3d::Identity();  ///< centre of the refine prior
+  /// Time offset at which each frame's IMU intervals were cut (frame time = stamp + cut) [ns];
+  /// frames not listed were cut at the configured calibration.time_offset_s.
+  std::map<FrameId, std::int64_t> td_cut_ns;
 };
 
 /// Parameter blocks keyed by frame id / feature id (std::map: addresses stay stable).
@@ -28,6 +32,7 @@ struct WindowBlocks {
   std::map<std::uint64_t, std::array<double, 1>> inv_depth;  ///< per triangulated track
   std::array<double, 7> extrinsic{};                         ///< T_b_c as [p, q(x,y,z,w)]
   std::array<double, 1> td{};                                ///< time offset [s]
+  std::map<FrameId, double> td_cut_s;                        ///< per-frame cut offsets [s]
 
   /// Copies every frame, every triangulated track and the calibration.
   static WindowBlocks from(const SlidingWindow& window, const FeatureManager& features,

@@ -43,6 +43,32 @@ struct GaugeResidual {
   double weight_;
 };
 
+/// Extrinsic [p, q] held near a reference: [(p - p0) / sigma_p, 2 vec(q0^-1 q) / sigma_q].
+struct ExtrinsicPriorResidual {
+  ExtrinsicPriorResidual(const Eigen::Isometry3d& T_ref, double sigma_p, double sigma_q)
+      : p0_(T_ref.translation()),
+        q0_inv_(Eigen::Quaterniond(T_ref.linear()).normalized().conjugate()),
+        inv_sigma_p_(sigma_p > 0.0 ? 1.0 / sigma_p : 0.0),
+        inv_sigma_q_(sigma_q > 0.0 ? 1.0 / sigma_q : 0.0) {}
+
+  template <typename T>
+  bool operator()(const T* pose, T* r) const {
+    for (int k = 0; k < 3; ++k) r[k] = T(inv_sigma_p_) * (pose[k] - T(p0_[k]));
+    const Eigen::Quaternion<T> q(pose[6], pose[3], pose[4], pose[5]);
+    const Eigen::Quaternion<T> d = q0_inv_.cast<T>() * q;
+    const T sign = d.w() < T(0) ? T(-2) : T(2);
+    r[3] = T(inv_sigma_q_) * sign * d.x();
+    r[4] = T(inv_sigma_q_) * sign * d.y();
+    r[5] = T(inv_sigma_q_) * sign * d.z();
+    return true;
+  }
+
+  Eigen::Vector3d p0_;
+  Eigen::Quaterniond q0_inv_;
+  double inv_sigma_p_;
+  double inv_sigma_q_;
+};
+
 constexpr double kGaugeWeight = 1e3;  // 1 mm / 1 mrad
 
 }  // namespace
@@ -68,6 +94,10 @@ std::vector<VisualTerm> WindowFactors::visual(const Track& track,
   const FrameId anchor = track.anchor();
   if (blocks.pose.count(anchor) == 0) return terms;
   const TrackObservation& obs_i = track.observations.begin()->second;
+  const auto cut_of = [&blocks, this](FrameId id) {
+    const auto it = blocks.td_cut_s.find(id);
+    return it == blocks.td_cut_s.end() ? td0_s_ : it->second;
+  };
   const Eigen::Matrix2d sqrt_info =
       (focal_length_px_ / options_.solver.pixel_sigma) * Eigen::Matrix2d::Identity();
   for (auto it = std::next(track.observations.begin()); it != track.observations.end(); ++it) {
@@ -78,7 +108,8 @@ std::vector<VisualTerm> WindowFactors::visual(const Track& track,
     term.frame = it->first;
     if (use_td_) {
       term.cost = std::make_shared<factors::ProjectionTdFactor>(
-          obs_i.xy, it->second.xy, obs_i.velocity, it->second.velocity, td0_s_, td0_s_, sqrt_info);
+          obs_i.xy, it->second.xy, obs_i.velocity, it->second.velocity, cut_of(anchor),
+          cut_of(it->first), sqrt_info);
     } else {
       term.cost = std::make_shared<factors::ProjectionFactor>(obs_i.xy, it->second.xy, sqrt_info);
     }
@@ -110,6 +141,18 @@ std::shared_ptr<ceres::LossFunction> WindowFactors::visual_loss() const {
   if (options_.solver.robust_loss == "huber") return std::make_shared<ceres::HuberLoss>(scale);
   if (options_.solver.robust_loss == "cauchy") return std::make_shared<ceres::CauchyLoss>(scale);
   return nullptr;
+}
+
+std::shared_ptr<ceres::CostFunction> WindowFactors::extrinsic_prior(
+    const Eigen::Isometry3d& T_b_c_ref) const {
+  const CalibrationOptions& c = options_.calibration;
+  if (c.extrinsic == ExtrinsicMode::kFixed) return nullptr;
+  if (!(c.extrinsic_prior_rotation_deg > 0.0) && !(c.extrinsic_prior_translation_m > 0.0))
+    return nullptr;
+  return std::make_shared<ceres::AutoDiffCostFunction<ExtrinsicPriorResidual, 6, 7>>(
+      std::make_unique<ExtrinsicPriorResidual>(T_b_c_ref, c.extrinsic_prior_translation_m,
+                                               c.extrinsic_prior_rotation_deg * M_PI / 180.0)
+          .release());
 }
 
 std::shared_ptr<ceres::CostFunction> WindowFactors::gauge(const double* pose_block) const {

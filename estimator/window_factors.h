@@ -6,6 +6,7 @@
 
 #include <ceres/cost_function.h>
 #include <ceres/loss_function.h>
+#include <Eigen/Geometry>
 
 #include "estimator/estimator_options.h"
 #include "estimator/feature_manager.h"
@@ -48,6 +49,12 @@ class WindowFactors {
   /// Gauge term on a pose block: position and yaw pinned to their current values
   /// (residual = weight * [p - p0, yaw - yaw0]); used while no prior exists.
   std::shared_ptr<ceres::CostFunction> gauge(const double* pose_block) const;
+
+  /// Prior on the extrinsic block around T_b_c_ref with the sigmas of
+  /// calibration.extrinsic_prior_*; nullptr when the extrinsic is fixed or both sigmas are 0.
+  /// A unary term on a block that is never marginalized: added to every solve, never to the
+  /// marginalization, so it counts once.
+  std::shared_ptr<ceres::CostFunction> extrinsic_prior(const Eigen::Isometry3d& T_b_c_ref) const;
 
   /// True when visual terms carry the time-offset block.
   bool uses_time_offset() const { return use_td_; }

@@ -34,11 +34,24 @@ SolveReport WindowOptimizer::solve(SlidingWindow& window, FeatureManager& featur
     problem.AddParameterBlock(blocks.speed_bias.at(f.id).data(), 9);
   }
   problem.AddParameterBlock(blocks.extrinsic.data(), 7, &pose_manifold);
-  const bool estimate_extrinsic = options_.calibration.extrinsic != ExtrinsicMode::kFixed;
+  // The extrinsic is held until a marginalization prior exists: the first windows after the
+  // initialization are too short to constrain it, and what they would do to it ends up in the
+  // prior.
+  const bool estimate_extrinsic =
+      options_.calibration.extrinsic != ExtrinsicMode::kFixed && prior != nullptr;
   if (!estimate_extrinsic) problem.SetParameterBlockConstant(blocks.extrinsic.data());
   const bool estimate_td = factors_.uses_time_offset();
   if (estimate_td) {
     problem.AddParameterBlock(blocks.td.data(), 1);
+    const CalibrationOptions& c = options_.calibration;
+    problem.SetParameterLowerBound(blocks.td.data(), 0, c.time_offset_s - c.time_offset_range_s);
+    problem.SetParameterUpperBound(blocks.td.data(), 0, c.time_offset_s + c.time_offset_range_s);
+  }
+  if (estimate_extrinsic) {
+    if (auto cost = factors_.extrinsic_prior(calib.T_b_c_prior)) {
+      costs.push_back(std::move(cost));
+      problem.AddResidualBlock(costs.back().get(), nullptr, blocks.extrinsic.data());
+    }
   }
 
   for (int k = 1; k < window.size(); ++k) {
