@@ -1,15 +1,21 @@
 // Schur-complement marginalization into a linear prior keyed by stable block keys.
 //
 // MarginalizationInfo collects residual blocks (cost function, optional loss, the keys and the
-// current values of their parameter blocks) and a set of keys to drop. marginalize() linearizes
-// every residual at the current values in tangent coordinates (pose kinds kPose and kExtrinsic use
-// PoseManifold, 7 -> 6; all other kinds are Euclidean), applies the robust loss the way Ceres'
-// corrector does (residual and Jacobian scaled by sqrt(rho'), plus the second-order correction
-// when rho'' > 0), accumulates H = sum J^T J and b = -sum J^T r, and takes the Schur complement
-// of the dropped blocks: H* = H_kk - H_kd H_dd^+ H_dk, b* = b_k - H_kd H_dd^+ b_d, where ^+ is
-// the eigen-decomposition pseudo-inverse ignoring eigenvalues <= eigenvalue_floor. The kept part
-// is factored as H* = J^T J, b* = -J^T r (J = S^1/2 V^T, r = -S^-1/2 V^T b*, clipped eigenvalues
-// give zero rows) and returned as a MarginalizationPrior value (no pointers).
+// current values of their parameter blocks) and a set of keys to drop. Every residual is
+// linearized at the current values in tangent coordinates (pose kinds kPose and kExtrinsic use
+// PoseManifold, 7 -> 6; all other kinds are Euclidean), with the robust loss applied the way
+// Ceres' corrector does (residual and Jacobian scaled by sqrt(rho'), plus the second-order
+// correction when rho'' > 0); H = sum J^T J, b = -sum J^T r. linearize() returns that dense system
+// (the reference). marginalize() takes the Schur complement of the dropped blocks,
+//   H* = H_kk - H_kd H_dd^+ H_dk,  b* = b_k - H_kd H_dd^+ b_d,
+// without forming the dense H: dropped inverse depths (scalars, at most one per residual) are
+// eliminated first, one landmark at a time (H_dd is diagonal there; a pivot <= eigenvalue_floor
+// is treated as 0), then the remaining dropped blocks by the eigen-decomposition pseudo-inverse
+// (eigenvalues <= eigenvalue_floor ignored). A residual that is itself a MarginalizationFactor
+// without loss is relinearized from the prior's stored information in O(n^2). Equal to the dense
+// Schur complement whenever H_dd is positive definite. The kept part is factored by a pivoted
+// LDLT, H* = P^T L D L^T P, into J = D^1/2 L^T P, r = -D^-1/2 L^-1 P b* (pivots <= eigenvalue_floor
+// give zero rows), so that H* = J^T J, b* = -J^T r, and returned as a MarginalizationPrior value.
 //
 // MarginalizationFactor evaluates the prior at the kept blocks' current values:
 //   residual = r + J * (x [-] x_lin),  x [-] x_lin = PoseManifold::Minus for pose kinds, x - x_lin
@@ -64,6 +70,8 @@ struct MarginalizationPrior {
   std::vector<std::vector<double>> x_lin;  ///< per block: linearization-point values (ambient)
   Eigen::MatrixXd jacobian;                ///< J (rows x tangent_dim), H* = J^T J
   Eigen::VectorXd residual;                ///< r (rows), b* = -J^T r
+  Eigen::MatrixXd information;             ///< J^T J (tangent_dim square), or empty if not known
+  Eigen::VectorXd gradient;                ///< J^T r (tangent_dim), or empty if not known
 
   /// Sum of tangent sizes.
   int tangent_dim() const;

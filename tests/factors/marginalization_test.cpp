@@ -1,5 +1,6 @@
 #include "factors/marginalization.h"
 
+#include <algorithm>
 #include <map>
 #include <memory>
 #include <random>
@@ -382,6 +383,147 @@ TEST(Marginalization, HessianKeepsFourDofGaugeNullSpace) {
   EXPECT_LT((prior.jacobian * yaw_kept).norm(), 1e-7 * prior_scale * yaw_kept.norm());
   const Eigen::VectorXd x_kept = gauge_direction(kept, values, Eigen::Vector3d::UnitX(), zero);
   EXPECT_LT((prior.jacobian * x_kept).norm(), 1e-7 * prior_scale * x_kept.norm());
+}
+
+// Reference: the dense Schur complement of the dropped blocks of info.linearize(), with the
+// eigen-decomposition pseudo-inverse of the whole dropped block (floor 1e-8).
+struct DenseReference {
+  std::vector<BlockKey> kept;
+  Eigen::MatrixXd H_star;
+  Eigen::VectorXd b_star;
+};
+
+DenseReference dense_reference(const MarginalizationInfo& info) {
+  const LinearSystem sys = info.linearize();
+  DenseReference ref;
+  int m = 0;
+  for (std::size_t k = 0; k < sys.keys.size(); ++k) {
+    if (info.dropped().count(sys.keys[k]) > 0) {
+      m += sys.sizes[k];
+    } else {
+      ref.kept.push_back(sys.keys[k]);
+    }
+  }
+  const int n = static_cast<int>(sys.b.size()) - m;
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(sys.H.topLeftCorner(m, m));
+  Eigen::VectorXd s_inv = es.eigenvalues();
+  for (int k = 0; k < m; ++k) {
+    s_inv[k] = s_inv[k] > 1e-8 ? 1.0 / s_inv[k] : 0.0;
+  }
+  const Eigen::MatrixXd H_mm_inv =
+      es.eigenvectors() * s_inv.asDiagonal() * es.eigenvectors().transpose();
+  const Eigen::MatrixXd H_nm = sys.H.bottomLeftCorner(n, m);
+  ref.H_star = sys.H.bottomRightCorner(n, n) - H_nm * H_mm_inv * sys.H.topRightCorner(m, n);
+  ref.b_star = sys.b.tail(n) - H_nm * H_mm_inv * sys.b.head(m);
+  return ref;
+}
+
+// The prior's J^T J and -J^T r equal the reference to `tol` relative, and its stored
+// information and gradient agree with its J and r.
+void expect_prior_equals(const MarginalizationPrior& prior, const DenseReference& ref, double tol) {
+  ASSERT_EQ(prior.keys, ref.kept);
+  ASSERT_EQ(prior.tangent_dim(), ref.H_star.rows());
+  const Eigen::MatrixXd H = prior.jacobian.transpose() * prior.jacobian;
+  const Eigen::VectorXd b = -prior.jacobian.transpose() * prior.residual;
+  EXPECT_LT((H - ref.H_star).norm(), tol * ref.H_star.norm());
+  EXPECT_LT((b - ref.b_star).norm(), tol * ref.b_star.norm());
+  ASSERT_EQ(prior.information.rows(), H.rows());
+  ASSERT_EQ(prior.gradient.size(), b.size());
+  EXPECT_LT((prior.information - H).norm(), 1e-10 * H.norm());
+  EXPECT_LT((prior.gradient + b).norm(), 1e-10 * b.norm());
+}
+
+// Adds the factors of `specs` that touch frame `frame` as their first block, and drops that
+// frame's pose, speed-bias and the depths anchored there.
+void add_frame_terms(const Scene& s, const std::vector<ResidualSpec>& specs, int frame,
+                     MarginalizationInfo* info) {
+  for (const auto& r : specs) {
+    if (r.keys[0] == pose_key(frame)) {
+      info->add_residual(r.cost, r.loss, r.keys, r.values);
+    }
+  }
+  info->drop(pose_key(frame));
+  info->drop(sb_key(frame));
+  for (const auto& f : s.features) {
+    if (f.anchor == frame) {
+      info->drop(depth_key(f.id));
+    }
+  }
+}
+
+// Landmark-first elimination equals the dense Schur complement of the same linearization, for
+// a first marginalization (robust visual terms, IMU), for a second one that relinearizes the
+// first prior away from its linearization point, and for a prior-only drop of a middle frame.
+TEST(MarginalizationInfo, LandmarkFirstEqualsDenseSchurComplementAlongAChain) {
+  Scene s = testing::make_scene(5, 12, 91);
+  std::mt19937 rng(92);
+  perturb(s, rng, 0.5);
+  const auto specs = scene_factors(s, true);
+  const auto values = key_values(specs);
+
+  MarginalizationInfo first;
+  add_frame_terms(s, specs, 0, &first);
+  auto prior1 = std::make_shared<const MarginalizationPrior>(first.marginalize());
+  expect_prior_equals(*prior1, dense_reference(first), 1e-8);
+  ASSERT_GT(prior1->tangent_dim(), 30);
+
+  perturb(s, rng, 0.3);
+  MarginalizationInfo second;
+  std::vector<double*> ptrs;
+  for (const auto& k : prior1->keys) {
+    ptrs.push_back(values.at(k));
+  }
+  second.add_residual(std::make_shared<MarginalizationFactor>(prior1), nullptr, prior1->keys, ptrs);
+  add_frame_terms(s, specs, 1, &second);
+  auto prior2 = std::make_shared<const MarginalizationPrior>(second.marginalize());
+  expect_prior_equals(*prior2, dense_reference(second), 1e-8);
+
+  perturb(s, rng, 0.3);
+  MarginalizationInfo third;
+  ptrs.clear();
+  for (const auto& k : prior2->keys) {
+    ptrs.push_back(values.at(k));
+  }
+  third.add_residual(std::make_shared<MarginalizationFactor>(prior2), nullptr, prior2->keys, ptrs);
+  third.drop(pose_key(3));
+  third.drop(sb_key(3));
+  const MarginalizationPrior prior3 = third.marginalize();
+  expect_prior_equals(prior3, dense_reference(third), 1e-8);
+  EXPECT_EQ(std::count(prior2->keys.begin(), prior2->keys.end(), pose_key(3)), 1);
+  EXPECT_EQ(prior3.tangent_dim(), prior2->tangent_dim() - 6);
+
+  // Same input, bit-identical prior.
+  const MarginalizationPrior again = third.marginalize();
+  EXPECT_EQ(again.jacobian, prior3.jacobian);
+  EXPECT_EQ(again.residual, prior3.residual);
+}
+
+// Two dropped depths coupled by one residual: both are eliminated with the dense blocks.
+struct DepthPairResidual {
+  template <typename T>
+  bool operator()(const T* a, const T* b, const T* sb, T* r) const {
+    r[0] = T(50.0) * (a[0] - T(0.7) * b[0]) + sb[0];
+    r[1] = T(30.0) * (a[0] + b[0]) - sb[1];
+    return true;
+  }
+};
+
+TEST(MarginalizationInfo, CoupledDroppedDepthsEqualDenseSchurComplement) {
+  Scene s = testing::make_scene(3, 6, 101);
+  std::mt19937 rng(102);
+  perturb(s, rng, 0.5);
+  const auto specs = scene_factors(s, false);
+  MarginalizationInfo info;
+  add_frame_terms(s, specs, 0, &info);
+  auto& fa = s.features[0];
+  auto& fb = s.features[1];
+  ASSERT_EQ(fa.anchor, 0);
+  ASSERT_EQ(fb.anchor, 0);
+  info.add_residual(std::make_shared<ceres::AutoDiffCostFunction<DepthPairResidual, 2, 1, 1, 9>>(
+                        std::make_unique<DepthPairResidual>().release()),
+                    nullptr, {depth_key(fa.id), depth_key(fb.id), sb_key(1)},
+                    {&fa.inverse_depth, &fb.inverse_depth, s.frames[1].sb});
+  expect_prior_equals(info.marginalize(), dense_reference(info), 1e-8);
 }
 
 ceres::Solver::Options solver_options() {
