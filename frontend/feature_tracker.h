@@ -81,12 +81,18 @@ class FeatureTracker {
   };
 
   void detect_new(const cv::Mat& img);
+  /// Pyramidal LK from pyramid `from` to `to` (both with derivatives) starting at top_level:
+  /// p1 holds the initial guesses and receives the result; status is of the base level.
+  void flow(const std::vector<cv::Mat>& from, const std::vector<cv::Mat>& to, int top_level,
+            const std::vector<cv::Point2f>& p0, std::vector<cv::Point2f>* p1,
+            std::vector<uchar>* status);
   bool decide_publish(std::int64_t t_ns);
 
   TrackerOptions options_;
   std::shared_ptr<const CameraModel> camera_;
   cv::Ptr<cv::CLAHE> clahe_;
-  std::vector<cv::Mat> prev_pyramid_;
+  std::vector<cv::Mat> prev_pyramid_;  // of the previous image
+  std::vector<cv::Mat> pyramid_;       // of this image (buffers reused from two images ago)
   std::vector<Track> tracks_;
   std::map<std::uint64_t, Eigen::Vector2d> predictions_;
   std::map<std::uint64_t, Eigen::Vector2d> prev_published_xy_;
@@ -101,6 +107,8 @@ class FeatureTracker {
   cv::Mat mask_;
   CornerDetector detector_;
   std::vector<cv::Point2f> corners_;
+  std::vector<cv::Point2f> level_p0_, level_p1_;  // flow(): points on one pyramid level
+  std::vector<cv::Mat> level_from_, level_to_;    // flow(): one pyramid level (image, derivatives)
 };
 
 }  // namespace vins::frontend

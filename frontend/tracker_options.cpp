@@ -14,6 +14,9 @@ std::vector<std::string> TrackerOptions::validate() const {
   if (pyramid_levels < 0 || pyramid_levels > 6) e.push_back("pyramid_levels must be in [0, 6]");
   if (window_px < 5 || window_px > 61 || window_px % 2 == 0)
     e.push_back("window_px must be odd and in [5, 61] px");
+  if (coarse_window_px != 0 &&
+      (coarse_window_px < 5 || coarse_window_px > window_px || coarse_window_px % 2 == 0))
+    e.push_back("coarse_window_px must be 0 or odd and in [5, window_px] px");
   if (!(forward_backward_px >= 0.0 && forward_backward_px <= 10.0))
     e.push_back("forward_backward_px must be in [0, 10] px");
   if (!(corner_quality > 0.0 && corner_quality < 1.0))

@@ -261,6 +261,13 @@ TEST(FeatureTracker, WrongImagesAreClearErrors) {
   TrackerOptions bad;
   bad.window_px = 20;
   EXPECT_THROW(FeatureTracker(bad, euroc_camera()), std::invalid_argument);
+  bad = TrackerOptions{};
+  bad.coarse_window_px = 12;  // even
+  EXPECT_EQ(bad.validate().size(), 1u);
+  bad.coarse_window_px = 23;  // larger than window_px
+  EXPECT_EQ(bad.validate().size(), 1u);
+  bad.coarse_window_px = 0;  // same as window_px
+  EXPECT_TRUE(bad.validate().empty());
   EXPECT_THROW(FeatureTracker(TrackerOptions{}, nullptr), std::invalid_argument);
 }
 
