@@ -70,7 +70,8 @@ bool PoseManifold::MinusJacobian(const double* x, double* jacobian) const {
 void lift_jacobian(const Eigen::Ref<const Eigen::MatrixXd>& j_min, const double* x,
                    double* j_ambient) {
   Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, kPoseAmbientSize, Eigen::RowMajor>>(
-      j_ambient, j_min.rows(), kPoseAmbientSize) = j_min * pose_minus_jacobian(x);
+      j_ambient, j_min.rows(), kPoseAmbientSize)
+      .noalias() = j_min * pose_minus_jacobian(x);
 }
 
 }  // namespace vins::factors

@@ -37,14 +37,15 @@ bool write_ceres_outputs(const Eigen::Vector2d& r, const ProjectionJacobians& ja
   return true;
 }
 
-}  // namespace
-
-Eigen::Vector2d projection_residual(const Eigen::Vector2d& xy_i, const Eigen::Vector2d& xy_j,
-                                    const Eigen::Vector2d& vel_i, const Eigen::Vector2d& vel_j,
-                                    double td_i, double td_j, const Eigen::Matrix2d& sqrt_info,
-                                    const double* pose_i, const double* pose_j,
-                                    const double* extrinsic, double inverse_depth, double td,
-                                    ProjectionJacobians* jac) {
+// projection_residual, computing the extrinsic and td Jacobians only when asked (Ceres passes no
+// Jacobian for constant blocks); the entries not computed are left untouched.
+Eigen::Vector2d projection_residual_impl(const Eigen::Vector2d& xy_i, const Eigen::Vector2d& xy_j,
+                                         const Eigen::Vector2d& vel_i, const Eigen::Vector2d& vel_j,
+                                         double td_i, double td_j, const Eigen::Matrix2d& sqrt_info,
+                                         const double* pose_i, const double* pose_j,
+                                         const double* extrinsic, double inverse_depth, double td,
+                                         ProjectionJacobians* jac, bool want_extrinsic,
+                                         bool want_td) {
   const Eigen::Vector3d p_i = pose_position(pose_i);
   const Eigen::Matrix3d R_i = pose_rotation(pose_i).toRotationMatrix();
   const Eigen::Vector3d p_j = pose_position(pose_j);
@@ -82,15 +83,31 @@ Eigen::Vector2d projection_residual(const Eigen::Vector2d& xy_i, const Eigen::Ve
   d.rightCols<3>() = R_bc.transpose() * skew(P_bj);
   jac->pose_j = reduce * d;
 
-  d.leftCols<3>() = R_bc.transpose() * (R_j.transpose() * R_i - Eigen::Matrix3d::Identity());
-  d.rightCols<3>() = -R_ci_to_cj * skew(P_ci) + skew(P_cj);
-  jac->extrinsic = reduce * d;
+  if (want_extrinsic) {
+    d.leftCols<3>() = R_bc.transpose() * (R_j.transpose() * R_i - Eigen::Matrix3d::Identity());
+    d.rightCols<3>() = -R_ci_to_cj * skew(P_ci) + skew(P_cj);
+    jac->extrinsic = reduce * d;
+  }
 
   jac->inverse_depth = reduce * (R_ci_to_cj * (-h_i / (lambda * lambda)));
 
-  const Eigen::Vector3d dh_dtd(-vel_i.x(), -vel_i.y(), 0.0);
-  jac->td = reduce * (R_ci_to_cj * (dh_dtd / lambda)) + sqrt_info * vel_j;
+  if (want_td) {
+    const Eigen::Vector3d dh_dtd(-vel_i.x(), -vel_i.y(), 0.0);
+    jac->td = reduce * (R_ci_to_cj * (dh_dtd / lambda)) + sqrt_info * vel_j;
+  }
   return r;
+}
+
+}  // namespace
+
+Eigen::Vector2d projection_residual(const Eigen::Vector2d& xy_i, const Eigen::Vector2d& xy_j,
+                                    const Eigen::Vector2d& vel_i, const Eigen::Vector2d& vel_j,
+                                    double td_i, double td_j, const Eigen::Matrix2d& sqrt_info,
+                                    const double* pose_i, const double* pose_j,
+                                    const double* extrinsic, double inverse_depth, double td,
+                                    ProjectionJacobians* jac) {
+  return projection_residual_impl(xy_i, xy_j, vel_i, vel_j, td_i, td_j, sqrt_info, pose_i, pose_j,
+                                  extrinsic, inverse_depth, td, jac, true, true);
 }
 
 ProjectionFactor::ProjectionFactor(const Eigen::Vector2d& xy_i, const Eigen::Vector2d& xy_j,
@@ -101,9 +118,10 @@ bool ProjectionFactor::Evaluate(double const* const* parameters, double* residua
                                 double** jacobians) const {
   ProjectionJacobians jac;
   const Eigen::Vector2d zero = Eigen::Vector2d::Zero();
-  const Eigen::Vector2d r = projection_residual(
+  const Eigen::Vector2d r = projection_residual_impl(
       xy_i_, xy_j_, zero, zero, 0.0, 0.0, sqrt_info_, parameters[0], parameters[1], parameters[2],
-      parameters[3][0], 0.0, jacobians != nullptr ? &jac : nullptr);
+      parameters[3][0], 0.0, jacobians != nullptr ? &jac : nullptr,
+      jacobians != nullptr && jacobians[2] != nullptr, false);
   return write_ceres_outputs(r, jac, parameters, residuals, jacobians, false);
 }
 
@@ -121,9 +139,11 @@ ProjectionTdFactor::ProjectionTdFactor(const Eigen::Vector2d& xy_i, const Eigen:
 bool ProjectionTdFactor::Evaluate(double const* const* parameters, double* residuals,
                                   double** jacobians) const {
   ProjectionJacobians jac;
-  const Eigen::Vector2d r = projection_residual(
+  const Eigen::Vector2d r = projection_residual_impl(
       xy_i_, xy_j_, vel_i_, vel_j_, td_i_, td_j_, sqrt_info_, parameters[0], parameters[1],
-      parameters[2], parameters[3][0], parameters[4][0], jacobians != nullptr ? &jac : nullptr);
+      parameters[2], parameters[3][0], parameters[4][0], jacobians != nullptr ? &jac : nullptr,
+      jacobians != nullptr && jacobians[2] != nullptr,
+      jacobians != nullptr && jacobians[4] != nullptr);
   return write_ceres_outputs(r, jac, parameters, residuals, jacobians, true);
 }
 
