@@ -98,6 +98,7 @@ JsonValue calibration_json(const config::Config& cfg, const estimator::Estimator
   if (test.extrinsic) {
     test.time_offset = false;
     const auto at = history.settled_at(test);
+    c.set("extrinsic_converged", estimator.extrinsic_converged());
     c.set("extrinsic_converged_at_s", at ? JsonValue(seconds(*at)) : JsonValue());
     test = estimator::settle_test(o);
   }

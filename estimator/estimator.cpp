@@ -229,6 +229,17 @@ bool Estimator::feed_hand_eye(const frontend::FrameFeatures& frame) {
 void Estimator::record_calibration(std::int64_t t_ns) {
   if (!estimating_calibration()) return;
   history_.add(CalibrationSample{t_ns, calib_.T_b_c, calib_.td_s});
+  // A converged extrinsic is kept: constant in every later solve (weakly observable directions
+  // of the translation stop wandering). td is not held: it converges slowly (observable through
+  // accelerations only) and a settle test would stop it early.
+  const std::int64_t window_ns =
+      static_cast<std::int64_t>(std::llround(options_.calibration.settle_window_s * 1e9));
+  SettleTest test = settle_test(options_.calibration);
+  if (test.extrinsic && !calib_.hold_extrinsic) {
+    SettleTest t = test;
+    t.time_offset = false;
+    if (history_.settled_for(window_ns, t)) calib_.hold_extrinsic = true;
+  }
 }
 
 void Estimator::start_tracking(const initial::InitResult& init) {
@@ -371,16 +382,10 @@ void Estimator::reset(std::int64_t t_ns, const std::string& reason) {
   init_window_.T_b_c = calib_.T_b_c;
   init_window_.g_norm = noise_.g_norm;
   init_imu_t_ns_.clear();
-  // A calibration estimate that has settled is kept for the restart; otherwise the start values
-  // come back.
-  if (estimating_calibration() &&
-      history_.settled_for(
-          static_cast<std::int64_t>(std::llround(options_.calibration.settle_window_s * 1e9)),
-          settle_test(options_.calibration))) {
-    T_b_c0_ = calib_.T_b_c;
-    td_restart_s_ = calib_.td_s;
-  }
-  calib_ = Calibration{T_b_c0_, td_restart_s_, T_b_c_prior0_, {}};
+  // A converged (held) calibration is kept for the restart; otherwise the start values come back.
+  if (calib_.hold_extrinsic) T_b_c0_ = calib_.T_b_c;
+  const bool hold_extrinsic = calib_.hold_extrinsic;
+  calib_ = Calibration{T_b_c0_, td_restart_s_, T_b_c_prior0_, {}, hold_extrinsic};
   init_window_.T_b_c = calib_.T_b_c;
 }
 

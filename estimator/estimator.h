@@ -89,6 +89,8 @@ class Estimator {
   Eigen::Isometry3d T_b_c() const { return calib_.T_b_c; }
   /// Current time offset: image stamp + td = IMU time [s].
   double time_offset_s() const { return calib_.td_s; }
+  /// True once the refined extrinsic converged (settled): it is held constant from then on.
+  bool extrinsic_converged() const { return calib_.hold_extrinsic; }
   /// Calibration estimates after every tracked frame (empty when nothing is estimated).
   const CalibrationHistory& calibration_history() const { return history_; }
   /// The hand-eye bootstrap (calibration.extrinsic: calibrate), else nullptr.

@@ -37,8 +37,8 @@ SolveReport WindowOptimizer::solve(SlidingWindow& window, FeatureManager& featur
   // The extrinsic is held until a marginalization prior exists: the first windows after the
   // initialization are too short to constrain it, and what they would do to it ends up in the
   // prior.
-  const bool estimate_extrinsic =
-      options_.calibration.extrinsic != ExtrinsicMode::kFixed && prior != nullptr;
+  const bool estimate_extrinsic = options_.calibration.extrinsic != ExtrinsicMode::kFixed &&
+                                  prior != nullptr && !calib.hold_extrinsic;
   if (!estimate_extrinsic) problem.SetParameterBlockConstant(blocks.extrinsic.data());
   const bool estimate_td = factors_.uses_time_offset();
   if (estimate_td) {

@@ -1,0 +1,80 @@
+// Online calibration through the `vins` command (issue 9): `vins run` with the extrinsic refined
+// and the time offset estimated reports them in summary.json and calibration.csv, and
+// `--write-calibration FILE` writes a config that `vins run --config FILE` accepts with exactly
+// the calibrated values.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <string>
+
+#include "app/cli_test_util.h"
+#include "config/config.h"
+#include "datasets/euroc_reader.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using vins::test::json_number;
+using vins::test::read_file;
+using vins::test::run_vins;
+
+const std::string kSimConfig = std::string(VINS_SOURCE_DIR) + "/config/sim/sim_mono_imu.yaml";
+
+double angle_deg(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
+  return Eigen::Quaterniond(a.linear()).angularDistance(Eigen::Quaterniond(b.linear())) * 180.0 /
+         M_PI;
+}
+
+TEST(CalibrationCli, ReportsAndWritesCalibrationThatRoundTrips) {
+  const fs::path dir = fs::temp_directory_path() / "vins_calibration_cli_test";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const fs::path data = dir / "sim";
+  ASSERT_EQ(run_vins("sim --trajectory figure8 --duration 8 --seed 2 --time-offset-ms 5 --quiet "
+                     "--output " +
+                     data.string())
+                .code,
+            0);
+  const fs::path out = dir / "run";
+  const fs::path written = dir / "calibrated.yaml";
+  const auto r = run_vins("run --quiet --no-eval --config " + kSimConfig + " --dataset " +
+                          data.string() + " --output " + out.string() +
+                          " --set calibration.extrinsic=refine"
+                          " --set calibration.time_offset=estimate --write-calibration " +
+                          written.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const std::string summary = read_file(out / "summary.json");
+  EXPECT_NE(summary.find("\"extrinsic_mode\": \"refine\""), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"time_offset_converged_at_s\""), std::string::npos);
+  EXPECT_NE(summary.find("\"extrinsic_converged_at_s\""), std::string::npos);
+  EXPECT_FALSE(read_file(out / "calibration.csv").empty());
+
+  // The written file is a complete config holding the final values.
+  const vins::config::Config calibrated = vins::config::load_config(written.string());
+  EXPECT_EQ(calibrated.camera_source, vins::config::CameraSource::kConfig);
+  EXPECT_EQ(calibrated.estimator.calibration.extrinsic, vins::estimator::ExtrinsicMode::kFixed);
+  const double td = json_number(summary, "time_offset_s");
+  EXPECT_NEAR(calibrated.estimator.calibration.time_offset_s, td, 1e-9);
+  EXPECT_NEAR(td, 0.005, 0.002);
+  const Eigen::Isometry3d T_dataset =
+      vins::datasets::EurocDataset::open(data.string()).camera().T_b_c;
+  EXPECT_NEAR(angle_deg(calibrated.T_b_c, T_dataset), json_number(summary, "rotation_change_deg"),
+              1e-6);
+  EXPECT_NEAR((calibrated.T_b_c.translation() - T_dataset.translation()).norm(),
+              json_number(summary, "translation_change_m"), 1e-9);
+
+  // ... which `vins run --config` accepts: it starts from exactly those values.
+  const fs::path again = dir / "again";
+  const auto r2 = run_vins("run --quiet --no-eval --config " + written.string() + " --dataset " +
+                           data.string() + " --output " + again.string() + " --end 3");
+  ASSERT_EQ(r2.code, 0) << r2.out;
+  const std::string summary2 = read_file(again / "summary.json");
+  EXPECT_NEAR(json_number(summary2, "time_offset_s_initial"), td, 1e-9);
+  EXPECT_NEAR(json_number(summary2, "rotation_change_deg"), 0.0, 1e-12);
+  EXPECT_EQ(vins::config::to_yaml(vins::config::load_config((again / "config.yaml").string())),
+            vins::config::to_yaml(calibrated));
+  fs::remove_all(dir);
+}
+
+}  // namespace
