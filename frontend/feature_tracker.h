@@ -1,9 +1,11 @@
 // KLT feature tracker: one call per image, returns the features of that image.
 //
 // Per image: optional CLAHE -> pyramidal Lucas-Kanade from the previous image (seeded by
-// predictions if set) -> drop points outside the image border or failing the forward-backward
-// check -> fundamental-matrix RANSAC on undistorted points (threshold in pixels of a pinhole
-// with the camera's focal length) -> keep tracks at least min_distance_px apart, longest first
+// predictions if set; coarse levels with coarse_window_px, the base level with window_px, the
+// pyramid of the previous image reused) -> drop points outside the image border or failing the
+// forward-backward check -> fundamental-matrix RANSAC on undistorted points (threshold in pixels of
+// a pinhole with the camera's focal length) -> keep tracks at least min_distance_px apart, longest
+// first
 // -> top up to max_features with Shi-Tomasi corners -> undistort, velocities.
 //
 // Publish rate: with publish_rate_hz > 0 every image is still tracked (KLT needs small
