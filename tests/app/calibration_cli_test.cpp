@@ -3,6 +3,7 @@
 // `--write-calibration FILE` writes a config that `vins run --config FILE` accepts with exactly
 // the calibrated values.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -27,7 +28,9 @@ double angle_deg(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
 }
 
 TEST(CalibrationCli, ReportsAndWritesCalibrationThatRoundTrips) {
-  const fs::path dir = fs::temp_directory_path() / "vins_calibration_cli_test";
+  // Per process: other build trees may run the same test at the same time.
+  const fs::path dir =
+      fs::temp_directory_path() / ("vins_calibration_cli_test_" + std::to_string(getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   const fs::path data = dir / "sim";
