@@ -24,8 +24,7 @@ int run_command(const std::vector<std::string>& args) {
   parser.add_flag("save-track-images", "also write tracks/<t_ns>.png overlays of the tracks");
   parser.add_flag("no-eval", "do not evaluate against the dataset's ground truth");
   parser.add_value("write-calibration", "FILE",
-                   "write the run's config with the calibrated camera.T_b_c and\n"
-                   "calibration.time_offset_s (modes set to fixed) to FILE, for --config");
+                   "write the config with the calibrated T_b_c and time offset (for --config)");
   return run_guarded("run", parser, args, [&parser]() {
     RunRequest request;
     request.config = config::load_config(parser.get("config"), parser.get_all("set"));
