@@ -29,6 +29,8 @@ std::vector<std::string> EstimatorOptions::validate() const {
     e.push_back("solver.repropagate_acc_bias_change must be > 0 m/s^2");
   if (!(solver.repropagate_gyr_bias_change > 0.0))
     e.push_back("solver.repropagate_gyr_bias_change must be > 0 rad/s");
+  if (!(solver.init_acc_bias_sigma >= 0.0 && solver.init_acc_bias_sigma <= 10.0))
+    e.push_back("solver.init_acc_bias_sigma must be in [0, 10] m/s^2");
   if (triangulation.min_observations < 2)
     e.push_back("triangulation.min_observations must be >= 2");
   if (!(triangulation.min_depth_m > 0.0 && triangulation.max_depth_m > triangulation.min_depth_m))

@@ -30,6 +30,8 @@ struct SolverOptions {
   double repropagate_gyr_bias_change =
       0.005;                  ///< re-integrate an interval when bg moved more [rad/s]
   bool sparse_schur = false;  ///< SPARSE_SCHUR instead of DENSE_SCHUR
+  double init_acc_bias_sigma =
+      0.3;  ///< zero-mean prior on ba after each (re)initialization [m/s^2]; 0 = none
 };
 
 struct TriangulationOptions {

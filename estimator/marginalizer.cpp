@@ -25,6 +25,10 @@ void Marginalizer::marginalize_oldest(const SlidingWindow& window, const Feature
   } else {
     double* pose = blocks.pose.at(oldest).data();
     info.add_residual(factors_.gauge(pose), nullptr, {WindowBlocks::pose_key(oldest)}, {pose});
+    if (std::shared_ptr<ceres::CostFunction> ba_prior = factors_.acc_bias_prior()) {
+      info.add_residual(ba_prior, nullptr, {WindowBlocks::speed_bias_key(oldest)},
+                        {blocks.speed_bias.at(oldest).data()});
+    }
   }
   if (window.at(1).preint) {
     info.add_residual(factors_.imu(*window.at(1).preint), nullptr,

@@ -71,6 +71,19 @@ struct ExtrinsicPriorResidual {
 
 constexpr double kGaugeWeight = 1e3;  // 1 mm / 1 mrad
 
+/// Accelerometer part of a speed-bias block [v, ba, bg] scaled by 1 / sigma (autodiff).
+struct AccBiasPriorResidual {
+  explicit AccBiasPriorResidual(double inv_sigma) : inv_sigma_(inv_sigma) {}
+
+  template <typename T>
+  bool operator()(const T* speed_bias, T* r) const {
+    for (int k = 0; k < 3; ++k) r[k] = T(inv_sigma_) * speed_bias[3 + k];
+    return true;
+  }
+
+  double inv_sigma_;
+};
+
 }  // namespace
 
 WindowFactors::WindowFactors(const EstimatorOptions& options, const factors::ImuNoiseOptions& noise,
@@ -158,6 +171,13 @@ std::shared_ptr<ceres::CostFunction> WindowFactors::extrinsic_prior(
 std::shared_ptr<ceres::CostFunction> WindowFactors::gauge(const double* pose_block) const {
   return std::make_shared<ceres::AutoDiffCostFunction<GaugeResidual, 4, 7>>(
       std::make_unique<GaugeResidual>(pose_block, kGaugeWeight).release());
+}
+
+std::shared_ptr<ceres::CostFunction> WindowFactors::acc_bias_prior() const {
+  const double sigma = options_.solver.init_acc_bias_sigma;
+  if (!(sigma > 0.0)) return nullptr;
+  return std::make_shared<ceres::AutoDiffCostFunction<AccBiasPriorResidual, 3, 9>>(
+      std::make_unique<AccBiasPriorResidual>(1.0 / sigma).release());
 }
 
 }  // namespace vins::estimator

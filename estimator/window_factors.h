@@ -56,6 +56,12 @@ class WindowFactors {
   /// marginalization, so it counts once.
   std::shared_ptr<ceres::CostFunction> extrinsic_prior(const Eigen::Isometry3d& T_b_c_ref) const;
 
+  /// Zero-mean prior on the accelerometer bias of a speed-bias block (residual = ba / sigma,
+  /// sigma = solver.init_acc_bias_sigma); nullptr when that option is 0. Added with the gauge
+  /// term, so it enters the first prior and constrains the weakly observable ba of the first
+  /// windows (the initializer holds ba at 0).
+  std::shared_ptr<ceres::CostFunction> acc_bias_prior() const;
+
   /// True when visual terms carry the time-offset block.
   bool uses_time_offset() const { return use_td_; }
 

@@ -99,6 +99,11 @@ SolveReport WindowOptimizer::solve(SlidingWindow& window, FeatureManager& featur
     double* oldest = blocks.pose.at(window.at(0).id).data();
     costs.push_back(factors_.gauge(oldest));
     problem.AddResidualBlock(costs.back().get(), nullptr, oldest);
+    if (std::shared_ptr<ceres::CostFunction> ba_prior = factors_.acc_bias_prior()) {
+      costs.push_back(ba_prior);
+      problem.AddResidualBlock(ba_prior.get(), nullptr,
+                               blocks.speed_bias.at(window.at(0).id).data());
+    }
   }
 
   ceres::Solver::Options solver_options;
