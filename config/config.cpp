@@ -100,6 +100,7 @@ void visit_modules(KeyVisitor& v, Config& c) {
   v.number("solver.repropagate_acc_bias_change", e.solver.repropagate_acc_bias_change);
   v.number("solver.repropagate_gyr_bias_change", e.solver.repropagate_gyr_bias_change);
   v.boolean("solver.sparse_schur", e.solver.sparse_schur);
+  v.number("solver.init_acc_bias_sigma", e.solver.init_acc_bias_sigma);
   v.integer("triangulation.min_observations", e.triangulation.min_observations);
   v.number("triangulation.min_depth_m", e.triangulation.min_depth_m);
   v.number("triangulation.max_depth_m", e.triangulation.max_depth_m);
@@ -128,6 +129,7 @@ void visit_modules(KeyVisitor& v, Config& c) {
   enum_choice(v, "initializer.method", i.method, {"drt_tight", "drt_loose", "sfm"});
   v.integer("initializer.window_keyframes", i.window_keyframes);
   v.number("initializer.keyframe_interval_s", i.keyframe_interval_s);
+  v.integer("initializer.max_window_stride", i.max_window_stride);
   v.number("initializer.min_excitation", i.min_excitation);
   v.integer("initializer.min_features", i.min_features);
   v.number("initializer.max_gravity_error", i.max_gravity_error);

@@ -39,6 +39,8 @@ Estimator::Estimator(const EstimatorOptions& options,
       T_b_c0_(T_b_c),
       G_(0.0, 0.0, noise.g_norm),
       td0_ns_(static_cast<std::int64_t>(std::llround(options.calibration.time_offset_s * 1e9))),
+      init_buffer_(std::max(3, init_options.window_keyframes),
+                   std::max(1, init_options.max_window_stride)),
       calib_{T_b_c, options.calibration.time_offset_s, T_b_c, {}},
       td_restart_s_(options.calibration.time_offset_s),
       T_b_c_prior0_(T_b_c),
@@ -49,8 +51,6 @@ Estimator::Estimator(const EstimatorOptions& options,
   for (const std::string& e : noise.validate()) errors.push_back(e);
   if (!(focal_length_px > 0.0)) errors.push_back("focal_length_px must be > 0");
   if (!errors.empty()) throw std::invalid_argument("Estimator: " + join(errors));
-  init_window_.T_b_c = T_b_c;
-  init_window_.g_norm = noise.g_norm;
   if (options.calibration.extrinsic == ExtrinsicMode::kCalibrate) {
     hand_eye_.emplace(options.calibration.hand_eye_pair_depth);
     extrinsic_ready_ = false;
@@ -160,67 +160,65 @@ FrameResult Estimator::add_frame_initializing(const frontend::FrameFeatures& fra
   FrameResult result;
   const std::int64_t interval_ns =
       static_cast<std::int64_t>(std::llround(init_options_.keyframe_interval_s * 1e9));
-  if (!init_window_.keyframes.empty()) {
-    if (t_imu_ns - init_imu_t_ns_.back() < interval_ns) return result;
-    init_window_.preint.push_back(preintegrate(init_imu_t_ns_.back(), t_imu_ns,
-                                               Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()));
+  std::optional<factors::ImuPreintegration> preint;
+  if (const std::optional<std::int64_t> newest = init_buffer_.newest_imu_ns()) {
+    if (t_imu_ns - *newest < interval_ns) return result;
+    preint = preintegrate(*newest, t_imu_ns, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
   }
-  init_window_.keyframes.push_back(initial::InitKeyframe{frame.t_ns, frame.features});
-  init_imu_t_ns_.push_back(t_imu_ns);
+  init_buffer_.push(initial::InitKeyframe{frame.t_ns, frame.features}, t_imu_ns, std::move(preint));
   result.is_keyframe = true;
-  if (static_cast<int>(init_window_.keyframes.size()) > init_options_.window_keyframes) {
-    init_window_.keyframes.erase(init_window_.keyframes.begin());
-    init_window_.preint.erase(init_window_.preint.begin());
-    init_imu_t_ns_.erase(init_imu_t_ns_.begin());
-  }
   if (estimating_td()) {
-    // Keep the IMU of the whole init window: its intervals are re-cut once td moves.
+    // Keep the IMU of every buffered init keyframe: the window's intervals are re-cut once td
+    // moves.
     const double range_s = options_.calibration.time_offset_range_s;
-    trim_imu(init_imu_t_ns_.front() - static_cast<std::int64_t>(std::llround(2.0 * range_s * 1e9)));
+    trim_imu(*init_buffer_.oldest_imu_ns() -
+             static_cast<std::int64_t>(std::llround(2.0 * range_s * 1e9)));
   } else {
     trim_imu(t_imu_ns);
   }
   if (!extrinsic_ready_ && !feed_hand_eye(frame)) return result;
-  if (static_cast<int>(init_window_.keyframes.size()) < init_options_.window_keyframes)
-    return result;
 
-  const auto start = Clock::now();
-  ++init_attempts_;
-  initial::InitResult init;
-  std::string why;
-  try {
-    init = initial::initialize(init_window_, init_options_);
-    why = initial::to_string(init.reason);
-  } catch (const std::exception& e) {
-    init.success = false;
-    why = e.what();
-  }
-  timings_.add("init", ms_since(start));
-  if (!init.success) {
-    last_init_failure_ = why;
+  // The shortest window first (earliest initialization); longer strides for slow motion.
+  for (int stride = 1; stride <= init_buffer_.max_stride() && init_buffer_.has_window(stride);
+       ++stride) {
+    const initial::InitWindow window = *init_buffer_.window(stride, calib_.T_b_c, noise_.g_norm);
+    const auto start = Clock::now();
+    ++init_attempts_;
+    initial::InitResult init;
+    std::string why;
+    try {
+      init = initial::initialize(window, init_options_);
+      why = initial::to_string(init.reason);
+    } catch (const std::exception& e) {
+      init.success = false;
+      why = e.what();
+    }
+    timings_.add("init", ms_since(start));
+    if (!init.success) {
+      last_init_failure_ = why;
+      continue;
+    }
+    start_tracking(init, window, init_buffer_.imu_times(stride));
+    if (!initialized_) return result;  // the first solve already failed
+    if (!init_event_) {
+      init_event_ = InitEvent{frame.t_ns, initial::to_string(init_options_.method), init_attempts_};
+    }
+    result.initialized_now = true;
+    result.state = window_.newest().state;
+    record_calibration(frame.t_ns);
     return result;
   }
-  start_tracking(init);
-  if (!initialized_) return result;  // the first solve already failed
-  if (!init_event_) {
-    init_event_ = InitEvent{frame.t_ns, initial::to_string(init_options_.method), init_attempts_};
-  }
-  result.initialized_now = true;
-  result.state = window_.newest().state;
-  record_calibration(frame.t_ns);
   return result;
 }
 
 bool Estimator::feed_hand_eye(const frontend::FrameFeatures& frame) {
-  const bool first = init_window_.keyframes.size() < 2;
-  hand_eye_->add_keyframe(frame.features, first ? nullptr : &init_window_.preint.back());
+  hand_eye_->add_keyframe(frame.features, init_buffer_.newest_preint());
   if (!hand_eye_->converged()) return false;
   // The rotation from scratch replaces the configured one; the translation stays as given.
   calib_.T_b_c.linear() = hand_eye_->q_b_c()->normalized().toRotationMatrix();
   calib_.T_b_c_prior = calib_.T_b_c;
   T_b_c0_ = calib_.T_b_c;
   T_b_c_prior0_ = calib_.T_b_c;
-  init_window_.T_b_c = calib_.T_b_c;
   extrinsic_ready_ = true;
   hand_eye_converged_ns_ = frame.t_ns;
   return true;
@@ -242,38 +240,37 @@ void Estimator::record_calibration(std::int64_t t_ns) {
   }
 }
 
-void Estimator::start_tracking(const initial::InitResult& init) {
+void Estimator::start_tracking(const initial::InitResult& init,
+                               const initial::InitWindow& init_window,
+                               const std::vector<std::int64_t>& imu_times) {
   window_.clear();
   features_.clear();
   marginalizer_.clear();
-  const int n = static_cast<int>(init_window_.keyframes.size());
+  const int n = static_cast<int>(init_window.keyframes.size());
   const int first = std::max(0, n - (options_.window.window_size + 1));
   for (int k = first; k < n; ++k) {
     factors::NavState state = init.states[static_cast<std::size_t>(k)];
-    state.t_ns = init_imu_t_ns_[static_cast<std::size_t>(k)];
+    state.t_ns = imu_times[static_cast<std::size_t>(k)];
     state.ba.setZero();
     state.bg = init.bg;
     std::optional<factors::ImuPreintegration> preint;
     if (k > first) {
-      preint = init_window_.preint[static_cast<std::size_t>(k - 1)];
+      preint = init_window.preint[static_cast<std::size_t>(k - 1)];
       preint->repropagate(Eigen::Vector3d::Zero(), init.bg);
     }
     const FrameId id = next_id_++;
     window_.push(id, state, std::move(preint));
-    const initial::InitKeyframe& kf = init_window_.keyframes[static_cast<std::size_t>(k)];
+    const initial::InitKeyframe& kf = init_window.keyframes[static_cast<std::size_t>(k)];
     if (estimating_td()) calib_.td_cut_ns[id] = state.t_ns - kf.t_ns;
     features_.add_frame(id, frontend::FrameFeatures{kf.t_ns, kf.features});
   }
   keyframes_ += window_.size();
-  newest_imu_ns_ = init_imu_t_ns_.back();
+  newest_imu_ns_ = imu_times.back();
   const CameraPoses poses = window_.camera_poses(calib_.T_b_c);
   const TriangulationOptions& tri = options_.triangulation;
   for (const auto& [id, p_w] : init.landmarks_w)
     features_.set_world_point(id, p_w, poses, tri.min_depth_m);
-  init_window_ = initial::InitWindow{};
-  init_window_.T_b_c = calib_.T_b_c;
-  init_window_.g_norm = noise_.g_norm;
-  init_imu_t_ns_.clear();
+  init_buffer_.clear();
   initialized_ = true;
 
   const factors::NavState before = window_.newest().state;
@@ -378,15 +375,11 @@ void Estimator::reset(std::int64_t t_ns, const std::string& reason) {
   window_.clear();
   features_.clear();
   marginalizer_.clear();
-  init_window_ = initial::InitWindow{};
-  init_window_.T_b_c = calib_.T_b_c;
-  init_window_.g_norm = noise_.g_norm;
-  init_imu_t_ns_.clear();
+  init_buffer_.clear();
   // A converged (held) calibration is kept for the restart; otherwise the start values come back.
   if (calib_.hold_extrinsic) T_b_c0_ = calib_.T_b_c;
   const bool hold_extrinsic = calib_.hold_extrinsic;
   calib_ = Calibration{T_b_c0_, td_restart_s_, T_b_c_prior0_, {}, hold_extrinsic};
-  init_window_.T_b_c = calib_.T_b_c;
 }
 
 void Estimator::recut_time_offset() {

@@ -30,6 +30,7 @@
 #include "factors/nav_state.h"
 #include "frontend/frame_features.h"
 #include "initial/init_window.h"
+#include "initial/init_window_buffer.h"
 #include "initial/initializer_options.h"
 
 namespace vins::estimator {
@@ -109,7 +110,8 @@ class Estimator {
  private:
   FrameResult add_frame_initializing(const frontend::FrameFeatures& frame, std::int64_t t_imu_ns);
   FrameResult add_frame_tracking(const frontend::FrameFeatures& frame, std::int64_t t_imu_ns);
-  void start_tracking(const initial::InitResult& result);
+  void start_tracking(const initial::InitResult& result, const initial::InitWindow& window,
+                      const std::vector<std::int64_t>& imu_times);
   void reset(std::int64_t t_ns, const std::string& reason);
   SolveReport solve_and_clean();
   void slide(SlideAction action);
@@ -136,8 +138,7 @@ class Estimator {
   bool have_frame_ = false;
 
   bool initialized_ = false;
-  initial::InitWindow init_window_;
-  std::vector<std::int64_t> init_imu_t_ns_;  ///< IMU time of each init keyframe [ns]
+  initial::InitWindowBuffer init_buffer_;  ///< base-spaced init keyframes, windows of strides
 
   FrameId next_id_ = 0;
   std::int64_t newest_imu_ns_ = 0;

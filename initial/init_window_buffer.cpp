@@ -73,4 +73,14 @@ std::optional<std::int64_t> InitWindowBuffer::newest_imu_ns() const {
   return entries_.back().t_imu_ns;
 }
 
+std::optional<std::int64_t> InitWindowBuffer::oldest_imu_ns() const {
+  if (entries_.empty()) return std::nullopt;
+  return entries_.front().t_imu_ns;
+}
+
+const factors::ImuPreintegration* InitWindowBuffer::newest_preint() const {
+  if (entries_.size() < 2) return nullptr;
+  return &*entries_.back().preint_from_previous;
+}
+
 }  // namespace vins::initial

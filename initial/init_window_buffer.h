@@ -46,6 +46,10 @@ class InitWindowBuffer {
   int size() const { return static_cast<int>(entries_.size()); }
   /// IMU time of the newest keyframe; nullopt if empty.
   std::optional<std::int64_t> newest_imu_ns() const;
+  /// IMU time of the oldest keyframe held; nullopt if empty.
+  std::optional<std::int64_t> oldest_imu_ns() const;
+  /// The IMU from the second-newest to the newest keyframe (nullptr with fewer than two).
+  const factors::ImuPreintegration* newest_preint() const;
   /// Keyframes per window.
   int keyframes() const { return keyframes_; }
   /// Largest stride.

@@ -30,6 +30,8 @@ std::vector<std::string> InitializerOptions::validate() const {
     e.push_back("window_keyframes must be in [4, 30]");
   if (!(keyframe_interval_s >= 0.02 && keyframe_interval_s <= 2.0))
     e.push_back("keyframe_interval_s must be in [0.02, 2] s");
+  if (max_window_stride < 1 || max_window_stride > 10)
+    e.push_back("max_window_stride must be in [1, 10]");
   if (!(min_excitation >= 0.0 && min_excitation <= 10.0))
     e.push_back("min_excitation must be in [0, 10] m/s^2");
   if (min_features < 5 || min_features > 1000) e.push_back("min_features must be in [5, 1000]");

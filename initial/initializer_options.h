@@ -19,6 +19,7 @@ struct InitializerOptions {
   InitMethod method = InitMethod::kDrtTight;  ///< drt_tight | drt_loose | sfm
   int window_keyframes = 10;                  ///< keyframes in an initialization window
   double keyframe_interval_s = 0.15;          ///< target spacing of keyframes [s]
+  int max_window_stride = 3;  ///< run: also try windows of every 2nd..N-th keyframe (slow motion)
   double min_excitation = 0.25;    ///< minimum std-dev of specific force over the window [m/s^2]
   int min_features = 20;           ///< features seen in at least 3 keyframes
   double max_gravity_error = 0.5;  ///< allowed | |G| - g_norm | before refinement [m/s^2]

@@ -67,12 +67,17 @@ TEST(InitWindowBuffer, StrideOneIsTheNewestKeyframes) {
   EXPECT_EQ(w->preint.back().t1_ns(), 11 * kKeyStep);
   EXPECT_EQ(w->g_norm, 9.7);
   EXPECT_EQ(buffer.imu_times(1).front(), 2 * kKeyStep);
+  EXPECT_EQ(buffer.oldest_imu_ns(), 0);
+  ASSERT_NE(buffer.newest_preint(), nullptr);
+  EXPECT_EQ(buffer.newest_preint()->t0_ns(), 10 * kKeyStep);
+  EXPECT_EQ(buffer.newest_preint()->t1_ns(), 11 * kKeyStep);
 }
 
 TEST(InitWindowBuffer, LongerStrideConcatenatesTheIntervalsExactly) {
   InitWindowBuffer buffer(10, 3);
   fill(buffer, 40);
   EXPECT_EQ(buffer.size(), 28);  // (10 - 1) * 3 + 1
+  EXPECT_EQ(buffer.oldest_imu_ns(), 12 * kKeyStep);
   ASSERT_TRUE(buffer.has_window(3));
   const auto w = buffer.window(3, Eigen::Isometry3d::Identity(), 9.81);
   ASSERT_TRUE(w.has_value());
@@ -123,6 +128,7 @@ TEST(InitWindowBuffer, RejectsBrokenIntervalsWithMessages) {
   }
   EXPECT_EQ(buffer.size(), 1);
   EXPECT_EQ(buffer.newest_imu_ns(), 0);
+  EXPECT_EQ(buffer.newest_preint(), nullptr);
 }
 
 }  // namespace
