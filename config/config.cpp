@@ -75,6 +75,7 @@ void visit_modules(KeyVisitor& v, Config& c) {
   v.number("tracker.publish_rate_hz", t.publish_rate_hz);
   v.integer("tracker.pyramid_levels", t.pyramid_levels);
   v.integer("tracker.window_px", t.window_px);
+  v.integer("tracker.coarse_window_px", t.coarse_window_px);
   v.number("tracker.forward_backward_px", t.forward_backward_px);
   v.number("tracker.corner_quality", t.corner_quality);
   v.integer("tracker.corner_block_px", t.corner_block_px);
@@ -90,6 +91,7 @@ void visit_modules(KeyVisitor& v, Config& c) {
   v.number("window.keyframe_parallax_px", e.window.keyframe_parallax_px);
   v.integer("window.min_tracked_for_keyframe", e.window.min_tracked_for_keyframe);
   v.integer("solver.max_iterations", e.solver.max_iterations);
+  v.number("solver.function_tolerance", e.solver.function_tolerance);
   v.number("solver.max_solver_time_s", e.solver.max_solver_time_s);
   int loss = e.solver.robust_loss == "huber" ? 0 : (e.solver.robust_loss == "cauchy" ? 1 : 2);
   v.choice("solver.robust_loss", loss, {"huber", "cauchy", "none"});
