@@ -14,6 +14,8 @@ std::vector<std::string> EstimatorOptions::validate() const {
     e.push_back("window.min_tracked_for_keyframe must be >= 0");
   if (solver.max_iterations < 1 || solver.max_iterations > 100)
     e.push_back("solver.max_iterations must be in [1, 100]");
+  if (!(solver.function_tolerance > 0.0 && solver.function_tolerance < 1.0))
+    e.push_back("solver.function_tolerance must be in (0, 1)");
   if (!(solver.max_solver_time_s >= 0.0 && solver.max_solver_time_s <= 10.0))
     e.push_back("solver.max_solver_time_s must be in [0, 10] s");
   if (solver.robust_loss != "huber" && solver.robust_loss != "cauchy" &&

@@ -114,6 +114,7 @@ SolveReport WindowOptimizer::solve(SlidingWindow& window, FeatureManager& featur
   // ordering is stable in the insertion order and eliminates the inverse depths.
   solver_options.trust_region_strategy_type = ceres::DOGLEG;
   solver_options.max_num_iterations = options_.solver.max_iterations;
+  solver_options.function_tolerance = options_.solver.function_tolerance;
   if (options_.solver.max_solver_time_s > 0.0)
     solver_options.max_solver_time_in_seconds = options_.solver.max_solver_time_s;
   solver_options.num_threads = 1;
