@@ -90,7 +90,8 @@ int sim_command(const std::vector<std::string>& args) {
   parser.add_value("pillars", "N", "floor-to-ceiling pillars (default 4)");
   parser.add_value("clearance", "M",
                    "minimum distance of any surface from the camera (default 0.7)");
-  parser.add_value("png-compression", "N", "PNG compression level 0-9 (default 1)");
+  parser.add_value("png-compression", "N",
+                   "PNG compression level 0-9 (default 0: uncompressed, like EuRoC's own images)");
   parser.add_flag("no-images", "write the csv and yaml files but no PNGs");
   parser.add_flag("quiet", "no summary line on stdout");
 

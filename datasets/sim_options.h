@@ -66,7 +66,7 @@ struct SimOptions {
   int blur_samples = 5;     ///< renders averaged over the exposure when exposure_s > 0
   int supersample = 1;      ///< rays per pixel along each axis (1: one ray at the pixel centre)
   bool write_images = true;  ///< false: no PNGs (cam0/data.csv still lists every frame)
-  int png_compression = 1;   ///< cv::imwrite PNG compression level [0, 9]
+  int png_compression = 0;   ///< cv::imwrite PNG compression level [0, 9]; 0 = stored like EuRoC
 
   /// Error strings (empty when valid), each naming the offending field.
   std::vector<std::string> validate() const;
