@@ -31,6 +31,7 @@
 #include "datasets/input_error.h"
 #include "datasets/simulator.h"
 #include "datasets/trajectory_io.h"
+#include "factors/cpu_clock.h"
 
 namespace vins::app {
 namespace {
@@ -47,33 +48,26 @@ struct SequenceSpec {
   datasets::SimOptions options;  ///< what to simulate
 };
 
-/// Seconds of CPU time of the calling thread (or of the process).
-double cpu_s(clockid_t clock) {
-  timespec ts{};
-  clock_gettime(clock, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
-
 /// Wall and CPU clocks started together.
 class Stopwatch {
  public:
   Stopwatch()
       : wall0_(std::chrono::steady_clock::now()),
-        thread0_(cpu_s(CLOCK_THREAD_CPUTIME_ID)),
-        process0_(cpu_s(CLOCK_PROCESS_CPUTIME_ID)) {}
+        thread0_(factors::thread_cpu_ms()),
+        process0_(factors::process_cpu_ms()) {}
   /// Elapsed wall time [s].
   double wall() const {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0_).count();
   }
   /// Elapsed CPU time of this thread [s].
-  double thread_cpu() const { return cpu_s(CLOCK_THREAD_CPUTIME_ID) - thread0_; }
+  double thread_cpu() const { return 1e-3 * (factors::thread_cpu_ms() - thread0_); }
   /// Elapsed CPU time of the whole process [s].
-  double process_cpu() const { return cpu_s(CLOCK_PROCESS_CPUTIME_ID) - process0_; }
+  double process_cpu() const { return 1e-3 * (factors::process_cpu_ms() - process0_); }
 
  private:
   std::chrono::steady_clock::time_point wall0_;
-  double thread0_;
-  double process0_;
+  double thread0_;   ///< [ms]
+  double process0_;  ///< [ms]
 };
 
 datasets::SimOptions builtin(const std::string& trajectory, double duration_s, std::uint64_t seed) {

@@ -4,7 +4,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <ctime>
 #include <iostream>
 #include <map>
 #include <sstream>
@@ -19,18 +18,14 @@
 #include "app/stage_timer.h"
 #include "config/config.h"
 #include "datasets/euroc_reader.h"
+#include "factors/cpu_clock.h"
 #include "frontend/camera_model.h"
 #include "frontend/feature_tracker.h"
 
 namespace vins::app {
 namespace {
 
-/// CPU time of the calling thread [ms] (unaffected by other processes on a busy machine).
-double thread_cpu_ms() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
-}
+using factors::thread_cpu_ms;
 
 }  // namespace
 

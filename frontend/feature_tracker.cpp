@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <ctime>
 #include <numeric>
 #include <sstream>
 #include <stdexcept>
@@ -11,6 +10,8 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/video/tracking.hpp>
 
+#include "factors/cpu_clock.h"
+
 namespace vins::frontend {
 namespace {
 
@@ -18,12 +19,7 @@ constexpr int kMinRansacPoints = 8;  // findFundamentalMat(FM_RANSAC) needs at l
 
 bool finite(const cv::Point2f& p) { return std::isfinite(p.x) && std::isfinite(p.y); }
 
-/// CPU time of the calling thread [ms].
-double thread_cpu_ms() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
-}
+using factors::thread_cpu_ms;
 
 /// Adds the thread CPU time since the last call to a stage.
 class StageClock {

@@ -5,8 +5,7 @@
 #include <cmath>
 #include <stdexcept>
 
-#include <time.h>
-
+#include "factors/cpu_clock.h"
 #include "factors/rotation.h"
 #include "initial/drt_velocity_gravity.h"
 #include "initial/gyro_bias_drt.h"
@@ -35,11 +34,7 @@ std::string to_string(InitFailure reason) {
 
 namespace {
 
-double thread_cpu_ms() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
-}
+using factors::thread_cpu_ms;
 
 double excitation_of(const std::vector<ImuInterval>& intervals,
                      const std::vector<Eigen::Matrix3d>& R_0k) {
