@@ -55,12 +55,7 @@ struct CalibRun {
 
 CalibRun run(const testing::Scene& scene, const EstimatorOptions& options,
              const Eigen::Isometry3d& T_b_c_start) {
-  factors::ImuNoiseOptions noise;
-  noise.acc_n = 2.0e-3;
-  noise.gyr_n = 1.7e-4;
-  noise.acc_w = 3.0e-3;
-  noise.gyr_w = 2.0e-5;
-  Estimator estimator(options, initial::InitializerOptions{}, noise, T_b_c_start, 460.0);
+  Estimator estimator(options, initial::InitializerOptions{}, scene.noise, T_b_c_start, 460.0);
   const std::int64_t ahead_ns =
       options.calibration.time_offset == TimeOffsetMode::kEstimate
           ? static_cast<std::int64_t>(options.calibration.time_offset_range_s * 1e9)

@@ -20,12 +20,7 @@ struct RunOutput {
 
 RunOutput run(const testing::Scene& scene, const EstimatorOptions& options,
               const initial::InitializerOptions& init_options) {
-  factors::ImuNoiseOptions noise;
-  noise.acc_n = 2.0e-3;
-  noise.gyr_n = 1.7e-4;
-  noise.acc_w = 3.0e-3;
-  noise.gyr_w = 2.0e-5;
-  Estimator estimator(options, init_options, noise, scene.T_b_c, 460.0);
+  Estimator estimator(options, init_options, scene.noise, scene.T_b_c, 460.0);
   RunOutput out;
   std::size_t next_imu = 0;
   for (std::size_t f = 0; f < scene.frames.size(); ++f) {

@@ -10,6 +10,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "factors/imu_options.h"
 #include "factors/imu_types.h"
 #include "factors/nav_state.h"
 #include "frontend/frame_features.h"
@@ -32,6 +33,19 @@ struct SceneOptions {
   double g_norm = 9.81;                          ///< gravity [m/s^2]
   unsigned seed = 7;                             ///< random seed
 };
+
+/// The estimator's IMU noise model for a scene: the white-noise densities the scene's samples
+/// were drawn with (sigma / sqrt(rate)), and random-walk densities wide enough for its constant
+/// biases.
+inline factors::ImuNoiseOptions imu_noise_for(const SceneOptions& o) {
+  factors::ImuNoiseOptions noise;
+  noise.acc_n = o.acc_sigma / std::sqrt(o.imu_rate_hz);
+  noise.gyr_n = o.gyr_sigma / std::sqrt(o.imu_rate_hz);
+  noise.acc_w = 3.0e-3;
+  noise.gyr_w = 2.0e-5;
+  noise.g_norm = o.g_norm;
+  return noise;
+}
 
 /// Analytic figure-eight-like motion with yaw, pitch and roll oscillations.
 struct Trajectory {
@@ -90,6 +104,7 @@ struct Scene {
   std::vector<frontend::FrameFeatures> frames;
   std::vector<factors::NavState> truth;  ///< per frame
   Eigen::Isometry3d T_b_c = Eigen::Isometry3d::Identity();
+  factors::ImuNoiseOptions noise;  ///< the estimator's noise model matching the samples
 };
 
 /// Camera looking along body x (camera z = body x, camera x = -body y, camera y = -body z),
@@ -106,6 +121,7 @@ inline Eigen::Isometry3d default_T_b_c() {
 inline Scene make_scene(const SceneOptions& o) {
   Scene scene;
   scene.T_b_c = default_T_b_c();
+  scene.noise = imu_noise_for(o);
   const Trajectory traj;
   std::mt19937 rng(o.seed);
   std::normal_distribution<double> n01(0.0, 1.0);
