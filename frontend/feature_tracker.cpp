@@ -54,8 +54,7 @@ FeatureTracker::FeatureTracker(const TrackerOptions& options,
     throw std::invalid_argument(msg.str());
   }
   if (options_.equalize) {
-    clahe_ = cv::createCLAHE(options_.clahe_clip_limit,
-                             cv::Size(options_.clahe_tiles, options_.clahe_tiles));
+    clahe_.emplace(options_.clahe_clip_limit, options_.clahe_tiles);
   }
 }
 
@@ -105,7 +104,7 @@ FrameFeatures FeatureTracker::track(std::int64_t t_ns, const cv::Mat& gray) {
   StageClock clock;
   const cv::Mat* img = &gray;
   if (clahe_) {
-    clahe_->apply(gray, equalized_);
+    clahe_->apply(gray, &equalized_);
     img = &equalized_;
   }
   clock.lap(&stats_.ms.equalize);

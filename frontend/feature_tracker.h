@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include <Eigen/Core>
@@ -24,6 +25,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "frontend/camera_model.h"
+#include "frontend/clahe.h"
 #include "frontend/corner_detector.h"
 #include "frontend/frame_features.h"
 #include "frontend/tracker_options.h"
@@ -92,7 +94,7 @@ class FeatureTracker {
 
   TrackerOptions options_;
   std::shared_ptr<const CameraModel> camera_;
-  cv::Ptr<cv::CLAHE> clahe_;
+  std::optional<Clahe> clahe_;
   std::vector<cv::Mat> prev_pyramid_;  // of the previous image
   std::vector<cv::Mat> pyramid_;       // of this image (buffers reused from two images ago)
   std::vector<Track> tracks_;
