@@ -2,9 +2,19 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <stdexcept>
 
 #include <opencv2/imgproc.hpp>
+
+// The row kernels below are also compiled for AVX2 (chosen at run time where the CPU has it):
+// the same operations 8 floats at a time instead of 4, no FMA, so the results are identical.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
+#define VINS_ROW_KERNEL __attribute__((target_clones("avx2", "default")))
+#else
+#define VINS_ROW_KERNEL
+#endif
 
 namespace vins::frontend {
 namespace {
@@ -15,13 +25,14 @@ int reflect101(int p, int len) {
 }
 
 /// acc[i] |= m[i] for n bytes.
-void or_row(const uchar* __restrict m, int n, uchar* __restrict acc) {
+VINS_ROW_KERNEL void or_row(const uchar* __restrict m, int n, uchar* __restrict acc) {
   for (int i = 0; i < n; ++i) acc[i] |= m[i];
 }
 
 /// h[o] = sum of c[o .. o + block - 1] for the three planes xx, xy, yy of sums (stride width).
-void block_sums(const float* __restrict sums, int width, int n, int block, float* __restrict hxx,
-                float* __restrict hxy, float* __restrict hyy) {
+VINS_ROW_KERNEL void block_sums(const float* __restrict sums, int width, int n, int block,
+                                float* __restrict hxx, float* __restrict hxy,
+                                float* __restrict hyy) {
   const float* cxx = sums;
   const float* cxy = sums + width;
   const float* cyy = sums + 2 * width;
@@ -40,8 +51,8 @@ void block_sums(const float* __restrict sums, int width, int n, int block, float
 }
 
 /// Min eigenvalue of [[xx, xy], [xy, yy]] / 2 per element, in OpenCV's formula.
-void min_eigenvalue_row(const float* __restrict hxx, const float* __restrict hxy,
-                        const float* __restrict hyy, int n, float* __restrict out) {
+VINS_ROW_KERNEL void min_eigenvalue_row(const float* __restrict hxx, const float* __restrict hxy,
+                                        const float* __restrict hyy, int n, float* __restrict out) {
   for (int o = 0; o < n; ++o) {
     const float a = 0.5F * hxx[o], b = hxy[o], c = 0.5F * hyy[o];
     out[o] = (a + c) - std::sqrt((a - c) * (a - c) + b * b);
@@ -49,8 +60,9 @@ void min_eigenvalue_row(const float* __restrict hxx, const float* __restrict hxy
 }
 
 /// 3x3 Sobel derivatives of the middle row r1 at columns [x0, x1] (no border handling).
-void sobel_row(const uchar* __restrict r0, const uchar* __restrict r1, const uchar* __restrict r2,
-               int x0, int x1, int* __restrict dx, int* __restrict dy) {
+VINS_ROW_KERNEL void sobel_row(const uchar* __restrict r0, const uchar* __restrict r1,
+                               const uchar* __restrict r2, int x0, int x1, int* __restrict dx,
+                               int* __restrict dy) {
   for (int x = x0; x <= x1; ++x) {
     dx[x - x0] = (r0[x + 1] - r0[x - 1]) + 2 * (r1[x + 1] - r1[x - 1]) + (r2[x + 1] - r2[x - 1]);
     dy[x - x0] = (r2[x - 1] + 2 * r2[x] + r2[x + 1]) - (r0[x - 1] + 2 * r0[x] + r0[x + 1]);
@@ -58,8 +70,9 @@ void sobel_row(const uchar* __restrict r0, const uchar* __restrict r1, const uch
 }
 
 /// Products xx, xy, yy of n gradients (integer valued, exact in float).
-void products_row(const int* __restrict dx, const int* __restrict dy, int n, float* __restrict pxx,
-                  float* __restrict pxy, float* __restrict pyy) {
+VINS_ROW_KERNEL void products_row(const int* __restrict dx, const int* __restrict dy, int n,
+                                  float* __restrict pxx, float* __restrict pxy,
+                                  float* __restrict pyy) {
   for (int j = 0; j < n; ++j) {
     const float fx = static_cast<float>(dx[j]), fy = static_cast<float>(dy[j]);
     pxx[j] = fx * fx;
@@ -69,20 +82,44 @@ void products_row(const int* __restrict dx, const int* __restrict dy, int n, flo
 }
 
 /// Max of v over the n elements where m is non-zero (0 if none is larger).
-float masked_max(const uchar* __restrict m, const float* __restrict v, int n) {
+VINS_ROW_KERNEL float masked_max(const uchar* __restrict m, const float* __restrict v, int n) {
   float best = 0.0F;
   for (int i = 0; i < n; ++i) {
-    const float x = m[i] != 0 ? v[i] : 0.0F;
-    best = x > best ? x : best;
+    const float x = v[i] * static_cast<float>(m[i] != 0);  // v finite: exactly v or 0
+    best = std::max(best, x);
   }
   return best;
 }
 
+/// sums[j] = sum over the block rows of rows[t][j], j < n (integer-valued: exact).
+VINS_ROW_KERNEL void ring_sums(const float* __restrict rows, int n, int block,
+                               float* __restrict sums) {
+  for (int j = 0; j < n; ++j) sums[j] = rows[j];
+  for (int t = 1; t < block; ++t) {
+    const float* __restrict q = rows + static_cast<std::size_t>(n) * t;
+    for (int j = 0; j < n; ++j) sums[j] += q[j];
+  }
+}
+
+/// Whether any of the n bytes is non-zero.
+bool any_set(const uchar* m, int n) {
+  int i = 0;
+  for (; i + 8 <= n; i += 8) {
+    std::uint64_t w;
+    std::memcpy(&w, m + i, sizeof(w));
+    if (w != 0) return true;
+  }
+  for (; i < n; ++i) {
+    if (m[i] != 0) return true;
+  }
+  return false;
+}
+
 /// flags[i] = 1 where m[i] != 0, row[i] > threshold and row[i] >= its 8 neighbours (row pointers
 /// may be read at [-1] and [n]).
-void local_maxima(const uchar* __restrict m, const float* __restrict up,
-                  const float* __restrict row, const float* __restrict down, int n, float threshold,
-                  uchar* __restrict flags) {
+VINS_ROW_KERNEL void local_maxima(const uchar* __restrict m, const float* __restrict up,
+                                  const float* __restrict row, const float* __restrict down, int n,
+                                  float threshold, uchar* __restrict flags) {
   for (int i = 0; i < n; ++i) {
     const float v = row[i];
     const bool keep = (m[i] != 0) & (v > threshold) & (v >= row[i - 1]) & (v >= row[i + 1]) &
@@ -159,15 +196,7 @@ void CornerDetector::min_eigenvalues(const cv::Mat& img, const cv::Rect& rect, c
     if (k < 2 * half) continue;
 
     // Output row k - 2 half: box sums over the ring (exact below 2^24), then the eigenvalue.
-    float* __restrict sums = sums_.data();
-    {
-      const float* __restrict q = products_.data();
-      for (int j = 0; j < 3 * width; ++j) sums[j] = q[j];
-    }
-    for (int t = 1; t < block_px_; ++t) {
-      const float* __restrict q = products_.data() + static_cast<std::size_t>(3 * width * t);
-      for (int j = 0; j < 3 * width; ++j) sums[j] += q[j];
-    }
+    ring_sums(products_.data(), 3 * width, block_px_, sums_.data());
     block_sums(sums_.data(), width, r.width, block_px_, hxx_.data(), hxy_.data(), hyy_.data());
     min_eigenvalue_row(hxx_.data(), hxy_.data(), hyy_.data(), r.width,
                        eig->ptr<float>(r.y + k - 2 * half) + r.x);
@@ -199,9 +228,7 @@ void CornerDetector::detect(const cv::Mat& img, const cv::Mat& mask, int max_cor
       or_row(mask.ptr<uchar>(y) + inner.x, inner.width, band_or_.data());
     for (int c = 0; c < cells_x; ++c) {
       const int x0 = c * cell_px_, x1 = std::min(x0 + cell_px_, inner.width);
-      uchar any = 0;
-      for (int x = x0; x < x1; ++x) any |= band_or_[x];
-      active[c] = any;
+      active[c] = any_set(band_or_.data() + x0, x1 - x0) ? 1 : 0;
     }
     for (int c = 0; c < cells_x;) {
       if (!active[c]) {
@@ -237,6 +264,10 @@ void CornerDetector::detect(const cv::Mat& img, const cv::Mat& mask, int max_cor
       local_maxima(mask.ptr<uchar>(y) + rect.x, eig_.ptr<float>(y - 1) + rect.x, row + rect.x,
                    eig_.ptr<float>(y + 1) + rect.x, rect.width, threshold, flags_.data());
       for (int i = 0; i < rect.width; ++i) {
+        if (i + 8 <= rect.width && !any_set(flags_.data() + i, 8)) {
+          i += 7;
+          continue;
+        }
         if (flags_[i] != 0) candidates_.push_back(Candidate{row[rect.x + i], y, rect.x + i});
       }
     }

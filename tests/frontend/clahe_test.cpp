@@ -50,6 +50,9 @@ TEST(Clahe, SyntheticImagesAreBitIdenticalToOpenCv) {
       ramp.at<uchar>(y, x) = static_cast<uchar>((x + 3 * y) % 256);
   }
   EXPECT_EQ(differing_pixels(ramp, 2.0, 8), 0);
+  // Widths that leave a tail after the 16-pixel blocks.
+  EXPECT_EQ(differing_pixels(noise(cv::Rect(0, 0, 744, 480)), 3.0, 8), 0);
+  EXPECT_EQ(differing_pixels(noise(cv::Rect(0, 0, 100, 40)), 2.0, 4), 0);
   EXPECT_EQ(differing_pixels(cv::Mat(480, 752, CV_8UC1, cv::Scalar(0)), 3.0, 8), 0);
   EXPECT_EQ(differing_pixels(cv::Mat(480, 752, CV_8UC1, cv::Scalar(255)), 3.0, 8), 0);
   EXPECT_EQ(differing_pixels(cv::Mat(480, 752, CV_8UC1, cv::Scalar(77)), 3.0, 1), 0);
