@@ -186,15 +186,20 @@ FrameFeatures FeatureTracker::track(std::int64_t t_ns, const cv::Mat& gray) {
     }
 
     clock.lap(&stats_.ms.check);
-    // Fundamental-matrix RANSAC on the undistorted pinhole pixels of the survivors.
+    // Fundamental-matrix RANSAC on the undistorted pinhole pixels of the survivors (what
+    // CameraModel::undistort_pixel gives, from the lifted positions: each is lifted once).
     std::vector<std::size_t> idx;
     std::vector<cv::Point2f> un_prev, un_cur;
+    std::vector<Eigen::Vector2d> cur_xy(n);
+    const Eigen::Vector4d& in = calib.intrinsics;
+    const auto pinhole = [&in](const Eigen::Vector2d& xy) {
+      return Eigen::Vector2d(in[0] * xy.x() + in[2], in[1] * xy.y() + in[3]);
+    };
     for (std::size_t i = 0; i < n; ++i) {
       if (!keep[i]) continue;
-      const Eigen::Vector2d a =
-          camera_->undistort_pixel(Eigen::Vector2d(prev_pts[i].x, prev_pts[i].y));
-      const Eigen::Vector2d b =
-          camera_->undistort_pixel(Eigen::Vector2d(cur_pts[i].x, cur_pts[i].y));
+      cur_xy[i] = camera_->lift(Eigen::Vector2d(cur_pts[i].x, cur_pts[i].y));
+      const Eigen::Vector2d a = pinhole(tracks_[i].xy);
+      const Eigen::Vector2d b = pinhole(cur_xy[i]);
       if (!a.allFinite() || !b.allFinite()) {
         keep[i] = false;
         ++stats_.lost_border;
@@ -223,7 +228,9 @@ FrameFeatures FeatureTracker::track(std::int64_t t_ns, const cv::Mat& gray) {
     std::vector<Track> survivors;
     survivors.reserve(n);
     for (std::size_t i = 0; i < n; ++i) {
-      if (keep[i]) survivors.push_back(Track{tracks_[i].id, cur_pts[i], tracks_[i].length + 1});
+      if (keep[i]) {
+        survivors.push_back(Track{tracks_[i].id, cur_pts[i], tracks_[i].length + 1, cur_xy[i]});
+      }
     }
     tracks_ = std::move(survivors);
   } else {
@@ -245,7 +252,7 @@ FrameFeatures FeatureTracker::track(std::int64_t t_ns, const cv::Mat& gray) {
     FeatureObservation f;
     f.id = t.id;
     f.uv = Eigen::Vector2d(t.uv.x, t.uv.y);
-    f.xy = camera_->lift(f.uv);
+    f.xy = t.xy;
     f.track_length = t.length;
     const auto it = prev_published_xy_.find(t.id);
     if (dt > 0.0 && it != prev_published_xy_.end()) f.velocity = (f.xy - it->second) / dt;
@@ -357,7 +364,9 @@ void FeatureTracker::detect_new(const cv::Mat& img) {
   if (wanted <= 0) return;
   detector_.detect(img, mask_, wanted, options_.corner_quality, options_.min_distance_px,
                    &corners_);
-  for (const cv::Point2f& c : corners_) tracks_.push_back(Track{next_id_++, c, 1});
+  for (const cv::Point2f& c : corners_) {
+    tracks_.push_back(Track{next_id_++, c, 1, camera_->lift(Eigen::Vector2d(c.x, c.y))});
+  }
   stats_.detected = static_cast<int>(corners_.size());
 }
 

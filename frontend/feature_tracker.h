@@ -82,6 +82,7 @@ class FeatureTracker {
     std::uint64_t id;
     cv::Point2f uv;
     int length;
+    Eigen::Vector2d xy;  // camera_->lift(uv), computed once per position
   };
 
   void detect_new(const cv::Mat& img);
