@@ -11,35 +11,29 @@ namespace vins::estimator {
 
 namespace {
 
-/// Position and yaw of a pose block pinned to reference values (autodiff).
+/// Position and world yaw of a pose block pinned to reference values (autodiff). The yaw
+/// residual is the z component of the world-frame rotation error 2 vec(q q0^-1): exactly the
+/// unobservable rotation about gravity, and blind to tilt. (An Euler-angle yaw would couple the
+/// two near pitch +-90 deg, which is where a EuRoC-mounted IMU's x axis points up.)
 struct GaugeResidual {
-  GaugeResidual(const double* pose, double weight) : weight_(weight) {
+  GaugeResidual(const double* pose, double weight)
+      : q0_inv_(Eigen::Quaterniond(pose[6], pose[3], pose[4], pose[5]).normalized().conjugate()),
+        weight_(weight) {
     for (int k = 0; k < 3; ++k) p0_[k] = pose[k];
-    yaw0_ = yaw(pose);
-  }
-
-  template <typename T>
-  static T yaw(const T* pose) {
-    const T& x = pose[3];
-    const T& y = pose[4];
-    const T& z = pose[5];
-    const T& w = pose[6];
-    using std::atan2;
-    return atan2(T(2) * (w * z + x * y), T(1) - T(2) * (y * y + z * z));
   }
 
   template <typename T>
   bool operator()(const T* pose, T* r) const {
     for (int k = 0; k < 3; ++k) r[k] = T(weight_) * (pose[k] - T(p0_[k]));
-    T d = yaw(pose) - T(yaw0_);
-    if (d > T(M_PI)) d -= T(2.0 * M_PI);
-    if (d < T(-M_PI)) d += T(2.0 * M_PI);
-    r[3] = T(weight_) * d;
+    const Eigen::Quaternion<T> q(pose[6], pose[3], pose[4], pose[5]);
+    const Eigen::Quaternion<T> d = q * q0_inv_.cast<T>();
+    const T sign = d.w() < T(0) ? T(-2) : T(2);
+    r[3] = T(weight_) * sign * d.z();
     return true;
   }
 
   double p0_[3];
-  double yaw0_;
+  Eigen::Quaterniond q0_inv_;
   double weight_;
 };
 

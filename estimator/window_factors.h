@@ -46,8 +46,9 @@ class WindowFactors {
   /// The robust loss of visual terms (nullptr for "none").
   std::shared_ptr<ceres::LossFunction> visual_loss() const;
 
-  /// Gauge term on a pose block: position and yaw pinned to their current values
-  /// (residual = weight * [p - p0, yaw - yaw0]); used while no prior exists.
+  /// Gauge term on a pose block: position and the rotation about gravity pinned to their current
+  /// values (residual = weight * [p - p0, z of 2 vec(q q0^-1)], tilt left free); used while no
+  /// prior exists.
   std::shared_ptr<ceres::CostFunction> gauge(const double* pose_block) const;
 
   /// Prior on the extrinsic block around T_b_c_ref with the sigmas of
