@@ -82,8 +82,25 @@ struct WindowRow {
   double scale_error = NAN;
   double position_rmse = NAN;
   double rotation_deg = NAN;
-  double time_ms = NAN;  ///< CPU time of initialize() (the machine may be shared)
-  double wall_ms = NAN;  ///< wall time of initialize()
+  double time_ms = NAN;             ///< CPU time of initialize() (the machine may be shared)
+  double wall_ms = NAN;             ///< wall time of initialize()
+  double scale_error_signed = NAN;  ///< Sim3 scale of the fit estimate -> truth minus 1
+  // Predicted errors of the DRT solve (initializer's observability check).
+  bool predicted = false;
+  double pred_scale = NAN;                ///< bound: bias part + noise part [-]
+  double pred_scale_bias = NAN;           ///< worst |scale error| over |ba| <= acc_bias_bound
+  double pred_scale_noise = NAN;          ///< noise std-dev of the scale error
+  double pred_scale_true_ba = NAN;        ///< signed scale error predicted with the true ba
+  double pred_gravity_deg = NAN;          ///< bound: bias part + noise part [deg]
+  double pred_gravity_bias_deg = NAN;     ///< worst gravity error over |ba| <= acc_bias_bound
+  double pred_gravity_noise_deg = NAN;    ///< noise RMS of the gravity error
+  double pred_gravity_true_ba_deg = NAN;  ///< gravity error predicted with the true ba
+  Eigen::Vector3d pred_dscale_dba = Eigen::Vector3d::Constant(NAN);  ///< body axes [1/(m/s^2)]
+  // Same window solved without the check (only when the check rejected it).
+  std::string unchecked_outcome;        ///< success | wrong_success | failed
+  double unchecked_scale_error = NAN;   ///< |scale - 1| of the unchecked solve
+  double unchecked_scale_signed = NAN;  ///< signed scale error of the unchecked solve
+  double unchecked_gravity_deg = NAN;   ///< gravity error of the unchecked solve
 };
 
 void fill_errors(const initial::InitResult& r, const std::vector<factors::NavState>& truth,
@@ -113,6 +130,7 @@ void fill_errors(const initial::InitResult& r, const std::vector<factors::NavSta
   row->rotation_deg = std::sqrt(sr / n) * 180.0 / M_PI;
   const Similarity3 sim = umeyama_alignment(pe, pg, true);
   row->scale_error = std::abs(sim.scale - 1.0);
+  row->scale_error_signed = sim.scale - 1.0;
   const Similarity3 se3 = umeyama_alignment(pe, pg, false);
   double sp = 0.0;
   for (std::size_t k = 0; k < pe.size(); ++k) sp += (se3.apply(pe[k]) - pg[k]).squaredNorm();
@@ -147,7 +165,67 @@ JsonValue row_json(const WindowRow& r) {
   o.set("rotation_deg", r.rotation_deg);
   o.set("time_ms", r.time_ms);
   o.set("wall_ms", r.wall_ms);
+  o.set("scale_error_signed", r.scale_error_signed);
+  if (r.predicted) {
+    o.set("pred_scale", r.pred_scale);
+    o.set("pred_scale_bias", r.pred_scale_bias);
+    o.set("pred_scale_noise", r.pred_scale_noise);
+    o.set("pred_scale_true_ba", r.pred_scale_true_ba);
+    o.set("pred_gravity_deg", r.pred_gravity_deg);
+    o.set("pred_gravity_bias_deg", r.pred_gravity_bias_deg);
+    o.set("pred_gravity_noise_deg", r.pred_gravity_noise_deg);
+    o.set("pred_gravity_true_ba_deg", r.pred_gravity_true_ba_deg);
+    JsonValue d = JsonValue::array();
+    for (int i = 0; i < 3; ++i) d.push(r.pred_dscale_dba(i));
+    o.set("pred_dscale_dba", d);
+  }
+  if (!r.unchecked_outcome.empty()) {
+    o.set("unchecked_outcome", r.unchecked_outcome);
+    o.set("unchecked_scale_error", r.unchecked_scale_error);
+    o.set("unchecked_scale_signed", r.unchecked_scale_signed);
+    o.set("unchecked_gravity_deg", r.unchecked_gravity_deg);
+  }
   return o;
+}
+
+/// Copies the initializer's error prediction and evaluates it at the true ba.
+void fill_prediction(const initial::InitResult& r, const factors::NavState& truth0, double g_norm,
+                     WindowRow* row) {
+  const initial::ErrorPrediction& p = r.diagnostics.prediction;
+  if (!p.valid) return;
+  row->predicted = true;
+  row->pred_scale = p.scale;
+  row->pred_scale_bias = p.scale_bias;
+  row->pred_scale_noise = p.scale_noise;
+  row->pred_scale_true_ba = p.dscale_dba.dot(truth0.ba);
+  row->pred_dscale_dba = p.dscale_dba.transpose();
+  row->pred_gravity_deg = p.gravity_deg;
+  row->pred_gravity_bias_deg = p.gravity_bias_deg;
+  row->pred_gravity_noise_deg = p.gravity_noise_deg;
+  // Tangential part of dG at the true ba (direction error to first order).
+  const Eigen::Vector3d u = r.diagnostics.gravity_unrefined.normalized();
+  const Eigen::Vector3d dG = p.dgravity_dba * truth0.ba;
+  row->pred_gravity_true_ba_deg = (dG - u * u.dot(dG)).norm() / g_norm * 180.0 / M_PI;
+}
+
+/// Pearson correlation of the finite pairs (NAN with fewer than 3).
+double correlation(const std::vector<double>& a, const std::vector<double>& b) {
+  double sa = 0.0, sb = 0.0, saa = 0.0, sbb = 0.0, sab = 0.0;
+  int n = 0;
+  for (std::size_t i = 0; i < a.size() && i < b.size(); ++i) {
+    if (!std::isfinite(a[i]) || !std::isfinite(b[i])) continue;
+    sa += a[i];
+    sb += b[i];
+    saa += a[i] * a[i];
+    sbb += b[i] * b[i];
+    sab += a[i] * b[i];
+    ++n;
+  }
+  if (n < 3) return NAN;
+  const double cov = sab - sa * sb / n;
+  const double va = saa - sa * sa / n;
+  const double vb = sbb - sb * sb / n;
+  return va > 0.0 && vb > 0.0 ? cov / std::sqrt(va * vb) : NAN;
 }
 
 }  // namespace
@@ -168,6 +246,9 @@ int init_bench_command(const std::vector<std::string>& args) {
   parser.add_value("step", "S", "seconds between window starts (default 0.5)");
   parser.add_value("keyframes", "N", "keyframes per window (default 10)");
   parser.add_value("interval", "S", "target keyframe spacing in s (default 0.22)");
+  parser.add_value("check-observability", "on|off",
+                   "DRT observability check (default: the config's "
+                   "initializer.check_observability)");
   parser.add_flag("json", "print only the JSON object");
   return run_guarded("init-bench", parser, args, [&parser]() {
     for (const std::string& kv : parser.get_all("set")) {
@@ -201,6 +282,12 @@ int init_bench_command(const std::vector<std::string>& args) {
     const double interval_s = parser.get_double("interval", 0.22);
     if (!(interval_s >= 0.02 && interval_s <= 2.0))
       throw UsageError("option '--interval' must be in [0.02, 2] s");
+    if (parser.has("check-observability")) {
+      const std::string v = parser.get("check-observability");
+      if (v != "on" && v != "off")
+        throw UsageError("option '--check-observability' must be on or off");
+      cfg.initializer.check_observability = v == "on";
+    }
     cfg.initializer.window_keyframes = static_cast<int>(keyframes);
     cfg.initializer.keyframe_interval_s = interval_s;
     const bool json_only = parser.has("json");
@@ -306,6 +393,7 @@ int init_bench_command(const std::vector<std::string>& args) {
             row.time_ms = r.diagnostics.cpu_ms;
             row.wall_ms = r.diagnostics.time_ms;
             row.reason = initial::to_string(r.reason);
+            fill_prediction(r, truth.front(), window.g_norm, &row);
             if (r.success) {
               fill_errors(r, truth, &row);
               row.outcome = row.scale_error < kMaxScaleError && row.gravity_deg < kMaxGravityDeg
@@ -313,6 +401,25 @@ int init_bench_command(const std::vector<std::string>& args) {
                                 : "wrong_success";
             } else {
               row.outcome = "failed";
+            }
+            if (r.reason == initial::InitFailure::kIllConditioned) {
+              // What the rejected solve would have given: the check's hindsight.
+              initial::InitializerOptions unchecked = opt;
+              unchecked.check_observability = false;
+              const initial::InitResult u = initial::initialize(window, unchecked);
+              if (u.success) {
+                WindowRow tmp = row;
+                fill_errors(u, truth, &tmp);
+                row.unchecked_scale_error = tmp.scale_error;
+                row.unchecked_scale_signed = tmp.scale_error_signed;
+                row.unchecked_gravity_deg = tmp.gravity_deg;
+                row.unchecked_outcome =
+                    tmp.scale_error < kMaxScaleError && tmp.gravity_deg < kMaxGravityDeg
+                        ? "success"
+                        : "wrong_success";
+              } else {
+                row.unchecked_outcome = "failed";
+              }
             }
           } catch (const std::exception& e) {
             row.outcome = "failed";
@@ -327,14 +434,17 @@ int init_bench_command(const std::vector<std::string>& args) {
     JsonValue jmethods = JsonValue::object();
     char buf[512];
     std::string table;
-    std::snprintf(buf, sizeof(buf), "%-10s %7s %7s %7s %7s %7s %8s %8s %8s %8s %8s %8s %8s\n",
-                  "method", "windows", "excited", "success", "rate", "wrong", "grav50", "grav90",
-                  "scale50", "scale90", "bg%50", "vel50", "ms50");
+    std::snprintf(buf, sizeof(buf), "%-10s %7s %7s %7s %7s %7s %7s %8s %8s %8s %8s %8s %8s %8s\n",
+                  "method", "windows", "excited", "success", "rate", "wrong", "illcond", "grav50",
+                  "grav90", "scale50", "scale90", "bg%50", "vel50", "ms50");
     table += buf;
     for (initial::InitMethod m : methods) {
       const std::string name = initial::to_string(m);
       int windows = 0, excited = 0, successes = 0, wrong = 0, claimed_unexcited = 0,
-          rejected_low = 0;
+          rejected_low = 0, rejected_ill = 0, ill_would_succeed = 0, ill_would_be_wrong = 0,
+          covered = 0, solved = 0;
+      // Predicted vs actual over every solved excited window (claimed or rejected by the check).
+      std::vector<double> pred_true, actual_signed, pred_bound, actual_abs;
       std::vector<double> grav, scale, bias, bias_angle, vel, pos, rot, time_ms, wall_ms;
       std::map<std::string, int> reasons;
       for (const WindowRow& r : rows) {
@@ -349,6 +459,21 @@ int init_bench_command(const std::vector<std::string>& args) {
           continue;
         }
         ++excited;
+        if (r.reason == "ill_conditioned") {
+          ++rejected_ill;
+          if (r.unchecked_outcome == "success") ++ill_would_succeed;
+          if (r.unchecked_outcome == "wrong_success") ++ill_would_be_wrong;
+        }
+        const double act =
+            std::isfinite(r.scale_error_signed) ? r.scale_error_signed : r.unchecked_scale_signed;
+        if (r.predicted && std::isfinite(act)) {
+          pred_true.push_back(r.pred_scale_true_ba);
+          actual_signed.push_back(act);
+          pred_bound.push_back(r.pred_scale);
+          actual_abs.push_back(std::abs(act));
+          ++solved;
+          if (std::abs(act) <= r.pred_scale) ++covered;
+        }
         if (r.outcome == "success") ++successes;
         if (r.outcome == "wrong_success") ++wrong;
         if (r.outcome == "success" || r.outcome == "wrong_success") {
@@ -370,6 +495,19 @@ int init_bench_command(const std::vector<std::string>& args) {
       o.set("wrong_successes", wrong);
       o.set("claimed_on_unexcited", claimed_unexcited);
       o.set("rejected_low_excitation", rejected_low);
+      o.set("rejected_ill_conditioned", rejected_ill);
+      o.set("ill_conditioned_unchecked_success", ill_would_succeed);
+      o.set("ill_conditioned_unchecked_wrong", ill_would_be_wrong);
+      o.set("success_rate_of_claims",
+            successes + wrong > 0 ? static_cast<double>(successes) / (successes + wrong) : NAN);
+      o.set("success_rate_not_ill_conditioned",
+            excited - rejected_ill > 0 ? static_cast<double>(successes) / (excited - rejected_ill)
+                                       : NAN);
+      o.set("predicted_windows", solved);
+      o.set("corr_pred_true_ba_vs_actual_scale", correlation(pred_true, actual_signed));
+      o.set("corr_pred_bound_vs_abs_scale", correlation(pred_bound, actual_abs));
+      o.set("pred_bound_covers_actual_scale",
+            solved > 0 ? static_cast<double>(covered) / solved : NAN);
       o.set("median_gravity_deg", percentile(grav, 0.5));
       o.set("p90_gravity_deg", percentile(grav, 0.9));
       o.set("median_scale_error", percentile(scale, 0.5));
@@ -388,8 +526,8 @@ int init_bench_command(const std::vector<std::string>& args) {
       o.set("failures", jr);
       jmethods.set(name, o);
       std::snprintf(buf, sizeof(buf),
-                    "%-10s %7d %7d %7d %6.1f%% %7d %8.3f %8.3f %8.4f %8.4f %8.2f %8.4f %8.3f\n",
-                    name.c_str(), windows, excited, successes, 100.0 * rate, wrong,
+                    "%-10s %7d %7d %7d %6.1f%% %7d %7d %8.3f %8.3f %8.4f %8.4f %8.2f %8.4f %8.3f\n",
+                    name.c_str(), windows, excited, successes, 100.0 * rate, wrong, rejected_ill,
                     percentile(grav, 0.5), percentile(grav, 0.9), percentile(scale, 0.5),
                     percentile(scale, 0.9), percentile(bias, 0.5), percentile(vel, 0.5),
                     percentile(time_ms, 0.5));
@@ -402,6 +540,10 @@ int init_bench_command(const std::vector<std::string>& args) {
     json.set("window_keyframes", nkf);
     json.set("keyframe_interval_s", base.keyframe_interval_s);
     json.set("min_excitation", base.min_excitation);
+    json.set("check_observability", base.check_observability);
+    json.set("acc_bias_bound", base.acc_bias_bound);
+    json.set("max_predicted_scale_error", base.max_predicted_scale_error);
+    json.set("max_predicted_gravity_deg", base.max_predicted_gravity_deg);
     json.set("num_windows", num_windows);
     json.set("methods", jmethods);
     JsonValue jw = JsonValue::array();

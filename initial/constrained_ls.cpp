@@ -4,6 +4,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 
 namespace vins::initial {
 
@@ -104,6 +105,30 @@ ConstrainedLsResult solve_norm_constrained(const Eigen::MatrixXd& N, const Eigen
   if (m > 0) out.x.head(m) = Nyy_inv_ry - Nyy_inv_NyG * G;
   out.ok = out.x.allFinite();
   return out;
+}
+
+Eigen::MatrixXd constrained_ls_response(const Eigen::MatrixXd& N, const Eigen::VectorXd& r,
+                                        const Eigen::VectorXd& x) {
+  const int n = static_cast<int>(N.rows());
+  if (n < 3 || N.cols() != n || r.size() != n || x.size() != n) return {};
+  const Eigen::Vector3d xg = x.tail<3>();
+  const double g2 = xg.squaredNorm();
+  if (!(g2 > 0.0)) return {};
+  // Stationarity: (N x - r) + mu E x = 0, so on the constrained block mu = -x_G'(N x - r)_G / g^2.
+  const Eigen::VectorXd grad = N * x - r;
+  const double mu = -xg.dot(grad.tail<3>()) / g2;
+  Eigen::MatrixXd K = Eigen::MatrixXd::Zero(n + 1, n + 1);
+  K.topLeftCorner(n, n) = N;
+  K.block<3, 3>(n - 3, n - 3) += mu * Eigen::Matrix3d::Identity();
+  K.block<3, 1>(n - 3, n) = xg;
+  K.block<1, 3>(n, n - 3) = xg.transpose();
+  const Eigen::FullPivLU<Eigen::MatrixXd> lu(K);
+  if (!lu.isInvertible()) return {};
+  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(n + 1, n);
+  rhs.topRows(n).setIdentity();
+  const Eigen::MatrixXd Z = lu.solve(rhs);
+  if (!Z.allFinite()) return {};
+  return Z.topRows(n);
 }
 
 }  // namespace vins::initial

@@ -22,4 +22,12 @@ struct ConstrainedLsResult {
 ConstrainedLsResult solve_norm_constrained(const Eigen::MatrixXd& N, const Eigen::VectorXd& r,
                                            double g);
 
+/// First-order response of the constrained solution x of (N, r) with g = |x.tail(3)| to r:
+/// the n x n matrix P with dx = P dr, from the bordered KKT system
+/// [N + mu E, E x; (E x)', 0] (E selects the last three unknowns, mu the multiplier of
+/// |x.tail(3)| = g recovered from the stationarity residual). The noise covariance of x for
+/// rhs noise of covariance s2 N is s2 P N P. Empty matrix if the KKT system is singular.
+Eigen::MatrixXd constrained_ls_response(const Eigen::MatrixXd& N, const Eigen::VectorXd& r,
+                                        const Eigen::VectorXd& x);
+
 }  // namespace vins::initial

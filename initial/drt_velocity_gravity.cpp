@@ -75,20 +75,86 @@ std::vector<FeatureGeom> build_geometry(const std::map<std::uint64_t, Track>& tr
   return out;
 }
 
-/// A_k, B_k of p_k = v_0 t_k - 1/2 G t_k^2 + A_k and v_k = v_0 - G t_k + B_k.
+/// A_k, B_k of p_k = v_0 t_k - 1/2 G t_k^2 + A_k and v_k = v_0 - G t_k + B_k, and their
+/// first-order dependence QA_k = d A_k / d ba, QB_k = d B_k / d ba.
 void chain_imu(const std::vector<ImuInterval>& intervals, const std::vector<Eigen::Matrix3d>& R_0k,
-               std::vector<Eigen::Vector3d>* A, std::vector<Eigen::Vector3d>* B) {
+               std::vector<Eigen::Vector3d>* A, std::vector<Eigen::Vector3d>* B,
+               std::vector<Eigen::Matrix3d>* QA, std::vector<Eigen::Matrix3d>* QB) {
   const std::size_t n = intervals.size() + 1;
   A->assign(n, Eigen::Vector3d::Zero());
   B->assign(n, Eigen::Vector3d::Zero());
+  QA->assign(n, Eigen::Matrix3d::Zero());
+  QB->assign(n, Eigen::Matrix3d::Zero());
   for (std::size_t k = 0; k + 1 < n; ++k) {
     (*A)[k + 1] = (*A)[k] + (*B)[k] * intervals[k].dt + R_0k[k] * intervals[k].alpha;
     (*B)[k + 1] = (*B)[k] + R_0k[k] * intervals[k].beta;
+    (*QA)[k + 1] = (*QA)[k] + (*QB)[k] * intervals[k].dt + R_0k[k] * intervals[k].dalpha_dba;
+    (*QB)[k + 1] = (*QB)[k] + R_0k[k] * intervals[k].dbeta_dba;
   }
 }
 
 bool gravity_plausible(const Eigen::Vector3d& G_unc, const DrtSolveParams& p) {
   return G_unc.allFinite() && std::abs(G_unc.norm() - p.g_norm) <= p.max_gravity_error;
+}
+
+/// The linear model of a solve for the error prediction: normal equations (N, r, b'b) of the
+/// unknowns x (G last), M = -d r / d ba (ba assumed in the preintegration), independent rows,
+/// and the estimated body positions p_k with their error e_k = Px_k dx + Q_k ba.
+struct LinearModel {
+  Eigen::MatrixXd N;
+  Eigen::VectorXd r;
+  double bb = 0.0;
+  Eigen::MatrixXd M;
+  int dof = 0;
+  std::vector<Eigen::MatrixXd> Px;
+  std::vector<Eigen::Matrix3d> Q;
+  std::vector<Eigen::Vector3d> p;
+};
+
+ErrorPrediction predict_errors(const LinearModel& lm, const Eigen::VectorXd& x, double bound) {
+  ErrorPrediction e;
+  const Eigen::MatrixXd Pi = constrained_ls_response(lm.N, lm.r, x);
+  if (Pi.size() == 0 || lm.p.size() < 2) return e;
+  const int n = static_cast<int>(x.size());
+  // Data made with a true bias ba solve to x + S ba when ba is held at zero (r lacks M ba).
+  const Eigen::MatrixXd S = Pi * lm.M;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& pk : lm.p) mean += pk;
+  mean /= static_cast<double>(lm.p.size());
+  double D = 0.0;
+  Eigen::RowVectorXd j = Eigen::RowVectorXd::Zero(n);
+  Eigen::RowVector3d q = Eigen::RowVector3d::Zero();
+  for (std::size_t k = 0; k < lm.p.size(); ++k) {
+    const Eigen::Vector3d c = lm.p[k] - mean;
+    D += c.squaredNorm();
+    j += c.transpose() * lm.Px[k];
+    q += c.transpose() * lm.Q[k];
+  }
+  if (!(D > 0.0)) return e;
+  j /= D;
+  q /= D;
+  // Scale of the fit estimate -> truth is 1 - c'e / D to first order (rotations do not change it).
+  e.dscale_dba = -(j * S + q);
+  e.dgravity_dba = S.bottomRows<3>();
+  const double g = x.tail<3>().norm();
+  const Eigen::Vector3d u = x.tail<3>() / g;
+  const Eigen::Matrix3d T = Eigen::Matrix3d::Identity() - u * u.transpose();
+  const Eigen::Matrix3d TS = T * e.dgravity_dba;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(TS.transpose() * TS);
+  constexpr double kDeg = 180.0 / M_PI;
+  e.scale_bias = bound * e.dscale_dba.norm();
+  e.gravity_bias_deg = bound * std::sqrt(std::max(0.0, es.eigenvalues()(2))) / g * kDeg;
+  const double cost = std::max(0.0, lm.bb - 2.0 * lm.r.dot(x) + x.dot(lm.N * x));
+  const double s2 = lm.dof > 0 ? cost / lm.dof : 0.0;
+  e.residual_sigma = std::sqrt(s2);
+  const Eigen::MatrixXd C = s2 * Pi * lm.N * Pi.transpose();
+  e.scale_noise = std::sqrt(std::max(0.0, (j * C * j.transpose())(0)));
+  const Eigen::Matrix3d Cg = T * C.bottomRightCorner<3, 3>() * T;
+  e.gravity_noise_deg = std::sqrt(std::max(0.0, Cg.trace())) / g * kDeg;
+  e.scale = e.scale_bias + e.scale_noise;
+  e.gravity_deg = e.gravity_bias_deg + e.gravity_noise_deg;
+  e.valid = e.dscale_dba.allFinite() && e.dgravity_dba.allFinite() && std::isfinite(e.scale_noise);
+  return e;
 }
 
 }  // namespace
@@ -102,21 +168,15 @@ VelocityGravityResult solve_drt_tight(const std::map<std::uint64_t, Track>& trac
   const std::size_t n = R_0k.size();
   std::vector<Eigen::Vector3d> A;
   std::vector<Eigen::Vector3d> B;
-  chain_imu(intervals, R_0k, &A, &B);
-  // First-order dependence of A_k, B_k on ba (used when estimate_acc_bias).
-  std::vector<Eigen::Matrix3d> QA(n, Eigen::Matrix3d::Zero());
-  std::vector<Eigen::Matrix3d> QB(n, Eigen::Matrix3d::Zero());
-  for (std::size_t k = 0; k + 1 < n; ++k) {
-    QA[k + 1] = QA[k] + QB[k] * intervals[k].dt + R_0k[k] * intervals[k].dalpha_dba;
-    QB[k + 1] = QB[k] + R_0k[k] * intervals[k].dbeta_dba;
-  }
-  // c_k = P_k x + a_k with x = [v_0; (ba;) G].
-  const int dim = params.estimate_acc_bias ? 9 : 6;
-  std::vector<Eigen::MatrixXd> P(n, Eigen::MatrixXd::Zero(3, dim));
+  std::vector<Eigen::Matrix3d> QA;
+  std::vector<Eigen::Matrix3d> QB;
+  chain_imu(intervals, R_0k, &A, &B, &QA, &QB);
+  // c_k = P_k [v_0; ba; G] + a_k (ba to first order); ba is solved for or held at zero.
+  std::vector<Eigen::Matrix<double, 3, 9>> P(n);
   std::vector<Eigen::Vector3d> a(n);
   for (std::size_t k = 0; k < n; ++k) {
     P[k].leftCols<3>() = t_s[k] * Eigen::Matrix3d::Identity();
-    if (params.estimate_acc_bias) P[k].middleCols<3>(3) = QA[k];
+    P[k].middleCols<3>(3) = QA[k];
     P[k].rightCols<3>() = -0.5 * t_s[k] * t_s[k] * Eigen::Matrix3d::Identity();
     a[k] = A[k] + R_0k[k] * p_b_c;
   }
@@ -126,27 +186,46 @@ VelocityGravityResult solve_drt_tight(const std::map<std::uint64_t, Track>& trac
     res.reason = InitFailure::kTooFewFeatures;
     return res;
   }
-  Eigen::MatrixXd N = Eigen::MatrixXd::Zero(dim, dim);
-  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(dim);
-  Eigen::MatrixXd H(3, dim);
+  Eigen::Matrix<double, 9, 9> N9 = Eigen::Matrix<double, 9, 9>::Zero();
+  Eigen::Matrix<double, 9, 1> rhs9 = Eigen::Matrix<double, 9, 1>::Zero();
+  double bb = 0.0;
+  Eigen::Matrix<double, 3, 9> H;
   for (const auto& fg : geoms) {
     for (const auto& vc : fg.views) {
       H.setZero();
       Eigen::Vector3d b = Eigen::Vector3d::Zero();
       for (int t = 0; t < 3; ++t) {
-        H += vc.C[t] * P[vc.frame[t]];
-        b -= vc.C[t] * a[vc.frame[t]];
+        H.noalias() += vc.C[t] * P[vc.frame[t]];
+        b.noalias() -= vc.C[t] * a[vc.frame[t]];
       }
-      N.noalias() += H.transpose() * H;
-      rhs.noalias() += H.transpose() * b;
+      N9.noalias() += H.transpose() * H;
+      rhs9.noalias() += H.transpose() * b;
+      bb += b.squaredNorm();
       ++res.num_constraints;
     }
   }
+  // Unknowns x = [v_0; G] (ba held) or [v_0; ba; G]; M = N_x,ba is -d rhs / d ba.
+  const std::vector<int> sel = params.estimate_acc_bias
+                                   ? std::vector<int>{0, 1, 2, 3, 4, 5, 6, 7, 8}
+                                   : std::vector<int>{0, 1, 2, 6, 7, 8};
+  const int dim = static_cast<int>(sel.size());
+  LinearModel lm;
+  lm.N.resize(dim, dim);
+  lm.r.resize(dim);
+  lm.M.resize(dim, 3);
+  for (int i = 0; i < dim; ++i) {
+    lm.r(i) = rhs9(sel[i]);
+    for (int j = 0; j < dim; ++j) lm.N(i, j) = N9(sel[i], sel[j]);
+    for (int j = 0; j < 3; ++j) lm.M(i, j) = N9(sel[i], 3 + j);
+  }
+  lm.bb = bb;
+  lm.dof = 2 * res.num_constraints - (dim - 1);
+  Eigen::MatrixXd N = lm.N;
   if (params.estimate_acc_bias) {
     const double ridge = params.acc_bias_prior * N.block<3, 3>(3, 3).trace() / 3.0;
     N.block<3, 3>(3, 3) += ridge * Eigen::Matrix3d::Identity();
   }
-  const ConstrainedLsResult ls = solve_norm_constrained(N, rhs, params.g_norm);
+  const ConstrainedLsResult ls = solve_norm_constrained(N, lm.r, params.g_norm);
   if (!ls.ok) {
     res.reason = InitFailure::kNotConverged;
     return res;
@@ -164,6 +243,18 @@ VelocityGravityResult solve_drt_tight(const std::map<std::uint64_t, Track>& trac
   for (std::size_t k = 0; k < n; ++k) {
     res.p_b0[k] = v0 * t_s[k] - 0.5 * res.G * t_s[k] * t_s[k] + A[k] + QA[k] * res.ba;
     res.v_b0[k] = v0 - res.G * t_s[k] + B[k] + QB[k] * res.ba;
+  }
+  if (!params.estimate_acc_bias) {
+    // Positions p_k = v_0 t_k - 1/2 G t_k^2 + A_k; a true ba adds QA_k ba to the truth.
+    for (std::size_t k = 0; k < n; ++k) {
+      Eigen::MatrixXd Px(3, 6);
+      Px << t_s[k] * Eigen::Matrix3d::Identity(),
+          -0.5 * t_s[k] * t_s[k] * Eigen::Matrix3d::Identity();
+      lm.Px.push_back(Px);
+      lm.Q.push_back(-QA[k]);
+    }
+    lm.p = res.p_b0;
+    res.prediction = predict_errors(lm, ls.x, params.acc_bias_bound);
   }
   res.reason = InitFailure::kNone;
   return res;
@@ -214,11 +305,16 @@ VelocityGravityResult solve_drt_loose(const std::map<std::uint64_t, Track>& trac
     for (auto& ck : centres) ck = -ck;
   }
   // IMU alignment: s c_k - v_0 t_k + 1/2 G t_k^2 = A_k + R_0k p_bc - p_bc, unknowns [s; v_0; G].
+  // A true ba adds QA_k ba to A_k: M = -d ra / d ba = sum H' QA_k.
   std::vector<Eigen::Vector3d> A;
   std::vector<Eigen::Vector3d> B;
-  chain_imu(intervals, R_0k, &A, &B);
+  std::vector<Eigen::Matrix3d> QA;
+  std::vector<Eigen::Matrix3d> QB;
+  chain_imu(intervals, R_0k, &A, &B, &QA, &QB);
   Eigen::Matrix<double, 7, 7> Na = Eigen::Matrix<double, 7, 7>::Zero();
   Eigen::Matrix<double, 7, 1> ra = Eigen::Matrix<double, 7, 1>::Zero();
+  Eigen::Matrix<double, 7, 3> Ma = Eigen::Matrix<double, 7, 3>::Zero();
+  double bb = 0.0;
   for (int k = 1; k < n; ++k) {
     Eigen::Matrix<double, 3, 7> H;
     H << -centres[k], t_s[k] * Eigen::Matrix3d::Identity(),
@@ -226,6 +322,8 @@ VelocityGravityResult solve_drt_loose(const std::map<std::uint64_t, Track>& trac
     const Eigen::Vector3d b = -(A[k] + R_0k[k] * p_b_c - p_b_c);
     Na += H.transpose() * H;
     ra += H.transpose() * b;
+    Ma += H.transpose() * QA[k];
+    bb += b.squaredNorm();
   }
   const ConstrainedLsResult ls = solve_norm_constrained(Na, ra, params.g_norm);
   if (!ls.ok) {
@@ -251,6 +349,21 @@ VelocityGravityResult solve_drt_loose(const std::map<std::uint64_t, Track>& trac
     res.p_b0[k] = res.scale * centres[k] - R_0k[k] * p_b_c + p_b_c;
     res.v_b0[k] = v0 - res.G * t_s[k] + B[k];
   }
+  // Positions p_k = s c_k + const: the error of s moves them along c_k.
+  LinearModel lm;
+  lm.N = Na;
+  lm.r = ra;
+  lm.bb = bb;
+  lm.M = Ma;
+  lm.dof = 3 * (n - 1) - 6;
+  for (int k = 0; k < n; ++k) {
+    Eigen::MatrixXd Px = Eigen::MatrixXd::Zero(3, 7);
+    Px.col(0) = centres[k];
+    lm.Px.push_back(Px);
+    lm.Q.push_back(Eigen::Matrix3d::Zero());
+  }
+  lm.p = res.p_b0;
+  res.prediction = predict_errors(lm, ls.x, params.acc_bias_bound);
   res.reason = InitFailure::kNone;
   return res;
 }

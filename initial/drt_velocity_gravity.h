@@ -35,6 +35,7 @@ struct VelocityGravityResult {
   std::vector<Eigen::Vector3d> v_b0;             ///< body velocities in b0 [m/s]
   int num_features = 0;                          ///< features that gave constraints
   int num_constraints = 0;                       ///< 3-row constraint blocks
+  ErrorPrediction prediction;                    ///< predicted errors (when reason == kNone)
 };
 
 /// Tuning shared by the DRT velocity/gravity solvers.
@@ -45,6 +46,7 @@ struct DrtSolveParams {
   int min_features = 20;           ///< minimum features giving constraints
   bool estimate_acc_bias = false;  ///< tight only: also solve for ba (first order, ridge prior)
   double acc_bias_prior = 0.01;    ///< ridge on ba relative to the mean diagonal of its block
+  double acc_bias_bound = 0.15;    ///< |ba| the error prediction guards against [m/s^2]
 };
 
 /// Tightly coupled solve for [v_0; G].

@@ -38,10 +38,33 @@ enum class InitFailure {
   kImplausibleScale,    ///< scale non-positive or out of range, or speeds implausible
   kImplausibleGravity,  ///< |G| before refinement too far from g_norm
   kNotConverged,        ///< a solver failed or returned a degenerate solution
+  kIllConditioned,      ///< the window does not determine scale or gravity well enough: the
+                        ///< predicted error (accelerometer-bias bound + noise) is too large
 };
 
 /// Lower-case name of a failure reason ("none", "low_excitation", ...).
 std::string to_string(InitFailure reason);
+
+/// First-order prediction of a solve's errors: how well the window determines scale and gravity.
+/// An accelerometer bias ba that the solve held at zero shifts the solution by a linear map of
+/// ba (the response of the constrained least squares to its right-hand side); the constraint
+/// residual gives a noise covariance. "Scale error" is the Sim3 scale of the fit of the estimated
+/// body positions onto the true ones minus 1 (first order: the error component along the centred
+/// positions); "gravity error" is the angle of G in the first body frame.
+struct ErrorPrediction {
+  bool valid = false;  ///< false if not computed (singular KKT system, ba estimated)
+  Eigen::RowVector3d dscale_dba =
+      Eigen::RowVector3d::Zero();  ///< signed scale error per unmodelled ba [1/(m/s^2)]
+  Eigen::Matrix3d dgravity_dba =
+      Eigen::Matrix3d::Zero();     ///< error of G (estimate - truth) per unmodelled ba [s^0]
+  double scale_bias = 0.0;         ///< largest |scale error| over |ba| <= acc_bias_bound [-]
+  double scale_noise = 0.0;        ///< std-dev of the scale error from the residual noise [-]
+  double gravity_bias_deg = 0.0;   ///< largest gravity error over |ba| <= acc_bias_bound [deg]
+  double gravity_noise_deg = 0.0;  ///< RMS gravity error from the residual noise [deg]
+  double residual_sigma = 0.0;     ///< RMS residual per independent constraint row
+  double scale = 0.0;              ///< predicted bound: scale_bias + scale_noise [-]
+  double gravity_deg = 0.0;        ///< predicted bound: gravity_bias_deg + gravity_noise_deg [deg]
+};
 
 /// Numbers describing one attempt (filled as far as the attempt got).
 struct InitDiagnostics {
@@ -57,6 +80,7 @@ struct InitDiagnostics {
   Eigen::Vector3d gravity_unrefined =
       Eigen::Vector3d::Zero();   ///< G before |G| is enforced (first body frame)
   double scale_unrefined = 0.0;  ///< scale before gravity refinement (loose/sfm)
+  ErrorPrediction prediction;    ///< predicted scale/gravity errors of the DRT solve
 };
 
 /// Result of initialize().

@@ -28,6 +28,8 @@ std::string to_string(InitFailure reason) {
       return "implausible_gravity";
     case InitFailure::kNotConverged:
       return "not_converged";
+    case InitFailure::kIllConditioned:
+      return "ill_conditioned";
   }
   return "unknown";
 }
@@ -118,6 +120,7 @@ InitResult initialize(const InitWindow& window, const InitializerOptions& option
   params.min_features = options.min_features;
   params.estimate_acc_bias = options.estimate_acc_bias && options.method == InitMethod::kDrtTight;
   params.acc_bias_prior = options.acc_bias_prior;
+  params.acc_bias_bound = options.acc_bias_bound;
 
   // DRT gyro bias: rotation only (no accelerometer, no translation needed). The sfm baseline
   // uses it only for the excitation check below and estimates its own bias.
@@ -165,7 +168,14 @@ InitResult initialize(const InitWindow& window, const InitializerOptions& option
     result.diagnostics.gravity_unrefined = vg.G_unconstrained;
     result.diagnostics.scale_unrefined = vg.scale_unconstrained;
     result.diagnostics.num_constraints = vg.num_constraints;
+    result.diagnostics.prediction = vg.prediction;
     if (vg.reason != InitFailure::kNone) return finish(result, vg.reason);
+    // Observability: the solve is only claimed when the window determines scale and gravity
+    // to within the limits whatever the (unmodelled) accelerometer bias up to the bound is.
+    if (options.check_observability && vg.prediction.valid &&
+        (vg.prediction.scale > options.max_predicted_scale_error ||
+         vg.prediction.gravity_deg > options.max_predicted_gravity_deg))
+      return finish(result, InitFailure::kIllConditioned);
   }
   result.scale = vg.scale;
   for (const auto& v : vg.v_b0) {

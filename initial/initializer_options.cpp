@@ -58,6 +58,12 @@ std::vector<std::string> InitializerOptions::validate() const {
     e.push_back("sfm_ransac_threshold must be in (0, 0.1] (normalized image units)");
   if (!(acc_bias_prior >= 0.0 && acc_bias_prior <= 1e6))
     e.push_back("acc_bias_prior must be in [0, 1e6]");
+  if (!(acc_bias_bound >= 0.0 && acc_bias_bound <= 10.0))
+    e.push_back("acc_bias_bound must be in [0, 10] m/s^2");
+  if (!(max_predicted_scale_error > 0.0 && max_predicted_scale_error <= 10.0))
+    e.push_back("max_predicted_scale_error must be in (0, 10]");
+  if (!(max_predicted_gravity_deg > 0.0 && max_predicted_gravity_deg <= 180.0))
+    e.push_back("max_predicted_gravity_deg must be in (0, 180] deg");
   return e;
 }
 

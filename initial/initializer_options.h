@@ -39,6 +39,12 @@ struct InitializerOptions {
   bool estimate_acc_bias = false;  ///< drt_tight: also estimate ba (ridge prior); off: ba = 0
   double acc_bias_prior = 0.01;    ///< ridge on ba relative to its normal-equation diagonal [-]
 
+  bool check_observability = false;  ///< drt: reject a solve whose predicted errors are too large
+  double acc_bias_bound =
+      0.15;  ///< |ba| the check guards against (EuRoC ADIS16448 ground truth: 0.14) [m/s^2]
+  double max_predicted_scale_error = 0.10;  ///< larger predicted scale error: kIllConditioned [-]
+  double max_predicted_gravity_deg = 3.0;   ///< larger predicted gravity error: kIllConditioned
+
   /// Error strings (empty when valid), each naming the offending field.
   std::vector<std::string> validate() const;
 };
