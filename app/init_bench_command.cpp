@@ -247,8 +247,8 @@ int init_bench_command(const std::vector<std::string>& args) {
   parser.add_value("keyframes", "N", "keyframes per window (default 10)");
   parser.add_value("interval", "S", "target keyframe spacing in s (default 0.22)");
   parser.add_value("check-observability", "on|off",
-                   "DRT observability check (default: the config's "
-                   "initializer.check_observability)");
+                   "DRT observability check (default: the initializer "
+                   "option check_observability, off)");
   parser.add_flag("json", "print only the JSON object");
   return run_guarded("init-bench", parser, args, [&parser]() {
     for (const std::string& kv : parser.get_all("set")) {
