@@ -82,4 +82,37 @@ TEST(CalibrationCli, ReportsAndWritesCalibrationThatRoundTrips) {
   fs::remove_all(dir);
 }
 
+// Issue 9's time-offset target on the V1_01 trajectory flown in the simulator (20 s from 4 s
+// into the file, where the drone takes off): td = +5 ms and -10 ms recovered within 0.5 ms
+// with no reset and an ATE under 1 cm (3 mm without offset; the ATE ratio and the figure8
+// results, where td is barely observable, are in app/BENCHMARKS.md).
+TEST(CalibrationCli, RecoversTheTimeOffsetOnTheV101Trajectory) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("vins_time_offset_cli_test_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string trajectory =
+      std::string(VINS_SHARED_DATA_DIR) + "/groundtruth/V1_01_easy_body_tum_20hz.txt";
+  auto simulate_and_run = [&](int td_ms) {
+    const fs::path data = dir / ("sim" + std::to_string(td_ms));
+    const auto sim = run_vins("sim --trajectory-file " + trajectory +
+                              " --file-start 4 --duration 20 --seed 5 --quiet --time-offset-ms " +
+                              std::to_string(td_ms) + " --output " + data.string());
+    EXPECT_EQ(sim.code, 0) << sim.out;
+    const fs::path out = dir / ("run" + std::to_string(td_ms));
+    const auto r = run_vins("run --quiet --config " + kSimConfig + " --dataset " + data.string() +
+                            " --output " + out.string() + " --set output.write_plot=false" +
+                            " --set calibration.time_offset=estimate");
+    EXPECT_EQ(r.code, 0) << r.out;
+    return read_file(out / "summary.json");
+  };
+  for (const int td_ms : {5, -10}) {
+    const std::string summary = simulate_and_run(td_ms);
+    EXPECT_NE(summary.find("\"resets\": []"), std::string::npos) << summary;
+    EXPECT_NEAR(json_number(summary, "time_offset_s"), td_ms * 1e-3, 0.5e-3) << "td " << td_ms;
+    EXPECT_LT(json_number(summary, "ate_rmse_m"), 0.01) << "td " << td_ms;
+  }
+  fs::remove_all(dir);
+}
+
 }  // namespace
