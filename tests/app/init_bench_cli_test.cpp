@@ -76,4 +76,20 @@ TEST_F(InitBenchCli, RefusesTheRunsWindowKeysInSet) {
             "--interval, not from --set initializer.keyframe_interval_s");
 }
 
+TEST_F(InitBenchCli, ObservabilityCheckFlag) {
+  Result r = vins::test::run_vins(base() + "--check-observability maybe");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(first_line(r.out), "vins init-bench: option '--check-observability' must be on or off");
+  r = vins::test::run_vins(base() + "--json --check-observability on");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("\"check_observability\": true"), std::string::npos) << r.out;
+  EXPECT_EQ(json_number(r.out, "acc_bias_bound"), 0.15);
+  EXPECT_EQ(json_number(r.out, "max_predicted_scale_error"), 0.10);
+  // Off by default (the initializer option), so the default run is the unchecked one.
+  r = vins::test::run_vins(base() + "--json");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("\"check_observability\": false"), std::string::npos);
+  EXPECT_EQ(json_number(r.out, "rejected_ill_conditioned"), 0.0);
+}
+
 }  // namespace
