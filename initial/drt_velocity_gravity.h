@@ -11,6 +11,8 @@
 // homogeneous system gives them up to scale (smallest eigenvector, sign by positive depths),
 // then s c_k = v_0 t_k - 1/2 G t_k^2 + A_k + R_0k p_b_c - p_b_c is solved for [s; v_0; G]
 // with |G| = g enforced the same way.
+// Both fill VelocityGravityResult::prediction: the first-order response of scale and gravity to
+// an accelerometer bias the solve held at zero, and a residual-based noise part (ErrorPrediction).
 #pragma once
 
 #include <map>

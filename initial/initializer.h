@@ -4,9 +4,10 @@
 // BEFORE any velocity/gravity/scale solve (std-dev of the window's mean accelerations from the
 // preintegrated velocity deltas, rotated by the bias-corrected gyro), for sfm its own gyro bias
 // (linear fit on SfM rotations), re-propagation with that bias, velocity/gravity/scale,
-// plausibility checks (|G| before refinement, scale > 0, speeds), rotation of the first body
-// frame so that G points along +z with the first yaw set to 0 and the first position at 0,
-// triangulation of every feature seen twice. ba is held at zero.
+// plausibility checks (|G| before refinement, scale > 0, speeds), for DRT the predicted errors
+// (diagnostics.prediction) and, with check_observability, kIllConditioned when they exceed the
+// limits, rotation of the first body frame so that G points along +z with the first yaw set to 0
+// and the first position at 0, triangulation of every feature seen twice. ba is held at zero.
 #pragma once
 
 #include "initial/init_window.h"
