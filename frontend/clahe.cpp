@@ -7,6 +7,10 @@
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#include <immintrin.h>
+#define VINS_CLAHE_AVX2 1
+#endif
 
 namespace vins::frontend {
 namespace {
@@ -54,6 +58,47 @@ void blend_row(const std::uint32_t* __restrict words, const float* __restrict wx
     out[x] = round_to_u8(top * wy1 + bottom * wy);
   }
 }
+
+#if defined(VINS_CLAHE_AVX2)
+/// Words i..i+7 of blend_row with AVX2 (no FMA: the same products and sums), rounded.
+__attribute__((target("avx2"))) inline __m256i blend_8(const std::uint32_t* words, const float* wx,
+                                                       const float* wx1, __m256 vy, __m256 vy1,
+                                                       int i) {
+  const __m256i low = _mm256_set1_epi32(0xFF);
+  const __m256i w = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(words + i));
+  const __m256 f0 = _mm256_cvtepi32_ps(_mm256_and_si256(w, low));
+  const __m256 f1 = _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(w, 8), low));
+  const __m256 f2 = _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(w, 16), low));
+  const __m256 f3 = _mm256_cvtepi32_ps(_mm256_srli_epi32(w, 24));
+  const __m256 a = _mm256_loadu_ps(wx1 + i), b = _mm256_loadu_ps(wx + i);
+  const __m256 top = _mm256_add_ps(_mm256_mul_ps(f0, a), _mm256_mul_ps(f1, b));
+  const __m256 bottom = _mm256_add_ps(_mm256_mul_ps(f2, a), _mm256_mul_ps(f3, b));
+  return _mm256_cvtps_epi32(_mm256_add_ps(_mm256_mul_ps(top, vy1), _mm256_mul_ps(bottom, vy)));
+}
+
+/// blend_row for the first 16-pixel blocks with AVX2; returns the number of pixels done.
+__attribute__((target("avx2"))) int blend_row_avx2(const std::uint32_t* words, const float* wx,
+                                                   const float* wx1, float wy, float wy1, int n,
+                                                   std::uint8_t* out) {
+  const __m256 vy = _mm256_set1_ps(wy), vy1 = _mm256_set1_ps(wy1);
+  int x = 0;
+  for (; x + 16 <= n; x += 16) {
+    const __m256i a = blend_8(words, wx, wx1, vy, vy1, x);
+    const __m256i b = blend_8(words, wx, wx1, vy, vy1, x + 8);
+    // packs works per 128-bit lane: put the four 64-bit quarters back in pixel order.
+    const __m256i halves = _mm256_permute4x64_epi64(_mm256_packs_epi32(a, b), 0xD8);
+    _mm_storeu_si128(
+        reinterpret_cast<__m128i*>(out + x),
+        _mm_packus_epi16(_mm256_castsi256_si128(halves), _mm256_extracti128_si256(halves, 1)));
+  }
+  return x;
+}
+
+bool cpu_has_avx2() {
+  static const bool has = __builtin_cpu_supports("avx2") != 0;
+  return has;
+}
+#endif
 
 }  // namespace
 
@@ -166,6 +211,9 @@ void Clahe::apply(const cv::Mat& src, cv::Mat* dst) {
   dst->create(src.size(), CV_8UC1);
   row_words_.resize(static_cast<std::size_t>(cols));
   const float inv_h = 1.0F / static_cast<float>(tile_h);
+#if defined(VINS_CLAHE_AVX2)
+  const bool avx2 = cpu_has_avx2();
+#endif
   for (int y = 0; y < src.rows; ++y) {
     const float t = static_cast<float>(y) * inv_h - 0.5F;
     const int t1 = static_cast<int>(std::floor(t));
@@ -177,7 +225,13 @@ void Clahe::apply(const cv::Mat& src, cv::Mat* dst) {
     std::uint32_t* __restrict words = row_words_.data();
     const int* __restrict offset = column_offset_.data();
     for (int x = 0; x < cols; ++x) words[x] = plane[offset[x] + s[x]];
-    blend_row(words, wx_.data(), wx1_.data(), wy, wy1, cols, dst->ptr<std::uint8_t>(y));
+    std::uint8_t* out = dst->ptr<std::uint8_t>(y);
+    int done = 0;
+#if defined(VINS_CLAHE_AVX2)
+    if (avx2) done = blend_row_avx2(words, wx_.data(), wx1_.data(), wy, wy1, cols, out);
+#endif
+    blend_row(words + done, wx_.data() + done, wx1_.data() + done, wy, wy1, cols - done,
+              out + done);
   }
 }
 

@@ -2,8 +2,9 @@
 // cv::CLAHE (same clip limit, tile grid, clipping, redistribution, LUT rounding and bilinear
 // blend of the four neighbouring tile LUTs in the same float arithmetic), computed faster: the
 // four LUT entries a pixel needs are packed into one 32-bit word per (tile pair, grey value), so
-// a pixel costs one table load, and the blend runs 4 pixels at a time (SSE2). Images whose size
-// is not a multiple of the tile grid are passed to cv::CLAHE.
+// a pixel costs one table load, and the blend runs 8 (AVX2 where the CPU has it, no FMA) or 4
+// (SSE2) pixels at a time. Images whose size is not a multiple of the tile grid are passed to
+// cv::CLAHE.
 #pragma once
 
 #include <cstdint>
