@@ -108,6 +108,7 @@ void visit_modules(KeyVisitor& v, Config& c) {
   v.number("triangulation.max_depth_m", e.triangulation.max_depth_m);
   v.number("triangulation.min_ray_angle_deg", e.triangulation.min_ray_angle_deg);
   v.integer("failure.min_tracked_features", e.failure.min_tracked_features);
+  v.number("failure.max_feature_starvation_s", e.failure.max_feature_starvation_s);
   v.number("failure.max_acc_bias", e.failure.max_acc_bias);
   v.number("failure.max_gyr_bias", e.failure.max_gyr_bias);
   v.number("failure.max_position_jump_m", e.failure.max_position_jump_m);

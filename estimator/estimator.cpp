@@ -281,7 +281,8 @@ void Estimator::start_tracking(const initial::InitResult& init,
     reset(last_frame_ns_, std::string("solver breakdown: ") + e.what());
     return;
   }
-  FailureCheckInput check{features_.num_triangulated_in(window_.newest().id), report.ok, before,
+  const int tracked = features_.num_triangulated_in(window_.newest().id);
+  FailureCheckInput check{tracked, starvation_s(tracked, last_frame_ns_), report.ok, before,
                           window_.newest().state};
   if (const auto why = detect_failure(check, options_.failure)) reset(last_frame_ns_, *why);
 }
@@ -326,7 +327,8 @@ FrameResult Estimator::add_frame_tracking(const frontend::FrameFeatures& frame,
     reset(frame.t_ns, std::string("solver breakdown: ") + e.what());
     return result;
   }
-  FailureCheckInput check{features_.num_triangulated_in(window_.newest().id), report.ok, predicted,
+  const int tracked = features_.num_triangulated_in(window_.newest().id);
+  FailureCheckInput check{tracked, starvation_s(tracked, frame.t_ns), report.ok, predicted,
                           window_.newest().state};
   if (const auto why = detect_failure(check, options_.failure)) {
     reset(frame.t_ns, *why);
@@ -369,9 +371,19 @@ void Estimator::slide(SlideAction action) {
   }
 }
 
+double Estimator::starvation_s(int num_tracked, std::int64_t t_ns) {
+  if (num_tracked >= options_.failure.min_tracked_features) {
+    starved_since_ns_.reset();
+    return 0.0;
+  }
+  if (!starved_since_ns_) starved_since_ns_ = t_ns;
+  return static_cast<double>(t_ns - *starved_since_ns_) * 1e-9;
+}
+
 void Estimator::reset(std::int64_t t_ns, const std::string& reason) {
   resets_.push_back(ResetEvent{t_ns, reason});
   initialized_ = false;
+  starved_since_ns_.reset();
   window_.clear();
   features_.clear();
   marginalizer_.clear();

@@ -124,6 +124,9 @@ class Estimator {
   bool feed_hand_eye(const frontend::FrameFeatures& frame);
   void recut_time_offset();
   void record_calibration(std::int64_t t_ns);
+  /// Seconds the newest frame (at t_ns, num_tracked triangulated tracks) has been below
+  /// failure.min_tracked_features without a break; 0 when it is not below.
+  double starvation_s(int num_tracked, std::int64_t t_ns);
 
   EstimatorOptions options_;
   initial::InitializerOptions init_options_;
@@ -136,6 +139,7 @@ class Estimator {
   std::vector<factors::ImuSample> imu_;
   std::int64_t last_frame_ns_ = 0;
   bool have_frame_ = false;
+  std::optional<std::int64_t> starved_since_ns_;  ///< first frame of the current feature-poor run
 
   bool initialized_ = false;
   initial::InitWindowBuffer init_buffer_;  ///< base-spaced init keyframes, windows of strides

@@ -40,6 +40,8 @@ std::vector<std::string> EstimatorOptions::validate() const {
   if (!(triangulation.min_ray_angle_deg >= 0.0 && triangulation.min_ray_angle_deg < 90.0))
     e.push_back("triangulation.min_ray_angle_deg must be in [0, 90) deg");
   if (failure.min_tracked_features < 0) e.push_back("failure.min_tracked_features must be >= 0");
+  if (!(failure.max_feature_starvation_s >= 0.0 && failure.max_feature_starvation_s <= 60.0))
+    e.push_back("failure.max_feature_starvation_s must be in [0, 60] s");
   if (!(failure.max_acc_bias > 0.0)) e.push_back("failure.max_acc_bias must be > 0");
   if (!(failure.max_gyr_bias > 0.0)) e.push_back("failure.max_gyr_bias must be > 0");
   if (!(failure.max_position_jump_m > 0.0)) e.push_back("failure.max_position_jump_m must be > 0");

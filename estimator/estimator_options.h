@@ -43,11 +43,12 @@ struct TriangulationOptions {
 };
 
 struct FailureOptions {
-  int min_tracked_features = 10;        ///< fewer triangulated features -> failure
-  double max_acc_bias = 2.5;            ///< |ba| above this -> failure [m/s^2]
-  double max_gyr_bias = 1.0;            ///< |bg| above this -> failure [rad/s]
-  double max_position_jump_m = 5.0;     ///< position change in one frame [m]
-  double max_rotation_jump_deg = 50.0;  ///< rotation change in one frame [deg]
+  int min_tracked_features = 10;          ///< fewer triangulated features ...
+  double max_feature_starvation_s = 1.0;  ///< ... for longer than this -> failure [s]
+  double max_acc_bias = 2.5;              ///< |ba| above this -> failure [m/s^2]
+  double max_gyr_bias = 1.0;              ///< |bg| above this -> failure [rad/s]
+  double max_position_jump_m = 5.0;       ///< position change in one frame [m]
+  double max_rotation_jump_deg = 50.0;    ///< rotation change in one frame [deg]
 };
 
 struct CalibrationOptions {

@@ -15,12 +15,14 @@ bool is_finite(const factors::NavState& s) {
 std::optional<std::string> detect_failure(const FailureCheckInput& input,
                                           const FailureOptions& options) {
   std::ostringstream why;
-  if (!input.solver_ok || !is_finite(input.after)) return std::string("solver breakdown");
-  if (input.num_tracked < options.min_tracked_features) {
+  const bool starved = input.num_tracked < options.min_tracked_features;
+  // A solve that fails while features are missing (e.g. no visual term left) failed for that.
+  if (starved && (input.starved_s >= options.max_feature_starvation_s || !input.solver_ok)) {
     why << "too few features (" << input.num_tracked << " < " << options.min_tracked_features
-        << ")";
+        << " for " << input.starved_s << " s)";
     return why.str();
   }
+  if (!input.solver_ok || !is_finite(input.after)) return std::string("solver breakdown");
   const double ba = input.after.ba.norm();
   if (ba > options.max_acc_bias) {
     why << "accelerometer bias too large (" << ba << " m/s^2)";

@@ -12,6 +12,7 @@ namespace vins::estimator {
 /// What the detector looks at after one solve.
 struct FailureCheckInput {
   int num_tracked = 0;       ///< triangulated tracks observed in the newest frame after the solve
+  double starved_s = 0.0;    ///< how long num_tracked has been below the minimum (0: it is not) [s]
   bool solver_ok = true;     ///< false when the solver failed or returned non-finite values
   factors::NavState before;  ///< newest state as predicted before the solve
   factors::NavState after;   ///< newest state after the solve

@@ -102,8 +102,12 @@ TEST(Estimator, FeaturelessFramesResetWithReason) {
   const RunOutput out = run(scene, options, init_options);
   ASSERT_TRUE(out.init.has_value());
   ASSERT_FALSE(out.resets.empty());
+  // The IMU carries the window until the last visual term leaves it (at most
+  // failure.max_feature_starvation_s = 1 s), then it resets, naming the missing features.
   EXPECT_GT(out.resets.front().t_ns, 4'000'000'000);
-  EXPECT_LT(out.resets.front().t_ns, 4'200'000'000);
+  EXPECT_LT(out.resets.front().t_ns, 5'200'000'000);
+  EXPECT_EQ(out.resets.front().reason.rfind("too few features (0 < 10 for ", 0), 0u)
+      << out.resets.front().reason << " at " << out.resets.front().t_ns;
 }
 
 TEST(Estimator, RejectsInvalidInput) {

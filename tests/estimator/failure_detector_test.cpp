@@ -26,10 +26,22 @@ TEST(FailureDetector, EachThresholdTriggersAtItsBoundary) {
   FailureOptions opt;
   auto in = healthy();
   in.num_tracked = opt.min_tracked_features - 1;
+  in.starved_s = opt.max_feature_starvation_s;
   ASSERT_TRUE(detect_failure(in, opt).has_value());
-  EXPECT_NE(detect_failure(in, opt)->find("too few features"), std::string::npos);
+  EXPECT_EQ(*detect_failure(in, opt), "too few features (9 < 10 for 1 s)");
   in.num_tracked = opt.min_tracked_features;
   EXPECT_FALSE(detect_failure(in, opt).has_value());
+  // A feature-poor stretch shorter than max_feature_starvation_s is ridden out on the IMU.
+  in.num_tracked = 0;
+  in.starved_s = 0.95 * opt.max_feature_starvation_s;
+  EXPECT_FALSE(detect_failure(in, opt).has_value());
+  in.solver_ok = false;  // no visual term left: the missing features are the reason
+  EXPECT_EQ(detect_failure(in, opt).value_or(""), "too few features (0 < 10 for 0.95 s)");
+  in.solver_ok = true;
+  opt.max_feature_starvation_s = 0.0;
+  in.starved_s = 0.0;
+  EXPECT_EQ(detect_failure(in, opt).value_or(""), "too few features (0 < 10 for 0 s)");
+  opt = FailureOptions{};
 
   in = healthy();
   in.after.ba = Eigen::Vector3d(opt.max_acc_bias * 1.01, 0, 0);
