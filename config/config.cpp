@@ -148,6 +148,10 @@ void visit_modules(KeyVisitor& v, Config& c) {
   v.number("initializer.sfm_ransac_threshold", i.sfm_ransac_threshold);
   v.boolean("initializer.estimate_acc_bias", i.estimate_acc_bias);
   v.number("initializer.acc_bias_prior", i.acc_bias_prior);
+  v.boolean("initializer.check_observability", i.check_observability);
+  v.number("initializer.acc_bias_bound", i.acc_bias_bound);
+  v.number("initializer.max_predicted_scale_error", i.max_predicted_scale_error);
+  v.number("initializer.max_predicted_gravity_deg", i.max_predicted_gravity_deg);
 
   std::vector<std::string> formats;
   if (c.output.write_tum) formats.push_back("tum");
