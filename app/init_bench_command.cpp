@@ -76,6 +76,7 @@ struct WindowRow {
   std::string outcome;  ///< success | wrong_success | failed | no_data
   std::string reason;   ///< the initializer's failure reason (or why no data)
   double gyro_bias_error_pct = NAN;
+  double gyro_bias_error_rad_s = NAN;
   double gyro_bias_angle_deg = NAN;
   double gravity_deg = NAN;
   double velocity_rmse = NAN;
@@ -106,8 +107,15 @@ struct WindowRow {
 void fill_errors(const initial::InitResult& r, const std::vector<factors::NavState>& truth,
                  WindowRow* row) {
   const Eigen::Vector3d bg_gt = truth.front().bg;
-  row->gyro_bias_error_pct = 100.0 * (r.bg - bg_gt).norm() / std::max(bg_gt.norm(), 1e-9);
-  row->gyro_bias_angle_deg = angle_deg(r.bg, bg_gt);
+  // Relative error and angle say nothing about a (near) zero true bias (vins sim --gyr-bias
+  // 0,0,0, where it only random-walks): null below 1e-3 rad/s (0.06 deg/s, small for a MEMS
+  // gyroscope); the absolute error is always reported.
+  constexpr double kMinBiasRadS = 1e-3;
+  row->gyro_bias_error_rad_s = (r.bg - bg_gt).norm();
+  if (bg_gt.norm() >= kMinBiasRadS) {
+    row->gyro_bias_error_pct = 100.0 * row->gyro_bias_error_rad_s / bg_gt.norm();
+    row->gyro_bias_angle_deg = angle_deg(r.bg, bg_gt);
+  }
   const Eigen::Matrix3d Re0 = r.states.front().q_w_b.toRotationMatrix();
   const Eigen::Matrix3d Rg0 = truth.front().q_w_b.toRotationMatrix();
   row->gravity_deg = angle_deg(Re0.transpose() * Eigen::Vector3d::UnitZ(),
@@ -157,6 +165,7 @@ JsonValue row_json(const WindowRow& r) {
   o.set("outcome", r.outcome);
   o.set("reason", r.reason);
   o.set("gyro_bias_error_pct", r.gyro_bias_error_pct);
+  o.set("gyro_bias_error_rad_s", r.gyro_bias_error_rad_s);
   o.set("gyro_bias_angle_deg", r.gyro_bias_angle_deg);
   o.set("gravity_deg", r.gravity_deg);
   o.set("velocity_rmse", r.velocity_rmse);
@@ -445,7 +454,7 @@ int init_bench_command(const std::vector<std::string>& args) {
           covered = 0, solved = 0;
       // Predicted vs actual over every solved excited window (claimed or rejected by the check).
       std::vector<double> pred_true, actual_signed, pred_bound, actual_abs;
-      std::vector<double> grav, scale, bias, bias_angle, vel, pos, rot, time_ms, wall_ms;
+      std::vector<double> grav, scale, bias, bias_abs, bias_angle, vel, pos, rot, time_ms, wall_ms;
       std::map<std::string, int> reasons;
       for (const WindowRow& r : rows) {
         if (r.method != name) continue;
@@ -480,6 +489,7 @@ int init_bench_command(const std::vector<std::string>& args) {
           grav.push_back(r.gravity_deg);
           scale.push_back(r.scale_error);
           bias.push_back(r.gyro_bias_error_pct);
+          bias_abs.push_back(r.gyro_bias_error_rad_s);
           bias_angle.push_back(r.gyro_bias_angle_deg);
           vel.push_back(r.velocity_rmse);
           pos.push_back(r.position_rmse);
@@ -514,6 +524,7 @@ int init_bench_command(const std::vector<std::string>& args) {
       o.set("p90_scale_error", percentile(scale, 0.9));
       o.set("median_gyro_bias_error_pct", percentile(bias, 0.5));
       o.set("p90_gyro_bias_error_pct", percentile(bias, 0.9));
+      o.set("median_gyro_bias_error_rad_s", percentile(bias_abs, 0.5));
       o.set("median_gyro_bias_angle_deg", percentile(bias_angle, 0.5));
       o.set("median_velocity_rmse", percentile(vel, 0.5));
       o.set("median_position_rmse", percentile(pos, 0.5));

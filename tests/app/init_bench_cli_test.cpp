@@ -93,3 +93,28 @@ TEST_F(InitBenchCli, ObservabilityCheckFlag) {
 }
 
 }  // namespace
+
+namespace {
+
+// A zero true gyroscope bias has no relative error: the percentage and the angle are null, the
+// absolute error in rad/s is reported instead of a division by zero.
+TEST(InitBenchCliZeroBias, RelativeGyroBiasErrorIsNullForAZeroTrueBias) {
+  const fs::path dir = fs::temp_directory_path() /
+                       ("vins_init_bench_zero_bias_" + std::to_string(static_cast<long>(getpid())));
+  fs::remove_all(dir);
+  const Result sim = vins::test::run_vins(
+      "sim --trajectory figure8 --duration 3 --seed 11 --gyr-bias 0,0,0 --quiet --output " +
+      dir.string());
+  ASSERT_EQ(sim.code, 0) << sim.out;
+  const Result r = vins::test::run_vins("init-bench --config " + kSimConfig + " --dataset " +
+                                        dir.string() + " --method drt_tight --json");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("\"median_gyro_bias_error_pct\": null"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("\"gyro_bias_error_pct\": 1"), std::string::npos) << r.out;
+  const double abs_error = json_number(r.out, "median_gyro_bias_error_rad_s");
+  EXPECT_GE(abs_error, 0.0);
+  EXPECT_LT(abs_error, 0.01);
+  fs::remove_all(dir);
+}
+
+}  // namespace
