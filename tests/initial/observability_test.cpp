@@ -149,12 +149,18 @@ double scale_error(const InitResult& r, const synth::SyntheticWindow& sw) {
 // from scale (it looks like a gravity of another magnitude).
 const Eigen::Vector3d kVerticalBias(0.0, -0.15, 0.0);
 
-TEST(Observability, WellExcitedWindowWithBiasPasses) {
+// A noisy synthetic window with the vertical bias and the given amount of motion.
+synth::SyntheticSpec biased_spec(double motion_scale) {
   synth::SyntheticSpec spec;
-  spec.motion_scale = 2.5;
+  spec.motion_scale = motion_scale;
   spec.pixel_noise_px = 1.0;
   spec.imu_noise = true;
   spec.ba = kVerticalBias;
+  return spec;
+}
+
+TEST(Observability, WellExcitedWindowWithBiasPasses) {
+  const synth::SyntheticSpec spec = biased_spec(2.5);
   const auto sw = synth::make_synthetic_window(spec);
   for (InitMethod m : {InitMethod::kDrtTight, InitMethod::kDrtLoose}) {
     InitializerOptions o = checked();
@@ -173,11 +179,7 @@ TEST(Observability, WellExcitedWindowWithBiasPasses) {
 }
 
 TEST(Observability, UnderExcitedWindowWithBiasIsRejected) {
-  synth::SyntheticSpec spec;
-  spec.motion_scale = 0.5;
-  spec.pixel_noise_px = 1.0;
-  spec.imu_noise = true;
-  spec.ba = kVerticalBias;
+  const synth::SyntheticSpec spec = biased_spec(0.5);
   const auto sw = synth::make_synthetic_window(spec);
   for (InitMethod m : {InitMethod::kDrtTight, InitMethod::kDrtLoose}) {
     InitializerOptions o = checked();
