@@ -290,26 +290,20 @@ void MarginalizationInfo::add_residual(std::shared_ptr<ceres::CostFunction> cost
 
 void MarginalizationInfo::drop(const BlockKey& key) { dropped_.insert(key); }
 
-LinearSystem MarginalizationInfo::linearize() const {
-  struct Block {
-    double* value = nullptr;
-    int ambient = 0;
-    int tangent = 0;
-  };
-  std::map<BlockKey, Block> blocks;
+std::map<BlockKey, MarginalizationInfo::BlockInfo> MarginalizationInfo::block_infos() const {
+  std::map<BlockKey, BlockInfo> blocks;
   for (const Residual& res : residuals_) {
     const std::vector<std::int32_t>& sizes = res.cost->parameter_block_sizes();
     for (std::size_t k = 0; k < res.keys.size(); ++k) {
-      const auto it = blocks.find(res.keys[k]);
-      if (it == blocks.end()) {
-        blocks[res.keys[k]] =
-            Block{res.values[k], sizes[k], tangent_size_of(res.keys[k].kind, sizes[k])};
-      } else if (it->second.ambient != sizes[k]) {
-        throw std::invalid_argument("MarginalizationInfo: block " + to_string(res.keys[k]) +
-                                    " used with different sizes");
-      }
+      blocks.emplace(res.keys[k], BlockInfo{res.values[k], sizes[k],
+                                            tangent_size_of(res.keys[k].kind, sizes[k])});
     }
   }
+  return blocks;
+}
+
+LinearSystem MarginalizationInfo::linearize() const {
+  const std::map<BlockKey, BlockInfo> blocks = block_infos();
 
   LinearSystem sys;
   std::map<BlockKey, int> offset_of;
@@ -370,22 +364,8 @@ MarginalizationPrior MarginalizationInfo::marginalize(const MarginalizationOptio
     int offset = -1;
   };
   std::map<BlockKey, Block> blocks;
-  for (const Residual& res : residuals_) {
-    const std::vector<std::int32_t>& sizes = res.cost->parameter_block_sizes();
-    for (std::size_t k = 0; k < res.keys.size(); ++k) {
-      const auto it = blocks.find(res.keys[k]);
-      if (it == blocks.end()) {
-        Block block;
-        block.value = res.values[k];
-        block.ambient = sizes[k];
-        block.tangent = tangent_size_of(res.keys[k].kind, sizes[k]);
-        blocks.emplace(res.keys[k], block);
-      } else if (it->second.ambient != sizes[k]) {
-        throw std::invalid_argument("MarginalizationInfo: block " + to_string(res.keys[k]) +
-                                    " used with different sizes");
-      }
-    }
-  }
+  for (const auto& [key, info] : block_infos())
+    blocks.emplace(key, Block{info.value, info.ambient, info.tangent});
   // Landmark candidates: dropped scalar inverse depths; two in one residual are both demoted.
   std::set<BlockKey> demoted;
   auto is_candidate = [&](const BlockKey& key) {

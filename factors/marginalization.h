@@ -117,6 +117,15 @@ class MarginalizationInfo {
     std::vector<BlockKey> keys;
     std::vector<double*> values;
   };
+  /// A block's value pointer and sizes (checked consistent by add_residual).
+  struct BlockInfo {
+    double* value = nullptr;
+    int ambient = 0;
+    int tangent = 0;
+  };
+  /// Every block some residual touches, in key order.
+  std::map<BlockKey, BlockInfo> block_infos() const;
+
   std::vector<Residual> residuals_;
   std::map<BlockKey, int> ambient_sizes_;
   std::set<BlockKey> dropped_;
