@@ -4,21 +4,15 @@
 #include <string>
 
 #include <gtest/gtest.h>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "frontend/clahe.h"
+#include "real_frame.h"
 
 namespace vins::frontend {
 namespace {
 
-cv::Mat real_frame() {
-  const std::string path = std::string(VINS_SHARED_DATA_DIR) +
-                           "/euroc_v101_static_clip/mav0/cam0/data/1403715273262142976.png";
-  cv::Mat gray = cv::imread(path, cv::IMREAD_GRAYSCALE);
-  if (gray.empty()) throw std::runtime_error("cannot read " + path);
-  return gray;
-}
+cv::Mat real_frame() { return testing::real_clip_frame(); }
 
 /// Number of pixels where Clahe and cv::CLAHE differ.
 int differing_pixels(const cv::Mat& img, double clip, int tiles) {

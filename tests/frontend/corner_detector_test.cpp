@@ -4,21 +4,17 @@
 #include <vector>
 
 #include <gtest/gtest.h>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "frontend/corner_detector.h"
+#include "real_frame.h"
 
 namespace vins::frontend {
 namespace {
 
 cv::Mat real_frame() {
-  const std::string path = std::string(VINS_SHARED_DATA_DIR) +
-                           "/euroc_v101_static_clip/mav0/cam0/data/1403715273262142976.png";
-  cv::Mat gray = cv::imread(path, cv::IMREAD_GRAYSCALE);
-  if (gray.empty()) throw std::runtime_error("cannot read " + path);
   cv::Mat eq;
-  cv::createCLAHE(3.0, cv::Size(8, 8))->apply(gray, eq);
+  cv::createCLAHE(3.0, cv::Size(8, 8))->apply(testing::real_clip_frame(), eq);
   return eq;
 }
 
