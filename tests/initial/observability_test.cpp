@@ -6,7 +6,7 @@
 #include <random>
 
 #include <gtest/gtest.h>
-#include <Eigen/SVD>
+#include <Eigen/Geometry>
 
 #include "initial/constrained_ls.h"
 #include "initial/drt_velocity_gravity.h"
@@ -17,26 +17,17 @@
 namespace vins::initial {
 namespace {
 
-/// Scale of the similarity fit of a onto b (Umeyama) minus 1.
+/// Scale of the similarity fit of a onto b (b ~ s R a + t, Eigen::umeyama) minus 1.
 double sim3_scale_minus_one(const std::vector<Eigen::Vector3d>& a,
                             const std::vector<Eigen::Vector3d>& b) {
-  Eigen::Vector3d ma = Eigen::Vector3d::Zero();
-  Eigen::Vector3d mb = Eigen::Vector3d::Zero();
+  Eigen::Matrix3Xd A(3, a.size());
+  Eigen::Matrix3Xd B(3, b.size());
   for (std::size_t k = 0; k < a.size(); ++k) {
-    ma += a[k];
-    mb += b[k];
+    A.col(static_cast<Eigen::Index>(k)) = a[k];
+    B.col(static_cast<Eigen::Index>(k)) = b[k];
   }
-  ma /= static_cast<double>(a.size());
-  mb /= static_cast<double>(b.size());
-  Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
-  double va = 0.0;
-  for (std::size_t k = 0; k < a.size(); ++k) {
-    C += (b[k] - mb) * (a[k] - ma).transpose();
-    va += (a[k] - ma).squaredNorm();
-  }
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(C, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Vector3d d(1.0, 1.0, (svd.matrixU() * svd.matrixV().transpose()).determinant());
-  return svd.singularValues().dot(d) / va - 1.0;
+  const Eigen::Matrix4d T = Eigen::umeyama(A, B, true);
+  return T.topLeftCorner<3, 3>().col(0).norm() - 1.0;
 }
 
 TEST(ConstrainedLsResponse, MatchesFiniteDifferences) {
