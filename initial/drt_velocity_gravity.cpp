@@ -22,6 +22,8 @@ struct FeatureGeom {
   int l = 0;
   int r = 0;
   Eigen::Vector3d u = Eigen::Vector3d::Zero();
+  Eigen::Vector3d ray_l = Eigen::Vector3d::Zero();
+  double sine = 0.0;
   std::vector<ViewConstraint> views;
 };
 
@@ -57,6 +59,8 @@ std::vector<FeatureGeom> build_geometry(const std::map<std::uint64_t, Track>& tr
     const Eigen::Vector3d n = rr.cross(rl);
     const Eigen::Vector3d w = n / n.squaredNorm();
     fg.u = w.cross(rr);
+    fg.ray_l = rl;
+    fg.sine = best;
     const Eigen::Matrix3d rl_u = rl * fg.u.transpose();
     for (std::size_t i = 0; i < track.size(); ++i) {
       if (static_cast<int>(i) == bl) continue;
@@ -73,6 +77,37 @@ std::vector<FeatureGeom> build_geometry(const std::map<std::uint64_t, Track>& tr
     out.push_back(std::move(fg));
   }
   return out;
+}
+
+/// Reweights every view constraint by s^2 / rho^2: rho is the distance of the feature's point
+/// X = c_l + r_l u'(c_r - c_l) from the view's centre, so the residual r_i x (X - c_i) becomes an
+/// angle and near and far features count by their bearing error instead of by their depth; s is
+/// the sine of the best pair's ray angle, so a depth from little parallax counts less.
+void reweight(const std::vector<FeatureGeom>& geoms, const std::vector<Eigen::Vector3d>& centres,
+              double min_distance, std::vector<double>* weight) {
+  std::size_t c = 0;
+  for (const auto& fg : geoms) {
+    const Eigen::Vector3d& cl = centres[fg.l];
+    const Eigen::Vector3d X = cl + fg.ray_l * fg.u.dot(centres[fg.r] - cl);
+    for (const auto& vc : fg.views) {
+      const double rho = std::max(min_distance, (X - centres[vc.frame[2]]).norm());
+      (*weight)[c++] = fg.sine * fg.sine / (rho * rho);
+    }
+  }
+}
+
+/// The [v_0; G] rows and columns of the [v_0; ba; G] normal equations.
+Eigen::Matrix<double, 6, 6> select6(const Eigen::Matrix<double, 9, 9>& N9) {
+  Eigen::Matrix<double, 6, 6> N;
+  N << N9.topLeftCorner<3, 3>(), N9.topRightCorner<3, 3>(), N9.bottomLeftCorner<3, 3>(),
+      N9.bottomRightCorner<3, 3>();
+  return N;
+}
+
+Eigen::Matrix<double, 6, 1> select6(const Eigen::Matrix<double, 9, 1>& r9) {
+  Eigen::Matrix<double, 6, 1> r;
+  r << r9.head<3>(), r9.tail<3>();
+  return r;
 }
 
 /// A_k, B_k of p_k = v_0 t_k - 1/2 G t_k^2 + A_k and v_k = v_0 - G t_k + B_k, and their
@@ -186,23 +221,45 @@ VelocityGravityResult solve_drt_tight(const std::map<std::uint64_t, Track>& trac
     res.reason = InitFailure::kTooFewFeatures;
     return res;
   }
-  Eigen::Matrix<double, 9, 9> N9 = Eigen::Matrix<double, 9, 9>::Zero();
-  Eigen::Matrix<double, 9, 1> rhs9 = Eigen::Matrix<double, 9, 1>::Zero();
+  Eigen::Matrix<double, 9, 9> N9;
+  Eigen::Matrix<double, 9, 1> rhs9;
   double bb = 0.0;
-  Eigen::Matrix<double, 3, 9> H;
-  for (const auto& fg : geoms) {
-    for (const auto& vc : fg.views) {
-      H.setZero();
-      Eigen::Vector3d b = Eigen::Vector3d::Zero();
-      for (int t = 0; t < 3; ++t) {
-        H.noalias() += vc.C[t] * P[vc.frame[t]];
-        b.noalias() -= vc.C[t] * a[vc.frame[t]];
+  std::vector<double> weight;
+  for (const auto& fg : geoms) weight.insert(weight.end(), fg.views.size(), 1.0);
+  res.num_constraints = static_cast<int>(weight.size());
+  const auto accumulate = [&]() {
+    N9.setZero();
+    rhs9.setZero();
+    bb = 0.0;
+    Eigen::Matrix<double, 3, 9> H;
+    std::size_t c = 0;
+    for (const auto& fg : geoms) {
+      for (const auto& vc : fg.views) {
+        H.setZero();
+        Eigen::Vector3d b = Eigen::Vector3d::Zero();
+        for (int t = 0; t < 3; ++t) {
+          H.noalias() += vc.C[t] * P[vc.frame[t]];
+          b.noalias() -= vc.C[t] * a[vc.frame[t]];
+        }
+        const double w = weight[c++];
+        N9.noalias() += w * H.transpose() * H;
+        rhs9.noalias() += w * H.transpose() * b;
+        bb += w * b.squaredNorm();
       }
-      N9.noalias() += H.transpose() * H;
-      rhs9.noalias() += H.transpose() * b;
-      bb += b.squaredNorm();
-      ++res.num_constraints;
     }
+  };
+  accumulate();
+  for (int it = 0; it < params.reweight_iterations; ++it) {
+    const Eigen::Matrix<double, 6, 6> Nr = select6(N9);
+    const ConstrainedLsResult ls0 = solve_norm_constrained(Nr, select6(rhs9), params.g_norm);
+    if (!ls0.ok) break;
+    Eigen::Matrix<double, 9, 1> x9 = Eigen::Matrix<double, 9, 1>::Zero();
+    x9.head<3>() = ls0.x.head<3>();
+    x9.tail<3>() = ls0.x.tail<3>();
+    std::vector<Eigen::Vector3d> centres(n);
+    for (std::size_t k = 0; k < n; ++k) centres[k] = P[k] * x9 + a[k];
+    reweight(geoms, centres, params.min_weight_distance, &weight);
+    accumulate();
   }
   // Unknowns x = [v_0; G] (ba held) or [v_0; ba; G]; M = N_x,ba is -d rhs / d ba.
   const std::vector<int> sel = params.estimate_acc_bias
@@ -263,8 +320,7 @@ VelocityGravityResult solve_drt_tight(const std::map<std::uint64_t, Track>& trac
 VelocityGravityResult solve_drt_loose(const std::map<std::uint64_t, Track>& tracks,
                                       const std::vector<ImuInterval>& intervals,
                                       const std::vector<Eigen::Matrix3d>& R_0k,
-                                      const std::vector<double>& t_s, const Eigen::Vector3d& p_b_c,
-                                      const DrtSolveParams& params) {
+                                      const Eigen::Vector3d& p_b_c, const DrtSolveParams& params) {
   VelocityGravityResult res;
   const int n = static_cast<int>(R_0k.size());
   const auto geoms = build_geometry(tracks, R_0k, params.min_ray_sine);
@@ -273,30 +329,42 @@ VelocityGravityResult solve_drt_loose(const std::map<std::uint64_t, Track>& trac
     res.reason = InitFailure::kTooFewFeatures;
     return res;
   }
-  // Homogeneous system in the camera centres c_1..c_{n-1} (c_0 = 0).
+  // Homogeneous system in the camera centres c_1..c_{n-1} (c_0 = 0); the reweighting is
+  // invariant to the unknown scale (it multiplies every weight alike).
   const int m = 3 * (n - 1);
-  Eigen::MatrixXd N = Eigen::MatrixXd::Zero(m, m);
-  for (const auto& fg : geoms) {
-    for (const auto& vc : fg.views) {
-      Eigen::MatrixXd H = Eigen::MatrixXd::Zero(3, m);
-      for (int t = 0; t < 3; ++t) {
-        if (vc.frame[t] == 0) continue;
-        H.middleCols<3>(3 * (vc.frame[t] - 1)) += vc.C[t];
-      }
-      N.selfadjointView<Eigen::Lower>().rankUpdate(H.transpose());
-      ++res.num_constraints;
-    }
-  }
-  N = N.selfadjointView<Eigen::Lower>();
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(N);
-  if (es.info() != Eigen::Success ||
-      !(es.eigenvalues()(1) > 1e-12 * std::max(1e-300, es.eigenvalues()(m - 1)))) {
-    res.reason = InitFailure::kNotConverged;
-    return res;
-  }
-  Eigen::VectorXd c = es.eigenvectors().col(0);
+  std::vector<double> weight;
+  for (const auto& fg : geoms) weight.insert(weight.end(), fg.views.size(), 1.0);
+  res.num_constraints = static_cast<int>(weight.size());
   std::vector<Eigen::Vector3d> centres(n, Eigen::Vector3d::Zero());
-  for (int k = 1; k < n; ++k) centres[k] = c.segment<3>(3 * (k - 1));
+  for (int it = 0; it <= params.reweight_iterations; ++it) {
+    Eigen::MatrixXd N = Eigen::MatrixXd::Zero(m, m);
+    std::size_t ci = 0;
+    for (const auto& fg : geoms) {
+      for (const auto& vc : fg.views) {
+        const double w = weight[ci++];
+        for (int a = 0; a < 3; ++a) {
+          if (vc.frame[a] == 0) continue;
+          const Eigen::Matrix3d wCa = w * vc.C[a].transpose();
+          for (int b = 0; b < 3; ++b) {
+            if (vc.frame[b] == 0) continue;
+            N.block<3, 3>(3 * (vc.frame[a] - 1), 3 * (vc.frame[b] - 1)).noalias() +=
+                wCa * vc.C[b];
+          }
+        }
+      }
+    }
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(N);
+    if (es.info() != Eigen::Success ||
+        !(es.eigenvalues()(1) > 1e-12 * std::max(1e-300, es.eigenvalues()(m - 1)))) {
+      res.reason = InitFailure::kNotConverged;
+      return res;
+    }
+    const Eigen::VectorXd c = es.eigenvectors().col(0);
+    for (int k = 1; k < n; ++k) centres[k] = c.segment<3>(3 * (k - 1));
+    if (it == params.reweight_iterations) break;
+    // The distance floor, relative: the centres are unit-norm as a whole.
+    reweight(geoms, centres, 0.1 / std::sqrt(static_cast<double>(n)), &weight);
+  }
   int positive = 0;
   for (const auto& fg : geoms) {
     if (fg.u.dot(centres[fg.r] - centres[fg.l]) > 0.0) ++positive;
@@ -304,28 +372,43 @@ VelocityGravityResult solve_drt_loose(const std::map<std::uint64_t, Track>& trac
   if (2 * positive < static_cast<int>(geoms.size())) {
     for (auto& ck : centres) ck = -ck;
   }
-  // IMU alignment: s c_k - v_0 t_k + 1/2 G t_k^2 = A_k + R_0k p_bc - p_bc, unknowns [s; v_0; G].
-  // A true ba adds QA_k ba to A_k: M = -d ra / d ba = sum H' QA_k.
-  std::vector<Eigen::Vector3d> A;
-  std::vector<Eigen::Vector3d> B;
-  std::vector<Eigen::Matrix3d> QA;
-  std::vector<Eigen::Matrix3d> QB;
-  chain_imu(intervals, R_0k, &A, &B, &QA, &QB);
-  Eigen::Matrix<double, 7, 7> Na = Eigen::Matrix<double, 7, 7>::Zero();
-  Eigen::Matrix<double, 7, 1> ra = Eigen::Matrix<double, 7, 1>::Zero();
-  Eigen::Matrix<double, 7, 3> Ma = Eigen::Matrix<double, 7, 3>::Zero();
-  double bb = 0.0;
-  for (int k = 1; k < n; ++k) {
-    Eigen::Matrix<double, 3, 7> H;
-    H << -centres[k], t_s[k] * Eigen::Matrix3d::Identity(),
-        -0.5 * t_s[k] * t_s[k] * Eigen::Matrix3d::Identity();
-    const Eigen::Vector3d b = -(A[k] + R_0k[k] * p_b_c - p_b_c);
-    Na += H.transpose() * H;
-    ra += H.transpose() * b;
-    Ma += H.transpose() * QA[k];
-    bb += b.squaredNorm();
+  // IMU alignment between consecutive keyframes, unknowns x = [s; v_0 .. v_{n-1}; G]:
+  //   s (c_k+1 - c_k) - v_k dt + 1/2 G dt^2 = R_0k alpha_k + (R_0k+1 - R_0k) p_bc
+  //   v_k+1 - v_k + G dt = R_0k beta_k.
+  // Each row is divided by its sensitivity to a constant accelerometer error (1/2 dt^2 and dt),
+  // so both are accelerations [m/s^2] and the bias the initializer holds at zero costs the same
+  // in each; free velocities keep that bias from accumulating over the whole window.
+  // A true ba adds dalpha_dba ba and dbeta_dba ba to z: M = -d r / d ba = -sum H' Z.
+  const int dim = 1 + 3 * n + 3;
+  LinearModel lm;
+  lm.N = Eigen::MatrixXd::Zero(dim, dim);
+  lm.r = Eigen::VectorXd::Zero(dim);
+  lm.M = Eigen::MatrixXd::Zero(dim, 3);
+  Eigen::MatrixXd H(6, dim);
+  Eigen::Matrix<double, 6, 1> z;
+  Eigen::Matrix<double, 6, 3> Z;
+  const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
+  for (int k = 0; k + 1 < n; ++k) {
+    const double dt = intervals[k].dt;
+    const double wa = 2.0 / (dt * dt);
+    const double wb = 1.0 / dt;
+    H.setZero();
+    H.block<3, 1>(0, 0) = wa * (centres[k + 1] - centres[k]);
+    H.block<3, 3>(0, 1 + 3 * k) = -wa * dt * I;
+    H.block<3, 3>(0, dim - 3) = wa * 0.5 * dt * dt * I;
+    z.head<3>() = wa * (R_0k[k] * intervals[k].alpha + (R_0k[k + 1] - R_0k[k]) * p_b_c);
+    Z.topRows<3>() = wa * R_0k[k] * intervals[k].dalpha_dba;
+    H.block<3, 3>(3, 1 + 3 * k) = -wb * I;
+    H.block<3, 3>(3, 1 + 3 * (k + 1)) = wb * I;
+    H.block<3, 3>(3, dim - 3) = wb * dt * I;
+    z.tail<3>() = wb * R_0k[k] * intervals[k].beta;
+    Z.bottomRows<3>() = wb * R_0k[k] * intervals[k].dbeta_dba;
+    lm.N.noalias() += H.transpose() * H;
+    lm.r.noalias() += H.transpose() * z;
+    lm.M.noalias() -= H.transpose() * Z;
+    lm.bb += z.squaredNorm();
   }
-  const ConstrainedLsResult ls = solve_norm_constrained(Na, ra, params.g_norm);
+  const ConstrainedLsResult ls = solve_norm_constrained(lm.N, lm.r, params.g_norm);
   if (!ls.ok) {
     res.reason = InitFailure::kNotConverged;
     return res;
@@ -341,23 +424,17 @@ VelocityGravityResult solve_drt_loose(const std::map<std::uint64_t, Track>& trac
     res.reason = InitFailure::kImplausibleGravity;
     return res;
   }
-  const Eigen::Vector3d v0 = ls.x.segment<3>(1);
   res.G = ls.x.tail<3>();
   res.p_b0.resize(n);
   res.v_b0.resize(n);
   for (int k = 0; k < n; ++k) {
     res.p_b0[k] = res.scale * centres[k] - R_0k[k] * p_b_c + p_b_c;
-    res.v_b0[k] = v0 - res.G * t_s[k] + B[k];
+    res.v_b0[k] = ls.x.segment<3>(1 + 3 * k);
   }
   // Positions p_k = s c_k + const: the error of s moves them along c_k.
-  LinearModel lm;
-  lm.N = Na;
-  lm.r = ra;
-  lm.bb = bb;
-  lm.M = Ma;
-  lm.dof = 3 * (n - 1) - 6;
+  lm.dof = 6 * (n - 1) - (dim - 1);
   for (int k = 0; k < n; ++k) {
-    Eigen::MatrixXd Px = Eigen::MatrixXd::Zero(3, 7);
+    Eigen::MatrixXd Px = Eigen::MatrixXd::Zero(3, dim);
     Px.col(0) = centres[k];
     lm.Px.push_back(Px);
     lm.Q.push_back(Eigen::Matrix3d::Zero());

@@ -49,6 +49,8 @@ struct DrtSolveParams {
   bool estimate_acc_bias = false;  ///< tight only: also solve for ba (first order, ridge prior)
   double acc_bias_prior = 0.01;    ///< ridge on ba relative to the mean diagonal of its block
   double acc_bias_bound = 0.15;    ///< |ba| the error prediction guards against [m/s^2]
+  int reweight_iterations = 2;     ///< solves reweighting the constraints to angular residuals
+  double min_weight_distance = 0.1;  ///< floor of a feature's distance in the weights [m]
 };
 
 /// Tightly coupled solve for [v_0; G].
@@ -58,11 +60,11 @@ VelocityGravityResult solve_drt_tight(const std::map<std::uint64_t, Track>& trac
                                       const std::vector<double>& t_s, const Eigen::Vector3d& p_b_c,
                                       const DrtSolveParams& params);
 
-/// Loosely coupled solve: visual centres up to scale, then IMU alignment for [s; v_0; G].
+/// Loosely coupled solve: visual centres up to scale, then an IMU alignment between consecutive
+/// keyframes for [s; v_0 .. v_n-1; G].
 VelocityGravityResult solve_drt_loose(const std::map<std::uint64_t, Track>& tracks,
                                       const std::vector<ImuInterval>& intervals,
                                       const std::vector<Eigen::Matrix3d>& R_0k,
-                                      const std::vector<double>& t_s, const Eigen::Vector3d& p_b_c,
-                                      const DrtSolveParams& params);
+                                      const Eigen::Vector3d& p_b_c, const DrtSolveParams& params);
 
 }  // namespace vins::initial

@@ -164,7 +164,7 @@ InitResult initialize(const InitWindow& window, const InitializerOptions& option
     R_0k = R_drt;
     vg = options.method == InitMethod::kDrtTight
              ? solve_drt_tight(tracks, intervals_drt, R_0k, t_s, p_b_c, params)
-             : solve_drt_loose(tracks, intervals_drt, R_0k, t_s, p_b_c, params);
+             : solve_drt_loose(tracks, intervals_drt, R_0k, p_b_c, params);
     result.diagnostics.gravity_unrefined = vg.G_unconstrained;
     result.diagnostics.scale_unrefined = vg.scale_unconstrained;
     result.diagnostics.num_constraints = vg.num_constraints;

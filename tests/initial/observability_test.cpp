@@ -86,7 +86,7 @@ TEST(Observability, SensitivityMatchesFiniteDifferenceOfTheSolve) {
   for (bool tight : {true, false}) {
     auto solve = [&](const std::vector<ImuInterval>& iv) {
       return tight ? solve_drt_tight(tracks, iv, R_0k, t_s, p_b_c, params)
-                   : solve_drt_loose(tracks, iv, R_0k, t_s, p_b_c, params);
+                   : solve_drt_loose(tracks, iv, R_0k, p_b_c, params);
     };
     const VelocityGravityResult base = solve(intervals);
     ASSERT_EQ(base.reason, InitFailure::kNone);
@@ -183,11 +183,18 @@ TEST(Observability, UnderExcitedWindowWithBiasIsRejected) {
         << to_string(m) << ": " << to_string(r.reason);
     EXPECT_TRUE(r.states.empty());
     EXPECT_GT(r.diagnostics.prediction.scale, o.max_predicted_scale_error);
-    // Without the check the same window gives a garbage success: the check is not too strict.
+    // Without the check the tight solve, whose positions are integrated from v_0 over the whole
+    // window, gives a garbage success: the check is not too strict for it. The loose alignment
+    // between consecutive keyframes absorbs most of this bias; its bound stays a worst case.
     o.check_observability = false;
     const InitResult u = initialize(sw.window, o);
     ASSERT_TRUE(u.success) << to_string(m);
-    EXPECT_GT(std::abs(scale_error(u, sw)), 0.10) << to_string(m);
+    if (m == InitMethod::kDrtTight) {
+      EXPECT_GT(std::abs(scale_error(u, sw)), 0.10);
+    } else {
+      EXPECT_LT(std::abs(scale_error(u, sw)), 0.05);
+      EXPECT_LT(std::abs(scale_error(u, sw)), r.diagnostics.prediction.scale);
+    }
   }
 }
 
