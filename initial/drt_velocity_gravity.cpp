@@ -347,8 +347,7 @@ VelocityGravityResult solve_drt_loose(const std::map<std::uint64_t, Track>& trac
           const Eigen::Matrix3d wCa = w * vc.C[a].transpose();
           for (int b = 0; b < 3; ++b) {
             if (vc.frame[b] == 0) continue;
-            N.block<3, 3>(3 * (vc.frame[a] - 1), 3 * (vc.frame[b] - 1)).noalias() +=
-                wCa * vc.C[b];
+            N.block<3, 3>(3 * (vc.frame[a] - 1), 3 * (vc.frame[b] - 1)).noalias() += wCa * vc.C[b];
           }
         }
       }
