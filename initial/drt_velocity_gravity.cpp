@@ -227,26 +227,44 @@ VelocityGravityResult solve_drt_tight(const std::map<std::uint64_t, Track>& trac
   std::vector<double> weight;
   for (const auto& fg : geoms) weight.insert(weight.end(), fg.views.size(), 1.0);
   res.num_constraints = static_cast<int>(weight.size());
+  // The constraints only see d_k = c_k - c_0 = D_k x + d0_k (k >= 1; P_0 = 0): the visual
+  // normal matrix Nv of d is built once per weighting and projected onto x.
+  const int m = 3 * (static_cast<int>(n) - 1);
+  Eigen::MatrixXd D(m, 9);
+  Eigen::VectorXd d0(m);
+  for (std::size_t k = 1; k < n; ++k) {
+    D.middleRows<3>(3 * (k - 1)) = P[k];
+    d0.segment<3>(3 * (k - 1)) = a[k] - a[0];
+  }
+  Eigen::MatrixXd Nv(m, m);
   const auto accumulate = [&]() {
-    N9.setZero();
-    rhs9.setZero();
-    bb = 0.0;
-    Eigen::Matrix<double, 3, 9> H;
+    Nv.setZero();
     std::size_t c = 0;
     for (const auto& fg : geoms) {
       for (const auto& vc : fg.views) {
-        H.setZero();
-        Eigen::Vector3d b = Eigen::Vector3d::Zero();
-        for (int t = 0; t < 3; ++t) {
-          H.noalias() += vc.C[t] * P[vc.frame[t]];
-          b.noalias() -= vc.C[t] * a[vc.frame[t]];
-        }
         const double w = weight[c++];
-        N9.noalias() += w * H.transpose() * H;
-        rhs9.noalias() += w * H.transpose() * b;
-        bb += w * b.squaredNorm();
+        for (int s = 0; s < 3; ++s) {
+          if (vc.frame[s] == 0) continue;
+          const Eigen::Matrix3d wCs = w * vc.C[s].transpose();
+          for (int t = 0; t < 3; ++t) {
+            if (vc.frame[t] == 0) continue;
+            Nv.block<3, 3>(3 * (vc.frame[s] - 1), 3 * (vc.frame[t] - 1)).noalias() += wCs * vc.C[t];
+          }
+        }
       }
     }
+    if (params.debias) {
+      // The bearing noise makes Nv's smallest eigenvalue positive, and with it every centre
+      // configuration cheaper the smaller it is: the solve would shrink the translation. Less
+      // that eigenvalue, Nv is still positive semi-definite but scaling the best visual
+      // configuration costs nothing, so the IMU alone fixes the scale.
+      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Nv, Eigen::EigenvaluesOnly);
+      if (es.info() == Eigen::Success) Nv.diagonal().array() -= es.eigenvalues()(0);
+    }
+    const Eigen::MatrixXd NvD = Nv * D;
+    N9 = D.transpose() * NvD;
+    rhs9 = -NvD.transpose() * d0;
+    bb = d0.dot(Nv * d0);
   };
   accumulate();
   for (int it = 0; it < params.reweight_iterations; ++it) {

@@ -49,6 +49,7 @@ struct DrtSolveParams {
   bool estimate_acc_bias = false;    ///< tight only: also solve for ba (first order, ridge prior)
   double acc_bias_prior = 0.01;      ///< ridge on ba relative to the mean diagonal of its block
   double acc_bias_bound = 0.15;      ///< |ba| the error prediction guards against [m/s^2]
+  bool debias = true;                ///< tight: remove the noise floor of the visual normal matrix
   int reweight_iterations = 2;       ///< solves reweighting the constraints to angular residuals
   double min_weight_distance = 0.1;  ///< floor of a feature's distance in the weights [m]
 };

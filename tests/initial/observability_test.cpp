@@ -198,6 +198,46 @@ TEST(Observability, UnderExcitedWindowWithBiasIsRejected) {
   }
 }
 
+// Bearing noise without any bias: the plain tight least squares shrinks the translation (the
+// constraint is homogeneous in the centres, so every smaller configuration has a smaller
+// residual); removing the noise floor of the visual normal matrix removes that pull.
+TEST(DrtTight, DebiasedNormalEquationsDoNotShrinkTheTranslation) {
+  double mean_plain = 0.0;
+  double mean_debiased = 0.0;
+  const int trials = 8;
+  for (int trial = 0; trial < trials; ++trial) {
+    synth::SyntheticSpec spec;
+    spec.pixel_noise_px = 1.0;
+    spec.motion_scale = 0.6;
+    spec.seed = 100 + static_cast<unsigned>(trial);
+    const auto sw = synth::make_synthetic_window(spec);
+    const auto tracks = make_tracks(sw.window);
+    const auto intervals = make_intervals(sw.window, spec.bg);
+    const auto R_0k = chain_rotations(intervals);
+    const auto t_s = relative_times(sw.window);
+    const Eigen::Vector3d p_b_c = sw.window.T_b_c.translation();
+    std::vector<Eigen::Vector3d> truth;
+    for (const auto& st : sw.truth) truth.push_back(st.p_w_b);
+    DrtSolveParams params;
+    params.min_ray_sine = std::sin(0.3 * M_PI / 180.0);
+    params.debias = false;
+    const auto plain = solve_drt_tight(tracks, intervals, R_0k, t_s, p_b_c, params);
+    params.debias = true;
+    const auto debiased = solve_drt_tight(tracks, intervals, R_0k, t_s, p_b_c, params);
+    ASSERT_EQ(plain.reason, InitFailure::kNone);
+    ASSERT_EQ(debiased.reason, InitFailure::kNone);
+    // Scale of the fit estimate -> truth minus 1: positive when the estimate is too small.
+    mean_plain += sim3_scale_minus_one(plain.p_b0, truth) / trials;
+    mean_debiased += sim3_scale_minus_one(debiased.p_b0, truth) / trials;
+  }
+  // Plain: +1.4 %. Debiased: the shrinkage is gone; on these windows (isotropic bearing noise)
+  // the correction overshoots about as much (-1.5 %), on rendered KLT tracks it does not
+  // (initial/README.md).
+  EXPECT_GT(mean_plain, 0.01);
+  EXPECT_LT(mean_debiased, 0.0);
+  EXPECT_LT(std::abs(mean_debiased), 1.25 * mean_plain);
+}
+
 TEST(Observability, OptionsAreValidated) {
   InitializerOptions o;
   EXPECT_TRUE(o.validate().empty());
