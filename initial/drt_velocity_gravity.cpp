@@ -144,6 +144,7 @@ struct LinearModel {
   std::vector<Eigen::MatrixXd> Px;
   std::vector<Eigen::Matrix3d> Q;
   std::vector<Eigen::Vector3d> p;
+  double removed_cost = 0.0;  ///< residual the noise-bias corrections took out, at the solution
 };
 
 ErrorPrediction predict_errors(const LinearModel& lm, const Eigen::VectorXd& x, double bound) {
@@ -179,7 +180,7 @@ ErrorPrediction predict_errors(const LinearModel& lm, const Eigen::VectorXd& x, 
   constexpr double kDeg = 180.0 / M_PI;
   e.scale_bias = bound * e.dscale_dba.norm();
   e.gravity_bias_deg = bound * std::sqrt(std::max(0.0, es.eigenvalues()(2))) / g * kDeg;
-  const double cost = std::max(0.0, lm.bb - 2.0 * lm.r.dot(x) + x.dot(lm.N * x));
+  const double cost = std::max(0.0, lm.bb - 2.0 * lm.r.dot(x) + x.dot(lm.N * x) + lm.removed_cost);
   const double s2 = lm.dof > 0 ? cost / lm.dof : 0.0;
   e.residual_sigma = std::sqrt(s2);
   const Eigen::MatrixXd C = s2 * Pi * lm.N * Pi.transpose();
@@ -237,6 +238,7 @@ VelocityGravityResult solve_drt_tight(const std::map<std::uint64_t, Track>& trac
     d0.segment<3>(3 * (k - 1)) = a[k] - a[0];
   }
   Eigen::MatrixXd Nv(m, m);
+  double noise_floor = 0.0;
   const auto accumulate = [&]() {
     Nv.setZero();
     std::size_t c = 0;
@@ -259,7 +261,10 @@ VelocityGravityResult solve_drt_tight(const std::map<std::uint64_t, Track>& trac
       // that eigenvalue, Nv is still positive semi-definite but scaling the best visual
       // configuration costs nothing, so the IMU alone fixes the scale.
       const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Nv, Eigen::EigenvaluesOnly);
-      if (es.info() == Eigen::Success) Nv.diagonal().array() -= es.eigenvalues()(0);
+      if (es.info() == Eigen::Success) {
+        noise_floor = es.eigenvalues()(0);
+        Nv.diagonal().array() -= noise_floor;
+      }
     }
     const Eigen::MatrixXd NvD = Nv * D;
     N9 = D.transpose() * NvD;
@@ -329,6 +334,10 @@ VelocityGravityResult solve_drt_tight(const std::map<std::uint64_t, Track>& trac
       lm.Q.push_back(-QA[k]);
     }
     lm.p = res.p_b0;
+    Eigen::Matrix<double, 9, 1> x9 = Eigen::Matrix<double, 9, 1>::Zero();
+    x9.head<3>() = ls.x.head<3>();
+    x9.tail<3>() = ls.x.tail<3>();
+    lm.removed_cost = noise_floor * (D * x9 + d0).squaredNorm();
     res.prediction = predict_errors(lm, ls.x, params.acc_bias_bound);
   }
   res.reason = InitFailure::kNone;
@@ -354,6 +363,7 @@ VelocityGravityResult solve_drt_loose(const std::map<std::uint64_t, Track>& trac
   for (const auto& fg : geoms) weight.insert(weight.end(), fg.views.size(), 1.0);
   res.num_constraints = static_cast<int>(weight.size());
   std::vector<Eigen::Vector3d> centres(n, Eigen::Vector3d::Zero());
+  Eigen::MatrixXd cov_c;
   for (int it = 0; it <= params.reweight_iterations; ++it) {
     Eigen::MatrixXd N = Eigen::MatrixXd::Zero(m, m);
     std::size_t ci = 0;
@@ -378,7 +388,19 @@ VelocityGravityResult solve_drt_loose(const std::map<std::uint64_t, Track>& trac
     }
     const Eigen::VectorXd c = es.eigenvectors().col(0);
     for (int k = 1; k < n; ++k) centres[k] = c.segment<3>(3 * (k - 1));
-    if (it == params.reweight_iterations) break;
+    if (it == params.reweight_iterations) {
+      // First-order covariance of the unit-norm centres: sigma^2 sum_i v_i v_i' / (l_i - l_0),
+      // sigma^2 = l_0 / redundancy (each constraint has rank 2).
+      const double redundancy = std::max(1.0, 2.0 * res.num_constraints - (m - 1));
+      const double s2 = es.eigenvalues()(0) / redundancy;
+      cov_c = Eigen::MatrixXd::Zero(m, m);
+      for (int i = 1; i < m; ++i) {
+        const double gap = es.eigenvalues()(i) - es.eigenvalues()(0);
+        cov_c.noalias() +=
+            (s2 / gap) * es.eigenvectors().col(i) * es.eigenvectors().col(i).transpose();
+      }
+      break;
+    }
     // The distance floor, relative: the centres are unit-norm as a whole.
     reweight(geoms, centres, 0.1 / std::sqrt(static_cast<double>(n)), &weight);
   }
@@ -425,6 +447,25 @@ VelocityGravityResult solve_drt_loose(const std::map<std::uint64_t, Track>& trac
     lm.M.noalias() -= H.transpose() * Z;
     lm.bb += z.squaredNorm();
   }
+  double scale_inflation = 0.0;
+  if (params.debias) {
+    // Errors in variables: the noise of the visual centres inflates the scale column's
+    // self-product by sum wa^2 E|dc_k+1 - dc_k|^2, which biases s low (by 3 % on figure8, where
+    // the inflation is 1-11 % of the information on s left after v and G).
+    double inflation = 0.0;
+    for (int k = 0; k + 1 < n; ++k) {
+      const double wa = 2.0 / (intervals[k].dt * intervals[k].dt);
+      const int i1 = 3 * k;
+      double e = cov_c.block<3, 3>(i1, i1).trace();
+      if (k > 0) {
+        const int i0 = 3 * (k - 1);
+        e += cov_c.block<3, 3>(i0, i0).trace() - 2.0 * cov_c.block<3, 3>(i0, i1).trace();
+      }
+      inflation += wa * wa * e;
+    }
+    lm.N(0, 0) -= inflation;
+    scale_inflation = inflation;
+  }
   const ConstrainedLsResult ls = solve_norm_constrained(lm.N, lm.r, params.g_norm);
   if (!ls.ok) {
     res.reason = InitFailure::kNotConverged;
@@ -457,6 +498,7 @@ VelocityGravityResult solve_drt_loose(const std::map<std::uint64_t, Track>& trac
     lm.Q.push_back(Eigen::Matrix3d::Zero());
   }
   lm.p = res.p_b0;
+  lm.removed_cost = scale_inflation * ls.x(0) * ls.x(0);
   res.prediction = predict_errors(lm, ls.x, params.acc_bias_bound);
   res.reason = InitFailure::kNone;
   return res;

@@ -42,14 +42,14 @@ struct VelocityGravityResult {
 
 /// Tuning shared by the DRT velocity/gravity solvers.
 struct DrtSolveParams {
-  double g_norm = 9.81;              ///< gravity magnitude [m/s^2]
-  double max_gravity_error = 0.5;    ///< allowed | |G_unconstrained| - g_norm | [m/s^2]
-  double min_ray_sine = 0.005;       ///< minimum |r_r x r_l| of a feature's best pair
-  int min_features = 20;             ///< minimum features giving constraints
-  bool estimate_acc_bias = false;    ///< tight only: also solve for ba (first order, ridge prior)
-  double acc_bias_prior = 0.01;      ///< ridge on ba relative to the mean diagonal of its block
-  double acc_bias_bound = 0.15;      ///< |ba| the error prediction guards against [m/s^2]
-  bool debias = true;                ///< tight: remove the noise floor of the visual normal matrix
+  double g_norm = 9.81;            ///< gravity magnitude [m/s^2]
+  double max_gravity_error = 0.5;  ///< allowed | |G_unconstrained| - g_norm | [m/s^2]
+  double min_ray_sine = 0.005;     ///< minimum |r_r x r_l| of a feature's best pair
+  int min_features = 20;           ///< minimum features giving constraints
+  bool estimate_acc_bias = false;  ///< tight only: also solve for ba (first order, ridge prior)
+  double acc_bias_prior = 0.01;    ///< ridge on ba relative to the mean diagonal of its block
+  double acc_bias_bound = 0.15;    ///< |ba| the error prediction guards against [m/s^2]
+  bool debias = true;  ///< correct the noise biases (tight: visual noise floor; loose: scale)
   int reweight_iterations = 2;       ///< solves reweighting the constraints to angular residuals
   double min_weight_distance = 0.1;  ///< floor of a feature's distance in the weights [m]
 };

@@ -238,6 +238,41 @@ TEST(DrtTight, DebiasedNormalEquationsDoNotShrinkTheTranslation) {
   EXPECT_LT(std::abs(mean_debiased), 1.25 * mean_plain);
 }
 
+// The loose alignment regresses the IMU on noisy visual centres: the noise inflates the scale
+// column and biases the scale low (regression dilution); the correction takes most of it out.
+TEST(DrtLoose, ErrorsInVariablesCorrectionUnbiasesTheScale) {
+  double mean_plain = 0.0;
+  double mean_debiased = 0.0;
+  const int trials = 8;
+  for (int trial = 0; trial < trials; ++trial) {
+    synth::SyntheticSpec spec;
+    spec.pixel_noise_px = 0.5;
+    spec.motion_scale = 0.5;
+    spec.seed = 200 + static_cast<unsigned>(trial);
+    const auto sw = synth::make_synthetic_window(spec);
+    const auto tracks = make_tracks(sw.window);
+    const auto intervals = make_intervals(sw.window, spec.bg);
+    const auto R_0k = chain_rotations(intervals);
+    const Eigen::Vector3d p_b_c = sw.window.T_b_c.translation();
+    std::vector<Eigen::Vector3d> truth;
+    for (const auto& st : sw.truth) truth.push_back(st.p_w_b);
+    DrtSolveParams params;
+    params.min_ray_sine = std::sin(0.3 * M_PI / 180.0);
+    params.debias = false;
+    const auto plain = solve_drt_loose(tracks, intervals, R_0k, p_b_c, params);
+    params.debias = true;
+    const auto debiased = solve_drt_loose(tracks, intervals, R_0k, p_b_c, params);
+    ASSERT_EQ(plain.reason, InitFailure::kNone);
+    ASSERT_EQ(debiased.reason, InitFailure::kNone);
+    mean_plain += sim3_scale_minus_one(plain.p_b0, truth) / trials;
+    mean_debiased += sim3_scale_minus_one(debiased.p_b0, truth) / trials;
+  }
+  // Plain +1.5 %, corrected -0.7 %. The correction is first order: at 1-2 px of isotropic
+  // bearing noise on these windows it overshoots about as much as it removes.
+  EXPECT_GT(mean_plain, 0.01);
+  EXPECT_LT(std::abs(mean_debiased), 0.6 * mean_plain);
+}
+
 TEST(Observability, OptionsAreValidated) {
   InitializerOptions o;
   EXPECT_TRUE(o.validate().empty());
