@@ -96,6 +96,29 @@ void reweight(const std::vector<FeatureGeom>& geoms, const std::vector<Eigen::Ve
   }
 }
 
+/// Normal matrix of the weighted constraints in the centre differences d_k = c_k - c_0
+/// (k = 1 .. n-1; the constraints' blocks sum to zero, so c_0 drops out), from 3x3 blocks.
+Eigen::MatrixXd visual_normal_matrix(const std::vector<FeatureGeom>& geoms,
+                                     const std::vector<double>& weight, int n) {
+  const int m = 3 * (n - 1);
+  Eigen::MatrixXd N = Eigen::MatrixXd::Zero(m, m);
+  std::size_t c = 0;
+  for (const auto& fg : geoms) {
+    for (const auto& vc : fg.views) {
+      const double w = weight[c++];
+      for (int s = 0; s < 3; ++s) {
+        if (vc.frame[s] == 0) continue;
+        const Eigen::Matrix3d wCs = w * vc.C[s].transpose();
+        for (int t = 0; t < 3; ++t) {
+          if (vc.frame[t] == 0) continue;
+          N.block<3, 3>(3 * (vc.frame[s] - 1), 3 * (vc.frame[t] - 1)).noalias() += wCs * vc.C[t];
+        }
+      }
+    }
+  }
+  return N;
+}
+
 /// The [v_0; G] rows and columns of the [v_0; ba; G] normal equations.
 Eigen::Matrix<double, 6, 6> select6(const Eigen::Matrix<double, 9, 9>& N9) {
   Eigen::Matrix<double, 6, 6> N;
@@ -218,7 +241,7 @@ VelocityGravityResult solve_drt_tight(const std::map<std::uint64_t, Track>& trac
   }
   const auto geoms = build_geometry(tracks, R_0k, params.min_ray_sine);
   res.num_features = static_cast<int>(geoms.size());
-  if (res.num_features < params.min_features) {
+  if (res.num_features < params.min_features || n < 3) {
     res.reason = InitFailure::kTooFewFeatures;
     return res;
   }
@@ -237,24 +260,10 @@ VelocityGravityResult solve_drt_tight(const std::map<std::uint64_t, Track>& trac
     D.middleRows<3>(3 * (k - 1)) = P[k];
     d0.segment<3>(3 * (k - 1)) = a[k] - a[0];
   }
-  Eigen::MatrixXd Nv(m, m);
+  Eigen::MatrixXd Nv;
   double noise_floor = 0.0;
   const auto accumulate = [&]() {
-    Nv.setZero();
-    std::size_t c = 0;
-    for (const auto& fg : geoms) {
-      for (const auto& vc : fg.views) {
-        const double w = weight[c++];
-        for (int s = 0; s < 3; ++s) {
-          if (vc.frame[s] == 0) continue;
-          const Eigen::Matrix3d wCs = w * vc.C[s].transpose();
-          for (int t = 0; t < 3; ++t) {
-            if (vc.frame[t] == 0) continue;
-            Nv.block<3, 3>(3 * (vc.frame[s] - 1), 3 * (vc.frame[t] - 1)).noalias() += wCs * vc.C[t];
-          }
-        }
-      }
-    }
+    Nv = visual_normal_matrix(geoms, weight, static_cast<int>(n));
     if (params.debias) {
       // The bearing noise makes Nv's smallest eigenvalue positive, and with it every centre
       // configuration cheaper the smaller it is: the solve would shrink the translation. Less
@@ -365,21 +374,7 @@ VelocityGravityResult solve_drt_loose(const std::map<std::uint64_t, Track>& trac
   std::vector<Eigen::Vector3d> centres(n, Eigen::Vector3d::Zero());
   Eigen::MatrixXd cov_c;
   for (int it = 0; it <= params.reweight_iterations; ++it) {
-    Eigen::MatrixXd N = Eigen::MatrixXd::Zero(m, m);
-    std::size_t ci = 0;
-    for (const auto& fg : geoms) {
-      for (const auto& vc : fg.views) {
-        const double w = weight[ci++];
-        for (int a = 0; a < 3; ++a) {
-          if (vc.frame[a] == 0) continue;
-          const Eigen::Matrix3d wCa = w * vc.C[a].transpose();
-          for (int b = 0; b < 3; ++b) {
-            if (vc.frame[b] == 0) continue;
-            N.block<3, 3>(3 * (vc.frame[a] - 1), 3 * (vc.frame[b] - 1)).noalias() += wCa * vc.C[b];
-          }
-        }
-      }
-    }
+    const Eigen::MatrixXd N = visual_normal_matrix(geoms, weight, n);
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(N);
     if (es.info() != Eigen::Success ||
         !(es.eigenvalues()(1) > 1e-12 * std::max(1e-300, es.eigenvalues()(m - 1)))) {
