@@ -198,18 +198,23 @@ TEST(Observability, UnderExcitedWindowWithBiasIsRejected) {
   }
 }
 
-// Bearing noise without any bias: the plain tight least squares shrinks the translation (the
-// constraint is homogeneous in the centres, so every smaller configuration has a smaller
-// residual); removing the noise floor of the visual normal matrix removes that pull.
-TEST(DrtTight, DebiasedNormalEquationsDoNotShrinkTheTranslation) {
-  double mean_plain = 0.0;
-  double mean_debiased = 0.0;
+/// Mean over 8 bias-free synthetic windows of the signed Sim3 scale error (fit estimate ->
+/// truth, minus 1: positive when the estimate is too small) of a DRT solve without and with
+/// the noise-bias corrections.
+struct MeanScaleErrors {
+  double plain = 0.0;
+  double debiased = 0.0;
+};
+
+MeanScaleErrors mean_scale_errors(bool tight, double pixel_noise_px, double motion_scale,
+                                  unsigned seed0) {
+  MeanScaleErrors m;
   const int trials = 8;
   for (int trial = 0; trial < trials; ++trial) {
     synth::SyntheticSpec spec;
-    spec.pixel_noise_px = 1.0;
-    spec.motion_scale = 0.6;
-    spec.seed = 100 + static_cast<unsigned>(trial);
+    spec.pixel_noise_px = pixel_noise_px;
+    spec.motion_scale = motion_scale;
+    spec.seed = seed0 + static_cast<unsigned>(trial);
     const auto sw = synth::make_synthetic_window(spec);
     const auto tracks = make_tracks(sw.window);
     const auto intervals = make_intervals(sw.window, spec.bg);
@@ -220,57 +225,40 @@ TEST(DrtTight, DebiasedNormalEquationsDoNotShrinkTheTranslation) {
     for (const auto& st : sw.truth) truth.push_back(st.p_w_b);
     DrtSolveParams params;
     params.min_ray_sine = std::sin(0.3 * M_PI / 180.0);
-    params.debias = false;
-    const auto plain = solve_drt_tight(tracks, intervals, R_0k, t_s, p_b_c, params);
-    params.debias = true;
-    const auto debiased = solve_drt_tight(tracks, intervals, R_0k, t_s, p_b_c, params);
-    ASSERT_EQ(plain.reason, InitFailure::kNone);
-    ASSERT_EQ(debiased.reason, InitFailure::kNone);
-    // Scale of the fit estimate -> truth minus 1: positive when the estimate is too small.
-    mean_plain += sim3_scale_minus_one(plain.p_b0, truth) / trials;
-    mean_debiased += sim3_scale_minus_one(debiased.p_b0, truth) / trials;
+    for (bool debias : {false, true}) {
+      params.debias = debias;
+      const VelocityGravityResult r =
+          tight ? solve_drt_tight(tracks, intervals, R_0k, t_s, p_b_c, params)
+                : solve_drt_loose(tracks, intervals, R_0k, p_b_c, params);
+      EXPECT_EQ(r.reason, InitFailure::kNone) << "trial " << trial;
+      if (r.reason != InitFailure::kNone) continue;
+      (debias ? m.debiased : m.plain) += sim3_scale_minus_one(r.p_b0, truth) / trials;
+    }
   }
+  return m;
+}
+
+// Bearing noise without any bias: the plain tight least squares shrinks the translation (the
+// constraint is homogeneous in the centres, so every smaller configuration has a smaller
+// residual); removing the noise floor of the visual normal matrix removes that pull.
+TEST(DrtTight, DebiasedNormalEquationsDoNotShrinkTheTranslation) {
+  const MeanScaleErrors m = mean_scale_errors(true, 1.0, 0.6, 100);
   // Plain: +1.4 %. Debiased: the shrinkage is gone; on these windows (isotropic bearing noise)
   // the correction overshoots about as much (-1.5 %), on rendered KLT tracks it does not
   // (initial/README.md).
-  EXPECT_GT(mean_plain, 0.01);
-  EXPECT_LT(mean_debiased, 0.0);
-  EXPECT_LT(std::abs(mean_debiased), 1.25 * mean_plain);
+  EXPECT_GT(m.plain, 0.01);
+  EXPECT_LT(m.debiased, 0.0);
+  EXPECT_LT(std::abs(m.debiased), 1.25 * m.plain);
 }
 
 // The loose alignment regresses the IMU on noisy visual centres: the noise inflates the scale
 // column and biases the scale low (regression dilution); the correction takes most of it out.
 TEST(DrtLoose, ErrorsInVariablesCorrectionUnbiasesTheScale) {
-  double mean_plain = 0.0;
-  double mean_debiased = 0.0;
-  const int trials = 8;
-  for (int trial = 0; trial < trials; ++trial) {
-    synth::SyntheticSpec spec;
-    spec.pixel_noise_px = 0.5;
-    spec.motion_scale = 0.5;
-    spec.seed = 200 + static_cast<unsigned>(trial);
-    const auto sw = synth::make_synthetic_window(spec);
-    const auto tracks = make_tracks(sw.window);
-    const auto intervals = make_intervals(sw.window, spec.bg);
-    const auto R_0k = chain_rotations(intervals);
-    const Eigen::Vector3d p_b_c = sw.window.T_b_c.translation();
-    std::vector<Eigen::Vector3d> truth;
-    for (const auto& st : sw.truth) truth.push_back(st.p_w_b);
-    DrtSolveParams params;
-    params.min_ray_sine = std::sin(0.3 * M_PI / 180.0);
-    params.debias = false;
-    const auto plain = solve_drt_loose(tracks, intervals, R_0k, p_b_c, params);
-    params.debias = true;
-    const auto debiased = solve_drt_loose(tracks, intervals, R_0k, p_b_c, params);
-    ASSERT_EQ(plain.reason, InitFailure::kNone);
-    ASSERT_EQ(debiased.reason, InitFailure::kNone);
-    mean_plain += sim3_scale_minus_one(plain.p_b0, truth) / trials;
-    mean_debiased += sim3_scale_minus_one(debiased.p_b0, truth) / trials;
-  }
+  const MeanScaleErrors m = mean_scale_errors(false, 0.5, 0.5, 200);
   // Plain +1.5 %, corrected -0.7 %. The correction is first order: at 1-2 px of isotropic
   // bearing noise on these windows it overshoots about as much as it removes.
-  EXPECT_GT(mean_plain, 0.01);
-  EXPECT_LT(std::abs(mean_debiased), 0.6 * mean_plain);
+  EXPECT_GT(m.plain, 0.01);
+  EXPECT_LT(std::abs(m.debiased), 0.6 * m.plain);
 }
 
 TEST(Observability, OptionsAreValidated) {
