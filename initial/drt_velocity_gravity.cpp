@@ -384,6 +384,7 @@ VelocityGravityResult solve_drt_loose(const std::map<std::uint64_t, Track>& trac
     const Eigen::VectorXd c = es.eigenvectors().col(0);
     for (int k = 1; k < n; ++k) centres[k] = c.segment<3>(3 * (k - 1));
     if (it == params.reweight_iterations) {
+      if (!params.debias) break;
       // First-order covariance of the unit-norm centres: sigma^2 sum_i v_i v_i' / (l_i - l_0),
       // sigma^2 = l_0 / redundancy (each constraint has rank 2).
       const double redundancy = std::max(1.0, 2.0 * res.num_constraints - (m - 1));

@@ -5,12 +5,17 @@
 // give the depth along r_l linearly in the camera centres,
 //   d_l = (r_r x r_l)'(r_r x (c_r - c_l)) / |r_r x r_l|^2,
 // and every other view i adds the 3-row (rank 2) constraint r_i x (c_l + d_l r_l - c_i) = 0.
+// Both solves weight each constraint by sin^2 / rho^2 (an angle, counted by the parallax of
+// its depth; rho from the previous pass, reweight_iterations passes).
 // Tight: c_k = v_0 t_k - 1/2 G t_k^2 + A_k + R_0k p_b_c (A_k chains alpha), so the
-// constraints are affine in x = [v_0; G]; the 6x6 normal equations are solved with |G| = g
-// enforced exactly (solve_norm_constrained). Loose: the centres are unknown (c_0 = 0); the
-// homogeneous system gives them up to scale (smallest eigenvector, sign by positive depths),
-// then s c_k = v_0 t_k - 1/2 G t_k^2 + A_k + R_0k p_b_c - p_b_c is solved for [s; v_0; G]
-// with |G| = g enforced the same way.
+// constraints are affine in x = [v_0; G]; the visual normal matrix, less its smallest
+// eigenvalue (debias: the noise floor that would shrink the translation), is projected onto
+// x and the 6x6 normal equations are solved with |G| = g enforced exactly
+// (solve_norm_constrained). Loose: the centres are unknown (c_0 = 0); the homogeneous system
+// gives them up to scale (smallest eigenvector, sign by positive depths), then the alpha/beta
+// equations of consecutive keyframes, each divided by its sensitivity to a constant
+// acceleration error, are solved for [s; v_0 .. v_n-1; G] with |G| = g enforced the same way
+// (debias: the noise inflation of the scale column removed).
 // Both fill VelocityGravityResult::prediction: the first-order response of scale and gravity to
 // an accelerometer bias the solve held at zero, and a residual-based noise part (ErrorPrediction).
 #pragma once

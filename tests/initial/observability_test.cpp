@@ -119,8 +119,10 @@ TEST(Observability, SensitivityMatchesFiniteDifferenceOfTheSolve) {
   }
 }
 
-InitializerOptions checked() {
+/// Initializer options of method m with the observability check on.
+InitializerOptions checked(InitMethod m) {
   InitializerOptions o;
+  o.method = m;
   o.check_observability = true;
   return o;
 }
@@ -154,8 +156,7 @@ TEST(Observability, WellExcitedWindowWithBiasPasses) {
   const synth::SyntheticSpec spec = biased_spec(2.5);
   const auto sw = synth::make_synthetic_window(spec);
   for (InitMethod m : {InitMethod::kDrtTight, InitMethod::kDrtLoose}) {
-    InitializerOptions o = checked();
-    o.method = m;
+    InitializerOptions o = checked(m);
     const InitResult r = initialize(sw.window, o);
     ASSERT_TRUE(r.success) << to_string(m) << ": " << to_string(r.reason);
     const ErrorPrediction& p = r.diagnostics.prediction;
@@ -173,8 +174,7 @@ TEST(Observability, UnderExcitedWindowWithBiasIsRejected) {
   const synth::SyntheticSpec spec = biased_spec(0.5);
   const auto sw = synth::make_synthetic_window(spec);
   for (InitMethod m : {InitMethod::kDrtTight, InitMethod::kDrtLoose}) {
-    InitializerOptions o = checked();
-    o.method = m;
+    InitializerOptions o = checked(m);
     const InitResult r = initialize(sw.window, o);
     // Enough acceleration for the excitation test, not enough to pin scale against the bias.
     EXPECT_GT(r.diagnostics.excitation, o.min_excitation);
