@@ -3,7 +3,9 @@
 // against finite differences of the solves, and the check's verdict on well- and under-excited
 // synthetic windows with a bias.
 #include <cmath>
+#include <map>
 #include <random>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <Eigen/Geometry>
@@ -71,23 +73,38 @@ std::vector<ImuInterval> with_acc_bias(std::vector<ImuInterval> in, const Eigen:
 // The prediction is the derivative of the solve wrt the bias assumed in the preintegration:
 // solving with the intervals corrected for a bias ba moves G by -dgravity_dba ba and the
 // positions by a similarity of scale 1 + dscale_dba ba (the error the held-at-zero solve makes).
+/// What the DRT solves take, from a synthetic window (rotations from the true gyro bias).
+struct SolveInputs {
+  explicit SolveInputs(const synth::SyntheticWindow& sw, const Eigen::Vector3d& bg)
+      : tracks(make_tracks(sw.window)),
+        intervals(make_intervals(sw.window, bg)),
+        R_0k(chain_rotations(intervals)),
+        t_s(relative_times(sw.window)),
+        p_b_c(sw.window.T_b_c.translation()) {
+    params.min_ray_sine = std::sin(0.3 * M_PI / 180.0);
+  }
+  VelocityGravityResult solve(bool tight, const std::vector<ImuInterval>& iv) const {
+    return tight ? solve_drt_tight(tracks, iv, R_0k, t_s, p_b_c, params)
+                 : solve_drt_loose(tracks, iv, R_0k, p_b_c, params);
+  }
+  std::map<std::uint64_t, Track> tracks;
+  std::vector<ImuInterval> intervals;
+  std::vector<Eigen::Matrix3d> R_0k;
+  std::vector<double> t_s;
+  Eigen::Vector3d p_b_c;
+  DrtSolveParams params;
+};
+
 TEST(Observability, SensitivityMatchesFiniteDifferenceOfTheSolve) {
   synth::SyntheticSpec spec;
   spec.pixel_noise_px = 0.5;
   spec.imu_noise = true;
   const auto sw = synth::make_synthetic_window(spec);
-  const auto tracks = make_tracks(sw.window);
-  const auto intervals = make_intervals(sw.window, spec.bg);
-  const auto R_0k = chain_rotations(intervals);
-  const auto t_s = relative_times(sw.window);
-  const Eigen::Vector3d p_b_c = sw.window.T_b_c.translation();
-  DrtSolveParams params;
-  params.min_ray_sine = std::sin(0.3 * M_PI / 180.0);
+  const SolveInputs in(sw, spec.bg);
+  const auto& intervals = in.intervals;
+  const DrtSolveParams& params = in.params;
   for (bool tight : {true, false}) {
-    auto solve = [&](const std::vector<ImuInterval>& iv) {
-      return tight ? solve_drt_tight(tracks, iv, R_0k, t_s, p_b_c, params)
-                   : solve_drt_loose(tracks, iv, R_0k, p_b_c, params);
-    };
+    auto solve = [&](const std::vector<ImuInterval>& iv) { return in.solve(tight, iv); };
     const VelocityGravityResult base = solve(intervals);
     ASSERT_EQ(base.reason, InitFailure::kNone);
     ASSERT_TRUE(base.prediction.valid);
@@ -216,20 +233,12 @@ MeanScaleErrors mean_scale_errors(bool tight, double pixel_noise_px, double moti
     spec.motion_scale = motion_scale;
     spec.seed = seed0 + static_cast<unsigned>(trial);
     const auto sw = synth::make_synthetic_window(spec);
-    const auto tracks = make_tracks(sw.window);
-    const auto intervals = make_intervals(sw.window, spec.bg);
-    const auto R_0k = chain_rotations(intervals);
-    const auto t_s = relative_times(sw.window);
-    const Eigen::Vector3d p_b_c = sw.window.T_b_c.translation();
+    SolveInputs in(sw, spec.bg);
     std::vector<Eigen::Vector3d> truth;
     for (const auto& st : sw.truth) truth.push_back(st.p_w_b);
-    DrtSolveParams params;
-    params.min_ray_sine = std::sin(0.3 * M_PI / 180.0);
     for (bool debias : {false, true}) {
-      params.debias = debias;
-      const VelocityGravityResult r =
-          tight ? solve_drt_tight(tracks, intervals, R_0k, t_s, p_b_c, params)
-                : solve_drt_loose(tracks, intervals, R_0k, p_b_c, params);
+      in.params.debias = debias;
+      const VelocityGravityResult r = in.solve(tight, in.intervals);
       EXPECT_EQ(r.reason, InitFailure::kNone) << "trial " << trial;
       if (r.reason != InitFailure::kNone) continue;
       (debias ? m.debiased : m.plain) += sim3_scale_minus_one(r.p_b0, truth) / trials;
