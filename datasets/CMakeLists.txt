@@ -1,1 +1,1 @@
-vins_module(vins_datasets vins_factors vins_frontend ${OpenCV_LIBS})
+vins_module(vins_datasets vins_factors vins_frontend ${OpenCV_LIBS} ZLIB::ZLIB)

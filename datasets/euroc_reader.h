@@ -14,6 +14,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "datasets/png_gray.h"
 #include "datasets/sensor_yaml.h"
 #include "factors/imu_types.h"
 #include "factors/nav_state.h"
@@ -34,7 +35,7 @@ struct DatasetReport {
   int images_after_imu = 0;        ///< images later than the last IMU sample (skipped)
 };
 
-/// An opened EuRoC/ASL dataset. Cheap to move; holds no image data.
+/// An opened EuRoC/ASL dataset. Cheap to move; holds no decoded image.
 class EurocDataset {
  public:
   /// Opens `dir`, the folder containing mav0/ or mav0/ itself. Throws InputError.
@@ -63,7 +64,9 @@ class EurocDataset {
 
   /// Decodes image `index` as 8-bit gray. Throws InputError kImageUnreadable (missing or
   /// undecodable png) or kImageSize (size differs from the calibration); std::out_of_range
-  /// for a bad index.
+  /// for a bad index. 8-bit grayscale PNGs (EuRoC's and `vins sim`'s) take a fast decoder whose
+  /// buffers are reused between calls (so one dataset object is not for concurrent loads);
+  /// every other image goes to cv::imread.
   cv::Mat load_image(std::size_t index) const;
 
  private:
@@ -80,6 +83,7 @@ class EurocDataset {
   CameraSensor camera_;
   ImuSensor imu_sensor_;
   DatasetReport report_;
+  mutable GrayPngDecoder png_;  ///< decode buffers only: no observable state
 };
 
 }  // namespace vins::datasets

@@ -1,0 +1,32 @@
+// Fast path for the images of EuRoC/ASL folders: 8-bit grayscale, non-interlaced PNG files (what
+// the EuRoC recordings and `vins sim` contain). Decoding them is a zlib inflate and one filter
+// per row; libpng's Paeth filter for one-byte pixels branches on every pixel, which made PNG
+// decoding about a fifth of a `vins run`. Anything else (colour, 16 bit, palette, interlaced,
+// unknown chunks, any damage) is declined, and the caller decodes the file with OpenCV, so the
+// result and the error messages stay OpenCV's.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+namespace vins::datasets {
+
+/// Reusable buffers of the decoder (one per reader; not thread-safe).
+class GrayPngDecoder {
+ public:
+  /// Decodes the 8-bit grayscale, non-interlaced PNG file at path into *image (CV_8UC1) and
+  /// returns true: pixel for pixel what cv::imread(path, cv::IMREAD_GRAYSCALE) gives. Returns
+  /// false, with *image untouched, for any other file: not readable, not such a PNG, a chunk
+  /// other than IHDR, IDAT, IEND and text/time/pHYs, a CRC or zlib error, or too much or too
+  /// little image data.
+  bool decode(const std::string& path, cv::Mat* image);
+
+ private:
+  std::vector<unsigned char> file_;   // the whole file
+  std::vector<unsigned char> rows_;   // a group of inflated rows: filter byte + pixels each
+  std::vector<unsigned char> zeros_;  // the row above the first
+};
+
+}  // namespace vins::datasets
