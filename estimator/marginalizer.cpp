@@ -23,19 +23,19 @@ void Marginalizer::marginalize_oldest(const SlidingWindow& window, const Feature
   if (prior_) {
     add_prior(info, blocks);
   } else {
-    double* pose = blocks.pose.at(oldest).data();
+    double* pose = blocks.pose.at(oldest);
     info.add_residual(factors_.gauge(pose), nullptr, {WindowBlocks::pose_key(oldest)}, {pose});
     if (std::shared_ptr<ceres::CostFunction> ba_prior = factors_.acc_bias_prior()) {
       info.add_residual(ba_prior, nullptr, {WindowBlocks::speed_bias_key(oldest)},
-                        {blocks.speed_bias.at(oldest).data()});
+                        {blocks.speed_bias.at(oldest)});
     }
   }
   if (window.at(1).preint) {
     info.add_residual(factors_.imu(*window.at(1).preint), nullptr,
                       {WindowBlocks::pose_key(oldest), WindowBlocks::speed_bias_key(oldest),
                        WindowBlocks::pose_key(next), WindowBlocks::speed_bias_key(next)},
-                      {blocks.pose.at(oldest).data(), blocks.speed_bias.at(oldest).data(),
-                       blocks.pose.at(next).data(), blocks.speed_bias.at(next).data()});
+                      {blocks.pose.at(oldest), blocks.speed_bias.at(oldest), blocks.pose.at(next),
+                       blocks.speed_bias.at(next)});
   }
   const std::shared_ptr<ceres::LossFunction> loss = factors_.visual_loss();
   for (const auto& [id, track] : features.tracks()) {

@@ -3,9 +3,9 @@
 // for the duration of one Ceres problem; the NavStates stay the one state representation.
 #pragma once
 
-#include <array>
 #include <cstdint>
 #include <map>
+#include <vector>
 
 #include <Eigen/Geometry>
 
@@ -26,14 +26,24 @@ struct Calibration {
   bool hold_extrinsic = false;  ///< the refined extrinsic converged: constant from now on
 };
 
-/// Parameter blocks keyed by frame id / feature id (std::map: addresses stay stable).
+/// Parameter blocks keyed by frame id / feature id. All values live in one array, in the order
+/// the solver eliminates them: inverse depths (track id order), then pose and speed-bias per
+/// frame (window order), the extrinsic and the time offset. Ceres orders the blocks of each
+/// elimination group by address, so this layout makes that order the same in every run.
+/// Movable (the pointers stay valid), not copyable.
 struct WindowBlocks {
-  std::map<FrameId, std::array<double, 7>> pose;             ///< [p, q(x,y,z,w)] per frame
-  std::map<FrameId, std::array<double, 9>> speed_bias;       ///< [v, ba, bg] per frame
-  std::map<std::uint64_t, std::array<double, 1>> inv_depth;  ///< per triangulated track
-  std::array<double, 7> extrinsic{};                         ///< T_b_c as [p, q(x,y,z,w)]
-  std::array<double, 1> td{};                                ///< time offset [s]
-  std::map<FrameId, double> td_cut_s;                        ///< per-frame cut offsets [s]
+  std::map<FrameId, double*> pose;             ///< [p, q(x,y,z,w)] per frame (7 values)
+  std::map<FrameId, double*> speed_bias;       ///< [v, ba, bg] per frame (9 values)
+  std::map<std::uint64_t, double*> inv_depth;  ///< per triangulated track (1 value)
+  double* extrinsic = nullptr;                 ///< T_b_c as [p, q(x,y,z,w)] (7 values)
+  double* td = nullptr;                        ///< time offset [s] (1 value)
+  std::map<FrameId, double> td_cut_s;          ///< per-frame cut offsets [s]
+
+  WindowBlocks() = default;
+  WindowBlocks(WindowBlocks&&) = default;
+  WindowBlocks& operator=(WindowBlocks&&) = default;
+  WindowBlocks(const WindowBlocks&) = delete;
+  WindowBlocks& operator=(const WindowBlocks&) = delete;
 
   /// Copies every frame, every triangulated track and the calibration.
   static WindowBlocks from(const SlidingWindow& window, const FeatureManager& features,
@@ -56,6 +66,9 @@ struct WindowBlocks {
 
   /// True if every block value is finite.
   bool all_finite() const;
+
+ private:
+  std::vector<double> values_;  // every block, in the order above
 };
 
 }  // namespace vins::estimator

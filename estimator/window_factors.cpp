@@ -127,9 +127,9 @@ std::vector<VisualTerm> WindowFactors::visual(const Track& track,
 
 std::vector<double*> WindowFactors::block_pointers(const VisualTerm& term,
                                                    WindowBlocks& blocks) const {
-  std::vector<double*> p{blocks.pose.at(term.anchor).data(), blocks.pose.at(term.frame).data(),
-                         blocks.extrinsic.data(), blocks.inv_depth.at(term.track_id).data()};
-  if (use_td_) p.push_back(blocks.td.data());
+  std::vector<double*> p{blocks.pose.at(term.anchor), blocks.pose.at(term.frame), blocks.extrinsic,
+                         blocks.inv_depth.at(term.track_id)};
+  if (use_td_) p.push_back(blocks.td);
   return p;
 }
 

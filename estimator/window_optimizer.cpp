@@ -1,6 +1,8 @@
 #include "estimator/window_optimizer.h"
 
 #include <chrono>
+#include <memory>
+#include <vector>
 
 #include <ceres/ceres.h>
 
@@ -30,27 +32,27 @@ SolveReport WindowOptimizer::solve(SlidingWindow& window, FeatureManager& featur
   ceres::Problem problem(problem_options);
 
   for (const WindowFrame& f : window.frames()) {
-    problem.AddParameterBlock(blocks.pose.at(f.id).data(), 7, &pose_manifold);
-    problem.AddParameterBlock(blocks.speed_bias.at(f.id).data(), 9);
+    problem.AddParameterBlock(blocks.pose.at(f.id), 7, &pose_manifold);
+    problem.AddParameterBlock(blocks.speed_bias.at(f.id), 9);
   }
-  problem.AddParameterBlock(blocks.extrinsic.data(), 7, &pose_manifold);
+  problem.AddParameterBlock(blocks.extrinsic, 7, &pose_manifold);
   // The extrinsic is held until a marginalization prior exists: the first windows after the
   // initialization are too short to constrain it, and what they would do to it ends up in the
   // prior.
   const bool estimate_extrinsic = options_.calibration.extrinsic != ExtrinsicMode::kFixed &&
                                   prior != nullptr && !calib.hold_extrinsic;
-  if (!estimate_extrinsic) problem.SetParameterBlockConstant(blocks.extrinsic.data());
+  if (!estimate_extrinsic) problem.SetParameterBlockConstant(blocks.extrinsic);
   const bool estimate_td = factors_.uses_time_offset();
   if (estimate_td) {
-    problem.AddParameterBlock(blocks.td.data(), 1);
+    problem.AddParameterBlock(blocks.td, 1);
     const CalibrationOptions& c = options_.calibration;
-    problem.SetParameterLowerBound(blocks.td.data(), 0, c.time_offset_s - c.time_offset_range_s);
-    problem.SetParameterUpperBound(blocks.td.data(), 0, c.time_offset_s + c.time_offset_range_s);
+    problem.SetParameterLowerBound(blocks.td, 0, c.time_offset_s - c.time_offset_range_s);
+    problem.SetParameterUpperBound(blocks.td, 0, c.time_offset_s + c.time_offset_range_s);
   }
   if (estimate_extrinsic) {
     if (auto cost = factors_.extrinsic_prior(calib.T_b_c_prior)) {
       costs.push_back(std::move(cost));
-      problem.AddResidualBlock(costs.back().get(), nullptr, blocks.extrinsic.data());
+      problem.AddResidualBlock(costs.back().get(), nullptr, blocks.extrinsic);
     }
   }
 
@@ -59,16 +61,16 @@ SolveReport WindowOptimizer::solve(SlidingWindow& window, FeatureManager& featur
     if (!f.preint) continue;
     const FrameId i = window.at(k - 1).id;
     costs.push_back(factors_.imu(*f.preint));
-    problem.AddResidualBlock(costs.back().get(), nullptr, blocks.pose.at(i).data(),
-                             blocks.speed_bias.at(i).data(), blocks.pose.at(f.id).data(),
-                             blocks.speed_bias.at(f.id).data());
+    problem.AddResidualBlock(costs.back().get(), nullptr, blocks.pose.at(i),
+                             blocks.speed_bias.at(i), blocks.pose.at(f.id),
+                             blocks.speed_bias.at(f.id));
   }
 
   int visual_terms = 0;
   for (const auto& [id, track] : features.tracks()) {
     std::vector<VisualTerm> terms = factors_.visual(track, blocks);
     if (terms.empty()) continue;
-    problem.AddParameterBlock(blocks.inv_depth.at(id).data(), 1);
+    problem.AddParameterBlock(blocks.inv_depth.at(id), 1);
     for (VisualTerm& term : terms) {
       const std::vector<double*> ptrs = factors_.block_pointers(term, blocks);
       costs.push_back(term.cost);
@@ -78,7 +80,7 @@ SolveReport WindowOptimizer::solve(SlidingWindow& window, FeatureManager& featur
   }
   // Tracks with a depth but no second observation in the window stay out of the problem.
   for (auto it = blocks.inv_depth.begin(); it != blocks.inv_depth.end();) {
-    it = problem.HasParameterBlock(it->second.data()) ? std::next(it) : blocks.inv_depth.erase(it);
+    it = problem.HasParameterBlock(it->second) ? std::next(it) : blocks.inv_depth.erase(it);
   }
 
   if (prior != nullptr) {
@@ -96,22 +98,29 @@ SolveReport WindowOptimizer::solve(SlidingWindow& window, FeatureManager& featur
     }
   }
   if (!report.used_prior) {
-    double* oldest = blocks.pose.at(window.at(0).id).data();
+    double* oldest = blocks.pose.at(window.at(0).id);
     costs.push_back(factors_.gauge(oldest));
     problem.AddResidualBlock(costs.back().get(), nullptr, oldest);
     if (std::shared_ptr<ceres::CostFunction> ba_prior = factors_.acc_bias_prior()) {
       costs.push_back(ba_prior);
-      problem.AddResidualBlock(ba_prior.get(), nullptr,
-                               blocks.speed_bias.at(window.at(0).id).data());
+      problem.AddResidualBlock(ba_prior.get(), nullptr, blocks.speed_bias.at(window.at(0).id));
     }
   }
 
   ceres::Solver::Options solver_options;
   solver_options.linear_solver_type =
       options_.solver.sparse_schur ? ceres::SPARSE_SCHUR : ceres::DENSE_SCHUR;
-  // No explicit ParameterBlockOrdering: its groups are sets ordered by block ADDRESS, which
-  // would make the elimination order (and the rounding) differ between runs. Ceres' own Schur
-  // ordering is stable in the insertion order and eliminates the inverse depths.
+  // Eliminate exactly the inverse depths. Left to itself, Ceres' Schur ordering (a greedy
+  // independent set, lowest degree first) also eliminates the newest frames' blocks, which
+  // takes longer to find and leaves no fixed block sizes to specialize on. The groups of a
+  // ParameterBlockOrdering are ordered by address; WindowBlocks keeps its blocks in one array
+  // in solver order, so the order (and the rounding) is the same in every run.
+  auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+  std::vector<double*> parameter_blocks;
+  problem.GetParameterBlocks(&parameter_blocks);
+  for (double* p : parameter_blocks) ordering->AddElementToGroup(p, 1);
+  for (const auto& [id, p] : blocks.inv_depth) ordering->AddElementToGroup(p, 0);
+  solver_options.linear_solver_ordering = ordering;
   solver_options.trust_region_strategy_type = ceres::DOGLEG;
   solver_options.max_num_iterations = options_.solver.max_iterations;
   solver_options.function_tolerance = options_.solver.function_tolerance;
