@@ -4,7 +4,9 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include "app/evaluation.h"
@@ -143,6 +145,28 @@ void write_calibration_history(const std::string& path,
   write_text(path, out.str());
 }
 
+/// Predicted pixels of the previous image's tracks at image time t_ns: each bearing turned by
+/// the camera rotation the gyro measured in between (the tracker's search seeds). Empty when
+/// the IMU does not cover the interval; tracks that would leave the image or turn behind the
+/// camera get no seed.
+std::map<std::uint64_t, Eigen::Vector2d> rotated_tracks(const frontend::FrameFeatures& previous,
+                                                        const frontend::CameraModel& camera,
+                                                        const estimator::Estimator& estimator,
+                                                        std::int64_t t_ns) {
+  std::map<std::uint64_t, Eigen::Vector2d> seeds;
+  const std::optional<Eigen::Quaterniond> q_c0_c1 =
+      estimator.predict_camera_rotation(previous.t_ns, t_ns);
+  if (!q_c0_c1) return seeds;
+  const Eigen::Matrix3d R_c1_c0 = q_c0_c1->conjugate().toRotationMatrix();
+  for (const frontend::FeatureObservation& f : previous.features) {
+    const Eigen::Vector3d p = R_c1_c0 * Eigen::Vector3d(f.xy.x(), f.xy.y(), 1.0);
+    if (!(p.z() > 0.1 * p.norm())) continue;
+    const Eigen::Vector2d uv = camera.project(p);
+    if (uv.allFinite() && camera.in_image(uv)) seeds.emplace(f.id, uv);
+  }
+  return seeds;
+}
+
 }  // namespace
 
 std::string calibrated_config_yaml(const config::Config& cfg,
@@ -217,6 +241,8 @@ JsonValue run_pipeline(const RunRequest& request) {
   std::size_t imu_index = 0;
   std::int64_t first_processed_t = 0, last_processed_t = 0;
   std::vector<factors::NavState> estimate;
+  frontend::FrameFeatures previous;  // the last image's tracks, for the gyro prediction
+  bool have_previous = false;
 
   for (std::size_t i = 0; i < images.size(); ++i) {
     const std::int64_t t_img = images[i].t_ns;
@@ -240,7 +266,13 @@ JsonValue run_pipeline(const RunRequest& request) {
     frontend::FrameFeatures features;
     {
       const ScopedStageTime t(app_timings, "tracking");
+      if (cfg.tracker.gyro_prediction && have_previous)
+        tracker.set_predictions(rotated_tracks(previous, *camera, estimator, t_img));
       features = tracker.track(t_img, gray);
+    }
+    if (cfg.tracker.gyro_prediction) {
+      previous = features;
+      have_previous = true;
     }
     if (track_writer) track_writer->write(features, gray);
     if (processed++ == 0) first_processed_t = t_img;

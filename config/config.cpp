@@ -85,6 +85,7 @@ void visit_modules(KeyVisitor& v, Config& c) {
   v.integer("tracker.lk_max_iterations", t.lk_max_iterations);
   v.number("tracker.lk_epsilon_px", t.lk_epsilon_px);
   v.number("tracker.ransac_confidence", t.ransac_confidence);
+  v.boolean("tracker.gyro_prediction", t.gyro_prediction);
 
   auto& e = c.estimator;
   v.integer("window.window_size", e.window.window_size);

@@ -24,6 +24,10 @@ struct TrackerOptions {
   double lk_epsilon_px = 0.01;    ///< LK convergence: stop when the update is below this [px]
   double ransac_confidence = 0.99;  ///< fundamental-matrix RANSAC confidence [-]
   int corner_block_px = 3;          ///< Shi-Tomasi averaging block side [px]
+  /// Seed each search at the track rotated by the gyro since the previous image (what `vins
+  /// run` hands to set_predictions); the tracker itself only sees the predictions. Off by
+  /// default: it helps fast rotations but not every sequence (app/BENCHMARKS.md).
+  bool gyro_prediction = false;
 
   /// Error strings (empty when valid), each naming the offending field.
   std::vector<std::string> validate() const;

@@ -36,10 +36,10 @@ class EndToEnd : public ::testing::Test {
   }
   static void TearDownTestSuite() { fs::remove_all(dir_); }
 
-  static Result run_estimator(const std::string& name) {
+  static Result run_estimator(const std::string& name, const std::string& extra = "") {
     return run("run --quiet --config " + std::string(VINS_SOURCE_DIR) +
                "/config/sim/sim_mono_imu.yaml --dataset " + (dir_ / "seq").string() + " --output " +
-               (dir_ / name).string());
+               (dir_ / name).string() + extra);
   }
   static fs::path dir_;
 };
@@ -77,6 +77,24 @@ TEST_F(EndToEnd, Figure8IsAccurateAndRerunsAreBitIdentical) {
   EXPECT_LT(json_number(se3.out, "rot_rmse_deg"), 2.0) << se3.out;
   // Metric scale is observable with the IMU: Sim3 finds (almost) no scale correction.
   EXPECT_NEAR(json_number(se3.out, "scale"), 1.0, 0.03) << se3.out;
+}
+
+// The gyro-seeded search (opt-in): wired through (the tracks, hence the poses, change), as
+// accurate, and still bit-identical between runs.
+TEST_F(EndToEnd, GyroSeededTrackingIsAccurateAndDeterministic) {
+  const std::string on = " --set tracker.gyro_prediction=true";
+  ASSERT_EQ(run_estimator("gyro_a", on).code, 0);
+  ASSERT_EQ(run_estimator("gyro_b", on).code, 0);
+  ASSERT_EQ(run_estimator("plain").code, 0);
+  const std::string tum = read_file(dir_ / "gyro_a" / "trajectory.tum");
+  EXPECT_EQ(tum, read_file(dir_ / "gyro_b" / "trajectory.tum"));
+  EXPECT_NE(tum, read_file(dir_ / "plain" / "trajectory.tum"));
+  const std::string gt =
+      (dir_ / "seq" / "mav0" / "state_groundtruth_estimate0" / "data.csv").string();
+  const Result se3 = run("eval --json --align se3 --groundtruth " + gt + " --estimate " +
+                         (dir_ / "gyro_a" / "trajectory.tum").string());
+  ASSERT_EQ(se3.code, 0) << se3.out;
+  EXPECT_LT(json_number(se3.out, "ate_rmse_m"), 0.05) << se3.out;
 }
 
 }  // namespace

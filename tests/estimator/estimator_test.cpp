@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include "factors/rotation.h"
+
 #include "synthetic_scene.h"
 
 namespace vins::estimator {
@@ -85,6 +87,38 @@ TEST(Estimator, SyntheticFigureEightIsAccurateAndDeterministic) {
     ASSERT_EQ(0, std::memcmp(x.ba.data(), y.ba.data(), sizeof(double) * 3));
     ASSERT_EQ(0, std::memcmp(x.bg.data(), y.bg.data(), sizeof(double) * 3));
   }
+}
+
+// The camera rotation between two images from the buffered gyro: the true one up to the
+// uncorrected gyro bias (zero before initialization), nothing outside the buffer.
+TEST(Estimator, PredictsTheCameraRotationBetweenImagesFromTheGyro) {
+  testing::SceneOptions scene_options;
+  scene_options.duration_s = 2.0;
+  scene_options.gyr_sigma = 0.0;
+  scene_options.bg = Eigen::Vector3d(0.002, -0.003, 0.001);
+  const testing::Scene scene = testing::make_scene(scene_options);
+  factors::ImuNoiseOptions noise = scene.noise;
+  noise.gyr_n = 1e-4;  // the samples are noise-free; the estimator needs a positive density
+  Estimator estimator(EstimatorOptions{}, initial::InitializerOptions{}, noise, scene.T_b_c, 460.0);
+  for (const factors::ImuSample& s : scene.imu) estimator.add_imu(s);
+  const Eigen::Matrix3d R_b_c = scene.T_b_c.linear();
+  for (const std::size_t k : {3u, 10u, 25u}) {
+    const std::int64_t t0 = scene.frames[k].t_ns, t1 = scene.frames[k + 1].t_ns;
+    const std::optional<Eigen::Quaterniond> q = estimator.predict_camera_rotation(t0, t1);
+    ASSERT_TRUE(q.has_value()) << k;
+    const Eigen::Matrix3d R_true = R_b_c.transpose() *
+                                   scene.truth[k].q_w_b.toRotationMatrix().transpose() *
+                                   scene.truth[k + 1].q_w_b.toRotationMatrix() * R_b_c;
+    const double dt = 1e-9 * static_cast<double>(t1 - t0);
+    const double err = factors::log_so3(R_true.transpose() * q->toRotationMatrix()).norm();
+    // Not initialized: the whole bias stays in (|bg| dt = 0.19 mrad), plus the midpoint rule.
+    EXPECT_NEAR(err, scene_options.bg.norm() * dt, 2e-5) << k;
+    EXPECT_GT(factors::log_so3(R_true).norm(), 5.0 * err) << k;  // the rotation is not tiny
+  }
+  EXPECT_FALSE(estimator.predict_camera_rotation(scene.frames[3].t_ns, scene.frames[3].t_ns));
+  EXPECT_FALSE(
+      estimator.predict_camera_rotation(scene.frames[3].t_ns, scene.imu.back().t_ns + 1'000'000));
+  EXPECT_FALSE(estimator.predict_camera_rotation(scene.imu.front().t_ns - 1, scene.frames[3].t_ns));
 }
 
 TEST(Estimator, FeaturelessFramesResetWithReason) {
