@@ -93,6 +93,23 @@ ceres::Problem::Options non_owning() {
   return o;
 }
 
+/// Drops frame 0 (pose, speed-bias) and the depths of the features anchored in it.
+void drop_frame0(const Scene& s, MarginalizationInfo* info) {
+  info->drop(pose_key(0));
+  info->drop(sb_key(0));
+  for (const auto& f : s.features) {
+    if (f.anchor == 0) info->drop(depth_key(f.id));
+  }
+}
+
+/// Every residual of specs, with frame 0 and its features to be marginalized.
+MarginalizationInfo info_dropping_frame0(const Scene& s, const std::vector<ResidualSpec>& specs) {
+  MarginalizationInfo info;
+  for (const auto& r : specs) info.add_residual(r.cost, r.loss, r.keys, r.values);
+  drop_frame0(s, &info);
+  return info;
+}
+
 void add_to_problem(const std::vector<ResidualSpec>& specs, ceres::Problem* problem,
                     ceres::Manifold* pose_manifold) {
   for (const auto& r : specs) {
@@ -171,17 +188,7 @@ TEST(MarginalizationInfo, PriorEqualsDenseSchurComplement) {
   std::mt19937 rng(42);
   perturb(s, rng, 1.0);
   const auto specs = scene_factors(s, true);
-  MarginalizationInfo info;
-  for (const auto& r : specs) {
-    info.add_residual(r.cost, r.loss, r.keys, r.values);
-  }
-  info.drop(pose_key(0));
-  info.drop(sb_key(0));
-  for (const auto& f : s.features) {
-    if (f.anchor == 0) {
-      info.drop(depth_key(f.id));
-    }
-  }
+  MarginalizationInfo info = info_dropping_frame0(s, specs);
   const LinearSystem sys = info.linearize();
   const MarginalizationPrior prior = info.marginalize();
 
@@ -239,17 +246,7 @@ TEST(MarginalizationFactor, GradientCheckerAwayFromLinearizationPoint) {
   std::mt19937 rng(52);
   perturb(s, rng, 1.0);
   const auto specs = scene_factors(s, false);
-  MarginalizationInfo info;
-  for (const auto& r : specs) {
-    info.add_residual(r.cost, r.loss, r.keys, r.values);
-  }
-  info.drop(pose_key(0));
-  info.drop(sb_key(0));
-  for (const auto& f : s.features) {
-    if (f.anchor == 0) {
-      info.drop(depth_key(f.id));
-    }
-  }
+  MarginalizationInfo info = info_dropping_frame0(s, specs);
   auto prior = std::make_shared<const MarginalizationPrior>(info.marginalize());
   const MarginalizationFactor factor(prior);
   ASSERT_EQ(factor.parameter_block_sizes().size(), prior->keys.size());
@@ -360,17 +357,7 @@ TEST(Marginalization, HessianKeepsFourDofGaugeNullSpace) {
   EXPECT_GT(sv[d - 5] / sv[0], 1e-7);
 
   // The prior after dropping frame 0 keeps the gauge directions of the kept blocks.
-  MarginalizationInfo info;
-  for (const auto& rs : specs) {
-    info.add_residual(rs.cost, rs.loss, rs.keys, rs.values);
-  }
-  info.drop(pose_key(0));
-  info.drop(sb_key(0));
-  for (const auto& f : s.features) {
-    if (f.anchor == 0) {
-      info.drop(depth_key(f.id));
-    }
-  }
+  MarginalizationInfo info = info_dropping_frame0(s, specs);
   const MarginalizationPrior prior = info.marginalize();
   Gauge kept;
   for (std::size_t k = 0; k < prior.keys.size(); ++k) {
@@ -596,13 +583,7 @@ TEST(Marginalization, PriorReplacesMarginalizedFrame) {
       remaining.push_back(r);
     }
   }
-  info.drop(pose_key(0));
-  info.drop(sb_key(0));
-  for (const auto& f : s.features) {
-    if (f.anchor == 0) {
-      info.drop(depth_key(f.id));
-    }
-  }
+  drop_frame0(s, &info);
   auto prior = std::make_shared<const MarginalizationPrior>(info.marginalize());
   const auto values = key_values(specs);
   std::vector<double*> prior_blocks;

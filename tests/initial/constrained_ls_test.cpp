@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 #include <Eigen/QR>
 
+#include "random_ls.h"
+
 namespace vins::initial {
 namespace {
 
@@ -18,10 +20,7 @@ TEST(ConstrainedLs, NormHoldsAndBeatsPerturbations) {
   std::normal_distribution<double> g(0.0, 1.0);
   for (int trial = 0; trial < 50; ++trial) {
     const int n = 3 + trial % 5;
-    Eigen::MatrixXd A(3 * n, n);
-    Eigen::VectorXd b(3 * n);
-    for (int i = 0; i < A.size(); ++i) A(i) = g(rng);
-    for (int i = 0; i < b.size(); ++i) b(i) = 5.0 * g(rng);
+    const auto [A, b] = testing::random_ls(rng, 3 * n, n, 5.0);
     const double gn = 9.81;
     const auto res = solve_norm_constrained(A.transpose() * A, A.transpose() * b, gn);
     ASSERT_TRUE(res.ok);
@@ -45,9 +44,7 @@ TEST(ConstrainedLs, NormHoldsAndBeatsPerturbations) {
 
 TEST(ConstrainedLs, ExactWhenUnconstrainedSolutionIsFeasible) {
   std::mt19937 rng(12);
-  std::normal_distribution<double> g(0.0, 1.0);
-  Eigen::MatrixXd A(30, 6);
-  for (int i = 0; i < A.size(); ++i) A(i) = g(rng);
+  const Eigen::MatrixXd A = testing::random_ls(rng, 30, 6, 0.0).A;
   Eigen::VectorXd x_true(6);
   x_true << 0.3, -0.2, 0.1, 1.0, 2.0, 9.81 * std::sqrt(1.0 - 5.0 / (9.81 * 9.81));
   const Eigen::VectorXd b = A * x_true;

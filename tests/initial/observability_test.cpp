@@ -14,6 +14,7 @@
 #include "initial/drt_velocity_gravity.h"
 #include "initial/initializer.h"
 #include "initial/window_data.h"
+#include "random_ls.h"
 #include "synthetic_window.h"
 
 namespace vins::initial {
@@ -34,13 +35,9 @@ double sim3_scale_minus_one(const std::vector<Eigen::Vector3d>& a,
 
 TEST(ConstrainedLsResponse, MatchesFiniteDifferences) {
   std::mt19937 rng(5);
-  std::normal_distribution<double> g(0.0, 1.0);
   for (int trial = 0; trial < 20; ++trial) {
     const int n = 3 + trial % 4;
-    Eigen::MatrixXd A(4 * n, n);
-    Eigen::VectorXd b(4 * n);
-    for (int i = 0; i < A.size(); ++i) A(i) = g(rng);
-    for (int i = 0; i < b.size(); ++i) b(i) = 5.0 * g(rng);
+    const auto [A, b] = testing::random_ls(rng, 4 * n, n, 5.0);
     const Eigen::MatrixXd N = A.transpose() * A;
     const Eigen::VectorXd r = A.transpose() * b;
     const auto base = solve_norm_constrained(N, r, 9.81);
