@@ -25,9 +25,8 @@ struct TrackerOptions {
   double ransac_confidence = 0.99;  ///< fundamental-matrix RANSAC confidence [-]
   int corner_block_px = 3;          ///< Shi-Tomasi averaging block side [px]
   /// Seed each search at the track rotated by the gyro since the previous image (what `vins
-  /// run` hands to set_predictions); the tracker itself only sees the predictions. Off by
-  /// default: it helps fast rotations but not every sequence (app/BENCHMARKS.md).
-  bool gyro_prediction = false;
+  /// run` hands to set_predictions); the tracker itself only sees the predictions.
+  bool gyro_prediction = true;
 
   /// Error strings (empty when valid), each naming the offending field.
   std::vector<std::string> validate() const;

@@ -79,20 +79,21 @@ TEST_F(EndToEnd, Figure8IsAccurateAndRerunsAreBitIdentical) {
   EXPECT_NEAR(json_number(se3.out, "scale"), 1.0, 0.03) << se3.out;
 }
 
-// The gyro-seeded search (opt-in): wired through (the tracks, hence the poses, change), as
-// accurate, and still bit-identical between runs.
-TEST_F(EndToEnd, GyroSeededTrackingIsAccurateAndDeterministic) {
-  const std::string on = " --set tracker.gyro_prediction=true";
-  ASSERT_EQ(run_estimator("gyro_a", on).code, 0);
-  ASSERT_EQ(run_estimator("gyro_b", on).code, 0);
-  ASSERT_EQ(run_estimator("plain").code, 0);
-  const std::string tum = read_file(dir_ / "gyro_a" / "trajectory.tum");
-  EXPECT_EQ(tum, read_file(dir_ / "gyro_b" / "trajectory.tum"));
-  EXPECT_NE(tum, read_file(dir_ / "plain" / "trajectory.tum"));
+// Without the gyro-seeded search (the default seeds each track where the gyro rotation moves
+// it): the option is wired through (the tracks, hence the poses, change), the run is as
+// accurate and still bit-identical between runs.
+TEST_F(EndToEnd, UnseededTrackingIsAccurateAndDeterministic) {
+  const std::string off = " --set tracker.gyro_prediction=false";
+  ASSERT_EQ(run_estimator("plain_a", off).code, 0);
+  ASSERT_EQ(run_estimator("plain_b", off).code, 0);
+  ASSERT_EQ(run_estimator("seeded").code, 0);
+  const std::string tum = read_file(dir_ / "plain_a" / "trajectory.tum");
+  EXPECT_EQ(tum, read_file(dir_ / "plain_b" / "trajectory.tum"));
+  EXPECT_NE(tum, read_file(dir_ / "seeded" / "trajectory.tum"));
   const std::string gt =
       (dir_ / "seq" / "mav0" / "state_groundtruth_estimate0" / "data.csv").string();
   const Result se3 = run("eval --json --align se3 --groundtruth " + gt + " --estimate " +
-                         (dir_ / "gyro_a" / "trajectory.tum").string());
+                         (dir_ / "plain_a" / "trajectory.tum").string());
   ASSERT_EQ(se3.code, 0) << se3.out;
   EXPECT_LT(json_number(se3.out, "ate_rmse_m"), 0.05) << se3.out;
 }
