@@ -282,9 +282,13 @@ JsonValue run_pipeline(const RunRequest& request) {
       features_sum += features.features.size();
       const estimator::FrameResult result = estimator.add_frame(features);
       if (result.state) {
-        // Poses are stamped with the image time, as the user's ground truth expects.
+        // Each pose is the body's at the capture of the image, stamped on the IMU clock (the
+        // ground truth's): image stamp + the time offset (its current estimate when estimated).
         factors::NavState state = *result.state;
-        state.t_ns = t_img;
+        state.t_ns =
+            t_img + static_cast<std::int64_t>(std::llround(estimator.time_offset_s() * 1e9));
+        if (!estimate.empty() && state.t_ns <= estimate.back().t_ns)
+          state.t_ns = estimate.back().t_ns + 1;  // a td estimate that moved back: keep order
         if (tum) tum->write(state.t_ns, state.p_w_b, state.q_w_b);
         if (csv) csv->write(state);
         estimate.push_back(state);

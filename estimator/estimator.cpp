@@ -82,6 +82,7 @@ std::optional<factors::NavState> Estimator::latest_state() const {
 
 std::optional<Eigen::Quaterniond> Estimator::predict_camera_rotation(std::int64_t t0_ns,
                                                                      std::int64_t t1_ns) const {
+  if (!extrinsic_ready_) return std::nullopt;  // calibrate mode: R_bc not known yet
   const std::int64_t a = t0_ns + cut_offset_ns(), b = t1_ns + cut_offset_ns();
   if (imu_.empty() || b <= a || imu_.front().t_ns > a || imu_.back().t_ns < b) return std::nullopt;
   const Eigen::Vector3d bg =

@@ -75,7 +75,8 @@ class Estimator {
   /// Rotation R_c0_c1 of the camera at image time t1_ns relative to image time t0_ns, from the
   /// buffered gyro (midpoint rule) with the newest gyro-bias estimate (zero before the
   /// initialization), the extrinsic rotation and the time offset. nullopt unless the buffer
-  /// covers [t0, t1] shifted to IMU time. The pipeline rotates the tracks with it to seed the
+  /// covers [t0, t1] shifted to IMU time, and while `calibration.extrinsic: calibrate` has no
+  /// hand-eye rotation yet. The pipeline rotates the tracks with it to seed the
   /// tracker's next search.
   std::optional<Eigen::Quaterniond> predict_camera_rotation(std::int64_t t0_ns,
                                                             std::int64_t t1_ns) const;

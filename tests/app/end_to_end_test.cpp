@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <string>
 
@@ -96,6 +97,25 @@ TEST_F(EndToEnd, UnseededTrackingIsAccurateAndDeterministic) {
                          (dir_ / "plain_a" / "trajectory.tum").string());
   ASSERT_EQ(se3.code, 0) << se3.out;
   EXPECT_LT(json_number(se3.out, "ate_rmse_m"), 0.05) << se3.out;
+}
+
+// Poses are stamped on the IMU clock: image stamp + td (here a configured, fixed 4 ms).
+TEST_F(EndToEnd, PosesAreStampedImageTimePlusTheTimeOffset) {
+  ASSERT_EQ(run_estimator("td4", " --set calibration.time_offset_s=0.004").code, 0);
+  std::set<long long> images;
+  std::istringstream cam(read_file(dir_ / "seq" / "mav0" / "cam0" / "data.csv"));
+  for (std::string line; std::getline(cam, line);) {
+    if (!line.empty() && line[0] != '#') images.insert(std::stoll(line.substr(0, line.find(','))));
+  }
+  std::istringstream traj(read_file(dir_ / "td4" / "trajectory.csv"));
+  int rows = 0;
+  for (std::string line; std::getline(traj, line);) {
+    if (line.empty() || line[0] == '#') continue;
+    const long long t = std::stoll(line.substr(0, line.find(',')));
+    EXPECT_EQ(images.count(t - 4'000'000), 1u) << t;
+    ++rows;
+  }
+  EXPECT_GT(rows, 150);
 }
 
 }  // namespace

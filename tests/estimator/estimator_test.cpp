@@ -119,6 +119,13 @@ TEST(Estimator, PredictsTheCameraRotationBetweenImagesFromTheGyro) {
   EXPECT_FALSE(
       estimator.predict_camera_rotation(scene.frames[3].t_ns, scene.imu.back().t_ns + 1'000'000));
   EXPECT_FALSE(estimator.predict_camera_rotation(scene.imu.front().t_ns - 1, scene.frames[3].t_ns));
+
+  // Calibrating the extrinsic from scratch: no rotation until the hand-eye solve converged.
+  EstimatorOptions calibrate;
+  calibrate.calibration.extrinsic = ExtrinsicMode::kCalibrate;
+  Estimator from_scratch(calibrate, initial::InitializerOptions{}, noise, scene.T_b_c, 460.0);
+  for (const factors::ImuSample& s : scene.imu) from_scratch.add_imu(s);
+  EXPECT_FALSE(from_scratch.predict_camera_rotation(scene.frames[3].t_ns, scene.frames[4].t_ns));
 }
 
 TEST(Estimator, FeaturelessFramesResetWithReason) {
