@@ -19,7 +19,8 @@ using Bytes = std::vector<unsigned char>;
 
 constexpr std::array<unsigned char, 8> kSignature = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
 constexpr int kGroup = 4;  // rows inflated and (if all Paeth) unfiltered together
-constexpr std::uint32_t kMaxSide = 1U << 16;  // larger images go to OpenCV
+constexpr std::uint32_t kMaxSide = 1U << 16;      // larger images go to OpenCV
+constexpr std::uint64_t kMaxPixels = 1ULL << 26;  // (and so do huge ones, before any allocation)
 
 std::uint32_t be32(const unsigned char* p) {
   return (static_cast<std::uint32_t>(p[0]) << 24) | (static_cast<std::uint32_t>(p[1]) << 16) |
@@ -210,7 +211,9 @@ bool GrayPngDecoder::decode(const std::string& path, cv::Mat* image) {
       // bit depth 8, colour type 0 (grey), deflate, adaptive filtering, no interlace
       if (data[8] != 8 || data[9] != 0 || data[10] != 0 || data[11] != 0 || data[12] != 0)
         return false;
-      if (width == 0 || height == 0 || width > kMaxSide || height > kMaxSide) return false;
+      if (width == 0 || height == 0 || width > kMaxSide || height > kMaxSide ||
+          static_cast<std::uint64_t>(width) * height > kMaxPixels)
+        return false;
     } else if (first) {
       return false;
     } else if (std::memcmp(type, "IDAT", 4) == 0) {

@@ -220,6 +220,7 @@ TEST(GrayPng, DeclinesEveryOtherFileLeavingTheOutputUntouched) {
   cases.emplace_back("too few rows", kSignature + ihdr(20, 7) + tail);
   cases.emplace_back("too many rows", kSignature + ihdr(20, 5) + tail);
   cases.emplace_back("zero width", kSignature + ihdr(0, 6) + tail);
+  cases.emplace_back("65536 x 65536 header", kSignature + ihdr(65536, 65536) + tail);
   std::string raw = filtered(img, {4});
   raw[0] = 5;  // no such filter type
   cases.emplace_back("filter type 5",
