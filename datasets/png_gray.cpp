@@ -140,10 +140,7 @@ class IdatStream {
     z_.avail_out = static_cast<uInt>(n);
     while (z_.avail_out > 0) {
       if (z_.avail_in == 0) {
-        if (next_ == parts_.size()) return false;
-        z_.next_in = const_cast<Bytef*>(parts_[next_].first);  // zlib's API is not const-correct
-        z_.avail_in = static_cast<uInt>(parts_[next_].second);
-        ++next_;
+        if (!refill()) return false;
         continue;
       }
       const int status = inflate(&z_, Z_NO_FLUSH);
@@ -164,10 +161,7 @@ class IdatStream {
     z_.avail_out = 1;
     for (;;) {
       if (z_.avail_in == 0) {
-        if (next_ == parts_.size()) return false;
-        z_.next_in = const_cast<Bytef*>(parts_[next_].first);
-        z_.avail_in = static_cast<uInt>(parts_[next_].second);
-        ++next_;
+        if (!refill()) return false;
         continue;
       }
       const int status = inflate(&z_, Z_NO_FLUSH);
@@ -177,6 +171,15 @@ class IdatStream {
   }
 
  private:
+  /// Points the input at the next IDAT payload; false after the last one.
+  bool refill() {
+    if (next_ == parts_.size()) return false;
+    z_.next_in = const_cast<Bytef*>(parts_[next_].first);  // zlib's API is not const-correct
+    z_.avail_in = static_cast<uInt>(parts_[next_].second);
+    ++next_;
+    return true;
+  }
+
   std::vector<std::pair<const unsigned char*, std::size_t>> parts_;
   std::size_t next_ = 0;
   z_stream z_{};

@@ -87,25 +87,10 @@ std::optional<Eigen::Quaterniond> Estimator::predict_camera_rotation(std::int64_
   if (imu_.empty() || b <= a || imu_.front().t_ns > a || imu_.back().t_ns < b) return std::nullopt;
   const Eigen::Vector3d bg =
       initialized_ && !window_.empty() ? window_.newest().state.bg : Eigen::Vector3d::Zero();
-  // Gyro rate at time t, linear between samples (t inside the buffer).
-  const auto rate_at = [this](std::int64_t t, std::size_t k) {
-    const factors::ImuSample& s0 = imu_[k];
-    const factors::ImuSample& s1 = imu_[k + 1];
-    const double w = static_cast<double>(t - s0.t_ns) / static_cast<double>(s1.t_ns - s0.t_ns);
-    return Eigen::Vector3d((1.0 - w) * s0.gyr + w * s1.gyr);
-  };
-  Eigen::Quaterniond q_b0_b = Eigen::Quaterniond::Identity();
-  auto it =
-      std::upper_bound(imu_.begin(), imu_.end(), a,
-                       [](std::int64_t t, const factors::ImuSample& s) { return t < s.t_ns; });
-  std::size_t k = static_cast<std::size_t>(std::max<std::ptrdiff_t>(0, it - imu_.begin() - 1));
-  for (std::int64_t t = a; t < b && k + 1 < imu_.size(); ++k) {
-    const std::int64_t t_next = std::min(b, imu_[k + 1].t_ns);
-    if (t_next <= t) continue;
-    const Eigen::Vector3d w = 0.5 * (rate_at(t, k) + rate_at(t_next, k)) - bg;
-    q_b0_b = q_b0_b * factors::exp_quat(w * (1e-9 * static_cast<double>(t_next - t)));
-    t = t_next;
-  }
+  // The one IMU integrator (midpoint, interpolated at both ends); only its rotation is used.
+  const Eigen::Quaterniond q_b0_b =
+      factors::ImuPreintegration::from_samples(imu_, a, b, noise_, Eigen::Vector3d::Zero(), bg)
+          .gamma();
   const Eigen::Quaterniond q_b_c(calib_.T_b_c.linear());
   return (q_b_c.conjugate() * q_b0_b * q_b_c).normalized();
 }
