@@ -57,6 +57,31 @@ inline int paeth(int a, int b, int c) {
   return (pa <= pb && pa <= pc) ? a : bc;
 }
 
+/// Reverses the Paeth filter of K consecutive rows at once: row r runs r pixels behind row r - 1
+/// (whose pixels x - 1 and x are all it needs), so the K serial chains overlap in the CPU.
+/// raw[r]: the filtered pixels of row r; out[r]: its output; prev: the row above row 0.
+template <int K>
+void unpaeth_rows(const unsigned char* const* raw, const unsigned char* prev, int width,
+                  unsigned char* const* out) {
+  int a[K] = {}, c[K] = {};
+  const auto step = [&](int r, int x) {
+    const unsigned char* above = r == 0 ? prev : out[r - 1];
+    const int b = above[x];
+    a[r] = (raw[r][x] + paeth(a[r], b, c[r])) & 0xff;
+    out[r][x] = static_cast<unsigned char>(a[r]);
+    c[r] = b;
+  };
+  for (int x = 0; x < width + K - 1; ++x) {
+    if (x >= K - 1 && x < width) {
+      for (int r = 0; r < K; ++r) step(r, x - r);
+    } else {  // the first and last K - 1 steps: some rows not started or already done
+      for (int r = 0; r < K; ++r) {
+        if (x - r >= 0 && x - r < width) step(r, x - r);
+      }
+    }
+  }
+}
+
 /// Reverses the filter of one row of one-byte pixels (prev: the row above, zeros for the first).
 bool unfilter_row(int filter, const unsigned char* raw, const unsigned char* prev, int width,
                   unsigned char* out) {
@@ -80,43 +105,11 @@ bool unfilter_row(int filter, const unsigned char* raw, const unsigned char* pre
       }
       return true;
     }
-    case 4: {
-      int a = 0, c = 0;
-      for (int x = 0; x < width; ++x) {
-        const int b = prev[x];
-        a = (raw[x] + paeth(a, b, c)) & 0xff;
-        out[x] = static_cast<unsigned char>(a);
-        c = b;
-      }
+    case 4:
+      unpaeth_rows<1>(&raw, prev, width, &out);
       return true;
-    }
     default:
       return false;
-  }
-}
-
-/// Reverses the Paeth filter of K consecutive rows at once: row r runs r pixels behind row r - 1
-/// (whose pixels x - 1 and x are all it needs), so the K serial chains overlap in the CPU.
-/// raw[r]: the filtered pixels of row r; out[r]: its output; prev: the row above row 0.
-template <int K>
-void unpaeth_rows(const unsigned char* const* raw, const unsigned char* prev, int width,
-                  unsigned char* const* out) {
-  int a[K] = {}, c[K] = {};
-  const auto step = [&](int r, int x) {
-    const unsigned char* above = r == 0 ? prev : out[r - 1];
-    const int b = above[x];
-    a[r] = (raw[r][x] + paeth(a[r], b, c[r])) & 0xff;
-    out[r][x] = static_cast<unsigned char>(a[r]);
-    c[r] = b;
-  };
-  for (int x = 0; x < width + K - 1; ++x) {
-    if (x >= K - 1 && x < width) {
-      for (int r = 0; r < K; ++r) step(r, x - r);
-    } else {  // the first and last K - 1 steps: some rows not started or already done
-      for (int r = 0; r < K; ++r) {
-        if (x - r >= 0 && x - r < width) step(r, x - r);
-      }
-    }
   }
 }
 
@@ -156,18 +149,8 @@ class IdatStream {
   /// True if the stream ends here (after all of the image data), as libpng requires.
   bool at_end() {
     if (ended_) return true;
-    unsigned char extra = 0;
-    z_.next_out = &extra;
-    z_.avail_out = 1;
-    for (;;) {
-      if (z_.avail_in == 0) {
-        if (!refill()) return false;
-        continue;
-      }
-      const int status = inflate(&z_, Z_NO_FLUSH);
-      if (status == Z_STREAM_END) return z_.avail_out == 1;
-      if (status != Z_OK || z_.avail_out == 0) return false;
-    }
+    unsigned char extra = 0;  // reading one more byte must hit the end of the stream
+    return !read(&extra, 1) && ended_ && z_.avail_out == 1;
   }
 
  private:

@@ -15,7 +15,9 @@ WindowBlocks WindowBlocks::from(const SlidingWindow& window, const FeatureManage
       depths.emplace_back(id, track.inv_depth);
   }
   const std::size_t frames = static_cast<std::size_t>(window.size());
-  b.values_.resize(depths.size() + 16 * frames + 8);  // never resized again: pointers stay valid
+  // Depths, (pose 7 + speed-bias 9) per frame, extrinsic 7, td 1; never resized again, so the
+  // pointers stay valid.
+  b.values_.resize(depths.size() + (7 + 9) * frames + 7 + 1);
   double* next = b.values_.data();
   for (const auto& [id, inv_depth] : depths) {
     *next = inv_depth;
