@@ -8,7 +8,6 @@
 #include <utility>
 
 #include <opencv2/calib3d.hpp>
-#include <opencv2/video/tracking.hpp>
 
 #include "factors/cpu_clock.h"
 
@@ -42,6 +41,9 @@ FeatureTracker::FeatureTracker(const TrackerOptions& options,
                                std::shared_ptr<const CameraModel> camera)
     : options_(options),
       camera_(std::move(camera)),
+      lk_(LkParameters{options.window_px,
+                       options.coarse_window_px > 0 ? options.coarse_window_px : options.window_px,
+                       options.lk_max_iterations, options.lk_epsilon_px}),
       detector_(options.corner_block_px >= 3 && options.corner_block_px % 2 == 1
                     ? options.corner_block_px
                     : 3) {
@@ -108,10 +110,8 @@ FrameFeatures FeatureTracker::track(std::int64_t t_ns, const cv::Mat& gray) {
     img = &equalized_;
   }
   clock.lap(&stats_.ms.equalize);
-  const cv::Size win(options_.window_px, options_.window_px);
   // Built into the buffers of the pyramid before last (same size: no allocation).
-  std::vector<cv::Mat>& pyramid = pyramid_;
-  cv::buildOpticalFlowPyramid(*img, pyramid, win, options_.pyramid_levels, true);
+  pyramid_.build(*img, options_.pyramid_levels, lk_.border_px());
   clock.lap(&stats_.ms.pyramid);
 
   if (has_prev_ && !tracks_.empty()) {
@@ -128,8 +128,8 @@ FrameFeatures FeatureTracker::track(std::int64_t t_ns, const cv::Mat& gray) {
         predicted[i] = true;
       }
     }
-    std::vector<uchar> status;
-    flow(prev_pyramid_, pyramid, options_.pyramid_levels, prev_pts, &cur_pts, &status);
+    std::vector<std::uint8_t> status;
+    lk_.track(prev_pyramid_, pyramid_, options_.pyramid_levels, prev_pts, &cur_pts, &status);
     // A predicted seed that failed gets a second chance from its previous position.
     std::vector<std::size_t> retry;
     for (std::size_t i = 0; i < n; ++i) {
@@ -139,8 +139,8 @@ FrameFeatures FeatureTracker::track(std::int64_t t_ns, const cv::Mat& gray) {
       std::vector<cv::Point2f> p0, p1;
       for (std::size_t i : retry) p0.push_back(prev_pts[i]);
       p1 = p0;
-      std::vector<uchar> s;
-      flow(prev_pyramid_, pyramid, options_.pyramid_levels, p0, &p1, &s);
+      std::vector<std::uint8_t> s;
+      lk_.track(prev_pyramid_, pyramid_, options_.pyramid_levels, p0, &p1, &s);
       for (std::size_t k = 0; k < retry.size(); ++k) {
         cur_pts[retry[k]] = p1[k];
         status[retry[k]] = s[k];
@@ -170,10 +170,10 @@ FrameFeatures FeatureTracker::track(std::int64_t t_ns, const cv::Mat& gray) {
         back.push_back(prev_pts[i]);
       }
       if (!idx.empty()) {
-        std::vector<uchar> s;
+        std::vector<std::uint8_t> s;
         // Seeded at the previous positions (the answer if the forward match is right), so
         // the base level alone exposes a wrong match.
-        flow(pyramid, prev_pyramid_, std::min(1, options_.pyramid_levels), fwd, &back, &s);
+        lk_.track(pyramid_, prev_pyramid_, std::min(1, options_.pyramid_levels), fwd, &back, &s);
         const double thr2 = options_.forward_backward_px * options_.forward_backward_px;
         for (std::size_t k = 0; k < idx.size(); ++k) {
           const cv::Point2f d = back[k] - prev_pts[idx[k]];
@@ -270,59 +270,6 @@ FrameFeatures FeatureTracker::track(std::int64_t t_ns, const cv::Mat& gray) {
   prev_t_ns_ = t_ns;
   has_prev_ = true;
   return out;
-}
-
-void FeatureTracker::flow(const std::vector<cv::Mat>& from, const std::vector<cv::Mat>& to,
-                          int top_level, const std::vector<cv::Point2f>& p0,
-                          std::vector<cv::Point2f>* p1, std::vector<uchar>* status) {
-  const cv::TermCriteria criteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS,
-                                  options_.lk_max_iterations, options_.lk_epsilon_px);
-  const int coarse = options_.coarse_window_px > 0 ? options_.coarse_window_px : options_.window_px;
-  const cv::Size win(options_.window_px, options_.window_px);
-  if (coarse == options_.window_px || top_level == 0) {
-    cv::calcOpticalFlowPyrLK(from, to, p0, *p1, *status, cv::noArray(), win, top_level, criteria,
-                             cv::OPTFLOW_USE_INITIAL_FLOW);
-    return;
-  }
-  // Level by level (what calcOpticalFlowPyrLK does inside, but with the smaller window on the
-  // coarse levels, which only have to bring the point into the base level's basin).
-  const std::size_t n = p0.size();
-  const std::vector<cv::Point2f> guess = *p1;
-  level_p0_.resize(n);
-  level_p1_.resize(n);
-  for (int level = top_level; level >= 0; --level) {
-    const float scale = 1.0F / static_cast<float>(1 << level);
-    for (std::size_t i = 0; i < n; ++i) {
-      level_p0_[i] = p0[i] * scale;
-      level_p1_[i] = level == top_level ? (*p1)[i] * scale : level_p1_[i] * 2.0F;
-    }
-    level_from_.assign(from.begin() + 2 * level, from.begin() + 2 * level + 2);
-    level_to_.assign(to.begin() + 2 * level, to.begin() + 2 * level + 2);
-    const int side = level == 0 ? options_.window_px : coarse;
-    // Coarse levels: a point that fails there keeps its estimate (as inside OpenCV).
-    cv::calcOpticalFlowPyrLK(level_from_, level_to_, level_p0_, level_p1_, *status, cv::noArray(),
-                             cv::Size(side, side), 0, criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
-  }
-  *p1 = level_p1_;
-  // The few points lost that way get the full window on every level.
-  std::vector<std::size_t> lost;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!(*status)[i]) lost.push_back(i);
-  }
-  if (lost.empty()) return;
-  level_p0_.clear();
-  level_p1_.clear();
-  for (std::size_t i : lost) {
-    level_p0_.push_back(p0[i]);
-    level_p1_.push_back(guess[i]);
-  }
-  std::vector<uchar> s;
-  cv::calcOpticalFlowPyrLK(from, to, level_p0_, level_p1_, s, cv::noArray(), win, top_level,
-                           criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
-  for (std::size_t k = 0; k < lost.size(); ++k) {
-    (*p1)[lost[k]] = level_p1_[k];
-    (*status)[lost[k]] = s[k];
-  }
 }
 
 void FeatureTracker::detect_new(const cv::Mat& img) {

@@ -1,11 +1,11 @@
 // KLT feature tracker: one call per image, returns the features of that image.
 //
-// Per image: optional CLAHE -> pyramidal Lucas-Kanade from the previous image (seeded by
-// predictions if set; coarse levels with coarse_window_px, the base level with window_px, the
-// pyramid of the previous image reused) -> drop points outside the image border or failing the
-// forward-backward check -> fundamental-matrix RANSAC on undistorted points (threshold in pixels of
-// a pinhole with the camera's focal length) -> keep tracks at least min_distance_px apart, longest
-// first
+// Per image: optional CLAHE -> pyramidal Lucas-Kanade from the previous image (PyramidalLk,
+// seeded by predictions if set; coarse levels with coarse_window_px, the base level with
+// window_px, the pyramid of the previous image reused) -> drop points outside the image border or
+// failing the forward-backward check -> fundamental-matrix RANSAC on undistorted points (threshold
+// in pixels of a pinhole with the camera's focal length) -> keep tracks at least min_distance_px
+// apart, longest first
 // -> top up to max_features with Shi-Tomasi corners -> undistort, velocities.
 //
 // Publish rate: with publish_rate_hz > 0 every image is still tracked (KLT needs small
@@ -28,6 +28,7 @@
 #include "frontend/clahe.h"
 #include "frontend/corner_detector.h"
 #include "frontend/frame_features.h"
+#include "frontend/pyramidal_lk.h"
 #include "frontend/tracker_options.h"
 
 namespace vins::frontend {
@@ -46,7 +47,7 @@ struct TrackerStats {
   /// Thread CPU time of the stages of this call [ms].
   struct {
     double equalize = 0.0;  ///< CLAHE
-    double pyramid = 0.0;   ///< image pyramid (with derivatives)
+    double pyramid = 0.0;   ///< image pyramid
     double flow = 0.0;      ///< forward LK (and the retry of failed predictions)
     double check = 0.0;     ///< border and forward-backward checks
     double ransac = 0.0;    ///< undistortion + fundamental-matrix RANSAC
@@ -86,18 +87,14 @@ class FeatureTracker {
   };
 
   void detect_new(const cv::Mat& img);
-  /// Pyramidal LK from pyramid `from` to `to` (both with derivatives) starting at top_level:
-  /// p1 holds the initial guesses and receives the result; status is of the base level.
-  void flow(const std::vector<cv::Mat>& from, const std::vector<cv::Mat>& to, int top_level,
-            const std::vector<cv::Point2f>& p0, std::vector<cv::Point2f>* p1,
-            std::vector<uchar>* status);
   bool decide_publish(std::int64_t t_ns);
 
   TrackerOptions options_;
   std::shared_ptr<const CameraModel> camera_;
   std::optional<Clahe> clahe_;
-  std::vector<cv::Mat> prev_pyramid_;  // of the previous image
-  std::vector<cv::Mat> pyramid_;       // of this image (buffers reused from two images ago)
+  PyramidalLk lk_;
+  LkPyramid prev_pyramid_;  // of the previous image
+  LkPyramid pyramid_;       // of this image (buffers reused from two images ago)
   std::vector<Track> tracks_;
   std::map<std::uint64_t, Eigen::Vector2d> predictions_;
   std::map<std::uint64_t, Eigen::Vector2d> prev_published_xy_;
@@ -112,8 +109,6 @@ class FeatureTracker {
   cv::Mat mask_;
   CornerDetector detector_;
   std::vector<cv::Point2f> corners_;
-  std::vector<cv::Point2f> level_p0_, level_p1_;  // flow(): points on one pyramid level
-  std::vector<cv::Mat> level_from_, level_to_;    // flow(): one pyramid level (image, derivatives)
 };
 
 }  // namespace vins::frontend
