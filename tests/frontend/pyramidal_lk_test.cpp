@@ -56,30 +56,28 @@ Result run(const cv::Mat& a, const cv::Mat& b, int levels, const std::vector<cv:
   return r;
 }
 
+/// Largest distance of a result from p0 shifted by (dx, dy); infinity if any point is lost.
+double worst_error(const Result& r, const std::vector<cv::Point2f>& p0, double dx, double dy) {
+  double worst = 0.0;
+  for (std::size_t i = 0; i < p0.size(); ++i) {
+    if (r.status[i] != 1) return std::numeric_limits<double>::infinity();
+    worst = std::max(worst, std::hypot(r.points[i].x - p0[i].x - dx, r.points[i].y - p0[i].y - dy));
+  }
+  return worst;
+}
+
 TEST(PyramidalLk, RecoversASubpixelShiftOnTheBaseLevel) {
   const double dx = 2.3, dy = -1.7;
   const cv::Mat a = texture(320, 240, 0.0, 0.0), b = texture(320, 240, dx, dy);
   const std::vector<cv::Point2f> p0 = grid(320, 240, 30, 20);
-  const Result r = run(a, b, 0, p0);
-  double worst = 0.0;
-  for (std::size_t i = 0; i < p0.size(); ++i) {
-    ASSERT_EQ(r.status[i], 1) << i;
-    worst = std::max(worst, std::hypot(r.points[i].x - p0[i].x - dx, r.points[i].y - p0[i].y - dy));
-  }
-  EXPECT_LT(worst, 0.02);
+  EXPECT_LT(worst_error(run(a, b, 0, p0), p0, dx, dy), 0.02);
 }
 
 TEST(PyramidalLk, ThePyramidBringsALargeShiftIntoReach) {
   const double dx = 14.6, dy = -9.2;
   const cv::Mat a = texture(320, 240, 0.0, 0.0), b = texture(320, 240, dx, dy);
   const std::vector<cv::Point2f> p0 = grid(320, 240, 40, 20);
-  const Result r = run(a, b, 3, p0);
-  double worst = 0.0;
-  for (std::size_t i = 0; i < p0.size(); ++i) {
-    ASSERT_EQ(r.status[i], 1) << i;
-    worst = std::max(worst, std::hypot(r.points[i].x - p0[i].x - dx, r.points[i].y - p0[i].y - dy));
-  }
-  EXPECT_LT(worst, 0.02);
+  EXPECT_LT(worst_error(run(a, b, 3, p0), p0, dx, dy), 0.02);
   // Without the pyramid the same shift is out of the window's basin for some points.
   const Result flat = run(a, b, 0, p0);
   int wrong = 0;
