@@ -111,7 +111,7 @@ FrameFeatures FeatureTracker::track(std::int64_t t_ns, const cv::Mat& gray) {
   }
   clock.lap(&stats_.ms.equalize);
   // Built into the buffers of the pyramid before last (same size: no allocation).
-  pyramid_.build(*img, options_.pyramid_levels, lk_.border_px());
+  pyramid_.build(*img, options_.pyramid_levels, lk_.border_px(), options_.window_px);
   clock.lap(&stats_.ms.pyramid);
 
   if (has_prev_ && !tracks_.empty()) {

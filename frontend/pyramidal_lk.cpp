@@ -6,7 +6,7 @@
 #include <cstring>
 #include <stdexcept>
 
-#include <opencv2/video/tracking.hpp>
+#include <opencv2/imgproc.hpp>
 
 // One level's search is compiled twice: portable, and for AVX2 (chosen at run time where the
 // CPU has it). The kernels work on 8 independent float lanes in the same order either way and
@@ -160,14 +160,27 @@ bool window_origin(cv::Point2f centre, int side, const cv::Mat& img, int* x0, in
 
 }  // namespace
 
-void LkPyramid::build(const cv::Mat& gray, int levels, int border_px) {
+void LkPyramid::build(const cv::Mat& gray, int levels, int border_px, int min_side_px) {
   if (gray.empty() || gray.type() != CV_8UC1) {
     throw std::invalid_argument("LkPyramid: need a non-empty 8-bit single-channel image");
   }
   if (levels < 0 || border_px < 1) throw std::invalid_argument("LkPyramid: bad levels or border");
-  cv::buildOpticalFlowPyramid(gray, levels_, cv::Size(border_px, border_px), levels, false,
-                              cv::BORDER_REFLECT_101, cv::BORDER_CONSTANT, false);
   border_ = border_px;
+  const auto add_level = [&](std::size_t l, const cv::Mat& img) {
+    if (buffers_.size() <= l) buffers_.resize(l + 1);
+    cv::copyMakeBorder(img, buffers_[l], border_px, border_px, border_px, border_px,
+                       cv::BORDER_REFLECT_101 | cv::BORDER_ISOLATED);
+    levels_.resize(l + 1);
+    levels_[l] = buffers_[l](cv::Rect(border_px, border_px, img.cols, img.rows));
+  };
+  add_level(0, gray);
+  for (int l = 1; l <= levels; ++l) {
+    const cv::Mat& prev = levels_[static_cast<std::size_t>(l - 1)];
+    const cv::Size size((prev.cols + 1) / 2, (prev.rows + 1) / 2);
+    if (size.width <= min_side_px || size.height <= min_side_px) break;
+    cv::pyrDown(prev, reduced_, size);
+    add_level(static_cast<std::size_t>(l), reduced_);
+  }
 }
 
 PyramidalLk::PyramidalLk(const LkParameters& parameters, bool allow_avx2)

@@ -37,9 +37,11 @@ inline constexpr double kMinEigenvaluePerPixel = 1e-4 * 1024.0;
 /// border() px, so that every window the LK search accepts can be read without a check.
 class LkPyramid {
  public:
-  /// Builds `levels` levels above gray (8-bit, one channel), fewer if the image gets smaller
-  /// than the border; reuses the buffers of the previous build when the sizes match.
-  void build(const cv::Mat& gray, int levels, int border_px);
+  /// Builds `levels` levels above gray (8-bit, one channel) by cv::pyrDown, fewer when a level
+  /// would be no larger than min_side_px on a side (cv::buildOpticalFlowPyramid's rule for its
+  /// window), each with a border of border_px; reuses the buffers of the previous build when
+  /// the sizes match.
+  void build(const cv::Mat& gray, int levels, int border_px, int min_side_px);
 
   /// Levels above the base image actually built.
   int top_level() const { return static_cast<int>(levels_.size()) - 1; }
@@ -47,7 +49,9 @@ class LkPyramid {
   int border_px() const { return border_; }
 
  private:
-  std::vector<cv::Mat> levels_;
+  std::vector<cv::Mat> buffers_;  // each level with its border
+  std::vector<cv::Mat> levels_;   // views of the buffers without the border
+  cv::Mat reduced_;               // the last pyrDown output, before its border
   int border_ = 0;
 };
 

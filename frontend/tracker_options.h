@@ -12,8 +12,9 @@ struct TrackerOptions {
   double ransac_threshold_px = 1.0;  ///< fundamental-matrix RANSAC threshold [px]
   bool equalize = true;              ///< CLAHE before tracking
   double publish_rate_hz = 0.0;      ///< output rate [Hz]; 0 = every image
-  int pyramid_levels = 3;            ///< LK pyramid levels above the base image
-  int window_px = 21;                ///< LK window side on the full-resolution level [px]
+  int pyramid_levels = 3;  ///< LK pyramid levels above the base image (fewer where a level would be
+                           ///< no larger than window_px)
+  int window_px = 21;      ///< LK window side on the full-resolution level [px]
   int coarse_window_px = 11;  ///< LK window side on the coarser pyramid levels [px]; 0 = window_px
   double forward_backward_px = 0.5;  ///< forward-backward check threshold [px]; 0 = off
   double corner_quality = 0.01;      ///< Shi-Tomasi quality level (fraction of the best)

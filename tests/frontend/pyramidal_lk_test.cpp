@@ -2,6 +2,7 @@
 // inputs it must refuse.
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 #include <vector>
@@ -49,8 +50,8 @@ Result run(const cv::Mat& a, const cv::Mat& b, int levels, const std::vector<cv:
            const LkParameters& parameters = {}, bool allow_avx2 = true) {
   PyramidalLk lk(parameters, allow_avx2);
   LkPyramid pa, pb;
-  pa.build(a, levels, lk.border_px());
-  pb.build(b, levels, lk.border_px());
+  pa.build(a, levels, lk.border_px(), parameters.window_px);
+  pb.build(b, levels, lk.border_px(), parameters.window_px);
   Result r{p0, {}};
   lk.track(pa, pb, levels, p0, &r.points, &r.status);
   return r;
@@ -64,6 +65,32 @@ double worst_error(const Result& r, const std::vector<cv::Point2f>& p0, double d
     worst = std::max(worst, std::hypot(r.points[i].x - p0[i].x - dx, r.points[i].y - p0[i].y - dy));
   }
   return worst;
+}
+
+TEST(LkPyramid, LevelsAndBordersAreOpenCvsOpticalFlowPyramid) {
+  // 752 x 480: levels of 376 x 240, 188 x 120, 94 x 60, 47 x 30, 24 x 15. OpenCV stops before a
+  // level no larger than its window on a side: 4 levels for 21 px, 3 for 31 px.
+  const cv::Mat img = texture(752, 480, 0.3, -0.2);
+  for (const int window : {21, 31}) {
+    LkPyramid ours;
+    ours.build(img, 6, window, window);
+    std::vector<cv::Mat> theirs;
+    const int top = cv::buildOpticalFlowPyramid(img, theirs, cv::Size(window, window), 6, false,
+                                                cv::BORDER_REFLECT_101, cv::BORDER_CONSTANT, false);
+    ASSERT_EQ(ours.top_level(), top) << window;
+    EXPECT_EQ(top, window == 21 ? 4 : 3);
+    for (int l = 0; l <= top; ++l) {
+      // Compare with the borders: both are views into padded buffers.
+      const cv::Mat& a = ours.level(l);
+      const cv::Mat& b = theirs[static_cast<std::size_t>(l)];
+      ASSERT_EQ(a.size(), b.size()) << l;
+      for (int y = -window; y < a.rows + window; ++y) {
+        const std::uint8_t* ra = a.data + static_cast<std::ptrdiff_t>(y) * a.step[0];
+        const std::uint8_t* rb = b.data + static_cast<std::ptrdiff_t>(y) * b.step[0];
+        ASSERT_EQ(std::memcmp(ra - window, rb - window, a.cols + 2 * window), 0) << l << " " << y;
+      }
+    }
+  }
 }
 
 TEST(PyramidalLk, RecoversASubpixelShiftOnTheBaseLevel) {
@@ -158,7 +185,7 @@ TEST(PyramidalLk, LosesFlatWindowsAndPointsOffTheImage) {
   // A guess far outside the image is lost too, without reading outside the padding.
   PyramidalLk lk{LkParameters{}};
   LkPyramid pa;
-  pa.build(a, 3, lk.border_px());
+  pa.build(a, 3, lk.border_px(), 21);
   std::vector<cv::Point2f> guess = {{1e6F, -1e6F}};
   std::vector<std::uint8_t> status;
   lk.track(pa, pa, 3, {cv::Point2f(100.0F, 100.0F)}, &guess, &status);
@@ -173,8 +200,8 @@ TEST(PyramidalLk, RefusesBadParametersAndInputs) {
   PyramidalLk lk{LkParameters{}};
   const cv::Mat a = texture(320, 240, 0.0, 0.0);
   LkPyramid thin, ok;
-  thin.build(a, 3, 4);
-  ok.build(a, 3, lk.border_px());
+  thin.build(a, 3, 4, 21);
+  ok.build(a, 3, lk.border_px(), 21);
   std::vector<cv::Point2f> p1 = {{10.0F, 10.0F}};
   std::vector<std::uint8_t> status;
   EXPECT_THROW(lk.track(thin, ok, 3, {cv::Point2f(10.0F, 10.0F)}, &p1, &status),
@@ -182,8 +209,8 @@ TEST(PyramidalLk, RefusesBadParametersAndInputs) {
   std::vector<cv::Point2f> two = {{10.0F, 10.0F}, {20.0F, 20.0F}};
   EXPECT_THROW(lk.track(ok, ok, 3, {cv::Point2f(10.0F, 10.0F)}, &two, &status),
                std::invalid_argument);
-  EXPECT_THROW(ok.build(cv::Mat(), 3, 10), std::invalid_argument);
-  EXPECT_THROW(ok.build(cv::Mat(10, 10, CV_32FC1), 3, 10), std::invalid_argument);
+  EXPECT_THROW(ok.build(cv::Mat(), 3, 10, 21), std::invalid_argument);
+  EXPECT_THROW(ok.build(cv::Mat(10, 10, CV_32FC1), 3, 10, 21), std::invalid_argument);
 }
 
 }  // namespace
