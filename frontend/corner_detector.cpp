@@ -15,6 +15,7 @@
 #else
 #define VINS_ROW_KERNEL
 #endif
+#define VINS_ROW_INLINE inline __attribute__((always_inline))
 
 namespace vins::frontend {
 namespace {
@@ -30,7 +31,7 @@ VINS_ROW_KERNEL void or_row(const uchar* __restrict m, int n, uchar* __restrict 
 }
 
 /// h[o] = sum of c[o .. o + block - 1] for the three planes xx, xy, yy of sums (stride width).
-VINS_ROW_KERNEL void block_sums(const float* __restrict sums, int width, int n, int block,
+VINS_ROW_INLINE void block_sums(const float* __restrict sums, int width, int n, int block,
                                 float* __restrict hxx, float* __restrict hxy,
                                 float* __restrict hyy) {
   const float* cxx = sums;
@@ -51,7 +52,7 @@ VINS_ROW_KERNEL void block_sums(const float* __restrict sums, int width, int n, 
 }
 
 /// Min eigenvalue of [[xx, xy], [xy, yy]] / 2 per element, in OpenCV's formula.
-VINS_ROW_KERNEL void min_eigenvalue_row(const float* __restrict hxx, const float* __restrict hxy,
+VINS_ROW_INLINE void min_eigenvalue_row(const float* __restrict hxx, const float* __restrict hxy,
                                         const float* __restrict hyy, int n, float* __restrict out) {
   for (int o = 0; o < n; ++o) {
     const float a = 0.5F * hxx[o], b = hxy[o], c = 0.5F * hyy[o];
@@ -60,7 +61,7 @@ VINS_ROW_KERNEL void min_eigenvalue_row(const float* __restrict hxx, const float
 }
 
 /// 3x3 Sobel derivatives of the middle row r1 at columns [x0, x1] (no border handling).
-VINS_ROW_KERNEL void sobel_row(const uchar* __restrict r0, const uchar* __restrict r1,
+VINS_ROW_INLINE void sobel_row(const uchar* __restrict r0, const uchar* __restrict r1,
                                const uchar* __restrict r2, int x0, int x1, int* __restrict dx,
                                int* __restrict dy) {
   for (int x = x0; x <= x1; ++x) {
@@ -69,15 +70,20 @@ VINS_ROW_KERNEL void sobel_row(const uchar* __restrict r0, const uchar* __restri
   }
 }
 
-/// Products xx, xy, yy of n gradients (integer valued, exact in float).
-VINS_ROW_KERNEL void products_row(const int* __restrict dx, const int* __restrict dy, int n,
-                                  float* __restrict pxx, float* __restrict pxy,
-                                  float* __restrict pyy) {
+/// Products xx, xy, yy of n gradients (integer valued, exact in float) into the ring row p
+/// (planes of stride width), and the running column sums v (same layout) moved from the row p
+/// held before to the new one: exact, all values are integers below 2^24.
+VINS_ROW_INLINE void accumulate_products(const int* __restrict dx, const int* __restrict dy, int n,
+                                         int width, float* __restrict p, float* __restrict v) {
   for (int j = 0; j < n; ++j) {
     const float fx = static_cast<float>(dx[j]), fy = static_cast<float>(dy[j]);
-    pxx[j] = fx * fx;
-    pxy[j] = fx * fy;
-    pyy[j] = fy * fy;
+    const float xx = fx * fx, xy = fx * fy, yy = fy * fy;
+    v[j] += xx - p[j];
+    v[width + j] += xy - p[width + j];
+    v[2 * width + j] += yy - p[2 * width + j];
+    p[j] = xx;
+    p[width + j] = xy;
+    p[2 * width + j] = yy;
   }
 }
 
@@ -89,16 +95,6 @@ VINS_ROW_KERNEL float masked_max(const uchar* __restrict m, const float* __restr
     best = std::max(best, x);
   }
   return best;
-}
-
-/// sums[j] = sum over the block rows of rows[t][j], j < n (integer-valued: exact).
-VINS_ROW_KERNEL void ring_sums(const float* __restrict rows, int n, int block,
-                               float* __restrict sums) {
-  for (int j = 0; j < n; ++j) sums[j] = rows[j];
-  for (int t = 1; t < block; ++t) {
-    const float* __restrict q = rows + static_cast<std::size_t>(n) * t;
-    for (int j = 0; j < n; ++j) sums[j] += q[j];
-  }
 }
 
 /// Whether any of the n bytes is non-zero.
@@ -129,6 +125,76 @@ VINS_ROW_KERNEL void local_maxima(const uchar* __restrict m, const float* __rest
   }
 }
 
+/// What eigen_rows works on: the rect r of img (inside it), its gradient columns [g0, g1] (of
+/// which [lo, hi] need no reflection), the product-column map and the buffers.
+struct EigenRows {
+  const cv::Mat* img;
+  cv::Rect r;
+  int block, g0, g1, lo, hi;
+  const int* column;       // product column -> gradient index
+  int *dx, *dy;            // one gradient row, g1 - g0 + 1
+  float* products;         // ring of block rows of (xx, xy, yy) planes, 3 x width each
+  float* sums;             // running sums of the ring's rows, 3 x width
+  float *hxx, *hxy, *hyy;  // block sums of one output row, r.width each
+  cv::Mat* eig;            // output
+};
+
+/// The min-eigenvalue rows of one rect in one pass over its product rows: Sobel, products into
+/// the ring while the column sums follow them (exact: integer values below 2^24, the same sums
+/// as adding the block rows), then the horizontal block sums and the eigenvalue.
+VINS_ROW_KERNEL void eigen_rows(const EigenRows& e) {
+  const cv::Mat& img = *e.img;
+  const cv::Rect& r = e.r;
+  const int half = e.block / 2;
+  const int width = r.width + 2 * half;
+  const int cols = img.cols, rows = img.rows;
+  const int gw = e.g1 - e.g0 + 1;
+  const int j0 = e.g0 - (r.x - half);  // product column of image column g0
+  std::fill(e.products, e.products + static_cast<std::size_t>(3 * width * e.block), 0.0F);
+  std::fill(e.sums, e.sums + static_cast<std::size_t>(3 * width), 0.0F);
+  const int product_rows = r.height + 2 * half;
+  for (int k = 0; k < product_rows; ++k) {
+    // 3x3 Sobel derivatives of image row py (reflect-101 image border).
+    const int py = reflect101(r.y - half + k, rows);
+    const uchar* r0 = img.ptr<uchar>(reflect101(py - 1, rows));
+    const uchar* r1 = img.ptr<uchar>(py);
+    const uchar* r2 = img.ptr<uchar>(reflect101(py + 1, rows));
+    int* dx = e.dx;
+    int* dy = e.dy;
+    if (e.lo <= e.hi) sobel_row(r0, r1, r2, e.lo, e.hi, dx + (e.lo - e.g0), dy + (e.lo - e.g0));
+    const auto edge_gradient = [&](int x) {
+      const int xl = reflect101(x - 1, cols), xr = reflect101(x + 1, cols);
+      dx[x - e.g0] = (r0[xr] - r0[xl]) + 2 * (r1[xr] - r1[xl]) + (r2[xr] - r2[xl]);
+      dy[x - e.g0] = (r2[xl] + 2 * r2[x] + r2[xr]) - (r0[xl] + 2 * r0[x] + r0[xr]);
+    };
+    for (int x = e.g0; x <= std::min(e.g1, e.lo - 1); ++x) edge_gradient(x);
+    for (int x = std::max(e.g0, e.hi + 1); x <= e.g1; ++x) edge_gradient(x);
+
+    // Products into the ring row this image row replaces; columns outside [g0, g1] are
+    // reflected (the box filter's reflect-101 border).
+    float* p = e.products + static_cast<std::size_t>(3 * width * (k % e.block));
+    accumulate_products(dx, dy, gw, width, p + j0, e.sums + j0);
+    for (int j = 0; j < width; ++j) {
+      if (j == j0) j += gw;  // skip the contiguous part
+      if (j >= width) break;
+      const float fx = static_cast<float>(dx[e.column[j]]);
+      const float fy = static_cast<float>(dy[e.column[j]]);
+      const float xx = fx * fx, xy = fx * fy, yy = fy * fy;
+      e.sums[j] += xx - p[j];
+      e.sums[width + j] += xy - p[width + j];
+      e.sums[2 * width + j] += yy - p[2 * width + j];
+      p[j] = xx;
+      p[width + j] = xy;
+      p[2 * width + j] = yy;
+    }
+    if (k < 2 * half) continue;
+
+    // Output row k - 2 half: block sums along the row, then the eigenvalue.
+    block_sums(e.sums, width, r.width, e.block, e.hxx, e.hxy, e.hyy);
+    min_eigenvalue_row(e.hxx, e.hxy, e.hyy, r.width, e.eig->ptr<float>(r.y + k - 2 * half) + r.x);
+  }
+}
+
 }  // namespace
 
 CornerDetector::CornerDetector(int block_px, int cell_px) : block_px_(block_px), cell_px_(cell_px) {
@@ -143,7 +209,7 @@ void CornerDetector::min_eigenvalues(const cv::Mat& img, const cv::Rect& rect, c
   eig->create(img.size(), CV_32FC1);
   const int half = block_px_ / 2;
   const int width = r.width + 2 * half;  // product columns
-  const int cols = img.cols, rows = img.rows;
+  const int cols = img.cols;
   // Gradients are needed on the in-image columns [g0, g1]; product columns outside the image
   // reuse the reflected in-image products (the box filter's reflect-101 border).
   const int g0 = std::max(0, r.x - half), g1 = std::min(cols - 1, r.x + r.width - 1 + half);
@@ -162,45 +228,8 @@ void CornerDetector::min_eigenvalues(const cv::Mat& img, const cv::Rect& rect, c
   hyy_.resize(static_cast<std::size_t>(r.width));
 
   const int lo = std::max(g0, 1), hi = std::min(g1, cols - 2);  // no column reflection inside
-  const int product_rows = r.height + 2 * half;
-  for (int k = 0; k < product_rows; ++k) {
-    // 3x3 Sobel derivatives of image row py (reflect-101 image border).
-    const int py = reflect101(r.y - half + k, rows);
-    const uchar* r0 = img.ptr<uchar>(reflect101(py - 1, rows));
-    const uchar* r1 = img.ptr<uchar>(py);
-    const uchar* r2 = img.ptr<uchar>(reflect101(py + 1, rows));
-    int* dx = dx_.data();
-    int* dy = dy_.data();
-    if (lo <= hi) sobel_row(r0, r1, r2, lo, hi, dx + (lo - g0), dy + (lo - g0));
-    const auto edge_gradient = [&](int x) {
-      const int xl = reflect101(x - 1, cols), xr = reflect101(x + 1, cols);
-      dx[x - g0] = (r0[xr] - r0[xl]) + 2 * (r1[xr] - r1[xl]) + (r2[xr] - r2[xl]);
-      dy[x - g0] = (r2[xl] + 2 * r2[x] + r2[xr]) - (r0[xl] + 2 * r0[x] + r0[xr]);
-    };
-    for (int x = g0; x <= std::min(g1, lo - 1); ++x) edge_gradient(x);
-    for (int x = std::max(g0, hi + 1); x <= g1; ++x) edge_gradient(x);
-
-    // Products (integer valued, exact in float); columns outside [g0, g1] are reflected.
-    float* p = products_.data() + static_cast<std::size_t>(3 * width * (k % block_px_));
-    const int j0 = g0 - (r.x - half);  // product column of image column g0
-    products_row(dx, dy, gw, p + j0, p + width + j0, p + 2 * width + j0);
-    for (int j = 0; j < width; ++j) {
-      if (j == j0) j += gw;  // skip the contiguous part
-      if (j >= width) break;
-      const float fx = static_cast<float>(dx[column_[j]]);
-      const float fy = static_cast<float>(dy[column_[j]]);
-      p[j] = fx * fx;
-      p[width + j] = fx * fy;
-      p[2 * width + j] = fy * fy;
-    }
-    if (k < 2 * half) continue;
-
-    // Output row k - 2 half: box sums over the ring (exact below 2^24), then the eigenvalue.
-    ring_sums(products_.data(), 3 * width, block_px_, sums_.data());
-    block_sums(sums_.data(), width, r.width, block_px_, hxx_.data(), hxy_.data(), hyy_.data());
-    min_eigenvalue_row(hxx_.data(), hxy_.data(), hyy_.data(), r.width,
-                       eig->ptr<float>(r.y + k - 2 * half) + r.x);
-  }
+  eigen_rows(EigenRows{&img, r, block_px_, g0, g1, lo, hi, column_.data(), dx_.data(), dy_.data(),
+                       products_.data(), sums_.data(), hxx_.data(), hxy_.data(), hyy_.data(), eig});
 }
 
 void CornerDetector::detect(const cv::Mat& img, const cv::Mat& mask, int max_corners,
