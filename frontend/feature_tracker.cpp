@@ -35,26 +35,31 @@ class StageClock {
   double last_;
 };
 
-}  // namespace
-
-FeatureTracker::FeatureTracker(const TrackerOptions& options,
-                               std::shared_ptr<const CameraModel> camera)
-    : options_(options),
-      camera_(std::move(camera)),
-      lk_(LkParameters{options.window_px,
-                       options.coarse_window_px > 0 ? options.coarse_window_px : options.window_px,
-                       options.lk_max_iterations, options.lk_epsilon_px}),
-      detector_(options.corner_block_px >= 3 && options.corner_block_px % 2 == 1
-                    ? options.corner_block_px
-                    : 3) {
-  std::vector<std::string> errors = options_.validate();
-  if (camera_ == nullptr) errors.push_back("camera model is null");
+/// options, or std::invalid_argument naming every invalid field (and a null camera), before
+/// any member is built from them.
+const TrackerOptions& checked(const TrackerOptions& options, const CameraModel* camera) {
+  std::vector<std::string> errors = options.validate();
+  if (camera == nullptr) errors.push_back("camera model is null");
   if (!errors.empty()) {
     std::ostringstream msg;
     msg << "invalid tracker options:";
     for (const std::string& e : errors) msg << ' ' << e << ';';
     throw std::invalid_argument(msg.str());
   }
+  return options;
+}
+
+}  // namespace
+
+FeatureTracker::FeatureTracker(const TrackerOptions& options,
+                               std::shared_ptr<const CameraModel> camera)
+    : options_(checked(options, camera.get())),
+      camera_(std::move(camera)),
+      lk_(LkParameters{
+          options_.window_px,
+          options_.coarse_window_px > 0 ? options_.coarse_window_px : options_.window_px,
+          options_.lk_max_iterations, options_.lk_epsilon_px}),
+      detector_(options_.corner_block_px) {
   if (options_.equalize) {
     clahe_.emplace(options_.clahe_clip_limit, options_.clahe_tiles);
   }

@@ -260,7 +260,12 @@ TEST(FeatureTracker, WrongImagesAreClearErrors) {
 
   TrackerOptions bad;
   bad.window_px = 20;
-  EXPECT_THROW(FeatureTracker(bad, euroc_camera()), std::invalid_argument);
+  try {
+    FeatureTracker t(bad, euroc_camera());
+    FAIL() << "expected std::invalid_argument";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "invalid tracker options: window_px must be odd and in [5, 61] px;");
+  }
   bad = TrackerOptions{};
   bad.coarse_window_px = 12;  // even
   EXPECT_EQ(bad.validate().size(), 1u);
