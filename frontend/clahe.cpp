@@ -1,5 +1,7 @@
 #include "frontend/clahe.h"
 
+#include "frontend/cpu_features.h"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -94,10 +96,6 @@ __attribute__((target("avx2"))) int blend_row_avx2(const std::uint32_t* words, c
   return x;
 }
 
-bool cpu_has_avx2() {
-  static const bool has = __builtin_cpu_supports("avx2") != 0;
-  return has;
-}
 #endif
 
 }  // namespace

@@ -1,5 +1,7 @@
 #include "frontend/pyramidal_lk.h"
 
+#include "frontend/cpu_features.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
@@ -186,7 +188,7 @@ void LkPyramid::build(const cv::Mat& gray, int levels, int border_px, int min_si
 PyramidalLk::PyramidalLk(const LkParameters& parameters, bool allow_avx2)
     : parameters_(parameters) {
 #if defined(VINS_LK_AVX2)
-  avx2_ = allow_avx2 && __builtin_cpu_supports("avx2") != 0;
+  avx2_ = allow_avx2 && cpu_has_avx2();
 #else
   (void)allow_avx2;
 #endif
