@@ -5,6 +5,7 @@
 #include "app/cli_test_util.h"
 
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <array>
@@ -28,7 +29,10 @@ Result run(const std::string& args) { return vins::test::run_vins(args); }
 class EndToEnd : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = fs::temp_directory_path() / "vins_end_to_end";
+    // One folder per process: ctest runs the cases of this suite in parallel processes, and
+    // a shared folder was removed under a running case by the next one's set-up.
+    dir_ = fs::temp_directory_path() /
+           ("vins_end_to_end_" + std::to_string(static_cast<long>(getpid())));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     const Result sim = run("sim --trajectory figure8 --duration 12 --seed 7 --quiet --output " +
