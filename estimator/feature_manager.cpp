@@ -32,6 +32,16 @@ int FeatureManager::add_frame(FrameId frame, const frontend::FrameFeatures& feat
   return tracked;
 }
 
+void FeatureManager::set_velocities(FrameId frame,
+                                    const std::map<std::uint64_t, Eigen::Vector2d>& velocities) {
+  for (const auto& [id, v] : velocities) {
+    const auto track = tracks_.find(id);
+    if (track == tracks_.end()) continue;
+    const auto obs = track->second.observations.find(frame);
+    if (obs != track->second.observations.end()) obs->second.velocity = v;
+  }
+}
+
 ParallaxStats FeatureManager::parallax(FrameId a, FrameId b, const Eigen::Matrix3d& R_ca_cb) const {
   ParallaxStats stats;
   double sum = 0.0;

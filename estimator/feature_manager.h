@@ -57,6 +57,9 @@ class FeatureManager {
   /// Adds every observation of a frame; returns the number of features already tracked before.
   int add_frame(FrameId frame, const frontend::FrameFeatures& features);
 
+  /// Replaces the velocities of frame's observations of the listed tracks (others unchanged).
+  void set_velocities(FrameId frame, const std::map<std::uint64_t, Eigen::Vector2d>& velocities);
+
   /// Rotation-compensated parallax between frames a and b; R_ca_cb rotates b's rays into a.
   ParallaxStats parallax(FrameId a, FrameId b, const Eigen::Matrix3d& R_ca_cb) const;
 
