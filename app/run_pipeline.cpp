@@ -97,17 +97,39 @@ JsonValue calibration_json(const config::Config& cfg, const estimator::Estimator
   };
   const estimator::CalibrationHistory& history = estimator.calibration_history();
   estimator::SettleTest test = estimator::settle_test(o);
+  const auto vector_json = [](const Eigen::Vector3d& v, double unit) {
+    JsonValue a = JsonValue::array();
+    for (int k = 0; k < 3; ++k) a.push(v(k) * unit);
+    return a;
+  };
   if (test.extrinsic) {
     test.time_offset = false;
     const auto at = history.settled_at(test);
     c.set("extrinsic_converged", estimator.extrinsic_converged());
     c.set("extrinsic_converged_at_s", at ? JsonValue(seconds(*at)) : JsonValue());
+    JsonValue sigma;
+    if (const estimator::CalibrationSample* s = history.last_with_extrinsic_sigma()) {
+      sigma = JsonValue::object();
+      sigma.set("at_s", seconds(s->t_ns));
+      sigma.set("translation_m", vector_json(*s->sigma->translation_m, 1.0));
+      sigma.set("rotation_deg", vector_json(*s->sigma->rotation_rad, 180.0 / M_PI));
+    }
+    c.set("T_b_c_sigma", sigma);
     test = estimator::settle_test(o);
   }
   if (test.time_offset) {
     test.extrinsic = false;
+    const estimator::CalibrationSample* s = history.last_with_time_offset_sigma();
+    const auto released = estimator.time_offset_released_ns();
+    c.set("time_offset_released_at_s", released ? JsonValue(seconds(*released)) : JsonValue());
+    c.set("time_offset_sigma_s", s ? JsonValue(*s->sigma->time_offset_s) : JsonValue());
+    c.set("time_offset_sigma_at_s", s ? JsonValue(seconds(s->t_ns)) : JsonValue());
+    // Converged: released, settled, and pinned to within the settle tolerance.
     const auto at = history.settled_at(test);
-    c.set("time_offset_converged_at_s", at ? JsonValue(seconds(*at)) : JsonValue());
+    const bool converged = released && at && s && *s->sigma->time_offset_s < o.settle_time_offset_s;
+    c.set("time_offset_converged", converged);
+    c.set("time_offset_converged_at_s",
+          converged ? JsonValue(seconds(std::max(*at, *released))) : JsonValue());
   }
   if (const estimator::HandEyeBootstrap* he = estimator.hand_eye()) {
     JsonValue h = JsonValue::object();
@@ -134,13 +156,26 @@ void write_calibration_history(const std::string& path,
                                const estimator::CalibrationHistory& history, std::int64_t first_t) {
   std::ostringstream out;
   out.precision(12);
-  out << "# t_s (since the first image), td_s, t_bc x y z [m], q_bc x y z w\n";
+  out << "# t_s (since the first image), td_s, t_bc x y z [m], q_bc x y z w, sigma_td_s, "
+         "sigma_t_bc x y z [m], sigma_R_bc x y z [deg] (sigmas empty when not estimated)\n";
+  const auto optional_fields = [&out](const auto& value, int n, double unit) {
+    for (int k = 0; k < n; ++k) {
+      out << ',';
+      if (value) out << (*value)(k)*unit;
+    }
+  };
   for (const estimator::CalibrationSample& s : history.samples()) {
     const Eigen::Quaterniond q(s.T_b_c.linear());
     const Eigen::Vector3d& p = s.T_b_c.translation();
     out << static_cast<double>(s.t_ns - first_t) / kNsPerS << ',' << s.td_s << ',' << p.x() << ','
-        << p.y() << ',' << p.z() << ',' << q.x() << ',' << q.y() << ',' << q.z() << ',' << q.w()
-        << '\n';
+        << p.y() << ',' << p.z() << ',' << q.x() << ',' << q.y() << ',' << q.z() << ',' << q.w();
+    const estimator::CalibrationSigma sigma = s.sigma.value_or(estimator::CalibrationSigma{});
+    std::optional<Eigen::Matrix<double, 1, 1>> td;
+    if (sigma.time_offset_s) td = Eigen::Matrix<double, 1, 1>(*sigma.time_offset_s);
+    optional_fields(td, 1, 1.0);
+    optional_fields(sigma.translation_m, 3, 1.0);
+    optional_fields(sigma.rotation_rad, 3, 180.0 / M_PI);
+    out << '\n';
   }
   write_text(path, out.str());
 }

@@ -123,6 +123,8 @@ void visit_modules(KeyVisitor& v, Config& c) {
            e.calibration.extrinsic_prior_translation_m);
   v.number("calibration.time_offset_range_s", e.calibration.time_offset_range_s);
   v.number("calibration.time_offset_recut_s", e.calibration.time_offset_recut_s);
+  v.number("calibration.time_offset_release_sigma_s", e.calibration.time_offset_release_sigma_s);
+  v.number("calibration.uncertainty_interval_s", e.calibration.uncertainty_interval_s);
   v.number("calibration.settle_window_s", e.calibration.settle_window_s);
   v.number("calibration.settle_rotation_deg", e.calibration.settle_rotation_deg);
   v.number("calibration.settle_translation_m", e.calibration.settle_translation_m);

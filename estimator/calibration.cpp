@@ -81,6 +81,20 @@ bool CalibrationHistory::close(const CalibrationSample& a, const CalibrationSamp
   return true;
 }
 
+const CalibrationSample* CalibrationHistory::last_with_extrinsic_sigma() const {
+  for (auto it = samples_.rbegin(); it != samples_.rend(); ++it) {
+    if (it->sigma && it->sigma->translation_m && it->sigma->rotation_rad) return &*it;
+  }
+  return nullptr;
+}
+
+const CalibrationSample* CalibrationHistory::last_with_time_offset_sigma() const {
+  for (auto it = samples_.rbegin(); it != samples_.rend(); ++it) {
+    if (it->sigma && it->sigma->time_offset_s) return &*it;
+  }
+  return nullptr;
+}
+
 std::optional<std::int64_t> CalibrationHistory::settled_at(const SettleTest& test) const {
   if (samples_.empty()) return std::nullopt;
   const CalibrationSample& last = samples_.back();

@@ -65,11 +65,19 @@ class HandEyeBootstrap {
   int visual_failures_ = 0;
 };
 
+/// Marginal standard deviations of the estimated calibration (CalibrationUncertainty).
+struct CalibrationSigma {
+  std::optional<Eigen::Vector3d> translation_m;  ///< t_bc, body axes [m]; set when estimated
+  std::optional<Eigen::Vector3d> rotation_rad;   ///< R_bc, camera axes [rad]; set when estimated
+  std::optional<double> time_offset_s;           ///< td [s]; set when estimated
+};
+
 /// One calibration estimate after a solve.
 struct CalibrationSample {
   std::int64_t t_ns = 0;                                    ///< frame (image) time [ns]
   Eigen::Isometry3d T_b_c = Eigen::Isometry3d::Identity();  ///< camera pose in body
   double td_s = 0.0;                                        ///< time offset [s]
+  std::optional<CalibrationSigma> sigma;  ///< its uncertainty (nullopt: singular or not computed)
 };
 
 /// Which parts of the calibration a settle test looks at, and its tolerances.
@@ -90,6 +98,10 @@ class CalibrationHistory {
   void clear() { samples_.clear(); }
   /// All estimates so far.
   const std::vector<CalibrationSample>& samples() const { return samples_; }
+  /// The newest sample with extrinsic sigmas, nullptr if none.
+  const CalibrationSample* last_with_extrinsic_sigma() const;
+  /// The newest sample with a td sigma, nullptr if none.
+  const CalibrationSample* last_with_time_offset_sigma() const;
 
   /// The time of the first sample after which every sample (to the last) stays within the
   /// tolerances of the last one; nullopt when empty.

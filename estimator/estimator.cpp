@@ -45,12 +45,14 @@ Estimator::Estimator(const EstimatorOptions& options,
       td_restart_s_(options.calibration.time_offset_s),
       T_b_c_prior0_(T_b_c),
       optimizer_(options, noise, focal_length_px),
-      marginalizer_(options, noise, focal_length_px) {
+      marginalizer_(options, noise, focal_length_px),
+      uncertainty_(options, noise, focal_length_px) {
   std::vector<std::string> errors = options.validate();
   for (const std::string& e : init_options.validate()) errors.push_back(e);
   for (const std::string& e : noise.validate()) errors.push_back(e);
   if (!(focal_length_px > 0.0)) errors.push_back("focal_length_px must be > 0");
   if (!errors.empty()) throw std::invalid_argument("Estimator: " + join(errors));
+  calib_.hold_time_offset = estimating_td();
   if (options.calibration.extrinsic == ExtrinsicMode::kCalibrate) {
     hand_eye_.emplace(options.calibration.hand_eye_pair_depth);
     extrinsic_ready_ = false;
@@ -150,17 +152,23 @@ FrameResult Estimator::add_frame(const frontend::FrameFeatures& frame) {
     return initialized_ ? add_frame_tracking(frame, t_imu_ns)
                         : add_frame_initializing(frame, t_imu_ns);
   }
-  // The frontend's velocity (xy_k - xy_k-1) / dt shares the noise of xy_k, which biases td
-  // towards +dt/2 for slow features (errors in variables). The previous frame's velocity is
-  // independent of it; the lag only scales the small td - td_cut shifts.
+  // Velocities for the time-offset terms (feature_velocity.h): provisional ones for this frame,
+  // final ones for the previous frame's observations, which are in the window (its newest frame)
+  // or the newest init keyframe.
+  const FeatureVelocityUpdate velocities = velocities_.add(frame);
   frontend::FrameFeatures shifted = frame;
-  std::map<std::uint64_t, Eigen::Vector2d> velocities;
-  for (frontend::FeatureObservation& o : shifted.features) {
-    velocities[o.id] = o.velocity;
-    const auto it = previous_velocity_.find(o.id);
-    o.velocity = it == previous_velocity_.end() ? Eigen::Vector2d::Zero() : it->second;
+  for (frontend::FeatureObservation& o : shifted.features) o.velocity = velocities.current.at(o.id);
+  if (velocities.previous_t_ns) {
+    if (initialized_ && window_.size() > 0) {
+      const FrameId newest = window_.newest().id;
+      const auto cut = calib_.td_cut_ns.find(newest);
+      if (cut != calib_.td_cut_ns.end() &&
+          window_.newest().state.t_ns - cut->second == *velocities.previous_t_ns)
+        features_.set_velocities(newest, velocities.previous);
+    } else if (!initialized_) {
+      init_buffer_.set_newest_velocities(*velocities.previous_t_ns, velocities.previous);
+    }
   }
-  previous_velocity_ = std::move(velocities);
   if (imu_.empty()) return FrameResult{};
   if (initialized_ && t_imu_ns <= newest_imu_ns_) {
     reset(frame.t_ns, "time offset moved the frame before the previous one");
@@ -241,17 +249,47 @@ bool Estimator::feed_hand_eye(const frontend::FrameFeatures& frame) {
 
 void Estimator::record_calibration(std::int64_t t_ns) {
   if (!estimating_calibration()) return;
-  history_.add(CalibrationSample{t_ns, calib_.T_b_c, calib_.td_s});
-  // A converged extrinsic is kept: constant in every later solve (weakly observable directions
-  // of the translation stop wandering). td is not held: it converges slowly (observable through
-  // accelerations only) and a settle test would stop it early.
+  CalibrationSample sample{t_ns, calib_.T_b_c, calib_.td_s, std::nullopt};
+  const std::int64_t interval_ns =
+      static_cast<std::int64_t>(std::llround(options_.calibration.uncertainty_interval_s * 1e9));
+  // Every frame while td waits for its release, then every uncertainty_interval_s.
+  if (calib_.hold_time_offset || !last_sigma_ns_ || t_ns - *last_sigma_ns_ >= interval_ns) {
+    last_sigma_ns_ = t_ns;
+    const auto start = Clock::now();
+    try {
+      sample.sigma = uncertainty_.compute(
+          window_, features_, marginalizer_.prior(), calib_,
+          extrinsic_free(options_.calibration, marginalizer_.prior() != nullptr, calib_));
+    } catch (const std::exception&) {
+      sample.sigma.reset();  // a failing linearization leaves this sample without a sigma
+    }
+    timings_.add("calibration_sigma", ms_since(start));
+  }
+  // td is held until the data pins it: while it is weakly observable (near-constant velocity
+  // and rotation rate) a free td absorbs other model errors and runs far off (figure8: to the
+  // 50 ms bound within 0.3 s of the initialization).
+  if (calib_.hold_time_offset && sample.sigma && sample.sigma->time_offset_s &&
+      *sample.sigma->time_offset_s < options_.calibration.time_offset_release_sigma_s) {
+    calib_.hold_time_offset = false;
+    if (!time_offset_released_ns_) time_offset_released_ns_ = t_ns;
+  }
+  history_.add(sample);
+  // A converged extrinsic is kept: constant in every later solve. Converged = settled (moved
+  // less than the tolerances for settle_window_s) and pinned (its latest sigmas below the same
+  // tolerances): a weakly observable translation also settles, long before the data fixes it.
+  // td is never held once released: it converges slowly (observable through accelerations only)
+  // and a settle test would stop it early.
   const std::int64_t window_ns =
       static_cast<std::int64_t>(std::llround(options_.calibration.settle_window_s * 1e9));
   SettleTest test = settle_test(options_.calibration);
   if (test.extrinsic && !calib_.hold_extrinsic) {
     SettleTest t = test;
     t.time_offset = false;
-    if (history_.settled_for(window_ns, t)) calib_.hold_extrinsic = true;
+    const CalibrationSample* pinned = history_.last_with_extrinsic_sigma();
+    const bool small = pinned != nullptr &&
+                       pinned->sigma->translation_m->maxCoeff() < t.translation_m &&
+                       pinned->sigma->rotation_rad->maxCoeff() * 180.0 / M_PI < t.rotation_deg;
+    if (small && history_.settled_for(window_ns, t)) calib_.hold_extrinsic = true;
   }
 }
 
@@ -406,7 +444,8 @@ void Estimator::reset(std::int64_t t_ns, const std::string& reason) {
   // A converged (held) calibration is kept for the restart; otherwise the start values come back.
   if (calib_.hold_extrinsic) T_b_c0_ = calib_.T_b_c;
   const bool hold_extrinsic = calib_.hold_extrinsic;
-  calib_ = Calibration{T_b_c0_, td_restart_s_, T_b_c_prior0_, {}, hold_extrinsic};
+  calib_ = Calibration{T_b_c0_, td_restart_s_, T_b_c_prior0_, {}, hold_extrinsic, estimating_td()};
+  last_sigma_ns_.reset();
 }
 
 void Estimator::recut_time_offset() {

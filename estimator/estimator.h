@@ -18,8 +18,10 @@
 #include <Eigen/Geometry>
 
 #include "estimator/calibration.h"
+#include "estimator/calibration_uncertainty.h"
 #include "estimator/estimator_options.h"
 #include "estimator/feature_manager.h"
+#include "estimator/feature_velocity.h"
 #include "estimator/keyframe_policy.h"
 #include "estimator/marginalizer.h"
 #include "estimator/sliding_window.h"
@@ -103,6 +105,9 @@ class Estimator {
   bool extrinsic_converged() const { return calib_.hold_extrinsic; }
   /// Calibration estimates after every tracked frame (empty when nothing is estimated).
   const CalibrationHistory& calibration_history() const { return history_; }
+  /// Image time at which td was first released (its sigma fell below
+  /// calibration.time_offset_release_sigma_s); nullopt while it was held the whole time.
+  std::optional<std::int64_t> time_offset_released_ns() const { return time_offset_released_ns_; }
   /// The hand-eye bootstrap (calibration.extrinsic: calibrate), else nullptr.
   const HandEyeBootstrap* hand_eye() const { return hand_eye_ ? &*hand_eye_ : nullptr; }
   /// Image time at which the hand-eye rotation converged (calibrate mode), if it did.
@@ -164,9 +169,12 @@ class Estimator {
   bool extrinsic_ready_ = true;               ///< false until the hand-eye rotation converged
   std::optional<std::int64_t> hand_eye_converged_ns_;
   CalibrationHistory history_;
-  std::map<std::uint64_t, Eigen::Vector2d> previous_velocity_;  ///< td: last frame's velocities
+  std::optional<std::int64_t> last_sigma_ns_;            ///< frame time of the last sigma
+  std::optional<std::int64_t> time_offset_released_ns_;  ///< first release of td
+  FeatureVelocities velocities_;  ///< td: feature velocities of the projection terms
   WindowOptimizer optimizer_;
   Marginalizer marginalizer_;
+  CalibrationUncertainty uncertainty_;
 
   std::vector<ResetEvent> resets_;
   std::optional<InitEvent> init_event_;

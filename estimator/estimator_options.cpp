@@ -58,6 +58,10 @@ std::vector<std::string> EstimatorOptions::validate() const {
     e.push_back("calibration.time_offset_range_s must be in (0, 0.5] s");
   if (!(c.time_offset_recut_s > 0.0 && c.time_offset_recut_s <= 0.1))
     e.push_back("calibration.time_offset_recut_s must be in (0, 0.1] s");
+  if (!(c.time_offset_release_sigma_s > 0.0 && c.time_offset_release_sigma_s <= 0.5))
+    e.push_back("calibration.time_offset_release_sigma_s must be in (0, 0.5] s");
+  if (!(c.uncertainty_interval_s >= 0.0 && c.uncertainty_interval_s <= 60.0))
+    e.push_back("calibration.uncertainty_interval_s must be in [0, 60] s");
   if (!(c.settle_window_s > 0.0 && c.settle_window_s <= 600.0))
     e.push_back("calibration.settle_window_s must be in (0, 600] s");
   if (!(c.settle_rotation_deg > 0.0))

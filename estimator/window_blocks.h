@@ -23,7 +23,8 @@ struct Calibration {
   /// Time offset at which each frame's IMU intervals were cut (frame time = stamp + cut) [ns];
   /// frames not listed were cut at the configured calibration.time_offset_s.
   std::map<FrameId, std::int64_t> td_cut_ns;
-  bool hold_extrinsic = false;  ///< the refined extrinsic converged: constant from now on
+  bool hold_extrinsic = false;    ///< the refined extrinsic converged: constant from now on
+  bool hold_time_offset = false;  ///< td constant in the solves (not yet observable enough)
 };
 
 /// Parameter blocks keyed by frame id / feature id. All values live in one array, in the order

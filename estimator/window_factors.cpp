@@ -1,6 +1,7 @@
 #include "estimator/window_factors.h"
 
 #include <cmath>
+#include <set>
 
 #include <ceres/autodiff_cost_function.h>
 
@@ -165,6 +166,71 @@ std::shared_ptr<ceres::CostFunction> WindowFactors::extrinsic_prior(
 std::shared_ptr<ceres::CostFunction> WindowFactors::gauge(const double* pose_block) const {
   return std::make_shared<ceres::AutoDiffCostFunction<GaugeResidual, 4, 7>>(
       std::make_unique<GaugeResidual>(pose_block, kGaugeWeight).release());
+}
+
+WindowTerms WindowFactors::window_terms(
+    const SlidingWindow& window, const FeatureManager& features, WindowBlocks& blocks,
+    const std::shared_ptr<const factors::MarginalizationPrior>& prior, const Calibration& calib,
+    bool estimate_extrinsic) const {
+  using factors::BlockKind;
+  WindowTerms out;
+  const factors::BlockKey extrinsic_key{0, BlockKind::kExtrinsic, 0};
+  if (estimate_extrinsic) {
+    if (std::shared_ptr<ceres::CostFunction> cost = extrinsic_prior(calib.T_b_c_prior))
+      out.terms.push_back({std::move(cost), nullptr, {extrinsic_key}, {blocks.extrinsic}});
+  }
+  for (int k = 1; k < window.size(); ++k) {
+    const WindowFrame& f = window.at(k);
+    if (!f.preint) continue;
+    const FrameId i = window.at(k - 1).id;
+    out.terms.push_back({imu(*f.preint),
+                         nullptr,
+                         {WindowBlocks::pose_key(i), WindowBlocks::speed_bias_key(i),
+                          WindowBlocks::pose_key(f.id), WindowBlocks::speed_bias_key(f.id)},
+                         {blocks.pose.at(i), blocks.speed_bias.at(i), blocks.pose.at(f.id),
+                          blocks.speed_bias.at(f.id)}});
+  }
+  const std::shared_ptr<ceres::LossFunction> loss = visual_loss();
+  std::set<const double*> depths;  // inverse depths some visual term uses
+  for (const auto& [id, track] : features.tracks()) {
+    for (VisualTerm& term : visual(track, blocks)) {
+      std::vector<factors::BlockKey> keys = block_keys(term);
+      std::vector<double*> values = block_pointers(term, blocks);
+      depths.insert(blocks.inv_depth.at(id));
+      out.terms.push_back({std::move(term.cost), loss, std::move(keys), std::move(values)});
+      ++out.visual_terms;
+    }
+  }
+  if (prior != nullptr) {
+    std::vector<double*> values;
+    bool complete = true;
+    for (const factors::BlockKey& key : prior->keys) {
+      double* p = blocks.block(key);
+      const bool present = p != nullptr && (key.kind != BlockKind::kTimeOffset || use_td_) &&
+                           (key.kind != BlockKind::kInverseDepth || depths.count(p) > 0);
+      complete = complete && present;
+      values.push_back(p);
+    }
+    if (complete) {
+      out.terms.push_back(
+          {std::make_shared<factors::MarginalizationFactor>(prior), nullptr, prior->keys, values});
+      out.used_prior = true;
+    }
+  }
+  if (!out.used_prior && window.size() > 0) {
+    const FrameId oldest = window.at(0).id;
+    out.terms.push_back({gauge(blocks.pose.at(oldest)),
+                         nullptr,
+                         {WindowBlocks::pose_key(oldest)},
+                         {blocks.pose.at(oldest)}});
+    if (std::shared_ptr<ceres::CostFunction> ba_prior = acc_bias_prior()) {
+      out.terms.push_back({std::move(ba_prior),
+                           nullptr,
+                           {WindowBlocks::speed_bias_key(oldest)},
+                           {blocks.speed_bias.at(oldest)}});
+    }
+  }
+  return out;
 }
 
 std::shared_ptr<ceres::CostFunction> WindowFactors::acc_bias_prior() const {

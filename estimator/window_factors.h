@@ -24,6 +24,21 @@ struct VisualTerm {
   std::shared_ptr<ceres::CostFunction> cost;  ///< parameter blocks: see block_pointers()
 };
 
+/// One residual block of the window problem with the keys and value pointers of its blocks.
+struct WindowTerm {
+  std::shared_ptr<ceres::CostFunction> cost;
+  std::shared_ptr<ceres::LossFunction> loss;  ///< nullptr: none
+  std::vector<factors::BlockKey> keys;        ///< marginalization keys, in the cost's order
+  std::vector<double*> values;                ///< the blocks' values, in the cost's order
+};
+
+/// Every residual block of one window problem.
+struct WindowTerms {
+  std::vector<WindowTerm> terms;  ///< in the order they enter the solver
+  bool used_prior = false;        ///< the marginalization prior is one of them
+  int visual_terms = 0;           ///< projection terms among them
+};
+
 /// Builds the residual terms from options (pixel noise, robust loss, time-offset mode).
 class WindowFactors {
  public:
@@ -62,6 +77,16 @@ class WindowFactors {
   /// term, so it enters the first prior and constrains the weakly observable ba of the first
   /// windows (the initializer holds ba at 0).
   std::shared_ptr<ceres::CostFunction> acc_bias_prior() const;
+
+  /// The whole window problem, in this order: the extrinsic prior around calib.T_b_c_prior (only
+  /// when estimate_extrinsic), the IMU terms, the visual terms (track id order), then the
+  /// marginalization prior when every block it names is in the problem, else the gauge term and
+  /// the accelerometer-bias prior on the oldest frame. The solve and the calibration uncertainty
+  /// both use it, so they see the same problem.
+  WindowTerms window_terms(const SlidingWindow& window, const FeatureManager& features,
+                           WindowBlocks& blocks,
+                           const std::shared_ptr<const factors::MarginalizationPrior>& prior,
+                           const Calibration& calib, bool estimate_extrinsic) const;
 
   /// True when visual terms carry the time-offset block.
   bool uses_time_offset() const { return use_td_; }

@@ -10,6 +10,10 @@
 
 namespace vins::estimator {
 
+bool extrinsic_free(const CalibrationOptions& options, bool has_prior, const Calibration& calib) {
+  return options.extrinsic != ExtrinsicMode::kFixed && has_prior && !calib.hold_extrinsic;
+}
+
 WindowOptimizer::WindowOptimizer(const EstimatorOptions& options,
                                  const factors::ImuNoiseOptions& noise, double focal_length_px)
     : options_(options), factors_(options, noise, focal_length_px) {}
@@ -23,8 +27,6 @@ SolveReport WindowOptimizer::solve(SlidingWindow& window, FeatureManager& featur
   WindowBlocks blocks = WindowBlocks::from(window, features, calib);
 
   factors::PoseManifold pose_manifold;
-  const std::shared_ptr<ceres::LossFunction> loss = factors_.visual_loss();
-  std::vector<std::shared_ptr<ceres::CostFunction>> costs;  // alive for the problem's lifetime
   ceres::Problem::Options problem_options;
   problem_options.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
@@ -36,11 +38,7 @@ SolveReport WindowOptimizer::solve(SlidingWindow& window, FeatureManager& featur
     problem.AddParameterBlock(blocks.speed_bias.at(f.id), 9);
   }
   problem.AddParameterBlock(blocks.extrinsic, 7, &pose_manifold);
-  // The extrinsic is held until a marginalization prior exists: the first windows after the
-  // initialization are too short to constrain it, and what they would do to it ends up in the
-  // prior.
-  const bool estimate_extrinsic = options_.calibration.extrinsic != ExtrinsicMode::kFixed &&
-                                  prior != nullptr && !calib.hold_extrinsic;
+  const bool estimate_extrinsic = extrinsic_free(options_.calibration, prior != nullptr, calib);
   if (!estimate_extrinsic) problem.SetParameterBlockConstant(blocks.extrinsic);
   const bool estimate_td = factors_.uses_time_offset();
   if (estimate_td) {
@@ -48,63 +46,17 @@ SolveReport WindowOptimizer::solve(SlidingWindow& window, FeatureManager& featur
     const CalibrationOptions& c = options_.calibration;
     problem.SetParameterLowerBound(blocks.td, 0, c.time_offset_s - c.time_offset_range_s);
     problem.SetParameterUpperBound(blocks.td, 0, c.time_offset_s + c.time_offset_range_s);
+    if (calib.hold_time_offset) problem.SetParameterBlockConstant(blocks.td);
   }
-  if (estimate_extrinsic) {
-    if (auto cost = factors_.extrinsic_prior(calib.T_b_c_prior)) {
-      costs.push_back(std::move(cost));
-      problem.AddResidualBlock(costs.back().get(), nullptr, blocks.extrinsic);
-    }
-  }
-
-  for (int k = 1; k < window.size(); ++k) {
-    const WindowFrame& f = window.at(k);
-    if (!f.preint) continue;
-    const FrameId i = window.at(k - 1).id;
-    costs.push_back(factors_.imu(*f.preint));
-    problem.AddResidualBlock(costs.back().get(), nullptr, blocks.pose.at(i),
-                             blocks.speed_bias.at(i), blocks.pose.at(f.id),
-                             blocks.speed_bias.at(f.id));
-  }
-
-  int visual_terms = 0;
-  for (const auto& [id, track] : features.tracks()) {
-    std::vector<VisualTerm> terms = factors_.visual(track, blocks);
-    if (terms.empty()) continue;
-    problem.AddParameterBlock(blocks.inv_depth.at(id), 1);
-    for (VisualTerm& term : terms) {
-      const std::vector<double*> ptrs = factors_.block_pointers(term, blocks);
-      costs.push_back(term.cost);
-      problem.AddResidualBlock(term.cost.get(), loss.get(), ptrs);
-      ++visual_terms;
-    }
-  }
+  const WindowTerms terms =
+      factors_.window_terms(window, features, blocks, prior, calib, estimate_extrinsic);
+  for (const WindowTerm& term : terms.terms)
+    problem.AddResidualBlock(term.cost.get(), term.loss.get(), term.values);
+  report.used_prior = terms.used_prior;
+  const int visual_terms = terms.visual_terms;
   // Tracks with a depth but no second observation in the window stay out of the problem.
   for (auto it = blocks.inv_depth.begin(); it != blocks.inv_depth.end();) {
     it = problem.HasParameterBlock(it->second) ? std::next(it) : blocks.inv_depth.erase(it);
-  }
-
-  if (prior != nullptr) {
-    std::vector<double*> ptrs;
-    bool complete = true;
-    for (const factors::BlockKey& key : prior->keys) {
-      double* p = blocks.block(key);
-      if (p == nullptr || !problem.HasParameterBlock(p)) complete = false;
-      ptrs.push_back(p);
-    }
-    if (complete) {
-      costs.push_back(std::make_shared<factors::MarginalizationFactor>(prior));
-      problem.AddResidualBlock(costs.back().get(), nullptr, ptrs);
-      report.used_prior = true;
-    }
-  }
-  if (!report.used_prior) {
-    double* oldest = blocks.pose.at(window.at(0).id);
-    costs.push_back(factors_.gauge(oldest));
-    problem.AddResidualBlock(costs.back().get(), nullptr, oldest);
-    if (std::shared_ptr<ceres::CostFunction> ba_prior = factors_.acc_bias_prior()) {
-      costs.push_back(ba_prior);
-      problem.AddResidualBlock(ba_prior.get(), nullptr, blocks.speed_bias.at(window.at(0).id));
-    }
   }
 
   ceres::Solver::Options solver_options;

@@ -51,7 +51,12 @@ TEST(CalibrationCli, ReportsAndWritesCalibrationThatRoundTrips) {
   EXPECT_NE(summary.find("\"extrinsic_mode\": \"refine\""), std::string::npos) << summary;
   EXPECT_NE(summary.find("\"time_offset_converged_at_s\""), std::string::npos);
   EXPECT_NE(summary.find("\"extrinsic_converged_at_s\""), std::string::npos);
-  EXPECT_FALSE(read_file(out / "calibration.csv").empty());
+  EXPECT_NE(summary.find("\"T_b_c_sigma\""), std::string::npos);
+  EXPECT_NE(summary.find("\"time_offset_sigma_s\""), std::string::npos);
+  const std::string csv = read_file(out / "calibration.csv");
+  ASSERT_FALSE(csv.empty());
+  EXPECT_NE(csv.find("sigma_td_s, sigma_t_bc x y z [m], sigma_R_bc x y z [deg]"),
+            std::string::npos);
 
   // The written file is a complete config holding the final values.
   const vins::config::Config calibrated = vins::config::load_config(written.string());
@@ -111,6 +116,14 @@ TEST(CalibrationCli, RecoversTheTimeOffsetOnTheV101Trajectory) {
     EXPECT_NE(summary.find("\"resets\": []"), std::string::npos) << summary;
     EXPECT_NEAR(json_number(summary, "time_offset_s"), td_ms * 1e-3, 0.5e-3) << "td " << td_ms;
     EXPECT_LT(json_number(summary, "ate_rmse_m"), 0.01) << "td " << td_ms;
+    // The reported sigma is small here, and the estimate lies within a few sigmas of the truth.
+    const double sigma = json_number(summary, "time_offset_sigma_s");
+    EXPECT_GT(sigma, 0.0) << "td " << td_ms;
+    EXPECT_LT(sigma, 0.2e-3) << "td " << td_ms;
+    EXPECT_LT(std::abs(json_number(summary, "time_offset_s") - td_ms * 1e-3), 4.0 * sigma)
+        << "td " << td_ms;
+    EXPECT_NE(summary.find("\"time_offset_converged\": true"), std::string::npos) << summary;
+    EXPECT_GT(json_number(summary, "time_offset_released_at_s"), 0.0) << "td " << td_ms;
   }
   fs::remove_all(dir);
 }

@@ -129,20 +129,28 @@ TEST(OnlineCalibration, RefinesPerturbedExtrinsic) {
 }
 
 TEST(OnlineCalibration, EstimatesTimeOffset) {
-  // td is observable only through accelerations (a constant-velocity time shift is a space
-  // shift): it converges slowly. After 12 s it has moved at least 30 % of the way (about 45 %
-  // here), the right way and without drift, and the trajectory stays accurate.
+  // td is observable only through changes of velocity and rotation rate (a constant-velocity
+  // time shift is a space shift): it is held until its sigma is below 2 ms, then converges
+  // slowly. After 12 s it is within half the offset (3.0 ms for +5, -11.0 ms for -10), the
+  // right way, and the trajectory stays accurate. (With a track's first observation at
+  // velocity 0 it had moved 45 % of the way.)
   for (const double td_true : {0.005, -0.010}) {
     const testing::Scene scene = with_time_offset(scene_of(12.0), td_true);
     EstimatorOptions options;
     options.calibration.time_offset = TimeOffsetMode::kEstimate;
     const CalibRun r = run(scene, options, scene.T_b_c);
     EXPECT_EQ(r.resets, 0) << "td " << td_true;
-    EXPECT_LT(std::abs(r.td_s - td_true), 0.7 * std::abs(td_true)) << "td " << td_true;
+    EXPECT_LT(std::abs(r.td_s - td_true), 0.5 * std::abs(td_true)) << "td " << td_true;
     EXPECT_GT(r.td_s * td_true, 0.0) << "td " << td_true;
     EXPECT_LT(r.ate_m, 0.03) << "td " << td_true;
     ASSERT_FALSE(r.history.samples().empty());
     EXPECT_NEAR(r.history.samples().back().td_s, r.td_s, 1e-12);
+    // Held at the start value until the first sigma below the release threshold.
+    const CalibrationSample* pinned = r.history.last_with_time_offset_sigma();
+    ASSERT_NE(pinned, nullptr);
+    EXPECT_LT(*pinned->sigma->time_offset_s, options.calibration.time_offset_release_sigma_s);
+    EXPECT_GT(*pinned->sigma->time_offset_s, 0.0);
+    EXPECT_EQ(r.history.samples().front().td_s, 0.0);
   }
 }
 
