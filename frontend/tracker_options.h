@@ -22,7 +22,7 @@ struct TrackerOptions {
   double clahe_clip_limit = 3.0;  ///< CLAHE contrast limit (OpenCV clipLimit) [-]
   int clahe_tiles = 8;            ///< CLAHE grid: tiles per image side [-]
   int lk_max_iterations = 30;     ///< LK iterations per pyramid level [-]
-  double lk_epsilon_px = 0.01;    ///< LK convergence: stop when the update is below this [px]
+  double lk_epsilon_px = 0.003;   ///< LK convergence: stop when the update is below this [px]
   double ransac_confidence = 0.99;  ///< fundamental-matrix RANSAC confidence [-]
   int corner_block_px = 3;          ///< Shi-Tomasi averaging block side [px]
   /// Seed each search at the track rotated by the gyro since the previous image (what `vins
