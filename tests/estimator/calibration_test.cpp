@@ -51,6 +51,7 @@ struct CalibRun {
   double hand_eye_error_deg = 180.0;
   CalibrationHistory history;
   std::vector<factors::NavState> states;
+  bool extrinsic_converged = false;
 };
 
 CalibRun run(const testing::Scene& scene, const EstimatorOptions& options,
@@ -85,6 +86,7 @@ CalibRun run(const testing::Scene& scene, const EstimatorOptions& options,
   out.ate_m = est.size() > 10 ? testing::ate_rmse_se3(est, gt) : 1e9;
   out.resets = static_cast<int>(estimator.resets().size());
   out.history = estimator.calibration_history();
+  out.extrinsic_converged = estimator.extrinsic_converged();
   return out;
 }
 
@@ -111,7 +113,7 @@ TEST(OnlineCalibration, HandEyeRotationFromIdentityThenRefined) {
 }
 
 TEST(OnlineCalibration, RefinesPerturbedExtrinsic) {
-  const testing::Scene scene = scene_of(12.0);
+  const testing::Scene scene = scene_of(20.0);
   EstimatorOptions options;
   options.calibration.extrinsic = ExtrinsicMode::kRefine;
   Eigen::Isometry3d start = scene.T_b_c;
@@ -122,10 +124,19 @@ TEST(OnlineCalibration, RefinesPerturbedExtrinsic) {
   const CalibRun r = run(scene, options, start);
   EXPECT_EQ(r.resets, 0);
   EXPECT_LT(rotation_error_deg(r.T_b_c, scene.T_b_c), 0.3);
-  // The translation is weakly observable (mostly yaw): it improves, but not to 1 cm in 12 s.
+  // The translation is weakly observable (mostly yaw): it improves, but not to 1 cm in 20 s.
   EXPECT_LT((r.T_b_c.translation() - scene.T_b_c.translation()).norm(), 0.02);
   EXPECT_LT(r.ate_m, 0.03);
   EXPECT_FALSE(r.history.samples().empty());
+  // Sigmas were computed while the extrinsic was free. This motion leaves t_bc at about 1 cm,
+  // above the 5 mm settle tolerance, so it must not be held however little it moves. (With the
+  // settle test alone it was held within these 20 s.)
+  const CalibrationSample* pinned = r.history.last_with_extrinsic_sigma();
+  ASSERT_NE(pinned, nullptr);
+  const double sigma_t = pinned->sigma->translation_m->maxCoeff();
+  EXPECT_GT(sigma_t, options.calibration.settle_translation_m);
+  EXPECT_LT(sigma_t, options.calibration.extrinsic_prior_translation_m);
+  EXPECT_FALSE(r.extrinsic_converged);
 }
 
 TEST(OnlineCalibration, EstimatesTimeOffset) {
