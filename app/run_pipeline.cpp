@@ -157,7 +157,8 @@ void write_calibration_history(const std::string& path,
   std::ostringstream out;
   out.precision(12);
   out << "# t_s (since the first image), td_s, t_bc x y z [m], q_bc x y z w, sigma_td_s, "
-         "sigma_t_bc x y z [m], sigma_R_bc x y z [deg] (sigmas empty when not estimated)\n";
+         "sigma_t_bc x y z [m], sigma_R_bc x y z [deg] (sigmas empty where not estimated or "
+         "not computed)\n";
   const auto optional_fields = [&out](const auto& value, int n, double unit) {
     for (int k = 0; k < n; ++k) {
       out << ',';
