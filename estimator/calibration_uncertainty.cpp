@@ -31,9 +31,7 @@ std::optional<CalibrationSigma> CalibrationUncertainty::compute(
     }
   }
   const factors::MarginalizationPrior kept = info.marginalize();
-  const Eigen::MatrixXd H = kept.information.size() > 0
-                                ? kept.information
-                                : Eigen::MatrixXd(kept.jacobian.transpose() * kept.jacobian);
+  const Eigen::MatrixXd& H = kept.information;  // always set by marginalize()
 
   // Tangent offsets of the estimated blocks in H; a block held constant is conditioned on.
   std::vector<int> index;
