@@ -1,0 +1,217 @@
+// The estimator on exact tracks, and the KLT tracks' drift measured against them.
+//
+// Exact tracks keep the KLT tracker's ids and lifetimes on a rendered `vins sim` figure8, but
+// each observation is the exact projection of the landmark under the track's first pixel. An
+// observation is dropped where that landmark is hidden, and so is the rest of a track once the
+// KLT position is more than 3 px away from it (lost, or sliding on a T-junction).
+//
+// What this separates: on the KLT tracks figure8's time offset ends 0.9-1.3 ms off and the
+// trajectory is shrunk by 0.5 %; on exact tracks the same estimator recovers td within 0.2 ms
+// with a scale within 0.05 %. So those errors come from the tracks (their drift, below), not
+// from the estimator's model (initial/CALIBRATION.md).
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <Eigen/Dense>
+
+#include "app/evaluation.h"
+#include "config/config.h"
+#include "datasets/simulator.h"
+#include "estimator/estimator.h"
+#include "frontend/camera_model.h"
+#include "frontend/feature_tracker.h"
+
+namespace vins {
+namespace {
+
+constexpr double kTrueTimeOffsetS = 0.005;
+constexpr double kLostTrackPx = 3.0;
+
+/// Statistics of the KLT positions minus the exact ones.
+struct Drift {
+  std::vector<double> step;  ///< |change of the drift| from one image to the next [px]
+  double sum_age20 = 0.0;    ///< sum of |drift| over observations 20-24 images old [px]
+  int count_age20 = 0;
+  double sum_e_v = 0.0;  ///< sum of drift . image velocity [px^2/s]
+  double sum_v_v = 0.0;  ///< sum of |image velocity|^2 [px^2/s^2]
+};
+
+struct Sequence {
+  std::unique_ptr<datasets::Simulator> sim;
+  std::vector<frontend::FrameFeatures> exact;  // one per image
+  Drift drift;
+};
+
+std::string config_path() { return std::string(VINS_SOURCE_DIR) + "/config/sim/sim_mono_imu.yaml"; }
+
+/// The figure8 sequence (20 s, EuRoC IMU noise, td = +5 ms) tracked once for all tests.
+const Sequence& sequence() {
+  static const Sequence s = [] {
+    Sequence out;
+    datasets::SimOptions options;
+    options.trajectory = "figure8";
+    options.duration_s = 20.0;
+    options.seed = 1;
+    options.time_offset_s = kTrueTimeOffsetS;
+    out.sim = std::make_unique<datasets::Simulator>(options);
+    const datasets::Simulator& sim = *out.sim;
+    const std::shared_ptr<const frontend::CameraModel> cam = frontend::make_camera(options.camera);
+    const config::Config cfg = config::load_config(config_path());
+    frontend::FeatureTracker tracker(cfg.tracker, cam);
+    std::map<std::uint64_t, std::optional<Eigen::Vector3d>> landmark;
+    std::map<std::uint64_t, std::pair<Eigen::Vector2d, Eigen::Vector2d>> previous, current;
+    const double dt = 1.0 / options.cam_rate_hz;
+    for (std::size_t i = 0; i < sim.frames().size(); ++i) {
+      frontend::FrameFeatures f = tracker.track(sim.frames()[i].stamp_ns, sim.render_frame(i));
+      std::vector<frontend::FeatureObservation> kept;
+      current.clear();
+      for (frontend::FeatureObservation o : f.features) {
+        auto it = landmark.find(o.id);
+        if (it == landmark.end()) it = landmark.emplace(o.id, sim.landmark_at_pixel(i, o.uv)).first;
+        if (!it->second) continue;
+        const std::optional<Eigen::Vector2d> uv = sim.project_visible(i, *it->second);
+        if (!uv) continue;
+        const Eigen::Vector2d e = o.uv - *uv;
+        if (e.norm() > kLostTrackPx) {
+          it->second.reset();
+          continue;
+        }
+        if (o.track_length >= 20 && o.track_length < 25) {
+          out.drift.sum_age20 += e.norm();
+          ++out.drift.count_age20;
+        }
+        const auto p = previous.find(o.id);
+        if (p != previous.end()) {
+          out.drift.step.push_back((e - p->second.second).norm());
+          const Eigen::Vector2d v = (*uv - p->second.first) / dt;
+          out.drift.sum_e_v += e.dot(v);
+          out.drift.sum_v_v += v.squaredNorm();
+        }
+        current[o.id] = {*uv, e};
+        o.uv = *uv;
+        o.xy = cam->lift(*uv);
+        kept.push_back(o);
+      }
+      previous.swap(current);
+      f.features = kept;
+      out.exact.push_back(f);
+    }
+    return out;
+  }();
+  return s;
+}
+
+struct RunResult {
+  double ate_m = 0.0;       ///< position RMSE after the 4-DoF alignment [m]
+  double sim3_scale = 0.0;  ///< scale of the 7-DoF alignment [-]
+  double td_s = 0.0;        ///< final time offset [s]
+  bool td_released = false;
+  std::size_t poses = 0;
+};
+
+/// The `vins run` loop over the exact tracks, with the simulation's config and `overrides`.
+RunResult run_estimator(const std::vector<std::string>& overrides) {
+  const Sequence& s = sequence();
+  const datasets::Simulator& sim = *s.sim;
+  const config::Config cfg = config::load_config(config_path(), overrides);
+  estimator::Estimator est(cfg.estimator, cfg.initializer, cfg.imu, sim.T_b_c(),
+                           sim.options().camera.intrinsics[0]);
+  const estimator::CalibrationOptions& calib = cfg.estimator.calibration;
+  const auto td_ns = static_cast<std::int64_t>(std::llround(calib.time_offset_s * 1e9));
+  const std::int64_t ahead_ns =
+      calib.time_offset == estimator::TimeOffsetMode::kEstimate
+          ? static_cast<std::int64_t>(std::llround(calib.time_offset_range_s * 1e9))
+          : 0;
+  const std::vector<factors::ImuSample>& imu = sim.imu();
+  std::vector<factors::NavState> estimate;
+  std::size_t next_imu = 0;
+  for (const frontend::FrameFeatures& f : s.exact) {
+    const std::int64_t t_imu = f.t_ns + td_ns;
+    if (t_imu < imu.front().t_ns || t_imu > imu.back().t_ns) continue;
+    while (next_imu < imu.size() && (next_imu == 0 || imu[next_imu - 1].t_ns < t_imu + ahead_ns)) {
+      est.add_imu(imu[next_imu++]);
+    }
+    const estimator::FrameResult r = est.add_frame(f);
+    if (!r.state) continue;
+    factors::NavState state = *r.state;
+    state.t_ns = f.t_ns + static_cast<std::int64_t>(std::llround(est.time_offset_s() * 1e9));
+    if (!estimate.empty() && state.t_ns <= estimate.back().t_ns) {
+      state.t_ns = estimate.back().t_ns + 1;
+    }
+    estimate.push_back(state);
+  }
+  std::vector<factors::NavState> truth;
+  for (const datasets::SimFrame& fr : sim.frames()) truth.push_back(sim.true_state(fr.capture_ns));
+  const app::Association a = app::associate(truth, estimate, 0.01);
+  std::vector<Eigen::Vector3d> est_p, true_p;
+  for (std::size_t k = 0; k < a.gt_index.size(); ++k) {
+    est_p.push_back(estimate[a.est_index[k]].p_w_b);
+    true_p.push_back(truth[a.gt_index[k]].p_w_b);
+  }
+  RunResult out;
+  out.poses = est_p.size();
+  if (est_p.size() < 3) return out;
+  const app::Similarity3 S = app::pos_yaw_alignment(est_p, true_p);
+  double sum2 = 0.0;
+  for (std::size_t k = 0; k < est_p.size(); ++k)
+    sum2 += (S.apply(est_p[k]) - true_p[k]).squaredNorm();
+  out.ate_m = std::sqrt(sum2 / static_cast<double>(est_p.size()));
+  out.sim3_scale = app::umeyama_alignment(est_p, true_p, true).scale;
+  out.td_s = est.time_offset_s();
+  out.td_released = est.time_offset_released_ns().has_value();
+  return out;
+}
+
+TEST(ExactTracks, KltDriftAgainstTheTruth) {
+  const Drift& d = sequence().drift;
+  ASSERT_GE(d.step.size(), 40000u);
+  ASSERT_GE(d.count_age20, 2000);
+  std::vector<double> step = d.step;
+  std::sort(step.begin(), step.end());
+  const double p50 = step[step.size() / 2];
+  const double p90 = step[step.size() * 9 / 10];
+  const double age20 = d.sum_age20 / d.count_age20;
+  // A constant lag (drift = -lag * image velocity) would look like a time offset.
+  const double lag_s = -d.sum_e_v / d.sum_v_v;
+  std::printf(
+      "drift per image: p50 %.4f px, p90 %.4f px; |drift| at 20-24 images %.3f px; "
+      "lag %.3f ms\n",
+      p50, p90, age20, 1e3 * lag_s);
+  // Measured (seed 1, 20 s): p50 0.043, p90 0.109, 0.67 px at 20-24 images, lag -0.06 ms.
+  EXPECT_LT(p50, 0.06);
+  EXPECT_LT(p90, 0.15);
+  EXPECT_LT(age20, 0.9);
+  EXPECT_LT(std::abs(lag_s), 0.0005);
+}
+
+TEST(ExactTracks, TheEstimatorIsAccurateWithTheTrueCalibration) {
+  const RunResult r = run_estimator({"calibration.time_offset_s=0.005"});
+  std::printf("exact tracks, td fixed at the truth: %zu poses, ATE %.2f cm, sim3 scale %.4f\n",
+              r.poses, 100.0 * r.ate_m, r.sim3_scale);
+  ASSERT_GE(r.poses, 350u);
+  // Measured 0.54 cm and 1.0004 (the KLT tracks of `vins run`: 1.43 cm and 0.995).
+  EXPECT_LT(r.ate_m, 0.008);
+  EXPECT_NEAR(r.sim3_scale, 1.0, 0.002);
+}
+
+TEST(ExactTracks, TheEstimatorRecoversTheTimeOffset) {
+  const RunResult r = run_estimator({"calibration.time_offset=estimate"});
+  std::printf("exact tracks, td estimated from 0: %zu poses, ATE %.2f cm, td %.3f ms\n", r.poses,
+              100.0 * r.ate_m, 1e3 * r.td_s);
+  ASSERT_GE(r.poses, 350u);
+  EXPECT_TRUE(r.td_released);
+  // Measured +4.81 ms and 0.63 cm: issue 9's 0.5 ms, which the KLT tracks miss on figure8.
+  EXPECT_NEAR(r.td_s, kTrueTimeOffsetS, 0.0004);
+  EXPECT_LT(r.ate_m, 0.010);
+}
+
+}  // namespace
+}  // namespace vins
