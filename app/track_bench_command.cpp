@@ -75,11 +75,11 @@ int track_bench_command(const std::vector<std::string>& args) {
 
     std::vector<double> wall_ms, cpu_ms;
     // Per-stage thread CPU time reported by the tracker, in the order of the pipeline.
-    const std::vector<std::string> stage_names = {"equalize", "pyramid", "flow",  "check",
-                                                  "ransac",   "detect",  "output"};
+    const std::vector<std::string> stage_names = {"equalize", "pyramid", "flow",   "check",
+                                                  "refine",   "ransac",  "detect", "output"};
     std::vector<std::vector<double>> stage_ms(stage_names.size());
     double features = 0.0, detected = 0.0, lost_flow = 0.0, lost_border = 0.0, lost_fb = 0.0,
-           lost_ransac = 0.0, lost_crowded = 0.0, age_sum = 0.0;
+           lost_ransac = 0.0, lost_crowded = 0.0, age_sum = 0.0, refined = 0.0, reanchored = 0.0;
     std::map<std::uint64_t, int> observations_per_id;  // over all repeats (ids restart)
     double tracks = 0.0, track_observations = 0.0;
     for (long long r = 0; r < repeat; ++r) {
@@ -94,8 +94,8 @@ int track_bench_command(const std::vector<std::string>& args) {
         cpu_ms.push_back(thread_cpu_ms() - cpu0);
         wall_ms.push_back(std::chrono::duration<double, std::milli>(wall1 - wall0).count());
         const frontend::TrackerStats& s = tracker.last_stats();
-        const double stages[] = {s.ms.equalize, s.ms.pyramid, s.ms.flow,  s.ms.check,
-                                 s.ms.ransac,   s.ms.detect,  s.ms.output};
+        const double stages[] = {s.ms.equalize, s.ms.pyramid, s.ms.flow,   s.ms.check,
+                                 s.ms.refine,   s.ms.ransac,  s.ms.detect, s.ms.output};
         for (std::size_t k = 0; k < stage_names.size(); ++k) stage_ms[k].push_back(stages[k]);
         features += s.total;
         for (const frontend::FeatureObservation& o : f.features) {
@@ -108,6 +108,8 @@ int track_bench_command(const std::vector<std::string>& args) {
         lost_fb += s.lost_fb;
         lost_ransac += s.lost_ransac;
         lost_crowded += s.lost_crowded;
+        refined += s.refined;
+        reanchored += s.reanchored;
       }
       tracks += static_cast<double>(observations_per_id.size());
       for (const auto& [id, k] : observations_per_id) track_observations += k;
@@ -141,6 +143,8 @@ int track_bench_command(const std::vector<std::string>& args) {
     per_image.set("lost_forward_backward", lost_fb / count);
     per_image.set("lost_ransac", lost_ransac / count);
     per_image.set("lost_crowded", lost_crowded / count);
+    per_image.set("refined", refined / count);
+    per_image.set("reanchored", reanchored / count);
     json.set("per_image", per_image);
     json.set("mean_track_length", tracks > 0.0 ? track_observations / tracks : 0.0);
 
@@ -167,9 +171,10 @@ int track_bench_command(const std::vector<std::string>& args) {
       std::cout << '\n';
       std::snprintf(buf, sizeof(buf),
                     "  per image: %.1f features, %.1f new; lost %.1f flow, %.1f border, %.1f "
-                    "forward-backward, %.1f ransac, %.1f crowded\n",
+                    "forward-backward, %.1f ransac, %.1f crowded; refined %.1f, re-anchored %.1f\n",
                     features / count, detected / count, lost_flow / count, lost_border / count,
-                    lost_fb / count, lost_ransac / count, lost_crowded / count);
+                    lost_fb / count, lost_ransac / count, lost_crowded / count, refined / count,
+                    reanchored / count);
       std::cout << buf;
       std::snprintf(buf, sizeof(buf),
                     "  mean track length %.2f images (over ids), mean feature age %.2f images\n\n",

@@ -84,6 +84,12 @@ void visit_modules(KeyVisitor& v, Config& c) {
   v.integer("tracker.clahe_tiles", t.clahe_tiles);
   v.integer("tracker.lk_max_iterations", t.lk_max_iterations);
   v.number("tracker.lk_epsilon_px", t.lk_epsilon_px);
+  v.boolean("tracker.affine_refinement", t.affine_refinement);
+  v.integer("tracker.refine_window_px", t.refine_window_px);
+  v.boolean("tracker.refine_checkerboard", t.refine_checkerboard);
+  v.integer("tracker.refine_max_iterations", t.refine_max_iterations);
+  v.number("tracker.refine_epsilon_px", t.refine_epsilon_px);
+  v.number("tracker.refine_max_correction_px", t.refine_max_correction_px);
   v.number("tracker.ransac_confidence", t.ransac_confidence);
   v.boolean("tracker.gyro_prediction", t.gyro_prediction);
 

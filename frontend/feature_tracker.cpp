@@ -60,6 +60,10 @@ FeatureTracker::FeatureTracker(const TrackerOptions& options,
           options_.coarse_window_px > 0 ? options_.coarse_window_px : options_.window_px,
           options_.lk_max_iterations, options_.lk_epsilon_px}),
       detector_(options_.corner_block_px) {
+  refine_params_.window_px = options_.refine_window_px;
+  refine_params_.checkerboard = options_.refine_checkerboard;
+  refine_params_.max_iterations = options_.refine_max_iterations;
+  refine_params_.epsilon_px = options_.refine_epsilon_px;
   if (options_.equalize) {
     clahe_.emplace(options_.clahe_clip_limit, options_.clahe_tiles);
   }
@@ -191,6 +195,27 @@ FrameFeatures FeatureTracker::track(std::int64_t t_ns, const cv::Mat& gray) {
     }
 
     clock.lap(&stats_.ms.check);
+    if (options_.affine_refinement) {
+      for (std::size_t i = 0; i < n; ++i) {
+        if (!keep[i]) continue;
+        Track& t = tracks_[i];
+        const Eigen::Vector2d guess(cur_pts[i].x, cur_pts[i].y);
+        Eigen::Matrix2d warp = t.warp;
+        Eigen::Vector2d uv = guess;
+        if (t.reference && t.reference->track(gray, refine_params_, &warp, &uv) &&
+            (uv - guess).norm() <= options_.refine_max_correction_px &&
+            camera_->in_image(uv, options_.border_px)) {
+          cur_pts[i] = cv::Point2f(static_cast<float>(uv.x()), static_cast<float>(uv.y()));
+          t.warp = warp;
+          ++stats_.refined;
+        } else {
+          t.reference = make_reference(gray, cur_pts[i]);
+          t.warp = Eigen::Matrix2d::Identity();
+          ++stats_.reanchored;
+        }
+      }
+    }
+    clock.lap(&stats_.ms.refine);
     // Fundamental-matrix RANSAC on the undistorted pinhole pixels of the survivors (what
     // CameraModel::undistort_pixel gives, from the lifted positions: each is lifted once).
     std::vector<std::size_t> idx;
@@ -234,7 +259,8 @@ FrameFeatures FeatureTracker::track(std::int64_t t_ns, const cv::Mat& gray) {
     survivors.reserve(n);
     for (std::size_t i = 0; i < n; ++i) {
       if (keep[i]) {
-        survivors.push_back(Track{tracks_[i].id, cur_pts[i], tracks_[i].length + 1, cur_xy[i]});
+        survivors.push_back(Track{tracks_[i].id, cur_pts[i], tracks_[i].length + 1, cur_xy[i],
+                                  tracks_[i].reference, tracks_[i].warp});
       }
     }
     tracks_ = std::move(survivors);
@@ -247,6 +273,12 @@ FrameFeatures FeatureTracker::track(std::int64_t t_ns, const cv::Mat& gray) {
   detect_new(*img);
   std::swap(prev_pyramid_, pyramid_);
   clock.lap(&stats_.ms.detect);
+  if (options_.affine_refinement) {
+    for (Track& t : tracks_) {
+      if (t.length == 1) t.reference = make_reference(gray, t.uv);
+    }
+  }
+  clock.lap(&stats_.ms.refine);
 
   FrameFeatures out;
   out.t_ns = t_ns;
@@ -275,6 +307,15 @@ FrameFeatures FeatureTracker::track(std::int64_t t_ns, const cv::Mat& gray) {
   prev_t_ns_ = t_ns;
   has_prev_ = true;
   return out;
+}
+
+std::shared_ptr<const AffineReference> FeatureTracker::make_reference(const cv::Mat& gray,
+                                                                      const cv::Point2f& uv) const {
+  auto reference = std::make_shared<AffineReference>();
+  if (!reference->build(gray, Eigen::Vector2d(uv.x, uv.y), refine_params_)) {
+    return nullptr;
+  }
+  return reference;
 }
 
 void FeatureTracker::detect_new(const cv::Mat& img) {
@@ -317,7 +358,8 @@ void FeatureTracker::detect_new(const cv::Mat& img) {
   detector_.detect(img, mask_, wanted, options_.corner_quality, options_.min_distance_px,
                    &corners_);
   for (const cv::Point2f& c : corners_) {
-    tracks_.push_back(Track{next_id_++, c, 1, camera_->lift(Eigen::Vector2d(c.x, c.y))});
+    tracks_.push_back(Track{next_id_++, c, 1, camera_->lift(Eigen::Vector2d(c.x, c.y)), nullptr,
+                            Eigen::Matrix2d::Identity()});
   }
   stats_.detected = static_cast<int>(corners_.size());
 }

@@ -6,7 +6,11 @@
 // failing the forward-backward check -> fundamental-matrix RANSAC on undistorted points (threshold
 // in pixels of a pinhole with the camera's focal length) -> keep tracks at least min_distance_px
 // apart, longest first
-// -> top up to max_features with Shi-Tomasi corners -> undistort, velocities.
+// -> top up to max_features with Shi-Tomasi corners -> undistort, velocities. With
+// affine_refinement, every position that passed the checks is then refined against its track's
+// reference patch (AffineReference, on the raw image), which does not drift; a refinement that
+// fails or moves the point more than refine_max_correction_px re-anchors the reference at the LK
+// position. The refinement runs before the RANSAC, new tracks take their reference at detection.
 //
 // Publish rate: with publish_rate_hz > 0 every image is still tracked (KLT needs small
 // motion), but only images at about that rate are marked published (last_published()); only
@@ -24,6 +28,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "frontend/affine_refiner.h"
 #include "frontend/camera_model.h"
 #include "frontend/clahe.h"
 #include "frontend/corner_detector.h"
@@ -41,6 +46,8 @@ struct TrackerStats {
   int lost_fb = 0;         ///< failed the forward-backward check
   int lost_ransac = 0;     ///< fundamental-matrix outliers
   int lost_crowded = 0;    ///< closer than min_distance_px to a longer track
+  int refined = 0;         ///< positions refined against the track's reference
+  int reanchored = 0;      ///< references taken again (refinement failed or had none)
   int detected = 0;        ///< new Shi-Tomasi corners
   int total = 0;           ///< features of this image
   bool published = false;  ///< whether this image is published
@@ -50,6 +57,7 @@ struct TrackerStats {
     double pyramid = 0.0;   ///< image pyramid
     double flow = 0.0;      ///< forward LK (and the retry of failed predictions)
     double check = 0.0;     ///< border and forward-backward checks
+    double refine = 0.0;    ///< affine refinement against the references (and new references)
     double ransac = 0.0;    ///< undistortion + fundamental-matrix RANSAC
     double detect = 0.0;    ///< min-distance mask + Shi-Tomasi top-up
     double output = 0.0;    ///< lift, velocities, FrameFeatures
@@ -84,7 +92,13 @@ class FeatureTracker {
     cv::Point2f uv;
     int length;
     Eigen::Vector2d xy;  // camera_->lift(uv), computed once per position
+    std::shared_ptr<const AffineReference> reference;    // null: none yet (or none possible)
+    Eigen::Matrix2d warp = Eigen::Matrix2d::Identity();  // reference -> this image
   };
+
+  /// A reference for a track at uv of the raw image (null if the patch cannot be used).
+  std::shared_ptr<const AffineReference> make_reference(const cv::Mat& gray,
+                                                        const cv::Point2f& uv) const;
 
   void detect_new(const cv::Mat& img);
   bool decide_publish(std::int64_t t_ns);
@@ -95,6 +109,7 @@ class FeatureTracker {
   PyramidalLk lk_;
   LkPyramid prev_pyramid_;  // of the previous image
   LkPyramid pyramid_;       // of this image (buffers reused from two images ago)
+  AffineRefinerParams refine_params_;
   std::vector<Track> tracks_;
   std::map<std::uint64_t, Eigen::Vector2d> predictions_;
   std::map<std::uint64_t, Eigen::Vector2d> prev_published_xy_;

@@ -27,6 +27,14 @@ std::vector<std::string> TrackerOptions::validate() const {
   if (clahe_tiles < 1 || clahe_tiles > 64) e.push_back("clahe_tiles must be in [1, 64]");
   if (lk_max_iterations < 1 || lk_max_iterations > 1000)
     e.push_back("lk_max_iterations must be in [1, 1000]");
+  if (refine_window_px < 5 || refine_window_px > 63 || refine_window_px % 2 == 0)
+    e.push_back("refine_window_px must be odd and in [5, 63] px");
+  if (refine_max_iterations < 1 || refine_max_iterations > 100)
+    e.push_back("refine_max_iterations must be in [1, 100]");
+  if (!(refine_epsilon_px > 0.0 && refine_epsilon_px <= 1.0))
+    e.push_back("refine_epsilon_px must be in (0, 1] px");
+  if (!(refine_max_correction_px > 0.0 && refine_max_correction_px <= 10.0))
+    e.push_back("refine_max_correction_px must be in (0, 10] px");
   if (!(lk_epsilon_px > 0.0 && lk_epsilon_px <= 1.0))
     e.push_back("lk_epsilon_px must be in (0, 1] px");
   if (!(ransac_confidence > 0.0 && ransac_confidence < 1.0))

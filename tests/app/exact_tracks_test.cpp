@@ -5,9 +5,10 @@
 // observation is dropped where that landmark is hidden, and so is the rest of a track once the
 // KLT position is more than 3 px away from it (lost, or sliding on a T-junction).
 //
-// What this separates: on the KLT tracks figure8's time offset ends 0.9-1.3 ms off and the
-// trajectory is shrunk by 0.5 %; on exact tracks the same estimator recovers td within 0.2 ms
-// with a scale within 0.05 %. So those errors come from the tracks (their drift, below), not
+// What this separates: on the frame-to-frame KLT tracks figure8's time offset ended 0.9-1.3 ms
+// off and the trajectory was shrunk by 0.5 %; on exact tracks the same estimator recovers td
+// within 0.2 ms with a scale within 0.05 %. Those errors came from the tracks' drift (measured
+// below, with and without the tracker's affine refinement that now removes most of it), not
 // from the estimator's model (initial/CALIBRATION.md).
 #include <algorithm>
 #include <cmath>
@@ -44,10 +45,69 @@ struct Drift {
   double sum_v_v = 0.0;  ///< sum of |image velocity|^2 [px^2/s^2]
 };
 
+/// A tracker's observations compared with the exact ones, image by image.
+class TrackComparison {
+ public:
+  TrackComparison(const datasets::Simulator& sim, const frontend::TrackerOptions& options)
+      : sim_(sim),
+        camera_(frontend::make_camera(sim.options().camera)),
+        tracker_(options, camera_) {}
+
+  /// Tracks image i; returns the exact observations of the tracks (see the file comment).
+  frontend::FrameFeatures track(std::size_t i, const cv::Mat& image) {
+    frontend::FrameFeatures f = tracker_.track(sim_.frames()[i].stamp_ns, image);
+    std::vector<frontend::FeatureObservation> kept;
+    current_.clear();
+    const double dt = 1.0 / sim_.options().cam_rate_hz;
+    for (frontend::FeatureObservation o : f.features) {
+      auto it = landmark_.find(o.id);
+      if (it == landmark_.end())
+        it = landmark_.emplace(o.id, sim_.landmark_at_pixel(i, o.uv)).first;
+      if (!it->second) continue;
+      const std::optional<Eigen::Vector2d> uv = sim_.project_visible(i, *it->second);
+      if (!uv) continue;
+      const Eigen::Vector2d e = o.uv - *uv;
+      if (e.norm() > kLostTrackPx) {
+        it->second.reset();
+        continue;
+      }
+      if (o.track_length >= 20 && o.track_length < 25) {
+        drift_.sum_age20 += e.norm();
+        ++drift_.count_age20;
+      }
+      const auto p = previous_.find(o.id);
+      if (p != previous_.end()) {
+        drift_.step.push_back((e - p->second.second).norm());
+        const Eigen::Vector2d v = (*uv - p->second.first) / dt;
+        drift_.sum_e_v += e.dot(v);
+        drift_.sum_v_v += v.squaredNorm();
+      }
+      current_[o.id] = {*uv, e};
+      o.uv = *uv;
+      o.xy = camera_->lift(*uv);
+      kept.push_back(o);
+    }
+    previous_.swap(current_);
+    f.features = kept;
+    return f;
+  }
+
+  const Drift& drift() const { return drift_; }
+
+ private:
+  const datasets::Simulator& sim_;
+  std::shared_ptr<const frontend::CameraModel> camera_;
+  frontend::FeatureTracker tracker_;
+  std::map<std::uint64_t, std::optional<Eigen::Vector3d>> landmark_;
+  std::map<std::uint64_t, std::pair<Eigen::Vector2d, Eigen::Vector2d>> previous_, current_;
+  Drift drift_;
+};
+
 struct Sequence {
   std::unique_ptr<datasets::Simulator> sim;
-  std::vector<frontend::FrameFeatures> exact;  // one per image
-  Drift drift;
+  std::vector<frontend::FrameFeatures> exact;  // one per image, from the default tracker
+  Drift drift;                                 // of the default tracker
+  Drift drift_lk_only;                         // of the same tracker without the refinement
 };
 
 std::string config_path() { return std::string(VINS_SOURCE_DIR) + "/config/sim/sim_mono_imu.yaml"; }
@@ -63,47 +123,17 @@ const Sequence& sequence() {
     options.time_offset_s = kTrueTimeOffsetS;
     out.sim = std::make_unique<datasets::Simulator>(options);
     const datasets::Simulator& sim = *out.sim;
-    const std::shared_ptr<const frontend::CameraModel> cam = frontend::make_camera(options.camera);
     const config::Config cfg = config::load_config(config_path());
-    frontend::FeatureTracker tracker(cfg.tracker, cam);
-    std::map<std::uint64_t, std::optional<Eigen::Vector3d>> landmark;
-    std::map<std::uint64_t, std::pair<Eigen::Vector2d, Eigen::Vector2d>> previous, current;
-    const double dt = 1.0 / options.cam_rate_hz;
+    frontend::TrackerOptions lk_only = cfg.tracker;
+    lk_only.affine_refinement = false;
+    TrackComparison refined(sim, cfg.tracker), unrefined(sim, lk_only);
     for (std::size_t i = 0; i < sim.frames().size(); ++i) {
-      frontend::FrameFeatures f = tracker.track(sim.frames()[i].stamp_ns, sim.render_frame(i));
-      std::vector<frontend::FeatureObservation> kept;
-      current.clear();
-      for (frontend::FeatureObservation o : f.features) {
-        auto it = landmark.find(o.id);
-        if (it == landmark.end()) it = landmark.emplace(o.id, sim.landmark_at_pixel(i, o.uv)).first;
-        if (!it->second) continue;
-        const std::optional<Eigen::Vector2d> uv = sim.project_visible(i, *it->second);
-        if (!uv) continue;
-        const Eigen::Vector2d e = o.uv - *uv;
-        if (e.norm() > kLostTrackPx) {
-          it->second.reset();
-          continue;
-        }
-        if (o.track_length >= 20 && o.track_length < 25) {
-          out.drift.sum_age20 += e.norm();
-          ++out.drift.count_age20;
-        }
-        const auto p = previous.find(o.id);
-        if (p != previous.end()) {
-          out.drift.step.push_back((e - p->second.second).norm());
-          const Eigen::Vector2d v = (*uv - p->second.first) / dt;
-          out.drift.sum_e_v += e.dot(v);
-          out.drift.sum_v_v += v.squaredNorm();
-        }
-        current[o.id] = {*uv, e};
-        o.uv = *uv;
-        o.xy = cam->lift(*uv);
-        kept.push_back(o);
-      }
-      previous.swap(current);
-      f.features = kept;
-      out.exact.push_back(f);
+      const cv::Mat image = sim.render_frame(i);
+      out.exact.push_back(refined.track(i, image));
+      unrefined.track(i, image);
     }
+    out.drift = refined.drift();
+    out.drift_lk_only = unrefined.drift();
     return out;
   }();
   return s;
@@ -170,26 +200,43 @@ RunResult run_estimator(const std::vector<std::string>& overrides) {
   return out;
 }
 
-TEST(ExactTracks, KltDriftAgainstTheTruth) {
-  const Drift& d = sequence().drift;
-  ASSERT_GE(d.step.size(), 40000u);
-  ASSERT_GE(d.count_age20, 2000);
+struct DriftSummary {
+  double p50 = 0.0, p90 = 0.0;  ///< of the per-image change [px]
+  double age20 = 0.0;           ///< mean |drift| 20-24 images after the start [px]
+  double lag_s = 0.0;           ///< drift = -lag * image velocity, least squares [s]
+};
+
+DriftSummary summarize(const Drift& d, const char* name) {
+  EXPECT_GE(d.step.size(), 40000u) << name;
+  EXPECT_GE(d.count_age20, 2000) << name;
   std::vector<double> step = d.step;
   std::sort(step.begin(), step.end());
-  const double p50 = step[step.size() / 2];
-  const double p90 = step[step.size() * 9 / 10];
-  const double age20 = d.sum_age20 / d.count_age20;
-  // A constant lag (drift = -lag * image velocity) would look like a time offset.
-  const double lag_s = -d.sum_e_v / d.sum_v_v;
+  DriftSummary out;
+  out.p50 = step[step.size() / 2];
+  out.p90 = step[step.size() * 9 / 10];
+  out.age20 = d.sum_age20 / std::max(1, d.count_age20);
+  // A constant lag would look like a time offset.
+  out.lag_s = -d.sum_e_v / d.sum_v_v;
   std::printf(
-      "drift per image: p50 %.4f px, p90 %.4f px; |drift| at 20-24 images %.3f px; "
+      "%s: drift per image p50 %.4f px, p90 %.4f px; |drift| at 20-24 images %.3f px; "
       "lag %.3f ms\n",
-      p50, p90, age20, 1e3 * lag_s);
-  // Measured (seed 1, 20 s): p50 0.043, p90 0.109, 0.67 px at 20-24 images, lag -0.06 ms.
-  EXPECT_LT(p50, 0.06);
-  EXPECT_LT(p90, 0.15);
-  EXPECT_LT(age20, 0.9);
-  EXPECT_LT(std::abs(lag_s), 0.0005);
+      name, out.p50, out.p90, out.age20, 1e3 * out.lag_s);
+  return out;
+}
+
+TEST(ExactTracks, KltDriftAgainstTheTruth) {
+  const DriftSummary refined = summarize(sequence().drift, "refined");
+  const DriftSummary lk_only = summarize(sequence().drift_lk_only, "LK only");
+  // Measured (seed 1, 20 s): LK only p50 0.044 px, p90 0.110 px, 0.56 px at 20-24 images
+  // (0.67 px with the former 21 px window and epsilon 0.003); with the affine refinement
+  // 0.021 px, 0.075 px and 0.15 px. No lag in either (-0.05 and -0.11 ms).
+  EXPECT_LT(lk_only.age20, 0.9);
+  EXPECT_LT(refined.p50, 0.03);
+  EXPECT_LT(refined.p90, 0.1);
+  EXPECT_LT(refined.age20, 0.3);
+  EXPECT_LT(refined.age20, 0.5 * lk_only.age20);
+  EXPECT_LT(std::abs(refined.lag_s), 0.0005);
+  EXPECT_LT(std::abs(lk_only.lag_s), 0.0005);
 }
 
 TEST(ExactTracks, TheEstimatorIsAccurateWithTheTrueCalibration) {

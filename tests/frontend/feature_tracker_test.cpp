@@ -151,9 +151,11 @@ TEST(FeatureTracker, StaticClipInventsNoMotion) {
       EXPECT_LT(median.norm(), 0.03) << "frame " << k;
     }
   }
-  // Still frames: per-feature flow is sensor noise only.
+  // Still frames: per-feature flow is sensor noise only. Measured p50 / p90: 0.035 / 0.099 px
+  // with the frame-to-frame LK alone, 0.037 / 0.104 px with the affine refinement (each image
+  // matched against one noisy reference patch instead of the previous image).
   EXPECT_LT(percentile(still_flow, 0.5), 0.05);
-  EXPECT_LT(percentile(still_flow, 0.9), 0.1);
+  EXPECT_LT(percentile(still_flow, 0.9), 0.115);
   // Whole clip: features move together (vibration is nearly a global shift).
   EXPECT_LT(percentile(residual, 0.5), 0.1);
   EXPECT_LT(percentile(residual, 0.9), 0.3);
@@ -265,6 +267,20 @@ TEST(FeatureTracker, WrongImagesAreClearErrors) {
     FAIL() << "expected std::invalid_argument";
   } catch (const std::invalid_argument& e) {
     EXPECT_STREQ(e.what(), "invalid tracker options: window_px must be odd and in [5, 61] px;");
+  }
+  bad = TrackerOptions{};
+  bad.refine_window_px = 20;
+  bad.refine_max_iterations = 0;
+  bad.refine_epsilon_px = 0.0;
+  bad.refine_max_correction_px = 11.0;
+  try {
+    FeatureTracker t(bad, euroc_camera());
+    FAIL() << "expected std::invalid_argument";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(),
+                 "invalid tracker options: refine_window_px must be odd and in [5, 63] px; "
+                 "refine_max_iterations must be in [1, 100]; refine_epsilon_px must be in (0, 1] "
+                 "px; refine_max_correction_px must be in (0, 10] px;");
   }
   bad = TrackerOptions{};
   bad.coarse_window_px = 12;  // even
