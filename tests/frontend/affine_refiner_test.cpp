@@ -48,46 +48,46 @@ Eigen::Matrix2d rotation_scale(double deg, double scale) {
   return scale * R;
 }
 
-TEST(AffineReference, RecoversAKnownAffineWarp) {
-  const Eigen::Vector2d centre(101.3, 97.6);
-  const cv::Mat ref = draw(Eigen::Matrix2d::Identity(), Eigen::Vector2d::Zero());
+/// Error of the refinement of a reference taken at `centre` of the undeformed texture, in the
+/// image draw(M, shift, gain, offset), seeded with no deformation at the true position + seed.
+struct Recovery {
+  double position_px = 0.0;  ///< |t - true t|
+  double warp = 0.0;         ///< |A - true A| (Frobenius)
+};
+Recovery recover(const Eigen::Vector2d& centre, const Eigen::Matrix2d& M,
+                 const Eigen::Vector2d& shift, double gain, double offset,
+                 const Eigen::Vector2d& seed) {
   AffineReference reference;
-  ASSERT_TRUE(reference.build(ref, centre, AffineRefinerParams{}));
-  Eigen::Matrix2d M = rotation_scale(6.0, 1.08);
-  M(0, 1) += 0.04;  // and a shear
-  const Eigen::Vector2d shift(7.4, -3.1);
+  EXPECT_TRUE(reference.build(draw(Eigen::Matrix2d::Identity(), Eigen::Vector2d::Zero()), centre,
+                              AffineRefinerParams{}));
   const Truth want = truth(M, shift, centre);
-  const cv::Mat img = draw(M, shift);
   AffineRefinerParams params;
   params.max_iterations = 30;
   params.epsilon_px = 1e-4;
-  // Seeded with no deformation and 0.6 px off, as the frame-to-frame LK would hand it over.
   Eigen::Matrix2d A = Eigen::Matrix2d::Identity();
-  Eigen::Vector2d t = want.t + Eigen::Vector2d(0.6, -0.4);
-  ASSERT_TRUE(reference.track(img, params, &A, &t));
+  Eigen::Vector2d t = want.t + seed;
+  EXPECT_TRUE(reference.track(draw(M, shift, gain, offset), params, &A, &t));
+  return Recovery{(t - want.t).norm(), (A - want.A).norm()};
+}
+
+TEST(AffineReference, RecoversAKnownAffineWarp) {
+  Eigen::Matrix2d M = rotation_scale(6.0, 1.08);
+  M(0, 1) += 0.04;  // and a shear
+  // Seeded 0.7 px off, as the frame-to-frame LK would hand it over.
+  const Recovery r = recover(Eigen::Vector2d(101.3, 97.6), M, Eigen::Vector2d(7.4, -3.1), 1.0, 0.0,
+                             Eigen::Vector2d(0.6, -0.4));
   // Measured 0.026 px: both patches are bilinear samples of 8-bit images (the template at a
   // subpixel centre, the image through an 8 % scale change), which smooth them differently.
-  EXPECT_LT((t - want.t).norm(), 0.05) << t.transpose() << " vs " << want.t.transpose();
-  EXPECT_LT((A - want.A).norm(), 0.01) << A;
+  EXPECT_LT(r.position_px, 0.05);
+  EXPECT_LT(r.warp, 0.01);
 }
 
 TEST(AffineReference, MatchesThroughAGainAndOffsetChange) {
-  const Eigen::Vector2d centre(120.0, 90.0);
-  AffineReference reference;
-  ASSERT_TRUE(reference.build(draw(Eigen::Matrix2d::Identity(), Eigen::Vector2d::Zero()), centre,
-                              AffineRefinerParams{}));
-  const Eigen::Matrix2d M = rotation_scale(-3.0, 0.95);
-  const Eigen::Vector2d shift(-4.2, 2.7);
-  const Truth want = truth(M, shift, centre);
-  const cv::Mat img = draw(M, shift, 0.7, 30.0);  // darker and lower contrast
-  AffineRefinerParams params;
-  params.max_iterations = 30;
-  params.epsilon_px = 1e-4;
-  Eigen::Matrix2d A = Eigen::Matrix2d::Identity();
-  Eigen::Vector2d t = want.t + Eigen::Vector2d(-0.3, 0.5);
-  ASSERT_TRUE(reference.track(img, params, &A, &t));
-  EXPECT_LT((t - want.t).norm(), 0.03) << t.transpose() << " vs " << want.t.transpose();
-  EXPECT_LT((A - want.A).norm(), 0.01) << A;
+  // Darker and lower contrast.
+  const Recovery r = recover(Eigen::Vector2d(120.0, 90.0), rotation_scale(-3.0, 0.95),
+                             Eigen::Vector2d(-4.2, 2.7), 0.7, 30.0, Eigen::Vector2d(-0.3, 0.5));
+  EXPECT_LT(r.position_px, 0.03);
+  EXPECT_LT(r.warp, 0.01);
 }
 
 TEST(AffineReference, PortableAndAvx2SamplingGiveTheSameBits) {
