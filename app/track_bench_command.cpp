@@ -79,7 +79,8 @@ int track_bench_command(const std::vector<std::string>& args) {
                                                   "refine",   "ransac",  "detect", "output"};
     std::vector<std::vector<double>> stage_ms(stage_names.size());
     double features = 0.0, detected = 0.0, lost_flow = 0.0, lost_border = 0.0, lost_fb = 0.0,
-           lost_ransac = 0.0, lost_crowded = 0.0, age_sum = 0.0, refined = 0.0, reanchored = 0.0;
+           lost_ransac = 0.0, lost_crowded = 0.0, age_sum = 0.0, refined = 0.0, reanchored = 0.0,
+           lost_refine = 0.0;
     std::map<std::uint64_t, int> observations_per_id;  // over all repeats (ids restart)
     double tracks = 0.0, track_observations = 0.0;
     for (long long r = 0; r < repeat; ++r) {
@@ -110,6 +111,7 @@ int track_bench_command(const std::vector<std::string>& args) {
         lost_crowded += s.lost_crowded;
         refined += s.refined;
         reanchored += s.reanchored;
+        lost_refine += s.lost_refine;
       }
       tracks += static_cast<double>(observations_per_id.size());
       for (const auto& [id, k] : observations_per_id) track_observations += k;
@@ -145,6 +147,7 @@ int track_bench_command(const std::vector<std::string>& args) {
     per_image.set("lost_crowded", lost_crowded / count);
     per_image.set("refined", refined / count);
     per_image.set("reanchored", reanchored / count);
+    per_image.set("lost_refine", lost_refine / count);
     json.set("per_image", per_image);
     json.set("mean_track_length", tracks > 0.0 ? track_observations / tracks : 0.0);
 
@@ -171,10 +174,11 @@ int track_bench_command(const std::vector<std::string>& args) {
       std::cout << '\n';
       std::snprintf(buf, sizeof(buf),
                     "  per image: %.1f features, %.1f new; lost %.1f flow, %.1f border, %.1f "
-                    "forward-backward, %.1f ransac, %.1f crowded; refined %.1f, re-anchored %.1f\n",
+                    "forward-backward, %.1f ransac, %.1f crowded; refined %.1f, re-anchored %.1f, "
+                    "lost in refinement %.1f\n",
                     features / count, detected / count, lost_flow / count, lost_border / count,
                     lost_fb / count, lost_ransac / count, lost_crowded / count, refined / count,
-                    reanchored / count);
+                    reanchored / count, lost_refine / count);
       std::cout << buf;
       std::snprintf(buf, sizeof(buf),
                     "  mean track length %.2f images (over ids), mean feature age %.2f images\n\n",

@@ -90,6 +90,7 @@ void visit_modules(KeyVisitor& v, Config& c) {
   v.integer("tracker.refine_max_iterations", t.refine_max_iterations);
   v.number("tracker.refine_epsilon_px", t.refine_epsilon_px);
   v.number("tracker.refine_max_correction_px", t.refine_max_correction_px);
+  v.boolean("tracker.refine_drop_failed", t.refine_drop_failed);
   v.number("tracker.ransac_confidence", t.ransac_confidence);
   v.boolean("tracker.gyro_prediction", t.gyro_prediction);
 

@@ -208,6 +208,9 @@ FrameFeatures FeatureTracker::track(std::int64_t t_ns, const cv::Mat& gray) {
           cur_pts[i] = cv::Point2f(static_cast<float>(uv.x()), static_cast<float>(uv.y()));
           t.warp = warp;
           ++stats_.refined;
+        } else if (t.reference && options_.refine_drop_failed) {
+          keep[i] = false;  // no longer the patch it started as: slid, occluded or lost
+          ++stats_.lost_refine;
         } else {
           t.reference = make_reference(gray, cur_pts[i]);
           t.warp = Eigen::Matrix2d::Identity();

@@ -48,6 +48,7 @@ struct TrackerStats {
   int lost_crowded = 0;    ///< closer than min_distance_px to a longer track
   int refined = 0;         ///< positions refined against the track's reference
   int reanchored = 0;      ///< references taken again (refinement failed or had none)
+  int lost_refine = 0;     ///< refinement against the reference failed (refine_drop_failed)
   int detected = 0;        ///< new Shi-Tomasi corners
   int total = 0;           ///< features of this image
   bool published = false;  ///< whether this image is published

@@ -35,6 +35,9 @@ struct TrackerOptions {
   /// A refinement moving the LK position further than this re-anchors the reference at the
   /// LK position instead [px].
   double refine_max_correction_px = 1.0;
+  /// A track whose refinement fails (or corrects too much) is ended instead of re-anchored; a
+  /// track without a usable reference is still re-anchored.
+  bool refine_drop_failed = true;
   /// Seed each search at the track rotated by the gyro since the previous image (what `vins
   /// run` hands to set_predictions); the tracker itself only sees the predictions.
   bool gyro_prediction = true;
