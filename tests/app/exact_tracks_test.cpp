@@ -229,7 +229,8 @@ TEST(ExactTracks, KltDriftAgainstTheTruth) {
   const DriftSummary lk_only = summarize(sequence().drift_lk_only, "LK only");
   // Measured (seed 1, 20 s): LK only p50 0.044 px, p90 0.110 px, 0.56 px at 20-24 images
   // (0.67 px with the former 21 px window and epsilon 0.003); with the affine refinement
-  // 0.021 px, 0.075 px and 0.15 px. No lag in either (-0.05 and -0.11 ms).
+  // 0.021 px, 0.075 px and 0.15 px (the same with failed tracks ended or re-anchored). No lag
+  // in either (-0.05 to -0.11 ms).
   EXPECT_LT(lk_only.age20, 0.9);
   EXPECT_LT(refined.p50, 0.03);
   EXPECT_LT(refined.p90, 0.1);
