@@ -133,18 +133,6 @@ __attribute__((target("avx2"), flatten)) void warp_sums_avx2(const std::uint8_t*
 }
 #endif
 
-/// Bilinear sample of an 8-bit image; the caller guarantees 0 <= x < cols - 1, 0 <= y < rows - 1.
-inline float sample(const cv::Mat& m, float x, float y) {
-  const int i = static_cast<int>(x);
-  const int j = static_cast<int>(y);
-  const float fx = x - static_cast<float>(i);
-  const float fy = y - static_cast<float>(j);
-  const std::uint8_t* r0 = m.ptr<std::uint8_t>(j) + i;
-  const std::uint8_t* r1 = m.ptr<std::uint8_t>(j + 1) + i;
-  return (1.0F - fy) * ((1.0F - fx) * static_cast<float>(r0[0]) + fx * static_cast<float>(r0[1])) +
-         fy * ((1.0F - fx) * static_cast<float>(r1[0]) + fx * static_cast<float>(r1[1]));
-}
-
 /// Whether every point within `reach` px of the square [-half, half]^2 mapped by (A, t) can be
 /// sampled bilinearly.
 bool inside(const cv::Mat& m, const Eigen::Matrix2d& A, const Eigen::Vector2d& t, int half,

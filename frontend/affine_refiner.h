@@ -24,7 +24,7 @@ namespace vins::frontend {
 
 /// Options of the affine search.
 struct AffineRefinerParams {
-  int window_px = 15;         ///< patch side [px] (odd, >= 5, <= AffineReference::kMaxWindowPx)
+  int window_px = 21;         ///< patch side [px] (odd, >= 5, <= AffineReference::kMaxWindowPx)
   bool checkerboard = false;  ///< use every other pixel of the patch (half the cost)
   int max_iterations = 10;    ///< Gauss-Newton steps [-]
   double epsilon_px = 0.003;  ///< stop when the centre moves less than this in a step [px]

@@ -56,12 +56,13 @@ struct Recovery {
 };
 Recovery recover(const Eigen::Vector2d& centre, const Eigen::Matrix2d& M,
                  const Eigen::Vector2d& shift, double gain, double offset,
-                 const Eigen::Vector2d& seed) {
-  AffineReference reference;
-  EXPECT_TRUE(reference.build(draw(Eigen::Matrix2d::Identity(), Eigen::Vector2d::Zero()), centre,
-                              AffineRefinerParams{}));
-  const Truth want = truth(M, shift, centre);
+                 const Eigen::Vector2d& seed, bool checkerboard = false) {
   AffineRefinerParams params;
+  params.checkerboard = checkerboard;
+  AffineReference reference;
+  EXPECT_TRUE(
+      reference.build(draw(Eigen::Matrix2d::Identity(), Eigen::Vector2d::Zero()), centre, params));
+  const Truth want = truth(M, shift, centre);
   params.max_iterations = 30;
   params.epsilon_px = 1e-4;
   Eigen::Matrix2d A = Eigen::Matrix2d::Identity();
@@ -80,6 +81,11 @@ TEST(AffineReference, RecoversAKnownAffineWarp) {
   // subpixel centre, the image through an 8 % scale change), which smooth them differently.
   EXPECT_LT(r.position_px, 0.05);
   EXPECT_LT(r.warp, 0.01);
+  // Every other pixel of the patch: the same answer from half the samples.
+  const Recovery half = recover(Eigen::Vector2d(101.3, 97.6), M, Eigen::Vector2d(7.4, -3.1), 1.0,
+                                0.0, Eigen::Vector2d(0.6, -0.4), true);
+  EXPECT_LT(half.position_px, 0.05);
+  EXPECT_LT(half.warp, 0.01);
 }
 
 TEST(AffineReference, MatchesThroughAGainAndOffsetChange) {
