@@ -20,7 +20,7 @@
 namespace vins::frontend {
 namespace {
 
-constexpr int kF8Lanes = 8;
+constexpr int kF8Lanes = AffineReference::kLanes;
 /// Distance the warped patch keeps from the image edges: the gathers read two bytes beyond
 /// each bilinear pair [px].
 constexpr double kFetchMarginPx = 3.0;

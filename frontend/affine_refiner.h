@@ -4,12 +4,13 @@
 // deformed patch (perspective, scale, roll), and the small errors add up along the track
 // (measured on rendered figure8: 0.043 px per image, 0.9 px after 40 images;
 // tests/app/exact_tracks_test.cpp). Matching every image against the patch where the track
-// started, with an affine warp that absorbs the deformation, does not accumulate: 0.2 px after
-// 40 images, and the estimator's error on figure8 falls from 1.8 to 0.5 cm.
+// started, with an affine warp that absorbs the deformation, does not accumulate: 0.15 px after
+// 20-24 images, and `vins bench` on figure8 falls from 1.43 to 0.52 cm (with failed tracks
+// ended, FeatureTracker's refine_drop_failed).
 //
 // The reference is a square patch of the image where the track started (or was re-anchored),
-// taken bilinearly around the track's subpixel position, with its gradients (central
-// differences of bilinear samples half a pixel apart). The search is inverse-compositional
+// resampled bilinearly around the track's subpixel position with a 1 px ring, and its
+// gradients (central differences on that resampled patch). The search is inverse-compositional
 // Gauss-Newton on the six affine parameters, seeded by the frame-to-frame LK position and the
 // previous image's warp, on the raw image (not CLAHE-equalized: that mapping changes from image
 // to image), with the brightness of the patch matched by gain and offset at every step.
@@ -35,6 +36,7 @@ struct AffineRefinerParams {
 class AffineReference {
  public:
   static constexpr int kMaxWindowPx = 63;  ///< largest window_px
+  static constexpr int kLanes = 8;         ///< samples per vector step (the padding unit)
   /// Takes the patch of the 8-bit image around uv. False (and unusable) when the patch or its
   /// gradient ring leaves the image, or the patch has too little texture.
   bool build(const cv::Mat& image, const Eigen::Vector2d& uv, const AffineRefinerParams& params);
@@ -49,7 +51,6 @@ class AffineReference {
              Eigen::Vector2d* t) const;
 
  private:
-  static constexpr int kLanes = 8;
   /// Offset of steepest-descent image c in sd_.
   std::size_t plane(int c) const { return static_cast<std::size_t>(c * padded_); }
 

@@ -9,8 +9,10 @@
 // -> top up to max_features with Shi-Tomasi corners -> undistort, velocities. With
 // affine_refinement, every position that passed the checks is then refined against its track's
 // reference patch (AffineReference, on the raw image), which does not drift; a refinement that
-// fails or moves the point more than refine_max_correction_px re-anchors the reference at the LK
-// position. The refinement runs before the RANSAC, new tracks take their reference at detection.
+// fails or moves the point more than refine_max_correction_px ends the track (with
+// refine_drop_failed; else it re-anchors the reference at the LK position). A track without a
+// usable reference (near the border, flat) takes one at its LK position when it can. The
+// refinement runs before the RANSAC, new tracks take their reference at detection.
 //
 // Publish rate: with publish_rate_hz > 0 every image is still tracked (KLT needs small
 // motion), but only images at about that rate are marked published (last_published()); only
@@ -47,7 +49,8 @@ struct TrackerStats {
   int lost_ransac = 0;     ///< fundamental-matrix outliers
   int lost_crowded = 0;    ///< closer than min_distance_px to a longer track
   int refined = 0;         ///< positions refined against the track's reference
-  int reanchored = 0;      ///< references taken again (refinement failed or had none)
+  int reanchored = 0;      ///< references (re)taken or tried at the LK position: none yet, none
+                           ///< possible, or a failed refinement without refine_drop_failed
   int lost_refine = 0;     ///< refinement against the reference failed (refine_drop_failed)
   int detected = 0;        ///< new Shi-Tomasi corners
   int total = 0;           ///< features of this image
