@@ -141,7 +141,7 @@ Simulator::Simulator(const SimOptions& options) : options_(options) {
   const auto duration_ns = static_cast<std::int64_t>(std::llround(duration * 1e9));
   end_ns_ = start_ns_ + duration_ns;
   imu_period_ns_ = static_cast<std::int64_t>(std::llround(1e9 / options_.imu_rate_hz));
-  const auto cam_period_ns = static_cast<std::int64_t>(std::llround(1e9 / options_.cam_rate_hz));
+  cam_period_ns_ = static_cast<std::int64_t>(std::llround(1e9 / options_.cam_rate_hz));
 
   // IMU and ground truth.
   SimImuData data = simulate_imu(*trajectory_, start_ns_, end_ns_, options_);
@@ -155,7 +155,7 @@ Simulator::Simulator(const SimOptions& options) : options_(options) {
 
   // Camera frames.
   const auto td_ns = static_cast<std::int64_t>(std::llround(options_.time_offset_s * 1e9));
-  for (std::int64_t c = start_ns_; c <= end_ns_; c += cam_period_ns) {
+  for (std::int64_t c = start_ns_; c <= end_ns_; c += cam_period_ns_) {
     const std::int64_t stamp = c - td_ns;
     if (stamp < start_ns_ || stamp > end_ns_) continue;
     frames_.push_back(SimFrame{stamp, c});
@@ -224,8 +224,11 @@ cv::Mat Simulator::render_frame(std::size_t index) const {
     poses.push_back(T_w_c(f.capture_ns));
   }
   const double sigma = options_.add_noise ? options_.pixel_noise_sigma : 0.0;
-  const std::uint64_t noise_seed = sim_mix64(sim_stream_seed(options_.seed, kStreamPixelNoise) +
-                                             static_cast<std::uint64_t>(index));
+  // Seeded by the capture (not the stamp or the index): a time offset only restamps the images,
+  // so a sequence with an offset sees the same pixels as the one without.
+  const auto capture = static_cast<std::uint64_t>((f.capture_ns - start_ns_) / cam_period_ns_);
+  const std::uint64_t noise_seed =
+      sim_mix64(sim_stream_seed(options_.seed, kStreamPixelNoise) + capture);
   return renderer_->render(poses, brightness_gain(f.capture_ns), sigma, noise_seed);
 }
 

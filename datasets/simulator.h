@@ -130,6 +130,7 @@ class Simulator {
   std::int64_t start_ns_ = 0;
   std::int64_t end_ns_ = 0;
   std::int64_t imu_period_ns_ = 0;
+  std::int64_t cam_period_ns_ = 0;
   std::vector<factors::ImuSample> imu_;
   std::vector<factors::NavState> truth_;
   std::vector<SimFrame> frames_;

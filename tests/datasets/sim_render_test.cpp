@@ -108,6 +108,23 @@ TEST_F(SimFigure8, RenderingIsDeterministicAndTextured) {
   EXPECT_GE(corners.size(), 400u);  // rich in corners everywhere
 }
 
+TEST(SimRender, ATimeOffsetOnlyRestampsTheImages) {
+  SimOptions options;
+  options.duration_s = 0.5;
+  options.write_images = false;
+  const Simulator plain(options);
+  options.time_offset_s = 0.005;
+  const Simulator shifted(options);
+  // The first capture's stamp would fall before the IMU: shifted frame k is plain frame k + 1.
+  ASSERT_EQ(shifted.frames().size() + 1, plain.frames().size());
+  for (std::size_t k : {std::size_t{0}, std::size_t{4}}) {
+    ASSERT_EQ(shifted.frames()[k].capture_ns, plain.frames()[k + 1].capture_ns);
+    EXPECT_EQ(shifted.frames()[k].stamp_ns, plain.frames()[k + 1].stamp_ns - 5000000);
+    EXPECT_EQ(cv::norm(shifted.render_frame(k), plain.render_frame(k + 1), cv::NORM_INF), 0.0);
+  }
+  EXPECT_GT(cv::norm(plain.render_frame(0), plain.render_frame(1), cv::NORM_INF), 0.0);
+}
+
 /// Median KLT error against the true projection, frame i -> frame j.
 double klt_median_error(const Simulator& sim, std::size_t i, std::size_t j, std::size_t* used) {
   const cv::Mat a = sim.render_frame(i);
