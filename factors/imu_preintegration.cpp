@@ -50,11 +50,11 @@ void ImuPreintegration::add(const ImuSample& s) {
                                 " ns is not after the last one at " +
                                 std::to_string(samples_.back().t_ns) + " ns");
   }
-  step(samples_.back(), s);
+  step(samples_.back(), s, true);
   samples_.push_back(s);
 }
 
-void ImuPreintegration::step(const ImuSample& s0, const ImuSample& s1) {
+void ImuPreintegration::step(const ImuSample& s0, const ImuSample& s1, bool with_covariance) {
   const double dt = static_cast<double>(s1.t_ns - s0.t_ns) * kNsToS;
   const double dt2 = dt * dt;
   const Eigen::Vector3d w = 0.5 * (s0.gyr + s1.gyr) - bg_lin_;
@@ -88,6 +88,9 @@ void ImuPreintegration::step(const ImuSample& s0, const ImuSample& s1) {
   F.block<3, 3>(6, 9) = -0.5 * dt * (R0 + R1);
   F.block<3, 3>(6, 12) = 0.5 * dt2 * R1a1 * Jr;
 
+  jacobian_ = F * jacobian_;
+  if (!with_covariance) return;
+
   Eigen::Matrix<double, 15, 18> V = Eigen::Matrix<double, 15, 18>::Zero();
   V.block<3, 3>(0, 0) = -0.25 * dt2 * R0;
   V.block<3, 3>(0, 3) = 0.125 * dt2 * dt * R1a1 * Jr;
@@ -110,7 +113,6 @@ void ImuPreintegration::step(const ImuSample& s0, const ImuSample& s1) {
       Eigen::Vector3d::Constant(noise_.acc_w * noise_.acc_w * dt),
       Eigen::Vector3d::Constant(noise_.gyr_w * noise_.gyr_w * dt);
 
-  jacobian_ = F * jacobian_;
   covariance_ = F * covariance_ * F.transpose() + V * q.asDiagonal() * V.transpose();
   covariance_ = 0.5 * (covariance_ + covariance_.transpose()).eval();
 }
@@ -177,8 +179,20 @@ void ImuPreintegration::repropagate(const Eigen::Vector3d& ba_lin, const Eigen::
   bg_lin_ = bg_lin;
   reset();
   for (std::size_t k = 1; k < samples_.size(); ++k) {
-    step(samples_[k - 1], samples_[k]);
+    step(samples_[k - 1], samples_[k], true);
   }
+}
+
+ImuPreintegration::Deltas ImuPreintegration::deltas_at(const Eigen::Vector3d& ba_lin,
+                                                       const Eigen::Vector3d& bg_lin) const {
+  ImuPreintegration p = *this;
+  p.ba_lin_ = ba_lin;
+  p.bg_lin_ = bg_lin;
+  p.reset();
+  for (std::size_t k = 1; k < samples_.size(); ++k) {
+    p.step(samples_[k - 1], samples_[k], false);
+  }
+  return Deltas{p.dt_s_, p.alpha_, p.beta_, p.gamma_, p.jacobian_};
 }
 
 Eigen::Vector3d ImuPreintegration::corrected_alpha(const Eigen::Vector3d& ba,

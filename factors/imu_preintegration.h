@@ -75,6 +75,18 @@ class ImuPreintegration {
   /// Re-integrates all raw samples with new linearization biases.
   void repropagate(const Eigen::Vector3d& ba_lin, const Eigen::Vector3d& bg_lin);
 
+  /// What repropagate(ba_lin, bg_lin) gives, except the covariance.
+  struct Deltas {
+    double dt_s;               ///< t1 - t0 [s]
+    Eigen::Vector3d alpha;     ///< position term [m]
+    Eigen::Vector3d beta;      ///< velocity term [m/s]
+    Eigen::Quaterniond gamma;  ///< rotation body(t1) -> body(t0)
+    Matrix15 jacobian;         ///< d error(t1) / d error(t0)
+  };
+  /// The terms and the Jacobian re-integrated at other linearization biases, leaving this one
+  /// unchanged; without the covariance, about four times cheaper than repropagate on a copy.
+  Deltas deltas_at(const Eigen::Vector3d& ba_lin, const Eigen::Vector3d& bg_lin) const;
+
   std::int64_t t0_ns() const { return samples_.front().t_ns; }  ///< start time [ns]
   std::int64_t t1_ns() const { return samples_.back().t_ns; }   ///< end time [ns]
   double dt_s() const { return dt_s_; }                         ///< t1 - t0 [s]
@@ -107,7 +119,7 @@ class ImuPreintegration {
 
  private:
   void reset();
-  void step(const ImuSample& s0, const ImuSample& s1);
+  void step(const ImuSample& s0, const ImuSample& s1, bool with_covariance);
 
   ImuNoiseOptions noise_;
   Eigen::Vector3d ba_lin_;

@@ -4,19 +4,28 @@
 
 namespace vins::initial {
 
-ImuInterval make_interval(const factors::ImuPreintegration& p) {
+namespace {
+
+ImuInterval interval_of(double dt, const Eigen::Vector3d& alpha, const Eigen::Vector3d& beta,
+                        const Eigen::Quaterniond& gamma,
+                        const factors::ImuPreintegration::Matrix15& J) {
   ImuInterval in;
-  in.dt = p.dt_s();
-  in.alpha = p.alpha();
-  in.beta = p.beta();
-  in.gamma = p.gamma().normalized();
-  const auto& J = p.jacobian();
-  in.dalpha_dbg = J.template block<3, 3>(0, 12);
-  in.dgamma_dbg = J.template block<3, 3>(3, 12);
-  in.dbeta_dbg = J.template block<3, 3>(6, 12);
-  in.dalpha_dba = J.template block<3, 3>(0, 9);
-  in.dbeta_dba = J.template block<3, 3>(6, 9);
+  in.dt = dt;
+  in.alpha = alpha;
+  in.beta = beta;
+  in.gamma = gamma.normalized();
+  in.dalpha_dbg = J.block<3, 3>(0, 12);
+  in.dgamma_dbg = J.block<3, 3>(3, 12);
+  in.dbeta_dbg = J.block<3, 3>(6, 12);
+  in.dalpha_dba = J.block<3, 3>(0, 9);
+  in.dbeta_dba = J.block<3, 3>(6, 9);
   return in;
+}
+
+}  // namespace
+
+ImuInterval make_interval(const factors::ImuPreintegration& p) {
+  return interval_of(p.dt_s(), p.alpha(), p.beta(), p.gamma(), p.jacobian());
 }
 
 std::vector<ImuInterval> make_intervals(const InitWindow& window, const Eigen::Vector3d& bg) {
@@ -26,9 +35,8 @@ std::vector<ImuInterval> make_intervals(const InitWindow& window, const Eigen::V
     if (bg.isZero(0.0)) {
       out.push_back(make_interval(p));
     } else {
-      factors::ImuPreintegration copy = p;
-      copy.repropagate(Eigen::Vector3d::Zero(), bg);
-      out.push_back(make_interval(copy));
+      const factors::ImuPreintegration::Deltas d = p.deltas_at(Eigen::Vector3d::Zero(), bg);
+      out.push_back(interval_of(d.dt_s, d.alpha, d.beta, d.gamma, d.jacobian));
     }
   }
   return out;

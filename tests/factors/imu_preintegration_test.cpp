@@ -47,6 +47,26 @@ TEST(ImuPreintegration, NoiseFreeResidualIsZeroAtTruth) {
   EXPECT_TRUE(pj.bg.isApprox(bg));
 }
 
+// deltas_at is repropagate without the covariance: the same numbers, the object unchanged.
+TEST(ImuPreintegration, DeltasAtAreTheRepropagatedTerms) {
+  const AnalyticTrajectory traj(9.81, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  const auto samples = traj.samples(0, 2000 * kMs, 5 * kMs);
+  const auto pre = ImuPreintegration::from_samples(samples, 301 * kMs + 123, 702 * kMs + 77,
+                                                   default_noise(), Eigen::Vector3d::Zero(),
+                                                   Eigen::Vector3d::Zero());
+  const Eigen::Vector3d ba(0.05, -0.03, 0.08), bg(0.012, -0.018, 0.027);
+  ImuPreintegration copy = pre;
+  copy.repropagate(ba, bg);
+  const ImuPreintegration::Deltas d = pre.deltas_at(ba, bg);
+  EXPECT_EQ(d.dt_s, copy.dt_s());
+  EXPECT_EQ(d.alpha, copy.alpha());
+  EXPECT_EQ(d.beta, copy.beta());
+  EXPECT_EQ(d.gamma.coeffs(), copy.gamma().coeffs());
+  EXPECT_EQ(d.jacobian, copy.jacobian());
+  EXPECT_GT((d.alpha - pre.alpha()).norm(), 1e-3);  // the biases changed the terms
+  EXPECT_EQ(pre.deltas_at(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()).alpha, pre.alpha());
+}
+
 // Frame times between samples are interpolated; the residual stays small at 200 Hz.
 TEST(ImuPreintegration, InterpolatesAtFrameTimes) {
   const AnalyticTrajectory traj(9.81, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
