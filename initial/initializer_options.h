@@ -36,7 +36,7 @@ struct InitializerOptions {
   double sfm_ransac_threshold =
       0.002;  ///< sfm: essential-matrix RANSAC threshold (~1 px at 460 px) [normalized]
 
-  bool estimate_acc_bias = false;  ///< drt_tight: also estimate ba (ridge prior); off: ba = 0
+  bool estimate_acc_bias = true;  ///< drt_tight: also estimate ba (ridge prior); off: ba = 0
   double acc_bias_prior = 0.01;    ///< ridge on ba relative to its normal-equation diagonal [-]
 
   bool check_observability = false;  ///< drt: reject a solve whose predicted errors are too large

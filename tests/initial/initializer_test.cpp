@@ -46,9 +46,11 @@ Errors errors_of(const InitResult& r, const synth::SyntheticWindow& sw) {
   return e;
 }
 
+/// Method m as the paper specifies it: ba held at zero (drt_tight estimates it by default).
 InitializerOptions options_for(InitMethod m) {
   InitializerOptions o;
   o.method = m;
+  o.estimate_acc_bias = false;
   return o;
 }
 
@@ -58,7 +60,7 @@ void expect_consistent_output(const InitResult& r, const InitWindow& w) {
   EXPECT_NEAR(factors::yaw_of(r.states[0].q_w_b.toRotationMatrix()), 0.0, 1e-9);
   for (std::size_t k = 0; k < r.states.size(); ++k) {
     EXPECT_EQ(r.states[k].t_ns, w.keyframes[k].t_ns);
-    EXPECT_TRUE(r.states[k].ba.isZero(0.0));  // ba held at zero by default
+    EXPECT_TRUE(r.states[k].ba.isZero(0.0));  // ba held at zero (options_for)
     EXPECT_EQ(r.states[k].bg, r.bg);
   }
   EXPECT_GE(r.landmarks_w.size(), 20u);
@@ -117,13 +119,14 @@ TEST(Initializer, RecoversStateWithNoise) {
   }
 }
 
-TEST(Initializer, OptionalAccBiasEstimateReducesScaleError) {
+TEST(Initializer, AccBiasEstimateReducesScaleError) {
   synth::SyntheticSpec spec;
   spec.ba = Eigen::Vector3d(-0.1, 0.15, 0.1);
   const auto sw = synth::make_synthetic_window(spec);
   InitializerOptions held = options_for(InitMethod::kDrtTight);
-  InitializerOptions est = held;
-  est.estimate_acc_bias = true;
+  InitializerOptions est;  // the default: drt_tight estimates ba
+  ASSERT_EQ(est.method, InitMethod::kDrtTight);
+  ASSERT_TRUE(est.estimate_acc_bias);
   const InitResult r_held = initialize(sw.window, held);
   const InitResult r_est = initialize(sw.window, est);
   ASSERT_TRUE(r_held.success);
@@ -132,6 +135,28 @@ TEST(Initializer, OptionalAccBiasEstimateReducesScaleError) {
   // ba itself is weakly observable in a 2 s window (shrunk by the ridge); the state improves.
   EXPECT_LT((r_est.states[0].ba - spec.ba).norm(), spec.ba.norm());
   EXPECT_LT(errors_of(r_est, sw).velocity_rmse, errors_of(r_held, sw).velocity_rmse);
+}
+
+// The default drt_tight estimates ba: with a EuRoC-sized bias and noise it meets the noisy
+// tolerances of the methods with ba held at zero on unbiased windows.
+TEST(Initializer, DefaultTightRecoversStateWithAnAccBias) {
+  for (unsigned seed : {1u, 2u, 3u}) {
+    synth::SyntheticSpec spec;
+    spec.seed = seed;
+    spec.pixel_noise_px = 1.0;
+    spec.imu_noise = true;
+    spec.ba = Eigen::Vector3d(-0.013, 0.103, 0.093);  // the simulator's (EuRoC V1_02's) bias
+    const auto sw = synth::make_synthetic_window(spec);
+    const InitResult r = initialize(sw.window, InitializerOptions{});
+    ASSERT_TRUE(r.success) << "seed " << seed << ": " << to_string(r.reason);
+    const Errors e = errors_of(r, sw);
+    const Case& c = kNoisy[0];
+    EXPECT_LT(e.bias_rel, c.bias_rel) << "seed " << seed;
+    EXPECT_LT(e.gravity_deg, c.gravity_deg) << "seed " << seed;
+    EXPECT_LT(e.velocity_rmse, c.velocity) << "seed " << seed;
+    EXPECT_LT(e.scale_err, c.scale) << "seed " << seed;
+    EXPECT_FALSE(r.states[0].ba.isZero(0.0));
+  }
 }
 
 TEST(Initializer, LandmarksMatchTruthUpToTheGauge) {

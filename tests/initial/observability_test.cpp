@@ -133,10 +133,12 @@ TEST(Observability, SensitivityMatchesFiniteDifferenceOfTheSolve) {
   }
 }
 
-/// Initializer options of method m with the observability check on.
+/// Initializer options of method m with the observability check on (the check is about a bias
+/// held at zero: drt_tight does not estimate it here).
 InitializerOptions checked(InitMethod m) {
   InitializerOptions o;
   o.method = m;
+  o.estimate_acc_bias = false;
   o.check_observability = true;
   return o;
 }
