@@ -37,7 +37,7 @@ struct InitializerOptions {
       0.002;  ///< sfm: essential-matrix RANSAC threshold (~1 px at 460 px) [normalized]
 
   bool estimate_acc_bias = true;  ///< drt_tight: also estimate ba (ridge prior); off: ba = 0
-  double acc_bias_prior = 0.01;    ///< ridge on ba relative to its normal-equation diagonal [-]
+  double acc_bias_prior = 0.01;   ///< ridge on ba relative to its normal-equation diagonal [-]
 
   bool check_observability = false;  ///< drt: reject a solve whose predicted errors are too large
   double acc_bias_bound =

@@ -51,9 +51,9 @@ TEST(ImuPreintegration, NoiseFreeResidualIsZeroAtTruth) {
 TEST(ImuPreintegration, DeltasAtAreTheRepropagatedTerms) {
   const AnalyticTrajectory traj(9.81, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
   const auto samples = traj.samples(0, 2000 * kMs, 5 * kMs);
-  const auto pre = ImuPreintegration::from_samples(samples, 301 * kMs + 123, 702 * kMs + 77,
-                                                   default_noise(), Eigen::Vector3d::Zero(),
-                                                   Eigen::Vector3d::Zero());
+  const auto pre =
+      ImuPreintegration::from_samples(samples, 301 * kMs + 123, 702 * kMs + 77, default_noise(),
+                                      Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
   const Eigen::Vector3d ba(0.05, -0.03, 0.08), bg(0.012, -0.018, 0.027);
   ImuPreintegration copy = pre;
   copy.repropagate(ba, bg);

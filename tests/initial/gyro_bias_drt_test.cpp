@@ -72,10 +72,7 @@ TEST(DrtGyroBias, RecoversBiasWithoutNoise) {
 
 TEST(DrtGyroBias, RecoversBiasWithNoise) {
   for (unsigned seed : {1u, 2u, 3u}) {
-    synth::SyntheticSpec spec;
-    spec.seed = seed;
-    spec.pixel_noise_px = 1.0;
-    spec.imu_noise = true;
+    const synth::SyntheticSpec spec = synth::noisy_spec(seed);
     const auto sw = synth::make_synthetic_window(spec);
     const auto res = solve_gyro_bias_drt(make_cost(sw, 1e-4), 100);
     EXPECT_TRUE(res.converged);

@@ -100,10 +100,7 @@ TEST(Initializer, RecoversStateWithoutNoise) {
 
 TEST(Initializer, RecoversStateWithNoise) {
   for (unsigned seed : {1u, 2u, 3u}) {
-    synth::SyntheticSpec spec;
-    spec.seed = seed;
-    spec.pixel_noise_px = 1.0;
-    spec.imu_noise = true;
+    const synth::SyntheticSpec spec = synth::noisy_spec(seed);
     const auto sw = synth::make_synthetic_window(spec);
     for (const Case& c : kNoisy) {
       const InitResult r = initialize(sw.window, options_for(c.method));
@@ -141,10 +138,7 @@ TEST(Initializer, AccBiasEstimateReducesScaleError) {
 // tolerances of the methods with ba held at zero on unbiased windows.
 TEST(Initializer, DefaultTightRecoversStateWithAnAccBias) {
   for (unsigned seed : {1u, 2u, 3u}) {
-    synth::SyntheticSpec spec;
-    spec.seed = seed;
-    spec.pixel_noise_px = 1.0;
-    spec.imu_noise = true;
+    synth::SyntheticSpec spec = synth::noisy_spec(seed);
     spec.ba = Eigen::Vector3d(-0.013, 0.103, 0.093);  // the simulator's (EuRoC V1_02's) bias
     const auto sw = synth::make_synthetic_window(spec);
     const InitResult r = initialize(sw.window, InitializerOptions{});

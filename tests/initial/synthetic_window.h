@@ -31,6 +31,15 @@ struct SyntheticSpec {
   unsigned seed = 7;                                         ///< random seed
 };
 
+/// The noisy spec of the accuracy tests: 1 px bearing noise, IMU noise, the given seed.
+inline SyntheticSpec noisy_spec(unsigned seed) {
+  SyntheticSpec spec;
+  spec.seed = seed;
+  spec.pixel_noise_px = 1.0;
+  spec.imu_noise = true;
+  return spec;
+}
+
 /// The generated window and the truth.
 struct SyntheticWindow {
   InitWindow window;                     ///< initializer input
