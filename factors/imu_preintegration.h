@@ -84,7 +84,8 @@ class ImuPreintegration {
     Matrix15 jacobian;         ///< d error(t1) / d error(t0)
   };
   /// The terms and the Jacobian re-integrated at other linearization biases, leaving this one
-  /// unchanged; without the covariance, about four times cheaper than repropagate on a copy.
+  /// unchanged. It skips the covariance propagation, most of a step's arithmetic (a DRT
+  /// initialization that re-integrates its window this way took 1.91 instead of 2.83 ms).
   Deltas deltas_at(const Eigen::Vector3d& ba_lin, const Eigen::Vector3d& bg_lin) const;
 
   std::int64_t t0_ns() const { return samples_.front().t_ns; }  ///< start time [ns]
