@@ -63,6 +63,7 @@ enum SimStream : std::uint64_t {
   kStreamTexture = 3,
   kStreamTrajectory = 4,
   kStreamPixelNoise = 5,
+  kStreamImuLead = 6,
 };
 
 }  // namespace vins::datasets

@@ -68,7 +68,7 @@ std::string kind_name(SceneObject::Kind k) {
 }  // namespace
 
 SimImuData simulate_imu(const SimTrajectory& trajectory, std::int64_t start_ns, std::int64_t end_ns,
-                        const SimOptions& options) {
+                        const SimOptions& options, std::int64_t lead_ns) {
   const auto period_ns = static_cast<std::int64_t>(std::llround(1e9 / options.imu_rate_hz));
   const factors::ImuNoiseOptions& n = options.imu_noise;
   const double dt = static_cast<double>(period_ns) / 1e9;
@@ -77,29 +77,24 @@ SimImuData simulate_imu(const SimTrajectory& trajectory, std::int64_t start_ns, 
   const double sa = n.acc_n / std::sqrt(dt);
   const double sbg = n.gyr_w * std::sqrt(dt);
   const double sba = n.acc_w * std::sqrt(dt);
-  SimRandom rng(options.seed, kStreamImu);
-  auto gauss3 = [&rng](double sigma) -> Eigen::Vector3d {
-    Eigen::Vector3d v;
-    for (int i = 0; i < 3; ++i) v[i] = sigma * rng.normal();
-    return v;
-  };
-  Eigen::Vector3d bg = options.initial_gyr_bias;
-  Eigen::Vector3d ba = options.initial_acc_bias;
-  SimImuData data;
-  for (std::int64_t t = start_ns; t <= end_ns; t += period_ns) {
+  // One sample (truth and measurement) at t with biases bg, ba; bg and ba then take one step of
+  // their random walk (forward in time or backward, the same distribution).
+  auto sample = [&](std::int64_t t, SimRandom& rng, Eigen::Vector3d& bg, Eigen::Vector3d& ba,
+                    SimImuData& out) {
+    auto gauss3 = [&rng](double sigma) -> Eigen::Vector3d {
+      Eigen::Vector3d v;
+      for (int i = 0; i < 3; ++i) v[i] = sigma * rng.normal();
+      return v;
+    };
     const BodyKinematics k = trajectory.at(static_cast<double>(t - start_ns) / 1e9);
     factors::NavState s;
     s.t_ns = t;
     s.p_w_b = k.p_w_b;
     s.q_w_b = k.q_w_b;
-    // Sign-continuous quaternions (w >= 0 at the start), as in EuRoC's ground truth.
-    const double ref =
-        data.truth.empty() ? s.q_w_b.w() : s.q_w_b.coeffs().dot(data.truth.back().q_w_b.coeffs());
-    if (ref < 0.0) s.q_w_b.coeffs() *= -1.0;
     s.v_w_b = k.v_w_b;
     s.bg = bg;
     s.ba = ba;
-    data.truth.push_back(s);
+    out.truth.push_back(s);
     factors::ImuSample m;
     m.t_ns = t;
     m.gyr = k.omega_b + bg;
@@ -110,7 +105,35 @@ SimImuData simulate_imu(const SimTrajectory& trajectory, std::int64_t start_ns, 
       bg += gauss3(sbg);
       ba += gauss3(sba);
     }
-    data.measurements.push_back(m);
+    out.measurements.push_back(m);
+  };
+  // The lead, from its own stream and walking backward from the start biases, so that the
+  // samples from start_ns on are the same with and without it.
+  SimImuData lead;
+  {
+    SimRandom rng(options.seed, kStreamImuLead);
+    Eigen::Vector3d bg = options.initial_gyr_bias;
+    Eigen::Vector3d ba = options.initial_acc_bias;
+    if (noisy) {
+      for (int i = 0; i < 3; ++i) bg[i] -= sbg * rng.normal();
+      for (int i = 0; i < 3; ++i) ba[i] -= sba * rng.normal();
+    }
+    for (std::int64_t t = start_ns - period_ns; t >= start_ns - lead_ns; t -= period_ns) {
+      sample(t, rng, bg, ba, lead);
+    }
+  }
+  SimImuData data;
+  data.truth.assign(lead.truth.rbegin(), lead.truth.rend());
+  data.measurements.assign(lead.measurements.rbegin(), lead.measurements.rend());
+  SimRandom rng(options.seed, kStreamImu);
+  Eigen::Vector3d bg = options.initial_gyr_bias;
+  Eigen::Vector3d ba = options.initial_acc_bias;
+  for (std::int64_t t = start_ns; t <= end_ns; t += period_ns) sample(t, rng, bg, ba, data);
+  // Sign-continuous quaternions (w >= 0 at the first sample), as in EuRoC's ground truth.
+  for (std::size_t i = 0; i < data.truth.size(); ++i) {
+    Eigen::Quaterniond& q = data.truth[i].q_w_b;
+    const double ref = i == 0 ? q.w() : q.coeffs().dot(data.truth[i - 1].q_w_b.coeffs());
+    if (ref < 0.0) q.coeffs() *= -1.0;
   }
   return data;
 }
@@ -143,22 +166,29 @@ Simulator::Simulator(const SimOptions& options) : options_(options) {
   imu_period_ns_ = static_cast<std::int64_t>(std::llround(1e9 / options_.imu_rate_hz));
   cam_period_ns_ = static_cast<std::int64_t>(std::llround(1e9 / options_.cam_rate_hz));
 
-  // IMU and ground truth.
-  SimImuData data = simulate_imu(*trajectory_, start_ns_, end_ns_, options_);
+  // IMU and ground truth, covering every image stamp (capture - td): with td > 0 the IMU starts
+  // before start_ns, with td < 0 it ends after end_ns, so that every capture is kept.
+  const auto td_ns = static_cast<std::int64_t>(std::llround(options_.time_offset_s * 1e9));
+  const auto cover = [this](std::int64_t ns) {
+    return (std::max<std::int64_t>(ns, 0) + imu_period_ns_ - 1) / imu_period_ns_ * imu_period_ns_;
+  };
+  imu_start_ns_ = start_ns_ - cover(td_ns);
+  imu_end_ns_ = end_ns_ + cover(-td_ns);
+  SimImuData data =
+      simulate_imu(*trajectory_, start_ns_, imu_end_ns_, options_, start_ns_ - imu_start_ns_);
   imu_ = std::move(data.measurements);
   truth_ = std::move(data.truth);
   std::vector<Eigen::Vector3d> positions;
   for (const auto& s : truth_) {
+    // The scene is laid out around [start_ns, end_ns] only: a time offset leaves it unchanged.
+    if (s.t_ns < start_ns_ || s.t_ns > end_ns_) continue;
     positions.push_back(s.p_w_b);
     positions.push_back(s.p_w_b + s.q_w_b * T_b_c_.translation());
   }
 
   // Camera frames.
-  const auto td_ns = static_cast<std::int64_t>(std::llround(options_.time_offset_s * 1e9));
   for (std::int64_t c = start_ns_; c <= end_ns_; c += cam_period_ns_) {
-    const std::int64_t stamp = c - td_ns;
-    if (stamp < start_ns_ || stamp > end_ns_) continue;
-    frames_.push_back(SimFrame{stamp, c});
+    frames_.push_back(SimFrame{c - td_ns, c});
   }
 
   scene_ = std::make_unique<SimScene>(positions, options_);
@@ -187,7 +217,7 @@ factors::NavState Simulator::true_state(std::int64_t t_ns) const {
   s.q_w_b = k.q_w_b;
   s.v_w_b = k.v_w_b;
   if (!truth_.empty()) {
-    std::int64_t i = (t_ns - start_ns_) / imu_period_ns_;
+    std::int64_t i = (t_ns - imu_start_ns_) / imu_period_ns_;
     i = std::clamp<std::int64_t>(i, 0, static_cast<std::int64_t>(truth_.size()) - 1);
     s.bg = truth_[i].bg;
     s.ba = truth_[i].ba;
@@ -347,6 +377,8 @@ void Simulator::write(const std::string& output_dir,
         << "trajectory_file_start_s: " << num(o.trajectory_file_start_s) << "\n"
         << "start_time_ns: " << start_ns_ << "\n"
         << "end_time_ns: " << end_ns_ << "\n"
+        << "imu_start_time_ns: " << imu_start_ns_ << "\n"
+        << "imu_end_time_ns: " << imu_end_ns_ << "\n"
         << "duration_s: " << num(seconds_since_start(end_ns_)) << "\n"
         << "imu_rate_hz: " << num(o.imu_rate_hz) << "\n"
         << "cam_rate_hz: " << num(o.cam_rate_hz) << "\n"

@@ -1,10 +1,11 @@
 // The synthetic EuRoC-format sequence generator: trajectory + IMU model + textured room +
 // ray-cast camera, with exact ground truth. See datasets/SIMULATOR.md.
 //
-// Time: IMU samples and ground truth at start_ns + k / imu_rate_hz (k = 0.. while <= end_ns).
-// Camera frames are captured (on the IMU clock) at start_ns + j / cam_rate_hz; each image is
-// stamped capture - td (VINS convention: image stamp + td = IMU time, td = time_offset_s), and
-// frames whose stamp falls outside [start_ns, end_ns] are dropped.
+// Time: camera frames are captured (on the IMU clock) at start_ns + j / cam_rate_hz <= end_ns;
+// each image is stamped capture - td (VINS convention: image stamp + td = IMU time,
+// td = time_offset_s). IMU samples and ground truth are at start_ns + k / imu_rate_hz over
+// [imu_start_ns, imu_end_ns], which is [start_ns, end_ns] widened (by td rounded up to an IMU
+// period, before the start for td > 0 and after the end for td < 0) to cover every stamp.
 // IMU: gyr = omega_b + bg + n_g, acc = R_w_b^T (a_w + G) + ba + n_a, G = (0, 0, g_norm);
 // n ~ N(0, density^2 / dt) per sample, bias_{k+1} = bias_k + N(0, random_walk^2 dt).
 #pragma once
@@ -44,9 +45,11 @@ struct SimImuData {
 };
 
 /// The IMU of `trajectory` (its t = 0 at start_ns) at start_ns + k * round(1e9 / imu_rate_hz)
-/// <= end_ns, with the noise model, biases and seed of `options`.
+/// in [start_ns - lead_ns, end_ns], with the noise model, biases and seed of `options`. The
+/// initial biases are those at start_ns; the samples before start_ns come from a stream of their
+/// own, so the samples from start_ns on do not depend on lead_ns.
 SimImuData simulate_imu(const SimTrajectory& trajectory, std::int64_t start_ns, std::int64_t end_ns,
-                        const SimOptions& options);
+                        const SimOptions& options, std::int64_t lead_ns = 0);
 
 /// A fully generated sequence in memory (IMU, ground truth, frame times, scene); images are
 /// rendered on demand. Immutable after construction; deterministic in SimOptions.
@@ -73,10 +76,14 @@ class Simulator {
   /// Camera pose in the body frame.
   const Eigen::Isometry3d& T_b_c() const { return T_b_c_; }
 
-  /// First IMU / ground-truth timestamp [ns].
+  /// Start of the sequence: the trajectory's t = 0 and the first capture [ns].
   std::int64_t start_ns() const { return start_ns_; }
   /// Last timestamp of the sequence (start + duration) [ns].
   std::int64_t end_ns() const { return end_ns_; }
+  /// First IMU / ground-truth timestamp (start_ns, or earlier with td > 0) [ns].
+  std::int64_t imu_start_ns() const { return imu_start_ns_; }
+  /// Last IMU / ground-truth timestamp (at most end_ns, or later with td < 0) [ns].
+  std::int64_t imu_end_ns() const { return imu_end_ns_; }
   /// Seconds since start_ns() of a timestamp.
   double seconds_since_start(std::int64_t t_ns) const;
 
@@ -111,7 +118,7 @@ class Simulator {
   std::optional<Eigen::Vector2d> project_visible(std::size_t index,
                                                  const Eigen::Vector3d& p_w) const;
 
-  /// Smallest distance from the camera or body to any surface over all IMU timestamps [m].
+  /// Smallest distance from the camera or body to any surface over [start_ns, end_ns] [m].
   double min_surface_distance_m() const { return min_surface_distance_; }
 
   /// Writes the EuRoC/ASL folder (see datasets/SIMULATOR.md) under output_dir, creating it.
@@ -129,6 +136,8 @@ class Simulator {
   Eigen::Isometry3d T_b_c_ = Eigen::Isometry3d::Identity();
   std::int64_t start_ns_ = 0;
   std::int64_t end_ns_ = 0;
+  std::int64_t imu_start_ns_ = 0;
+  std::int64_t imu_end_ns_ = 0;
   std::int64_t imu_period_ns_ = 0;
   std::int64_t cam_period_ns_ = 0;
   std::vector<factors::ImuSample> imu_;

@@ -80,14 +80,14 @@ TEST(SimCommand, WritesAEurocFolder) {
   for (const auto& e : fs::directory_iterator(mav0 / "cam0" / "data")) {
     pngs += e.path().extension() == ".png";
   }
-  EXPECT_EQ(pngs, 20u);
+  EXPECT_EQ(pngs, 21u);  // every capture: the IMU starts before the first stamp
   const std::string truth = slurp(mav0 / "sim_truth.yaml");
   EXPECT_NE(truth.find("seed: 3\n"), std::string::npos);
   EXPECT_NE(truth.find("time_offset_s: 0.005\n"), std::string::npos);
   EXPECT_NE(truth.find("noise: false\n"), std::string::npos);
   EXPECT_NE(truth.find("initial_gyr_bias: [0, 0, 0]\n"), std::string::npos);
   const std::string imu = slurp(mav0 / "imu0" / "data.csv");
-  EXPECT_EQ(std::count(imu.begin(), imu.end(), '\n'), 202);  // header + 201 samples
+  EXPECT_EQ(std::count(imu.begin(), imu.end(), '\n'), 203);  // header + 1 + 201 samples
   fs::remove_all(dir);
 }
 

@@ -144,15 +144,51 @@ TEST(SimImu, RatesAndTimeOffsetFollowTheOptions) {
   options.num_boxes = 0;
   options.num_pillars = 0;
   const Simulator sim(options);
-  EXPECT_EQ(sim.imu().size(), 801u);
+  // The IMU starts 12 ms rounded up to its period (5 samples) before the first capture.
+  EXPECT_EQ(sim.imu().size(), 806u);
+  EXPECT_EQ(sim.imu_start_ns(), sim.start_ns() - 12500000);
+  EXPECT_EQ(sim.imu_end_ns(), sim.end_ns());
+  EXPECT_EQ(sim.imu().front().t_ns, sim.imu_start_ns());
+  EXPECT_EQ(sim.groundtruth().front().t_ns, sim.imu_start_ns());
   EXPECT_EQ(sim.imu()[1].t_ns - sim.imu()[0].t_ns, 2500000);
-  ASSERT_EQ(sim.frames().size(), 20u);  // the frame at the start has its stamp before the IMU
+  ASSERT_EQ(sim.frames().size(), 21u);  // every capture is kept
   for (const SimFrame& f : sim.frames()) {
     EXPECT_EQ(f.capture_ns - f.stamp_ns, 12000000);  // stamp + td = capture time
     EXPECT_EQ((f.capture_ns - sim.start_ns()) % 100000000, 0);
-    EXPECT_GE(f.stamp_ns, sim.start_ns());
-    EXPECT_LE(f.stamp_ns, sim.end_ns());
+    EXPECT_GE(f.stamp_ns, sim.imu().front().t_ns);
+    EXPECT_LE(f.stamp_ns, sim.imu().back().t_ns);
   }
+  options.time_offset_s = -0.012;
+  const Simulator late(options);
+  EXPECT_EQ(late.imu_start_ns(), late.start_ns());
+  EXPECT_EQ(late.imu_end_ns(), late.end_ns() + 12500000);
+  EXPECT_EQ(late.imu().back().t_ns, late.imu_end_ns());
+  ASSERT_EQ(late.frames().size(), 21u);
+  EXPECT_LE(late.frames().back().stamp_ns, late.imu().back().t_ns);
+}
+
+TEST(SimImu, ALeadBeforeTheStartLeavesTheLaterSamplesAlone) {
+  SimOptions options;
+  const auto traj = make_builtin_trajectory("figure8", options);
+  const std::int64_t period = 5000000;
+  const auto plain = simulate_imu(*traj, 0, 500'000'000, options);
+  const auto led = simulate_imu(*traj, 0, 500'000'000, options, 3 * period);
+  ASSERT_EQ(led.measurements.size(), plain.measurements.size() + 3);
+  EXPECT_EQ(led.measurements.front().t_ns, -3 * period);
+  for (std::size_t k = 0; k < plain.measurements.size(); ++k) {
+    EXPECT_EQ(led.measurements[k + 3].t_ns, plain.measurements[k].t_ns);
+    EXPECT_EQ(led.measurements[k + 3].gyr, plain.measurements[k].gyr);
+    EXPECT_EQ(led.measurements[k + 3].acc, plain.measurements[k].acc);
+    EXPECT_EQ(led.truth[k + 3].q_w_b.coeffs(), plain.truth[k].q_w_b.coeffs());
+  }
+  // The lead's biases walk backward from the initial ones: close to them, but not equal.
+  const Eigen::Vector3d step = led.truth[2].bg - options.initial_gyr_bias;
+  EXPECT_GT(step.norm(), 0.0);
+  EXPECT_LT(step.norm(), 10.0 * options.imu_noise.gyr_w * std::sqrt(5e-3));
+  // Its measurements are the trajectory plus bias plus noise, like the others.
+  const BodyKinematics k = traj->at(-2.0 * period * 1e-9);
+  const double white = options.imu_noise.gyr_n / std::sqrt(5e-3);
+  EXPECT_LT((led.measurements[1].gyr - k.omega_b - led.truth[1].bg).norm(), 5.0 * white);
 }
 
 TEST(SimOptionsTest, ValidateNamesTheBadFields) {

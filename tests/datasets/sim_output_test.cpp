@@ -68,7 +68,7 @@ TEST_F(SimOutput, ReadsBackThroughTheEurocReader) {
     EXPECT_EQ(ds.imu()[k].acc, sim.imu()[k].acc);
   }
   ASSERT_EQ(ds.images().size(), sim.frames().size());
-  ASSERT_EQ(ds.images().size(), 20u);  // frame 0's stamp (capture - 5 ms) precedes the IMU
+  ASSERT_EQ(ds.images().size(), 21u);  // every capture; the IMU starts 5 ms before the first
   for (std::size_t i = 0; i < ds.images().size(); ++i) {
     EXPECT_EQ(ds.images()[i].t_ns, sim.frames()[i].stamp_ns);
   }
@@ -110,6 +110,10 @@ TEST_F(SimOutput, ReadsBackThroughTheEurocReader) {
   const std::string truth = slurp(mav0 / "sim_truth.yaml");
   EXPECT_NE(truth.find("seed: 7\n"), std::string::npos);
   EXPECT_NE(truth.find("time_offset_s: 0.005\n"), std::string::npos);
+  EXPECT_NE(truth.find("imu_start_time_ns: " + std::to_string(sim.start_ns() - 5000000) + "\n"),
+            std::string::npos);
+  EXPECT_NE(truth.find("imu_end_time_ns: " + std::to_string(sim.end_ns()) + "\n"),
+            std::string::npos);
   EXPECT_NE(truth.find("initial_gyr_bias: [-0.002, 0.021, 0.076]\n"), std::string::npos);
   EXPECT_NE(truth.find("trajectory: \"figure8\"\n"), std::string::npos);
   EXPECT_NE(truth.find("room_min: ["), std::string::npos);
@@ -125,7 +129,7 @@ TEST_F(SimOutput, SameSeedGivesIdenticalFilesOtherSeedDoesNot) {
   const auto a = tree(dir_ / "a");
   const auto b = tree(dir_ / "b");
   const auto c = tree(dir_ / "c");
-  EXPECT_EQ(a.size(), 7u + 10u);  // 7 csv/yaml files + 10 images
+  EXPECT_EQ(a.size(), 7u + 11u);  // 7 csv/yaml files + 11 images (every capture, td > 0 too)
   EXPECT_TRUE(a == b);
   ASSERT_EQ(a.size(), c.size());
   int differing = 0;

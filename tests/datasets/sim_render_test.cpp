@@ -115,14 +115,20 @@ TEST(SimRender, ATimeOffsetOnlyRestampsTheImages) {
   const Simulator plain(options);
   options.time_offset_s = 0.005;
   const Simulator shifted(options);
-  // The first capture's stamp would fall before the IMU: shifted frame k is plain frame k + 1.
-  ASSERT_EQ(shifted.frames().size() + 1, plain.frames().size());
+  // Every capture is kept (the IMU starts 5 ms early), with the same pixels and the same IMU.
+  ASSERT_EQ(shifted.frames().size(), plain.frames().size());
   for (std::size_t k : {std::size_t{0}, std::size_t{4}}) {
-    ASSERT_EQ(shifted.frames()[k].capture_ns, plain.frames()[k + 1].capture_ns);
-    EXPECT_EQ(shifted.frames()[k].stamp_ns, plain.frames()[k + 1].stamp_ns - 5000000);
-    EXPECT_EQ(cv::norm(shifted.render_frame(k), plain.render_frame(k + 1), cv::NORM_INF), 0.0);
+    ASSERT_EQ(shifted.frames()[k].capture_ns, plain.frames()[k].capture_ns);
+    EXPECT_EQ(shifted.frames()[k].stamp_ns, plain.frames()[k].stamp_ns - 5000000);
+    EXPECT_EQ(cv::norm(shifted.render_frame(k), plain.render_frame(k), cv::NORM_INF), 0.0);
   }
   EXPECT_GT(cv::norm(plain.render_frame(0), plain.render_frame(1), cv::NORM_INF), 0.0);
+  ASSERT_EQ(shifted.imu().size(), plain.imu().size() + 1);
+  for (std::size_t k = 0; k < plain.imu().size(); ++k) {
+    ASSERT_EQ(shifted.imu()[k + 1].t_ns, plain.imu()[k].t_ns);
+    ASSERT_EQ(shifted.imu()[k + 1].gyr, plain.imu()[k].gyr);
+    ASSERT_EQ(shifted.imu()[k + 1].acc, plain.imu()[k].acc);
+  }
 }
 
 /// Median KLT error against the true projection, frame i -> frame j.
