@@ -479,10 +479,12 @@ void Estimator::recut_time_offset() {
         std::lower_bound(imu_.begin(), imu_.end(), f.state.t_ns,
                          [](const factors::ImuSample& x, std::int64_t t) { return x.t_ns < t; });
     if (s == imu_.end() && !imu_.empty()) --s;
-    f.state.p_w_b += f.state.v_w_b * dt;
-    if (s != imu_.end()) {
-      f.state.q_w_b = (f.state.q_w_b * factors::exp_quat((s->gyr - f.state.bg) * dt)).normalized();
-    }
+    const Eigen::Vector3d dp = f.state.v_w_b * dt;
+    const Eigen::Quaterniond dq = s != imu_.end() ? factors::exp_quat((s->gyr - f.state.bg) * dt)
+                                                  : Eigen::Quaterniond::Identity();
+    f.state.p_w_b += dp;
+    f.state.q_w_b = (f.state.q_w_b * dq).normalized();
+    marginalizer_.shift_pose(f.id, dp, dq);
     f.state.t_ns = new_t[static_cast<std::size_t>(k)];
     calib_.td_cut_ns[f.id] += shift_ns;
   }

@@ -1,5 +1,7 @@
 #include "estimator/marginalizer.h"
 
+#include <memory>
+
 namespace vins::estimator {
 
 Marginalizer::Marginalizer(const EstimatorOptions& options, const factors::ImuNoiseOptions& noise,
@@ -66,6 +68,12 @@ void Marginalizer::drop_frame(FrameId id, const SlidingWindow& window,
   info.drop(WindowBlocks::speed_bias_key(id));
   prior_ = std::make_shared<const factors::MarginalizationPrior>(info.marginalize());
   if (prior_->empty()) prior_.reset();
+}
+
+void Marginalizer::shift_pose(FrameId id, const Eigen::Vector3d& dp, const Eigen::Quaterniond& dq) {
+  if (!prior_) return;
+  prior_ = std::make_shared<const factors::MarginalizationPrior>(factors::shift_pose_linearization(
+      *prior_, factors::BlockKey{id, factors::BlockKind::kPose, 0}, dp, dq));
 }
 
 }  // namespace vins::estimator

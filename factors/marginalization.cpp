@@ -555,4 +555,20 @@ bool MarginalizationFactor::Evaluate(double const* const* parameters, double* re
   return true;
 }
 
+MarginalizationPrior shift_pose_linearization(const MarginalizationPrior& prior,
+                                              const BlockKey& key, const Eigen::Vector3d& dp,
+                                              const Eigen::Quaterniond& dq) {
+  if (!is_pose_kind(key.kind)) {
+    throw std::invalid_argument("shift_pose_linearization: " + to_string(key) +
+                                " is not a pose block");
+  }
+  MarginalizationPrior out = prior;
+  const auto it = std::find(out.keys.begin(), out.keys.end(), key);
+  if (it == out.keys.end()) return out;
+  std::vector<double>& x = out.x_lin[static_cast<std::size_t>(it - out.keys.begin())];
+  pose_to_array(pose_position(x.data()) + dp, (pose_rotation(x.data()) * dq).normalized(),
+                x.data());
+  return out;
+}
+
 }  // namespace vins::factors

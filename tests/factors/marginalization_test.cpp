@@ -1,6 +1,7 @@
 #include "factors/marginalization.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <map>
 #include <memory>
 #include <random>
@@ -279,6 +280,67 @@ TEST(MarginalizationFactor, GradientCheckerAwayFromLinearizationPoint) {
       }
     }
     EXPECT_TRUE(testing::gradients_match(factor, manifolds, ptrs, 1e-6)) << trial;
+  }
+}
+
+// A pose's time shift moved with the prior's linearization point: the prior's residual at the
+// shifted state is the unshifted one up to second order; without the move it is not.
+TEST(MarginalizationPrior, ShiftedPoseLinearizationFollowsTheState) {
+  Scene s = testing::make_scene(3, 5, 61);
+  std::mt19937 rng(62);
+  perturb(s, rng, 1.0);
+  MarginalizationInfo info = info_dropping_frame0(s, scene_factors(s, false));
+  const auto prior = std::make_shared<const MarginalizationPrior>(info.marginalize());
+  const auto pose = std::find_if(prior->keys.begin(), prior->keys.end(),
+                                 [](const BlockKey& k) { return k.kind == BlockKind::kPose; });
+  ASSERT_NE(pose, prior->keys.end());
+  const auto k = static_cast<std::size_t>(pose - prior->keys.begin());
+
+  // A state near the linearization point, then the same state shifted by a few milliseconds.
+  std::vector<std::vector<double>> x = prior->x_lin;
+  Eigen::Matrix<double, 6, 1> d;
+  d << 0.01, -0.02, 0.015, 0.01, 0.004, -0.008;
+  PoseManifold().Plus(prior->x_lin[k].data(), d.data(), x[k].data());
+  const Eigen::Vector3d dp(0.004, -0.003, 0.002);
+  const Eigen::Quaterniond dq = exp_quat(Eigen::Vector3d(0.003, -0.002, 0.004));
+  std::vector<std::vector<double>> moved = x;
+  pose_to_array(pose_position(x[k].data()) + dp, pose_rotation(x[k].data()) * dq, moved[k].data());
+
+  auto evaluate = [](const MarginalizationPrior& p, const std::vector<std::vector<double>>& v) {
+    const MarginalizationFactor factor(std::make_shared<const MarginalizationPrior>(p));
+    std::vector<const double*> ptrs;
+    for (const auto& b : v) ptrs.push_back(b.data());
+    Eigen::VectorXd r(factor.num_residuals());
+    EXPECT_TRUE(factor.Evaluate(ptrs.data(), r.data(), nullptr));
+    return r;
+  };
+  const BlockKey key = *pose;
+  const MarginalizationPrior shifted = shift_pose_linearization(*prior, key, dp, dq);
+  const Eigen::VectorXd before = evaluate(*prior, x);
+  const double kept = (evaluate(shifted, moved) - before).norm();
+  const double pulled = (evaluate(*prior, moved) - before).norm();
+  // Unit-less (whitened) residuals: the shift is many sigmas of the prior, the moved prior keeps
+  // only the second-order term, of order |d_rot| |dq| against |dq|.
+  std::printf("prior residual change: %.4g with the moved linearization, %.4g without\n", kept,
+              pulled);
+  EXPECT_GT(pulled, 10.0);
+  EXPECT_LT(kept, 0.02 * pulled);
+  for (std::size_t b = 0; b < prior->keys.size(); ++b) {
+    if (b != k) EXPECT_EQ(shifted.x_lin[b], prior->x_lin[b]);
+  }
+
+  // A frame the prior does not hold leaves it as it is; a non-pose block is refused.
+  const MarginalizationPrior same =
+      shift_pose_linearization(*prior, BlockKey{999, BlockKind::kPose, 0}, dp, dq);
+  EXPECT_EQ(same.x_lin, prior->x_lin);
+  try {
+    shift_pose_linearization(*prior, BlockKey{key.frame_id, BlockKind::kSpeedBias, 0}, dp, dq);
+    ADD_FAILURE() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "shift_pose_linearization: " +
+                  to_string(BlockKey{key.frame_id, BlockKind::kSpeedBias, 0}) +
+                  " is not a pose block");
   }
 }
 
