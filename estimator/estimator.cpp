@@ -227,8 +227,10 @@ FrameResult Estimator::add_frame_initializing(const frontend::FrameFeatures& fra
       init_event_ = InitEvent{frame.t_ns, initial::to_string(init_options_.method), init_attempts_};
     }
     result.initialized_now = true;
-    result.state = window_.newest().state;
     record_calibration(frame.t_ns);
+    settle_time_offset_at_start(frame.t_ns);
+    if (!initialized_) return result;
+    result.state = window_.newest().state;
     return result;
   }
   return result;
@@ -446,6 +448,24 @@ void Estimator::reset(std::int64_t t_ns, const std::string& reason) {
   const bool hold_extrinsic = calib_.hold_extrinsic;
   calib_ = Calibration{T_b_c0_, td_restart_s_, T_b_c_prior0_, {}, hold_extrinsic, estimating_td()};
   last_sigma_ns_.reset();
+}
+
+void Estimator::settle_time_offset_at_start(std::int64_t t_ns) {
+  // The initialization used the start td. When the first window already pins td (its sigma is
+  // below the release threshold: fast rotation), one solve per frame would take several frames
+  // to move td there, and the first poses would carry the start td's error (fast_rotation at
+  // -10 ms: 7 cm in the first 0.5 s). So the first window is solved (and re-cut) until td stops.
+  if (!estimating_td() || calib_.hold_time_offset) return;
+  for (int i = 0; i < kMaxStartSettleSolves; ++i) {
+    const double before = calib_.td_s;
+    try {
+      solve_and_clean();
+    } catch (const std::exception& e) {
+      reset(t_ns, std::string("solver breakdown: ") + e.what());
+      return;
+    }
+    if (std::abs(calib_.td_s - before) < options_.calibration.time_offset_recut_s) break;
+  }
 }
 
 void Estimator::recut_time_offset() {

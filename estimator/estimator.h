@@ -136,6 +136,10 @@ class Estimator {
   bool estimating_td() const;
   bool estimating_calibration() const;
   bool feed_hand_eye(const frontend::FrameFeatures& frame);
+  /// Solves the first window again (re-cut each time) until td moves less than
+  /// time_offset_recut_s, at most kMaxStartSettleSolves times, when td is already released.
+  void settle_time_offset_at_start(std::int64_t t_ns);
+  static constexpr int kMaxStartSettleSolves = 10;
   void recut_time_offset();
   void record_calibration(std::int64_t t_ns);
   /// Seconds the newest frame (at t_ns, num_tracked triangulated tracks) has been below

@@ -128,4 +128,40 @@ TEST(CalibrationCli, RecoversTheTimeOffsetOnTheV101Trajectory) {
   fs::remove_all(dir);
 }
 
+// Where the first window already pins td (fast rotation: its sigma is below the release
+// threshold at the initialization), the first window is solved until td stops moving, so that
+// the first poses do not carry the start value's error. Measured (4 s, td -10 ms): the first pose
+// at 1.340 s, td -9.83 ms one frame later, ATE 0.28 cm; with one solve per frame td was -6.96 ms
+// one frame later and the ATE 3.07 cm.
+TEST(CalibrationCli, AnObservableTimeOffsetIsSettledAtTheInitialization) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("vins_time_offset_settle_test_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const fs::path data = dir / "sim";
+  const auto sim = run_vins(
+      "sim --trajectory fast_rotation --duration 4 --seed 2 --time-offset-ms -10 --quiet "
+      "--output " +
+      data.string());
+  ASSERT_EQ(sim.code, 0) << sim.out;
+  const fs::path out = dir / "run";
+  const auto r = run_vins("run --quiet --config " + kSimConfig + " --dataset " + data.string() +
+                          " --output " + out.string() +
+                          " --set output.write_plot=false --set calibration.time_offset=estimate");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const std::string summary = read_file(out / "summary.json");
+  EXPECT_NE(summary.find("\"resets\": []"), std::string::npos) << summary;
+  EXPECT_NEAR(json_number(summary, "time_offset_released_at_s"), 1.35, 1e-9) << summary;
+  EXPECT_LT(json_number(summary, "ate_rmse_m"), 0.01) << summary;
+  // calibration.csv: the initialization's row (the start td), then the next frame's.
+  const std::string csv = read_file(out / "calibration.csv");
+  const std::size_t second = csv.find('\n', csv.find('\n') + 1) + 1;
+  ASSERT_LT(second, csv.size());
+  const std::string row = csv.substr(second, csv.find('\n', second) - second);
+  const std::size_t comma = row.find(',');
+  EXPECT_EQ(row.substr(0, comma), "1.4") << row;
+  EXPECT_NEAR(std::stod(row.substr(comma + 1)), -0.010, 0.5e-3) << row;
+  fs::remove_all(dir);
+}
+
 }  // namespace

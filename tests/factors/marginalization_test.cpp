@@ -337,10 +337,10 @@ TEST(MarginalizationPrior, ShiftedPoseLinearizationFollowsTheState) {
     shift_pose_linearization(*prior, BlockKey{key.frame_id, BlockKind::kSpeedBias, 0}, dp, dq);
     ADD_FAILURE() << "no exception";
   } catch (const std::invalid_argument& e) {
-    EXPECT_EQ(std::string(e.what()),
-              "shift_pose_linearization: " +
-                  to_string(BlockKey{key.frame_id, BlockKind::kSpeedBias, 0}) +
-                  " is not a pose block");
+    EXPECT_EQ(
+        std::string(e.what()),
+        "shift_pose_linearization: " + to_string(BlockKey{key.frame_id, BlockKind::kSpeedBias, 0}) +
+            " is not a pose block");
   }
 }
 
