@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "estimator/failure_detector.h"
@@ -268,8 +269,8 @@ void Estimator::record_calibration(std::int64_t t_ns) {
     timings_.add("calibration_sigma", ms_since(start));
   }
   // td is held until the data pins it: while it is weakly observable (near-constant velocity
-  // and rotation rate) a free td absorbs other model errors and runs far off (figure8: to the
-  // 50 ms bound within 0.3 s of the initialization).
+  // and rotation rate) a free td absorbs other model errors (figure8 without pixel noise: to the
+  // 50 ms bound in the first solve after the initialization, on exact tracks to -11 ms).
   if (calib_.hold_time_offset && sample.sigma && sample.sigma->time_offset_s &&
       *sample.sigma->time_offset_s < options_.calibration.time_offset_release_sigma_s) {
     calib_.hold_time_offset = false;
@@ -455,7 +456,15 @@ void Estimator::settle_time_offset_at_start(std::int64_t t_ns) {
   // below the release threshold: fast rotation), one solve per frame would take several frames
   // to move td there, and the first poses would carry the start td's error (fast_rotation at
   // -10 ms: 7 cm in the first 0.5 s). So the first window is solved (and re-cut) until td stops.
+  // The steps must contract (fast_rotation: 7.5, 1.9, 0.5, 0.15 ms); where they do not, the
+  // sigma was optimistic and td would walk to its bound (a synthetic window at sigma 1.97 ms:
+  // steps of 10 ms), so the window goes back to its state before the first extra solve.
   if (!estimating_td() || calib_.hold_time_offset) return;
+  const SlidingWindow window0 = window_;
+  const FeatureManager features0 = features_;
+  const Calibration calib0 = calib_;
+  const std::int64_t newest_imu0 = newest_imu_ns_;
+  double last_step = std::numeric_limits<double>::infinity();
   for (int i = 0; i < kMaxStartSettleSolves; ++i) {
     const double before = calib_.td_s;
     try {
@@ -464,8 +473,15 @@ void Estimator::settle_time_offset_at_start(std::int64_t t_ns) {
       reset(t_ns, std::string("solver breakdown: ") + e.what());
       return;
     }
-    if (std::abs(calib_.td_s - before) < options_.calibration.time_offset_recut_s) break;
+    const double step = std::abs(calib_.td_s - before);
+    if (step < options_.calibration.time_offset_recut_s) return;
+    if (step > 0.5 * last_step) break;
+    last_step = step;
   }
+  window_ = window0;
+  features_ = features0;
+  calib_ = calib0;
+  newest_imu_ns_ = newest_imu0;
 }
 
 void Estimator::recut_time_offset() {
@@ -492,19 +508,27 @@ void Estimator::recut_time_offset() {
   for (int k = 0; k < n; ++k) {
     if (!moved[static_cast<std::size_t>(k)]) continue;
     WindowFrame& f = window_.at(k);
-    // Move the state to the new cut time to first order: p += v dt, q *= Exp((gyr - bg) dt).
     const std::int64_t shift_ns = new_t[static_cast<std::size_t>(k)] - f.state.t_ns;
     const double dt = static_cast<double>(shift_ns) * 1e-9;
     auto s =
         std::lower_bound(imu_.begin(), imu_.end(), f.state.t_ns,
                          [](const factors::ImuSample& x, std::int64_t t) { return x.t_ns < t; });
     if (s == imu_.end() && !imu_.empty()) --s;
-    const Eigen::Vector3d dp = f.state.v_w_b * dt;
-    const Eigen::Quaterniond dq = s != imu_.end() ? factors::exp_quat((s->gyr - f.state.bg) * dt)
-                                                  : Eigen::Quaterniond::Identity();
+    // Moved along the trajectory to first order in the rotation and second order in the
+    // position: the IMU terms are tight enough that a velocity left at the old time costs more
+    // than the shift gains (figure8 window, 10 ms: IMU cost 0.14 -> 66000; with it, 24).
+    Eigen::Vector3d dp = f.state.v_w_b * dt;
+    Eigen::Vector3d dv = Eigen::Vector3d::Zero();
+    Eigen::Quaterniond dq = Eigen::Quaterniond::Identity();
+    if (s != imu_.end()) {
+      dv = (f.state.q_w_b * (s->acc - f.state.ba) - G_) * dt;
+      dp += 0.5 * dv * dt;
+      dq = factors::exp_quat((s->gyr - f.state.bg) * dt);
+    }
     f.state.p_w_b += dp;
+    f.state.v_w_b += dv;
     f.state.q_w_b = (f.state.q_w_b * dq).normalized();
-    marginalizer_.shift_pose(f.id, dp, dq);
+    marginalizer_.shift_state(f.id, dp, dq, dv);
     f.state.t_ns = new_t[static_cast<std::size_t>(k)];
     calib_.td_cut_ns[f.id] += shift_ns;
   }

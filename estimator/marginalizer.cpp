@@ -70,10 +70,11 @@ void Marginalizer::drop_frame(FrameId id, const SlidingWindow& window,
   if (prior_->empty()) prior_.reset();
 }
 
-void Marginalizer::shift_pose(FrameId id, const Eigen::Vector3d& dp, const Eigen::Quaterniond& dq) {
+void Marginalizer::shift_state(FrameId id, const Eigen::Vector3d& dp, const Eigen::Quaterniond& dq,
+                               const Eigen::Vector3d& dv) {
   if (!prior_) return;
-  prior_ = std::make_shared<const factors::MarginalizationPrior>(factors::shift_pose_linearization(
-      *prior_, factors::BlockKey{id, factors::BlockKind::kPose, 0}, dp, dq));
+  prior_ = std::make_shared<const factors::MarginalizationPrior>(
+      factors::shift_state_linearization(*prior_, id, dp, dq, dv));
 }
 
 }  // namespace vins::estimator

@@ -39,10 +39,11 @@ class Marginalizer {
   /// The current prior (nullptr before the first marginalization or after clear()).
   std::shared_ptr<const factors::MarginalizationPrior> prior() const { return prior_; }
 
-  /// Moves the prior's linearization point of frame `id`'s pose the way a time-offset re-cut
-  /// moved the frame's state (p += dp, q *= dq), so that the prior still speaks of the same
-  /// state, now at the frame's new time. No-op when the prior has no pose of that frame.
-  void shift_pose(FrameId id, const Eigen::Vector3d& dp, const Eigen::Quaterniond& dq);
+  /// Moves the prior's linearization point of frame `id`'s state the way a time-offset re-cut
+  /// moved the frame's state (p += dp, q *= dq, v += dv), so that the prior still speaks of the
+  /// same state, now at the frame's new time. No-op for blocks the prior does not hold.
+  void shift_state(FrameId id, const Eigen::Vector3d& dp, const Eigen::Quaterniond& dq,
+                   const Eigen::Vector3d& dv);
 
   /// Forgets the prior.
   void clear() { prior_.reset(); }

@@ -555,19 +555,21 @@ bool MarginalizationFactor::Evaluate(double const* const* parameters, double* re
   return true;
 }
 
-MarginalizationPrior shift_pose_linearization(const MarginalizationPrior& prior,
-                                              const BlockKey& key, const Eigen::Vector3d& dp,
-                                              const Eigen::Quaterniond& dq) {
-  if (!is_pose_kind(key.kind)) {
-    throw std::invalid_argument("shift_pose_linearization: " + to_string(key) +
-                                " is not a pose block");
-  }
+MarginalizationPrior shift_state_linearization(const MarginalizationPrior& prior,
+                                               std::int64_t frame_id, const Eigen::Vector3d& dp,
+                                               const Eigen::Quaterniond& dq,
+                                               const Eigen::Vector3d& dv) {
   MarginalizationPrior out = prior;
-  const auto it = std::find(out.keys.begin(), out.keys.end(), key);
-  if (it == out.keys.end()) return out;
-  std::vector<double>& x = out.x_lin[static_cast<std::size_t>(it - out.keys.begin())];
-  pose_to_array(pose_position(x.data()) + dp, (pose_rotation(x.data()) * dq).normalized(),
-                x.data());
+  for (std::size_t k = 0; k < out.keys.size(); ++k) {
+    if (out.keys[k].frame_id != frame_id) continue;
+    std::vector<double>& x = out.x_lin[k];
+    if (out.keys[k].kind == BlockKind::kPose) {
+      pose_to_array(pose_position(x.data()) + dp, (pose_rotation(x.data()) * dq).normalized(),
+                    x.data());
+    } else if (out.keys[k].kind == BlockKind::kSpeedBias) {
+      for (int i = 0; i < 3; ++i) x[static_cast<std::size_t>(i)] += dv[i];
+    }
+  }
   return out;
 }
 

@@ -80,15 +80,16 @@ struct MarginalizationPrior {
   bool empty() const { return keys.empty(); }
 };
 
-/// The prior with the linearization point of pose block `key` moved by p += dp, q *= dq (right
-/// increment), the move a state gets when its time is shifted (time-offset re-cut). The prior's
-/// residual at the moved state then equals its residual at the unmoved one up to second order in
+/// The prior with the linearization point of frame `frame_id`'s state moved by p += dp,
+/// q *= dq (right increment) in its kPose block and v += dv in its kSpeedBias block ([v, ba, bg]):
+/// the move a state gets when its time is shifted (time-offset re-cut). The prior's residual at
+/// the moved state then equals its residual at the unmoved one up to second order in
 /// (q_lin^-1 q, dq); without the move it would pull the state back to where it was before the
-/// shift. Returns the prior unchanged when it has no such block; throws std::invalid_argument if
-/// `key` is not a pose kind.
-MarginalizationPrior shift_pose_linearization(const MarginalizationPrior& prior,
-                                              const BlockKey& key, const Eigen::Vector3d& dp,
-                                              const Eigen::Quaterniond& dq);
+/// shift. Blocks the prior does not hold are skipped.
+MarginalizationPrior shift_state_linearization(const MarginalizationPrior& prior,
+                                               std::int64_t frame_id, const Eigen::Vector3d& dp,
+                                               const Eigen::Quaterniond& dq,
+                                               const Eigen::Vector3d& dv);
 
 /// A dense linear system over tangent coordinates, blocks in the order of keys.
 struct LinearSystem {

@@ -141,10 +141,10 @@ TEST(OnlineCalibration, RefinesPerturbedExtrinsic) {
 
 TEST(OnlineCalibration, EstimatesTimeOffset) {
   // td is observable only through changes of velocity and rotation rate (a constant-velocity
-  // time shift is a space shift): it is held until its sigma is below 2 ms, then converges
-  // slowly. After 12 s it is within half the offset (3.0 ms for +5, -11.0 ms for -10), the
-  // right way, and the trajectory stays accurate. (With a track's first observation at
-  // velocity 0 it had moved 45 % of the way.)
+  // time shift is a space shift): it is held until its sigma is below the release threshold,
+  // then converges slowly. After 12 s it is within half the offset (3.88 ms for +5, -10.60 ms
+  // for -10), the right way, and the trajectory stays accurate (1.95 / 1.18 cm). (With a
+  // track's first observation at velocity 0 it had moved 45 % of the way.)
   for (const double td_true : {0.005, -0.010}) {
     const testing::Scene scene = with_time_offset(scene_of(12.0), td_true);
     EstimatorOptions options;

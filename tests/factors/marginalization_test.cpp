@@ -283,28 +283,36 @@ TEST(MarginalizationFactor, GradientCheckerAwayFromLinearizationPoint) {
   }
 }
 
-// A pose's time shift moved with the prior's linearization point: the prior's residual at the
+// A state's time shift moved with the prior's linearization point: the prior's residual at the
 // shifted state is the unshifted one up to second order; without the move it is not.
-TEST(MarginalizationPrior, ShiftedPoseLinearizationFollowsTheState) {
+TEST(MarginalizationPrior, ShiftedStateLinearizationFollowsTheState) {
   Scene s = testing::make_scene(3, 5, 61);
   std::mt19937 rng(62);
   perturb(s, rng, 1.0);
   MarginalizationInfo info = info_dropping_frame0(s, scene_factors(s, false));
   const auto prior = std::make_shared<const MarginalizationPrior>(info.marginalize());
-  const auto pose = std::find_if(prior->keys.begin(), prior->keys.end(),
-                                 [](const BlockKey& k) { return k.kind == BlockKind::kPose; });
-  ASSERT_NE(pose, prior->keys.end());
-  const auto k = static_cast<std::size_t>(pose - prior->keys.begin());
+  auto index_of = [&](const BlockKey& key) {
+    const auto it = std::find(prior->keys.begin(), prior->keys.end(), key);
+    EXPECT_NE(it, prior->keys.end()) << to_string(key);
+    return static_cast<std::size_t>(it - prior->keys.begin());
+  };
+  const std::int64_t frame = pose_key(1).frame_id;
+  const std::size_t kp = index_of(pose_key(1));
+  const std::size_t kv = index_of(sb_key(1));
 
   // A state near the linearization point, then the same state shifted by a few milliseconds.
   std::vector<std::vector<double>> x = prior->x_lin;
   Eigen::Matrix<double, 6, 1> d;
   d << 0.01, -0.02, 0.015, 0.01, 0.004, -0.008;
-  PoseManifold().Plus(prior->x_lin[k].data(), d.data(), x[k].data());
+  PoseManifold().Plus(prior->x_lin[kp].data(), d.data(), x[kp].data());
+  x[kv][0] += 0.02;
   const Eigen::Vector3d dp(0.004, -0.003, 0.002);
   const Eigen::Quaterniond dq = exp_quat(Eigen::Vector3d(0.003, -0.002, 0.004));
+  const Eigen::Vector3d dv(0.01, 0.005, -0.02);
   std::vector<std::vector<double>> moved = x;
-  pose_to_array(pose_position(x[k].data()) + dp, pose_rotation(x[k].data()) * dq, moved[k].data());
+  pose_to_array(pose_position(x[kp].data()) + dp, pose_rotation(x[kp].data()) * dq,
+                moved[kp].data());
+  for (int i = 0; i < 3; ++i) moved[kv][static_cast<std::size_t>(i)] += dv[i];
 
   auto evaluate = [](const MarginalizationPrior& p, const std::vector<std::vector<double>>& v) {
     const MarginalizationFactor factor(std::make_shared<const MarginalizationPrior>(p));
@@ -314,8 +322,7 @@ TEST(MarginalizationPrior, ShiftedPoseLinearizationFollowsTheState) {
     EXPECT_TRUE(factor.Evaluate(ptrs.data(), r.data(), nullptr));
     return r;
   };
-  const BlockKey key = *pose;
-  const MarginalizationPrior shifted = shift_pose_linearization(*prior, key, dp, dq);
+  const MarginalizationPrior shifted = shift_state_linearization(*prior, frame, dp, dq, dv);
   const Eigen::VectorXd before = evaluate(*prior, x);
   const double kept = (evaluate(shifted, moved) - before).norm();
   const double pulled = (evaluate(*prior, moved) - before).norm();
@@ -326,22 +333,14 @@ TEST(MarginalizationPrior, ShiftedPoseLinearizationFollowsTheState) {
   EXPECT_GT(pulled, 10.0);
   EXPECT_LT(kept, 0.02 * pulled);
   for (std::size_t b = 0; b < prior->keys.size(); ++b) {
-    if (b != k) EXPECT_EQ(shifted.x_lin[b], prior->x_lin[b]);
+    if (b != kp && b != kv) EXPECT_EQ(shifted.x_lin[b], prior->x_lin[b]);
   }
+  // Only the velocity of the speed-bias block moves.
+  for (std::size_t i = 3; i < 9; ++i) EXPECT_EQ(shifted.x_lin[kv][i], prior->x_lin[kv][i]);
 
-  // A frame the prior does not hold leaves it as it is; a non-pose block is refused.
-  const MarginalizationPrior same =
-      shift_pose_linearization(*prior, BlockKey{999, BlockKind::kPose, 0}, dp, dq);
+  // A frame the prior does not hold leaves it as it is.
+  const MarginalizationPrior same = shift_state_linearization(*prior, 999, dp, dq, dv);
   EXPECT_EQ(same.x_lin, prior->x_lin);
-  try {
-    shift_pose_linearization(*prior, BlockKey{key.frame_id, BlockKind::kSpeedBias, 0}, dp, dq);
-    ADD_FAILURE() << "no exception";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_EQ(
-        std::string(e.what()),
-        "shift_pose_linearization: " + to_string(BlockKey{key.frame_id, BlockKind::kSpeedBias, 0}) +
-            " is not a pose block");
-  }
 }
 
 // Gauge-direction generator in tangent coordinates for [pose k, speed-bias k ..., depths ...].
