@@ -63,7 +63,7 @@ struct CalibrationOptions {
   double time_offset_recut_s =
       0.0005;  ///< estimate: re-cut a frame's IMU intervals when td moved more from its cut [s]
   double time_offset_release_sigma_s =
-      0.002;  ///< estimate: td is held at its start value until its sigma is below this [s]
+      0.005;  ///< estimate: td is held at its start value until its sigma is below this [s]
   double uncertainty_interval_s =
       0.25;  ///< calibration sigmas are computed at most this often (image time) [s]
   double settle_window_s = 3.0;          ///< an estimate that moved less than the tolerances below
