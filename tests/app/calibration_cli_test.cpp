@@ -27,12 +27,17 @@ double angle_deg(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
          M_PI;
 }
 
-TEST(CalibrationCli, ReportsAndWritesCalibrationThatRoundTrips) {
-  // Per process: other build trees may run the same test at the same time.
-  const fs::path dir =
-      fs::temp_directory_path() / ("vins_calibration_cli_test_" + std::to_string(getpid()));
+/// An empty folder under the temp dir, per process: other build trees may run the same test at
+/// the same time.
+fs::path fresh_dir(const std::string& prefix) {
+  const fs::path dir = fs::temp_directory_path() / (prefix + std::to_string(getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
+  return dir;
+}
+
+TEST(CalibrationCli, ReportsAndWritesCalibrationThatRoundTrips) {
+  const fs::path dir = fresh_dir("vins_calibration_cli_test_");
   const fs::path data = dir / "sim";
   ASSERT_EQ(run_vins("sim --trajectory figure8 --duration 8 --seed 2 --time-offset-ms 5 --quiet "
                      "--output " +
@@ -92,10 +97,7 @@ TEST(CalibrationCli, ReportsAndWritesCalibrationThatRoundTrips) {
 // with no reset and an ATE under 1 cm (3 mm without offset; the ATE ratio and the figure8
 // results, where td is barely observable, are in app/BENCHMARKS.md).
 TEST(CalibrationCli, RecoversTheTimeOffsetOnTheV101Trajectory) {
-  const fs::path dir =
-      fs::temp_directory_path() / ("vins_time_offset_cli_test_" + std::to_string(getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const fs::path dir = fresh_dir("vins_time_offset_cli_test_");
   const std::string trajectory =
       std::string(VINS_SHARED_DATA_DIR) + "/groundtruth/V1_01_easy_body_tum_20hz.txt";
   auto simulate_and_run = [&](int td_ms) {
@@ -134,10 +136,7 @@ TEST(CalibrationCli, RecoversTheTimeOffsetOnTheV101Trajectory) {
 // at 1.340 s, td -9.83 ms one frame later, ATE 0.28 cm; with one solve per frame td was -6.96 ms
 // one frame later and the ATE 3.07 cm.
 TEST(CalibrationCli, AnObservableTimeOffsetIsSettledAtTheInitialization) {
-  const fs::path dir =
-      fs::temp_directory_path() / ("vins_time_offset_settle_test_" + std::to_string(getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const fs::path dir = fresh_dir("vins_time_offset_settle_test_");
   const fs::path data = dir / "sim";
   const auto sim = run_vins(
       "sim --trajectory fast_rotation --duration 4 --seed 2 --time-offset-ms -10 --quiet "
