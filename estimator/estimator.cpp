@@ -269,8 +269,8 @@ void Estimator::record_calibration(std::int64_t t_ns) {
     timings_.add("calibration_sigma", ms_since(start));
   }
   // td is held until the data pins it: while it is weakly observable (near-constant velocity
-  // and rotation rate) a free td absorbs other model errors (figure8 without pixel noise: to the
-  // 50 ms bound in the first solve after the initialization, on exact tracks to -11 ms).
+  // and rotation rate) a free td absorbs other model errors (figure8 with noise-free pixels: to
+  // the 50 ms bound in the first free solve after the initialization, -11 ms on exact tracks).
   if (calib_.hold_time_offset && sample.sigma && sample.sigma->time_offset_s &&
       *sample.sigma->time_offset_s < options_.calibration.time_offset_release_sigma_s) {
     calib_.hold_time_offset = false;
@@ -516,7 +516,8 @@ void Estimator::recut_time_offset() {
     if (s == imu_.end() && !imu_.empty()) --s;
     // Moved along the trajectory to first order in the rotation and second order in the
     // position: the IMU terms are tight enough that a velocity left at the old time costs more
-    // than the shift gains (figure8 window, 10 ms: IMU cost 0.14 -> 66000; with it, 24).
+    // than the shift gains (the synthetic test window, 10 ms: IMU cost 0.14 -> 66000; with it,
+    // 24).
     Eigen::Vector3d dp = f.state.v_w_b * dt;
     Eigen::Vector3d dv = Eigen::Vector3d::Zero();
     Eigen::Quaterniond dq = Eigen::Quaterniond::Identity();
