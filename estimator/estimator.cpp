@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <stdexcept>
 
 #include "estimator/failure_detector.h"
@@ -505,6 +506,7 @@ void Estimator::recut_time_offset() {
   for (int k = 1; k < n; ++k) {
     if (new_t[static_cast<std::size_t>(k)] <= new_t[static_cast<std::size_t>(k - 1)]) return;
   }
+  std::map<FrameId, factors::StateShift> shifts;
   for (int k = 0; k < n; ++k) {
     if (!moved[static_cast<std::size_t>(k)]) continue;
     WindowFrame& f = window_.at(k);
@@ -518,21 +520,20 @@ void Estimator::recut_time_offset() {
     // position: the IMU terms are tight enough that a velocity left at the old time costs more
     // than the shift gains (the synthetic test window, 10 ms: IMU cost 0.14 -> 66000; with it,
     // 24).
-    Eigen::Vector3d dp = f.state.v_w_b * dt;
-    Eigen::Vector3d dv = Eigen::Vector3d::Zero();
-    Eigen::Quaterniond dq = Eigen::Quaterniond::Identity();
+    factors::StateShift& d = shifts[f.id];
+    d.dp = f.state.v_w_b * dt;
     if (s != imu_.end()) {
-      dv = (f.state.q_w_b * (s->acc - f.state.ba) - G_) * dt;
-      dp += 0.5 * dv * dt;
-      dq = factors::exp_quat((s->gyr - f.state.bg) * dt);
+      d.dv = (f.state.q_w_b * (s->acc - f.state.ba) - G_) * dt;
+      d.dp += 0.5 * d.dv * dt;
+      d.dq = factors::exp_quat((s->gyr - f.state.bg) * dt);
     }
-    f.state.p_w_b += dp;
-    f.state.v_w_b += dv;
-    f.state.q_w_b = (f.state.q_w_b * dq).normalized();
-    marginalizer_.shift_state(f.id, dp, dq, dv);
+    f.state.p_w_b += d.dp;
+    f.state.v_w_b += d.dv;
+    f.state.q_w_b = (f.state.q_w_b * d.dq).normalized();
     f.state.t_ns = new_t[static_cast<std::size_t>(k)];
     calib_.td_cut_ns[f.id] += shift_ns;
   }
+  marginalizer_.shift_states(shifts);
   for (int k = 1; k < n; ++k) {
     if (!moved[static_cast<std::size_t>(k)] && !moved[static_cast<std::size_t>(k - 1)]) continue;
     const factors::NavState& prev = window_.at(k - 1).state;

@@ -136,8 +136,9 @@ class Estimator {
   bool estimating_td() const;
   bool estimating_calibration() const;
   bool feed_hand_eye(const frontend::FrameFeatures& frame);
-  /// Solves the first window again (re-cut each time) until td moves less than
-  /// time_offset_recut_s, at most kMaxStartSettleSolves times, when td is already released.
+  /// When td is released at the initialization: solves the first window again (re-cut each
+  /// time) until td moves less than time_offset_recut_s, at most kMaxStartSettleSolves times;
+  /// if a step is more than half the previous one, the window goes back to its state before.
   void settle_time_offset_at_start(std::int64_t t_ns);
   static constexpr int kMaxStartSettleSolves = 10;
   void recut_time_offset();

@@ -70,11 +70,10 @@ void Marginalizer::drop_frame(FrameId id, const SlidingWindow& window,
   if (prior_->empty()) prior_.reset();
 }
 
-void Marginalizer::shift_state(FrameId id, const Eigen::Vector3d& dp, const Eigen::Quaterniond& dq,
-                               const Eigen::Vector3d& dv) {
-  if (!prior_) return;
+void Marginalizer::shift_states(const std::map<FrameId, factors::StateShift>& shifts) {
+  if (!prior_ || shifts.empty()) return;
   prior_ = std::make_shared<const factors::MarginalizationPrior>(
-      factors::shift_state_linearization(*prior_, id, dp, dq, dv));
+      factors::shift_state_linearization(*prior_, shifts));
 }
 
 }  // namespace vins::estimator

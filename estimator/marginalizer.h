@@ -11,6 +11,7 @@
 // The prior is keyed by (frame id, block kind), so sliding needs no re-indexing.
 #pragma once
 
+#include <map>
 #include <memory>
 
 #include "estimator/estimator_options.h"
@@ -39,11 +40,10 @@ class Marginalizer {
   /// The current prior (nullptr before the first marginalization or after clear()).
   std::shared_ptr<const factors::MarginalizationPrior> prior() const { return prior_; }
 
-  /// Moves the prior's linearization point of frame `id`'s state the way a time-offset re-cut
-  /// moved the frame's state (p += dp, q *= dq, v += dv), so that the prior still speaks of the
-  /// same state, now at the frame's new time. No-op for blocks the prior does not hold.
-  void shift_state(FrameId id, const Eigen::Vector3d& dp, const Eigen::Quaterniond& dq,
-                   const Eigen::Vector3d& dv);
+  /// Moves the prior's linearization points of the listed frames' states the way a time-offset
+  /// re-cut moved the states, so that the prior still speaks of the same states, now at the
+  /// frames' new times. No-op for blocks the prior does not hold.
+  void shift_states(const std::map<FrameId, factors::StateShift>& shifts);
 
   /// Forgets the prior.
   void clear() { prior_.reset(); }

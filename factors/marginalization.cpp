@@ -556,18 +556,18 @@ bool MarginalizationFactor::Evaluate(double const* const* parameters, double* re
 }
 
 MarginalizationPrior shift_state_linearization(const MarginalizationPrior& prior,
-                                               std::int64_t frame_id, const Eigen::Vector3d& dp,
-                                               const Eigen::Quaterniond& dq,
-                                               const Eigen::Vector3d& dv) {
+                                               const std::map<std::int64_t, StateShift>& shifts) {
   MarginalizationPrior out = prior;
   for (std::size_t k = 0; k < out.keys.size(); ++k) {
-    if (out.keys[k].frame_id != frame_id) continue;
+    const auto shift = shifts.find(out.keys[k].frame_id);
+    if (shift == shifts.end()) continue;
+    const StateShift& d = shift->second;
     std::vector<double>& x = out.x_lin[k];
     if (out.keys[k].kind == BlockKind::kPose) {
-      pose_to_array(pose_position(x.data()) + dp, (pose_rotation(x.data()) * dq).normalized(),
+      pose_to_array(pose_position(x.data()) + d.dp, (pose_rotation(x.data()) * d.dq).normalized(),
                     x.data());
     } else if (out.keys[k].kind == BlockKind::kSpeedBias) {
-      for (int i = 0; i < 3; ++i) x[static_cast<std::size_t>(i)] += dv[i];
+      for (int i = 0; i < 3; ++i) x[static_cast<std::size_t>(i)] += d.dv[i];
     }
   }
   return out;

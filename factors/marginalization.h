@@ -80,16 +80,21 @@ struct MarginalizationPrior {
   bool empty() const { return keys.empty(); }
 };
 
-/// The prior with the linearization point of frame `frame_id`'s state moved by p += dp,
-/// q *= dq (right increment) in its kPose block and v += dv in its kSpeedBias block ([v, ba, bg]):
-/// the move a state gets when its time is shifted (time-offset re-cut). The prior's residual at
-/// the moved state then equals its residual at the unmoved one up to second order in
-/// (q_lin^-1 q, dq); without the move it would pull the state back to where it was before the
-/// shift. Blocks the prior does not hold are skipped.
+/// How a time shift moves one frame's state: p += dp, q *= dq (right increment), v += dv.
+struct StateShift {
+  Eigen::Vector3d dp = Eigen::Vector3d::Zero();            ///< position change [m]
+  Eigen::Quaterniond dq = Eigen::Quaterniond::Identity();  ///< rotation increment (right)
+  Eigen::Vector3d dv = Eigen::Vector3d::Zero();            ///< velocity change [m/s]
+};
+
+/// The prior with the linearization point of each listed frame's state moved by its shift, in
+/// the kPose block and the velocity of the kSpeedBias block ([v, ba, bg]): the move the states
+/// get when their times are shifted (time-offset re-cut). The prior's residual at the moved
+/// states then equals its residual at the unmoved ones up to second order in (q_lin^-1 q, dq);
+/// without the move it would pull the states back to where they were before the shift. Blocks
+/// the prior does not hold are skipped.
 MarginalizationPrior shift_state_linearization(const MarginalizationPrior& prior,
-                                               std::int64_t frame_id, const Eigen::Vector3d& dp,
-                                               const Eigen::Quaterniond& dq,
-                                               const Eigen::Vector3d& dv);
+                                               const std::map<std::int64_t, StateShift>& shifts);
 
 /// A dense linear system over tangent coordinates, blocks in the order of keys.
 struct LinearSystem {

@@ -322,7 +322,7 @@ TEST(MarginalizationPrior, ShiftedStateLinearizationFollowsTheState) {
     EXPECT_TRUE(factor.Evaluate(ptrs.data(), r.data(), nullptr));
     return r;
   };
-  const MarginalizationPrior shifted = shift_state_linearization(*prior, frame, dp, dq, dv);
+  const MarginalizationPrior shifted = shift_state_linearization(*prior, {{frame, {dp, dq, dv}}});
   const Eigen::VectorXd before = evaluate(*prior, x);
   const double kept = (evaluate(shifted, moved) - before).norm();
   const double pulled = (evaluate(*prior, moved) - before).norm();
@@ -339,7 +339,7 @@ TEST(MarginalizationPrior, ShiftedStateLinearizationFollowsTheState) {
   for (std::size_t i = 3; i < 9; ++i) EXPECT_EQ(shifted.x_lin[kv][i], prior->x_lin[kv][i]);
 
   // A frame the prior does not hold leaves it as it is.
-  const MarginalizationPrior same = shift_state_linearization(*prior, 999, dp, dq, dv);
+  const MarginalizationPrior same = shift_state_linearization(*prior, {{999, {dp, dq, dv}}});
   EXPECT_EQ(same.x_lin, prior->x_lin);
 }
 
