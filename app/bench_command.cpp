@@ -7,7 +7,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <ctime>
@@ -22,6 +21,8 @@
 
 #include <opencv2/core.hpp>
 
+#include "app/bench_common.h"
+#include "app/calibration_bench.h"
 #include "app/command_runner.h"
 #include "app/commands.h"
 #include "app/evaluation.h"
@@ -31,7 +32,6 @@
 #include "datasets/input_error.h"
 #include "datasets/simulator.h"
 #include "datasets/trajectory_io.h"
-#include "factors/cpu_clock.h"
 
 namespace vins::app {
 namespace {
@@ -39,35 +39,11 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
-constexpr double kMotionSpeed = 0.05;  ///< motion starts when |v| exceeds this [m/s] ...
-constexpr double kMotionRate = 0.05;   ///< ... or |omega| exceeds this [rad/s]
 
 /// One sequence of the suite.
 struct SequenceSpec {
   std::string name;              ///< row label and folder name
   datasets::SimOptions options;  ///< what to simulate
-};
-
-/// Wall and CPU clocks started together.
-class Stopwatch {
- public:
-  Stopwatch()
-      : wall0_(std::chrono::steady_clock::now()),
-        thread0_(factors::thread_cpu_ms()),
-        process0_(factors::process_cpu_ms()) {}
-  /// Elapsed wall time [s].
-  double wall() const {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0_).count();
-  }
-  /// Elapsed CPU time of this thread [s].
-  double thread_cpu() const { return 1e-3 * (factors::thread_cpu_ms() - thread0_); }
-  /// Elapsed CPU time of the whole process [s].
-  double process_cpu() const { return 1e-3 * (factors::process_cpu_ms() - process0_); }
-
- private:
-  std::chrono::steady_clock::time_point wall0_;
-  double thread0_;   ///< [ms]
-  double process0_;  ///< [ms]
 };
 
 datasets::SimOptions builtin(const std::string& trajectory, double duration_s, std::uint64_t seed) {
@@ -105,64 +81,6 @@ std::vector<SequenceSpec> make_suite(const std::string& suite, const std::string
   return specs;
 }
 
-/// Seconds after the first camera frame at which the body starts moving.
-double motion_start_s(const datasets::Simulator& sim) {
-  const auto& frames = sim.frames();
-  if (frames.empty()) return 0.0;
-  const std::int64_t first = frames.front().capture_ns;
-  for (std::int64_t t = sim.start_ns(); t <= sim.end_ns(); t += 5000000) {
-    const datasets::BodyKinematics k = sim.kinematics(t);
-    if (k.v_w_b.norm() > kMotionSpeed || k.omega_b.norm() > kMotionRate) {
-      return std::max(0.0, static_cast<double>(t - first) * 1e-9);
-    }
-  }
-  return static_cast<double>(sim.end_ns() - first) * 1e-9;
-}
-
-/// Number of a summary member (NaN if absent or not a number).
-double num(const JsonValue& o, const char* key) {
-  const JsonValue* v = o.find(key);
-  return v ? v->number() : kNan;
-}
-
-JsonValue eval_json(const std::vector<factors::NavState>& gt,
-                    const std::vector<factors::NavState>& est, Alignment align) {
-  JsonValue o = JsonValue::object();
-  EvalOptions options;
-  options.align = align;
-  try {
-    const EvalResult r = evaluate(gt, est, options);
-    o.set("ate_rmse_m", r.ate_m.rmse);
-    o.set("ate_max_m", r.ate_m.max);
-    o.set("rot_rmse_deg", r.rot_deg.rmse);
-    o.set("path_length_m", r.path_length_m);
-    o.set("ate_pct_of_distance",
-          r.path_length_m > 0.0 ? 100.0 * r.ate_m.rmse / r.path_length_m : kNan);
-    o.set("drift_pct", r.drift_pct);
-    o.set("matched", static_cast<unsigned long long>(r.matched));
-    o.set("coverage", r.coverage);
-  } catch (const EvalError& e) {
-    o.set("error", e.what());
-  }
-  return o;
-}
-
-/// A named check against a target of the issues.
-struct Check {
-  std::string name;
-  double value;
-  std::string op;  ///< "<", "<=", ">=", "=="
-  double threshold;
-};
-
-bool passes(const Check& c) {
-  if (!std::isfinite(c.value)) return false;
-  if (c.op == "<") return c.value < c.threshold;
-  if (c.op == "<=") return c.value <= c.threshold;
-  if (c.op == ">=") return c.value >= c.threshold;
-  return c.value == c.threshold;
-}
-
 /// Targets of issues 3 and 8 that apply to a sequence result.
 std::vector<Check> checks_for(const std::string& name, const JsonValue& row) {
   const JsonValue& sim = *row.find("sim");
@@ -194,20 +112,6 @@ std::vector<Check> checks_for(const std::string& name, const JsonValue& row) {
                       num(run, "init_after_motion_s"), "<=", 1.5});
   }
   return checks;
-}
-
-JsonValue checks_json(const std::vector<Check>& checks) {
-  JsonValue a = JsonValue::array();
-  for (const Check& c : checks) {
-    JsonValue o = JsonValue::object();
-    o.set("target", c.name);
-    o.set("value", c.value);
-    o.set("op", c.op);
-    o.set("threshold", c.threshold);
-    o.set("met", passes(c));
-    a.push(o);
-  }
-  return a;
 }
 
 /// The result of one sequence: its JSON row and its target checks.
@@ -310,13 +214,6 @@ BenchRow bench_one(const SequenceSpec& spec, const config::Config& cfg, const fs
   return {row, checks};
 }
 
-std::string fmt(double v, int precision) {
-  if (!std::isfinite(v)) return "-";
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "%.*f", precision, v);
-  return buf;
-}
-
 std::string format_table(const std::vector<BenchRow>& rows) {
   std::ostringstream out;
   char buf[512];
@@ -361,6 +258,88 @@ std::string format_table(const std::vector<BenchRow>& rows) {
   return out.str();
 }
 
+/// The work folder of --work (default vins_bench), created if missing.
+fs::path work_folder(const ArgParser& parser) {
+  const fs::path work = parser.get("work", "vins_bench");
+  std::error_code ec;
+  fs::create_directories(work, ec);
+  if (!fs::is_directory(work)) {
+    throw datasets::InputError(datasets::InputErrorKind::kMissingPath, work.string(), 0,
+                               "cannot create the work folder");
+  }
+  return work;
+}
+
+/// The current UTC time as 2026-12-23T12:00:00Z.
+std::string utc_now() {
+  char date[32];
+  const std::time_t now = std::time(nullptr);
+  std::strftime(date, sizeof(date), "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
+  return date;
+}
+
+/// The fields every suite's JSON starts with.
+JsonValue result_header(const std::string& suite, const std::string& date,
+                        const std::string& config_path) {
+  JsonValue result = JsonValue::object();
+  result.set("date_utc", date);
+  result.set("suite", suite);
+  result.set("config", config_path);
+  result.set("hardware_threads", static_cast<int>(std::thread::hardware_concurrency()));
+  result.set("opencv_threads", 1);
+  return result;
+}
+
+/// `--suite calibration` (app/calibration_bench.h).
+int calibration_suite(const ArgParser& parser, const config::Config& cfg,
+                      const std::string& config_path) {
+  if (parser.has("only")) {
+    throw UsageError("option '--only' applies to the full and quick suites only");
+  }
+  CalibrationBenchOptions options;
+  const std::vector<std::string> seeds = parser.get_all("seed");
+  if (!seeds.empty()) options.seeds.clear();
+  for (const std::string& text : seeds) {
+    std::size_t used = 0;
+    unsigned long long value = 0;
+    try {
+      value = std::stoull(text, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != text.size() || text[0] == '-') {
+      throw UsageError("option '--seed' expects a non-negative integer, got '" + text + "'");
+    }
+    options.seeds.push_back(value);
+  }
+  options.duration_s = parser.get_double("duration", options.duration_s);
+  if (!(options.duration_s >= 5.0 && options.duration_s <= 600.0)) {
+    throw UsageError("option '--duration' must be in [5, 600] s, got '" + parser.get("duration") +
+                     "'");
+  }
+  options.work = work_folder(parser);
+  options.keep = parser.has("keep");
+  options.show_progress = ::isatty(STDERR_FILENO) != 0;
+  cv::setNumThreads(1);
+  const std::string date = utc_now();
+  const CalibrationBenchResult r = run_calibration_bench(cfg, options);
+  JsonValue result = result_header("calibration", date, config_path);
+  for (const char* key : {"duration_s", "seeds", "cases", "targets", "all_targets_met"}) {
+    result.set(key, *r.json.find(key));
+  }
+  {
+    std::ofstream out(options.work / "bench_results.json");
+    out << result.dump(2) << '\n';
+  }
+  if (parser.has("json")) {
+    std::cout << result.dump(2) << '\n';
+  } else {
+    std::cout << "vins bench (calibration suite, " << date << ", config " << config_path << ")\n\n"
+              << r.table << "\nJSON: " << (options.work / "bench_results.json").string() << '\n';
+  }
+  return 0;
+}
+
 }  // namespace
 
 int bench_command(const std::vector<std::string>& args) {
@@ -371,8 +350,14 @@ int bench_command(const std::vector<std::string>& args) {
       "evaluates against the ground truth (SE3 and 4-DoF posyaw alignment) and prints a table\n"
       "with the targets of issues 3 and 8. Always writes WORK/bench_results.json.\n"
       "full: figure8 30 s, fast_rotation 30 s, static_start (5 s still + 25 s), random_long\n"
-      "180 s, V1_01_easy flown in the simulator (~144 s). quick: figure8 10 s.");
-  parser.add_value("suite", "NAME", "full or quick (default full)");
+      "180 s, V1_01_easy flown in the simulator (~144 s). quick: figure8 10 s.\n"
+      "calibration: issue 9 on figure8 per --seed (td +5 / -10 ms estimated, extrinsic refined\n"
+      "from 3 deg / 3 cm and calibrated from identity, each against the run with the true\n"
+      "calibration fixed), with the targets met over the seeds.");
+  parser.add_value("suite", "NAME", "full, quick or calibration (default full)");
+  parser.add_value("seed", "N", "calibration suite: a seed of its sequences (default 1)", false,
+                   true);
+  parser.add_value("duration", "S", "calibration suite: figure8 length (default 30)");
   parser.add_value("work", "DIR", "work folder for sequences and runs (default vins_bench)");
   parser.add_value("config", "FILE", "configuration (default config/sim/sim_mono_imu.yaml)");
   parser.add_value("set", "KEY=VALUE", "override a config key", false, true);
@@ -383,11 +368,21 @@ int bench_command(const std::vector<std::string>& args) {
   parser.add_flag("keep", "keep the simulated datasets (WORK/<sequence>/data)");
   return run_guarded("bench", parser, args, [&parser]() {
     const std::string suite = parser.get("suite", "full");
-    if (suite != "full" && suite != "quick") {
-      throw UsageError("option '--suite' must be 'full' or 'quick', got '" + suite + "'");
+    if (suite != "full" && suite != "quick" && suite != "calibration") {
+      throw UsageError("option '--suite' must be 'full', 'quick' or 'calibration', got '" + suite +
+                       "'");
+    }
+    if (suite != "calibration") {
+      for (const char* option : {"seed", "duration"}) {
+        if (parser.has(option)) {
+          throw UsageError(std::string("option '--") + option +
+                           "' applies to the calibration suite only");
+        }
+      }
     }
     const std::string config_path = parser.get("config", "config/sim/sim_mono_imu.yaml");
     const config::Config cfg = config::load_config(config_path, parser.get_all("set"));
+    if (suite == "calibration") return calibration_suite(parser, cfg, config_path);
     std::vector<SequenceSpec> specs =
         make_suite(suite, parser.get("shared-data", "../shared/data"));
     const std::vector<std::string> only = parser.get_all("only");
@@ -405,25 +400,11 @@ int bench_command(const std::vector<std::string>& args) {
       }
       specs = kept;
     }
-    const fs::path work = parser.get("work", "vins_bench");
-    std::error_code ec;
-    fs::create_directories(work, ec);
-    if (!fs::is_directory(work)) {
-      throw datasets::InputError(datasets::InputErrorKind::kMissingPath, work.string(), 0,
-                                 "cannot create the work folder");
-    }
+    const fs::path work = work_folder(parser);
     cv::setNumThreads(1);
     const bool tty = ::isatty(STDERR_FILENO) != 0;
-
-    JsonValue result = JsonValue::object();
-    char date[32];
-    const std::time_t now = std::time(nullptr);
-    std::strftime(date, sizeof(date), "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
-    result.set("date_utc", date);
-    result.set("suite", suite);
-    result.set("config", config_path);
-    result.set("hardware_threads", static_cast<int>(std::thread::hardware_concurrency()));
-    result.set("opencv_threads", 1);
+    const std::string date = utc_now();
+    JsonValue result = result_header(suite, date, config_path);
     std::vector<BenchRow> rows;
     JsonValue sequences = JsonValue::array();
     bool all_met = true;

@@ -1,4 +1,5 @@
-// `vins bench --suite quick`: the benchmark command runs end to end and its figures add up.
+// `vins bench`: the benchmark command runs end to end and its figures add up, for the quick
+// suite (issues 3 and 8) and for the calibration suite (issue 9) on a short sequence.
 #include <gtest/gtest.h>
 
 #include "app/cli_test_util.h"
@@ -33,6 +34,89 @@ TEST(BenchCommand, QuickSuiteReportsConsistentFigures) {
   EXPECT_NEAR(json_number(json, "ms_per_frame_cpu"), 1000.0 * cpu_s / 201.0, 1e-6);
   EXPECT_EQ(json_number(json, "resets"), 0.0);
   fs::remove_all(work);
+}
+
+/// The JSON text from the object of `name` on (its members come first: json_number finds them).
+std::string case_json(const std::string& json, const std::string& name) {
+  const auto at = json.find("\"case\": \"" + name + "\"");
+  return at == std::string::npos ? std::string() : json.substr(at);
+}
+
+TEST(BenchCommand, CalibrationSuiteMeasuresEachCaseAgainstTheReference) {
+  const fs::path work = fs::temp_directory_path() / "vins_bench_calibration_test";
+  fs::remove_all(work);
+  const vins::test::CliResult r =
+      run_vins("bench --suite calibration --seed 2 --duration 8 --work " + work.string() +
+               " --config " + std::string(VINS_SOURCE_DIR) + "/config/sim/sim_mono_imu.yaml");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("targets (issue 9), over 1 seed(s) of figure8 8 s:"), std::string::npos)
+      << r.out;
+  const std::string json = read_file(work / "bench_results.json");
+  const std::string reference = case_json(json, "reference");
+  ASSERT_FALSE(reference.empty()) << json;
+  const double ate_ref = json_number(reference, "ate_posyaw_m");
+  EXPECT_GT(ate_ref, 0.0);
+  EXPECT_LT(ate_ref, 0.05);
+  EXPECT_EQ(json_number(reference, "ate_ratio"), 1.0);
+
+  // The offsets are estimated from 0 in the right direction, errors and ratios add up.
+  const std::string minus10 = case_json(json, "td -10ms");
+  const double td = json_number(minus10, "time_offset_s");
+  EXPECT_LT(td, -0.005);
+  EXPECT_GT(td, -0.015);
+  EXPECT_NEAR(json_number(minus10, "time_offset_error_ms"), 1e3 * (td + 0.010), 1e-7);
+  // (the JSON has 10 significant digits)
+  EXPECT_NEAR(json_number(minus10, "ate_ratio"), json_number(minus10, "ate_posyaw_m") / ate_ref,
+              1e-8);
+  const double td5 = json_number(case_json(json, "td +5ms"), "time_offset_s");
+  EXPECT_GT(td5, 0.0025);
+  EXPECT_LT(td5, 0.0075);
+
+  // Refinement from 3 deg / 3 cm: the rotation is recovered within 0.3 deg in 8 s; the
+  // translation moves towards the truth.
+  const std::string refine = case_json(json, "refine");
+  EXPECT_LT(json_number(refine, "rotation_error_deg"), 0.3);
+  EXPECT_LT(json_number(refine, "translation_error_m"), 0.03);
+  // Calibration from the identity: the hand-eye rotation is within 0.5 deg by 10 s of motion.
+  const std::string calibrate = case_json(json, "calibrate");
+  EXPECT_LT(json_number(calibrate, "hand_eye_converged_at_s"), 8.0);
+  EXPECT_LT(json_number(calibrate, "rotation_error_after_10s_motion_deg"), 0.5);
+  fs::remove_all(work);
+}
+
+TEST(BenchCommand, CalibrationOptionsAreChecked) {
+  const auto quick_seed = run_vins("bench --suite quick --seed 3");
+  EXPECT_EQ(quick_seed.code, 2);
+  EXPECT_NE(quick_seed.out.find("vins bench: option '--seed' applies to the calibration suite "
+                                "only"),
+            std::string::npos)
+      << quick_seed.out;
+  const auto bad_seed = run_vins("bench --suite calibration --seed x1");
+  EXPECT_EQ(bad_seed.code, 2);
+  EXPECT_NE(bad_seed.out.find("vins bench: option '--seed' expects a non-negative integer, got "
+                              "'x1'"),
+            std::string::npos)
+      << bad_seed.out;
+  const auto negative = run_vins("bench --suite calibration --seed -1");
+  EXPECT_NE(negative.out.find("option '--seed' expects a non-negative integer, got '-1'"),
+            std::string::npos)
+      << negative.out;
+  const auto short_run = run_vins("bench --suite calibration --duration 2");
+  EXPECT_EQ(short_run.code, 2);
+  EXPECT_NE(short_run.out.find("vins bench: option '--duration' must be in [5, 600] s, got '2'"),
+            std::string::npos)
+      << short_run.out;
+  const auto only = run_vins("bench --suite calibration --only figure8");
+  EXPECT_EQ(only.code, 2);
+  EXPECT_NE(only.out.find("vins bench: option '--only' applies to the full and quick suites only"),
+            std::string::npos)
+      << only.out;
+  const auto suite = run_vins("bench --suite long");
+  EXPECT_EQ(suite.code, 2);
+  EXPECT_NE(suite.out.find("option '--suite' must be 'full', 'quick' or 'calibration', got "
+                           "'long'"),
+            std::string::npos)
+      << suite.out;
 }
 
 }  // namespace

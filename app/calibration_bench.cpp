@@ -1,0 +1,312 @@
+#include "app/calibration_bench.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <map>
+#include <sstream>
+
+#include "app/bench_common.h"
+#include "app/run_pipeline.h"
+#include "datasets/csv.h"
+#include "datasets/euroc_reader.h"
+#include "datasets/simulator.h"
+#include "datasets/trajectory_io.h"
+#include "estimator/estimator_options.h"
+
+namespace vins::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
+constexpr double kPerturbRotationDeg = 3.0;    ///< refine: start rotation error [deg]
+constexpr double kPerturbTranslationM = 0.03;  ///< refine: start translation error [m]
+constexpr double kCalibrateWithinS = 10.0;     ///< calibrate: seconds of motion allowed
+constexpr double kTdToleranceMs = 0.5;         ///< issue 9: td within this [ms]
+constexpr double kTdAteRatio = 1.2;            ///< issue 9: ATE with an offset [x reference]
+constexpr double kRefineRotationDeg = 0.3;     ///< issue 9: refined rotation within [deg]
+constexpr double kRefineTranslationCm = 1.0;   ///< issue 9: refined translation within [cm]
+constexpr double kRefineAteRatio = 1.5;        ///< issue 9: ATE when refining [x reference]
+constexpr double kCalibrateRotationDeg = 0.5;  ///< issue 9: hand-eye rotation within [deg]
+
+/// A simulated sequence of one seed and what the runs compare against.
+struct Sequence {
+  fs::path dir;
+  double td_s = 0.0;  ///< true offset [s]
+  Eigen::Isometry3d T_b_c = Eigen::Isometry3d::Identity();
+  frontend::CameraCalibration camera;
+  double motion_start_s = 0.0;
+  std::vector<factors::NavState> gt;
+};
+
+/// One calibration estimate of calibration.csv.
+struct CsvSample {
+  double t_s = 0.0;
+  Eigen::Isometry3d T_b_c = Eigen::Isometry3d::Identity();
+};
+
+std::vector<CsvSample> read_calibration_csv(const fs::path& path) {
+  const datasets::CsvTable table = datasets::read_table(path.string());
+  std::vector<CsvSample> out;
+  for (const datasets::CsvRow& row : table.rows) {
+    if (row.fields.size() < 9) datasets::expect_columns(table, row, 9);
+    CsvSample s;
+    s.t_s = datasets::parse_double(table, row, 0);
+    Eigen::Vector3d t;
+    for (int k = 0; k < 3; ++k) t(k) = datasets::parse_double(table, row, 2 + k);
+    const Eigen::Quaterniond q(
+        datasets::parse_double(table, row, 8), datasets::parse_double(table, row, 5),
+        datasets::parse_double(table, row, 6), datasets::parse_double(table, row, 7));
+    s.T_b_c.linear() = q.normalized().toRotationMatrix();
+    s.T_b_c.translation() = t;
+    out.push_back(s);
+  }
+  return out;
+}
+
+double rotation_error_deg(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
+  return Eigen::Quaterniond(a.linear()).angularDistance(Eigen::Quaterniond(b.linear())) * 180.0 /
+         M_PI;
+}
+
+Sequence simulate(const fs::path& dir, std::uint64_t seed, double duration_s, double td_s) {
+  datasets::SimOptions o;
+  o.trajectory = "figure8";
+  o.duration_s = duration_s;
+  o.seed = seed;
+  o.time_offset_s = td_s;
+  const datasets::Simulator sim(o);
+  sim.write(dir.string());
+  Sequence s;
+  s.dir = dir;
+  s.td_s = td_s;
+  s.motion_start_s = motion_start_s(sim);
+  const datasets::EurocDataset data = datasets::EurocDataset::open(dir.string());
+  s.T_b_c = data.camera().T_b_c;
+  s.camera = data.camera().calib;
+  s.gt = datasets::read_euroc_state_csv(
+      (dir / "mav0" / "state_groundtruth_estimate0" / "data.csv").string());
+  return s;
+}
+
+/// The configuration of one case, from the base configuration.
+config::Config case_config(const config::Config& base, const std::string& name,
+                           const Sequence& seq) {
+  config::Config c = base;
+  c.output.write_plot = false;
+  estimator::CalibrationOptions& cal = c.estimator.calibration;
+  cal.extrinsic = estimator::ExtrinsicMode::kFixed;
+  cal.time_offset = estimator::TimeOffsetMode::kFixed;
+  cal.time_offset_s = 0.0;
+  c.camera_source = config::CameraSource::kConfig;
+  c.camera = seq.camera;
+  c.T_b_c = seq.T_b_c;
+  if (name.rfind("td", 0) == 0) cal.time_offset = estimator::TimeOffsetMode::kEstimate;
+  if (name == "refine") {
+    cal.extrinsic = estimator::ExtrinsicMode::kRefine;
+    const Eigen::Vector3d axis = Eigen::Vector3d::Ones().normalized();
+    c.T_b_c.linear() =
+        seq.T_b_c.linear() *
+        Eigen::AngleAxisd(kPerturbRotationDeg * M_PI / 180.0, axis).toRotationMatrix();
+    c.T_b_c.translation() = seq.T_b_c.translation() + kPerturbTranslationM * axis;
+  }
+  if (name == "calibrate") {
+    cal.extrinsic = estimator::ExtrinsicMode::kCalibrate;
+    c.T_b_c.linear().setIdentity();
+  }
+  return c;
+}
+
+/// Runs one case and measures it; `reference_ate_m` is NaN for the reference itself.
+JsonValue run_case(const config::Config& base, const std::string& name, const Sequence& seq,
+                   const fs::path& run_dir, double reference_ate_m, bool progress) {
+  if (progress) std::fprintf(stderr, "vins bench: %s: running\n", run_dir.string().c_str());
+  RunRequest request;
+  request.config = case_config(base, name, seq);
+  request.dataset_dir = seq.dir.string();
+  request.output_dir = run_dir.string();
+  request.show_progress = progress;
+  request.evaluate = false;
+  const Stopwatch clock;
+  const JsonValue summary = run_pipeline(request);
+  JsonValue row = JsonValue::object();
+  row.set("case", name);
+  row.set("true_time_offset_s", seq.td_s);
+  row.set("wall_s", clock.wall());
+  row.set("resets", summary.find("resets") ? summary.find("resets")->size() : 0U);
+  row.set("init_time_s", num(summary, "init_time_s"));
+
+  std::vector<factors::NavState> estimate;
+  const fs::path csv = run_dir / "trajectory.csv";
+  if (fs::is_regular_file(csv)) estimate = datasets::read_euroc_state_csv(csv.string());
+  const JsonValue eval = eval_json(seq.gt, estimate, Alignment::kPosYaw);
+  const double ate = num(eval, "ate_rmse_m");
+  row.set("ate_posyaw_m", ate);
+  row.set("ate_ratio", std::isfinite(reference_ate_m) ? ate / reference_ate_m : 1.0);
+
+  const JsonValue& cal = *summary.find("calibration");
+  if (name.rfind("td", 0) == 0) {
+    const double td = num(cal, "time_offset_s");
+    row.set("time_offset_s", td);
+    row.set("time_offset_error_ms", 1e3 * (td - seq.td_s));
+    row.set("time_offset_released_at_s", num(cal, "time_offset_released_at_s"));
+  }
+  const bool extrinsic = name == "refine" || name == "calibrate";
+  const std::vector<CsvSample> history =
+      extrinsic ? read_calibration_csv(run_dir / "calibration.csv") : std::vector<CsvSample>{};
+  if (!history.empty()) {
+    const Eigen::Isometry3d& last = history.back().T_b_c;
+    row.set("rotation_error_deg", rotation_error_deg(last, seq.T_b_c));
+    row.set("translation_error_m", (last.translation() - seq.T_b_c.translation()).norm());
+    JsonValue axes = JsonValue::array();
+    for (int k = 0; k < 3; ++k) axes.push(last.translation()(k) - seq.T_b_c.translation()(k));
+    row.set("translation_error_xyz_m", axes);
+  }
+  if (name == "calibrate") {
+    const JsonValue* he = cal.find("hand_eye");
+    row.set("hand_eye_converged_at_s", he ? num(*he, "converged_at_s") : kNan);
+    const double until = seq.motion_start_s + kCalibrateWithinS;
+    double within = kNan;
+    for (const CsvSample& s : history) {
+      if (s.t_s <= until) within = rotation_error_deg(s.T_b_c, seq.T_b_c);
+    }
+    row.set("rotation_error_after_10s_motion_deg", within);
+  }
+  return row;
+}
+
+std::vector<Check> case_checks(const JsonValue& row) {
+  const std::string name = row.find("case")->text();
+  std::vector<Check> checks;
+  if (name == "td +5ms" || name == "td -10ms") {
+    checks.push_back(
+        {"|td error| [ms]", std::abs(num(row, "time_offset_error_ms")), "<", kTdToleranceMs});
+    checks.push_back({"ATE / reference", num(row, "ate_ratio"), "<=", kTdAteRatio});
+  }
+  if (name == "refine") {
+    checks.push_back(
+        {"rotation error [deg]", num(row, "rotation_error_deg"), "<", kRefineRotationDeg});
+    checks.push_back({"translation error [cm]", 100.0 * num(row, "translation_error_m"), "<",
+                      kRefineTranslationCm});
+    checks.push_back({"ATE / reference", num(row, "ate_ratio"), "<=", kRefineAteRatio});
+  }
+  if (name == "calibrate") {
+    checks.push_back({"rotation error after 10 s of motion [deg]",
+                      num(row, "rotation_error_after_10s_motion_deg"), "<", kCalibrateRotationDeg});
+  }
+  return checks;
+}
+
+std::string format_rows(const std::vector<JsonValue>& rows) {
+  std::ostringstream out;
+  char buf[256];
+  const char* layout = "%-5s %-10s %8s %6s %6s %9s %9s %9s %9s %6s\n";
+  std::snprintf(buf, sizeof(buf), layout, "seed", "case", "ATE", "ratio", "init", "td", "td err",
+                "R err", "t err", "resets");
+  out << buf;
+  std::snprintf(buf, sizeof(buf), layout, "", "", "[cm]", "", "[s]", "[ms]", "[ms]", "[deg]",
+                "[cm]", "");
+  out << buf;
+  for (const JsonValue& r : rows) {
+    std::snprintf(
+        buf, sizeof(buf), layout, fmt(num(r, "seed"), 0).c_str(), r.find("case")->text().c_str(),
+        fmt(100.0 * num(r, "ate_posyaw_m"), 3).c_str(), fmt(num(r, "ate_ratio"), 3).c_str(),
+        fmt(num(r, "init_time_s"), 2).c_str(), fmt(1e3 * num(r, "time_offset_s"), 3).c_str(),
+        fmt(num(r, "time_offset_error_ms"), 3).c_str(),
+        fmt(num(r, "rotation_error_deg"), 3).c_str(),
+        fmt(100.0 * num(r, "translation_error_m"), 2).c_str(), fmt(num(r, "resets"), 0).c_str());
+    out << buf;
+  }
+  return out.str();
+}
+
+}  // namespace
+
+CalibrationBenchResult run_calibration_bench(const config::Config& cfg,
+                                             const CalibrationBenchOptions& options) {
+  const std::vector<std::pair<std::string, double>> offsets = {
+      {"td0", 0.0}, {"td+5ms", 0.005}, {"td-10ms", -0.010}};
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"reference", "td0"},    {"td 0", "td0"},   {"td +5ms", "td+5ms"},
+      {"td -10ms", "td-10ms"}, {"refine", "td0"}, {"calibrate", "td0"}};
+  std::vector<JsonValue> rows;
+  JsonValue targets = JsonValue::array();
+  std::map<std::string, std::pair<int, int>> met_of;  // "case: target" -> (met, total)
+  std::map<std::string, double> worst;
+  std::vector<std::string> order;
+  std::error_code ec;
+  for (const std::uint64_t seed : options.seeds) {
+    const fs::path seed_dir = options.work / ("seed" + std::to_string(seed));
+    fs::remove_all(seed_dir, ec);
+    std::map<std::string, Sequence> sequences;
+    for (const auto& [label, td] : offsets) {
+      if (options.show_progress) {
+        std::fprintf(stderr, "vins bench: seed %llu %s: simulating\n",
+                     static_cast<unsigned long long>(seed), label.c_str());
+      }
+      sequences[label] = simulate(seed_dir / label / "data", seed, options.duration_s, td);
+    }
+    double reference_ate = kNan;
+    for (const auto& [name, label] : cases) {
+      std::string folder = name;
+      std::replace(folder.begin(), folder.end(), ' ', '_');
+      JsonValue row = run_case(cfg, name, sequences.at(label), seed_dir / "runs" / folder,
+                               reference_ate, options.show_progress);
+      row.set("seed", static_cast<unsigned long long>(seed));
+      if (name == "reference") reference_ate = num(row, "ate_posyaw_m");
+      const std::vector<Check> checks = case_checks(row);
+      row.set("targets", checks_json(checks));
+      for (const Check& c : checks) {
+        const std::string key = name + ": " + c.name;
+        if (!met_of.count(key)) order.push_back(key);
+        auto& [met, total] = met_of[key];
+        met += passes(c) ? 1 : 0;
+        ++total;
+        const double v = std::isfinite(c.value) ? c.value : std::numeric_limits<double>::infinity();
+        const auto it = worst.find(key);
+        worst[key] = it == worst.end() ? v : std::max(it->second, v);
+      }
+      rows.push_back(row);
+    }
+    if (!options.keep) {
+      for (const auto& [label, td] : offsets) fs::remove_all(seed_dir / label, ec);
+    }
+  }
+
+  CalibrationBenchResult result;
+  result.all_met = true;
+  std::ostringstream table;
+  table << format_rows(rows) << "\ntargets (issue 9), over " << options.seeds.size()
+        << " seed(s) of figure8 " << fmt(options.duration_s, 0) << " s:\n";
+  for (const std::string& key : order) {
+    const auto [met, total] = met_of.at(key);
+    result.all_met = result.all_met && met == total;
+    char buf[256];
+    std::snprintf(buf, sizeof(buf), "  [%s] %-50s met on %d of %d, worst %s\n",
+                  met == total ? "  met  " : "NOT met", key.c_str(), met, total,
+                  fmt(worst.at(key), 3).c_str());
+    table << buf;
+    JsonValue t = JsonValue::object();
+    t.set("target", key);
+    t.set("met", met);
+    t.set("seeds", total);
+    t.set("worst", worst.at(key));
+    targets.push(t);
+  }
+  JsonValue case_array = JsonValue::array();
+  for (JsonValue& r : rows) case_array.push(std::move(r));
+  JsonValue seeds = JsonValue::array();
+  for (const std::uint64_t s : options.seeds) seeds.push(static_cast<unsigned long long>(s));
+  result.json = JsonValue::object();
+  result.json.set("duration_s", options.duration_s);
+  result.json.set("seeds", seeds);
+  result.json.set("cases", case_array);
+  result.json.set("targets", targets);
+  result.json.set("all_targets_met", result.all_met);
+  result.table = table.str();
+  return result;
+}
+
+}  // namespace vins::app

@@ -1,0 +1,48 @@
+// `vins bench --suite calibration`: the protocol of issue 9 (online calibration) on simulated
+// figure8 sequences, one set per seed, so that its numbers can be reproduced and their spread
+// over noise realizations seen.
+//
+// Per seed three sequences are simulated: without offset and with td = +5 ms and -10 ms (the
+// same captures, pixels and IMU, only the image stamps differ). Six runs:
+// - reference: the true extrinsic, calibration fixed, no offset (what the ratios divide by);
+// - td 0 / td +5ms / td -10ms: `time_offset: estimate` from 0;
+// - refine: `extrinsic: refine` from T_b_c perturbed by 3 deg about the camera's (1,1,1) axis
+//   (right-multiplied) and 3 cm along the body's (1,1,1) direction;
+// - calibrate: `extrinsic: calibrate` from the identity rotation (true translation).
+// Targets (issue 9): td within 0.5 ms and ATE (posyaw) within 1.2x of the reference; refine
+// within 0.3 deg and 1 cm at the end and ATE within 1.5x; calibrate within 0.5 deg of the truth
+// after at most 10 s of motion (the estimate in calibration.csv at that time).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "app/json.h"
+#include "config/config.h"
+
+namespace vins::app {
+
+/// What the calibration suite runs.
+struct CalibrationBenchOptions {
+  std::vector<std::uint64_t> seeds{1};  ///< one set of sequences per seed
+  double duration_s = 30.0;             ///< figure8 length [s]
+  std::filesystem::path work;           ///< sequences and runs go to work/seed<N>/...
+  bool keep = false;                    ///< keep the simulated datasets
+  bool show_progress = false;           ///< progress lines on stderr
+};
+
+/// The suite's JSON (cases, targets, all_targets_met) and its printed table.
+struct CalibrationBenchResult {
+  JsonValue json;
+  std::string table;
+  bool all_met = false;
+};
+
+/// Simulates, runs and evaluates the suite. `cfg` is the base configuration; each case sets
+/// the calibration modes, the start values and the camera source it needs.
+CalibrationBenchResult run_calibration_bench(const config::Config& cfg,
+                                             const CalibrationBenchOptions& options);
+
+}  // namespace vins::app
