@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <limits>
 #include <map>
+#include <optional>
 #include <sstream>
 
 #include "app/bench_common.h"
@@ -45,6 +46,7 @@ struct Sequence {
 struct CsvSample {
   double t_s = 0.0;
   Eigen::Isometry3d T_b_c = Eigen::Isometry3d::Identity();
+  std::optional<Eigen::Vector3d> sigma_t_m;  ///< translation sigmas, when computed
 };
 
 std::vector<CsvSample> read_calibration_csv(const fs::path& path) {
@@ -61,6 +63,11 @@ std::vector<CsvSample> read_calibration_csv(const fs::path& path) {
         datasets::parse_double(table, row, 6), datasets::parse_double(table, row, 7));
     s.T_b_c.linear() = q.normalized().toRotationMatrix();
     s.T_b_c.translation() = t;
+    if (row.fields.size() >= 13 && !row.fields[10].empty()) {
+      Eigen::Vector3d sigma;
+      for (int k = 0; k < 3; ++k) sigma(k) = datasets::parse_double(table, row, 10 + k);
+      s.sigma_t_m = sigma;
+    }
     out.push_back(s);
   }
   return out;
@@ -152,6 +159,7 @@ JsonValue run_case(const config::Config& base, const std::string& name, const Se
     row.set("time_offset_s", td);
     row.set("time_offset_error_ms", 1e3 * (td - seq.td_s));
     row.set("time_offset_released_at_s", num(cal, "time_offset_released_at_s"));
+    row.set("time_offset_sigma_s", num(cal, "time_offset_sigma_s"));
   }
   const bool extrinsic = name == "refine" || name == "calibrate";
   const std::vector<CsvSample> history =
@@ -163,6 +171,16 @@ JsonValue run_case(const config::Config& base, const std::string& name, const Se
     JsonValue axes = JsonValue::array();
     for (int k = 0; k < 3; ++k) axes.push(last.translation()(k) - seq.T_b_c.translation()(k));
     row.set("translation_error_xyz_m", axes);
+    // The data's own uncertainty (with the refinement prior): what the sequence can pin.
+    for (auto it = history.rbegin(); it != history.rend(); ++it) {
+      if (!it->sigma_t_m) continue;
+      JsonValue sigma = JsonValue::array();
+      for (int k = 0; k < 3; ++k) sigma.push((*it->sigma_t_m)(k));
+      row.set("translation_sigma_xyz_m", sigma);
+      row.set("translation_sigma_at_s", it->t_s);
+      row.set("translation_sigma_norm_m", it->sigma_t_m->norm());
+      break;
+    }
   }
   if (name == "calibrate") {
     const JsonValue* he = cal.find("hand_eye");
@@ -202,21 +220,23 @@ std::vector<Check> case_checks(const JsonValue& row) {
 std::string format_rows(const std::vector<JsonValue>& rows) {
   std::ostringstream out;
   char buf[256];
-  const char* layout = "%-5s %-10s %8s %6s %6s %9s %9s %9s %9s %6s\n";
+  const char* layout = "%-5s %-10s %8s %6s %6s %9s %9s %9s %9s %9s %6s\n";
   std::snprintf(buf, sizeof(buf), layout, "seed", "case", "ATE", "ratio", "init", "td", "td err",
-                "R err", "t err", "resets");
+                "R err", "t err", "t sigma", "resets");
   out << buf;
   std::snprintf(buf, sizeof(buf), layout, "", "", "[cm]", "", "[s]", "[ms]", "[ms]", "[deg]",
-                "[cm]", "");
+                "[cm]", "[cm]", "");
   out << buf;
   for (const JsonValue& r : rows) {
-    std::snprintf(
-        buf, sizeof(buf), layout, fmt(num(r, "seed"), 0).c_str(), r.find("case")->text().c_str(),
-        fmt(100.0 * num(r, "ate_posyaw_m"), 3).c_str(), fmt(num(r, "ate_ratio"), 3).c_str(),
-        fmt(num(r, "init_time_s"), 2).c_str(), fmt(1e3 * num(r, "time_offset_s"), 3).c_str(),
-        fmt(num(r, "time_offset_error_ms"), 3).c_str(),
-        fmt(num(r, "rotation_error_deg"), 3).c_str(),
-        fmt(100.0 * num(r, "translation_error_m"), 2).c_str(), fmt(num(r, "resets"), 0).c_str());
+    std::snprintf(buf, sizeof(buf), layout, fmt(num(r, "seed"), 0).c_str(),
+                  r.find("case")->text().c_str(), fmt(100.0 * num(r, "ate_posyaw_m"), 3).c_str(),
+                  fmt(num(r, "ate_ratio"), 3).c_str(), fmt(num(r, "init_time_s"), 2).c_str(),
+                  fmt(1e3 * num(r, "time_offset_s"), 3).c_str(),
+                  fmt(num(r, "time_offset_error_ms"), 3).c_str(),
+                  fmt(num(r, "rotation_error_deg"), 3).c_str(),
+                  fmt(100.0 * num(r, "translation_error_m"), 2).c_str(),
+                  fmt(100.0 * num(r, "translation_sigma_norm_m"), 2).c_str(),
+                  fmt(num(r, "resets"), 0).c_str());
     out << buf;
   }
   return out.str();

@@ -9,6 +9,8 @@
 // - refine: `extrinsic: refine` from T_b_c perturbed by 3 deg about the camera's (1,1,1) axis
 //   (right-multiplied) and 3 cm along the body's (1,1,1) direction;
 // - calibrate: `extrinsic: calibrate` from the identity rotation (true translation).
+// "t sigma" is the norm of the per-axis translation sigmas at the end (the data and the
+// refinement prior): the error a consistent estimate should show.
 // Targets (issue 9): td within 0.5 ms and ATE (posyaw) within 1.2x of the reference; refine
 // within 0.3 deg and 1 cm at the end and ATE within 1.5x; calibrate within 0.5 deg of the truth
 // after at most 10 s of motion (the estimate in calibration.csv at that time).
