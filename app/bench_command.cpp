@@ -312,6 +312,22 @@ int calibration_suite(const ArgParser& parser, const config::Config& cfg,
     }
     options.seeds.push_back(value);
   }
+  if (parser.has("trajectory") && parser.has("trajectory-file")) {
+    throw UsageError("give either --trajectory or --trajectory-file, not both");
+  }
+  options.trajectory = parser.get("trajectory", options.trajectory);
+  const std::vector<std::string> names = datasets::builtin_trajectory_names();
+  if (std::find(names.begin(), names.end(), options.trajectory) == names.end()) {
+    std::string list;
+    for (const std::string& n : names) list += (list.empty() ? "" : ", ") + n;
+    throw UsageError("option '--trajectory' must be one of " + list + ", got '" +
+                     options.trajectory + "'");
+  }
+  options.trajectory_file = parser.get("trajectory-file");
+  if (!options.trajectory_file.empty() && !fs::is_regular_file(options.trajectory_file)) {
+    throw datasets::InputError(datasets::InputErrorKind::kMissingPath, options.trajectory_file, 0,
+                               "trajectory file not found");
+  }
   options.duration_s = parser.get_double("duration", options.duration_s);
   if (!(options.duration_s >= 5.0 && options.duration_s <= 600.0)) {
     throw UsageError("option '--duration' must be in [5, 600] s, got '" + parser.get("duration") +
@@ -351,13 +367,17 @@ int bench_command(const std::vector<std::string>& args) {
       "with the targets of issues 3 and 8. Always writes WORK/bench_results.json.\n"
       "full: figure8 30 s, fast_rotation 30 s, static_start (5 s still + 25 s), random_long\n"
       "180 s, V1_01_easy flown in the simulator (~144 s). quick: figure8 10 s.\n"
-      "calibration: issue 9 on figure8 per --seed (td +5 / -10 ms estimated, extrinsic refined\n"
-      "from 3 deg / 3 cm and calibrated from identity, each against the run with the true\n"
-      "calibration fixed), with the targets met over the seeds.");
+      "calibration: issue 9 on figure8 (or --trajectory / --trajectory-file) per --seed: td\n"
+      "+5 / -10 ms estimated, extrinsic refined from 3 deg / 3 cm and calibrated from identity,\n"
+      "each against the run with the true calibration fixed; the targets met over the seeds.");
   parser.add_value("suite", "NAME", "full, quick or calibration (default full)");
   parser.add_value("seed", "N", "calibration suite: a seed of its sequences (default 1)", false,
                    true);
-  parser.add_value("duration", "S", "calibration suite: figure8 length (default 30)");
+  parser.add_value("trajectory", "NAME",
+                   "calibration suite: built-in trajectory (default figure8)");
+  parser.add_value("trajectory-file", "FILE",
+                   "calibration suite: fly a EuRoC state csv or TUM trajectory instead");
+  parser.add_value("duration", "S", "calibration suite: sequence length (default 30)");
   parser.add_value("work", "DIR", "work folder for sequences and runs (default vins_bench)");
   parser.add_value("config", "FILE", "configuration (default config/sim/sim_mono_imu.yaml)");
   parser.add_value("set", "KEY=VALUE", "override a config key", false, true);
@@ -373,7 +393,7 @@ int bench_command(const std::vector<std::string>& args) {
                        "'");
     }
     if (suite != "calibration") {
-      for (const char* option : {"seed", "duration"}) {
+      for (const char* option : {"seed", "duration", "trajectory", "trajectory-file"}) {
         if (parser.has(option)) {
           throw UsageError(std::string("option '--") + option +
                            "' applies to the calibration suite only");

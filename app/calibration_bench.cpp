@@ -78,10 +78,12 @@ double rotation_error_deg(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b
          M_PI;
 }
 
-Sequence simulate(const fs::path& dir, std::uint64_t seed, double duration_s, double td_s) {
+Sequence simulate(const fs::path& dir, const CalibrationBenchOptions& options, std::uint64_t seed,
+                  double td_s) {
   datasets::SimOptions o;
-  o.trajectory = "figure8";
-  o.duration_s = duration_s;
+  o.trajectory = options.trajectory;
+  o.trajectory_file = options.trajectory_file;
+  o.duration_s = options.duration_s;
   o.seed = seed;
   o.time_offset_s = td_s;
   const datasets::Simulator sim(o);
@@ -195,6 +197,12 @@ JsonValue run_case(const config::Config& base, const std::string& name, const Se
   return row;
 }
 
+/// The trajectory's name, or the file name of a recorded one.
+std::string sequence_name(const CalibrationBenchOptions& options) {
+  return options.trajectory_file.empty() ? options.trajectory
+                                         : fs::path(options.trajectory_file).filename().string();
+}
+
 std::vector<Check> case_checks(const JsonValue& row) {
   const std::string name = row.find("case")->text();
   std::vector<Check> checks;
@@ -266,7 +274,7 @@ CalibrationBenchResult run_calibration_bench(const config::Config& cfg,
         std::fprintf(stderr, "vins bench: seed %llu %s: simulating\n",
                      static_cast<unsigned long long>(seed), label.c_str());
       }
-      sequences[label] = simulate(seed_dir / label / "data", seed, options.duration_s, td);
+      sequences[label] = simulate(seed_dir / label / "data", options, seed, td);
     }
     double reference_ate = kNan;
     for (const auto& [name, label] : cases) {
@@ -299,7 +307,7 @@ CalibrationBenchResult run_calibration_bench(const config::Config& cfg,
   result.all_met = true;
   std::ostringstream table;
   table << format_rows(rows) << "\ntargets (issue 9), over " << options.seeds.size()
-        << " seed(s) of figure8 " << fmt(options.duration_s, 0) << " s:\n";
+        << " seed(s) of " << sequence_name(options) << " " << fmt(options.duration_s, 0) << " s:\n";
   for (const std::string& key : order) {
     const auto [met, total] = met_of.at(key);
     result.all_met = result.all_met && met == total;
@@ -320,6 +328,7 @@ CalibrationBenchResult run_calibration_bench(const config::Config& cfg,
   JsonValue seeds = JsonValue::array();
   for (const std::uint64_t s : options.seeds) seeds.push(static_cast<unsigned long long>(s));
   result.json = JsonValue::object();
+  result.json.set("trajectory", sequence_name(options));
   result.json.set("duration_s", options.duration_s);
   result.json.set("seeds", seeds);
   result.json.set("cases", case_array);

@@ -1,6 +1,7 @@
 // `vins bench --suite calibration`: the protocol of issue 9 (online calibration) on simulated
-// figure8 sequences, one set per seed, so that its numbers can be reproduced and their spread
-// over noise realizations seen.
+// sequences (figure8 by default, the trajectory the issue names; any built-in trajectory or a
+// recorded one), one set per seed, so that its numbers can be reproduced and their spread over
+// noise realizations seen.
 //
 // Per seed three sequences are simulated: without offset and with td = +5 ms and -10 ms (the
 // same captures, pixels and IMU, only the image stamps differ). Six runs:
@@ -29,7 +30,9 @@ namespace vins::app {
 /// What the calibration suite runs.
 struct CalibrationBenchOptions {
   std::vector<std::uint64_t> seeds{1};  ///< one set of sequences per seed
-  double duration_s = 30.0;             ///< figure8 length [s]
+  std::string trajectory = "figure8";   ///< built-in trajectory (when no trajectory_file)
+  std::string trajectory_file;          ///< EuRoC state csv or TUM file to fly instead
+  double duration_s = 30.0;             ///< sequence length [s]
   std::filesystem::path work;           ///< sequences and runs go to work/seed<N>/...
   bool keep = false;                    ///< keep the simulated datasets
   bool show_progress = false;           ///< progress lines on stderr

@@ -111,6 +111,23 @@ TEST(BenchCommand, CalibrationOptionsAreChecked) {
   EXPECT_NE(only.out.find("vins bench: option '--only' applies to the full and quick suites only"),
             std::string::npos)
       << only.out;
+  const auto trajectory = run_vins("bench --suite calibration --trajectory spiral");
+  EXPECT_EQ(trajectory.code, 2);
+  EXPECT_NE(trajectory.out.find("vins bench: option '--trajectory' must be one of figure8, "
+                                "fast_rotation, slow_hover, static_start, random_long, got "
+                                "'spiral'"),
+            std::string::npos)
+      << trajectory.out;
+  const auto both = run_vins("bench --suite calibration --trajectory figure8 --trajectory-file x");
+  EXPECT_EQ(both.code, 2);
+  EXPECT_NE(both.out.find("give either --trajectory or --trajectory-file, not both"),
+            std::string::npos)
+      << both.out;
+  const auto missing = run_vins("bench --suite calibration --trajectory-file /nonexistent/gt.csv");
+  EXPECT_NE(missing.code, 0);
+  EXPECT_NE(missing.out.find("vins bench: error: /nonexistent/gt.csv: trajectory file not found"),
+            std::string::npos)
+      << missing.out;
   const auto suite = run_vins("bench --suite long");
   EXPECT_EQ(suite.code, 2);
   EXPECT_NE(suite.out.find("option '--suite' must be 'full', 'quick' or 'calibration', got "
