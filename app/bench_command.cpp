@@ -328,6 +328,11 @@ int calibration_suite(const ArgParser& parser, const config::Config& cfg,
     throw datasets::InputError(datasets::InputErrorKind::kMissingPath, options.trajectory_file, 0,
                                "trajectory file not found");
   }
+  const std::string tracks = parser.get("tracks", "klt");
+  if (tracks != "klt" && tracks != "exact") {
+    throw UsageError("option '--tracks' must be 'klt' or 'exact', got '" + tracks + "'");
+  }
+  options.exact_tracks = tracks == "exact";
   options.duration_s = parser.get_double("duration", options.duration_s);
   if (!(options.duration_s >= 5.0 && options.duration_s <= 600.0)) {
     throw UsageError("option '--duration' must be in [5, 600] s, got '" + parser.get("duration") +
@@ -340,7 +345,8 @@ int calibration_suite(const ArgParser& parser, const config::Config& cfg,
   const std::string date = utc_now();
   const CalibrationBenchResult r = run_calibration_bench(cfg, options);
   JsonValue result = result_header("calibration", date, config_path);
-  for (const char* key : {"duration_s", "seeds", "cases", "targets", "all_targets_met"}) {
+  for (const char* key :
+       {"trajectory", "duration_s", "tracks", "seeds", "cases", "targets", "all_targets_met"}) {
     result.set(key, *r.json.find(key));
   }
   {
@@ -378,6 +384,8 @@ int bench_command(const std::vector<std::string>& args) {
   parser.add_value("trajectory-file", "FILE",
                    "calibration suite: fly a EuRoC state csv or TUM trajectory instead");
   parser.add_value("duration", "S", "calibration suite: sequence length (default 30)");
+  parser.add_value("tracks", "KIND",
+                   "calibration suite: klt (default) or exact (the tracks' exact projections)");
   parser.add_value("work", "DIR", "work folder for sequences and runs (default vins_bench)");
   parser.add_value("config", "FILE", "configuration (default config/sim/sim_mono_imu.yaml)");
   parser.add_value("set", "KEY=VALUE", "override a config key", false, true);
@@ -393,7 +401,7 @@ int bench_command(const std::vector<std::string>& args) {
                        "'");
     }
     if (suite != "calibration") {
-      for (const char* option : {"seed", "duration", "trajectory", "trajectory-file"}) {
+      for (const char* option : {"seed", "duration", "trajectory", "trajectory-file", "tracks"}) {
         if (parser.has(option)) {
           throw UsageError(std::string("option '--") + option +
                            "' applies to the calibration suite only");

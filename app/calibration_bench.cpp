@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <limits>
 #include <map>
+#include <memory>
 #include <optional>
 #include <sstream>
 
@@ -12,6 +13,7 @@
 #include "app/run_pipeline.h"
 #include "datasets/csv.h"
 #include "datasets/euroc_reader.h"
+#include "datasets/sim_exact_tracks.h"
 #include "datasets/simulator.h"
 #include "datasets/trajectory_io.h"
 #include "estimator/estimator_options.h"
@@ -40,6 +42,7 @@ struct Sequence {
   frontend::CameraCalibration camera;
   double motion_start_s = 0.0;
   std::vector<factors::NavState> gt;
+  std::shared_ptr<const datasets::Simulator> sim;
 };
 
 /// One calibration estimate of calibration.csv.
@@ -86,12 +89,13 @@ Sequence simulate(const fs::path& dir, const CalibrationBenchOptions& options, s
   o.duration_s = options.duration_s;
   o.seed = seed;
   o.time_offset_s = td_s;
-  const datasets::Simulator sim(o);
-  sim.write(dir.string());
+  auto sim = std::make_shared<const datasets::Simulator>(o);
+  sim->write(dir.string());
   Sequence s;
+  s.sim = sim;
   s.dir = dir;
   s.td_s = td_s;
-  s.motion_start_s = motion_start_s(sim);
+  s.motion_start_s = motion_start_s(*sim);
   const datasets::EurocDataset data = datasets::EurocDataset::open(dir.string());
   s.T_b_c = data.camera().T_b_c;
   s.camera = data.camera().calib;
@@ -130,7 +134,8 @@ config::Config case_config(const config::Config& base, const std::string& name,
 
 /// Runs one case and measures it; `reference_ate_m` is NaN for the reference itself.
 JsonValue run_case(const config::Config& base, const std::string& name, const Sequence& seq,
-                   const fs::path& run_dir, double reference_ate_m, bool progress) {
+                   const fs::path& run_dir, double reference_ate_m, bool exact_tracks,
+                   bool progress) {
   if (progress) std::fprintf(stderr, "vins bench: %s: running\n", run_dir.string().c_str());
   RunRequest request;
   request.config = case_config(base, name, seq);
@@ -138,6 +143,12 @@ JsonValue run_case(const config::Config& base, const std::string& name, const Se
   request.output_dir = run_dir.string();
   request.show_progress = progress;
   request.evaluate = false;
+  if (exact_tracks) {
+    auto exact = std::make_shared<datasets::SimExactTracks>(*seq.sim);
+    request.replace_observations = [exact](const frontend::FrameFeatures& f) {
+      return exact->replace(f);
+    };
+  }
   const Stopwatch clock;
   const JsonValue summary = run_pipeline(request);
   JsonValue row = JsonValue::object();
@@ -281,7 +292,7 @@ CalibrationBenchResult run_calibration_bench(const config::Config& cfg,
       std::string folder = name;
       std::replace(folder.begin(), folder.end(), ' ', '_');
       JsonValue row = run_case(cfg, name, sequences.at(label), seed_dir / "runs" / folder,
-                               reference_ate, options.show_progress);
+                               reference_ate, options.exact_tracks, options.show_progress);
       row.set("seed", static_cast<unsigned long long>(seed));
       if (name == "reference") reference_ate = num(row, "ate_posyaw_m");
       const std::vector<Check> checks = case_checks(row);
@@ -307,7 +318,8 @@ CalibrationBenchResult run_calibration_bench(const config::Config& cfg,
   result.all_met = true;
   std::ostringstream table;
   table << format_rows(rows) << "\ntargets (issue 9), over " << options.seeds.size()
-        << " seed(s) of " << sequence_name(options) << " " << fmt(options.duration_s, 0) << " s:\n";
+        << " seed(s) of " << sequence_name(options) << " " << fmt(options.duration_s, 0) << " s"
+        << (options.exact_tracks ? ", exact tracks" : "") << ":\n";
   for (const std::string& key : order) {
     const auto [met, total] = met_of.at(key);
     result.all_met = result.all_met && met == total;
@@ -330,6 +342,7 @@ CalibrationBenchResult run_calibration_bench(const config::Config& cfg,
   result.json = JsonValue::object();
   result.json.set("trajectory", sequence_name(options));
   result.json.set("duration_s", options.duration_s);
+  result.json.set("tracks", options.exact_tracks ? "exact" : "klt");
   result.json.set("seeds", seeds);
   result.json.set("cases", case_array);
   result.json.set("targets", targets);

@@ -315,6 +315,7 @@ JsonValue run_pipeline(const RunRequest& request) {
     last_processed_t = t_img;
     if (tracker.last_published()) {
       ++published;
+      if (request.replace_observations) features = request.replace_observations(features);
       features_sum += features.features.size();
       const estimator::FrameResult result = estimator.add_frame(features);
       if (result.state) {

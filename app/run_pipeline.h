@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -10,6 +11,7 @@
 #include "app/json.h"
 #include "config/config.h"
 #include "frontend/camera_model.h"
+#include "frontend/frame_features.h"
 
 namespace vins::app {
 
@@ -25,6 +27,9 @@ struct RunRequest {
   bool save_track_images = false;  ///< write tracks/<ns>.png overlays
   bool evaluate = true;            ///< evaluate against ground truth when the dataset has it
   std::string write_calibration;   ///< if set: write the calibrated config (YAML) to this file
+  /// If set: what the estimator sees instead of each published frame's tracks (the benchmark's
+  /// exact tracks, datasets::SimExactTracks). The tracker keeps its own.
+  std::function<frontend::FrameFeatures(const frontend::FrameFeatures&)> replace_observations;
 };
 
 /// Runs the pipeline, writing every output file into request.output_dir as it goes.

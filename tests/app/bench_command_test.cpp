@@ -128,6 +128,16 @@ TEST(BenchCommand, CalibrationOptionsAreChecked) {
   EXPECT_NE(missing.out.find("vins bench: error: /nonexistent/gt.csv: trajectory file not found"),
             std::string::npos)
       << missing.out;
+  const auto tracks = run_vins("bench --suite calibration --tracks perfect");
+  EXPECT_EQ(tracks.code, 2);
+  EXPECT_NE(tracks.out.find("vins bench: option '--tracks' must be 'klt' or 'exact', got "
+                            "'perfect'"),
+            std::string::npos)
+      << tracks.out;
+  const auto quick_tracks = run_vins("bench --suite quick --tracks exact");
+  EXPECT_NE(quick_tracks.out.find("option '--tracks' applies to the calibration suite only"),
+            std::string::npos)
+      << quick_tracks.out;
   const auto suite = run_vins("bench --suite long");
   EXPECT_EQ(suite.code, 2);
   EXPECT_NE(suite.out.find("option '--suite' must be 'full', 'quick' or 'calibration', got "

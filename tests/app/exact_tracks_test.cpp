@@ -1,9 +1,10 @@
 // The estimator on exact tracks, and the KLT tracks' drift measured against them.
 //
-// Exact tracks keep the KLT tracker's ids and lifetimes on a rendered `vins sim` figure8, but
-// each observation is the exact projection of the landmark under the track's first pixel. An
-// observation is dropped where that landmark is hidden, and so is the rest of a track once the
-// KLT position is more than 3 px away from it (lost, or sliding on a T-junction).
+// Exact tracks (datasets::SimExactTracks) keep the KLT tracker's ids and lifetimes on a rendered
+// `vins sim` figure8, but each observation is the exact projection of the landmark under the
+// track's first pixel. An observation is dropped where that landmark is hidden, and so is the
+// rest of a track once the KLT position is more than 3 px away from it (lost, or sliding on a
+// T-junction).
 //
 // What this separates: on the frame-to-frame KLT tracks figure8's time offset ended 0.9-1.3 ms
 // off and the trajectory was shrunk by 0.5 %; on exact tracks the same estimator recovers td
@@ -16,7 +17,6 @@
 #include <cstdio>
 #include <map>
 #include <memory>
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -25,6 +25,7 @@
 
 #include "app/evaluation.h"
 #include "config/config.h"
+#include "datasets/sim_exact_tracks.h"
 #include "datasets/simulator.h"
 #include "estimator/estimator.h"
 #include "frontend/camera_model.h"
@@ -45,32 +46,25 @@ struct Drift {
   double sum_v_v = 0.0;  ///< sum of |image velocity|^2 [px^2/s^2]
 };
 
-/// A tracker's observations compared with the exact ones, image by image.
+/// A tracker's observations compared with the exact ones (datasets::SimExactTracks), image by
+/// image.
 class TrackComparison {
  public:
   TrackComparison(const datasets::Simulator& sim, const frontend::TrackerOptions& options)
       : sim_(sim),
-        camera_(frontend::make_camera(sim.options().camera)),
-        tracker_(options, camera_) {}
+        tracker_(options, frontend::make_camera(sim.options().camera)),
+        exact_(sim, kLostTrackPx) {}
 
-  /// Tracks image i; returns the exact observations of the tracks (see the file comment).
+  /// Tracks image i; returns the exact observations of the tracks.
   frontend::FrameFeatures track(std::size_t i, const cv::Mat& image) {
-    frontend::FrameFeatures f = tracker_.track(sim_.frames()[i].stamp_ns, image);
-    std::vector<frontend::FeatureObservation> kept;
+    const frontend::FrameFeatures f = tracker_.track(sim_.frames()[i].stamp_ns, image);
+    const frontend::FrameFeatures exact = exact_.replace(f);
+    std::map<std::uint64_t, Eigen::Vector2d> tracked_uv;
+    for (const frontend::FeatureObservation& o : f.features) tracked_uv[o.id] = o.uv;
     current_.clear();
     const double dt = 1.0 / sim_.options().cam_rate_hz;
-    for (frontend::FeatureObservation o : f.features) {
-      auto it = landmark_.find(o.id);
-      if (it == landmark_.end())
-        it = landmark_.emplace(o.id, sim_.landmark_at_pixel(i, o.uv)).first;
-      if (!it->second) continue;
-      const std::optional<Eigen::Vector2d> uv = sim_.project_visible(i, *it->second);
-      if (!uv) continue;
-      const Eigen::Vector2d e = o.uv - *uv;
-      if (e.norm() > kLostTrackPx) {
-        it->second.reset();
-        continue;
-      }
+    for (const frontend::FeatureObservation& o : exact.features) {
+      const Eigen::Vector2d e = tracked_uv.at(o.id) - o.uv;
       if (o.track_length >= 20 && o.track_length < 25) {
         drift_.sum_age20 += e.norm();
         ++drift_.count_age20;
@@ -78,27 +72,22 @@ class TrackComparison {
       const auto p = previous_.find(o.id);
       if (p != previous_.end()) {
         drift_.step.push_back((e - p->second.second).norm());
-        const Eigen::Vector2d v = (*uv - p->second.first) / dt;
+        const Eigen::Vector2d v = (o.uv - p->second.first) / dt;
         drift_.sum_e_v += e.dot(v);
         drift_.sum_v_v += v.squaredNorm();
       }
-      current_[o.id] = {*uv, e};
-      o.uv = *uv;
-      o.xy = camera_->lift(*uv);
-      kept.push_back(o);
+      current_[o.id] = {o.uv, e};
     }
     previous_.swap(current_);
-    f.features = kept;
-    return f;
+    return exact;
   }
 
   const Drift& drift() const { return drift_; }
 
  private:
   const datasets::Simulator& sim_;
-  std::shared_ptr<const frontend::CameraModel> camera_;
   frontend::FeatureTracker tracker_;
-  std::map<std::uint64_t, std::optional<Eigen::Vector3d>> landmark_;
+  datasets::SimExactTracks exact_;
   std::map<std::uint64_t, std::pair<Eigen::Vector2d, Eigen::Vector2d>> previous_, current_;
   Drift drift_;
 };
@@ -256,7 +245,7 @@ TEST(ExactTracks, TheEstimatorRecoversTheTimeOffset) {
               100.0 * r.ate_m, 1e3 * r.td_s);
   ASSERT_GE(r.poses, 350u);
   EXPECT_TRUE(r.td_released);
-  // Measured +4.81 ms and 0.63 cm: issue 9's 0.5 ms, which the KLT tracks miss on figure8.
+  // Measured +4.91 ms and 0.53 cm (+4.81 ms, 0.63 cm before the tenth session).
   EXPECT_NEAR(r.td_s, kTrueTimeOffsetS, 0.0004);
   EXPECT_LT(r.ate_m, 0.010);
 }

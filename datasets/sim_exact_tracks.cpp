@@ -1,0 +1,42 @@
+#include "datasets/sim_exact_tracks.h"
+
+#include <stdexcept>
+#include <string>
+
+namespace vins::datasets {
+
+SimExactTracks::SimExactTracks(const Simulator& sim, double lost_track_px)
+    : sim_(sim),
+      camera_(frontend::make_camera(sim.options().camera)),
+      lost_track_px_(lost_track_px) {
+  for (std::size_t i = 0; i < sim.frames().size(); ++i)
+    frame_of_stamp_[sim.frames()[i].stamp_ns] = i;
+}
+
+frontend::FrameFeatures SimExactTracks::replace(const frontend::FrameFeatures& tracked) {
+  const auto frame = frame_of_stamp_.find(tracked.t_ns);
+  if (frame == frame_of_stamp_.end()) {
+    throw std::invalid_argument("SimExactTracks: no simulated frame has the stamp " +
+                                std::to_string(tracked.t_ns));
+  }
+  const std::size_t i = frame->second;
+  frontend::FrameFeatures out;
+  out.t_ns = tracked.t_ns;
+  for (frontend::FeatureObservation o : tracked.features) {
+    auto it = landmark_.find(o.id);
+    if (it == landmark_.end()) it = landmark_.emplace(o.id, sim_.landmark_at_pixel(i, o.uv)).first;
+    if (!it->second) continue;
+    const std::optional<Eigen::Vector2d> uv = sim_.project_visible(i, *it->second);
+    if (!uv) continue;
+    if ((o.uv - *uv).norm() > lost_track_px_) {
+      it->second.reset();
+      continue;
+    }
+    o.uv = *uv;
+    o.xy = camera_->lift(*uv);
+    out.features.push_back(o);
+  }
+  return out;
+}
+
+}  // namespace vins::datasets
