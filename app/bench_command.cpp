@@ -14,6 +14,7 @@
 #include <fstream>
 #include <iostream>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -290,9 +291,8 @@ JsonValue result_header(const std::string& suite, const std::string& date,
   return result;
 }
 
-/// `--suite calibration` (app/calibration_bench.h).
-int calibration_suite(const ArgParser& parser, const config::Config& cfg,
-                      const std::string& config_path) {
+/// The calibration suite's options from the command line (checked before the config loads).
+CalibrationBenchOptions calibration_options(const ArgParser& parser) {
   if (parser.has("only")) {
     throw UsageError("option '--only' applies to the full and quick suites only");
   }
@@ -338,9 +338,15 @@ int calibration_suite(const ArgParser& parser, const config::Config& cfg,
     throw UsageError("option '--duration' must be in [5, 600] s, got '" + parser.get("duration") +
                      "'");
   }
-  options.work = work_folder(parser);
   options.keep = parser.has("keep");
   options.show_progress = ::isatty(STDERR_FILENO) != 0;
+  return options;
+}
+
+/// `--suite calibration` (app/calibration_bench.h).
+int calibration_suite(const ArgParser& parser, CalibrationBenchOptions options,
+                      const config::Config& cfg, const std::string& config_path) {
+  options.work = work_folder(parser);
   cv::setNumThreads(1);
   const std::string date = utc_now();
   const CalibrationBenchResult r = run_calibration_bench(cfg, options);
@@ -408,9 +414,11 @@ int bench_command(const std::vector<std::string>& args) {
         }
       }
     }
+    std::optional<CalibrationBenchOptions> calibration;
+    if (suite == "calibration") calibration = calibration_options(parser);
     const std::string config_path = parser.get("config", "config/sim/sim_mono_imu.yaml");
     const config::Config cfg = config::load_config(config_path, parser.get_all("set"));
-    if (suite == "calibration") return calibration_suite(parser, cfg, config_path);
+    if (calibration) return calibration_suite(parser, *calibration, cfg, config_path);
     std::vector<SequenceSpec> specs =
         make_suite(suite, parser.get("shared-data", "../shared/data"));
     const std::vector<std::string> only = parser.get_all("only");

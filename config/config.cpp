@@ -128,6 +128,7 @@ void visit_modules(KeyVisitor& v, Config& c) {
   v.number("calibration.extrinsic_prior_rotation_deg", e.calibration.extrinsic_prior_rotation_deg);
   v.number("calibration.extrinsic_prior_translation_m",
            e.calibration.extrinsic_prior_translation_m);
+  v.number("calibration.extrinsic_first_window_ratio", e.calibration.extrinsic_first_window_ratio);
   v.number("calibration.time_offset_range_s", e.calibration.time_offset_range_s);
   v.number("calibration.time_offset_recut_s", e.calibration.time_offset_recut_s);
   v.number("calibration.time_offset_release_sigma_s", e.calibration.time_offset_release_sigma_s);

@@ -229,6 +229,8 @@ FrameResult Estimator::add_frame_initializing(const frontend::FrameFeatures& fra
       init_event_ = InitEvent{frame.t_ns, initial::to_string(init_options_.method), init_attempts_};
     }
     result.initialized_now = true;
+    settle_extrinsic_at_start(frame.t_ns);
+    if (!initialized_) return result;
     record_calibration(frame.t_ns);
     settle_time_offset_at_start(frame.t_ns);
     if (!initialized_) return result;
@@ -329,6 +331,7 @@ void Estimator::start_tracking(const initial::InitResult& init,
     features_.set_world_point(id, p_w, poses, tri.min_depth_m);
   init_buffer_.clear();
   initialized_ = true;
+  calib_.free_extrinsic_without_prior = first_window_pins_extrinsic();
 
   const factors::NavState before = window_.newest().state;
   SolveReport report;
@@ -450,6 +453,59 @@ void Estimator::reset(std::int64_t t_ns, const std::string& reason) {
   const bool hold_extrinsic = calib_.hold_extrinsic;
   calib_ = Calibration{T_b_c0_, td_restart_s_, T_b_c_prior0_, {}, hold_extrinsic, estimating_td()};
   last_sigma_ns_.reset();
+}
+
+bool Estimator::first_window_pins_extrinsic() const {
+  const CalibrationOptions& c = options_.calibration;
+  if (c.extrinsic == ExtrinsicMode::kFixed || calib_.hold_extrinsic) return false;
+  if (!(c.extrinsic_first_window_ratio > 0.0) || !(c.extrinsic_prior_translation_m > 0.0) ||
+      !(c.extrinsic_prior_rotation_deg > 0.0))
+    return false;
+  std::optional<CalibrationSigma> sigma;
+  try {
+    sigma = uncertainty_.compute(window_, features_, nullptr, calib_, true);
+  } catch (const std::exception&) {
+    return false;
+  }
+  if (!sigma || !sigma->translation_m || !sigma->rotation_rad) return false;
+  const double r = c.extrinsic_first_window_ratio;
+  return sigma->translation_m->maxCoeff() < r * c.extrinsic_prior_translation_m &&
+         sigma->rotation_rad->maxCoeff() * 180.0 / M_PI < r * c.extrinsic_prior_rotation_deg;
+}
+
+void Estimator::settle_extrinsic_at_start(std::int64_t t_ns) {
+  // fast_rotation refined from 3 deg / 3 cm: the first solve takes R_bc to 0.3 deg, but the
+  // first poses keep the initialization's error (9 cm for 0.1 s) unless the window is solved
+  // until the extrinsic stops.
+  if (!calib_.free_extrinsic_without_prior) return;
+  const CalibrationOptions& c = options_.calibration;
+  const SlidingWindow window0 = window_;
+  const FeatureManager features0 = features_;
+  const Calibration calib0 = calib_;
+  const std::int64_t newest_imu0 = newest_imu_ns_;
+  double last_step = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < kMaxStartSettleSolves; ++i) {
+    const Eigen::Isometry3d before = calib_.T_b_c;
+    try {
+      solve_and_clean();
+    } catch (const std::exception& e) {
+      reset(t_ns, std::string("solver breakdown: ") + e.what());
+      return;
+    }
+    const double rotation_deg = Eigen::Quaterniond(before.linear())
+                                    .angularDistance(Eigen::Quaterniond(calib_.T_b_c.linear())) *
+                                180.0 / M_PI;
+    const double translation_m = (calib_.T_b_c.translation() - before.translation()).norm();
+    const double step = std::max(rotation_deg / (kStartSettleFraction * c.settle_rotation_deg),
+                                 translation_m / (kStartSettleFraction * c.settle_translation_m));
+    if (step < 1.0) return;
+    if (step > 0.5 * last_step) break;
+    last_step = step;
+  }
+  window_ = window0;
+  features_ = features0;
+  calib_ = calib0;
+  newest_imu_ns_ = newest_imu0;
 }
 
 void Estimator::settle_time_offset_at_start(std::int64_t t_ns) {

@@ -140,7 +140,16 @@ class Estimator {
   /// time) until td moves less than time_offset_recut_s, at most kMaxStartSettleSolves times;
   /// if a step is more than half the previous one, the window goes back to its state before.
   void settle_time_offset_at_start(std::int64_t t_ns);
+  /// True when the extrinsic is estimated and the window (just initialized, no prior yet) pins
+  /// it: each sigma below calibration.extrinsic_first_window_ratio times the prior's.
+  bool first_window_pins_extrinsic() const;
+  /// When the first window frees the extrinsic: solves it again until the extrinsic moves less
+  /// than a tenth of the settle tolerances, at most kMaxStartSettleSolves times; if a step is
+  /// more than half the previous one, the window goes back to its state before.
+  void settle_extrinsic_at_start(std::int64_t t_ns);
   static constexpr int kMaxStartSettleSolves = 10;
+  /// The extrinsic settle stops below this fraction of the settle tolerances.
+  static constexpr double kStartSettleFraction = 0.1;
   void recut_time_offset();
   void record_calibration(std::int64_t t_ns);
   /// Seconds the newest frame (at t_ns, num_tracked triangulated tracks) has been below

@@ -54,6 +54,8 @@ std::vector<std::string> EstimatorOptions::validate() const {
     e.push_back("calibration.extrinsic_prior_rotation_deg must be in [0, 180] deg");
   if (!(c.extrinsic_prior_translation_m >= 0.0 && c.extrinsic_prior_translation_m <= 10.0))
     e.push_back("calibration.extrinsic_prior_translation_m must be in [0, 10] m");
+  if (!(c.extrinsic_first_window_ratio >= 0.0 && c.extrinsic_first_window_ratio <= 1.0))
+    e.push_back("calibration.extrinsic_first_window_ratio must be in [0, 1]");
   if (!(c.time_offset_range_s > 0.0 && c.time_offset_range_s <= 0.5))
     e.push_back("calibration.time_offset_range_s must be in (0, 0.5] s");
   if (!(c.time_offset_recut_s > 0.0 && c.time_offset_recut_s <= 0.1))

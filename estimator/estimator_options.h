@@ -59,6 +59,11 @@ struct CalibrationOptions {
       5.0;  ///< refine: sigma of the prior on R_bc around its start value [deg]; 0 = no prior
   double extrinsic_prior_translation_m =
       0.02;  ///< refine: sigma of the prior on t_bc around its start value [m]; 0 = no prior
+  /// refine/calibrate: the extrinsic is free from the first window after the initialization on
+  /// when its sigmas there (prior included) are below this fraction of the prior's: the window
+  /// pins it (fast rotation) and a start value off by degrees would otherwise bias the first
+  /// poses. Otherwise it is free from the first marginalization on. 0 = never early.
+  double extrinsic_first_window_ratio = 0.5;
   double time_offset_range_s = 0.05;  ///< estimate: td stays within time_offset_s +- this [s]
   double time_offset_recut_s =
       0.0005;  ///< estimate: re-cut a frame's IMU intervals when td moved more from its cut [s]

@@ -33,9 +33,10 @@ struct SolveReport {
   bool used_prior = false;    ///< the marginalization prior was part of the problem
 };
 
-/// True when a solve frees the extrinsic: it is estimated (refine or calibrate), a
-/// marginalization prior exists (the first windows after the initialization are too short to
-/// constrain it, and what they would do to it ends up in the prior) and it has not converged.
+/// True when a solve frees the extrinsic: it is estimated (refine or calibrate), it has not
+/// converged, and a marginalization prior exists (the first windows after the initialization
+/// are usually too short to constrain it, and what they would do to it ends up in the prior) or
+/// the first window pinned it (Calibration::free_extrinsic_without_prior).
 bool extrinsic_free(const CalibrationOptions& options, bool has_prior, const Calibration& calib);
 
 /// Builds and solves the window problem; results go back into the window, the tracks and the

@@ -1,14 +1,21 @@
 // app::run_pipeline in-process: RunRequest::replace_observations decides what the estimator
-// sees of each published frame, and only that.
+// sees of each published frame, and only that; an extrinsic that the first window pins is
+// refined there (calibration.extrinsic_first_window_ratio).
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <string>
 
+#include "app/evaluation.h"
 #include "app/run_pipeline.h"
 #include "config/config.h"
+#include "datasets/csv.h"
+#include "datasets/euroc_reader.h"
 #include "datasets/simulator.h"
+#include "datasets/trajectory_io.h"
 
 namespace vins::app {
 namespace {
@@ -59,6 +66,71 @@ TEST(RunPipeline, ReplacedObservationsAreWhatTheEstimatorSees) {
   const JsonValue none = run_pipeline(request);
   EXPECT_EQ(number(none, "poses_written"), 0.0);
   EXPECT_FALSE(none.find("initialized")->boolean());
+  fs::remove_all(dir);
+}
+
+/// ATE (posyaw) of a run's trajectory.csv against the dataset's ground truth.
+double ate_m(const fs::path& data, const fs::path& run) {
+  const auto gt = datasets::read_euroc_state_csv(
+      (data / "mav0" / "state_groundtruth_estimate0" / "data.csv").string());
+  const auto est = datasets::read_euroc_state_csv((run / "trajectory.csv").string());
+  return evaluate(gt, est, EvalOptions{}).ate_m.rmse;
+}
+
+// fast_rotation's first window pins the extrinsic (sigmas 0.3-0.8 cm, 0.04-0.07 deg against
+// the 2 cm / 5 deg prior). Refined from 3 deg / 3 cm, it is free and settled in that window;
+// waiting for the first marginalization left the first poses 10 cm off. Measured: ATE 0.44 cm
+// (4.08 cm without), 0.040 deg and 0.93 cm from the truth at the initialization's frame.
+TEST(RunPipeline, AnExtrinsicPinnedByTheFirstWindowIsRefinedThere) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("vins_first_window_extrinsic_test_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  datasets::SimOptions o;
+  o.trajectory = "fast_rotation";
+  o.duration_s = 4.0;
+  o.seed = 2;
+  datasets::Simulator(o).write((dir / "data").string());
+  const datasets::EurocDataset data = datasets::EurocDataset::open((dir / "data").string());
+  RunRequest request;
+  request.config =
+      config::load_config(std::string(VINS_SOURCE_DIR) + "/config/sim/sim_mono_imu.yaml");
+  request.config.camera_source = config::CameraSource::kConfig;
+  request.config.camera = data.camera().calib;
+  const Eigen::Vector3d axis = Eigen::Vector3d::Ones().normalized();
+  request.config.T_b_c = data.camera().T_b_c;
+  request.config.T_b_c.linear() *= Eigen::AngleAxisd(3.0 * M_PI / 180.0, axis).toRotationMatrix();
+  request.config.T_b_c.translation() += 0.03 * axis;
+  request.config.estimator.calibration.extrinsic = estimator::ExtrinsicMode::kRefine;
+  request.dataset_dir = (dir / "data").string();
+  request.show_progress = false;
+  request.evaluate = false;
+
+  request.output_dir = (dir / "early").string();
+  const JsonValue early = run_pipeline(request);
+  request.config.estimator.calibration.extrinsic_first_window_ratio = 0.0;
+  request.output_dir = (dir / "late").string();
+  const JsonValue late = run_pipeline(request);
+  const double ate_early = ate_m(dir / "data", dir / "early");
+  const double ate_late = ate_m(dir / "data", dir / "late");
+  std::printf("first-window extrinsic: ATE %.2f cm (free from the first prior: %.2f cm)\n",
+              100 * ate_early, 100 * ate_late);
+  EXPECT_LT(ate_early, 0.01);
+  EXPECT_GT(ate_late, 2.0 * ate_early);
+  // The first calibration sample (the initialization's frame) is already near the truth.
+  const datasets::CsvTable csv = datasets::read_table((dir / "early" / "calibration.csv").string());
+  ASSERT_FALSE(csv.rows.empty());
+  const datasets::CsvRow& first = csv.rows.front();
+  Eigen::Vector3d t;
+  for (int k = 0; k < 3; ++k) t(k) = datasets::parse_double(csv, first, 2 + k);
+  const Eigen::Quaterniond q(
+      datasets::parse_double(csv, first, 8), datasets::parse_double(csv, first, 5),
+      datasets::parse_double(csv, first, 6), datasets::parse_double(csv, first, 7));
+  const Eigen::Quaterniond q_true(data.camera().T_b_c.linear());
+  std::printf("at the initialization: %.3f deg, %.2f cm from the truth\n",
+              q.normalized().angularDistance(q_true) * 180.0 / M_PI,
+              100 * (t - data.camera().T_b_c.translation()).norm());
+  EXPECT_LT(q.normalized().angularDistance(q_true) * 180.0 / M_PI, 0.2);
+  EXPECT_LT((t - data.camera().T_b_c.translation()).norm(), 0.015);
   fs::remove_all(dir);
 }
 
