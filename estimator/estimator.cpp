@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <map>
 #include <stdexcept>
@@ -473,31 +474,22 @@ bool Estimator::first_window_pins_extrinsic() const {
          sigma->rotation_rad->maxCoeff() * 180.0 / M_PI < r * c.extrinsic_prior_rotation_deg;
 }
 
-void Estimator::settle_extrinsic_at_start(std::int64_t t_ns) {
-  // fast_rotation refined from 3 deg / 3 cm: the first solve takes R_bc to 0.3 deg, but the
-  // first poses keep the initialization's error (9 cm for 0.1 s) unless the window is solved
-  // until the extrinsic stops.
-  if (!calib_.free_extrinsic_without_prior) return;
-  const CalibrationOptions& c = options_.calibration;
+void Estimator::settle_first_window(std::int64_t t_ns,
+                                    const std::function<double(const Calibration&)>& step_of) {
   const SlidingWindow window0 = window_;
   const FeatureManager features0 = features_;
   const Calibration calib0 = calib_;
   const std::int64_t newest_imu0 = newest_imu_ns_;
   double last_step = std::numeric_limits<double>::infinity();
   for (int i = 0; i < kMaxStartSettleSolves; ++i) {
-    const Eigen::Isometry3d before = calib_.T_b_c;
+    const Calibration before = calib_;
     try {
       solve_and_clean();
     } catch (const std::exception& e) {
       reset(t_ns, std::string("solver breakdown: ") + e.what());
       return;
     }
-    const double rotation_deg = Eigen::Quaterniond(before.linear())
-                                    .angularDistance(Eigen::Quaterniond(calib_.T_b_c.linear())) *
-                                180.0 / M_PI;
-    const double translation_m = (calib_.T_b_c.translation() - before.translation()).norm();
-    const double step = std::max(rotation_deg / (kStartSettleFraction * c.settle_rotation_deg),
-                                 translation_m / (kStartSettleFraction * c.settle_translation_m));
+    const double step = step_of(before);
     if (step < 1.0) return;
     if (step > 0.5 * last_step) break;
     last_step = step;
@@ -506,6 +498,22 @@ void Estimator::settle_extrinsic_at_start(std::int64_t t_ns) {
   features_ = features0;
   calib_ = calib0;
   newest_imu_ns_ = newest_imu0;
+}
+
+void Estimator::settle_extrinsic_at_start(std::int64_t t_ns) {
+  // fast_rotation refined from 3 deg / 3 cm: the first solve takes R_bc to 0.3 deg, but the
+  // first poses keep the initialization's error (9 cm for 0.1 s) unless the window is solved
+  // until the extrinsic stops.
+  if (!calib_.free_extrinsic_without_prior) return;
+  const CalibrationOptions& c = options_.calibration;
+  settle_first_window(t_ns, [this, &c](const Calibration& before) {
+    const double rotation_deg = Eigen::Quaterniond(before.T_b_c.linear())
+                                    .angularDistance(Eigen::Quaterniond(calib_.T_b_c.linear())) *
+                                180.0 / M_PI;
+    const double translation_m = (calib_.T_b_c.translation() - before.T_b_c.translation()).norm();
+    return std::max(rotation_deg / (kStartSettleFraction * c.settle_rotation_deg),
+                    translation_m / (kStartSettleFraction * c.settle_translation_m));
+  });
 }
 
 void Estimator::settle_time_offset_at_start(std::int64_t t_ns) {
@@ -517,28 +525,9 @@ void Estimator::settle_time_offset_at_start(std::int64_t t_ns) {
   // sigma was optimistic and td would walk to its bound (a synthetic window at sigma 1.97 ms:
   // steps of 10 ms), so the window goes back to its state before the first extra solve.
   if (!estimating_td() || calib_.hold_time_offset) return;
-  const SlidingWindow window0 = window_;
-  const FeatureManager features0 = features_;
-  const Calibration calib0 = calib_;
-  const std::int64_t newest_imu0 = newest_imu_ns_;
-  double last_step = std::numeric_limits<double>::infinity();
-  for (int i = 0; i < kMaxStartSettleSolves; ++i) {
-    const double before = calib_.td_s;
-    try {
-      solve_and_clean();
-    } catch (const std::exception& e) {
-      reset(t_ns, std::string("solver breakdown: ") + e.what());
-      return;
-    }
-    const double step = std::abs(calib_.td_s - before);
-    if (step < options_.calibration.time_offset_recut_s) return;
-    if (step > 0.5 * last_step) break;
-    last_step = step;
-  }
-  window_ = window0;
-  features_ = features0;
-  calib_ = calib0;
-  newest_imu_ns_ = newest_imu0;
+  settle_first_window(t_ns, [this](const Calibration& before) {
+    return std::abs(calib_.td_s - before.td_s) / options_.calibration.time_offset_recut_s;
+  });
 }
 
 void Estimator::recut_time_offset() {

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
@@ -143,10 +144,14 @@ class Estimator {
   /// True when the extrinsic is estimated and the window (just initialized, no prior yet) pins
   /// it: each sigma below calibration.extrinsic_first_window_ratio times the prior's.
   bool first_window_pins_extrinsic() const;
-  /// When the first window frees the extrinsic: solves it again until the extrinsic moves less
-  /// than a tenth of the settle tolerances, at most kMaxStartSettleSolves times; if a step is
-  /// more than half the previous one, the window goes back to its state before.
+  /// When the first window frees the extrinsic: settles it until the extrinsic moves less than
+  /// a tenth of the settle tolerances.
   void settle_extrinsic_at_start(std::int64_t t_ns);
+  /// Solves the just initialized window again until step_of(calibration before the solve), the
+  /// change in units of its tolerance, is below 1, at most kMaxStartSettleSolves times; if a
+  /// step is more than half the previous one, the window goes back to its state before.
+  void settle_first_window(std::int64_t t_ns,
+                           const std::function<double(const Calibration&)>& step_of);
   static constexpr int kMaxStartSettleSolves = 10;
   /// The extrinsic settle stops below this fraction of the settle tolerances.
   static constexpr double kStartSettleFraction = 0.1;

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 namespace {
 
@@ -85,65 +86,44 @@ TEST(BenchCommand, CalibrationSuiteMeasuresEachCaseAgainstTheReference) {
 }
 
 TEST(BenchCommand, CalibrationOptionsAreChecked) {
-  const auto quick_seed = run_vins("bench --suite quick --seed 3");
-  EXPECT_EQ(quick_seed.code, 2);
-  EXPECT_NE(quick_seed.out.find("vins bench: option '--seed' applies to the calibration suite "
-                                "only"),
-            std::string::npos)
-      << quick_seed.out;
-  const auto bad_seed = run_vins("bench --suite calibration --seed x1");
-  EXPECT_EQ(bad_seed.code, 2);
-  EXPECT_NE(bad_seed.out.find("vins bench: option '--seed' expects a non-negative integer, got "
-                              "'x1'"),
-            std::string::npos)
-      << bad_seed.out;
-  const auto negative = run_vins("bench --suite calibration --seed -1");
-  EXPECT_NE(negative.out.find("option '--seed' expects a non-negative integer, got '-1'"),
-            std::string::npos)
-      << negative.out;
-  const auto short_run = run_vins("bench --suite calibration --duration 2");
-  EXPECT_EQ(short_run.code, 2);
-  EXPECT_NE(short_run.out.find("vins bench: option '--duration' must be in [5, 600] s, got '2'"),
-            std::string::npos)
-      << short_run.out;
-  const auto only = run_vins("bench --suite calibration --only figure8");
-  EXPECT_EQ(only.code, 2);
-  EXPECT_NE(only.out.find("vins bench: option '--only' applies to the full and quick suites only"),
-            std::string::npos)
-      << only.out;
-  const auto trajectory = run_vins("bench --suite calibration --trajectory spiral");
-  EXPECT_EQ(trajectory.code, 2);
-  EXPECT_NE(trajectory.out.find("vins bench: option '--trajectory' must be one of figure8, "
-                                "fast_rotation, slow_hover, static_start, random_long, got "
-                                "'spiral'"),
-            std::string::npos)
-      << trajectory.out;
-  const auto both = run_vins("bench --suite calibration --trajectory figure8 --trajectory-file x");
-  EXPECT_EQ(both.code, 2);
-  EXPECT_NE(both.out.find("give either --trajectory or --trajectory-file, not both"),
-            std::string::npos)
-      << both.out;
+  struct Case {
+    std::string args;
+    int code;
+    std::string message;
+  };
+  const std::vector<Case> cases = {
+      {"--suite quick --seed 3", 2,
+       "vins bench: option '--seed' applies to the calibration suite only"},
+      {"--suite quick --tracks exact", 2,
+       "vins bench: option '--tracks' applies to the calibration suite only"},
+      {"--suite calibration --seed x1", 2,
+       "vins bench: option '--seed' expects a non-negative integer, got 'x1'"},
+      {"--suite calibration --seed -1", 2,
+       "vins bench: option '--seed' expects a non-negative integer, got '-1'"},
+      {"--suite calibration --duration 2", 2,
+       "vins bench: option '--duration' must be in [5, 600] s, got '2'"},
+      {"--suite calibration --only figure8", 2,
+       "vins bench: option '--only' applies to the full and quick suites only"},
+      {"--suite calibration --trajectory spiral", 2,
+       "vins bench: option '--trajectory' must be one of figure8, fast_rotation, slow_hover, "
+       "static_start, random_long, got 'spiral'"},
+      {"--suite calibration --trajectory figure8 --trajectory-file x", 2,
+       "vins bench: give either --trajectory or --trajectory-file, not both"},
+      {"--suite calibration --tracks perfect", 2,
+       "vins bench: option '--tracks' must be 'klt' or 'exact', got 'perfect'"},
+      {"--suite long", 2,
+       "vins bench: option '--suite' must be 'full', 'quick' or 'calibration', got 'long'"},
+  };
+  for (const Case& c : cases) {
+    const auto r = run_vins("bench " + c.args);
+    EXPECT_EQ(r.code, c.code) << c.args;
+    EXPECT_NE(r.out.find(c.message), std::string::npos) << c.args << ":\n" << r.out;
+  }
   const auto missing = run_vins("bench --suite calibration --trajectory-file /nonexistent/gt.csv");
   EXPECT_NE(missing.code, 0);
   EXPECT_NE(missing.out.find("vins bench: error: /nonexistent/gt.csv: trajectory file not found"),
             std::string::npos)
       << missing.out;
-  const auto tracks = run_vins("bench --suite calibration --tracks perfect");
-  EXPECT_EQ(tracks.code, 2);
-  EXPECT_NE(tracks.out.find("vins bench: option '--tracks' must be 'klt' or 'exact', got "
-                            "'perfect'"),
-            std::string::npos)
-      << tracks.out;
-  const auto quick_tracks = run_vins("bench --suite quick --tracks exact");
-  EXPECT_NE(quick_tracks.out.find("option '--tracks' applies to the calibration suite only"),
-            std::string::npos)
-      << quick_tracks.out;
-  const auto suite = run_vins("bench --suite long");
-  EXPECT_EQ(suite.code, 2);
-  EXPECT_NE(suite.out.find("option '--suite' must be 'full', 'quick' or 'calibration', got "
-                           "'long'"),
-            std::string::npos)
-      << suite.out;
 }
 
 }  // namespace

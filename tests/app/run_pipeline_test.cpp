@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -27,14 +28,15 @@ double number(const JsonValue& o, const char* key) {
   return v ? v->number() : -1.0;
 }
 
-TEST(RunPipeline, ReplacedObservationsAreWhatTheEstimatorSees) {
-  const fs::path dir =
-      fs::temp_directory_path() / ("vins_run_pipeline_test_" + std::to_string(getpid()));
+/// A fresh folder with a simulated sequence in data/, and a request to run on it with the
+/// simulation's config (no progress, no evaluation; output_dir left to the caller).
+RunRequest simulated_request(const fs::path& dir, const std::string& trajectory, std::uint64_t seed,
+                             double duration_s) {
   fs::remove_all(dir);
   datasets::SimOptions o;
-  o.trajectory = "figure8";
-  o.duration_s = 5.0;
-  o.seed = 4;
+  o.trajectory = trajectory;
+  o.duration_s = duration_s;
+  o.seed = seed;
   datasets::Simulator(o).write((dir / "data").string());
   RunRequest request;
   request.config =
@@ -42,6 +44,13 @@ TEST(RunPipeline, ReplacedObservationsAreWhatTheEstimatorSees) {
   request.dataset_dir = (dir / "data").string();
   request.show_progress = false;
   request.evaluate = false;
+  return request;
+}
+
+TEST(RunPipeline, ReplacedObservationsAreWhatTheEstimatorSees) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("vins_run_pipeline_test_" + std::to_string(getpid()));
+  RunRequest request = simulated_request(dir, "figure8", 4, 5.0);
 
   request.output_dir = (dir / "plain").string();
   const JsonValue plain = run_pipeline(request);
@@ -84,16 +93,8 @@ double ate_m(const fs::path& data, const fs::path& run) {
 TEST(RunPipeline, AnExtrinsicPinnedByTheFirstWindowIsRefinedThere) {
   const fs::path dir =
       fs::temp_directory_path() / ("vins_first_window_extrinsic_test_" + std::to_string(getpid()));
-  fs::remove_all(dir);
-  datasets::SimOptions o;
-  o.trajectory = "fast_rotation";
-  o.duration_s = 4.0;
-  o.seed = 2;
-  datasets::Simulator(o).write((dir / "data").string());
+  RunRequest request = simulated_request(dir, "fast_rotation", 2, 4.0);
   const datasets::EurocDataset data = datasets::EurocDataset::open((dir / "data").string());
-  RunRequest request;
-  request.config =
-      config::load_config(std::string(VINS_SOURCE_DIR) + "/config/sim/sim_mono_imu.yaml");
   request.config.camera_source = config::CameraSource::kConfig;
   request.config.camera = data.camera().calib;
   const Eigen::Vector3d axis = Eigen::Vector3d::Ones().normalized();
@@ -101,15 +102,12 @@ TEST(RunPipeline, AnExtrinsicPinnedByTheFirstWindowIsRefinedThere) {
   request.config.T_b_c.linear() *= Eigen::AngleAxisd(3.0 * M_PI / 180.0, axis).toRotationMatrix();
   request.config.T_b_c.translation() += 0.03 * axis;
   request.config.estimator.calibration.extrinsic = estimator::ExtrinsicMode::kRefine;
-  request.dataset_dir = (dir / "data").string();
-  request.show_progress = false;
-  request.evaluate = false;
 
   request.output_dir = (dir / "early").string();
-  const JsonValue early = run_pipeline(request);
+  run_pipeline(request);
   request.config.estimator.calibration.extrinsic_first_window_ratio = 0.0;
   request.output_dir = (dir / "late").string();
-  const JsonValue late = run_pipeline(request);
+  run_pipeline(request);
   const double ate_early = ate_m(dir / "data", dir / "early");
   const double ate_late = ate_m(dir / "data", dir / "late");
   std::printf("first-window extrinsic: ATE %.2f cm (free from the first prior: %.2f cm)\n",
