@@ -45,6 +45,9 @@ struct Sequence {
   std::shared_ptr<const datasets::Simulator> sim;
 };
 
+/// calibration.csv: t, td, t_bc (3), q_bc (4), sigma td, sigma t_bc (3), sigma R_bc (3).
+constexpr std::size_t kCalibrationCsvColumns = 16;
+
 /// One calibration estimate of calibration.csv.
 struct CsvSample {
   double t_s = 0.0;
@@ -56,7 +59,7 @@ std::vector<CsvSample> read_calibration_csv(const fs::path& path) {
   const datasets::CsvTable table = datasets::read_table(path.string());
   std::vector<CsvSample> out;
   for (const datasets::CsvRow& row : table.rows) {
-    if (row.fields.size() < 9) datasets::expect_columns(table, row, 9);
+    datasets::expect_columns(table, row, kCalibrationCsvColumns);
     CsvSample s;
     s.t_s = datasets::parse_double(table, row, 0);
     Eigen::Vector3d t;
@@ -66,7 +69,7 @@ std::vector<CsvSample> read_calibration_csv(const fs::path& path) {
         datasets::parse_double(table, row, 6), datasets::parse_double(table, row, 7));
     s.T_b_c.linear() = q.normalized().toRotationMatrix();
     s.T_b_c.translation() = t;
-    if (row.fields.size() >= 13 && !row.fields[10].empty()) {
+    if (!row.fields[10].empty()) {
       Eigen::Vector3d sigma;
       for (int k = 0; k < 3; ++k) sigma(k) = datasets::parse_double(table, row, 10 + k);
       s.sigma_t_m = sigma;
