@@ -5,8 +5,11 @@
 // variables: the frontend's backward difference (xy_k - xy_k-1) / dt carries the noise of xy_k
 // and biases td towards +dt/2 for slow features). Velocities here come in two steps:
 // - when frame k arrives its observations get the previous frame's backward difference
-//   (xy_k-1 - xy_k-2) / dt (independent of xy_k); a track seen only once before gets the
-//   backward difference (xy_k - xy_k-1) / dt, and a new track none (it is in no term yet);
+//   (xy_k-1 - xy_k-2) / dt (independent of xy_k, but 1.5 frames late: a window solve then takes
+//   td only part of the way to its optimum; an extrapolation from three frames fixes that but
+//   uncovers a td bias of the KLT tracks on figure8, initial/CALIBRATION.md, eleventh session);
+//   a track seen only once before gets the backward difference (xy_k - xy_k-1) / dt, and a new
+//   track none (it is in no term yet);
 // - when frame k+1 arrives the observations of frame k are final: the central difference
 //   (xy_k+1 - xy_k-1) / (t_k+1 - t_k-1), unlagged and independent of xy_k, or for a track's
 //   first observation the forward difference (xy_k+1 - xy_k) / dt.
