@@ -17,6 +17,7 @@
 #include "datasets/simulator.h"
 #include "datasets/trajectory_io.h"
 #include "estimator/estimator_options.h"
+#include "factors/rotation.h"
 
 namespace vins::app {
 namespace {
@@ -80,8 +81,7 @@ std::vector<CsvSample> read_calibration_csv(const fs::path& path) {
 }
 
 double rotation_error_deg(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
-  return Eigen::Quaterniond(a.linear()).angularDistance(Eigen::Quaterniond(b.linear())) * 180.0 /
-         M_PI;
+  return factors::rotation_angle_deg(a.linear(), b.linear());
 }
 
 Sequence simulate(const fs::path& dir, const CalibrationBenchOptions& options, std::uint64_t seed,

@@ -17,6 +17,7 @@
 #include "datasets/input_error.h"
 #include "datasets/trajectory_io.h"
 #include "estimator/estimator.h"
+#include "factors/rotation.h"
 #include "frontend/camera_model.h"
 #include "frontend/feature_tracker.h"
 #include "frontend/track_writer.h"
@@ -70,8 +71,7 @@ void resolve_camera(const config::Config& cfg, const datasets::EurocDataset& dat
 
 /// Rotation angle between two extrinsics [deg].
 double rotation_change_deg(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
-  return Eigen::Quaterniond(a.linear()).angularDistance(Eigen::Quaterniond(b.linear())) * 180.0 /
-         M_PI;
+  return factors::rotation_angle_deg(a.linear(), b.linear());
 }
 
 /// summary.json "calibration": initial and final values, modes, and when the estimates settled.

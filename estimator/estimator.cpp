@@ -507,9 +507,8 @@ void Estimator::settle_extrinsic_at_start(std::int64_t t_ns) {
   if (!calib_.free_extrinsic_without_prior) return;
   const CalibrationOptions& c = options_.calibration;
   settle_first_window(t_ns, [this, &c](const Calibration& before) {
-    const double rotation_deg = Eigen::Quaterniond(before.T_b_c.linear())
-                                    .angularDistance(Eigen::Quaterniond(calib_.T_b_c.linear())) *
-                                180.0 / M_PI;
+    const double rotation_deg =
+        factors::rotation_angle_deg(before.T_b_c.linear(), calib_.T_b_c.linear());
     const double translation_m = (calib_.T_b_c.translation() - before.T_b_c.translation()).norm();
     return std::max(rotation_deg / (kStartSettleFraction * c.settle_rotation_deg),
                     translation_m / (kStartSettleFraction * c.settle_translation_m));

@@ -43,6 +43,9 @@ Eigen::Quaterniond positive_w(const Eigen::Quaterniond& q);
 /// Yaw angle [rad] (rotation about world z) of a body rotation R_w_b, ZYX convention.
 double yaw_of(const Eigen::Matrix3d& R_w_b);
 
+/// Angle of the rotation between a and b (of a^T b) [deg], in [0, 180].
+double rotation_angle_deg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b);
+
 /// Rotation that maps the unit vector `from` onto the unit vector `to` (minimal angle).
 Eigen::Matrix3d rotation_between(const Eigen::Vector3d& from, const Eigen::Vector3d& to);
 

@@ -128,5 +128,15 @@ TEST(Rotation, PositiveWYawAndRotationBetween) {
   EXPECT_NEAR(log_so3(Rb).norm(), std::acos(from.dot(to)), 1e-12);
 }
 
+TEST(Rotation, RotationAngleBetweenTwoRotations) {
+  const Eigen::Vector3d axis = Eigen::Vector3d(1.0, -2.0, 0.5).normalized();
+  const Eigen::Matrix3d a = Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  for (const double deg : {0.0, 3.0, 90.0, 179.0}) {
+    const Eigen::Matrix3d b = a * Eigen::AngleAxisd(deg * M_PI / 180.0, axis).toRotationMatrix();
+    EXPECT_NEAR(rotation_angle_deg(a, b), deg, 1e-6) << deg;
+    EXPECT_NEAR(rotation_angle_deg(b, a), deg, 1e-6) << deg;
+  }
+}
+
 }  // namespace
 }  // namespace vins::factors
