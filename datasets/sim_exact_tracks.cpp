@@ -1,14 +1,19 @@
 #include "datasets/sim_exact_tracks.h"
 
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
 namespace vins::datasets {
 
-SimExactTracks::SimExactTracks(const Simulator& sim, double lost_track_px)
+SimExactTracks::SimExactTracks(const Simulator& sim, double lost_track_px, double pixel_noise_px)
     : sim_(sim),
       camera_(frontend::make_camera(sim.options().camera)),
-      lost_track_px_(lost_track_px) {
+      lost_track_px_(lost_track_px),
+      pixel_noise_px_(pixel_noise_px),
+      noise_(sim.options().seed, kStreamTrackNoise) {
+  if (!(pixel_noise_px >= 0.0) || !std::isfinite(pixel_noise_px))
+    throw std::invalid_argument("SimExactTracks: pixel_noise_px must be finite and >= 0");
   for (std::size_t i = 0; i < sim.frames().size(); ++i)
     frame_of_stamp_[sim.frames()[i].stamp_ns] = i;
 }
@@ -33,7 +38,12 @@ frontend::FrameFeatures SimExactTracks::replace(const frontend::FrameFeatures& t
       continue;
     }
     o.uv = *uv;
-    o.xy = camera_->lift(*uv);
+    if (pixel_noise_px_ > 0.0) {
+      const double du = noise_.normal();
+      const double dv = noise_.normal();
+      o.uv += pixel_noise_px_ * Eigen::Vector2d(du, dv);
+    }
+    o.xy = camera_->lift(o.uv);
     out.features.push_back(o);
   }
   return out;

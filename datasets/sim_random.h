@@ -64,6 +64,7 @@ enum SimStream : std::uint64_t {
   kStreamTrajectory = 4,
   kStreamPixelNoise = 5,
   kStreamImuLead = 6,
+  kStreamTrackNoise = 7,
 };
 
 }  // namespace vins::datasets

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <map>
 #include <stdexcept>
@@ -97,6 +98,47 @@ TEST(SimExactTracks, ATrackFarFromItsLandmarkEndsForGood) {
   second.features[k].uv += Eigen::Vector2d(4.0, 0.0);  // more than 3 px off
   EXPECT_FALSE(has(exact.replace(second), id));
   EXPECT_FALSE(has(exact.replace(t.frames[2]), id));  // not re-admitted when back on track
+}
+
+TEST(SimExactTracks, NoiseIsWhiteGaussianOfTheGivenSigmaAndRepeatable) {
+  const Tracked& t = tracked();
+  const auto camera = frontend::make_camera(t.sim->options().camera);
+  SimExactTracks exact(*t.sim), noisy(*t.sim, 3.0, 0.3), again(*t.sim, 3.0, 0.3);
+  double sum_u = 0.0, sum_v = 0.0, sum_uu = 0.0, sum_vv = 0.0, sum_uv = 0.0;
+  std::size_t n = 0;
+  for (const frontend::FrameFeatures& f : t.frames) {
+    const frontend::FrameFeatures a = exact.replace(f);
+    const frontend::FrameFeatures b = noisy.replace(f);
+    const frontend::FrameFeatures c = again.replace(f);
+    ASSERT_EQ(a.features.size(), b.features.size());
+    ASSERT_EQ(b.features.size(), c.features.size());
+    for (std::size_t k = 0; k < a.features.size(); ++k) {
+      ASSERT_EQ(a.features[k].id, b.features[k].id);
+      EXPECT_EQ(b.features[k].uv, c.features[k].uv);  // same seed, same noise
+      EXPECT_LT((b.features[k].xy - camera->lift(b.features[k].uv)).norm(), 1e-12);
+      const Eigen::Vector2d d = b.features[k].uv - a.features[k].uv;
+      sum_u += d.x();
+      sum_v += d.y();
+      sum_uu += d.x() * d.x();
+      sum_vv += d.y() * d.y();
+      sum_uv += d.x() * d.y();
+      ++n;
+    }
+  }
+  ASSERT_GT(n, 5000u);
+  const double m = static_cast<double>(n);
+  // Mean within 4 standard errors of 0, sigma within 5 % of 0.3 px, axes uncorrelated.
+  EXPECT_LT(std::abs(sum_u / m), 4.0 * 0.3 / std::sqrt(m));
+  EXPECT_LT(std::abs(sum_v / m), 4.0 * 0.3 / std::sqrt(m));
+  EXPECT_NEAR(std::sqrt(sum_uu / m), 0.3, 0.015);
+  EXPECT_NEAR(std::sqrt(sum_vv / m), 0.3, 0.015);
+  EXPECT_LT(std::abs(sum_uv / m) / 0.09, 0.05);
+  try {
+    SimExactTracks bad(*t.sim, 3.0, -0.1);
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "SimExactTracks: pixel_noise_px must be finite and >= 0");
+  }
 }
 
 TEST(SimExactTracks, AnUnknownStampIsRefused) {
