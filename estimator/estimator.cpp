@@ -150,35 +150,13 @@ FrameResult Estimator::add_frame(const frontend::FrameFeatures& frame) {
   last_frame_ns_ = frame.t_ns;
   ++frames_;
   const std::int64_t t_imu_ns = frame.t_ns + cut_offset_ns();
-  if (!estimating_td()) {
-    if (imu_.empty()) return FrameResult{};
-    return initialized_ ? add_frame_tracking(frame, t_imu_ns)
-                        : add_frame_initializing(frame, t_imu_ns);
-  }
-  // Velocities for the time-offset terms (feature_velocity.h): provisional ones for this frame,
-  // final ones for the previous frame's observations, which are in the window (its newest frame)
-  // or the newest init keyframe.
-  const FeatureVelocityUpdate velocities = velocities_.add(frame);
-  frontend::FrameFeatures shifted = frame;
-  for (frontend::FeatureObservation& o : shifted.features) o.velocity = velocities.current.at(o.id);
-  if (velocities.previous_t_ns) {
-    if (initialized_ && window_.size() > 0) {
-      const FrameId newest = window_.newest().id;
-      const auto cut = calib_.td_cut_ns.find(newest);
-      if (cut != calib_.td_cut_ns.end() &&
-          window_.newest().state.t_ns - cut->second == *velocities.previous_t_ns)
-        features_.set_velocities(newest, velocities.previous);
-    } else if (!initialized_) {
-      init_buffer_.set_newest_velocities(*velocities.previous_t_ns, velocities.previous);
-    }
-  }
   if (imu_.empty()) return FrameResult{};
-  if (initialized_ && t_imu_ns <= newest_imu_ns_) {
+  if (estimating_td() && initialized_ && t_imu_ns <= newest_imu_ns_) {
     reset(frame.t_ns, "time offset moved the frame before the previous one");
     return FrameResult{};
   }
-  return initialized_ ? add_frame_tracking(shifted, t_imu_ns)
-                      : add_frame_initializing(shifted, t_imu_ns);
+  return initialized_ ? add_frame_tracking(frame, t_imu_ns)
+                      : add_frame_initializing(frame, t_imu_ns);
 }
 
 FrameResult Estimator::add_frame_initializing(const frontend::FrameFeatures& frame,
@@ -586,9 +564,37 @@ void Estimator::recut_time_offset() {
   newest_imu_ns_ = window_.newest().state.t_ns;
 }
 
+Eigen::Vector3d Estimator::gyro_at(std::int64_t t_ns) const {
+  const auto after =
+      std::lower_bound(imu_.begin(), imu_.end(), t_ns,
+                       [](const factors::ImuSample& x, std::int64_t t) { return x.t_ns < t; });
+  if (after == imu_.end()) return imu_.back().gyr;
+  if (after == imu_.begin() || after->t_ns == t_ns) return after->gyr;
+  const auto before = std::prev(after);
+  const double a =
+      static_cast<double>(t_ns - before->t_ns) / static_cast<double>(after->t_ns - before->t_ns);
+  return (1.0 - a) * before->gyr + a * after->gyr;
+}
+
+std::map<FrameId, CameraRates> Estimator::camera_rates() const {
+  std::map<FrameId, CameraRates> rates;
+  if (imu_.empty()) return rates;
+  const Eigen::Matrix3d R_c_b = calib_.T_b_c.linear().transpose();
+  const Eigen::Vector3d t_b_c = calib_.T_b_c.translation();
+  for (int k = 0; k < window_.size(); ++k) {
+    const WindowFrame& f = window_.at(k);
+    const Eigen::Vector3d w_b = gyro_at(f.state.t_ns) - f.state.bg;
+    const Eigen::Vector3d v_b = f.state.q_w_b.conjugate() * f.state.v_w_b;
+    rates[f.id] = CameraRates{R_c_b * w_b, R_c_b * (v_b + w_b.cross(t_b_c))};
+  }
+  return rates;
+}
+
 SolveReport Estimator::solve_and_clean() {
   const TriangulationOptions& tri = options_.triangulation;
   features_.triangulate(window_.camera_poses(calib_.T_b_c), tri);
+  if (estimating_td())
+    features_.predict_velocities(window_.camera_poses(calib_.T_b_c), camera_rates());
   const SolveReport report = optimizer_.solve(window_, features_, marginalizer_.prior(), calib_);
   timings_.add("solve", report.time_ms);
   if (estimating_td() && report.ok) recut_time_offset();

@@ -22,7 +22,6 @@
 #include "estimator/calibration_uncertainty.h"
 #include "estimator/estimator_options.h"
 #include "estimator/feature_manager.h"
-#include "estimator/feature_velocity.h"
 #include "estimator/keyframe_policy.h"
 #include "estimator/marginalizer.h"
 #include "estimator/sliding_window.h"
@@ -156,6 +155,11 @@ class Estimator {
   /// The extrinsic settle stops below this fraction of the settle tolerances.
   static constexpr double kStartSettleFraction = 0.1;
   void recut_time_offset();
+  /// Gyroscope rate at an IMU time, interpolated between the buffered samples (imu_ not empty).
+  Eigen::Vector3d gyro_at(std::int64_t t_ns) const;
+  /// Camera rates of the window's frames, from their states (velocity, gyro bias), the
+  /// gyroscope at their times and the extrinsic: what predict_velocities needs for td.
+  std::map<FrameId, CameraRates> camera_rates() const;
   void record_calibration(std::int64_t t_ns);
   /// Seconds the newest frame (at t_ns, num_tracked triangulated tracks) has been below
   /// failure.min_tracked_features without a break; 0 when it is not below.
@@ -190,7 +194,6 @@ class Estimator {
   CalibrationHistory history_;
   std::optional<std::int64_t> last_sigma_ns_;            ///< frame time of the last sigma
   std::optional<std::int64_t> time_offset_released_ns_;  ///< first release of td
-  FeatureVelocities velocities_;  ///< td: feature velocities of the projection terms
   WindowOptimizer optimizer_;
   Marginalizer marginalizer_;
   CalibrationUncertainty uncertainty_;

@@ -65,12 +65,12 @@ struct CalibrationOptions {
   /// poses. Otherwise it is free from the first marginalization on. 0 = never early.
   double extrinsic_first_window_ratio = 0.5;
   double time_offset_range_s = 0.05;  ///< estimate: td stays within time_offset_s +- this [s]
-  /// estimate: re-cut a frame's IMU intervals when td moved more from its cut [s]. A solve
-  /// takes td only part of the way from the cut to the window's optimum (fast_rotation: about
-  /// 75 %; the newest frame's provisional velocities lag, feature_velocity.h), so td stops
-  /// within a band of a few times this around the optimum, on the side of its start value
-  /// (0.5 ms: fast_rotation +5 ms settled at 4.64 / 5.13 ms from 0 / 10 ms; 0.05 ms: 4.89 /
-  /// 4.92).
+  /// estimate: re-cut a frame's IMU intervals when td moved more from its cut [s]. While a
+  /// solve took td only part of the way from the cut to the window's optimum (velocities
+  /// differenced from the tracks, before the twelfth session), td stopped within a band of a
+  /// few times this around the optimum (0.5 ms: fast_rotation +5 ms settled at 4.64 / 5.13 ms
+  /// from 0 / 10 ms; 0.05 ms: 4.89 / 4.92). With the predicted velocities 0.5 ms and 0.05 ms
+  /// give the same td on fast_rotation (seed 2: +5.008 / -9.992 ms).
   double time_offset_recut_s = 0.00005;
   double time_offset_release_sigma_s =
       0.005;  ///< estimate: td is held at its start value until its sigma is below this [s]

@@ -32,13 +32,22 @@ int FeatureManager::add_frame(FrameId frame, const frontend::FrameFeatures& feat
   return tracked;
 }
 
-void FeatureManager::set_velocities(FrameId frame,
-                                    const std::map<std::uint64_t, Eigen::Vector2d>& velocities) {
-  for (const auto& [id, v] : velocities) {
-    const auto track = tracks_.find(id);
-    if (track == tracks_.end()) continue;
-    const auto obs = track->second.observations.find(frame);
-    if (obs != track->second.observations.end()) obs->second.velocity = v;
+void FeatureManager::predict_velocities(const CameraPoses& T_w_c,
+                                        const std::map<FrameId, CameraRates>& rates) {
+  for (auto& [id, track] : tracks_) {
+    if (track.status != TrackStatus::kTriangulated || T_w_c.count(track.anchor()) == 0) continue;
+    const Eigen::Vector3d p_w = world_point(track, T_w_c);
+    for (auto& [frame, obs] : track.observations) {
+      const auto pose = T_w_c.find(frame);
+      const auto rate = rates.find(frame);
+      if (pose == T_w_c.end() || rate == rates.end()) continue;
+      const double depth = (pose->second.inverse() * p_w).z();
+      if (!(depth > 1e-6)) continue;
+      // A static point in a moving camera: dp/dt = -w x p - v.
+      const Eigen::Vector3d p = homogeneous(obs.xy) * depth;
+      const Eigen::Vector3d dp = -rate->second.angular.cross(p) - rate->second.linear;
+      obs.velocity = (dp.head<2>() - obs.xy * dp.z()) / depth;
+    }
   }
 }
 

@@ -45,6 +45,12 @@ struct Track {
   FrameId anchor() const { return observations.begin()->first; }
 };
 
+/// Motion of the camera at a frame's time, in that camera's axes.
+struct CameraRates {
+  Eigen::Vector3d angular = Eigen::Vector3d::Zero();  ///< angular velocity [rad/s]
+  Eigen::Vector3d linear = Eigen::Vector3d::Zero();   ///< velocity of the camera centre [m/s]
+};
+
 /// Parallax statistics between two frames over their common tracks.
 struct ParallaxStats {
   int common = 0;              ///< tracks seen in both frames
@@ -57,8 +63,11 @@ class FeatureManager {
   /// Adds every observation of a frame; returns the number of features already tracked before.
   int add_frame(FrameId frame, const frontend::FrameFeatures& features);
 
-  /// Replaces the velocities of frame's observations of the listed tracks (others unchanged).
-  void set_velocities(FrameId frame, const std::map<std::uint64_t, Eigen::Vector2d>& velocities);
+  /// Sets the velocity of every observation of a triangulated track, in the frames listed in
+  /// both maps, to the image velocity that the track's point has under the camera's rates
+  /// (at the observed ray, with the point's depth in that camera). Velocities differenced from
+  /// the tracks would carry the tracks' noise, and that biases td (initial/CALIBRATION.md).
+  void predict_velocities(const CameraPoses& T_w_c, const std::map<FrameId, CameraRates>& rates);
 
   /// Rotation-compensated parallax between frames a and b; R_ca_cb rotates b's rays into a.
   ParallaxStats parallax(FrameId a, FrameId b, const Eigen::Matrix3d& R_ca_cb) const;

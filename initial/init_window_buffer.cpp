@@ -83,14 +83,4 @@ const factors::ImuPreintegration* InitWindowBuffer::newest_preint() const {
   return &*entries_.back().preint_from_previous;
 }
 
-bool InitWindowBuffer::set_newest_velocities(
-    std::int64_t t_ns, const std::map<std::uint64_t, Eigen::Vector2d>& velocities) {
-  if (entries_.empty() || entries_.back().keyframe.t_ns != t_ns) return false;
-  for (frontend::FeatureObservation& f : entries_.back().keyframe.features) {
-    const auto it = velocities.find(f.id);
-    if (it != velocities.end()) f.velocity = it->second;
-  }
-  return true;
-}
-
 }  // namespace vins::initial

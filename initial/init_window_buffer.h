@@ -8,7 +8,6 @@
 
 #include <cstdint>
 #include <deque>
-#include <map>
 #include <optional>
 #include <vector>
 
@@ -32,11 +31,6 @@ class InitWindowBuffer {
   /// start at the previous keyframe's IMU time). Drops the oldest keyframe beyond capacity.
   void push(InitKeyframe keyframe, std::int64_t t_imu_ns,
             std::optional<factors::ImuPreintegration> preint_from_previous);
-
-  /// Replaces the velocities of the newest keyframe's features listed (by feature id) when that
-  /// keyframe's image time is t_ns; returns whether it was.
-  bool set_newest_velocities(std::int64_t t_ns,
-                             const std::map<std::uint64_t, Eigen::Vector2d>& velocities);
 
   /// True if a window of the given stride fits in the buffer.
   bool has_window(int stride) const;

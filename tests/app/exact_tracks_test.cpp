@@ -36,6 +36,7 @@ namespace {
 
 constexpr double kTrueTimeOffsetS = 0.005;
 constexpr double kLostTrackPx = 3.0;
+constexpr double kWhiteNoisePx = 0.3;
 
 /// Statistics of the KLT positions minus the exact ones.
 struct Drift {
@@ -58,6 +59,7 @@ class TrackComparison {
   /// Tracks image i; returns the exact observations of the tracks.
   frontend::FrameFeatures track(std::size_t i, const cv::Mat& image) {
     const frontend::FrameFeatures f = tracker_.track(sim_.frames()[i].stamp_ns, image);
+    tracked_.push_back(f);
     const frontend::FrameFeatures exact = exact_.replace(f);
     std::map<std::uint64_t, Eigen::Vector2d> tracked_uv;
     for (const frontend::FeatureObservation& o : f.features) tracked_uv[o.id] = o.uv;
@@ -83,6 +85,8 @@ class TrackComparison {
   }
 
   const Drift& drift() const { return drift_; }
+  /// The tracker's own output, per image so far.
+  const std::vector<frontend::FrameFeatures>& tracked() const { return tracked_; }
 
  private:
   const datasets::Simulator& sim_;
@@ -90,11 +94,13 @@ class TrackComparison {
   datasets::SimExactTracks exact_;
   std::map<std::uint64_t, std::pair<Eigen::Vector2d, Eigen::Vector2d>> previous_, current_;
   Drift drift_;
+  std::vector<frontend::FrameFeatures> tracked_;
 };
 
 struct Sequence {
   std::unique_ptr<datasets::Simulator> sim;
   std::vector<frontend::FrameFeatures> exact;  // one per image, from the default tracker
+  std::vector<frontend::FrameFeatures> noisy;  // the same with 0.3 px of white noise
   Drift drift;                                 // of the default tracker
   Drift drift_lk_only;                         // of the same tracker without the refinement
 };
@@ -121,6 +127,9 @@ const Sequence& sequence() {
       out.exact.push_back(refined.track(i, image));
       unrefined.track(i, image);
     }
+    datasets::SimExactTracks noisy(sim, kLostTrackPx, kWhiteNoisePx);
+    for (const frontend::FrameFeatures& f : refined.tracked())
+      out.noisy.push_back(noisy.replace(f));
     out.drift = refined.drift();
     out.drift_lk_only = unrefined.drift();
     return out;
@@ -136,8 +145,9 @@ struct RunResult {
   std::size_t poses = 0;
 };
 
-/// The `vins run` loop over the exact tracks, with the simulation's config and `overrides`.
-RunResult run_estimator(const std::vector<std::string>& overrides) {
+/// The `vins run` loop over the exact tracks (or their noisy version), with the simulation's
+/// config and `overrides`.
+RunResult run_estimator(const std::vector<std::string>& overrides, bool noisy = false) {
   const Sequence& s = sequence();
   const datasets::Simulator& sim = *s.sim;
   const config::Config cfg = config::load_config(config_path(), overrides);
@@ -152,7 +162,7 @@ RunResult run_estimator(const std::vector<std::string>& overrides) {
   const std::vector<factors::ImuSample>& imu = sim.imu();
   std::vector<factors::NavState> estimate;
   std::size_t next_imu = 0;
-  for (const frontend::FrameFeatures& f : s.exact) {
+  for (const frontend::FrameFeatures& f : noisy ? s.noisy : s.exact) {
     const std::int64_t t_imu = f.t_ns + td_ns;
     if (t_imu < imu.front().t_ns || t_imu > imu.back().t_ns) continue;
     while (next_imu < imu.size() && (next_imu == 0 || imu[next_imu - 1].t_ns < t_imu + ahead_ns)) {
@@ -245,9 +255,26 @@ TEST(ExactTracks, TheEstimatorRecoversTheTimeOffset) {
               100.0 * r.ate_m, 1e3 * r.td_s);
   ASSERT_GE(r.poses, 350u);
   EXPECT_TRUE(r.td_released);
-  // Measured +4.91 ms and 0.53 cm (+4.81 ms, 0.63 cm before the tenth session).
+  // Measured +5.02 ms and 0.52 cm with the predicted velocities (twelfth session; +4.91 ms and
+  // 0.53 cm with velocities differenced from the tracks, +4.81 ms before the tenth session).
   EXPECT_NEAR(r.td_s, kTrueTimeOffsetS, 0.0004);
   EXPECT_LT(r.ate_m, 0.010);
+}
+
+TEST(ExactTracks, TrackNoiseDoesNotBiasTheTimeOffset) {
+  // White noise of 0.3 px on every observation, as real KLT tracks have. Velocities differenced
+  // from the tracks carried that noise and pulled td far off: -25 to -29 ms on 8 s of figure8
+  // (initial/CALIBRATION.md); the velocities predicted from the states carry none of it.
+  const RunResult fixed = run_estimator({"calibration.time_offset_s=0.005"}, true);
+  const RunResult r = run_estimator({"calibration.time_offset=estimate"}, true);
+  std::printf(
+      "0.3 px noise: td fixed at the truth ATE %.2f cm; td estimated from 0: %.3f ms, "
+      "ATE %.2f cm\n",
+      100.0 * fixed.ate_m, 1e3 * r.td_s, 100.0 * r.ate_m);
+  ASSERT_GE(r.poses, 350u);
+  EXPECT_TRUE(r.td_released);
+  EXPECT_NEAR(r.td_s, kTrueTimeOffsetS, 0.0005);
+  EXPECT_LT(r.ate_m, 1.2 * fixed.ate_m);
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 #include "estimator/feature_manager.h"
 
+#include <map>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -98,6 +99,45 @@ TEST(FeatureManager, TriangulatesExactObservations) {
     EXPECT_LT((fm.world_point(track, poses) - pts[id]).norm(), 1e-8) << id;
     EXPECT_LT(fm.reprojection_error(track, poses), 1e-10);
   }
+}
+
+TEST(FeatureManager, PredictedVelocitiesAreTheDerivativeOfTheProjection) {
+  const auto pts = random_points(30, 5);
+  CameraPoses poses;
+  FeatureManager fm;
+  for (int k = 0; k < 4; ++k) {
+    poses[k] = pose({0.2 * k, -0.05 * k, 0.03 * k * k}, Eigen::Vector3d(0.02 * k, 0.01, -0.03 * k));
+    fm.add_frame(k, frame_of(k, poses[k], pts));
+  }
+  // One more track, seen by one frame only: it stays untriangulated and keeps its velocity.
+  fm.add_frame(3, frame_of(3, poses[3], {Eigen::Vector3d(0.1, 0.2, 5.0)}, 100));
+  ASSERT_EQ(fm.triangulate(poses, TriangulationOptions{}), 30);
+  std::map<FrameId, CameraRates> rates;
+  rates[1] = CameraRates{Eigen::Vector3d(0.3, -0.5, 0.2), Eigen::Vector3d(0.8, 0.1, -0.4)};
+  rates[2] = CameraRates{Eigen::Vector3d(-1.1, 0.4, 0.9), Eigen::Vector3d(-0.2, 0.6, 1.5)};
+  fm.predict_velocities(poses, rates);
+  // The camera moving with those rates (camera axes): R(t) = R Exp(w t), p(t) = p + R v t.
+  const auto moved = [&](FrameId k, double t) {
+    Eigen::Isometry3d T = poses.at(k);
+    T.linear() = poses.at(k).linear() * factors::exp_so3(rates.at(k).angular * t);
+    T.translation() += poses.at(k).linear() * rates.at(k).linear * t;
+    return T;
+  };
+  const double h = 1e-6;
+  int checked = 0;
+  for (const auto& [id, track] : fm.tracks()) {
+    for (const auto& [k, obs] : track.observations) {
+      if (id >= 100 || rates.count(k) == 0) {
+        EXPECT_EQ(obs.velocity, Eigen::Vector2d::Zero()) << id << " " << k;
+        continue;
+      }
+      const Eigen::Vector2d numeric =
+          (project(moved(k, h), pts[id]) - project(moved(k, -h), pts[id])) / (2.0 * h);
+      EXPECT_LT((obs.velocity - numeric).norm(), 1e-6 * (1.0 + numeric.norm())) << id << " " << k;
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 60);
 }
 
 TEST(FeatureManager, TriangulationRejectsTinyBaselineAndPointsBehind) {
