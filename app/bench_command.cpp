@@ -333,6 +333,14 @@ CalibrationBenchOptions calibration_options(const ArgParser& parser) {
     throw UsageError("option '--tracks' must be 'klt' or 'exact', got '" + tracks + "'");
   }
   options.exact_tracks = tracks == "exact";
+  if (parser.has("track-noise")) {
+    if (!options.exact_tracks) throw UsageError("option '--track-noise' needs '--tracks exact'");
+    options.track_noise_px = parser.get_double("track-noise", 0.0);
+    if (!(options.track_noise_px >= 0.0 && options.track_noise_px <= 5.0)) {
+      throw UsageError("option '--track-noise' must be in [0, 5] px, got '" +
+                       parser.get("track-noise") + "'");
+    }
+  }
   options.duration_s = parser.get_double("duration", options.duration_s);
   if (!(options.duration_s >= 5.0 && options.duration_s <= 600.0)) {
     throw UsageError("option '--duration' must be in [5, 600] s, got '" + parser.get("duration") +
@@ -351,8 +359,8 @@ int calibration_suite(const ArgParser& parser, CalibrationBenchOptions options,
   const std::string date = utc_now();
   const CalibrationBenchResult r = run_calibration_bench(cfg, options);
   JsonValue result = result_header("calibration", date, config_path);
-  for (const char* key :
-       {"trajectory", "duration_s", "tracks", "seeds", "cases", "targets", "all_targets_met"}) {
+  for (const char* key : {"trajectory", "duration_s", "tracks", "track_noise_px", "seeds", "cases",
+                          "targets", "all_targets_met"}) {
     result.set(key, *r.json.find(key));
   }
   {
@@ -392,6 +400,8 @@ int bench_command(const std::vector<std::string>& args) {
   parser.add_value("duration", "S", "calibration suite: sequence length (default 30)");
   parser.add_value("tracks", "KIND",
                    "calibration suite: klt (default) or exact (the tracks' exact projections)");
+  parser.add_value("track-noise", "PX",
+                   "calibration suite, exact tracks: white noise on them, sigma per axis [px]");
   parser.add_value("work", "DIR", "work folder for sequences and runs (default vins_bench)");
   parser.add_value("config", "FILE", "configuration (default config/sim/sim_mono_imu.yaml)");
   parser.add_value("set", "KEY=VALUE", "override a config key", false, true);
@@ -407,7 +417,8 @@ int bench_command(const std::vector<std::string>& args) {
                        "'");
     }
     if (suite != "calibration") {
-      for (const char* option : {"seed", "duration", "trajectory", "trajectory-file", "tracks"}) {
+      for (const char* option :
+           {"seed", "duration", "trajectory", "trajectory-file", "tracks", "track-noise"}) {
         if (parser.has(option)) {
           throw UsageError(std::string("option '--") + option +
                            "' applies to the calibration suite only");

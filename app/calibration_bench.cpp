@@ -137,8 +137,9 @@ config::Config case_config(const config::Config& base, const std::string& name,
 
 /// Runs one case and measures it; `reference_ate_m` is NaN for the reference itself.
 JsonValue run_case(const config::Config& base, const std::string& name, const Sequence& seq,
-                   const fs::path& run_dir, double reference_ate_m, bool exact_tracks,
-                   bool progress) {
+                   const fs::path& run_dir, double reference_ate_m,
+                   const CalibrationBenchOptions& options) {
+  const bool progress = options.show_progress;
   if (progress) std::fprintf(stderr, "vins bench: %s: running\n", run_dir.string().c_str());
   RunRequest request;
   request.config = case_config(base, name, seq);
@@ -146,8 +147,8 @@ JsonValue run_case(const config::Config& base, const std::string& name, const Se
   request.output_dir = run_dir.string();
   request.show_progress = progress;
   request.evaluate = false;
-  if (exact_tracks) {
-    auto exact = std::make_shared<datasets::SimExactTracks>(*seq.sim);
+  if (options.exact_tracks) {
+    auto exact = std::make_shared<datasets::SimExactTracks>(*seq.sim, 3.0, options.track_noise_px);
     request.replace_observations = [exact](const frontend::FrameFeatures& f) {
       return exact->replace(f);
     };
@@ -295,7 +296,7 @@ CalibrationBenchResult run_calibration_bench(const config::Config& cfg,
       std::string folder = name;
       std::replace(folder.begin(), folder.end(), ' ', '_');
       JsonValue row = run_case(cfg, name, sequences.at(label), seed_dir / "runs" / folder,
-                               reference_ate, options.exact_tracks, options.show_progress);
+                               reference_ate, options);
       row.set("seed", static_cast<unsigned long long>(seed));
       if (name == "reference") reference_ate = num(row, "ate_posyaw_m");
       const std::vector<Check> checks = case_checks(row);
@@ -322,7 +323,10 @@ CalibrationBenchResult run_calibration_bench(const config::Config& cfg,
   std::ostringstream table;
   table << format_rows(rows) << "\ntargets (issue 9), over " << options.seeds.size()
         << " seed(s) of " << sequence_name(options) << " " << fmt(options.duration_s, 0) << " s"
-        << (options.exact_tracks ? ", exact tracks" : "") << ":\n";
+        << (options.exact_tracks ? ", exact tracks" : "")
+        << (options.track_noise_px > 0.0 ? " with " + fmt(options.track_noise_px, 2) + " px noise"
+                                         : std::string())
+        << ":\n";
   for (const std::string& key : order) {
     const auto [met, total] = met_of.at(key);
     result.all_met = result.all_met && met == total;
@@ -346,6 +350,7 @@ CalibrationBenchResult run_calibration_bench(const config::Config& cfg,
   result.json.set("trajectory", sequence_name(options));
   result.json.set("duration_s", options.duration_s);
   result.json.set("tracks", options.exact_tracks ? "exact" : "klt");
+  result.json.set("track_noise_px", options.track_noise_px);
   result.json.set("seeds", seeds);
   result.json.set("cases", case_array);
   result.json.set("targets", targets);

@@ -16,7 +16,9 @@
 // within 0.3 deg and 1 cm at the end and ATE within 1.5x; calibrate within 0.5 deg of the truth
 // after at most 10 s of motion (the estimate in calibration.csv at that time).
 // With exact_tracks the estimator sees the KLT tracks' exact projections instead of the tracked
-// positions: what remains is what the IMU noise and the motion leave to the estimator.
+// positions: what remains is what the IMU noise and the motion leave to the estimator; with
+// track_noise_px those exact observations get white Gaussian noise of that sigma per axis (a
+// frontend with known, independent errors).
 #pragma once
 
 #include <cstdint>
@@ -35,10 +37,11 @@ struct CalibrationBenchOptions {
   std::string trajectory = "figure8";   ///< built-in trajectory (when no trajectory_file)
   std::string trajectory_file;          ///< EuRoC state csv or TUM file to fly instead
   double duration_s = 30.0;             ///< sequence length [s]
-  bool exact_tracks = false;   ///< the estimator sees exact tracks (datasets::SimExactTracks)
-  std::filesystem::path work;  ///< sequences and runs go to work/seed<N>/...
-  bool keep = false;           ///< keep the simulated datasets
-  bool show_progress = false;  ///< progress lines on stderr
+  bool exact_tracks = false;    ///< the estimator sees exact tracks (datasets::SimExactTracks)
+  double track_noise_px = 0.0;  ///< with exact_tracks: white noise on them, sigma per axis [px]
+  std::filesystem::path work;   ///< sequences and runs go to work/seed<N>/...
+  bool keep = false;            ///< keep the simulated datasets
+  bool show_progress = false;   ///< progress lines on stderr
 };
 
 /// The suite's JSON (cases, targets, all_targets_met) and its printed table.

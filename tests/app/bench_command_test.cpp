@@ -85,6 +85,27 @@ TEST(BenchCommand, CalibrationSuiteMeasuresEachCaseAgainstTheReference) {
   fs::remove_all(work);
 }
 
+TEST(BenchCommand, CalibrationSuiteOnNoisyExactTracks) {
+  const fs::path work = fs::temp_directory_path() / "vins_bench_noisy_exact_test";
+  fs::remove_all(work);
+  const vins::test::CliResult r = run_vins(
+      "bench --suite calibration --seed 2 --duration 8 --tracks exact --track-noise 0.3 "
+      "--work " +
+      work.string() + " --config " + std::string(VINS_SOURCE_DIR) +
+      "/config/sim/sim_mono_imu.yaml");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("over 1 seed(s) of figure8 8 s, exact tracks with 0.30 px noise:"),
+            std::string::npos)
+      << r.out;
+  const std::string json = read_file(work / "bench_results.json");
+  EXPECT_EQ(json_number(json, "track_noise_px"), 0.3);
+  // td from 0 on +5 / -10 ms within 0.5 ms (measured +0.10 / +0.15 ms; -25.8 / -17.3 ms with
+  // velocities differenced from the tracks).
+  EXPECT_LT(std::abs(json_number(case_json(json, "td +5ms"), "time_offset_error_ms")), 0.5);
+  EXPECT_LT(std::abs(json_number(case_json(json, "td -10ms"), "time_offset_error_ms")), 0.5);
+  fs::remove_all(work);
+}
+
 TEST(BenchCommand, CalibrationOptionsAreChecked) {
   struct Case {
     std::string args;
@@ -111,6 +132,14 @@ TEST(BenchCommand, CalibrationOptionsAreChecked) {
        "vins bench: give either --trajectory or --trajectory-file, not both"},
       {"--suite calibration --tracks perfect", 2,
        "vins bench: option '--tracks' must be 'klt' or 'exact', got 'perfect'"},
+      {"--suite quick --track-noise 0.3", 2,
+       "vins bench: option '--track-noise' applies to the calibration suite only"},
+      {"--suite calibration --track-noise 0.3", 2,
+       "vins bench: option '--track-noise' needs '--tracks exact'"},
+      {"--suite calibration --tracks exact --track-noise -0.1", 2,
+       "vins bench: option '--track-noise' must be in [0, 5] px, got '-0.1'"},
+      {"--suite calibration --tracks exact --track-noise 6", 2,
+       "vins bench: option '--track-noise' must be in [0, 5] px, got '6'"},
       {"--suite long", 2,
        "vins bench: option '--suite' must be 'full', 'quick' or 'calibration', got 'long'"},
   };
