@@ -41,12 +41,13 @@ void FeatureManager::predict_velocities(const CameraPoses& T_w_c,
       const auto pose = T_w_c.find(frame);
       const auto rate = rates.find(frame);
       if (pose == T_w_c.end() || rate == rates.end()) continue;
-      const double depth = (pose->second.inverse() * p_w).z();
+      const Eigen::Vector3d p_c = pose->second.inverse() * p_w;
+      const double depth = p_c.z();
       if (!(depth > 1e-6)) continue;
-      // A static point in a moving camera: dp/dt = -w x p - v.
-      const Eigen::Vector3d p = homogeneous(obs.xy) * depth;
-      const Eigen::Vector3d dp = -rate->second.angular.cross(p) - rate->second.linear;
-      obs.velocity = (dp.head<2>() - obs.xy * dp.z()) / depth;
+      // A static point in a moving camera: dp/dt = -w x p - v, at the point's projection (at the
+      // observed ray the velocity would carry the observation's own noise).
+      const Eigen::Vector3d dp = -rate->second.angular.cross(p_c) - rate->second.linear;
+      obs.velocity = (dp.head<2>() - p_c.head<2>() / depth * dp.z()) / depth;
     }
   }
 }

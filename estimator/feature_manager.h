@@ -64,8 +64,8 @@ class FeatureManager {
   int add_frame(FrameId frame, const frontend::FrameFeatures& features);
 
   /// Sets the velocity of every observation of a triangulated track, in the frames listed in
-  /// both maps, to the image velocity that the track's point has under the camera's rates
-  /// (at the observed ray, with the point's depth in that camera). Velocities differenced from
+  /// both maps, to the image velocity that the track's point has under the camera's rates (at
+  /// the point's projection into that camera). Velocities differenced from
   /// the tracks would carry the tracks' noise, and that biases td (initial/CALIBRATION.md).
   void predict_velocities(const CameraPoses& T_w_c, const std::map<FrameId, CameraRates>& rates);
 

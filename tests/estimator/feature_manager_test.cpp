@@ -1,5 +1,6 @@
 #include "estimator/feature_manager.h"
 
+#include <cmath>
 #include <map>
 #include <random>
 
@@ -107,7 +108,11 @@ TEST(FeatureManager, PredictedVelocitiesAreTheDerivativeOfTheProjection) {
   FeatureManager fm;
   for (int k = 0; k < 4; ++k) {
     poses[k] = pose({0.2 * k, -0.05 * k, 0.03 * k * k}, Eigen::Vector3d(0.02 * k, 0.01, -0.03 * k));
-    fm.add_frame(k, frame_of(k, poses[k], pts));
+    frontend::FrameFeatures f = frame_of(k, poses[k], pts);
+    // Observation noise: the velocity is the one at the point's projection, not at the noisy ray.
+    for (frontend::FeatureObservation& o : f.features)
+      o.xy += 2e-3 * Eigen::Vector2d(std::sin(3.0 * o.id + k), std::cos(5.0 * o.id - k));
+    fm.add_frame(k, f);
   }
   // One more track, seen by one frame only: it stays untriangulated and keeps its velocity.
   fm.add_frame(3, frame_of(3, poses[3], {Eigen::Vector3d(0.1, 0.2, 5.0)}, 100));
@@ -131,8 +136,9 @@ TEST(FeatureManager, PredictedVelocitiesAreTheDerivativeOfTheProjection) {
         EXPECT_EQ(obs.velocity, Eigen::Vector2d::Zero()) << id << " " << k;
         continue;
       }
+      const Eigen::Vector3d p_w = fm.world_point(track, poses);
       const Eigen::Vector2d numeric =
-          (project(moved(k, h), pts[id]) - project(moved(k, -h), pts[id])) / (2.0 * h);
+          (project(moved(k, h), p_w) - project(moved(k, -h), p_w)) / (2.0 * h);
       EXPECT_LT((obs.velocity - numeric).norm(), 1e-6 * (1.0 + numeric.norm())) << id << " " << k;
       ++checked;
     }
