@@ -265,6 +265,7 @@ TEST(ExactTracks, TrackNoiseDoesNotBiasTheTimeOffset) {
   // White noise of 0.3 px on every observation, as real KLT tracks have. Velocities differenced
   // from the tracks carried that noise and pulled td far off: -25 to -29 ms on 8 s of figure8
   // (initial/CALIBRATION.md); the velocities predicted from the states carry none of it.
+  // Measured +5.43 ms, ATE 0.62 cm against 0.60 cm with td fixed at the truth.
   const RunResult fixed = run_estimator({"calibration.time_offset_s=0.005"}, true);
   const RunResult r = run_estimator({"calibration.time_offset=estimate"}, true);
   std::printf(
