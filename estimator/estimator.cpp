@@ -10,6 +10,7 @@
 
 #include "estimator/failure_detector.h"
 #include "estimator/keyframe_policy.h"
+#include "factors/imu_preintegration.h"
 #include "factors/rotation.h"
 #include "initial/initializer.h"
 
@@ -570,10 +571,7 @@ Eigen::Vector3d Estimator::gyro_at(std::int64_t t_ns) const {
                        [](const factors::ImuSample& x, std::int64_t t) { return x.t_ns < t; });
   if (after == imu_.end()) return imu_.back().gyr;
   if (after == imu_.begin() || after->t_ns == t_ns) return after->gyr;
-  const auto before = std::prev(after);
-  const double a =
-      static_cast<double>(t_ns - before->t_ns) / static_cast<double>(after->t_ns - before->t_ns);
-  return (1.0 - a) * before->gyr + a * after->gyr;
+  return factors::interpolate_sample(*std::prev(after), *after, t_ns).gyr;
 }
 
 std::map<FrameId, CameraRates> Estimator::camera_rates() const {
