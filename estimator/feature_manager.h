@@ -65,8 +65,8 @@ class FeatureManager {
 
   /// Sets the velocity of every observation of a triangulated track, in the frames listed in
   /// both maps, to the image velocity that the track's point has under the camera's rates (at
-  /// the point's projection into that camera). Velocities differenced from
-  /// the tracks would carry the tracks' noise, and that biases td (initial/CALIBRATION.md).
+  /// the point's projection into that camera). Velocities differenced from the tracks would
+  /// carry the tracks' noise, and that biases td (initial/CALIBRATION.md).
   void predict_velocities(const CameraPoses& T_w_c, const std::map<FrameId, CameraRates>& rates);
 
   /// Rotation-compensated parallax between frames a and b; R_ca_cb rotates b's rays into a.
