@@ -590,9 +590,9 @@ std::map<FrameId, CameraRates> Estimator::camera_rates() const {
 
 SolveReport Estimator::solve_and_clean() {
   const TriangulationOptions& tri = options_.triangulation;
-  features_.triangulate(window_.camera_poses(calib_.T_b_c), tri);
-  if (estimating_td())
-    features_.predict_velocities(window_.camera_poses(calib_.T_b_c), camera_rates());
+  const CameraPoses poses = window_.camera_poses(calib_.T_b_c);
+  features_.triangulate(poses, tri);
+  if (estimating_td()) features_.predict_velocities(poses, camera_rates());
   const SolveReport report = optimizer_.solve(window_, features_, marginalizer_.prior(), calib_);
   timings_.add("solve", report.time_ms);
   if (estimating_td() && report.ok) recut_time_offset();
