@@ -27,7 +27,7 @@ int FeatureManager::add_frame(FrameId frame, const frontend::FrameFeatures& feat
     } else {
       ++tracked;
     }
-    it->second.observations[frame] = TrackObservation{f.xy, f.velocity};
+    it->second.observations[frame] = TrackObservation{f.xy, Eigen::Vector2d::Zero()};
   }
   return tracked;
 }

@@ -27,8 +27,10 @@ using CameraPoses = std::map<FrameId, Eigen::Isometry3d>;
 
 /// One observation of a track in one frame.
 struct TrackObservation {
-  Eigen::Vector2d xy = Eigen::Vector2d::Zero();        ///< undistorted normalized plane (z = 1)
-  Eigen::Vector2d velocity = Eigen::Vector2d::Zero();  ///< d(xy)/dt [1/s]
+  Eigen::Vector2d xy = Eigen::Vector2d::Zero();  ///< undistorted normalized plane (z = 1)
+  /// d(xy)/dt [1/s] for the time-offset terms: set by predict_velocities, zero until then (the
+  /// frontend's differenced velocity is not taken: it carries the tracks' noise).
+  Eigen::Vector2d velocity = Eigen::Vector2d::Zero();
 };
 
 /// Whether a track has a usable depth.

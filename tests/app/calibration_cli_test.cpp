@@ -12,6 +12,7 @@
 #include "app/cli_test_util.h"
 #include "config/config.h"
 #include "datasets/euroc_reader.h"
+#include "factors/rotation.h"
 
 namespace {
 
@@ -23,8 +24,7 @@ using vins::test::run_vins;
 const std::string kSimConfig = std::string(VINS_SOURCE_DIR) + "/config/sim/sim_mono_imu.yaml";
 
 double angle_deg(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
-  return Eigen::Quaterniond(a.linear()).angularDistance(Eigen::Quaterniond(b.linear())) * 180.0 /
-         M_PI;
+  return vins::factors::rotation_angle_deg(a.linear(), b.linear());
 }
 
 /// An empty folder under the temp dir, per process: other build trees may run the same test at

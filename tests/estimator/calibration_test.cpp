@@ -4,7 +4,6 @@
 #include "estimator/calibration.h"
 
 #include <cmath>
-#include <map>
 
 #include <gtest/gtest.h>
 
@@ -16,29 +15,13 @@ namespace vins::estimator {
 namespace {
 
 double rotation_error_deg(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
-  return Eigen::Quaterniond(a.linear()).angularDistance(Eigen::Quaterniond(b.linear())) * 180.0 /
-         M_PI;
+  return factors::rotation_angle_deg(a.linear(), b.linear());
 }
 
-/// Image stamps = capture time - td (stamp + td = IMU time) and finite-difference feature
-/// velocities on the normalized plane, as the frontend computes them.
+/// Image stamps = capture time - td (stamp + td = IMU time).
 testing::Scene with_time_offset(testing::Scene scene, double td_s) {
   const std::int64_t td_ns = static_cast<std::int64_t>(std::llround(td_s * 1e9));
-  std::map<std::uint64_t, Eigen::Vector2d> previous;
-  std::int64_t previous_t = 0;
-  for (frontend::FrameFeatures& frame : scene.frames) {
-    frame.t_ns -= td_ns;
-    std::map<std::uint64_t, Eigen::Vector2d> current;
-    for (frontend::FeatureObservation& o : frame.features) {
-      const auto it = previous.find(o.id);
-      if (it != previous.end()) {
-        o.velocity = (o.xy - it->second) / (static_cast<double>(frame.t_ns - previous_t) * 1e-9);
-      }
-      current[o.id] = o.xy;
-    }
-    previous = std::move(current);
-    previous_t = frame.t_ns;
-  }
+  for (frontend::FrameFeatures& frame : scene.frames) frame.t_ns -= td_ns;
   return scene;
 }
 
