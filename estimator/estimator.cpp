@@ -499,9 +499,10 @@ void Estimator::settle_time_offset_at_start(std::int64_t t_ns) {
   // below the release threshold: fast rotation), one solve per frame would take several frames
   // to move td there, and the first poses would carry the start td's error (fast_rotation at
   // -10 ms: 7 cm in the first 0.5 s). So the first window is solved (and re-cut) until td stops.
-  // The steps must contract (fast_rotation: 7.5, 1.9, 0.5, 0.15 ms); where they do not, the
-  // sigma was optimistic and td would walk to its bound (a synthetic window at sigma 1.97 ms:
-  // steps of 10 ms), so the window goes back to its state before the first extra solve.
+  // The steps must contract (fast_rotation, with the velocities differenced from the tracks of
+  // the eleventh session: 7.5, 1.9, 0.5, 0.15 ms); where they do not, the sigma was optimistic
+  // and td would walk to its bound (a synthetic window at sigma 1.97 ms: steps of 10 ms), so the
+  // window goes back to its state before the first extra solve.
   if (!estimating_td() || calib_.hold_time_offset) return;
   settle_first_window(t_ns, [this](const Calibration& before) {
     return std::abs(calib_.td_s - before.td_s) / options_.calibration.time_offset_recut_s;
