@@ -333,7 +333,9 @@ TEST(MarginalizationPrior, ShiftedStateLinearizationFollowsTheState) {
   EXPECT_GT(pulled, 10.0);
   EXPECT_LT(kept, 0.02 * pulled);
   for (std::size_t b = 0; b < prior->keys.size(); ++b) {
-    if (b != kp && b != kv) EXPECT_EQ(shifted.x_lin[b], prior->x_lin[b]);
+    if (b != kp && b != kv) {
+      EXPECT_EQ(shifted.x_lin[b], prior->x_lin[b]);
+    }
   }
   // Only the velocity of the speed-bias block moves.
   for (std::size_t i = 3; i < 9; ++i) EXPECT_EQ(shifted.x_lin[kv][i], prior->x_lin[kv][i]);
