@@ -18,12 +18,12 @@ struct WindowOptions {
 };
 
 struct SolverOptions {
-  int max_iterations = 8;             ///< Ceres iterations per window solve
-  double function_tolerance = 1e-3;   ///< stop when the relative cost decrease is below this [-]
-  double max_solver_time_s = 0.0;     ///< Ceres time limit per solve [s]; 0 = none (deterministic)
-  std::string robust_loss = "huber";  ///< huber | cauchy | none (visual terms)
-  double robust_loss_scale_px = 1.0;  ///< robust loss scale [px]
-  double pixel_sigma = 1.0;           ///< reprojection noise [px]
+  int max_iterations = 8;              ///< Ceres iterations per window solve
+  double function_tolerance = 1e-3;    ///< stop when the relative cost decrease is below this [-]
+  double max_solver_time_s = 0.0;      ///< Ceres time limit per solve [s]; 0 = none (deterministic)
+  std::string robust_loss = "cauchy";  ///< huber | cauchy | none (visual terms)
+  double robust_loss_scale_px = 1.0;   ///< robust loss scale [px]
+  double pixel_sigma = 1.0;            ///< reprojection noise [px]
   double outlier_reprojection_px =
       3.0;  ///< tracks with a larger mean error after a solve are removed [px]
   double repropagate_acc_bias_change =

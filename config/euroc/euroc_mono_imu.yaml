@@ -37,7 +37,7 @@ window:
 solver:
   max_iterations: 8
   max_solver_time_s: 0      # 0 = iteration limit only (deterministic); > 0 trades bit-identical output for a time bound
-  robust_loss: huber
+  robust_loss: cauchy
 
 calibration:
   extrinsic: fixed
