@@ -100,7 +100,8 @@ TEST(BenchCommand, CalibrationSuiteOnNoisyExactTracks) {
   const std::string json = read_file(work / "bench_results.json");
   EXPECT_EQ(json_number(json, "track_noise_px"), 0.3);
   // td from 0 on +5 / -10 ms within 1.5 ms, under two of td's sigmas after 8 s (0.86 ms; measured
-  // +0.53 / +0.90 ms; -25.8 / -17.3 ms with velocities differenced from the tracks).
+  // +0.66 / +1.02 ms with the Cauchy loss, +0.53 / +0.90 with Huber; -25.8 / -17.3 ms with
+  // velocities differenced from the tracks).
   EXPECT_LT(std::abs(json_number(case_json(json, "td +5ms"), "time_offset_error_ms")), 1.5);
   EXPECT_LT(std::abs(json_number(case_json(json, "td -10ms"), "time_offset_error_ms")), 1.5);
   fs::remove_all(work);

@@ -133,8 +133,8 @@ TEST(CalibrationCli, RecoversTheTimeOffsetOnTheV101Trajectory) {
 // Where the first window already pins td (fast rotation: its sigma is below the release
 // threshold at the initialization), the first window is solved until td stops moving, so that
 // the first poses do not carry the start value's error. Measured (4 s, td -10 ms): the first pose
-// at 1.350 s (IMU clock), td -9.93 ms one frame later, ATE 0.28 cm (twelfth session, predicted
-// velocities; -9.92 ms and 0.27 cm before, -9.83 ms with the former 0.5 ms re-cut threshold);
+// at 1.350 s (IMU clock), td -9.95 ms one frame later, ATE 0.17 cm (thirteenth session, Cauchy
+// loss; -9.93 ms and 0.28 cm with Huber, -9.83 ms with the former 0.5 ms re-cut threshold);
 // with one solve per frame td was -6.96 ms one frame later and the ATE 3.07 cm.
 TEST(CalibrationCli, AnObservableTimeOffsetIsSettledAtTheInitialization) {
   const fs::path dir = fresh_dir("vins_time_offset_settle_test_");

@@ -244,7 +244,7 @@ TEST(ExactTracks, TheEstimatorIsAccurateWithTheTrueCalibration) {
   std::printf("exact tracks, td fixed at the truth: %zu poses, ATE %.2f cm, sim3 scale %.4f\n",
               r.poses, 100.0 * r.ate_m, r.sim3_scale);
   ASSERT_GE(r.poses, 350u);
-  // Measured 0.54 cm and 1.0004 (the KLT tracks of `vins run`: 1.43 cm and 0.995).
+  // Measured 0.54 cm and 1.0005 (the KLT tracks of `vins run`: 1.43 cm and 0.995).
   EXPECT_LT(r.ate_m, 0.008);
   EXPECT_NEAR(r.sim3_scale, 1.0, 0.002);
 }
@@ -265,7 +265,8 @@ TEST(ExactTracks, TrackNoiseDoesNotBiasTheTimeOffset) {
   // White noise of 0.3 px on every observation, as real KLT tracks have. Velocities differenced
   // from the tracks carried that noise and pulled td far off: -25 to -29 ms on 8 s of figure8
   // (initial/CALIBRATION.md); the velocities predicted from the states carry none of it.
-  // Measured +5.43 ms, ATE 0.62 cm against 0.60 cm with td fixed at the truth.
+  // Measured +5.35 ms, ATE 0.64 cm against 0.62 cm with td fixed at the truth (Cauchy loss;
+  // +5.43 ms, 0.62 / 0.60 cm with Huber).
   const RunResult fixed = run_estimator({"calibration.time_offset_s=0.005"}, true);
   const RunResult r = run_estimator({"calibration.time_offset=estimate"}, true);
   std::printf(
