@@ -125,18 +125,18 @@ TEST(OnlineCalibration, RefinesPerturbedExtrinsic) {
 TEST(OnlineCalibration, EstimatesTimeOffset) {
   // td is observable only through changes of velocity and rotation rate (a constant-velocity
   // time shift is a space shift): it is held until its sigma is below the release threshold,
-  // then converges slowly. After 12 s it is within half the offset (3.88 ms for +5, -10.60 ms
-  // for -10), the right way, and the trajectory stays accurate (1.95 / 1.18 cm). (With a
-  // track's first observation at velocity 0 it had moved 45 % of the way.)
+  // then converges. After 12 s it is within 1 ms: +5.26 ms for +5, -9.74 ms for -10, ATE 1.09 /
+  // 1.07 cm (thirteenth session; Huber +5.25 / -9.75 ms). The bound was half the offset while
+  // the velocities were differenced from the tracks (+3.88 / -10.60 ms, 1.95 / 1.18 cm; with a
+  // track's first observation at velocity 0 it had moved 45 % of the way).
   for (const double td_true : {0.005, -0.010}) {
     const testing::Scene scene = with_time_offset(scene_of(12.0), td_true);
     EstimatorOptions options;
     options.calibration.time_offset = TimeOffsetMode::kEstimate;
     const CalibRun r = run(scene, options, scene.T_b_c);
     EXPECT_EQ(r.resets, 0) << "td " << td_true;
-    EXPECT_LT(std::abs(r.td_s - td_true), 0.5 * std::abs(td_true)) << "td " << td_true;
-    EXPECT_GT(r.td_s * td_true, 0.0) << "td " << td_true;
-    EXPECT_LT(r.ate_m, 0.03) << "td " << td_true;
+    EXPECT_LT(std::abs(r.td_s - td_true), 0.001) << "td " << td_true;
+    EXPECT_LT(r.ate_m, 0.02) << "td " << td_true;
     ASSERT_FALSE(r.history.samples().empty());
     EXPECT_NEAR(r.history.samples().back().td_s, r.td_s, 1e-12);
     // Held at the start value until the first sigma below the release threshold.
