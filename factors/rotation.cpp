@@ -1,6 +1,9 @@
 #include "factors/rotation.h"
 
 #include <cmath>
+#include <stdexcept>
+
+#include <Eigen/SVD>
 
 namespace vins::factors {
 
@@ -110,6 +113,19 @@ double yaw_of(const Eigen::Matrix3d& R_w_b) { return std::atan2(R_w_b(1, 0), R_w
 
 double rotation_angle_deg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
   return Eigen::Quaterniond(a).angularDistance(Eigen::Quaterniond(b)) * 180.0 / M_PI;
+}
+
+Eigen::Matrix3d rotation_fitting(const std::vector<Eigen::Vector3d>& from,
+                                 const std::vector<Eigen::Vector3d>& to) {
+  if (from.size() != to.size() || from.size() < 2)
+    throw std::invalid_argument("rotation_fitting needs two or more direction pairs of each");
+  // max_R sum to_i^T R from_i = trace(R H), H = sum from_i to_i^T = U S V^T: R = V D U^T.
+  Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+  for (std::size_t i = 0; i < from.size(); ++i) H += from[i] * to[i].transpose();
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
+  D(2, 2) = (svd.matrixV() * svd.matrixU().transpose()).determinant() < 0.0 ? -1.0 : 1.0;
+  return svd.matrixV() * D * svd.matrixU().transpose();
 }
 
 Eigen::Matrix3d rotation_between(const Eigen::Vector3d& from, const Eigen::Vector3d& to) {

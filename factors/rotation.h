@@ -2,6 +2,8 @@
 // Conventions: Hamilton quaternions (Eigen), right perturbation R * Exp(phi).
 #pragma once
 
+#include <vector>
+
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
@@ -45,6 +47,13 @@ double yaw_of(const Eigen::Matrix3d& R_w_b);
 
 /// Angle of the rotation between a and b (of a^T b) [deg], in [0, 180].
 double rotation_angle_deg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b);
+
+/// Rotation R minimizing sum_i |to_i - R from_i|^2 over direction pairs (Kabsch without
+/// centering: the rotation about the origin that best maps the `from` directions onto the `to`
+/// ones). Needs at least two non-parallel pairs of equal count (std::invalid_argument otherwise
+/// for a size mismatch or fewer than two pairs).
+Eigen::Matrix3d rotation_fitting(const std::vector<Eigen::Vector3d>& from,
+                                 const std::vector<Eigen::Vector3d>& to);
 
 /// Rotation that maps the unit vector `from` onto the unit vector `to` (minimal angle).
 Eigen::Matrix3d rotation_between(const Eigen::Vector3d& from, const Eigen::Vector3d& to);

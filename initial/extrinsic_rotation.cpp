@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <random>
 #include <stdexcept>
 #include <string>
 
@@ -21,6 +22,13 @@ constexpr double kDegToRad = M_PI / 180.0;
 constexpr double kRadToDeg = 180.0 / M_PI;
 constexpr double kConvergedStep = 1e-9;  // change of the estimate that ends the reweighting [rad]
 constexpr int kMinBiasPairs = 10;        // pairs with a Jacobian before the bias is fitted
+constexpr int kRotationRansacIterations = 200;  // samples of the rotation-only model [-]
+constexpr unsigned kRotationRansacSeed = 1;     // its random sampling (deterministic)
+constexpr double kMinSampleSine = 0.01;         // sample directions closer than this: skipped
+// recoverPose counts a point only when it triangulates in front of both cameras and nearer than
+// this many baselines; at a small baseline every point is far, and a far point is as good as any
+// for the rotation, so the distance is not limited.
+constexpr double kUnlimitedDistance = 1e12;
 
 double angle_of(const Eigen::Quaterniond& q) { return factors::log_quat(q).norm(); }
 
@@ -311,6 +319,59 @@ struct SampsonResidual {
   Eigen::Vector2d xk1_;
 };
 
+/// A rotation between two frames and how many correspondences it explains.
+struct RotationFit {
+  Eigen::Matrix3d R_k_k1 = Eigen::Matrix3d::Identity();  ///< maps frame k+1 directions into k
+  int inliers = 0;
+};
+
+/// The rotation-only model xy_k ~ R xy_k1 of a camera that turns without visible translation
+/// (parallax below the noise, where the essential matrix degenerates): RANSAC over pairs of
+/// correspondences (a fixed seed: same input, same result), then a least-squares fit on the
+/// inliers. An inlier is within `threshold` of its prediction on the normalized plane.
+RotationFit fit_rotation_only(const std::vector<Eigen::Vector2d>& xy_k,
+                              const std::vector<Eigen::Vector2d>& xy_k1, double threshold) {
+  const int n = static_cast<int>(xy_k.size());
+  std::vector<Eigen::Vector3d> b_k(xy_k.size()), b_k1(xy_k1.size());
+  for (int i = 0; i < n; ++i) {
+    b_k[i] = xy_k[i].homogeneous().normalized();
+    b_k1[i] = xy_k1[i].homogeneous().normalized();
+  }
+  const auto inliers_of = [&](const Eigen::Matrix3d& R, std::vector<int>* which) {
+    int count = 0;
+    for (int i = 0; i < n; ++i) {
+      const Eigen::Vector3d p = R * b_k1[i];
+      if (p.z() <= 0.0 || (p.head<2>() / p.z() - xy_k[i]).norm() > threshold) continue;
+      ++count;
+      if (which != nullptr) which->push_back(i);
+    }
+    return count;
+  };
+  RotationFit best;
+  std::mt19937 rng(kRotationRansacSeed);
+  std::uniform_int_distribution<int> pick(0, n - 1);
+  for (int it = 0; it < kRotationRansacIterations; ++it) {
+    const int i = pick(rng);
+    const int j = pick(rng);
+    if (i == j || b_k1[i].cross(b_k1[j]).norm() < kMinSampleSine) continue;
+    const Eigen::Matrix3d R = factors::rotation_fitting({b_k1[i], b_k1[j]}, {b_k[i], b_k[j]});
+    const int count = inliers_of(R, nullptr);
+    if (count > best.inliers) best = RotationFit{R, count};
+  }
+  if (best.inliers < 2) return best;
+  std::vector<int> which;
+  inliers_of(best.R_k_k1, &which);
+  std::vector<Eigen::Vector3d> from, to;
+  for (int i : which) {
+    from.push_back(b_k1[i]);
+    to.push_back(b_k[i]);
+  }
+  const Eigen::Matrix3d R = factors::rotation_fitting(from, to);
+  const int count = inliers_of(R, nullptr);
+  if (count >= best.inliers) best = RotationFit{R, count};
+  return best;
+}
+
 }  // namespace
 
 std::optional<Eigen::Quaterniond> relative_rotation_from_points(
@@ -328,22 +389,29 @@ std::optional<Eigen::Quaterniond> relative_rotation_from_points(
     p_k1.at<double>(i, 0) = xy_k1[i].x();
     p_k1.at<double>(i, 1) = xy_k1[i].y();
   }
+  const int needed = std::max(options.min_points, static_cast<int>(options.min_inlier_ratio * n));
+  // The rotation-only model wins where it explains at least as many points as the epipolar one:
+  // there the parallax is below the noise and the essential matrix is degenerate.
+  const RotationFit turn = fit_rotation_only(xy_k, xy_k1, options.ransac_threshold);
+  const auto rotation_only = [&]() -> std::optional<Eigen::Quaterniond> {
+    if (turn.inliers < needed) return std::nullopt;
+    return factors::positive_w(Eigen::Quaterniond(turn.R_k_k1).normalized());
+  };
   cv::Mat mask;
   const cv::Mat E = cv::findEssentialMat(p_k, p_k1, 1.0, cv::Point2d(0.0, 0.0), cv::RANSAC,
                                          options.confidence, options.ransac_threshold, mask);
-  if (E.rows != 3 || E.cols != 3) return std::nullopt;
+  if (E.rows != 3 || E.cols != 3) return rotation_only();
   cv::Mat R_cv, t_cv;
-  const int inliers = cv::recoverPose(E, p_k, p_k1, R_cv, t_cv, 1.0, cv::Point2d(0.0, 0.0), mask);
-  if (inliers < std::max(options.min_points, static_cast<int>(options.min_inlier_ratio * n))) {
-    return std::nullopt;
-  }
+  const int inliers = cv::recoverPose(E, p_k, p_k1, cv::Mat::eye(3, 3, CV_64F), R_cv, t_cv,
+                                      kUnlimitedDistance, mask);
+  if (inliers < needed || turn.inliers >= inliers) return rotation_only();
   Eigen::Matrix3d R_k1_k;
   Eigen::Vector3d t_k1;
   for (int r = 0; r < 3; ++r) {
     for (int c = 0; c < 3; ++c) R_k1_k(r, c) = R_cv.at<double>(r, c);
     t_k1(r) = t_cv.at<double>(r, 0);
   }
-  if (!R_k1_k.allFinite() || !t_k1.allFinite() || t_k1.norm() < 1e-9) return std::nullopt;
+  if (!R_k1_k.allFinite() || !t_k1.allFinite() || t_k1.norm() < 1e-9) return rotation_only();
   Eigen::Quaterniond q_k1_k(R_k1_k);
   q_k1_k.normalize();
 

@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <random>
+#include <stdexcept>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -136,6 +138,32 @@ TEST(Rotation, RotationAngleBetweenTwoRotations) {
     EXPECT_NEAR(rotation_angle_deg(a, b), deg, 1e-6) << deg;
     EXPECT_NEAR(rotation_angle_deg(b, a), deg, 1e-6) << deg;
   }
+}
+
+TEST(Rotation, RotationFittingMapsDirectionsOntoDirections) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n(0.0, 1.0);
+  for (int trial = 0; trial < 5; ++trial) {
+    const Eigen::Matrix3d R = exp_so3(random_rotvec(rng, M_PI - 1e-3));
+    std::vector<Eigen::Vector3d> from, to, noisy;
+    for (int i = 0; i < 50; ++i) {
+      from.push_back(Eigen::Vector3d(n(rng), n(rng), n(rng)).normalized());
+      to.push_back(R * from.back());
+      noisy.push_back((to.back() + 1e-3 * Eigen::Vector3d(n(rng), n(rng), n(rng))).normalized());
+    }
+    EXPECT_LT(rotation_angle_deg(rotation_fitting(from, to), R), 1e-6) << trial;
+    // 1 mrad of noise per direction over 50 directions: about 0.14 mrad (0.008 deg) of error.
+    EXPECT_LT(rotation_angle_deg(rotation_fitting(from, noisy), R), 0.03) << trial;
+    // Two directions are enough; the result is a rotation, never a reflection.
+    const Eigen::Matrix3d two = rotation_fitting({from[0], from[1]}, {to[0], to[1]});
+    EXPECT_LT(rotation_angle_deg(two, R), 1e-6) << trial;
+    EXPECT_NEAR(two.determinant(), 1.0, 1e-12) << trial;
+  }
+  EXPECT_THROW(rotation_fitting({Eigen::Vector3d::UnitX()}, {Eigen::Vector3d::UnitY()}),
+               std::invalid_argument);
+  EXPECT_THROW(rotation_fitting({Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY()},
+                                {Eigen::Vector3d::UnitY()}),
+               std::invalid_argument);
 }
 
 }  // namespace

@@ -209,11 +209,12 @@ struct PointSet {
   std::vector<Eigen::Vector2d> xy_k, xy_k1;
 };
 
-PointSet make_points(unsigned seed, int n, double noise_px, double outlier_fraction) {
+PointSet make_points(unsigned seed, int n, double noise_px, double outlier_fraction,
+                     double baseline_m = 0.3) {
   std::mt19937 rng(seed);
   PointSet s;
   s.q_k_k1 = random_rotation(rng, 5.0, 15.0);
-  const Eigen::Vector3d p_k_k1 = 0.3 * random_unit(rng);  // camera k+1 centre in frame k [m]
+  const Eigen::Vector3d p_k_k1 = baseline_m * random_unit(rng);  // camera k+1 centre in k [m]
   std::uniform_real_distribution<double> xy(-0.6, 0.6), depth(2.0, 6.0), u(0.0, 1.0);
   std::normal_distribution<double> noise(0.0, noise_px / 460.0);
   while (static_cast<int>(s.xy_k.size()) < n) {
@@ -247,6 +248,20 @@ TEST(RelativeRotationFromPoints, NoisyPointsWithOutliers) {
     const auto q = relative_rotation_from_points(s.xy_k, s.xy_k1);
     ASSERT_TRUE(q.has_value()) << "seed " << seed;
     EXPECT_LT(angle_deg(*q, s.q_k_k1), 0.1) << "seed " << seed;
+  }
+}
+
+TEST(RelativeRotationFromPoints, SmallOrNoBaseline) {
+  // A camera that mostly turns (slow flight, hovering): the epipolar geometry degenerates, every
+  // point triangulates far away, but the rotation is still determined by the bearings.
+  for (const double baseline_m : {0.0, 0.001, 0.01}) {
+    for (unsigned seed : {11u, 12u, 13u}) {
+      const PointSet s = make_points(seed, 150, 0.3, 0.1, baseline_m);
+      const auto q = relative_rotation_from_points(s.xy_k, s.xy_k1);
+      ASSERT_TRUE(q.has_value()) << "baseline " << baseline_m << " seed " << seed;
+      std::printf("baseline %.3f m seed %u: %.4f deg\n", baseline_m, seed, angle_deg(*q, s.q_k_k1));
+      EXPECT_LT(angle_deg(*q, s.q_k_k1), 0.2) << "baseline " << baseline_m << " seed " << seed;
+    }
   }
 }
 
