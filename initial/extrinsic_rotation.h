@@ -115,9 +115,11 @@ class ExtrinsicRotationCalibrator {
 
 /// Relative camera rotation R_{c_k c_k+1} (maps vectors of frame k+1 into frame k) from
 /// corresponding undistorted normalized points (z = 1) of frames k and k+1: essential matrix
-/// (RANSAC, focal 1, principal point 0) + cheirality (cv::recoverPose), then an optional Sampson
-/// refinement on the inliers. nullopt for fewer than options.min_points points, mismatched sizes,
-/// non-finite input, or a degenerate fit (too few inliers).
+/// (RANSAC, focal 1, principal point 0) + cheirality (cv::recoverPose, points at any distance),
+/// then an optional Sampson refinement on the inliers; or a rotation-only model (RANSAC +
+/// Kabsch) where that explains at least as many points or the epipolar fit fails (a camera that
+/// turns without visible translation). nullopt for fewer than options.min_points points,
+/// mismatched sizes, non-finite input, or too few inliers for both models.
 std::optional<Eigen::Quaterniond> relative_rotation_from_points(
     const std::vector<Eigen::Vector2d>& xy_k, const std::vector<Eigen::Vector2d>& xy_k1,
     const RelativeRotationOptions& options = {});

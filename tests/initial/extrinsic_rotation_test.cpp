@@ -253,7 +253,10 @@ TEST(RelativeRotationFromPoints, NoisyPointsWithOutliers) {
 
 TEST(RelativeRotationFromPoints, SmallOrNoBaseline) {
   // A camera that mostly turns (slow flight, hovering): the epipolar geometry degenerates, every
-  // point triangulates far away, but the rotation is still determined by the bearings.
+  // point triangulates far away, but the rotation is still determined by the bearings. Bound:
+  // 1 cm at 2-6 m is 0.1-0.3 deg of parallax, which a rotation-only fit partly absorbs (measured
+  // 0.005-0.03 deg at 0 and 1 mm, up to 0.14 deg at 1 cm); 0.2 deg stays well inside the
+  // hand-eye's 0.5 deg target. Before, 3 of these 9 pairs gave no rotation.
   for (const double baseline_m : {0.0, 0.001, 0.01}) {
     for (unsigned seed : {11u, 12u, 13u}) {
       const PointSet s = make_points(seed, 150, 0.3, 0.1, baseline_m);
