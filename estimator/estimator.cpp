@@ -311,7 +311,7 @@ void Estimator::start_tracking(const initial::InitResult& init,
     features_.set_world_point(id, p_w, poses, tri.min_depth_m);
   init_buffer_.clear();
   initialized_ = true;
-  calib_.free_extrinsic_without_prior = first_window_pins_extrinsic();
+  calib_.extrinsic_released = first_window_pins_extrinsic();
 
   const factors::NavState before = window_.newest().state;
   SolveReport report;
@@ -384,6 +384,11 @@ FrameResult Estimator::add_frame_tracking(const frontend::FrameFeatures& frame,
     return result;
   }
   if (decision.is_keyframe && n >= 3) ++keyframes_;
+  // The extrinsic is free from the first keyframe after the initialization on, whatever the
+  // window size. With the default 10-keyframe window the first marginalization comes at that
+  // keyframe; a 20-keyframe window, waiting for its first marginalization, held it 1.3 s longer
+  // (figure8 refined from 3 deg / 3 cm: 3.6x the true extrinsic's ATE, 1.9x released here).
+  if (decision.is_keyframe) calib_.extrinsic_released = true;
   timings_.add("marginalization", ms_since(start));
 
   if (estimating_td()) {
@@ -483,7 +488,7 @@ void Estimator::settle_extrinsic_at_start(std::int64_t t_ns) {
   // fast_rotation refined from 3 deg / 3 cm: the first solve takes R_bc to 0.3 deg, but the
   // first poses keep the initialization's error (9 cm for 0.1 s) unless the window is solved
   // until the extrinsic stops.
-  if (!calib_.free_extrinsic_without_prior) return;
+  if (!calib_.extrinsic_released) return;
   const CalibrationOptions& c = options_.calibration;
   settle_first_window(t_ns, [this, &c](const Calibration& before) {
     const double rotation_deg =

@@ -62,7 +62,7 @@ struct CalibrationOptions {
   /// refine/calibrate: the extrinsic is free from the first window after the initialization on
   /// when its sigmas there (prior included) are below this fraction of the prior's: the window
   /// pins it (fast rotation) and a start value off by degrees would otherwise bias the first
-  /// poses. Otherwise it is free from the first marginalization on. 0 = never early.
+  /// poses. Otherwise it is free from the first keyframe after it on. 0 = never early.
   double extrinsic_first_window_ratio = 0.5;
   double time_offset_range_s = 0.05;  ///< estimate: td stays within time_offset_s +- this [s]
   /// estimate: re-cut a frame's IMU intervals when td moved more from its cut [s]. While a

@@ -25,9 +25,10 @@ struct Calibration {
   std::map<FrameId, std::int64_t> td_cut_ns;
   bool hold_extrinsic = false;    ///< the refined extrinsic converged: constant from now on
   bool hold_time_offset = false;  ///< td constant in the solves (not yet observable enough)
-  /// The first window after the initialization pinned the extrinsic: free before any
-  /// marginalization prior exists (calibration.extrinsic_first_window_ratio).
-  bool free_extrinsic_without_prior = false;
+  /// The extrinsic may be free before any marginalization prior exists: from the first keyframe
+  /// after the (re)initialization on, or already in the first window when that window pins it
+  /// (calibration.extrinsic_first_window_ratio).
+  bool extrinsic_released = false;
 };
 
 /// Parameter blocks keyed by frame id / feature id. All values live in one array, in the order

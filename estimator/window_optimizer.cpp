@@ -11,8 +11,8 @@
 namespace vins::estimator {
 
 bool extrinsic_free(const CalibrationOptions& options, bool has_prior, const Calibration& calib) {
-  return options.extrinsic != ExtrinsicMode::kFixed &&
-         (has_prior || calib.free_extrinsic_without_prior) && !calib.hold_extrinsic;
+  return options.extrinsic != ExtrinsicMode::kFixed && (has_prior || calib.extrinsic_released) &&
+         !calib.hold_extrinsic;
 }
 
 WindowOptimizer::WindowOptimizer(const EstimatorOptions& options,

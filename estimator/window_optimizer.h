@@ -34,9 +34,9 @@ struct SolveReport {
 };
 
 /// True when a solve frees the extrinsic: it is estimated (refine or calibrate), it has not
-/// converged, and a marginalization prior exists (the first windows after the initialization
-/// are usually too short to constrain it, and what they would do to it ends up in the prior) or
-/// the first window pinned it (Calibration::free_extrinsic_without_prior).
+/// converged, and it has been released (Calibration::extrinsic_released: the initialization's
+/// window alone is usually too short to constrain it, so it is solved once with the start value
+/// unless it pins it) or a marginalization prior exists.
 bool extrinsic_free(const CalibrationOptions& options, bool has_prior, const Calibration& calib);
 
 /// Builds and solves the window problem; results go back into the window, the tracks and the

@@ -4,6 +4,8 @@
 #include "estimator/calibration.h"
 
 #include <cmath>
+#include <optional>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -120,6 +122,37 @@ TEST(OnlineCalibration, RefinesPerturbedExtrinsic) {
   EXPECT_GT(sigma_t, options.calibration.settle_translation_m);
   EXPECT_LT(sigma_t, options.calibration.extrinsic_prior_translation_m);
   EXPECT_FALSE(r.extrinsic_converged);
+}
+
+TEST(OnlineCalibration, RefinementStartsAtTheFirstKeyframeWhateverTheWindowSize) {
+  // The initialization's window is solved with the start extrinsic; from the first keyframe after
+  // it the extrinsic is free. A 20-keyframe window used to wait for its first marginalization,
+  // ten keyframes later, and kept the start value's error in the poses of that time: it moved
+  // 1.95 s after the initialization, ATE 6.25 cm (now 0.10 s, 1.82 cm).
+  const testing::Scene scene = scene_of(12.0);
+  EstimatorOptions options;
+  options.calibration.extrinsic = ExtrinsicMode::kRefine;
+  options.window.window_size = 20;
+  Eigen::Isometry3d start = scene.T_b_c;
+  start.linear() =
+      start.linear() * factors::exp_so3(Eigen::Vector3d(1.0, -2.0, 2.0) * M_PI / 180.0);
+  start.translation() += Eigen::Vector3d(0.02, -0.02, 0.01);
+  const CalibRun r = run(scene, options, start);
+  EXPECT_EQ(r.resets, 0);
+  const std::vector<CalibrationSample>& samples = r.history.samples();
+  ASSERT_GT(samples.size(), 10U);
+  std::optional<std::int64_t> moved_ns;
+  for (const CalibrationSample& s : samples) {
+    if (rotation_error_deg(s.T_b_c, start) > 0.01) {
+      moved_ns = s.t_ns;
+      break;
+    }
+  }
+  ASSERT_TRUE(moved_ns.has_value());
+  const double after_init_s = static_cast<double>(*moved_ns - samples.front().t_ns) * 1e-9;
+  EXPECT_LT(after_init_s, 0.5);
+  EXPECT_LT(rotation_error_deg(r.T_b_c, scene.T_b_c), 0.3);
+  EXPECT_LT(r.ate_m, 0.03);
 }
 
 TEST(OnlineCalibration, EstimatesTimeOffset) {
