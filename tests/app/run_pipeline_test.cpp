@@ -88,9 +88,9 @@ double ate_m(const fs::path& data, const fs::path& run) {
 
 // fast_rotation's first window pins the extrinsic (sigmas 0.3-0.8 cm, 0.04-0.07 deg against
 // the 2 cm / 5 deg prior). Refined from 3 deg / 3 cm, it is free and settled in that window;
-// waiting for the next keyframe (then the first marginalization) left the first poses 10 cm off. Measured: ATE 0.36 cm
-// (3.82 cm without), 0.036 deg and 0.92 cm from the truth at the initialization's frame (Cauchy
-// loss; 0.44 / 4.08 cm with Huber).
+// waiting for the next keyframe (then the first marginalization) left the first poses 10 cm
+// off. Measured: ATE 0.36 cm (3.82 cm without), 0.036 deg and 0.92 cm from the truth at the
+// initialization's frame (Cauchy loss; 0.44 / 4.08 cm with Huber).
 TEST(RunPipeline, AnExtrinsicPinnedByTheFirstWindowIsRefinedThere) {
   const fs::path dir =
       fs::temp_directory_path() / ("vins_first_window_extrinsic_test_" + std::to_string(getpid()));
