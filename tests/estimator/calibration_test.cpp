@@ -81,6 +81,15 @@ testing::Scene scene_of(double duration_s) {
   return testing::make_scene(o);
 }
 
+/// The refinement tests' start: 3 deg and 3 cm from the truth.
+Eigen::Isometry3d perturbed(const Eigen::Isometry3d& T_b_c) {
+  Eigen::Isometry3d start = T_b_c;
+  start.linear() =
+      start.linear() * factors::exp_so3(Eigen::Vector3d(1.0, -2.0, 2.0) * M_PI / 180.0);
+  start.translation() += Eigen::Vector3d(0.02, -0.02, 0.01);
+  return start;
+}
+
 TEST(OnlineCalibration, HandEyeRotationFromIdentityThenRefined) {
   const testing::Scene scene = scene_of(12.0);
   EstimatorOptions options;
@@ -101,10 +110,7 @@ TEST(OnlineCalibration, RefinesPerturbedExtrinsic) {
   const testing::Scene scene = scene_of(20.0);
   EstimatorOptions options;
   options.calibration.extrinsic = ExtrinsicMode::kRefine;
-  Eigen::Isometry3d start = scene.T_b_c;
-  start.linear() =
-      start.linear() * factors::exp_so3(Eigen::Vector3d(1.0, -2.0, 2.0) * M_PI / 180.0);
-  start.translation() += Eigen::Vector3d(0.02, -0.02, 0.01);  // 3 cm
+  const Eigen::Isometry3d start = perturbed(scene.T_b_c);
   ASSERT_NEAR(rotation_error_deg(start, scene.T_b_c), 3.0, 1e-6);
   const CalibRun r = run(scene, options, start);
   EXPECT_EQ(r.resets, 0);
@@ -133,10 +139,7 @@ TEST(OnlineCalibration, RefinementStartsAtTheFirstKeyframeWhateverTheWindowSize)
   EstimatorOptions options;
   options.calibration.extrinsic = ExtrinsicMode::kRefine;
   options.window.window_size = 20;
-  Eigen::Isometry3d start = scene.T_b_c;
-  start.linear() =
-      start.linear() * factors::exp_so3(Eigen::Vector3d(1.0, -2.0, 2.0) * M_PI / 180.0);
-  start.translation() += Eigen::Vector3d(0.02, -0.02, 0.01);
+  const Eigen::Isometry3d start = perturbed(scene.T_b_c);
   const CalibRun r = run(scene, options, start);
   EXPECT_EQ(r.resets, 0);
   const std::vector<CalibrationSample>& samples = r.history.samples();
