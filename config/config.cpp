@@ -445,13 +445,23 @@ std::size_t edit_distance(const std::string& a, const std::string& b) {
   return prev[b.size()];
 }
 
-void check_module(const std::string& file, const std::string& section,
-                  const std::vector<std::string>& errors) {
+/// An error about a read value, naming where it came from: its file and line, or --set. A key
+/// given nowhere (a default) names the config file.
+ConfigError value_error(const std::string& file, const std::map<std::string, Leaf>& given,
+                        const std::string& key, const std::string& message) {
+  const auto leaf = given.find(key);
+  if (leaf == given.end()) return ConfigError(file, key, message);
+  return ConfigError(leaf->second.origin, describe(leaf->second, key), message);
+}
+
+/// Throws the first of a module's validation errors ("field message").
+void check_module(const std::string& file, const std::map<std::string, Leaf>& given,
+                  const std::string& section, const std::vector<std::string>& errors) {
   if (errors.empty()) return;
   const std::string& msg = errors.front();
   const std::string field = msg.substr(0, msg.find(' '));
   const std::string key = section.empty() ? field : section + "." + field;
-  throw ConfigError(file, key, msg.substr(msg.find(' ') + 1));
+  throw value_error(file, given, key, msg.substr(msg.find(' ') + 1));
 }
 
 }  // namespace
@@ -516,6 +526,7 @@ Config load_config(const std::string& path, const std::vector<std::string>& over
     }
   }
 
+  const std::map<std::string, Leaf> given = leaves;  // the readers below consume `leaves`
   Config c;
   c.source_file = path;
   const auto camera = leaves.find("camera");
@@ -559,14 +570,14 @@ Config load_config(const std::string& path, const std::vector<std::string>& over
   }
 
   if (c.camera_source == CameraSource::kConfig) {
-    check_module(path, "camera", c.camera.validate());
+    check_module(path, given, "camera", c.camera.validate());
   }
-  check_module(path, "imu", c.imu.validate());
-  check_module(path, "tracker", c.tracker.validate());
-  check_module(path, "initializer", c.initializer.validate());
-  check_module(path, "", c.estimator.validate());
+  check_module(path, given, "imu", c.imu.validate());
+  check_module(path, given, "tracker", c.tracker.validate());
+  check_module(path, given, "initializer", c.initializer.validate());
+  check_module(path, given, "", c.estimator.validate());
   if (!c.output.write_tum && !c.output.write_csv) {
-    throw ConfigError(path, "output.formats", "must name at least one of tum, csv");
+    throw value_error(path, given, "output.formats", "must name at least one of tum, csv");
   }
   return c;
 }

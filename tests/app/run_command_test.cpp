@@ -69,8 +69,7 @@ TEST(VinsRun, BadSetOverrideExits3WithKey) {
   const Result r = run("run --config " + kEurocConfig + " --dataset " + kClip + " --output " +
                        out.string() + " --set tracker.max_features=0");
   EXPECT_EQ(r.code, 3);
-  EXPECT_EQ(r.out,
-            "vins run: error: " + kEurocConfig + ": tracker.max_features: must be in [1, 2000]\n");
+  EXPECT_EQ(r.out, "vins run: error: --set: tracker.max_features: must be in [1, 2000]\n");
 }
 
 TEST(VinsRun, MissingDatasetExits10) {
