@@ -387,7 +387,8 @@ FrameResult Estimator::add_frame_tracking(const frontend::FrameFeatures& frame,
   // The extrinsic is free from the first keyframe after the initialization on, whatever the
   // window size. With the default 10-keyframe window the first marginalization comes at that
   // keyframe; a 20-keyframe window, waiting for its first marginalization, held it 1.3 s longer
-  // (figure8 refined from 3 deg / 3 cm: 3.6x the true extrinsic's ATE, 1.9x released here).
+  // (figure8 seeds 1 / 4 refined from 3 deg / 3 cm: 3.60 / 6.05x the true extrinsic's ATE, 1.79 /
+  // 1.41x released here).
   if (decision.is_keyframe) calib_.extrinsic_released = true;
   timings_.add("marginalization", ms_since(start));
 
