@@ -243,9 +243,8 @@ void Estimator::record_calibration(std::int64_t t_ns) {
     last_sigma_ns_ = t_ns;
     const auto start = Clock::now();
     try {
-      sample.sigma = uncertainty_.compute(
-          window_, features_, marginalizer_.prior(), calib_,
-          extrinsic_free(options_.calibration, marginalizer_.prior() != nullptr, calib_));
+      sample.sigma = uncertainty_.compute(window_, features_, marginalizer_.prior(), calib_,
+                                          extrinsic_free(options_.calibration, calib_));
     } catch (const std::exception&) {
       sample.sigma.reset();  // a failing linearization leaves this sample without a sigma
     }

@@ -25,8 +25,8 @@ struct Calibration {
   std::map<FrameId, std::int64_t> td_cut_ns;
   bool hold_extrinsic = false;    ///< the refined extrinsic converged: constant from now on
   bool hold_time_offset = false;  ///< td constant in the solves (not yet observable enough)
-  /// The extrinsic may be free before any marginalization prior exists: from the first keyframe
-  /// after the (re)initialization on, or already in the first window when that window pins it
+  /// The extrinsic may be free (refine / calibrate, not converged): from the first keyframe after
+  /// the (re)initialization on, or already in the first window when that window pins it
   /// (calibration.extrinsic_first_window_ratio).
   bool extrinsic_released = false;
 };

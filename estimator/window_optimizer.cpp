@@ -10,8 +10,8 @@
 
 namespace vins::estimator {
 
-bool extrinsic_free(const CalibrationOptions& options, bool has_prior, const Calibration& calib) {
-  return options.extrinsic != ExtrinsicMode::kFixed && (has_prior || calib.extrinsic_released) &&
+bool extrinsic_free(const CalibrationOptions& options, const Calibration& calib) {
+  return options.extrinsic != ExtrinsicMode::kFixed && calib.extrinsic_released &&
          !calib.hold_extrinsic;
 }
 
@@ -39,7 +39,7 @@ SolveReport WindowOptimizer::solve(SlidingWindow& window, FeatureManager& featur
     problem.AddParameterBlock(blocks.speed_bias.at(f.id), 9);
   }
   problem.AddParameterBlock(blocks.extrinsic, 7, &pose_manifold);
-  const bool estimate_extrinsic = extrinsic_free(options_.calibration, prior != nullptr, calib);
+  const bool estimate_extrinsic = extrinsic_free(options_.calibration, calib);
   if (!estimate_extrinsic) problem.SetParameterBlockConstant(blocks.extrinsic);
   const bool estimate_td = factors_.uses_time_offset();
   if (estimate_td) {

@@ -36,8 +36,8 @@ struct SolveReport {
 /// True when a solve frees the extrinsic: it is estimated (refine or calibrate), it has not
 /// converged, and it has been released (Calibration::extrinsic_released: the initialization's
 /// window alone is usually too short to constrain it, so it is solved once with the start value
-/// unless it pins it) or a marginalization prior exists.
-bool extrinsic_free(const CalibrationOptions& options, bool has_prior, const Calibration& calib);
+/// unless it pins it; every marginalization prior comes later).
+bool extrinsic_free(const CalibrationOptions& options, const Calibration& calib);
 
 /// Builds and solves the window problem; results go back into the window, the tracks and the
 /// calibration. Stateless between calls.
