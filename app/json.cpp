@@ -70,6 +70,8 @@ const JsonValue* JsonValue::find(const std::string& key) const {
   return nullptr;
 }
 
+const JsonValue& JsonValue::at(std::size_t i) const { return items_.at(i); }
+
 std::size_t JsonValue::size() const { return items_.size(); }
 
 double JsonValue::number() const {

@@ -47,6 +47,9 @@ class JsonValue {
   JsonValue& push(JsonValue value);
   /// Member of an object, nullptr if absent or not an object.
   const JsonValue* find(const std::string& key) const;
+  /// Item `i` of an array or the value of the i-th member of an object; throws
+  /// std::out_of_range past the end or on a scalar.
+  const JsonValue& at(std::size_t i) const;
   /// Number of array items or object members.
   std::size_t size() const;
   /// Numeric value (NaN if not a number).

@@ -2,6 +2,7 @@
 
 #include <array>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -418,6 +419,89 @@ JsonValue run_pipeline(const RunRequest& request) {
   return summary;
 }
 
+namespace {
+
+/// The calibration lines of the run summary: one per estimated quantity, none when both are fixed.
+void format_calibration(const JsonValue& c, bool initialized, std::ostream& out) {
+  const auto given = [&c](const char* key) {
+    const JsonValue* v = c.find(key);
+    return v != nullptr && v->kind() != JsonValue::Kind::kNull ? v : nullptr;
+  };
+  const auto number = [&given](const char* key) {
+    const JsonValue* v = given(key);
+    return v ? v->number() : std::nan("");
+  };
+  const auto fixed = [&out](int precision) -> std::ostream& {
+    out.precision(precision);
+    return out;
+  };
+  if (given("time_offset_mode") && given("time_offset_mode")->text() == "estimate") {
+    fixed(3) << "time offset   " << 1e3 * number("time_offset_s") << " ms (start "
+             << 1e3 * number("time_offset_s_initial") << " ms)";
+    if (!initialized) {
+      out << ", never estimated (not initialized)\n";
+    } else {
+      if (given("time_offset_sigma_s"))
+        out << ", sigma " << 1e3 * number("time_offset_sigma_s") << " ms";
+      if (given("time_offset_released_at_s")) {
+        fixed(2) << ", released at " << number("time_offset_released_at_s") << " s";
+      } else {
+        out << ", never released (held at the start value)";
+      }
+      if (given("time_offset_converged_at_s")) {
+        fixed(2) << ", converged at " << number("time_offset_converged_at_s") << " s\n";
+      } else {
+        out << ", not converged\n";
+      }
+    }
+  }
+  if (given("extrinsic_mode") && given("extrinsic_mode")->text() != "fixed") {
+    fixed(3) << "extrinsic     " << given("extrinsic_mode")->text() << ": moved "
+             << number("rotation_change_deg") << " deg and ";
+    fixed(2) << 100.0 * number("translation_change_m") << " cm from the start, ";
+    if (!initialized) {
+      out << "never estimated (not initialized)\n";
+    } else if (given("extrinsic_converged") && given("extrinsic_converged")->boolean()) {
+      out << "converged";
+      if (given("extrinsic_converged_at_s"))
+        fixed(2) << " at " << number("extrinsic_converged_at_s") << " s";
+      out << '\n';
+    } else {
+      out << "not converged (free to the end)\n";
+    }
+    out << "             ";
+    if (const JsonValue* T = given("T_b_c"); T && T->size() == 4) {
+      fixed(4) << " t_bc [" << T->at(0).at(3).number() << ' ' << T->at(1).at(3).number() << ' '
+               << T->at(2).at(3).number() << "] m";
+    }
+    const JsonValue* sigma = given("T_b_c_sigma");
+    const JsonValue* t = sigma ? sigma->find("translation_m") : nullptr;
+    const JsonValue* r = sigma ? sigma->find("rotation_deg") : nullptr;
+    if (t && r && t->size() == 3 && r->size() == 3) {
+      fixed(2) << ", sigma " << 100.0 * t->at(0).number() << " / " << 100.0 * t->at(1).number()
+               << " / " << 100.0 * t->at(2).number() << " cm, ";
+      fixed(3) << r->at(0).number() << " / " << r->at(1).number() << " / " << r->at(2).number()
+               << " deg";
+    }
+    out << '\n';
+  }
+  if (const JsonValue* he = given("hand_eye")) {
+    const JsonValue* at = he->find("converged_at_s");
+    out << "hand-eye      ";
+    if (at && at->kind() != JsonValue::Kind::kNull) {
+      fixed(2) << "converged at " << at->number() << " s";
+    } else {
+      out << "not converged";
+    }
+    const JsonValue* pairs = he->find("pairs_used");
+    const JsonValue* condition = he->find("condition");
+    fixed(3) << " (" << (pairs ? static_cast<long long>(pairs->number()) : 0)
+             << " pairs, condition " << (condition ? condition->number() : 0.0) << ")\n";
+  }
+}
+
+}  // namespace
+
 std::string format_run_summary(const JsonValue& s) {
   std::ostringstream out;
   const auto num = [&s](const char* key) {
@@ -455,6 +539,8 @@ std::string format_run_summary(const JsonValue& s) {
   } else if (const JsonValue* err = s.find("evaluation_error")) {
     out << "evaluation    " << err->text() << '\n';
   }
+  if (const JsonValue* calibration = s.find("calibration"))
+    format_calibration(*calibration, initialized, out);
   return out.str();
 }
 

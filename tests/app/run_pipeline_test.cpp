@@ -1,6 +1,7 @@
 // app::run_pipeline in-process: RunRequest::replace_observations decides what the estimator
 // sees of each published frame, and only that; an extrinsic that the first window pins is
-// refined there (calibration.extrinsic_first_window_ratio).
+// refined there (calibration.extrinsic_first_window_ratio); and the run summary's calibration
+// lines (format_run_summary).
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -131,6 +132,88 @@ TEST(RunPipeline, AnExtrinsicPinnedByTheFirstWindowIsRefinedThere) {
   EXPECT_LT(q.normalized().angularDistance(q_true) * 180.0 / M_PI, 0.2);
   EXPECT_LT((t - data.camera().T_b_c.translation()).norm(), 0.015);
   fs::remove_all(dir);
+}
+
+/// The summary.json fields format_run_summary reads for a run with estimated calibration.
+JsonValue calibrated_summary(bool initialized) {
+  JsonValue s = JsonValue::object();
+  s.set("frames", 601).set("frames_processed", 601).set("frames_published", 601);
+  s.set("mean_features", 150.0).set("initialized", initialized).set("init_time_s", 1.35);
+  s.set("init_method", "drt_tight").set("poses_written", 574).set("resets", JsonValue::array());
+  s.set("wall_s", 5.0).set("processed_span_s", 30.0).set("realtime_factor", 6.0);
+  JsonValue c = JsonValue::object();
+  c.set("extrinsic_mode", "calibrate").set("time_offset_mode", "estimate");
+  c.set("time_offset_s", -0.0102844).set("time_offset_s_initial", 0.0);
+  JsonValue T = JsonValue::array();
+  for (const double t : {-0.0203, -0.0594, 0.0195}) {
+    JsonValue row = JsonValue::array();
+    row.push(1.0).push(0.0).push(0.0).push(t);
+    T.push(row);
+  }
+  JsonValue last = JsonValue::array();
+  T.push(last.push(0.0).push(0.0).push(0.0).push(1.0));
+  c.set("T_b_c", T).set("rotation_change_deg", 3.0037).set("translation_change_m", 0.02139);
+  c.set("extrinsic_converged", false).set("extrinsic_converged_at_s", 20.65);
+  JsonValue sigma = JsonValue::object();
+  JsonValue st = JsonValue::array();
+  st.push(0.011).push(0.0123).push(0.0104);
+  JsonValue sr = JsonValue::array();
+  sr.push(0.017).push(0.030).push(0.019);
+  sigma.set("at_s", 29.85).set("translation_m", st).set("rotation_deg", sr);
+  c.set("T_b_c_sigma", sigma);
+  c.set("time_offset_released_at_s", 2.35).set("time_offset_sigma_s", 0.000356);
+  c.set("time_offset_converged", false).set("time_offset_converged_at_s", JsonValue());
+  JsonValue he = JsonValue::object();
+  he.set("converged", true).set("converged_at_s", 6.75).set("pairs_used", 89);
+  he.set("condition", 0.256);
+  c.set("hand_eye", he);
+  s.set("calibration", c);
+  return s;
+}
+
+TEST(RunSummary, PrintsTheEstimatedCalibration) {
+  const std::string text = format_run_summary(calibrated_summary(true));
+  EXPECT_NE(text.find("\ntime offset   -10.284 ms (start 0.000 ms), sigma 0.356 ms, released at "
+                      "2.35 s, not converged\n"),
+            std::string::npos)
+      << text;
+  EXPECT_NE(text.find("\nextrinsic     calibrate: moved 3.004 deg and 2.14 cm from the start, "
+                      "not converged (free to the end)\n"
+                      "              t_bc [-0.0203 -0.0594 0.0195] m, sigma 1.10 / 1.23 / 1.04 "
+                      "cm, 0.017 / 0.030 / 0.019 deg\n"
+                      "hand-eye      converged at 6.75 s (89 pairs, condition 0.256)\n"),
+            std::string::npos)
+      << text;
+}
+
+TEST(RunSummary, SaysWhatWasNeverEstimated) {
+  JsonValue s = calibrated_summary(false);
+  JsonValue c = *s.find("calibration");
+  c.set("time_offset_s", 0.0).set("rotation_change_deg", 0.0).set("translation_change_m", 0.0);
+  c.set("T_b_c_sigma", JsonValue()).set("time_offset_released_at_s", JsonValue());
+  JsonValue he = *c.find("hand_eye");
+  he.set("converged", false).set("converged_at_s", JsonValue()).set("pairs_used", 22);
+  he.set("condition", 0.004);
+  c.set("hand_eye", he);
+  s.set("calibration", c);
+  const std::string text = format_run_summary(s);
+  EXPECT_NE(text.find("\ntime offset   0.000 ms (start 0.000 ms), never estimated (not "
+                      "initialized)\nextrinsic     calibrate: moved 0.000 deg and 0.00 cm from "
+                      "the start, never estimated (not initialized)\n              t_bc "
+                      "[-0.0203 -0.0594 0.0195] m\nhand-eye      not converged (22 pairs, "
+                      "condition 0.004)\n"),
+            std::string::npos)
+      << text;
+}
+
+TEST(RunSummary, NoCalibrationLinesWhenBothAreFixed) {
+  JsonValue s = calibrated_summary(true);
+  JsonValue c = JsonValue::object();
+  c.set("extrinsic_mode", "fixed").set("time_offset_mode", "fixed");
+  s.set("calibration", c);
+  const std::string text = format_run_summary(s);
+  EXPECT_EQ(text.find("time offset"), std::string::npos) << text;
+  EXPECT_EQ(text.find("extrinsic"), std::string::npos) << text;
 }
 
 }  // namespace
