@@ -1,12 +1,17 @@
 // The subcommands of `vins`. Each takes its arguments (after the subcommand name) and
-// returns the process exit code: 0 success, 2 usage error, 3 config error, 10+ bad input
-// (datasets::InputErrorKind), 1 any other failure.
+// returns the process exit code: 0 success, 2 usage error, 3 config error, 4 nothing to write
+// for `vins run --write-calibration`, 10+ bad input (datasets::InputErrorKind), 1 any other
+// failure.
 #pragma once
 
 #include <string>
 #include <vector>
 
 namespace vins::app {
+
+/// `vins run --write-calibration FILE` on a run that estimated a calibration but never
+/// initialized: every other output is written, FILE is not.
+constexpr int kNothingCalibratedExitCode = 4;
 
 int run_command(const std::vector<std::string>& args);
 int eval_command(const std::vector<std::string>& args);

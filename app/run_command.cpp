@@ -46,6 +46,11 @@ int run_command(const std::vector<std::string>& args) {
     if (!quiet) {
       std::cout << format_run_summary(summary) << "outputs in " << request.output_dir << '\n';
     }
+    if (const JsonValue* why = summary.find("calibration_not_written")) {
+      std::cerr << "vins run: error: --write-calibration " << request.write_calibration
+                << ": not written, " << why->text() << '\n';
+      return kNothingCalibratedExitCode;
+    }
     return 0;
   });
 }

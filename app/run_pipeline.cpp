@@ -384,8 +384,16 @@ JsonValue run_pipeline(const RunRequest& request) {
                               estimator.calibration_history(), first_t);
   }
   if (!request.write_calibration.empty()) {
-    write_text(request.write_calibration,
-               calibrated_config_yaml(cfg, calib, estimator.T_b_c(), estimator.time_offset_s()));
+    const estimator::CalibrationOptions& o = cfg.estimator.calibration;
+    const bool estimating = o.extrinsic != estimator::ExtrinsicMode::kFixed ||
+                            o.time_offset == estimator::TimeOffsetMode::kEstimate;
+    if (estimating && !init) {
+      // The start values would pass for calibrated ones (after `calibrate`, a rotation as given).
+      summary.set("calibration_not_written", "nothing was estimated: the run never initialized");
+    } else {
+      write_text(request.write_calibration,
+                 calibrated_config_yaml(cfg, calib, estimator.T_b_c(), estimator.time_offset_s()));
+    }
   }
   JsonValue timing = JsonValue::object();
   const std::array<const estimator::StageTimings*, 2> sources = {&app_timings,

@@ -26,7 +26,9 @@ struct RunRequest {
   bool save_tracks = false;        ///< write tracks.csv
   bool save_track_images = false;  ///< write tracks/<ns>.png overlays
   bool evaluate = true;            ///< evaluate against ground truth when the dataset has it
-  std::string write_calibration;   ///< if set: write the calibrated config (YAML) to this file
+  /// If set: write the calibrated config (YAML) to this file. Not written when the run estimates
+  /// a calibration but never initialized (summary.json "calibration_not_written" says why).
+  std::string write_calibration;
   /// If set: what the estimator sees instead of each published frame's tracks (the benchmark's
   /// exact tracks, datasets::SimExactTracks). The tracker keeps its own.
   std::function<frontend::FrameFeatures(const frontend::FrameFeatures&)> replace_observations;

@@ -72,6 +72,27 @@ TEST(VinsRun, BadSetOverrideExits3WithKey) {
   EXPECT_EQ(r.out, "vins run: error: --set: tracker.max_features: must be in [1, 2000]\n");
 }
 
+TEST(VinsRun, WriteCalibrationOfARunThatNeverInitializedExits4) {
+  // The static clip never initializes: the start values would pass for calibrated ones.
+  const fs::path out = temp_dir("nocalib");
+  const fs::path file = out / "calibrated.yaml";
+  const Result r = run("run --quiet --config " + kEurocConfig + " --dataset " + kClip +
+                       " --output " + out.string() +
+                       " --set tracker.max_features=100 --set calibration.extrinsic=calibrate"
+                       " --write-calibration " +
+                       file.string());
+  EXPECT_EQ(r.code, 4) << r.out;
+  EXPECT_EQ(r.out, "vins run: error: --write-calibration " + file.string() +
+                       ": not written, nothing was estimated: the run never initialized\n");
+  EXPECT_FALSE(fs::exists(file));
+  const std::string summary = read_file(out / "summary.json");
+  EXPECT_NE(summary.find("\"calibration_not_written\": \"nothing was estimated: the run never "
+                         "initialized\""),
+            std::string::npos)
+      << summary;
+  EXPECT_NE(summary.find("\"initialized\": false"), std::string::npos);
+}
+
 TEST(VinsRun, MissingDatasetExits10) {
   const fs::path out = temp_dir("nodata");
   const Result r =
