@@ -152,35 +152,61 @@ JsonValue calibration_json(const config::Config& cfg, const estimator::Estimator
   return c;
 }
 
-/// calibration.csv: one row per tracked frame with the estimates at that time.
-void write_calibration_history(const std::string& path,
-                               const estimator::CalibrationHistory& history, std::int64_t first_t) {
-  std::ostringstream out;
-  out.precision(12);
-  out << "# t_s (since the first image), td_s, t_bc x y z [m], q_bc x y z w, sigma_td_s, "
-         "sigma_t_bc x y z [m], sigma_R_bc x y z [deg] (sigmas empty where not estimated or "
-         "not computed)\n";
-  const auto optional_fields = [&out](const auto& value, int n, double unit) {
-    for (int k = 0; k < n; ++k) {
-      out << ',';
-      if (value) out << (*value)(k)*unit;
+/// calibration.csv: one row per tracked frame with the estimates at that time, appended as the
+/// estimator's history grows and flushed per row (like the trajectory: a run that dies keeps
+/// what it estimated). The file is created at the first sample.
+class CalibrationCsvWriter {
+ public:
+  CalibrationCsvWriter(fs::path path, std::int64_t first_t)
+      : path_(std::move(path)), first_t_(first_t) {}
+
+  /// Writes the samples added to `history` since the last call.
+  void append(const estimator::CalibrationHistory& history) {
+    const std::vector<estimator::CalibrationSample>& samples = history.samples();
+    if (written_ == samples.size()) return;
+    if (!out_.is_open()) open();
+    for (; written_ < samples.size(); ++written_) write(samples[written_]);
+    out_ << std::flush;
+  }
+
+ private:
+  void open() {
+    out_.open(path_);
+    if (!out_) {
+      throw datasets::InputError(datasets::InputErrorKind::kMissingPath, path_.string(), 0,
+                                 "cannot write file");
     }
-  };
-  for (const estimator::CalibrationSample& s : history.samples()) {
+    out_.precision(12);
+    out_ << "# t_s (since the first image), td_s, t_bc x y z [m], q_bc x y z w, sigma_td_s, "
+            "sigma_t_bc x y z [m], sigma_R_bc x y z [deg] (sigmas empty where not estimated or "
+            "not computed)\n";
+  }
+
+  void write(const estimator::CalibrationSample& s) {
+    const auto optional_fields = [this](const auto& value, int n, double unit) {
+      for (int k = 0; k < n; ++k) {
+        out_ << ',';
+        if (value) out_ << (*value)(k)*unit;
+      }
+    };
     const Eigen::Quaterniond q(s.T_b_c.linear());
     const Eigen::Vector3d& p = s.T_b_c.translation();
-    out << static_cast<double>(s.t_ns - first_t) / kNsPerS << ',' << s.td_s << ',' << p.x() << ','
-        << p.y() << ',' << p.z() << ',' << q.x() << ',' << q.y() << ',' << q.z() << ',' << q.w();
+    out_ << static_cast<double>(s.t_ns - first_t_) / kNsPerS << ',' << s.td_s << ',' << p.x() << ','
+         << p.y() << ',' << p.z() << ',' << q.x() << ',' << q.y() << ',' << q.z() << ',' << q.w();
     const estimator::CalibrationSigma sigma = s.sigma.value_or(estimator::CalibrationSigma{});
     std::optional<Eigen::Matrix<double, 1, 1>> td;
     if (sigma.time_offset_s) td = Eigen::Matrix<double, 1, 1>(*sigma.time_offset_s);
     optional_fields(td, 1, 1.0);
     optional_fields(sigma.translation_m, 3, 1.0);
     optional_fields(sigma.rotation_rad, 3, 180.0 / M_PI);
-    out << '\n';
+    out_ << '\n';
   }
-  write_text(path, out.str());
-}
+
+  fs::path path_;
+  std::int64_t first_t_;
+  std::ofstream out_;
+  std::size_t written_ = 0;
+};
 
 /// Predicted pixels of the previous image's tracks at image time t_ns: each bearing turned by
 /// the camera rotation the gyro measured in between (the tracker's search seeds). Empty when
@@ -267,6 +293,7 @@ JsonValue run_pipeline(const RunRequest& request) {
           ? static_cast<std::int64_t>(std::llround(calib_options.time_offset_range_s * 1e9))
           : 0;
   const std::int64_t first_t = images.empty() ? 0 : images.front().t_ns;
+  CalibrationCsvWriter calibration_csv(out_dir / "calibration.csv", first_t);
   const std::int64_t start_t = first_t + static_cast<std::int64_t>(request.start_s * 1e9);
   const std::int64_t end_t = request.end_s < 0.0
                                  ? std::numeric_limits<std::int64_t>::max()
@@ -331,6 +358,7 @@ JsonValue run_pipeline(const RunRequest& request) {
         if (csv) csv->write(state);
         estimate.push_back(state);
       }
+      calibration_csv.append(estimator.calibration_history());
     }
     progress.update(processed, estimator.initialized() ? "tracking" : "initializing");
   }
@@ -379,10 +407,6 @@ JsonValue run_pipeline(const RunRequest& request) {
   report.set("images_outside_imu", static_cast<unsigned long long>(skipped_outside_imu));
   summary.set("dataset_report", report);
   summary.set("calibration", calibration_json(cfg, estimator, T_b_c, first_t));
-  if (!estimator.calibration_history().samples().empty()) {
-    write_calibration_history((out_dir / "calibration.csv").string(),
-                              estimator.calibration_history(), first_t);
-  }
   if (!request.write_calibration.empty()) {
     const estimator::CalibrationOptions& o = cfg.estimator.calibration;
     const bool estimating = o.extrinsic != estimator::ExtrinsicMode::kFixed ||

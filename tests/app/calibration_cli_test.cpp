@@ -5,8 +5,10 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <string>
 
 #include "app/cli_test_util.h"
@@ -161,6 +163,41 @@ TEST(CalibrationCli, AnObservableTimeOffsetIsSettledAtTheInitialization) {
   const std::size_t comma = row.find(',');
   EXPECT_EQ(row.substr(0, comma), "1.4") << row;
   EXPECT_NEAR(std::stod(row.substr(comma + 1)), -0.010, 0.5e-3) << row;
+  fs::remove_all(dir);
+}
+
+// A run that dies on bad input keeps the calibration it estimated: calibration.csv is appended
+// and flushed per frame, like the trajectory (it used to be written at the end, so nothing).
+TEST(CalibrationCli, ARunThatDiesKeepsItsCalibrationHistory) {
+  const fs::path dir = fresh_dir("vins_calibration_dies_test_");
+  const fs::path data = dir / "sim";
+  ASSERT_EQ(
+      run_vins("sim --trajectory figure8 --duration 6 --seed 3 --quiet --output " + data.string())
+          .code,
+      0);
+  // Image 100 of 121 (4.95 s) cannot be decoded.
+  const fs::path list = data / "mav0" / "cam0" / "data.csv";
+  const std::string rows = read_file(list);
+  std::size_t line_start = 0;
+  for (int line = 1; line < 101; ++line) line_start = rows.find('\n', line_start) + 1;
+  const std::string name = rows.substr(
+      rows.find(',', line_start) + 1, rows.find('\n', line_start) - rows.find(',', line_start) - 1);
+  std::ofstream(data / "mav0" / "cam0" / "data" / name) << "not a png";
+  const fs::path out = dir / "run";
+  const auto r =
+      run_vins("run --quiet --no-eval --config " + kSimConfig + " --dataset " + data.string() +
+               " --output " + out.string() + " --set calibration.time_offset=estimate");
+  EXPECT_EQ(r.code, 14) << r.out;
+  const std::string csv = read_file(out / "calibration.csv");
+  const std::string tum = read_file(out / "trajectory.tum");
+  const auto lines = [](const std::string& text) {
+    return std::count(text.begin(), text.end(), '\n');
+  };
+  // One row per tracked frame in both, up to the frame before the broken image.
+  EXPECT_GT(lines(csv), 40) << csv;
+  EXPECT_EQ(lines(csv), lines(tum));
+  const std::string last = csv.substr(csv.rfind('\n', csv.size() - 2) + 1);
+  EXPECT_NEAR(std::stod(last.substr(0, last.find(','))), 4.90, 1e-9) << last;
   fs::remove_all(dir);
 }
 
