@@ -259,6 +259,13 @@ JsonValue run_pipeline(const RunRequest& request) {
   resolve_camera(cfg, data, &calib, &T_b_c);
   const std::shared_ptr<const frontend::CameraModel> camera = frontend::make_camera(calib);
 
+  // A calibration file that cannot be written is found before the run, not after it.
+  if (const fs::path folder = fs::path(request.write_calibration).parent_path();
+      !request.write_calibration.empty() && !folder.empty() && !fs::is_directory(folder)) {
+    throw datasets::InputError(datasets::InputErrorKind::kMissingPath, request.write_calibration, 0,
+                               "cannot write file: folder " + folder.string() + " does not exist");
+  }
+
   const fs::path out_dir = request.output_dir;
   std::error_code ec;
   fs::create_directories(out_dir, ec);
@@ -407,18 +414,13 @@ JsonValue run_pipeline(const RunRequest& request) {
   report.set("images_outside_imu", static_cast<unsigned long long>(skipped_outside_imu));
   summary.set("dataset_report", report);
   summary.set("calibration", calibration_json(cfg, estimator, T_b_c, first_t));
-  if (!request.write_calibration.empty()) {
-    const estimator::CalibrationOptions& o = cfg.estimator.calibration;
-    const bool estimating = o.extrinsic != estimator::ExtrinsicMode::kFixed ||
-                            o.time_offset == estimator::TimeOffsetMode::kEstimate;
-    if (estimating && !init) {
-      // The start values would pass for calibrated ones (after `calibrate`, a rotation as given).
-      summary.set("calibration_not_written", "nothing was estimated: the run never initialized");
-    } else {
-      write_text(request.write_calibration,
-                 calibrated_config_yaml(cfg, calib, estimator.T_b_c(), estimator.time_offset_s()));
-    }
-  }
+  const estimator::CalibrationOptions& o = cfg.estimator.calibration;
+  const bool estimating = o.extrinsic != estimator::ExtrinsicMode::kFixed ||
+                          o.time_offset == estimator::TimeOffsetMode::kEstimate;
+  // The start values would pass for calibrated ones (after `calibrate`, a rotation as given).
+  const bool write_calibration = !request.write_calibration.empty() && (init || !estimating);
+  if (!request.write_calibration.empty() && !write_calibration)
+    summary.set("calibration_not_written", "nothing was estimated: the run never initialized");
   JsonValue timing = JsonValue::object();
   const std::array<const estimator::StageTimings*, 2> sources = {&app_timings,
                                                                  &estimator.timings()};
@@ -448,6 +450,10 @@ JsonValue run_pipeline(const RunRequest& request) {
               plot_path.string());
   }
   write_text(out_dir / "summary.json", summary.dump(2) + "\n");
+  if (write_calibration) {
+    write_text(request.write_calibration,
+               calibrated_config_yaml(cfg, calib, estimator.T_b_c(), estimator.time_offset_s()));
+  }
   return summary;
 }
 

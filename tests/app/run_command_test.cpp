@@ -93,6 +93,18 @@ TEST(VinsRun, WriteCalibrationOfARunThatNeverInitializedExits4) {
   EXPECT_NE(summary.find("\"initialized\": false"), std::string::npos);
 }
 
+TEST(VinsRun, WriteCalibrationIntoAMissingFolderExits10BeforeTheRun) {
+  const fs::path out = temp_dir("calibfolder");
+  const Result r =
+      run("run --quiet --config " + kEurocConfig + " --dataset " + kClip + " --output " +
+          out.string() + " --write-calibration /nonexistent/folder/c.yaml");
+  EXPECT_EQ(r.code, 10);
+  EXPECT_EQ(r.out,
+            "vins run: error: /nonexistent/folder/c.yaml: cannot write file: folder "
+            "/nonexistent/folder does not exist\n");
+  EXPECT_FALSE(fs::exists(out / "trajectory.tum"));  // nothing was run
+}
+
 TEST(VinsRun, MissingDatasetExits10) {
   const fs::path out = temp_dir("nodata");
   const Result r =
