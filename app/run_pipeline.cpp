@@ -17,6 +17,7 @@
 #include "datasets/euroc_reader.h"
 #include "datasets/input_error.h"
 #include "datasets/trajectory_io.h"
+#include "estimator/calibration.h"
 #include "estimator/estimator.h"
 #include "factors/rotation.h"
 #include "frontend/camera_model.h"
@@ -414,11 +415,10 @@ JsonValue run_pipeline(const RunRequest& request) {
   report.set("images_outside_imu", static_cast<unsigned long long>(skipped_outside_imu));
   summary.set("dataset_report", report);
   summary.set("calibration", calibration_json(cfg, estimator, T_b_c, first_t));
-  const estimator::CalibrationOptions& o = cfg.estimator.calibration;
-  const bool estimating = o.extrinsic != estimator::ExtrinsicMode::kFixed ||
-                          o.time_offset == estimator::TimeOffsetMode::kEstimate;
   // The start values would pass for calibrated ones (after `calibrate`, a rotation as given).
-  const bool write_calibration = !request.write_calibration.empty() && (init || !estimating);
+  const bool write_calibration =
+      !request.write_calibration.empty() &&
+      (init || !estimator::estimates_calibration(cfg.estimator.calibration));
   if (!request.write_calibration.empty() && !write_calibration)
     summary.set("calibration_not_written", "nothing was estimated: the run never initialized");
   JsonValue timing = JsonValue::object();

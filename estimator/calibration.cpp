@@ -114,6 +114,11 @@ bool CalibrationHistory::settled_for(std::int64_t window_ns, const SettleTest& t
   return false;
 }
 
+bool estimates_calibration(const CalibrationOptions& options) {
+  return options.time_offset == TimeOffsetMode::kEstimate ||
+         options.extrinsic != ExtrinsicMode::kFixed;
+}
+
 SettleTest settle_test(const CalibrationOptions& options) {
   SettleTest t;
   t.extrinsic = options.extrinsic != ExtrinsicMode::kFixed;

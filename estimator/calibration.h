@@ -118,6 +118,9 @@ class CalibrationHistory {
   std::vector<CalibrationSample> samples_;
 };
 
+/// True when the options estimate anything: the extrinsic (refine or calibrate) or td.
+bool estimates_calibration(const CalibrationOptions& options);
+
 /// Settle test built from the estimator's calibration options (extrinsic part when it is
 /// estimated, td part when it is estimated).
 SettleTest settle_test(const CalibrationOptions& options);

@@ -72,7 +72,7 @@ bool Estimator::estimating_td() const {
 }
 
 bool Estimator::estimating_calibration() const {
-  return estimating_td() || options_.calibration.extrinsic != ExtrinsicMode::kFixed;
+  return estimates_calibration(options_.calibration);
 }
 
 void Estimator::add_imu(const factors::ImuSample& sample) {
