@@ -203,7 +203,7 @@ FrameResult Estimator::add_frame_initializing(const frontend::FrameFeatures& fra
       last_init_failure_ = why;
       continue;
     }
-    start_tracking(init, window, init_buffer_.imu_times(stride));
+    const double first_cost = start_tracking(init, window, init_buffer_.imu_times(stride));
     if (!initialized_) return result;  // the first solve already failed
     if (!init_event_) {
       init_event_ = InitEvent{frame.t_ns, initial::to_string(init_options_.method), init_attempts_};
@@ -211,9 +211,11 @@ FrameResult Estimator::add_frame_initializing(const frontend::FrameFeatures& fra
     result.initialized_now = true;
     settle_extrinsic_at_start(frame.t_ns);
     if (!initialized_) return result;
+    if (estimating_td() && calib_.hold_time_offset) {
+      start_at_estimated_time_offset(window, frame.t_ns, first_cost);
+      if (!initialized_) return result;
+    }
     record_calibration(frame.t_ns);
-    settle_time_offset_at_start(frame.t_ns);
-    if (!initialized_) return result;
     result.state = window_.newest().state;
     return result;
   }
@@ -242,19 +244,13 @@ void Estimator::record_calibration(std::int64_t t_ns) {
   if (calib_.hold_time_offset || !last_sigma_ns_ || t_ns - *last_sigma_ns_ >= interval_ns) {
     last_sigma_ns_ = t_ns;
     const auto start = Clock::now();
-    try {
-      sample.sigma = uncertainty_.compute(window_, features_, marginalizer_.prior(), calib_,
-                                          extrinsic_free(options_.calibration, calib_));
-    } catch (const std::exception&) {
-      sample.sigma.reset();  // a failing linearization leaves this sample without a sigma
-    }
+    sample.sigma = calibration_sigma();
     timings_.add("calibration_sigma", ms_since(start));
   }
   // td is held until the data pins it: while it is weakly observable (near-constant velocity
   // and rotation rate) a free td absorbs other model errors (figure8 with noise-free pixels: to
   // the 50 ms bound in the first free solve after the initialization, -11 ms on exact tracks).
-  if (calib_.hold_time_offset && sample.sigma && sample.sigma->time_offset_s &&
-      *sample.sigma->time_offset_s < options_.calibration.time_offset_release_sigma_s) {
+  if (calib_.hold_time_offset && pins_time_offset(sample.sigma)) {
     calib_.hold_time_offset = false;
     if (!time_offset_released_ns_) time_offset_released_ns_ = t_ns;
   }
@@ -278,9 +274,33 @@ void Estimator::record_calibration(std::int64_t t_ns) {
   }
 }
 
-void Estimator::start_tracking(const initial::InitResult& init,
-                               const initial::InitWindow& init_window,
-                               const std::vector<std::int64_t>& imu_times) {
+std::optional<CalibrationSigma> Estimator::calibration_sigma() const {
+  try {
+    return uncertainty_.compute(window_, features_, marginalizer_.prior(), calib_,
+                                extrinsic_free(options_.calibration, calib_));
+  } catch (const std::exception&) {
+    return std::nullopt;  // a failing linearization leaves the sample without a sigma
+  }
+}
+
+bool Estimator::pins_time_offset(const std::optional<CalibrationSigma>& sigma) const {
+  return sigma && sigma->time_offset_s &&
+         *sigma->time_offset_s < options_.calibration.time_offset_release_sigma_s;
+}
+
+double Estimator::start_tracking(const initial::InitResult& init,
+                                 const initial::InitWindow& init_window,
+                                 const std::vector<std::int64_t>& imu_times) {
+  load_initialization(init, init_window, imu_times);
+  keyframes_ += window_.size();
+  const FirstSolve solved = solve_first_window();
+  if (solved.failure) reset(last_frame_ns_, *solved.failure);
+  return solved.final_cost;
+}
+
+void Estimator::load_initialization(const initial::InitResult& init,
+                                    const initial::InitWindow& init_window,
+                                    const std::vector<std::int64_t>& imu_times) {
   window_.clear();
   features_.clear();
   marginalizer_.clear();
@@ -302,7 +322,6 @@ void Estimator::start_tracking(const initial::InitResult& init,
     if (estimating_td()) calib_.td_cut_ns[id] = state.t_ns - kf.t_ns;
     features_.add_frame(id, frontend::FrameFeatures{kf.t_ns, kf.features});
   }
-  keyframes_ += window_.size();
   newest_imu_ns_ = imu_times.back();
   const CameraPoses poses = window_.camera_poses(calib_.T_b_c);
   const TriangulationOptions& tri = options_.triangulation;
@@ -311,19 +330,149 @@ void Estimator::start_tracking(const initial::InitResult& init,
   init_buffer_.clear();
   initialized_ = true;
   calib_.extrinsic_released = first_window_pins_extrinsic();
+}
 
+Estimator::FirstSolve Estimator::solve_first_window() {
   const factors::NavState before = window_.newest().state;
   SolveReport report;
   try {
     report = solve_and_clean();
   } catch (const std::exception& e) {
-    reset(last_frame_ns_, std::string("solver breakdown: ") + e.what());
-    return;
+    return FirstSolve{std::string("solver breakdown: ") + e.what(), 0.0};
   }
   const int tracked = features_.num_triangulated_in(window_.newest().id);
   FailureCheckInput check{tracked, starvation_s(tracked, last_frame_ns_), report.ok, before,
                           window_.newest().state};
-  if (const auto why = detect_failure(check, options_.failure)) reset(last_frame_ns_, *why);
+  return FirstSolve{detect_failure(check, options_.failure), report.final_cost};
+}
+
+Estimator::StartState Estimator::start_state() const {
+  return StartState{window_, features_, calib_, newest_imu_ns_, starved_since_ns_};
+}
+
+void Estimator::restore(const StartState& state) {
+  window_ = state.window;
+  features_ = state.features;
+  calib_ = state.calib;
+  newest_imu_ns_ = state.newest_imu_ns;
+  starved_since_ns_ = state.starved_since_ns;
+}
+
+initial::InitWindow Estimator::recut_init_window(const initial::InitWindow& init_window,
+                                                 std::int64_t td_ns,
+                                                 std::vector<std::int64_t>* imu_times) {
+  initial::InitWindow w = init_window;
+  w.T_b_c = calib_.T_b_c;
+  imu_times->clear();
+  for (const initial::InitKeyframe& kf : w.keyframes) imu_times->push_back(kf.t_ns + td_ns);
+  for (std::size_t k = 0; k + 1 < imu_times->size(); ++k) {
+    w.preint[k] = preintegrate((*imu_times)[k], (*imu_times)[k + 1], Eigen::Vector3d::Zero(),
+                               Eigen::Vector3d::Zero());
+  }
+  return w;
+}
+
+std::optional<std::int64_t> Estimator::gyro_time_offset(const initial::InitWindow& init_window) {
+  const CalibrationOptions& c = options_.calibration;
+  const double step_s = c.time_offset_range_s / kGyroTimeOffsetSteps;
+  std::vector<double> cost;
+  std::vector<std::int64_t> times;
+  for (int i = -kGyroTimeOffsetSteps; i <= kGyroTimeOffsetSteps; ++i) {
+    const std::int64_t td_ns =
+        static_cast<std::int64_t>(std::llround((c.time_offset_s + i * step_s) * 1e9));
+    std::optional<initial::GyroBiasResult> gb;
+    try {
+      gb = initial::window_gyro_bias(recut_init_window(init_window, td_ns, &times), init_options_);
+    } catch (const std::exception&) {
+      return std::nullopt;
+    }
+    const bool usable = gb && gb->converged && std::isfinite(gb->final_cost);
+    cost.push_back(usable ? gb->final_cost : std::numeric_limits<double>::infinity());
+  }
+  const int best = static_cast<int>(std::min_element(cost.begin(), cost.end()) - cost.begin());
+  if (!std::isfinite(cost[static_cast<std::size_t>(best)])) return std::nullopt;
+  double offset = 0.0;  // vertex of the parabola through the minimum and its neighbours [steps]
+  if (best > 0 && best + 1 < static_cast<int>(cost.size())) {
+    const double a = cost[best - 1], b = cost[best], d = cost[best + 1];
+    const double curvature = a - 2.0 * b + d;
+    if (std::isfinite(curvature) && curvature > 0.0)
+      offset = std::clamp(0.5 * (a - d) / curvature, -0.5, 0.5);
+  }
+  const double td_s = c.time_offset_s + (best - kGyroTimeOffsetSteps + offset) * step_s;
+  return static_cast<std::int64_t>(std::llround(td_s * 1e9));
+}
+
+std::optional<double> Estimator::initialize_at_time_offset(const initial::InitWindow& init_window,
+                                                           std::int64_t td_ns) {
+  const std::int64_t tolerance_ns =
+      static_cast<std::int64_t>(std::llround(kReinitializeTimeOffsetS * 1e9));
+  std::optional<double> cost;
+  for (int i = 0; i < kMaxTimeOffsetReinitializations; ++i) {
+    std::vector<std::int64_t> times;
+    initial::InitWindow again;
+    initial::InitResult init;
+    try {
+      again = recut_init_window(init_window, td_ns, &times);
+      init = initial::initialize(again, init_options_);
+    } catch (const std::exception&) {
+      break;
+    }
+    if (!init.success) break;
+    const StartState before = start_state();
+    calib_.td_s = static_cast<double>(td_ns) * 1e-9;
+    calib_.td_cut_ns.clear();
+    load_initialization(init, again, times);
+    const FirstSolve solved = solve_first_window();
+    if (solved.failure) {
+      restore(before);
+      break;
+    }
+    cost = solved.final_cost;
+    const std::int64_t moved_to = static_cast<std::int64_t>(std::llround(calib_.td_s * 1e9));
+    if (std::abs(moved_to - td_ns) <= tolerance_ns) break;
+    td_ns = moved_to;
+  }
+  return cost;
+}
+
+void Estimator::start_at_estimated_time_offset(const initial::InitWindow& init_window,
+                                               std::int64_t t_ns, double held_cost) {
+  const std::int64_t tolerance_ns =
+      static_cast<std::int64_t>(std::llround(kReinitializeTimeOffsetS * 1e9));
+  const auto td_now = [this] { return static_cast<std::int64_t>(std::llround(calib_.td_s * 1e9)); };
+  const std::int64_t td_start = td_now();  // the td the initialization was cut at
+  const std::optional<std::int64_t> td_gyro = gyro_time_offset(init_window);
+  if (pins_time_offset(calibration_sigma())) {
+    calib_.hold_time_offset = false;
+    const FirstSolve solved = solve_first_window();
+    if (solved.failure) {
+      reset(t_ns, *solved.failure);
+      return;
+    }
+    double window_cost = solved.final_cost;
+    if (std::abs(td_now() - td_start) > tolerance_ns)
+      window_cost = initialize_at_time_offset(init_window, td_now()).value_or(window_cost);
+    if (td_gyro && std::abs(*td_gyro - td_now()) > tolerance_ns) {
+      const StartState from_window = start_state();
+      const std::optional<double> cost = initialize_at_time_offset(init_window, *td_gyro);
+      if (!cost || !(*cost < window_cost)) restore(from_window);
+    }
+  } else {
+    // Not pinned at the start td; the initialization at the gyro's td may be (a start far off
+    // inflates the window's td sigma: fast_rotation at -45 ms, 5.6 ms at the start td).
+    if (!td_gyro || std::abs(*td_gyro - td_now()) <= tolerance_ns) return;
+    const StartState held = start_state();
+    calib_.hold_time_offset = false;
+    const std::optional<double> cost = initialize_at_time_offset(init_window, *td_gyro);
+    if (!cost || !(*cost < held_cost) || !pins_time_offset(calibration_sigma())) {
+      restore(held);
+      return;
+    }
+  }
+  if (!time_offset_released_ns_) time_offset_released_ns_ = t_ns;
+  settle_extrinsic_at_start(t_ns);
+  if (!initialized_) return;
+  settle_time_offset_at_start(t_ns);
 }
 
 FrameResult Estimator::add_frame_tracking(const frontend::FrameFeatures& frame,

@@ -124,8 +124,72 @@ class Estimator {
  private:
   FrameResult add_frame_initializing(const frontend::FrameFeatures& frame, std::int64_t t_imu_ns);
   FrameResult add_frame_tracking(const frontend::FrameFeatures& frame, std::int64_t t_imu_ns);
-  void start_tracking(const initial::InitResult& result, const initial::InitWindow& window,
-                      const std::vector<std::int64_t>& imu_times);
+  /// Loads an initialization (load_initialization), counts its keyframes and solves it
+  /// (solve_first_window); resets when that solve fails. Returns that solve's final cost.
+  double start_tracking(const initial::InitResult& result, const initial::InitWindow& window,
+                        const std::vector<std::int64_t>& imu_times);
+  /// Replaces the window, the tracks and the marginalization by an initialization's states
+  /// (the keyframes' IMU times imu_times), with landmarks triangulated; no solve.
+  void load_initialization(const initial::InitResult& result, const initial::InitWindow& window,
+                           const std::vector<std::int64_t>& imu_times);
+  /// Outcome of solve_first_window.
+  struct FirstSolve {
+    std::optional<std::string> failure;  ///< solver breakdown or detect_failure, if any
+    double final_cost = 0.0;             ///< the solve's final cost
+  };
+  /// Solves the just loaded window once.
+  FirstSolve solve_first_window();
+  /// What an initialization replaces: restored when a second one at another td fails or fits
+  /// worse.
+  struct StartState {
+    SlidingWindow window;
+    FeatureManager features;
+    Calibration calib;
+    std::int64_t newest_imu_ns = 0;
+    std::optional<std::int64_t> starved_since_ns;
+  };
+  StartState start_state() const;
+  void restore(const StartState& state);
+  /// The init window with its IMU intervals cut at stamp + td_ns and the current extrinsic;
+  /// imu_times receives the keyframes' IMU times.
+  initial::InitWindow recut_init_window(const initial::InitWindow& init_window, std::int64_t td_ns,
+                                        std::vector<std::int64_t>* imu_times);
+  /// The td [ns] minimizing the DRT gyro-bias cost (rotation only: visual rotations against the
+  /// gyro over the IMU intervals cut at stamp + td) over calibration.time_offset_s +- the range,
+  /// on a grid of 2 kGyroTimeOffsetSteps + 1 points refined by a parabola; nullopt when a point
+  /// cannot be evaluated.
+  std::optional<std::int64_t> gyro_time_offset(const initial::InitWindow& init_window);
+  static constexpr int kGyroTimeOffsetSteps = 20;
+  /// Initializes the keyframes of init_window again with the IMU cut at stamp + td_ns and solves
+  /// the window (td free); repeats at the solved td until it moves less than
+  /// kReinitializeTimeOffsetS (at most kMaxTimeOffsetReinitializations times). Returns the last
+  /// solve's final cost; nullopt, the state unchanged, when the first initialization or solve
+  /// fails (a later failure keeps the previous one).
+  std::optional<double> initialize_at_time_offset(const initial::InitWindow& init_window,
+                                                  std::int64_t td_ns);
+  /// At the initialization, with td estimated: the initialization used the start td, so its
+  /// gyro bias, velocities and gravity carry that error, and one solve per frame takes several
+  /// frames to move td (fast_rotation at -30 ms: the first poses 38 cm off).
+  /// - When the window pins td (its sigma below the release threshold), td is released and the
+  ///   keyframes are initialized again at the td the window solved, and again from the minimum
+  ///   of the DRT gyro cost over the td range (from a start 40 ms off the window's estimate
+  ///   stops in a local minimum at -13 ms; the gyro cost has its minimum at the true td where
+  ///   rotation is fast, but is flat and 7-15 ms off on figure8); the start with the lower
+  ///   final cost is kept.
+  /// - Otherwise the keyframes are initialized at the gyro cost's td, kept (td released) only
+  ///   when that window pins td and fits better than held_cost, the held solve's cost (a start
+  ///   45 ms off inflates the window's td sigma: 5.6 ms on fast_rotation).
+  /// Then the extrinsic and td are settled (settle_extrinsic_at_start,
+  /// settle_time_offset_at_start).
+  void start_at_estimated_time_offset(const initial::InitWindow& init_window, std::int64_t t_ns,
+                                      double held_cost);
+  static constexpr int kMaxTimeOffsetReinitializations = 5;
+  static constexpr double kReinitializeTimeOffsetS = 0.0005;
+  /// The calibration sigmas of the current window and prior; nullopt where they cannot be
+  /// computed.
+  std::optional<CalibrationSigma> calibration_sigma() const;
+  /// True when sigma pins td: below calibration.time_offset_release_sigma_s.
+  bool pins_time_offset(const std::optional<CalibrationSigma>& sigma) const;
   void reset(std::int64_t t_ns, const std::string& reason);
   SolveReport solve_and_clean();
   void slide(SlideAction action);

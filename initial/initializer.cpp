@@ -69,6 +69,13 @@ double median_parallax_deg(const std::map<std::uint64_t, Track>& tracks,
   return angles[angles.size() / 2];
 }
 
+DrtGyroCost gyro_cost_of(const std::map<std::uint64_t, Track>& tracks,
+                         const std::vector<ImuInterval>& intervals,
+                         const InitializerOptions& options) {
+  return DrtGyroCost(build_gyro_pairs(tracks, intervals, options.min_pair_features),
+                     options.gyro_robust_scale);
+}
+
 InitResult fail(InitResult r, InitFailure reason) {
   r.success = false;
   r.reason = reason;
@@ -82,6 +89,18 @@ InitResult fail(InitResult r, InitFailure reason) {
 double window_excitation(const InitWindow& window, const Eigen::Vector3d& bg) {
   const auto intervals = make_intervals(window, bg);
   return excitation_of(intervals, chain_rotations(intervals));
+}
+
+std::optional<GyroBiasResult> window_gyro_bias(const InitWindow& window,
+                                               const InitializerOptions& options) {
+  const int n = static_cast<int>(window.keyframes.size());
+  if (n < 3 || static_cast<int>(window.preint.size()) != n - 1)
+    throw std::invalid_argument(
+        "window_gyro_bias: needs >= 3 keyframes and one preintegration per gap");
+  const DrtGyroCost cost =
+      gyro_cost_of(make_tracks(window), make_intervals(window, Eigen::Vector3d::Zero()), options);
+  if (cost.num_pairs() < n - 1) return std::nullopt;
+  return solve_gyro_bias_drt(cost, options.gyro_max_iterations);
 }
 
 InitResult initialize(const InitWindow& window, const InitializerOptions& options) {
@@ -125,8 +144,7 @@ InitResult initialize(const InitWindow& window, const InitializerOptions& option
   // DRT gyro bias: rotation only (no accelerometer, no translation needed). The sfm baseline
   // uses it only for the excitation check below and estimates its own bias.
   const auto intervals0 = make_intervals(window, Eigen::Vector3d::Zero());
-  const DrtGyroCost cost(build_gyro_pairs(tracks, intervals0, options.min_pair_features),
-                         options.gyro_robust_scale);
+  const DrtGyroCost cost = gyro_cost_of(tracks, intervals0, options);
   result.diagnostics.num_pairs = cost.num_pairs();
   if (cost.num_pairs() < n - 1) return finish(result, InitFailure::kTooFewFeatures);
   const GyroBiasResult gb = solve_gyro_bias_drt(cost, options.gyro_max_iterations);

@@ -10,6 +10,9 @@
 // and the first position at 0, triangulation of every feature seen twice. ba is held at zero.
 #pragma once
 
+#include <optional>
+
+#include "initial/gyro_bias_drt.h"
 #include "initial/init_window.h"
 #include "initial/initializer_options.h"
 
@@ -24,5 +27,11 @@ InitResult initialize(const InitWindow& window, const InitializerOptions& option
 /// rotations from the gyro corrected by bg: the excitation measure compared with
 /// options.min_excitation (initialize() uses the DRT gyro-bias estimate, for every method).
 double window_excitation(const InitWindow& window, const Eigen::Vector3d& bg);
+
+/// The DRT gyro-bias step of initialize() alone: the minimized rotation-only cost of the window
+/// (final_cost) and its bias. nullopt when the window has fewer pairs than initialize() needs
+/// (keyframes - 1). Throws std::invalid_argument on a malformed window.
+std::optional<GyroBiasResult> window_gyro_bias(const InitWindow& window,
+                                               const InitializerOptions& options);
 
 }  // namespace vins::initial

@@ -155,7 +155,7 @@ TEST(CalibrationCli, AnObservableTimeOffsetIsSettledAtTheInitialization) {
   EXPECT_NE(summary.find("\"resets\": []"), std::string::npos) << summary;
   EXPECT_NEAR(json_number(summary, "time_offset_released_at_s"), 1.35, 1e-9) << summary;
   EXPECT_LT(json_number(summary, "ate_rmse_m"), 0.01) << summary;
-  // calibration.csv: the initialization's row (the start td), then the next frame's.
+  // calibration.csv: the initialization's row, then the next frame's.
   const std::string csv = read_file(out / "calibration.csv");
   const std::size_t second = csv.find('\n', csv.find('\n') + 1) + 1;
   ASSERT_LT(second, csv.size());
@@ -163,6 +163,40 @@ TEST(CalibrationCli, AnObservableTimeOffsetIsSettledAtTheInitialization) {
   const std::size_t comma = row.find(',');
   EXPECT_EQ(row.substr(0, comma), "1.4") << row;
   EXPECT_NEAR(std::stod(row.substr(comma + 1)), -0.010, 0.5e-3) << row;
+  fs::remove_all(dir);
+}
+
+// Far from the start value the initialization itself is wrong. At -40 ms the window pins td,
+// but its solves from the start td move td slowly (-17 ms one frame later) and, initialized
+// again there, stop in a local minimum (-13 ms); at -45 ms the window does not pin td at the
+// start td (sigma 5.6 ms). The keyframes are also initialized at the minimum of the DRT gyro
+// cost over the td range. Measured (4 s): -39.97 / -44.97 ms in the 1.35 s row, ATE 0.18 / 0.18
+// cm; before, td 0 in that row and ATE 15.3 / 27.8 cm (30 s at -45 ms: a reset and 2.6 m).
+TEST(CalibrationCli, ATimeOffsetFarFromItsStartIsFoundAtTheInitialization) {
+  const fs::path dir = fresh_dir("vins_time_offset_far_test_");
+  for (const int td_ms : {-40, -45}) {
+    const fs::path data = dir / ("sim" + std::to_string(td_ms));
+    const auto sim = run_vins(
+        "sim --trajectory fast_rotation --duration 4 --seed 2 --quiet "
+        "--time-offset-ms " +
+        std::to_string(td_ms) + " --output " + data.string());
+    ASSERT_EQ(sim.code, 0) << sim.out;
+    const fs::path out = dir / ("run" + std::to_string(td_ms));
+    const auto r = run_vins(
+        "run --quiet --config " + kSimConfig + " --dataset " + data.string() + " --output " +
+        out.string() + " --set output.write_plot=false --set calibration.time_offset=estimate");
+    ASSERT_EQ(r.code, 0) << r.out;
+    const std::string summary = read_file(out / "summary.json");
+    EXPECT_NE(summary.find("\"resets\": []"), std::string::npos) << summary;
+    EXPECT_NEAR(json_number(summary, "time_offset_released_at_s"), 1.35, 1e-9) << summary;
+    EXPECT_LT(json_number(summary, "ate_rmse_m"), 0.01) << summary;
+    const std::string csv = read_file(out / "calibration.csv");
+    const std::size_t first = csv.find('\n') + 1;
+    const std::string row = csv.substr(first, csv.find('\n', first) - first);
+    const std::size_t comma = row.find(',');
+    EXPECT_EQ(row.substr(0, comma), "1.35") << row;
+    EXPECT_NEAR(std::stod(row.substr(comma + 1)), td_ms * 1e-3, 0.5e-3) << row;
+  }
   fs::remove_all(dir);
 }
 

@@ -1,6 +1,7 @@
 #include "initial/initializer.h"
 
 #include <cmath>
+#include <optional>
 
 #include <gtest/gtest.h>
 
@@ -231,6 +232,27 @@ TEST(Initializer, CorruptedImuIsRejectedNotAccepted) {
     EXPECT_EQ(r.reason, InitFailure::kImplausibleGravity)
         << to_string(m) << ": " << to_string(r.reason);
   }
+}
+
+// window_gyro_bias is initialize()'s DRT gyro step alone: the estimator compares its cost over
+// windows cut at different time offsets.
+TEST(Initializer, WindowGyroBiasIsTheInitializationsGyroStep) {
+  const auto sw = synth::make_synthetic_window(synth::noisy_spec(2));
+  const InitializerOptions options;
+  const std::optional<GyroBiasResult> gb = window_gyro_bias(sw.window, options);
+  ASSERT_TRUE(gb.has_value());
+  const InitResult r = initialize(sw.window, options);
+  ASSERT_TRUE(r.success) << to_string(r.reason);
+  EXPECT_EQ(gb->final_cost, r.diagnostics.gyro_cost_final);
+  EXPECT_EQ(gb->initial_cost, r.diagnostics.gyro_cost_initial);
+  EXPECT_EQ(gb->bg, r.bg);
+
+  synth::SyntheticSpec few;
+  few.landmarks = 12;
+  EXPECT_FALSE(window_gyro_bias(synth::make_synthetic_window(few).window, options).has_value());
+  InitWindow malformed = sw.window;
+  malformed.preint.pop_back();
+  EXPECT_THROW(window_gyro_bias(malformed, options), std::invalid_argument);
 }
 
 TEST(Initializer, MalformedWindowThrows) {
