@@ -10,7 +10,8 @@
 namespace vins::app {
 
 /// `vins run --write-calibration FILE` on a run that estimated a calibration but never
-/// initialized: every other output is written, FILE is not.
+/// initialized, or whose estimated time offset ended at its bound: every other output is
+/// written, FILE is not.
 constexpr int kNothingCalibratedExitCode = 4;
 
 int run_command(const std::vector<std::string>& args);

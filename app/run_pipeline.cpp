@@ -126,9 +126,14 @@ JsonValue calibration_json(const config::Config& cfg, const estimator::Estimator
     c.set("time_offset_released_at_s", released ? JsonValue(seconds(*released)) : JsonValue());
     c.set("time_offset_sigma_s", s ? JsonValue(*s->sigma->time_offset_s) : JsonValue());
     c.set("time_offset_sigma_at_s", s ? JsonValue(seconds(s->t_ns)) : JsonValue());
-    // Converged: released, settled, and pinned to within the settle tolerance.
+    c.set("time_offset_range_s", o.time_offset_range_s);
+    const bool at_bound = estimator::time_offset_at_bound(o, estimator.time_offset_s());
+    c.set("time_offset_at_bound", at_bound);
+    // Converged: released, settled, pinned to within the settle tolerance, and not held by the
+    // bound.
     const auto at = history.settled_at(test);
-    const bool converged = released && at && s && *s->sigma->time_offset_s < o.settle_time_offset_s;
+    const bool converged =
+        released && at && s && *s->sigma->time_offset_s < o.settle_time_offset_s && !at_bound;
     c.set("time_offset_converged", converged);
     c.set("time_offset_converged_at_s",
           converged ? JsonValue(seconds(std::max(*at, *released))) : JsonValue());
@@ -415,12 +420,22 @@ JsonValue run_pipeline(const RunRequest& request) {
   report.set("images_outside_imu", static_cast<unsigned long long>(skipped_outside_imu));
   summary.set("dataset_report", report);
   summary.set("calibration", calibration_json(cfg, estimator, T_b_c, first_t));
-  // The start values would pass for calibrated ones (after `calibrate`, a rotation as given).
-  const bool write_calibration =
-      !request.write_calibration.empty() &&
-      (init || !estimator::estimates_calibration(cfg.estimator.calibration));
+  // The start values would pass for calibrated ones (after `calibrate`, a rotation as given);
+  // so would a td that the bound stopped.
+  const bool td_at_bound =
+      calib_options.time_offset == estimator::TimeOffsetMode::kEstimate &&
+      estimator::time_offset_at_bound(calib_options, estimator.time_offset_s());
+  std::string not_written;
+  if (!init && estimator::estimates_calibration(calib_options)) {
+    not_written = "nothing was estimated: the run never initialized";
+  } else if (init && td_at_bound) {
+    not_written =
+        "the time offset ended at its bound (calibration.time_offset_s +- "
+        "calibration.time_offset_range_s): widen the range and run again";
+  }
+  const bool write_calibration = !request.write_calibration.empty() && not_written.empty();
   if (!request.write_calibration.empty() && !write_calibration)
-    summary.set("calibration_not_written", "nothing was estimated: the run never initialized");
+    summary.set("calibration_not_written", not_written);
   JsonValue timing = JsonValue::object();
   const std::array<const estimator::StageTimings*, 2> sources = {&app_timings,
                                                                  &estimator.timings()};
@@ -485,6 +500,10 @@ void format_calibration(const JsonValue& c, bool initialized, std::ostream& out)
         fixed(2) << ", released at " << number("time_offset_released_at_s") << " s";
       } else {
         out << ", never released (held at the start value)";
+      }
+      if (given("time_offset_at_bound") && given("time_offset_at_bound")->boolean()) {
+        fixed(3) << ", AT ITS BOUND (start +- " << 1e3 * number("time_offset_range_s")
+                 << " ms: widen calibration.time_offset_range_s)";
       }
       if (given("time_offset_converged_at_s")) {
         fixed(2) << ", converged at " << number("time_offset_converged_at_s") << " s\n";

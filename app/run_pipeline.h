@@ -27,7 +27,8 @@ struct RunRequest {
   bool save_track_images = false;  ///< write tracks/<ns>.png overlays
   bool evaluate = true;            ///< evaluate against ground truth when the dataset has it
   /// If set: write the calibrated config (YAML) to this file. Not written when the run estimates
-  /// a calibration but never initialized (summary.json "calibration_not_written" says why).
+  /// a calibration but never initialized, or when the estimated td ended at its bound
+  /// (summary.json "calibration_not_written" says why).
   std::string write_calibration;
   /// If set: what the estimator sees instead of each published frame's tracks (the benchmark's
   /// exact tracks, datasets::SimExactTracks). The tracker keeps its own.

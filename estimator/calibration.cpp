@@ -119,6 +119,11 @@ bool estimates_calibration(const CalibrationOptions& options) {
          options.extrinsic != ExtrinsicMode::kFixed;
 }
 
+bool time_offset_at_bound(const CalibrationOptions& options, double td_s) {
+  constexpr double kToleranceS = 1e-6;
+  return std::abs(td_s - options.time_offset_s) >= options.time_offset_range_s - kToleranceS;
+}
+
 SettleTest settle_test(const CalibrationOptions& options) {
   SettleTest t;
   t.extrinsic = options.extrinsic != ExtrinsicMode::kFixed;

@@ -121,6 +121,10 @@ class CalibrationHistory {
 /// True when the options estimate anything: the extrinsic (refine or calibrate) or td.
 bool estimates_calibration(const CalibrationOptions& options);
 
+/// True when td_s lies on (within 1 us of) the bound of the estimated td, time_offset_s +-
+/// time_offset_range_s: the data may want an offset beyond it, so the value is not an estimate.
+bool time_offset_at_bound(const CalibrationOptions& options, double td_s);
+
 /// Settle test built from the estimator's calibration options (extrinsic part when it is
 /// estimated, td part when it is estimated).
 SettleTest settle_test(const CalibrationOptions& options);

@@ -200,6 +200,47 @@ TEST(CalibrationCli, ATimeOffsetFarFromItsStartIsFoundAtTheInitialization) {
   fs::remove_all(dir);
 }
 
+// td is bounded to time_offset_s +- time_offset_range_s (50 ms). An offset beyond it stops at the
+// bound, where the value says nothing about the truth: the summary says so, td is not
+// "converged", and --write-calibration writes nothing (exit 4). With the range widened the same
+// run finds it. Measured (fast_rotation 4 s at -70 ms): -50.000 ms at the bound; with 0.1 s
+// -70.007 ms, ATE 0.30 cm.
+TEST(CalibrationCli, ATimeOffsetStoppedByItsBoundIsNotWritten) {
+  const fs::path dir = fresh_dir("vins_time_offset_bound_test_");
+  const fs::path data = dir / "sim";
+  const auto sim = run_vins(
+      "sim --trajectory fast_rotation --duration 4 --seed 2 --time-offset-ms -70 --quiet "
+      "--output " +
+      data.string());
+  ASSERT_EQ(sim.code, 0) << sim.out;
+  const std::string run = "run --quiet --config " + kSimConfig + " --dataset " + data.string() +
+                          " --set output.write_plot=false --set calibration.time_offset=estimate";
+  const fs::path file = dir / "calibrated.yaml";
+  const auto bounded = run_vins(run + " --output " + (dir / "bounded").string() +
+                                " --write-calibration " + file.string());
+  EXPECT_EQ(bounded.code, 4) << bounded.out;
+  EXPECT_EQ(bounded.out, "vins run: error: --write-calibration " + file.string() +
+                             ": not written, the time offset ended at its bound "
+                             "(calibration.time_offset_s +- calibration.time_offset_range_s): "
+                             "widen the range and run again\n");
+  EXPECT_FALSE(fs::exists(file));
+  const std::string summary = read_file(dir / "bounded" / "summary.json");
+  EXPECT_NEAR(json_number(summary, "time_offset_s"), -0.050, 1e-6) << summary;
+  EXPECT_NE(summary.find("\"time_offset_at_bound\": true"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"time_offset_converged\": false"), std::string::npos) << summary;
+
+  const auto widened =
+      run_vins(run + " --output " + (dir / "widened").string() +
+               " --set calibration.time_offset_range_s=0.1 --write-calibration " + file.string());
+  EXPECT_EQ(widened.code, 0) << widened.out;
+  const std::string wide = read_file(dir / "widened" / "summary.json");
+  EXPECT_NEAR(json_number(wide, "time_offset_s"), -0.070, 0.5e-3) << wide;
+  EXPECT_NE(wide.find("\"time_offset_at_bound\": false"), std::string::npos) << wide;
+  EXPECT_LT(json_number(wide, "ate_rmse_m"), 0.01) << wide;
+  EXPECT_TRUE(fs::exists(file));
+  fs::remove_all(dir);
+}
+
 // A run that dies on bad input keeps the calibration it estimated: calibration.csv is appended
 // and flushed per frame, like the trajectory (it used to be written at the end, so nothing).
 TEST(CalibrationCli, ARunThatDiesKeepsItsCalibrationHistory) {

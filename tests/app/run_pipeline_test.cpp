@@ -186,6 +186,20 @@ TEST(RunSummary, PrintsTheEstimatedCalibration) {
       << text;
 }
 
+TEST(RunSummary, SaysWhenTheTimeOffsetEndedAtItsBound) {
+  JsonValue s = calibrated_summary(true);
+  JsonValue c = *s.find("calibration");
+  c.set("time_offset_s", -0.05).set("time_offset_range_s", 0.05);
+  c.set("time_offset_at_bound", true);
+  s.set("calibration", c);
+  const std::string text = format_run_summary(s);
+  EXPECT_NE(text.find("\ntime offset   -50.000 ms (start 0.000 ms), sigma 0.356 ms, released at "
+                      "2.35 s, AT ITS BOUND (start +- 50.000 ms: widen "
+                      "calibration.time_offset_range_s), not converged\n"),
+            std::string::npos)
+      << text;
+}
+
 TEST(RunSummary, SaysWhatWasNeverEstimated) {
   JsonValue s = calibrated_summary(false);
   JsonValue c = *s.find("calibration");

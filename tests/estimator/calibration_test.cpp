@@ -206,6 +206,18 @@ TEST(CalibrationHistory, SettledAtAndFor) {
   EXPECT_FALSE(h.settled_for(1 * s, test));
 }
 
+TEST(CalibrationOptions, TimeOffsetAtBound) {
+  CalibrationOptions o;
+  o.time_offset_s = 0.01;
+  o.time_offset_range_s = 0.05;
+  EXPECT_TRUE(time_offset_at_bound(o, 0.06));
+  EXPECT_TRUE(time_offset_at_bound(o, -0.04));
+  EXPECT_TRUE(time_offset_at_bound(o, 0.0599995));  // within 1 us: where the solver stops
+  EXPECT_FALSE(time_offset_at_bound(o, 0.0599985));
+  EXPECT_FALSE(time_offset_at_bound(o, 0.01));
+  EXPECT_FALSE(time_offset_at_bound(o, -0.0399985));
+}
+
 TEST(HandEyeBootstrap, PairsWithPreviousKeyframes) {
   HandEyeBootstrap he(2);
   std::vector<frontend::FeatureObservation> none;
