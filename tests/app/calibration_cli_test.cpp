@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <utility>
 
 #include "app/cli_test_util.h"
 #include "config/config.h"
@@ -36,6 +37,35 @@ fs::path fresh_dir(const std::string& prefix) {
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
+}
+
+/// `vins sim` fast_rotation, 4 s, seed 2, at td_ms, into dir/sim<td_ms>.
+fs::path fast_rotation_4s(const fs::path& dir, int td_ms) {
+  const fs::path data = dir / ("sim" + std::to_string(td_ms));
+  const auto sim =
+      run_vins("sim --trajectory fast_rotation --duration 4 --seed 2 --quiet --time-offset-ms " +
+               std::to_string(td_ms) + " --output " + data.string());
+  EXPECT_EQ(sim.code, 0) << sim.out;
+  return data;
+}
+
+/// `vins run` with td estimated (and `extra` options) on data into out.
+vins::test::CliResult run_estimating_td(const fs::path& data, const fs::path& out,
+                                        const std::string& extra = "") {
+  return run_vins("run --quiet --config " + kSimConfig + " --dataset " + data.string() +
+                  " --output " + out.string() +
+                  " --set output.write_plot=false --set calibration.time_offset=estimate" + extra);
+}
+
+/// Row `index` (0 = the first after the header) of calibration.csv: its time and td.
+std::pair<std::string, double> calibration_row(const fs::path& out, int index) {
+  const std::string csv = read_file(out / "calibration.csv");
+  std::size_t begin = csv.find('\n') + 1;
+  for (int i = 0; i < index && begin < csv.size(); ++i) begin = csv.find('\n', begin) + 1;
+  if (begin == 0 || begin >= csv.size()) return {"", std::nan("")};
+  const std::string row = csv.substr(begin, csv.find('\n', begin) - begin);
+  const std::size_t comma = row.find(',');
+  return {row.substr(0, comma), std::stod(row.substr(comma + 1))};
 }
 
 TEST(CalibrationCli, ReportsAndWritesCalibrationThatRoundTrips) {
@@ -140,29 +170,17 @@ TEST(CalibrationCli, RecoversTheTimeOffsetOnTheV101Trajectory) {
 // with one solve per frame td was -6.96 ms one frame later and the ATE 3.07 cm.
 TEST(CalibrationCli, AnObservableTimeOffsetIsSettledAtTheInitialization) {
   const fs::path dir = fresh_dir("vins_time_offset_settle_test_");
-  const fs::path data = dir / "sim";
-  const auto sim = run_vins(
-      "sim --trajectory fast_rotation --duration 4 --seed 2 --time-offset-ms -10 --quiet "
-      "--output " +
-      data.string());
-  ASSERT_EQ(sim.code, 0) << sim.out;
   const fs::path out = dir / "run";
-  const auto r = run_vins("run --quiet --config " + kSimConfig + " --dataset " + data.string() +
-                          " --output " + out.string() +
-                          " --set output.write_plot=false --set calibration.time_offset=estimate");
+  const auto r = run_estimating_td(fast_rotation_4s(dir, -10), out);
   ASSERT_EQ(r.code, 0) << r.out;
   const std::string summary = read_file(out / "summary.json");
   EXPECT_NE(summary.find("\"resets\": []"), std::string::npos) << summary;
   EXPECT_NEAR(json_number(summary, "time_offset_released_at_s"), 1.35, 1e-9) << summary;
   EXPECT_LT(json_number(summary, "ate_rmse_m"), 0.01) << summary;
   // calibration.csv: the initialization's row, then the next frame's.
-  const std::string csv = read_file(out / "calibration.csv");
-  const std::size_t second = csv.find('\n', csv.find('\n') + 1) + 1;
-  ASSERT_LT(second, csv.size());
-  const std::string row = csv.substr(second, csv.find('\n', second) - second);
-  const std::size_t comma = row.find(',');
-  EXPECT_EQ(row.substr(0, comma), "1.4") << row;
-  EXPECT_NEAR(std::stod(row.substr(comma + 1)), -0.010, 0.5e-3) << row;
+  const auto [t, td] = calibration_row(out, 1);
+  EXPECT_EQ(t, "1.4");
+  EXPECT_NEAR(td, -0.010, 0.5e-3);
   fs::remove_all(dir);
 }
 
@@ -175,27 +193,16 @@ TEST(CalibrationCli, AnObservableTimeOffsetIsSettledAtTheInitialization) {
 TEST(CalibrationCli, ATimeOffsetFarFromItsStartIsFoundAtTheInitialization) {
   const fs::path dir = fresh_dir("vins_time_offset_far_test_");
   for (const int td_ms : {-40, -45}) {
-    const fs::path data = dir / ("sim" + std::to_string(td_ms));
-    const auto sim = run_vins(
-        "sim --trajectory fast_rotation --duration 4 --seed 2 --quiet "
-        "--time-offset-ms " +
-        std::to_string(td_ms) + " --output " + data.string());
-    ASSERT_EQ(sim.code, 0) << sim.out;
     const fs::path out = dir / ("run" + std::to_string(td_ms));
-    const auto r = run_vins(
-        "run --quiet --config " + kSimConfig + " --dataset " + data.string() + " --output " +
-        out.string() + " --set output.write_plot=false --set calibration.time_offset=estimate");
+    const auto r = run_estimating_td(fast_rotation_4s(dir, td_ms), out);
     ASSERT_EQ(r.code, 0) << r.out;
     const std::string summary = read_file(out / "summary.json");
     EXPECT_NE(summary.find("\"resets\": []"), std::string::npos) << summary;
     EXPECT_NEAR(json_number(summary, "time_offset_released_at_s"), 1.35, 1e-9) << summary;
     EXPECT_LT(json_number(summary, "ate_rmse_m"), 0.01) << summary;
-    const std::string csv = read_file(out / "calibration.csv");
-    const std::size_t first = csv.find('\n') + 1;
-    const std::string row = csv.substr(first, csv.find('\n', first) - first);
-    const std::size_t comma = row.find(',');
-    EXPECT_EQ(row.substr(0, comma), "1.35") << row;
-    EXPECT_NEAR(std::stod(row.substr(comma + 1)), td_ms * 1e-3, 0.5e-3) << row;
+    const auto [t, td] = calibration_row(out, 0);
+    EXPECT_EQ(t, "1.35") << "td " << td_ms;
+    EXPECT_NEAR(td, td_ms * 1e-3, 0.5e-3) << "td " << td_ms;
   }
   fs::remove_all(dir);
 }
@@ -207,17 +214,10 @@ TEST(CalibrationCli, ATimeOffsetFarFromItsStartIsFoundAtTheInitialization) {
 // -70.007 ms, ATE 0.30 cm.
 TEST(CalibrationCli, ATimeOffsetStoppedByItsBoundIsNotWritten) {
   const fs::path dir = fresh_dir("vins_time_offset_bound_test_");
-  const fs::path data = dir / "sim";
-  const auto sim = run_vins(
-      "sim --trajectory fast_rotation --duration 4 --seed 2 --time-offset-ms -70 --quiet "
-      "--output " +
-      data.string());
-  ASSERT_EQ(sim.code, 0) << sim.out;
-  const std::string run = "run --quiet --config " + kSimConfig + " --dataset " + data.string() +
-                          " --set output.write_plot=false --set calibration.time_offset=estimate";
+  const fs::path data = fast_rotation_4s(dir, -70);
   const fs::path file = dir / "calibrated.yaml";
-  const auto bounded = run_vins(run + " --output " + (dir / "bounded").string() +
-                                " --write-calibration " + file.string());
+  const auto bounded =
+      run_estimating_td(data, dir / "bounded", " --write-calibration " + file.string());
   EXPECT_EQ(bounded.code, 4) << bounded.out;
   EXPECT_EQ(bounded.out, "vins run: error: --write-calibration " + file.string() +
                              ": not written, the time offset ended at its bound "
@@ -229,9 +229,9 @@ TEST(CalibrationCli, ATimeOffsetStoppedByItsBoundIsNotWritten) {
   EXPECT_NE(summary.find("\"time_offset_at_bound\": true"), std::string::npos) << summary;
   EXPECT_NE(summary.find("\"time_offset_converged\": false"), std::string::npos) << summary;
 
-  const auto widened =
-      run_vins(run + " --output " + (dir / "widened").string() +
-               " --set calibration.time_offset_range_s=0.1 --write-calibration " + file.string());
+  const auto widened = run_estimating_td(
+      data, dir / "widened",
+      " --set calibration.time_offset_range_s=0.1 --write-calibration " + file.string());
   EXPECT_EQ(widened.code, 0) << widened.out;
   const std::string wide = read_file(dir / "widened" / "summary.json");
   EXPECT_NEAR(json_number(wide, "time_offset_s"), -0.070, 0.5e-3) << wide;
