@@ -609,10 +609,7 @@ bool Estimator::first_window_pins_extrinsic() const {
 
 void Estimator::settle_first_window(std::int64_t t_ns,
                                     const std::function<double(const Calibration&)>& step_of) {
-  const SlidingWindow window0 = window_;
-  const FeatureManager features0 = features_;
-  const Calibration calib0 = calib_;
-  const std::int64_t newest_imu0 = newest_imu_ns_;
+  const StartState start = start_state();
   double last_step = std::numeric_limits<double>::infinity();
   for (int i = 0; i < kMaxStartSettleSolves; ++i) {
     const Calibration before = calib_;
@@ -627,10 +624,7 @@ void Estimator::settle_first_window(std::int64_t t_ns,
     if (step > 0.5 * last_step) break;
     last_step = step;
   }
-  window_ = window0;
-  features_ = features0;
-  calib_ = calib0;
-  newest_imu_ns_ = newest_imu0;
+  restore(start);
 }
 
 void Estimator::settle_extrinsic_at_start(std::int64_t t_ns) {

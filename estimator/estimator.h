@@ -139,8 +139,8 @@ class Estimator {
   };
   /// Solves the just loaded window once.
   FirstSolve solve_first_window();
-  /// What an initialization replaces: restored when a second one at another td fails or fits
-  /// worse.
+  /// What a solve or an initialization of the first window replaces: restored when a settle
+  /// does not contract, or a second initialization at another td fails or fits worse.
   struct StartState {
     SlidingWindow window;
     FeatureManager features;
@@ -156,8 +156,8 @@ class Estimator {
                                         std::vector<std::int64_t>* imu_times);
   /// The td [ns] minimizing the DRT gyro-bias cost (rotation only: visual rotations against the
   /// gyro over the IMU intervals cut at stamp + td) over calibration.time_offset_s +- the range,
-  /// on a grid of 2 kGyroTimeOffsetSteps + 1 points refined by a parabola; nullopt when a point
-  /// cannot be evaluated.
+  /// on a grid of 2 kGyroTimeOffsetSteps + 1 points refined by a parabola (a point whose cost
+  /// cannot be evaluated is skipped); nullopt when none can.
   std::optional<std::int64_t> gyro_time_offset(const initial::InitWindow& init_window);
   static constexpr int kGyroTimeOffsetSteps = 20;
   /// Initializes the keyframes of init_window again with the IMU cut at stamp + td_ns and solves
