@@ -358,23 +358,26 @@ void Estimator::restore(const StartState& state) {
   starved_since_ns_ = state.starved_since_ns;
 }
 
-initial::InitWindow Estimator::recut_init_window(const initial::InitWindow& init_window,
-                                                 std::int64_t td_ns,
-                                                 std::vector<std::int64_t>* imu_times) {
-  initial::InitWindow w = init_window;
-  w.T_b_c = calib_.T_b_c;
+std::vector<factors::ImuPreintegration> Estimator::recut_preintegrations(
+    const initial::InitWindow& init_window, std::int64_t td_ns,
+    std::vector<std::int64_t>* imu_times) {
   imu_times->clear();
-  for (const initial::InitKeyframe& kf : w.keyframes) imu_times->push_back(kf.t_ns + td_ns);
+  for (const initial::InitKeyframe& kf : init_window.keyframes)
+    imu_times->push_back(kf.t_ns + td_ns);
+  std::vector<factors::ImuPreintegration> preint;
   for (std::size_t k = 0; k + 1 < imu_times->size(); ++k) {
-    w.preint[k] = preintegrate((*imu_times)[k], (*imu_times)[k + 1], Eigen::Vector3d::Zero(),
-                               Eigen::Vector3d::Zero());
+    preint.push_back(preintegrate((*imu_times)[k], (*imu_times)[k + 1], Eigen::Vector3d::Zero(),
+                                  Eigen::Vector3d::Zero()));
   }
-  return w;
+  return preint;
 }
 
 std::optional<std::int64_t> Estimator::gyro_time_offset(const initial::InitWindow& init_window) {
+  const auto start = Clock::now();
   const CalibrationOptions& c = options_.calibration;
   const double step_s = c.time_offset_range_s / kGyroTimeOffsetSteps;
+  initial::InitWindow window = init_window;
+  window.T_b_c = calib_.T_b_c;
   std::vector<double> cost;
   std::vector<std::int64_t> times;
   for (int i = -kGyroTimeOffsetSteps; i <= kGyroTimeOffsetSteps; ++i) {
@@ -382,13 +385,15 @@ std::optional<std::int64_t> Estimator::gyro_time_offset(const initial::InitWindo
         static_cast<std::int64_t>(std::llround((c.time_offset_s + i * step_s) * 1e9));
     std::optional<initial::GyroBiasResult> gb;
     try {
-      gb = initial::window_gyro_bias(recut_init_window(init_window, td_ns, &times), init_options_);
+      window.preint = recut_preintegrations(init_window, td_ns, &times);
+      gb = initial::window_gyro_bias(window, init_options_);
     } catch (const std::exception&) {
       return std::nullopt;
     }
     const bool usable = gb && gb->converged && std::isfinite(gb->final_cost);
     cost.push_back(usable ? gb->final_cost : std::numeric_limits<double>::infinity());
   }
+  timings_.add("init_time_offset_search", ms_since(start));
   const int best = static_cast<int>(std::min_element(cost.begin(), cost.end()) - cost.begin());
   if (!std::isfinite(cost[static_cast<std::size_t>(best)])) return std::nullopt;
   double offset = 0.0;  // vertex of the parabola through the minimum and its neighbours [steps]
@@ -412,7 +417,9 @@ std::optional<double> Estimator::initialize_at_time_offset(const initial::InitWi
     initial::InitWindow again;
     initial::InitResult init;
     try {
-      again = recut_init_window(init_window, td_ns, &times);
+      again = init_window;
+      again.T_b_c = calib_.T_b_c;
+      again.preint = recut_preintegrations(init_window, td_ns, &times);
       init = initial::initialize(again, init_options_);
     } catch (const std::exception&) {
       break;

@@ -150,10 +150,11 @@ class Estimator {
   };
   StartState start_state() const;
   void restore(const StartState& state);
-  /// The init window with its IMU intervals cut at stamp + td_ns and the current extrinsic;
-  /// imu_times receives the keyframes' IMU times.
-  initial::InitWindow recut_init_window(const initial::InitWindow& init_window, std::int64_t td_ns,
-                                        std::vector<std::int64_t>* imu_times);
+  /// The init window's IMU intervals cut at stamp + td_ns (zero-bias preintegrations, one per
+  /// gap); imu_times receives the keyframes' IMU times.
+  std::vector<factors::ImuPreintegration> recut_preintegrations(
+      const initial::InitWindow& init_window, std::int64_t td_ns,
+      std::vector<std::int64_t>* imu_times);
   /// The td [ns] minimizing the DRT gyro-bias cost (rotation only: visual rotations against the
   /// gyro over the IMU intervals cut at stamp + td) over calibration.time_offset_s +- the range,
   /// on a grid of 2 kGyroTimeOffsetSteps + 1 points refined by a parabola (a point whose cost
