@@ -212,7 +212,9 @@ FrameResult Estimator::add_frame_initializing(const frontend::FrameFeatures& fra
     settle_extrinsic_at_start(frame.t_ns);
     if (!initialized_) return result;
     if (estimating_td() && calib_.hold_time_offset) {
+      const auto td_start = Clock::now();
       start_at_estimated_time_offset(window, frame.t_ns, first_cost);
+      timings_.add("init_time_offset", ms_since(td_start));
       if (!initialized_) return result;
     }
     record_calibration(frame.t_ns);
@@ -373,7 +375,6 @@ std::vector<factors::ImuPreintegration> Estimator::recut_preintegrations(
 }
 
 std::optional<std::int64_t> Estimator::gyro_time_offset(const initial::InitWindow& init_window) {
-  const auto start = Clock::now();
   const CalibrationOptions& c = options_.calibration;
   const double step_s = c.time_offset_range_s / kGyroTimeOffsetSteps;
   initial::InitWindow window = init_window;
@@ -393,7 +394,6 @@ std::optional<std::int64_t> Estimator::gyro_time_offset(const initial::InitWindo
     const bool usable = gb && gb->converged && std::isfinite(gb->final_cost);
     cost.push_back(usable ? gb->final_cost : std::numeric_limits<double>::infinity());
   }
-  timings_.add("init_time_offset_search", ms_since(start));
   const int best = static_cast<int>(std::min_element(cost.begin(), cost.end()) - cost.begin());
   if (!std::isfinite(cost[static_cast<std::size_t>(best)])) return std::nullopt;
   double offset = 0.0;  // vertex of the parabola through the minimum and its neighbours [steps]
