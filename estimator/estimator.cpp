@@ -409,8 +409,6 @@ std::optional<std::int64_t> Estimator::gyro_time_offset(const initial::InitWindo
 
 std::optional<double> Estimator::initialize_at_time_offset(const initial::InitWindow& init_window,
                                                            std::int64_t td_ns) {
-  const std::int64_t tolerance_ns =
-      static_cast<std::int64_t>(std::llround(kReinitializeTimeOffsetS * 1e9));
   std::optional<double> cost;
   for (int i = 0; i < kMaxTimeOffsetReinitializations; ++i) {
     std::vector<std::int64_t> times;
@@ -435,8 +433,8 @@ std::optional<double> Estimator::initialize_at_time_offset(const initial::InitWi
       break;
     }
     cost = solved.final_cost;
-    const std::int64_t moved_to = static_cast<std::int64_t>(std::llround(calib_.td_s * 1e9));
-    if (std::abs(moved_to - td_ns) <= tolerance_ns) break;
+    const std::int64_t moved_to = cut_offset_ns();
+    if (std::abs(moved_to - td_ns) <= kReinitializeTimeOffsetNs) break;
     td_ns = moved_to;
   }
   return cost;
@@ -444,9 +442,8 @@ std::optional<double> Estimator::initialize_at_time_offset(const initial::InitWi
 
 void Estimator::start_at_estimated_time_offset(const initial::InitWindow& init_window,
                                                std::int64_t t_ns, double held_cost) {
-  const std::int64_t tolerance_ns =
-      static_cast<std::int64_t>(std::llround(kReinitializeTimeOffsetS * 1e9));
-  const auto td_now = [this] { return static_cast<std::int64_t>(std::llround(calib_.td_s * 1e9)); };
+  const std::int64_t tolerance_ns = kReinitializeTimeOffsetNs;
+  const auto td_now = [this] { return cut_offset_ns(); };
   const std::int64_t td_start = td_now();  // the td the initialization was cut at
   const std::optional<std::int64_t> td_gyro = gyro_time_offset(init_window);
   if (pins_time_offset(calibration_sigma())) {

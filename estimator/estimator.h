@@ -163,7 +163,7 @@ class Estimator {
   static constexpr int kGyroTimeOffsetSteps = 20;
   /// Initializes the keyframes of init_window again with the IMU cut at stamp + td_ns and solves
   /// the window (td free); repeats at the solved td until it moves less than
-  /// kReinitializeTimeOffsetS (at most kMaxTimeOffsetReinitializations times). Returns the last
+  /// kReinitializeTimeOffsetNs (at most kMaxTimeOffsetReinitializations times). Returns the last
   /// solve's final cost; nullopt, the state unchanged, when the first initialization or solve
   /// fails (a later failure keeps the previous one).
   std::optional<double> initialize_at_time_offset(const initial::InitWindow& init_window,
@@ -185,7 +185,7 @@ class Estimator {
   void start_at_estimated_time_offset(const initial::InitWindow& init_window, std::int64_t t_ns,
                                       double held_cost);
   static constexpr int kMaxTimeOffsetReinitializations = 5;
-  static constexpr double kReinitializeTimeOffsetS = 0.0005;
+  static constexpr std::int64_t kReinitializeTimeOffsetNs = 500000;  ///< 0.5 ms
   /// The calibration sigmas of the current window and prior; nullopt where they cannot be
   /// computed.
   std::optional<CalibrationSigma> calibration_sigma() const;
