@@ -445,6 +445,7 @@ void Estimator::start_at_estimated_time_offset(const initial::InitWindow& init_w
   const std::int64_t tolerance_ns = kReinitializeTimeOffsetNs;
   const auto td_now = [this] { return cut_offset_ns(); };
   const std::int64_t td_start = td_now();  // the td the initialization was cut at
+  settle_rotation_with_time_offset_at_start();
   const std::optional<std::int64_t> td_gyro = gyro_time_offset(init_window);
   if (pins_time_offset(calibration_sigma())) {
     calib_.hold_time_offset = false;
@@ -593,21 +594,27 @@ void Estimator::reset(std::int64_t t_ns, const std::string& reason) {
   last_sigma_ns_.reset();
 }
 
-bool Estimator::first_window_pins_extrinsic() const {
+std::optional<CalibrationSigma> Estimator::first_window_extrinsic_sigma() const {
   const CalibrationOptions& c = options_.calibration;
-  if (c.extrinsic == ExtrinsicMode::kFixed || calib_.hold_extrinsic) return false;
+  if (c.extrinsic == ExtrinsicMode::kFixed || calib_.hold_extrinsic) return std::nullopt;
   if (!(c.extrinsic_first_window_ratio > 0.0) || !(c.extrinsic_prior_translation_m > 0.0) ||
       !(c.extrinsic_prior_rotation_deg > 0.0))
-    return false;
+    return std::nullopt;
   std::optional<CalibrationSigma> sigma;
   try {
     sigma = uncertainty_.compute(window_, features_, nullptr, calib_, true);
   } catch (const std::exception&) {
-    return false;
+    return std::nullopt;
   }
-  if (!sigma || !sigma->translation_m || !sigma->rotation_rad) return false;
+  if (!sigma || !sigma->translation_m || !sigma->rotation_rad) return std::nullopt;
+  return sigma;
+}
+
+bool Estimator::first_window_pins_extrinsic() const {
+  const CalibrationOptions& c = options_.calibration;
+  const std::optional<CalibrationSigma> sigma = first_window_extrinsic_sigma();
   const double r = c.extrinsic_first_window_ratio;
-  return sigma->translation_m->maxCoeff() < r * c.extrinsic_prior_translation_m &&
+  return sigma && sigma->translation_m->maxCoeff() < r * c.extrinsic_prior_translation_m &&
          sigma->rotation_rad->maxCoeff() * 180.0 / M_PI < r * c.extrinsic_prior_rotation_deg;
 }
 
@@ -636,14 +643,50 @@ void Estimator::settle_extrinsic_at_start(std::int64_t t_ns) {
   // first poses keep the initialization's error (9 cm for 0.1 s) unless the window is solved
   // until the extrinsic stops.
   if (!calib_.extrinsic_released) return;
+  settle_first_window(t_ns, [this](const Calibration& before) { return extrinsic_step(before); });
+}
+
+double Estimator::extrinsic_step(const Calibration& before) const {
   const CalibrationOptions& c = options_.calibration;
-  settle_first_window(t_ns, [this, &c](const Calibration& before) {
-    const double rotation_deg =
-        factors::rotation_angle_deg(before.T_b_c.linear(), calib_.T_b_c.linear());
-    const double translation_m = (calib_.T_b_c.translation() - before.T_b_c.translation()).norm();
-    return std::max(rotation_deg / (kStartSettleFraction * c.settle_rotation_deg),
-                    translation_m / (kStartSettleFraction * c.settle_translation_m));
-  });
+  const double rotation_deg =
+      factors::rotation_angle_deg(before.T_b_c.linear(), calib_.T_b_c.linear());
+  const double translation_m = (calib_.T_b_c.translation() - before.T_b_c.translation()).norm();
+  return std::max(rotation_deg / (kStartSettleFraction * c.settle_rotation_deg),
+                  translation_m / (kStartSettleFraction * c.settle_translation_m));
+}
+
+double Estimator::time_offset_step(const Calibration& before) const {
+  return std::abs(calib_.td_s - before.td_s) / options_.calibration.time_offset_recut_s;
+}
+
+void Estimator::settle_rotation_with_time_offset_at_start() {
+  // fast_rotation refined from 3 deg / 3 cm, td estimated, true td -30 ms: the first window pins
+  // td (sigma 4.3 ms) and R_bc (0.8 deg) but not the lever arm (1.3 cm), so the extrinsic was
+  // held there, and its 3 deg pulled the window's td to -12 ms and the gyro cost's minimum to
+  // -10 ms; the initializations there failed (implausible gravity) and the first poses were 22 cm
+  // off (ATE 2.6 cm, 0.27 cm with the true extrinsic). Solved with both free, the window reaches
+  // -29.98 ms and 2.99 deg in four solves, and the keyframes are initialized again there (ATE
+  // 0.50 cm). The td steps do not contract on the way (1.5, 10, 3.5 ms), so the test is where the
+  // solves stop, not how. The rotation is only required to be better known than its prior says:
+  // a start 40 ms off inflates the window's sigmas (R_bc 3.8 deg, td over the release).
+  if (calib_.extrinsic_released) return;
+  const std::optional<CalibrationSigma> sigma = first_window_extrinsic_sigma();
+  if (!sigma || !(sigma->rotation_rad->maxCoeff() * 180.0 / M_PI <
+                  options_.calibration.extrinsic_prior_rotation_deg))
+    return;
+  const StartState held = start_state();
+  calib_.extrinsic_released = true;
+  calib_.hold_time_offset = false;
+  for (int i = 0; i < kMaxStartSettleSolves; ++i) {
+    const Calibration before = calib_;
+    if (solve_first_window().failure) break;
+    if (std::max(extrinsic_step(before), time_offset_step(before)) >= 1.0) continue;
+    if (pins_time_offset(calibration_sigma()) &&
+        !time_offset_at_bound(options_.calibration, calib_.td_s))
+      return;
+    break;
+  }
+  restore(held);
 }
 
 void Estimator::settle_time_offset_at_start(std::int64_t t_ns) {
@@ -656,9 +699,7 @@ void Estimator::settle_time_offset_at_start(std::int64_t t_ns) {
   // and td would walk to its bound (a synthetic window at sigma 1.97 ms: steps of 10 ms), so the
   // window goes back to its state before the first extra solve.
   if (!estimating_td() || calib_.hold_time_offset) return;
-  settle_first_window(t_ns, [this](const Calibration& before) {
-    return std::abs(calib_.td_s - before.td_s) / options_.calibration.time_offset_recut_s;
-  });
+  settle_first_window(t_ns, [this](const Calibration& before) { return time_offset_step(before); });
 }
 
 void Estimator::recut_time_offset() {

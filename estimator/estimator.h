@@ -171,6 +171,8 @@ class Estimator {
   /// At the initialization, with td estimated: the initialization used the start td, so its
   /// gyro bias, velocities and gravity carry that error, and one solve per frame takes several
   /// frames to move td (fast_rotation at -30 ms: the first poses 38 cm off).
+  /// - First, a refined or calibrated R_bc the window knows is solved with td
+  ///   (settle_rotation_with_time_offset_at_start); the steps below use what it keeps.
   /// - When the window pins td (its sigma below the release threshold), td is released and the
   ///   keyframes are initialized again at the td the window solved, and again from the minimum
   ///   of the DRT gyro cost over the td range (from a start 40 ms off the window's estimate
@@ -205,9 +207,26 @@ class Estimator {
   /// time) until td moves less than time_offset_recut_s, at most kMaxStartSettleSolves times;
   /// if a step is more than half the previous one, the window goes back to its state before.
   void settle_time_offset_at_start(std::int64_t t_ns);
+  /// The extrinsic's sigmas in the window just initialized (no prior yet); nullopt when the
+  /// extrinsic is fixed or held, a prior sigma or the first-window ratio is 0, or they cannot be
+  /// computed.
+  std::optional<CalibrationSigma> first_window_extrinsic_sigma() const;
   /// True when the extrinsic is estimated and the window (just initialized, no prior yet) pins
   /// it: each sigma below calibration.extrinsic_first_window_ratio times the prior's.
   bool first_window_pins_extrinsic() const;
+  /// With td estimated, when the first window does not pin the whole extrinsic (which is then
+  /// held in it) but knows R_bc better than its prior (each rotation sigma below
+  /// calibration.extrinsic_prior_rotation_deg): solves the window with the extrinsic and td free
+  /// until neither moves (extrinsic_step, time_offset_step below 1), at most
+  /// kMaxStartSettleSolves times, and keeps that state when it pins td away from its bound;
+  /// otherwise the window goes back to its state before. The re-initializations of
+  /// start_at_estimated_time_offset then use that extrinsic and td.
+  void settle_rotation_with_time_offset_at_start();
+  /// The extrinsic's change since `before`, in units of kStartSettleFraction times the settle
+  /// tolerances (the larger of rotation and translation).
+  double extrinsic_step(const Calibration& before) const;
+  /// td's change since `before`, in units of calibration.time_offset_recut_s.
+  double time_offset_step(const Calibration& before) const;
   /// When the first window frees the extrinsic: settles it until the extrinsic moves less than
   /// a tenth of the settle tolerances.
   void settle_extrinsic_at_start(std::int64_t t_ns);

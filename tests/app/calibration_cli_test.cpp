@@ -9,8 +9,10 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "app/cli_test_util.h"
 #include "config/config.h"
@@ -57,15 +59,35 @@ vins::test::CliResult run_estimating_td(const fs::path& data, const fs::path& ou
                   " --set output.write_plot=false --set calibration.time_offset=estimate" + extra);
 }
 
-/// Row `index` (0 = the first after the header) of calibration.csv: its time and td.
-std::pair<std::string, double> calibration_row(const fs::path& out, int index) {
+/// Row `index` (0 = the first after the header) of calibration.csv, "" when there is none.
+std::string calibration_csv_row(const fs::path& out, int index) {
   const std::string csv = read_file(out / "calibration.csv");
   std::size_t begin = csv.find('\n') + 1;
   for (int i = 0; i < index && begin < csv.size(); ++i) begin = csv.find('\n', begin) + 1;
-  if (begin == 0 || begin >= csv.size()) return {"", std::nan("")};
-  const std::string row = csv.substr(begin, csv.find('\n', begin) - begin);
+  if (begin == 0 || begin >= csv.size()) return "";
+  return csv.substr(begin, csv.find('\n', begin) - begin);
+}
+
+/// Row `index` of calibration.csv: its time and td.
+std::pair<std::string, double> calibration_row(const fs::path& out, int index) {
+  const std::string row = calibration_csv_row(out, index);
+  if (row.empty()) return {"", std::nan("")};
   const std::size_t comma = row.find(',');
   return {row.substr(0, comma), std::stod(row.substr(comma + 1))};
+}
+
+/// The camera-in-body pose of calibration.csv row `index` (t_bc in columns 3-5, q_bc x y z w in
+/// 6-9).
+Eigen::Isometry3d calibration_row_extrinsic(const fs::path& out, int index) {
+  std::istringstream row(calibration_csv_row(out, index));
+  std::vector<double> v;
+  for (std::string cell; v.size() < 9 && std::getline(row, cell, ',');)
+    v.push_back(std::stod(cell));
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  if (v.size() < 9) return T;
+  T.translation() = Eigen::Vector3d(v[2], v[3], v[4]);
+  T.linear() = Eigen::Quaterniond(v[8], v[5], v[6], v[7]).normalized().toRotationMatrix();
+  return T;
 }
 
 TEST(CalibrationCli, ReportsAndWritesCalibrationThatRoundTrips) {
@@ -204,6 +226,42 @@ TEST(CalibrationCli, ATimeOffsetFarFromItsStartIsFoundAtTheInitialization) {
     EXPECT_EQ(t, "1.35") << "td " << td_ms;
     EXPECT_NEAR(td, td_ms * 1e-3, 0.5e-3) << "td " << td_ms;
   }
+  fs::remove_all(dir);
+}
+
+// Both unknown at once: refined from a 3 deg / 3 cm-off extrinsic with td estimated, 30 ms off.
+// The first window pins td and R_bc but not the lever arm, so the extrinsic was held there, and
+// its 3 deg pulled the window's td to -5 ms; the initializations at -30 ms failed and the run
+// started far off. Now the window is first solved with the extrinsic and td free until both stop,
+// and the keyframes are initialized again there. Measured (4 s): -29.95 ms and R_bc 0.03 deg off
+// in the 1.5 s row, ATE 0.49 cm; before, -4.95 ms and 3 deg there, ATE 38 cm.
+TEST(CalibrationCli, ARotationOffItsStartIsSolvedWithTheTimeOffsetAtTheInitialization) {
+  const fs::path dir = fresh_dir("vins_time_offset_rotation_test_");
+  const fs::path data = fast_rotation_4s(dir, -30);
+  const vins::datasets::EurocDataset dataset = vins::datasets::EurocDataset::open(data.string());
+  vins::config::Config start = vins::config::load_config(kSimConfig);
+  start.camera_source = vins::config::CameraSource::kConfig;
+  start.camera = dataset.camera().calib;
+  const Eigen::Vector3d axis = Eigen::Vector3d::Ones().normalized();
+  start.T_b_c = dataset.camera().T_b_c;
+  start.T_b_c.linear() =
+      start.T_b_c.linear() * Eigen::AngleAxisd(3.0 * M_PI / 180.0, axis).toRotationMatrix();
+  start.T_b_c.translation() += 0.03 * axis;
+  const fs::path config = dir / "start.yaml";
+  std::ofstream(config) << vins::config::to_yaml(start);
+  const fs::path out = dir / "run";
+  const auto r = run_vins("run --quiet --config " + config.string() + " --dataset " +
+                          data.string() + " --output " + out.string() +
+                          " --set output.write_plot=false --set calibration.extrinsic=refine"
+                          " --set calibration.time_offset=estimate");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const std::string summary = read_file(out / "summary.json");
+  EXPECT_NE(summary.find("\"resets\": []"), std::string::npos) << summary;
+  EXPECT_LT(json_number(summary, "ate_rmse_m"), 0.01) << summary;
+  const auto [t, td] = calibration_row(out, 0);
+  EXPECT_EQ(t, "1.5");
+  EXPECT_NEAR(td, -0.030, 0.5e-3);
+  EXPECT_LT(angle_deg(calibration_row_extrinsic(out, 0), dataset.camera().T_b_c), 0.3);
   fs::remove_all(dir);
 }
 
