@@ -389,7 +389,8 @@ int bench_command(const std::vector<std::string>& args) {
       "180 s, V1_01_easy flown in the simulator (~144 s). quick: figure8 10 s.\n"
       "calibration: issue 9 on figure8 (or --trajectory / --trajectory-file) per --seed: td\n"
       "+5 / -10 ms estimated, extrinsic refined from 3 deg / 3 cm and calibrated from identity,\n"
-      "each against the run with the true calibration fixed; the targets met over the seeds.");
+      "and refined with td -10 ms estimated (both unknown), each against the run with the true\n"
+      "calibration fixed; the targets met over the seeds.");
   parser.add_value("suite", "NAME", "full, quick or calibration (default full)");
   parser.add_value("seed", "N", "calibration suite: a seed of its sequences (default 1)", false,
                    true);

@@ -107,6 +107,14 @@ Sequence simulate(const fs::path& dir, const CalibrationBenchOptions& options, s
   return s;
 }
 
+/// Cases with `time_offset: estimate`.
+bool estimates_td(const std::string& name) {
+  return name.rfind("td", 0) == 0 || name == "refine+td";
+}
+
+/// Cases with `extrinsic: refine`, from the perturbed start.
+bool refines(const std::string& name) { return name == "refine" || name == "refine+td"; }
+
 /// The configuration of one case, from the base configuration.
 config::Config case_config(const config::Config& base, const std::string& name,
                            const Sequence& seq) {
@@ -119,8 +127,8 @@ config::Config case_config(const config::Config& base, const std::string& name,
   c.camera_source = config::CameraSource::kConfig;
   c.camera = seq.camera;
   c.T_b_c = seq.T_b_c;
-  if (name.rfind("td", 0) == 0) cal.time_offset = estimator::TimeOffsetMode::kEstimate;
-  if (name == "refine") {
+  if (estimates_td(name)) cal.time_offset = estimator::TimeOffsetMode::kEstimate;
+  if (refines(name)) {
     cal.extrinsic = estimator::ExtrinsicMode::kRefine;
     const Eigen::Vector3d axis = Eigen::Vector3d::Ones().normalized();
     c.T_b_c.linear() =
@@ -171,14 +179,14 @@ JsonValue run_case(const config::Config& base, const std::string& name, const Se
   row.set("ate_ratio", std::isfinite(reference_ate_m) ? ate / reference_ate_m : 1.0);
 
   const JsonValue& cal = *summary.find("calibration");
-  if (name.rfind("td", 0) == 0) {
+  if (estimates_td(name)) {
     const double td = num(cal, "time_offset_s");
     row.set("time_offset_s", td);
     row.set("time_offset_error_ms", 1e3 * (td - seq.td_s));
     row.set("time_offset_released_at_s", num(cal, "time_offset_released_at_s"));
     row.set("time_offset_sigma_s", num(cal, "time_offset_sigma_s"));
   }
-  const bool extrinsic = name == "refine" || name == "calibrate";
+  const bool extrinsic = refines(name) || name == "calibrate";
   const std::vector<CsvSample> history =
       extrinsic ? read_calibration_csv(run_dir / "calibration.csv") : std::vector<CsvSample>{};
   if (!history.empty()) {
@@ -272,8 +280,8 @@ CalibrationBenchResult run_calibration_bench(const config::Config& cfg,
   const std::vector<std::pair<std::string, double>> offsets = {
       {"td0", 0.0}, {"td+5ms", 0.005}, {"td-10ms", -0.010}};
   const std::vector<std::pair<std::string, std::string>> cases = {
-      {"reference", "td0"},    {"td 0", "td0"},   {"td +5ms", "td+5ms"},
-      {"td -10ms", "td-10ms"}, {"refine", "td0"}, {"calibrate", "td0"}};
+      {"reference", "td0"}, {"td 0", "td0"},      {"td +5ms", "td+5ms"},   {"td -10ms", "td-10ms"},
+      {"refine", "td0"},    {"calibrate", "td0"}, {"refine+td", "td-10ms"}};
   std::vector<JsonValue> rows;
   JsonValue targets = JsonValue::array();
   std::map<std::string, std::pair<int, int>> met_of;  // "case: target" -> (met, total)

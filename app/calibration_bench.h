@@ -4,12 +4,14 @@
 // noise realizations seen.
 //
 // Per seed three sequences are simulated: without offset and with td = +5 ms and -10 ms (the
-// same captures, pixels and IMU, only the image stamps differ). Six runs:
+// same captures, pixels and IMU, only the image stamps differ). Seven runs:
 // - reference: the true extrinsic, calibration fixed, no offset (what the ratios divide by);
 // - td 0 / td +5ms / td -10ms: `time_offset: estimate` from 0;
 // - refine: `extrinsic: refine` from T_b_c perturbed by 3 deg about the camera's (1,1,1) axis
 //   (right-multiplied) and 3 cm along the body's (1,1,1) direction;
-// - calibrate: `extrinsic: calibrate` from the identity rotation (true translation).
+// - calibrate: `extrinsic: calibrate` from the identity rotation (true translation);
+// - refine+td: both unknown, as on a new rig: refine's start with `time_offset: estimate` from 0
+//   on the -10 ms sequence (recorded; the issue sets no target for it).
 // "t sigma" is the norm of the per-axis translation sigmas at the end (the data and the
 // refinement prior): the error a consistent estimate should show.
 // Targets (issue 9): td within 0.5 ms and ATE (posyaw) within 1.2x of the reference; refine

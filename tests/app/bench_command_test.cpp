@@ -82,6 +82,13 @@ TEST(BenchCommand, CalibrationSuiteMeasuresEachCaseAgainstTheReference) {
   const std::string calibrate = case_json(json, "calibrate");
   EXPECT_LT(json_number(calibrate, "hand_eye_converged_at_s"), 8.0);
   EXPECT_LT(json_number(calibrate, "rotation_error_after_10s_motion_deg"), 0.5);
+  // Both unknown (refine's start, td from 0 on the -10 ms sequence): measured 0.03 deg and
+  // -9.12 ms after 8 s.
+  const std::string both = case_json(json, "refine+td");
+  EXPECT_LT(json_number(both, "rotation_error_deg"), 0.3);
+  EXPECT_LT(json_number(both, "time_offset_s"), -0.005);
+  EXPECT_GT(json_number(both, "time_offset_s"), -0.015);
+  EXPECT_NEAR(json_number(both, "ate_ratio"), json_number(both, "ate_posyaw_m") / ate_ref, 1e-8);
   fs::remove_all(work);
 }
 
