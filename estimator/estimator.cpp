@@ -680,9 +680,6 @@ void Estimator::settle_rotation_with_time_offset_at_start() {
   for (int i = 0; i < kMaxStartSettleSolves; ++i) {
     const Calibration before = calib_;
     if (solve_first_window().failure) break;
-    // A window that does not pin td after its first free solve is not kept: stop there (figure8:
-    // td sigma 14-18 ms, then 18-25 ms over ten solves of 1-9 ms steps; 1.1-3.8 ms where kept).
-    if (i == 0 && !pins_time_offset(calibration_sigma())) break;
     if (std::max(extrinsic_step(before), time_offset_step(before)) >= 1.0) continue;
     if (pins_time_offset(calibration_sigma()) &&
         !time_offset_at_bound(options_.calibration, calib_.td_s))
