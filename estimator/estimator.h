@@ -218,9 +218,8 @@ class Estimator {
   /// held in it) but knows R_bc better than its prior (each rotation sigma below
   /// calibration.extrinsic_prior_rotation_deg): solves the window with the extrinsic and td free
   /// until neither moves (extrinsic_step, time_offset_step below 1), at most
-  /// kMaxStartSettleSolves times (stopping early when the first of them does not pin td), and
-  /// keeps that state when it pins td away from its bound; otherwise the window goes back to its
-  /// state before. The re-initializations of
+  /// kMaxStartSettleSolves times, and keeps that state when it pins td away from its bound;
+  /// otherwise the window goes back to its state before. The re-initializations of
   /// start_at_estimated_time_offset then use that extrinsic and td.
   void settle_rotation_with_time_offset_at_start();
   /// The extrinsic's change since `before`, in units of kStartSettleFraction times the settle
