@@ -230,8 +230,8 @@ TEST(CalibrationCli, ATimeOffsetFarFromItsStartIsFoundAtTheInitialization) {
 }
 
 // Both unknown at once: refined from a 3 deg / 3 cm-off extrinsic with td estimated, 30 ms off.
-// The first window pins td and R_bc but not the lever arm, so the extrinsic was held there, and
-// its 3 deg pulled the window's td to -5 ms; the initializations at -30 ms failed and the run
+// The first window does not pin the lever arm, so the extrinsic was held there, and its 3 deg
+// pulled td (-4.95 ms in the first row); the initializations near -30 ms failed and the run
 // started far off. Now the window is first solved with the extrinsic and td free until both stop,
 // and the keyframes are initialized again there. Measured (4 s): -29.95 ms and R_bc 0.03 deg off
 // in the 1.5 s row, ATE 0.49 cm; before, -4.95 ms and 3 deg there, ATE 38 cm.
