@@ -80,10 +80,6 @@ std::vector<CsvSample> read_calibration_csv(const fs::path& path) {
   return out;
 }
 
-double rotation_error_deg(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
-  return factors::rotation_angle_deg(a.linear(), b.linear());
-}
-
 Sequence simulate(const fs::path& dir, const CalibrationBenchOptions& options, std::uint64_t seed,
                   double td_s) {
   datasets::SimOptions o;
@@ -191,7 +187,7 @@ JsonValue run_case(const config::Config& base, const std::string& name, const Se
       extrinsic ? read_calibration_csv(run_dir / "calibration.csv") : std::vector<CsvSample>{};
   if (!history.empty()) {
     const Eigen::Isometry3d& last = history.back().T_b_c;
-    row.set("rotation_error_deg", rotation_error_deg(last, seq.T_b_c));
+    row.set("rotation_error_deg", factors::rotation_angle_deg(last.linear(), seq.T_b_c.linear()));
     row.set("translation_error_m", (last.translation() - seq.T_b_c.translation()).norm());
     JsonValue axes = JsonValue::array();
     for (int k = 0; k < 3; ++k) axes.push(last.translation()(k) - seq.T_b_c.translation()(k));
@@ -213,7 +209,8 @@ JsonValue run_case(const config::Config& base, const std::string& name, const Se
     const double until = seq.motion_start_s + kCalibrateWithinS;
     double within = kNan;
     for (const CsvSample& s : history) {
-      if (s.t_s <= until) within = rotation_error_deg(s.T_b_c, seq.T_b_c);
+      if (s.t_s <= until)
+        within = factors::rotation_angle_deg(s.T_b_c.linear(), seq.T_b_c.linear());
     }
     row.set("rotation_error_after_10s_motion_deg", within);
   }

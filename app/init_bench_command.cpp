@@ -30,6 +30,7 @@
 #include "datasets/euroc_reader.h"
 #include "datasets/input_error.h"
 #include "factors/imu_preintegration.h"
+#include "factors/rotation.h"
 #include "frontend/camera_model.h"
 #include "frontend/feature_tracker.h"
 #include "initial/init_window.h"
@@ -40,10 +41,6 @@ namespace {
 
 constexpr double kMaxScaleError = 0.10;  ///< success bound on the scale error [-]
 constexpr double kMaxGravityDeg = 3.0;   ///< success bound on the gravity error [deg]
-
-double angle_deg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  return std::atan2(a.cross(b).norm(), a.dot(b)) * 180.0 / M_PI;
-}
 
 /// Ground truth interpolated at t_ns (linear in p, v; slerp in q; nearest for biases).
 bool gt_at(const std::vector<factors::NavState>& gt, std::int64_t t_ns, factors::NavState* out) {
@@ -114,12 +111,12 @@ void fill_errors(const initial::InitResult& r, const std::vector<factors::NavSta
   row->gyro_bias_error_rad_s = (r.bg - bg_gt).norm();
   if (bg_gt.norm() >= kMinBiasRadS) {
     row->gyro_bias_error_pct = 100.0 * row->gyro_bias_error_rad_s / bg_gt.norm();
-    row->gyro_bias_angle_deg = angle_deg(r.bg, bg_gt);
+    row->gyro_bias_angle_deg = factors::angle_between_deg(r.bg, bg_gt);
   }
   const Eigen::Matrix3d Re0 = r.states.front().q_w_b.toRotationMatrix();
   const Eigen::Matrix3d Rg0 = truth.front().q_w_b.toRotationMatrix();
-  row->gravity_deg = angle_deg(Re0.transpose() * Eigen::Vector3d::UnitZ(),
-                               Rg0.transpose() * Eigen::Vector3d::UnitZ());
+  row->gravity_deg = factors::angle_between_deg(Re0.transpose() * Eigen::Vector3d::UnitZ(),
+                                                Rg0.transpose() * Eigen::Vector3d::UnitZ());
   double sv = 0.0;
   double sr = 0.0;
   std::vector<Eigen::Vector3d> pe;

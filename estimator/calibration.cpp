@@ -4,6 +4,8 @@
 #include <map>
 #include <stdexcept>
 
+#include "factors/rotation.h"
+
 namespace vins::estimator {
 
 HandEyeBootstrap::HandEyeBootstrap(int pair_depth, const initial::ExtrinsicRotationOptions& options)
@@ -62,7 +64,7 @@ int HandEyeBootstrap::add_keyframe(const std::vector<frontend::FeatureObservatio
     while (static_cast<int>(recent_.size()) > kStableKeyframes) recent_.pop_front();
     bool stable = calibrator_.converged() && static_cast<int>(recent_.size()) == kStableKeyframes;
     for (const Eigen::Quaterniond& q : recent_) {
-      stable = stable && q.angularDistance(recent_.back()) * 180.0 / M_PI <= kStableDeg;
+      stable = stable && factors::rotation_angle_deg(q, recent_.back()) <= kStableDeg;
     }
     converged_ = stable;
   }
@@ -72,9 +74,8 @@ int HandEyeBootstrap::add_keyframe(const std::vector<frontend::FeatureObservatio
 bool CalibrationHistory::close(const CalibrationSample& a, const CalibrationSample& b,
                                const SettleTest& test) {
   if (test.extrinsic) {
-    const Eigen::Quaterniond qa(a.T_b_c.linear());
-    const Eigen::Quaterniond qb(b.T_b_c.linear());
-    if (qa.angularDistance(qb) * 180.0 / M_PI > test.rotation_deg) return false;
+    if (factors::rotation_angle_deg(a.T_b_c.linear(), b.T_b_c.linear()) > test.rotation_deg)
+      return false;
     if ((a.T_b_c.translation() - b.T_b_c.translation()).norm() > test.translation_m) return false;
   }
   if (test.time_offset && std::abs(a.td_s - b.td_s) > test.time_offset_s) return false;

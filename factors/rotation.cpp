@@ -111,8 +111,18 @@ Eigen::Quaterniond positive_w(const Eigen::Quaterniond& q) {
 
 double yaw_of(const Eigen::Matrix3d& R_w_b) { return std::atan2(R_w_b(1, 0), R_w_b(0, 0)); }
 
+double rotation_angle(const Eigen::Quaterniond& q) { return log_quat(q).norm(); }
+
 double rotation_angle_deg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
-  return Eigen::Quaterniond(a).angularDistance(Eigen::Quaterniond(b)) * 180.0 / M_PI;
+  return rotation_angle_deg(Eigen::Quaterniond(a), Eigen::Quaterniond(b));
+}
+
+double rotation_angle_deg(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
+  return a.angularDistance(b) * 180.0 / M_PI;
+}
+
+double angle_between_deg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::atan2(a.cross(b).norm(), a.dot(b)) * 180.0 / M_PI;
 }
 
 Eigen::Matrix3d rotation_fitting(const std::vector<Eigen::Vector3d>& from,

@@ -2,12 +2,16 @@
 // Conventions: Hamilton quaternions (Eigen), right perturbation R * Exp(phi).
 #pragma once
 
+#include <cmath>
 #include <vector>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
 namespace vins::factors {
+
+inline constexpr double kDegToRad = M_PI / 180.0;  ///< degrees to radians
+inline constexpr double kRadToDeg = 180.0 / M_PI;  ///< radians to degrees
 
 /// Skew-symmetric matrix [v]x such that skew(v) * w == v.cross(w).
 Eigen::Matrix3d skew(const Eigen::Vector3d& v);
@@ -45,8 +49,17 @@ Eigen::Quaterniond positive_w(const Eigen::Quaterniond& q);
 /// Yaw angle [rad] (rotation about world z) of a body rotation R_w_b, ZYX convention.
 double yaw_of(const Eigen::Matrix3d& R_w_b);
 
+/// Angle of the rotation q [rad], in [0, pi] (the norm of log_quat(q)).
+double rotation_angle(const Eigen::Quaterniond& q);
+
 /// Angle of the rotation between a and b (of a^T b) [deg], in [0, 180].
 double rotation_angle_deg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b);
+
+/// Angle of the rotation between the unit quaternions a and b [deg], in [0, 180].
+double rotation_angle_deg(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b);
+
+/// Angle between the directions of the (non-zero) vectors a and b [deg], in [0, 180].
+double angle_between_deg(const Eigen::Vector3d& a, const Eigen::Vector3d& b);
 
 /// Rotation R minimizing sum_i |to_i - R from_i|^2 over direction pairs (Kabsch without
 /// centering: the rotation about the origin that best maps the `from` directions onto the `to`

@@ -18,8 +18,6 @@ namespace vins::initial {
 
 namespace {
 
-constexpr double kDegToRad = M_PI / 180.0;
-constexpr double kRadToDeg = 180.0 / M_PI;
 constexpr double kConvergedStep = 1e-9;  // change of the estimate that ends the reweighting [rad]
 constexpr int kMinBiasPairs = 10;        // pairs with a Jacobian before the bias is fitted
 constexpr int kRotationRansacIterations = 200;  // samples of the rotation-only model [-]
@@ -29,8 +27,6 @@ constexpr double kMinSampleSine = 0.01;         // sample directions closer than
 // this many baselines; at a small baseline every point is far, and a far point is as good as any
 // for the rotation, so the distance is not limited.
 constexpr double kUnlimitedDistance = 1e12;
-
-double angle_of(const Eigen::Quaterniond& q) { return factors::log_quat(q).norm(); }
 
 std::string join(const std::vector<std::string>& errors) {
   std::string s;
@@ -108,8 +104,8 @@ void ExtrinsicRotationCalibrator::add(const Eigen::Quaterniond& q_c_rel,
   p.q_b = factors::positive_w(q_b_rel.normalized());
   p.J_bg = dgamma_dbg;
   p.has_jacobian = has_jacobian;
-  p.angle_c = angle_of(p.q_c);
-  if (angle_of(p.q_b) < options_.min_rotation_deg * kDegToRad) {
+  p.angle_c = factors::rotation_angle(p.q_c);
+  if (factors::rotation_angle(p.q_b) < options_.min_rotation_deg * factors::kDegToRad) {
     ++diagnostics_.pairs_small;
     return;
   }
@@ -124,7 +120,7 @@ double ExtrinsicRotationCalibrator::residual_angle(const Eigen::Quaterniond& q_b
                                                    const Eigen::Quaterniond& q_b_rel,
                                                    const Eigen::Matrix3d& dgamma_dbg) {
   const Eigen::Quaterniond q_b_corr = q_b_rel * factors::exp_quat(dgamma_dbg * bg);
-  return angle_of(q_b_corr.conjugate() * q_b_c * q_c_rel * q_b_c.conjugate());
+  return factors::rotation_angle(q_b_corr.conjugate() * q_b_c * q_c_rel * q_b_c.conjugate());
 }
 
 std::vector<double> ExtrinsicRotationCalibrator::residuals(const Eigen::Quaterniond& q_b_c,
@@ -139,14 +135,14 @@ std::vector<double> ExtrinsicRotationCalibrator::residuals(const Eigen::Quaterni
 }
 
 double ExtrinsicRotationCalibrator::huber_weight(double r, bool reject) const {
-  const double k = options_.huber_threshold_deg * kDegToRad;
-  if (reject && r > options_.outlier_threshold_deg * kDegToRad) return 0.0;
+  const double k = options_.huber_threshold_deg * factors::kDegToRad;
+  if (reject && r > options_.outlier_threshold_deg * factors::kDegToRad) return 0.0;
   return r <= k ? 1.0 : k / r;
 }
 
 double ExtrinsicRotationCalibrator::truncated_cost(const std::vector<double>& residuals) const {
-  const double k = options_.huber_threshold_deg * kDegToRad;
-  const double t = options_.outlier_threshold_deg * kDegToRad;
+  const double k = options_.huber_threshold_deg * factors::kDegToRad;
+  const double t = options_.outlier_threshold_deg * factors::kDegToRad;
   double cost = 0.0;
   for (double r : residuals) {
     const double rc = std::min(r, t);
@@ -255,7 +251,7 @@ void ExtrinsicRotationCalibrator::solve() {
     const Pair& p = pairs_[i];
     const Eigen::Quaterniond q_b =
         p.has_jacobian ? p.q_b * factors::exp_quat(p.J_bg * bg_prev) : p.q_b;
-    cold[i] = huber_weight(std::abs(angle_of(q_b) - p.angle_c), true);
+    cold[i] = huber_weight(std::abs(factors::rotation_angle(q_b) - p.angle_c), true);
   }
   if (std::count_if(cold.begin(), cold.end(), [](double w) { return w > 0.0; }) < 2) {
     std::fill(cold.begin(), cold.end(), 1.0);
@@ -278,18 +274,18 @@ void ExtrinsicRotationCalibrator::solve() {
   d.inliers = 0;
   double sum = 0.0;
   d.residual_max_deg = 0.0;
-  const double t = options_.outlier_threshold_deg * kDegToRad;
+  const double t = options_.outlier_threshold_deg * factors::kDegToRad;
   for (double r : best.residuals) {
     if (r > t) continue;
     ++d.inliers;
     sum += r;
-    d.residual_max_deg = std::max(d.residual_max_deg, r * kRadToDeg);
+    d.residual_max_deg = std::max(d.residual_max_deg, r * factors::kRadToDeg);
   }
-  d.residual_mean_deg = d.inliers > 0 ? sum / d.inliers * kRadToDeg : 0.0;
+  d.residual_mean_deg = d.inliers > 0 ? sum / d.inliers * factors::kRadToDeg : 0.0;
   std::vector<double> sorted = best.residuals;
   std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(n / 2),
                    sorted.end());
-  d.residual_median_deg = sorted[n / 2] * kRadToDeg;
+  d.residual_median_deg = sorted[n / 2] * factors::kRadToDeg;
   converged_ = d.inliers >= options_.min_pairs && d.condition > options_.min_condition;
 }
 
@@ -436,7 +432,7 @@ std::optional<Eigen::Quaterniond> relative_rotation_from_points(
     ceres::Solve(solver_options, &problem, &summary);
     // Keep the refinement only if it converged near the RANSAC solution (same decomposition).
     if (summary.IsSolutionUsable() && q.coeffs().allFinite() &&
-        q.normalized().angularDistance(q_k1_k) < 5.0 * kDegToRad && t.dot(t_k1) > 0.5) {
+        q.normalized().angularDistance(q_k1_k) < 5.0 * factors::kDegToRad && t.dot(t_k1) > 0.5) {
       q_k1_k = q.normalized();
     }
   }

@@ -62,7 +62,7 @@ double median_parallax_deg(const std::map<std::uint64_t, Track>& tracks,
     if (t.size() < 2) continue;
     const Eigen::Vector3d a = R_0k[t.front().frame] * t.front().bearing_b;
     const Eigen::Vector3d b = R_0k[t.back().frame] * t.back().bearing_b;
-    angles.push_back(std::atan2(a.cross(b).norm(), a.dot(b)) * 180.0 / M_PI);
+    angles.push_back(factors::angle_between_deg(a, b));
   }
   if (angles.empty()) return 0.0;
   std::nth_element(angles.begin(), angles.begin() + angles.size() / 2, angles.end());
