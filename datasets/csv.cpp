@@ -55,13 +55,6 @@ std::string lower(std::string s) {
   return s;
 }
 
-/// NaN/Inf spellings that strtod accepts (with optional sign).
-bool is_non_finite_word(const std::string& text) {
-  std::string s = lower(text);
-  if (!s.empty() && (s[0] == '+' || s[0] == '-')) s.erase(0, 1);
-  return s == "nan" || s == "inf" || s == "infinity" || s.rfind("nan(", 0) == 0;
-}
-
 enum class ParseStatus { kOk, kNotNumber, kOverflow };
 
 ParseStatus parse_decimal(const std::string& text, double* value) {
@@ -102,7 +95,7 @@ std::string CsvTable::column_name(std::size_t col) const {
   return name;
 }
 
-CsvTable read_table(const std::string& path, CsvDelimiter delimiter) {
+void require_regular_file(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) {
     throw InputError(InputErrorKind::kMissingPath, path, 0, "file does not exist");
@@ -110,6 +103,10 @@ CsvTable read_table(const std::string& path, CsvDelimiter delimiter) {
   if (!std::filesystem::is_regular_file(path, ec)) {
     throw InputError(InputErrorKind::kMissingPath, path, 0, "not a regular file");
   }
+}
+
+CsvTable read_table(const std::string& path, CsvDelimiter delimiter) {
+  require_regular_file(path);
   std::ifstream in(path, std::ios::binary);
   if (!in) {
     throw InputError(InputErrorKind::kMissingPath, path, 0, "cannot open file for reading");
@@ -205,6 +202,12 @@ double parse_double(const CsvTable& table, const CsvRow& row, std::size_t col) {
 bool is_number(const std::string& text) {
   double value = 0.0;
   return parse_decimal(text, &value) != ParseStatus::kNotNumber;
+}
+
+bool is_non_finite_word(const std::string& text) {
+  std::string s = lower(text);
+  if (!s.empty() && (s[0] == '+' || s[0] == '-')) s.erase(0, 1);
+  return s == "nan" || s == "inf" || s == "infinity" || s.rfind("nan(", 0) == 0;
 }
 
 }  // namespace vins::datasets

@@ -37,6 +37,10 @@ struct CsvTable {
   std::string column_name(std::size_t col) const;
 };
 
+/// Throws InputError kMissingPath ("file does not exist" or "not a regular file", at line 0)
+/// unless `path` names an existing regular file. Shared by every file reader of datasets/.
+void require_regular_file(const std::string& path);
+
 /// Reads `path`. Throws InputError kMissingPath if it is not a readable regular file.
 /// An empty table (no data rows) is returned as such; callers decide if that is kNoData.
 CsvTable read_table(const std::string& path, CsvDelimiter delimiter = CsvDelimiter::kComma);
@@ -53,5 +57,9 @@ double parse_double(const CsvTable& table, const CsvRow& row, std::size_t col);
 
 /// True when `text` is entirely a decimal number (as parse_double accepts, NaN/Inf included).
 bool is_number(const std::string& text);
+
+/// True when `text` is a NaN/Inf spelling that strtod accepts ("nan", "inf", "infinity",
+/// "nan(...)", any ASCII case, optional sign).
+bool is_non_finite_word(const std::string& text);
 
 }  // namespace vins::datasets

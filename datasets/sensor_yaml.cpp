@@ -8,6 +8,7 @@
 #include <Eigen/SVD>
 #include <opencv2/core.hpp>
 
+#include "datasets/csv.h"
 #include "datasets/input_error.h"
 
 namespace vins::datasets {
@@ -27,13 +28,8 @@ std::string format_number(double v) {
 class SensorFile {
  public:
   explicit SensorFile(const std::string& path) : path_(path) {
+    require_regular_file(path);
     std::error_code ec;
-    if (!std::filesystem::exists(path, ec)) {
-      throw InputError(InputErrorKind::kMissingPath, path, 0, "file does not exist");
-    }
-    if (!std::filesystem::is_regular_file(path, ec)) {
-      throw InputError(InputErrorKind::kMissingPath, path, 0, "not a regular file");
-    }
     if (std::filesystem::file_size(path, ec) == 0) {
       throw InputError(InputErrorKind::kCalibration, path, 0, "empty file");
     }

@@ -37,17 +37,6 @@ struct Decimal {
   int exponent = 0;
 };
 
-std::string lower(std::string s) {
-  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return s;
-}
-
-bool is_non_finite_word(const std::string& token) {
-  std::string t = lower(token);
-  if (!t.empty() && (t[0] == '+' || t[0] == '-')) t = t.substr(1);
-  return t == "nan" || t == "inf" || t == "infinity" || t.rfind("nan(", 0) == 0;
-}
-
 /// Parses a plain decimal number ("-12.5e3", "1403715273262142976"); nullopt if it is not one.
 std::optional<Decimal> parse_decimal(const std::string& token) {
   Decimal d;
