@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Geometry>
+
 #include "app/json.h"
 #include "config/config.h"
 #include "frontend/camera_model.h"

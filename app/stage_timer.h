@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <string>
+#include <utility>
 
 #include "app/json.h"
 #include "estimator/stage_timings.h"

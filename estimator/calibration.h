@@ -19,6 +19,7 @@
 #include "factors/imu_preintegration.h"
 #include "frontend/frame_features.h"
 #include "initial/extrinsic_rotation.h"
+#include "initial/extrinsic_rotation_options.h"
 
 namespace vins::estimator {
 

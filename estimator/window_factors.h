@@ -1,6 +1,7 @@
 // The residual terms of the window, built the same way for the solve and the marginalization.
 #pragma once
 
+#include <cstdint>
 #include <memory>
 #include <vector>
 
@@ -10,7 +11,9 @@
 
 #include "estimator/estimator_options.h"
 #include "estimator/feature_manager.h"
+#include "estimator/sliding_window.h"
 #include "estimator/window_blocks.h"
+#include "factors/imu_options.h"
 #include "factors/imu_preintegration.h"
 #include "factors/marginalization.h"
 

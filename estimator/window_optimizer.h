@@ -19,6 +19,7 @@
 #include "estimator/sliding_window.h"
 #include "estimator/window_blocks.h"
 #include "estimator/window_factors.h"
+#include "factors/imu_options.h"
 #include "factors/marginalization.h"
 
 namespace vins::estimator {

@@ -14,6 +14,7 @@
 #include <Eigen/Core>
 
 #include "factors/imu_preintegration.h"
+#include "factors/nav_state.h"
 
 namespace vins::factors {
 

@@ -20,6 +20,7 @@
 // an accelerometer bias the solve held at zero, and a residual-based noise part (ErrorPrediction).
 #pragma once
 
+#include <cstdint>
 #include <map>
 #include <vector>
 

@@ -12,6 +12,8 @@
 
 #include <optional>
 
+#include <Eigen/Core>
+
 #include "initial/gyro_bias_drt.h"
 #include "initial/init_window.h"
 #include "initial/initializer_options.h"

@@ -6,12 +6,14 @@
 // gravity refinement on the sphere (tangent-plane parametrization, 4 iterations).
 #pragma once
 
+#include <cstdint>
 #include <map>
 #include <vector>
 
 #include <Eigen/Core>
 
 #include "initial/drt_velocity_gravity.h"
+#include "initial/init_window.h"
 #include "initial/initializer_options.h"
 #include "initial/window_data.h"
 

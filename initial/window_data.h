@@ -10,6 +10,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "factors/imu_preintegration.h"
 #include "initial/init_window.h"
 
 namespace vins::initial {
