@@ -16,7 +16,7 @@ using vins::config::load_config;
 
 const std::string kSource = VINS_SOURCE_DIR;
 
-const char* kMinimal =
+constexpr const char* kMinimal =
     "camera: from_dataset\n"
     "imu:\n"
     "  acc_n: 0.01\n"

@@ -1,12 +1,12 @@
 // Test helpers: temporary folders and a small valid EuRoC dataset to mutate.
 #pragma once
 
-#include <unistd.h>
-
 #include <cstdint>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -21,14 +21,15 @@ namespace fs = std::filesystem;
 inline fs::path real_clip() { return fs::path(VINS_SHARED_DATA_DIR) / "euroc_v101_static_clip"; }
 
 /// A fresh, uniquely named folder under the system temp dir, removed on destruction.
+/// mkdtemp(3) makes the name unique (across objects, tests and processes) and creates it.
 class TempDir {
  public:
   explicit TempDir(const std::string& tag) {
-    static int counter = 0;
-    path_ = fs::temp_directory_path() /
-            ("vins_" + tag + "_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
-    fs::remove_all(path_);
-    fs::create_directories(path_);
+    std::string name = (fs::temp_directory_path() / ("vins_" + tag + "_XXXXXX")).string();
+    if (::mkdtemp(name.data()) == nullptr) {
+      throw std::runtime_error("TempDir: cannot create a folder like " + name);
+    }
+    path_ = name;
   }
   ~TempDir() {
     std::error_code ec;
