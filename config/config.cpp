@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <map>
@@ -66,6 +67,7 @@ void visit_modules(KeyVisitor& v, Config& c) {
   v.number("imu.acc_w", c.imu.acc_w);
   v.number("imu.gyr_w", c.imu.gyr_w);
   v.number("imu.g_norm", c.imu.g_norm);
+  v.number("imu.max_gap_s", c.imu_max_gap_s);
 
   auto& t = c.tracker;
   v.integer("tracker.max_features", t.max_features);
@@ -398,11 +400,19 @@ class KeyLister : public KeyVisitor {
 void flatten(const YAML::Node& node, const std::string& prefix, const std::string& origin,
              std::map<std::string, Leaf>& out) {
   if (node.IsMap()) {
+    std::map<std::string, int> seen;  // key -> line, within this map
     for (const auto& kv : node) {
       if (!kv.first.IsScalar()) {
         throw ConfigError(origin, prefix, "map keys must be plain names");
       }
       const std::string key = prefix.empty() ? kv.first.Scalar() : prefix + "." + kv.first.Scalar();
+      const int line = kv.first.Mark().line + 1;
+      const auto [first, fresh] = seen.emplace(kv.first.Scalar(), line);
+      if (!fresh) {
+        throw ConfigError(
+            origin, key + " (line " + std::to_string(line) + ")",
+            "duplicate key (first given on line " + std::to_string(first->second) + ")");
+      }
       flatten(kv.second, key, origin, out);
     }
     return;
@@ -417,6 +427,10 @@ void flatten(const YAML::Node& node, const std::string& prefix, const std::strin
 }
 
 std::string read_text(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    throw ConfigError(path, "", "is a folder, not a config file");
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) {
     throw ConfigError(path, "", "cannot open the config file");
@@ -490,7 +504,13 @@ std::vector<std::string> known_keys() {
 Config load_config(const std::string& path, const std::vector<std::string>& overrides) {
   YAML::Node root;
   try {
-    root = YAML::Load(read_text(path));
+    const std::vector<YAML::Node> documents = YAML::LoadAll(read_text(path));
+    if (documents.size() > 1) {
+      throw ConfigError(path, "",
+                        "more than one YAML document (the second starts at line " +
+                            std::to_string(documents[1].Mark().line + 1) + "); give one per file");
+    }
+    if (!documents.empty()) root = documents.front();
   } catch (const YAML::Exception& e) {
     throw ConfigError(path, "",
                       "malformed YAML at line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
@@ -557,13 +577,19 @@ Config load_config(const std::string& path, const std::vector<std::string>& over
 
   if (!leaves.empty()) {
     const auto& [key, leaf] = *leaves.begin();
+    const std::vector<std::string> known = known_keys();
+    if (std::any_of(known.begin(), known.end(),
+                    [&key = key](const std::string& k) { return k.rfind(key + ".", 0) == 0; })) {
+      throw ConfigError(leaf.origin, describe(leaf, key),
+                        "is a section: expected a map of keys, not a value");
+    }
     std::string hint;
     std::size_t best = 4;
-    for (const auto& known : known_keys()) {
-      const std::size_t d = edit_distance(key, known);
+    for (const std::string& k : known) {
+      const std::size_t d = edit_distance(key, k);
       if (d < best) {
         best = d;
-        hint = " (did you mean '" + known + "'?)";
+        hint = " (did you mean '" + k + "'?)";
       }
     }
     throw ConfigError(leaf.origin, describe(leaf, key), "unknown key" + hint);
@@ -573,6 +599,8 @@ Config load_config(const std::string& path, const std::vector<std::string>& over
     check_module(path, given, "camera", c.camera.validate());
   }
   check_module(path, given, "imu", c.imu.validate());
+  if (!(c.imu_max_gap_s >= 0.0 && c.imu_max_gap_s <= 10.0))
+    throw value_error(path, given, "imu.max_gap_s", "must be in [0, 10] s (0: no limit)");
   check_module(path, given, "tracker", c.tracker.validate());
   check_module(path, given, "initializer", c.initializer.validate());
   check_module(path, given, "", c.estimator.validate());

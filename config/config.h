@@ -35,6 +35,7 @@ struct Config {
   frontend::CameraCalibration camera;                       ///< valid when camera_source == kConfig
   Eigen::Isometry3d T_b_c = Eigen::Isometry3d::Identity();  ///< camera pose in body
   factors::ImuNoiseOptions imu;
+  double imu_max_gap_s = 0.05;  ///< imu.max_gap_s: longest IMU gap a dataset may have (0: any)
   frontend::TrackerOptions tracker;
   initial::InitializerOptions initializer;
   estimator::EstimatorOptions estimator;

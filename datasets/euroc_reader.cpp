@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <sstream>
 #include <stdexcept>
 
 #include <opencv2/imgcodecs.hpp>
@@ -17,6 +18,10 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr double kGapFactor = 2.5;  ///< an IMU gap is longer than this many nominal periods
+// Beyond every MEMS IMU's range (gyroscopes measure up to about 70 rad/s, accelerometers up to
+// about 200 g). A value past these is a corrupted row; integrated, it would only produce NaN.
+constexpr double kMaxGyroRadS = 100.0;
+constexpr double kMaxAccMS2 = 2000.0;
 
 /// Throws kTimestampOrder unless t is after the previous timestamp (prev_line > 0 if any).
 void check_order(const CsvTable& table, const CsvRow& row, std::int64_t t, std::int64_t prev_t,
@@ -40,24 +45,40 @@ CsvTable read_nonempty(const std::string& path) {
   return table;
 }
 
-std::vector<factors::ImuSample> read_imu_csv(const std::string& path) {
+/// Parses column `col` and checks |value| <= limit (a sensor's range).
+double parse_in_range(const CsvTable& table, const CsvRow& row, std::size_t col, double limit,
+                      const char* unit) {
+  const double value = parse_double(table, row, col);
+  if (std::abs(value) > limit) {
+    std::ostringstream text;
+    text << table.column_name(col) << ": " << row.fields[col]
+         << " is beyond any IMU's range (at most " << limit << " " << unit << ")";
+    throw InputError(InputErrorKind::kNonFinite, table.path, row.line, text.str());
+  }
+  return value;
+}
+
+/// IMU samples and the csv line of each.
+void read_imu_csv(const std::string& path, std::vector<factors::ImuSample>* samples,
+                  std::vector<int>* lines) {
   const CsvTable table = read_nonempty(path);
-  std::vector<factors::ImuSample> samples;
-  samples.reserve(table.rows.size());
+  samples->reserve(table.rows.size());
+  lines->reserve(table.rows.size());
   int prev_line = 0;
   for (const CsvRow& row : table.rows) {
     expect_columns(table, row, 7);
     factors::ImuSample s;
     s.t_ns = parse_int64(table, row, 0);
     for (int i = 0; i < 3; ++i) {
-      s.gyr[i] = parse_double(table, row, 1 + static_cast<std::size_t>(i));
-      s.acc[i] = parse_double(table, row, 4 + static_cast<std::size_t>(i));
+      const std::size_t k = static_cast<std::size_t>(i);
+      s.gyr[i] = parse_in_range(table, row, 1 + k, kMaxGyroRadS, "rad/s");
+      s.acc[i] = parse_in_range(table, row, 4 + k, kMaxAccMS2, "m/s^2");
     }
-    check_order(table, row, s.t_ns, samples.empty() ? 0 : samples.back().t_ns, prev_line);
+    check_order(table, row, s.t_ns, samples->empty() ? 0 : samples->back().t_ns, prev_line);
     prev_line = row.line;
-    samples.push_back(s);
+    samples->push_back(s);
+    lines->push_back(row.line);
   }
-  return samples;
 }
 
 std::vector<factors::NavState> read_groundtruth_csv(const std::string& path) {
@@ -138,12 +159,16 @@ EurocDataset EurocDataset::open(const std::string& dir) {
   // Camera in the IMU frame: T_s_c = T_b_s^-1 T_b_c (the identity change for EuRoC).
   ds.camera_.T_b_c = ds.imu_sensor_.T_b_s.inverse() * ds.camera_.T_b_c;
 
-  ds.imu_ = read_imu_csv((imu0 / "data.csv").string());
+  ds.imu_csv_ = (imu0 / "data.csv").string();
+  read_imu_csv(ds.imu_csv_, &ds.imu_, &ds.imu_lines_);
   const double period_ns = 1e9 / ds.imu_sensor_.rate_hz;
   for (std::size_t i = 1; i < ds.imu_.size(); ++i) {
     const double dt_ns = static_cast<double>(ds.imu_[i].t_ns - ds.imu_[i - 1].t_ns);
     if (dt_ns > kGapFactor * period_ns) ++ds.report_.imu_gaps;
-    ds.report_.longest_imu_gap_s = std::max(ds.report_.longest_imu_gap_s, dt_ns * 1e-9);
+    if (dt_ns * 1e-9 > ds.report_.longest_imu_gap_s) {
+      ds.report_.longest_imu_gap_s = dt_ns * 1e-9;
+      ds.report_.longest_imu_gap_line = ds.imu_lines_[i];
+    }
   }
 
   ds.cam_csv_ = (cam0 / "data.csv").string();
@@ -189,6 +214,15 @@ EurocDataset EurocDataset::open(const std::string& dir) {
                          std::to_string(ds.images_.back().t_ns) + "] ns)");
   }
   return ds;
+}
+
+void EurocDataset::check_imu_gaps(double max_gap_s) const {
+  if (!(max_gap_s > 0.0) || !(report_.longest_imu_gap_s > max_gap_s)) return;
+  std::ostringstream text;
+  text << "IMU gap of " << report_.longest_imu_gap_s << " s before this sample (imu.max_gap_s is "
+       << max_gap_s << " s; " << report_.imu_gaps << " gap(s) longer than " << kGapFactor
+       << " sample periods in the file)";
+  throw InputError(InputErrorKind::kImuGap, imu_csv_, report_.longest_imu_gap_line, text.str());
 }
 
 cv::Mat EurocDataset::load_image(std::size_t index) const {

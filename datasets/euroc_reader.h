@@ -31,6 +31,7 @@ struct ImageEntry {
 struct DatasetReport {
   int imu_gaps = 0;                ///< IMU gaps longer than 2.5 nominal sample periods
   double longest_imu_gap_s = 0.0;  ///< longest gap between consecutive IMU samples [s]
+  int longest_imu_gap_line = 0;    ///< imu0/data.csv line of the sample after that gap
   int images_before_imu = 0;       ///< images earlier than the first IMU sample (skipped)
   int images_after_imu = 0;        ///< images later than the last IMU sample (skipped)
 };
@@ -61,6 +62,9 @@ class EurocDataset {
   const ImuSensor& imu_sensor() const { return imu_sensor_; }
   /// Counts of recoverable oddities (IMU gaps, images outside the IMU span).
   const DatasetReport& report() const { return report_; }
+  /// Throws InputError kImuGap (naming imu0/data.csv and the line after the gap) when the
+  /// longest IMU gap exceeds `max_gap_s` (config `imu.max_gap_s`); 0 accepts any gap.
+  void check_imu_gaps(double max_gap_s) const;
 
   /// Decodes image `index` as 8-bit gray. Throws InputError kImageUnreadable (missing or
   /// undecodable png) or kImageSize (size differs from the calibration); std::out_of_range
@@ -78,7 +82,9 @@ class EurocDataset {
   std::string cam_yaml_;
   std::vector<ImageEntry> images_;
   std::vector<int> image_lines_;  ///< cam0/data.csv line of each image
+  std::string imu_csv_;
   std::vector<factors::ImuSample> imu_;
+  std::vector<int> imu_lines_;  ///< imu0/data.csv line of each sample
   std::optional<std::vector<factors::NavState>> ground_truth_;
   CameraSensor camera_;
   ImuSensor imu_sensor_;

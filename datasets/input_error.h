@@ -10,12 +10,13 @@ namespace vins::datasets {
 enum class InputErrorKind {
   kMissingPath = 10,      ///< folder or file does not exist
   kMalformedRow = 11,     ///< wrong column count, not a number, bad header
-  kNonFinite = 12,        ///< NaN or Inf in a value
+  kNonFinite = 12,        ///< NaN or Inf in a value, or an IMU value beyond any sensor's range
   kTimestampOrder = 13,   ///< timestamps not strictly increasing (or duplicated)
   kImageUnreadable = 14,  ///< listed image missing or cannot be decoded
   kImageSize = 15,        ///< image size differs from the calibration
   kCalibration = 16,      ///< sensor.yaml missing keys or invalid values
   kNoData = 17,           ///< a file has no data rows / sequences do not overlap
+  kImuGap = 18,           ///< an IMU gap longer than the configured limit
 };
 
 /// Bad input: what() is one line "FILE:LINE: message" (or "FILE: message").

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <sstream>
 #include <vector>
 
@@ -85,8 +86,11 @@ class SensorFile {
     const cv::FileNode node = fs_["sensor_type"];
     if (node.empty() || node.isNone()) return;
     if (!node.isString() || node.string() != expected) {
-      fail("sensor_type", "expected '" + expected + "', found '" +
-                              (node.isString() ? node.string() : std::string("?")) + "'");
+      fail("sensor_type", "expected '" + expected + "', found " +
+                              (node.isString() ? "'" + node.string() + "'"
+                                               : std::string(node.isSeq()   ? "a list"
+                                                             : node.isMap() ? "a map"
+                                                                            : "a number")));
     }
   }
 
@@ -170,7 +174,14 @@ class SensorFile {
         }
       }
     }
-    throw InputError(InputErrorKind::kCalibration, path_, 0, "malformed YAML: " + e.err);
+    std::ifstream in(path_);
+    std::string first;
+    std::getline(in, first);
+    const std::string hint = first.rfind("%YAML", 0) == 0
+                                 ? ""
+                                 : " (OpenCV's YAML reader needs the '%YAML:1.0' first line "
+                                   "that EuRoC's sensor.yaml files have)";
+    throw InputError(InputErrorKind::kCalibration, path_, 0, "malformed YAML: " + e.err + hint);
   }
 
   std::string path_;

@@ -278,6 +278,11 @@ std::string format_fixed(double value) {
   return buffer;
 }
 
+/// Throws InputError kMissingPath when the stream's last write failed (disk full, ...).
+void check_written(const std::ofstream& out, const std::string& path) {
+  if (!out) throw InputError(InputErrorKind::kMissingPath, path, 0, "write failed");
+}
+
 std::ofstream open_for_writing(const std::string& path) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   if (!out) {
@@ -300,6 +305,7 @@ std::string format_ns_as_seconds(std::int64_t t_ns) {
 
 TumWriter::TumWriter(const std::string& path) : path_(path), out_(open_for_writing(path)) {
   out_ << "# timestamp[s] tx ty tz qx qy qz qw (body pose in world)\n" << std::flush;
+  check_written(out_, path_);
 }
 
 void TumWriter::write(std::int64_t t_ns, const Eigen::Vector3d& p_w_b,
@@ -310,6 +316,7 @@ void TumWriter::write(std::int64_t t_ns, const Eigen::Vector3d& p_w_b,
        << ' ' << format_fixed(q.y()) << ' ' << format_fixed(q.z()) << ' ' << format_fixed(q.w())
        << '\n'
        << std::flush;
+  check_written(out_, path_);
 }
 
 void TumWriter::write(const factors::NavState& state) {
@@ -323,6 +330,7 @@ EurocStateWriter::EurocStateWriter(const std::string& path)
           "b_w_RS_S_x [rad s^-1], b_w_RS_S_y [rad s^-1], b_w_RS_S_z [rad s^-1], "
           "b_a_RS_S_x [m s^-2], b_a_RS_S_y [m s^-2], b_a_RS_S_z [m s^-2]\n"
        << std::flush;
+  check_written(out_, path_);
 }
 
 void EurocStateWriter::write(const factors::NavState& state) {
@@ -334,6 +342,7 @@ void EurocStateWriter::write(const factors::NavState& state) {
   out_ << state.t_ns;
   for (const double v : values) out_ << ',' << format_fixed(v);
   out_ << '\n' << std::flush;
+  check_written(out_, path_);
 }
 
 std::string to_string(TimeUnit unit) {

@@ -28,7 +28,8 @@ class TumWriter {
  public:
   /// Creates/truncates `path` and writes a '#' header line; throws InputError kMissingPath.
   explicit TumWriter(const std::string& path);
-  /// Appends one pose (body in world) and flushes the row.
+  /// Appends one pose (body in world) and flushes the row; throws InputError kMissingPath
+  /// ("write failed") when the row could not be written.
   void write(std::int64_t t_ns, const Eigen::Vector3d& p_w_b, const Eigen::Quaterniond& q_w_b);
   /// Appends the pose of a NavState and flushes the row.
   void write(const factors::NavState& state);
@@ -44,7 +45,7 @@ class EurocStateWriter {
   /// Creates/truncates `path` and writes the '#timestamp [ns], ...' header; throws
   /// InputError kMissingPath.
   explicit EurocStateWriter(const std::string& path);
-  /// Appends one state and flushes the row.
+  /// Appends one state and flushes the row; throws InputError kMissingPath ("write failed").
   void write(const factors::NavState& state);
 
  private:

@@ -26,6 +26,9 @@ SolveReport WindowOptimizer::solve(SlidingWindow& window, FeatureManager& featur
   SolveReport report;
   if (window.size() < 2) return report;
   WindowBlocks blocks = WindowBlocks::from(window, features, calib);
+  // A non-finite state (a diverged prediction) would abort inside Ceres' manifold checks; the
+  // failed solve lets the estimator reset instead.
+  if (!blocks.all_finite()) return report;
 
   factors::PoseManifold pose_manifold;
   ceres::Problem::Options problem_options;

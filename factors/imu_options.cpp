@@ -6,10 +6,10 @@ namespace vins::factors {
 
 std::vector<std::string> ImuNoiseOptions::validate() const {
   std::vector<std::string> errors;
+  // 10 (SI units) is far above any IMU's density: a larger value is a typo or a unit mix-up.
   auto positive = [&errors](const char* name, double value) {
-    if (!std::isfinite(value) || value <= 0.0) {
-      errors.push_back(std::string(name) + " must be a positive finite number");
-    }
+    if (!(value > 0.0 && value <= 10.0))
+      errors.push_back(std::string(name) + " must be in (0, 10]");
   };
   positive("acc_n", acc_n);
   positive("gyr_n", gyr_n);

@@ -162,13 +162,14 @@ std::vector<std::string> CameraCalibration::validate() const {
     e.push_back("resolution must be in [1, 100000] px (got " + std::to_string(width) + "x" +
                 std::to_string(height) + ")");
   }
-  if (!(intrinsics[0] > 0.0 && intrinsics[1] > 0.0 && std::isfinite(intrinsics[0]) &&
-        std::isfinite(intrinsics[1]))) {
-    e.push_back("intrinsics fu, fv must be positive and finite [px]");
+  // Below 1 px the field of view is a hemisphere; far beyond 1e6 px, a microscope.
+  if (!(intrinsics[0] >= 1.0 && intrinsics[1] >= 1.0 && intrinsics[0] <= 1e6 &&
+        intrinsics[1] <= 1e6)) {
+    e.push_back("intrinsics fu, fv must be in [1, 1e6] px");
   }
   if (!(std::isfinite(intrinsics[2]) && std::isfinite(intrinsics[3]) && intrinsics[2] >= 0.0 &&
         intrinsics[2] <= width && intrinsics[3] >= 0.0 && intrinsics[3] <= height)) {
-    e.push_back("principal point cu, cv must lie inside the image [px]");
+    e.push_back("intrinsics cu, cv (the principal point) must lie inside the image [px]");
   }
   if (!distortion.allFinite()) e.push_back("distortion coefficients must be finite");
   if (!e.empty()) return e;

@@ -168,6 +168,23 @@ INSTANTIATE_TEST_SUITE_P(
                   kM + "tracker: [1, 2\n",
                   {},
                   "FILE: malformed YAML at line 8: end of sequence flow not found"},
+        ErrorCase{"DuplicateKey",
+                  kM + "tracker:\n  max_features: 150\n  max_features: 100\n",
+                  {},
+                  "FILE: tracker.max_features (line 9): duplicate key (first given on line 8)"},
+        ErrorCase{"DuplicateSection",
+                  kM + "imu:\n  g_norm: 9.8\n",
+                  {},
+                  "FILE: imu (line 7): duplicate key (first given on line 2)"},
+        ErrorCase{"SectionGivenAValue",
+                  kM + "window: 5\n",
+                  {},
+                  "FILE: window (line 7): is a section: expected a map of keys, not a value"},
+        ErrorCase{"SecondDocument",
+                  kM + "---\ntracker:\n  max_features: 100\n",
+                  {},
+                  "FILE: more than one YAML document (the second starts at line 8); give one per "
+                  "file"},
         ErrorCase{"BadChoice",
                   kM + "initializer:\n  method: magic\n",
                   {},
@@ -202,9 +219,9 @@ INSTANTIATE_TEST_SUITE_P(
                   {},
                   "FILE: camera (line 1): expected a camera section or 'from_dataset'"},
         ErrorCase{"NanValue",
-                  kM + "imu:\n  g_norm: .nan\n",
+                  kM + "tracker:\n  corner_quality: .nan\n",
                   {},
-                  "FILE: imu.g_norm (line 8): expected a finite number, got '.nan'"},
+                  "FILE: tracker.corner_quality (line 8): expected a finite number, got '.nan'"},
         ErrorCase{"SetUnknownKey",
                   kM,
                   {"tracker.maxfeatures=3"},
@@ -242,6 +259,16 @@ TEST(ConfigMissingFile, NamesTheFile) {
     FAIL() << "no error";
   } catch (const ConfigError& e) {
     EXPECT_STREQ(e.what(), "/nonexistent/dir/c.yaml: cannot open the config file");
+  }
+}
+
+TEST(ConfigMissingFile, AFolderIsNamedAsOne) {
+  const std::string folder = fs::temp_directory_path().string();
+  try {
+    load_config(folder);
+    FAIL() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()), folder + ": is a folder, not a config file");
   }
 }
 

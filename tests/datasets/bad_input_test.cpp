@@ -183,6 +183,14 @@ std::vector<BadCase> bad_cases() {
       {"ImuOverflow", "IMU value that overflows a double",
        [](const fs::path& m) { set_field(m / kImuCsv, 8, 1, "1e999"); }, K::kNonFinite,
        "{M}/imu0/data.csv:8: column 2 (w_RS_S_x [rad s^-1]): '1e999' overflows a double"},
+      {"ImuGyroBeyondRange", "gyroscope value no IMU measures (it would integrate to NaN)",
+       [](const fs::path& m) { set_field(m / kImuCsv, 9, 2, "1e300"); }, K::kNonFinite,
+       "{M}/imu0/data.csv:9: column 3 (w_RS_S_y [rad s^-1]): 1e300 is beyond any IMU's range "
+       "(at most 100 rad/s)"},
+      {"ImuAccBeyondRange", "accelerometer value no IMU measures",
+       [](const fs::path& m) { set_field(m / kImuCsv, 10, 5, "-5000"); }, K::kNonFinite,
+       "{M}/imu0/data.csv:10: column 6 (a_RS_S_y [m s^-2]): -5000 is beyond any IMU's range "
+       "(at most 2000 m/s^2)"},
       {"ImuDuplicateTimestamp", "two IMU rows with the same timestamp",
        [](const fs::path& m) { set_field(m / kImuCsv, 11, 0, imu_t(8)); }, K::kTimestampOrder,
        "{M}/imu0/data.csv:11: duplicate timestamp " + imu_t(8) + " (same as line 10)"},
@@ -273,7 +281,8 @@ std::vector<BadCase> bad_cases() {
        "{M}/cam0/sensor.yaml: key 'resolution': height must be a positive integer (found 0)"},
       {"PrincipalPointOutsideImage", "cu = 900 px on a 752 px wide image",
        [](const fs::path& m) { replace_text(m / kCamYaml, "367.215", "900.0"); }, K::kCalibration,
-       "{M}/cam0/sensor.yaml: invalid camera calibration: principal point cu, cv must lie inside "
+       "{M}/cam0/sensor.yaml: invalid camera calibration: intrinsics cu, cv (the principal point) "
+       "must lie inside "
        "the image [px]"},
       {"DistortionNotInvertible", "k1 = -5: distortion folds over inside the image",
        [](const fs::path& m) { replace_text(m / kCamYaml, "-0.28340811", "-5.0"); },
@@ -364,6 +373,31 @@ TEST(BadInputBase, BaseDatasetIsValid) {
   EXPECT_EQ(ds.imu().size(), static_cast<std::size_t>(SmallDataset::kImuRows));
   ASSERT_TRUE(ds.ground_truth().has_value());
   for (std::size_t i = 0; i < ds.images().size(); ++i) EXPECT_EQ(ds.load_image(i).cols, 752);
+}
+
+TEST(BadInputBase, ImuGapBeyondTheLimitNamesTheLineAfterIt) {
+  TempDir tmp("bad_imu_gap");
+  const fs::path root = tmp.path() / "ds";
+  fs::copy(base_dataset(), root, fs::copy_options::recursive);
+  std::vector<std::string> lines = read_lines(root / "mav0" / kImuCsv);
+  lines.erase(lines.begin() + 19, lines.begin() + 35);  // lines 20..35: 16 samples, 85 ms gap
+  write_lines(root / "mav0" / kImuCsv, lines);
+  const EurocDataset ds = EurocDataset::open(root.string());
+  EXPECT_EQ(ds.report().imu_gaps, 1);
+  EXPECT_EQ(ds.report().longest_imu_gap_line, 20);
+  EXPECT_NO_THROW(ds.check_imu_gaps(0.1));
+  EXPECT_NO_THROW(ds.check_imu_gaps(0.0));  // 0: no limit
+  try {
+    ds.check_imu_gaps(0.05);
+    FAIL() << "an 85 ms gap passed a 50 ms limit";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              (root / "mav0" / kImuCsv).string() +
+                  ":20: IMU gap of 0.085 s before this sample (imu.max_gap_s is 0.05 s; 1 gap(s) "
+                  "longer than 2.5 sample periods in the file)");
+    EXPECT_EQ(e.kind(), InputErrorKind::kImuGap);
+    EXPECT_EQ(e.exit_code(), 18);
+  }
 }
 
 TEST(BadInputBase, AtLeastTwentyDistinctCases) {

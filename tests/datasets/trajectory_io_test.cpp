@@ -109,6 +109,23 @@ TEST_F(TrajectoryIoTest, TumWriterFlushesEachRow) {
   EXPECT_DOUBLE_EQ(file.states[0].p_w_b.y(), 2.0);
 }
 
+TEST(TrajectoryWriters, AFullDiskIsAnErrorNotASilentLoss) {
+  // /dev/full accepts the open and fails every write (ENOSPC).
+  for (int format = 0; format < 2; ++format) {
+    try {
+      if (format == 0) {
+        TumWriter writer("/dev/full");
+      } else {
+        EurocStateWriter writer("/dev/full");
+      }
+      FAIL() << "the header write to /dev/full passed";
+    } catch (const InputError& e) {
+      EXPECT_EQ(std::string(e.what()), "/dev/full: write failed");
+      EXPECT_EQ(e.kind(), InputErrorKind::kMissingPath);
+    }
+  }
+}
+
 TEST_F(TrajectoryIoTest, EurocCsvRoundTripAllFields) {
   const auto states = random_states(40, 1403715524907143168LL, 5000000LL);
   {
