@@ -8,6 +8,16 @@
 
 namespace vins::app {
 
+namespace {
+
+/// One line: the error and where the options are described (not the whole usage text).
+int usage_error(const std::string& command, const UsageError& e) {
+  std::cerr << "vins " << command << ": " << e.what() << " (see 'vins " << command << " --help')\n";
+  return kUsageExitCode;
+}
+
+}  // namespace
+
 int run_guarded(const std::string& command, ArgParser& parser, const std::vector<std::string>& args,
                 const std::function<int()>& body) {
   try {
@@ -16,14 +26,12 @@ int run_guarded(const std::string& command, ArgParser& parser, const std::vector
       return 0;
     }
   } catch (const UsageError& e) {
-    std::cerr << "vins " << command << ": " << e.what() << "\n\n" << parser.usage();
-    return kUsageExitCode;
+    return usage_error(command, e);
   }
   try {
     return body();
   } catch (const UsageError& e) {
-    std::cerr << "vins " << command << ": " << e.what() << "\n\n" << parser.usage();
-    return kUsageExitCode;
+    return usage_error(command, e);
   } catch (const config::ConfigError& e) {
     std::cerr << "vins " << command << ": error: " << e.what() << '\n';
     return config::kConfigErrorExitCode;

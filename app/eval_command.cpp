@@ -95,6 +95,7 @@ int eval_command(const std::vector<std::string>& args) {
     if (parser.has("rpe-dt")) {
       options.rpe_deltas_s = parse_positive_list("rpe-dt", parser.get("rpe-dt"));
     }
+    if (parser.has("plot")) check_png_path(parser.get("plot"));
     const auto gt = datasets::read_trajectory(parser.get("groundtruth"));
     const auto est = datasets::read_trajectory(parser.get("estimate"));
     EvalResult result;

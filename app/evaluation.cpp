@@ -291,7 +291,10 @@ Similarity3 align_points(const std::vector<Eigen::Vector3d>& src,
 Association associate(const std::vector<factors::NavState>& gt,
                       const std::vector<factors::NavState>& est, double max_dt_s) {
   Association result;
-  const auto max_dt_ns = static_cast<std::int64_t>(std::llround(max_dt_s * 1e9));
+  // Beyond 9e9 s (about 285 years) every pair of stamps is within reach anyway.
+  const std::int64_t max_dt_ns = max_dt_s >= 9e9
+                                     ? std::numeric_limits<std::int64_t>::max()
+                                     : static_cast<std::int64_t>(std::llround(max_dt_s * 1e9));
   std::vector<std::int64_t> dts;
   for (std::size_t k = 0; k < est.size(); ++k) {
     const std::int64_t t = est[k].t_ns;
@@ -370,6 +373,14 @@ EvalResult evaluate(const std::vector<factors::NavState>& gt,
   const auto needed = std::max<std::size_t>(
       options.min_matches, static_cast<std::size_t>(std::ceil(options.min_match_fraction *
                                                               static_cast<double>(smaller))));
+  for (const auto& [name, n] :
+       {std::pair<const char*, std::size_t>{"estimate", est.size()}, {"ground truth", gt.size()}}) {
+    if (n < options.min_matches) {
+      throw EvalError(std::string("the ") + name + " has " + std::to_string(n) +
+                      " pose(s); at least " + std::to_string(options.min_matches) +
+                      " are needed to compare trajectories");
+    }
+  }
   if (r.matched < needed) {
     std::ostringstream msg;
     msg << "only " << r.matched << " of " << est.size()

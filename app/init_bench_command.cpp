@@ -14,9 +14,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <map>
 #include <memory>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -299,6 +301,7 @@ int init_bench_command(const std::vector<std::string>& args) {
     const bool json_only = parser.has("json");
 
     const datasets::EurocDataset data = datasets::EurocDataset::open(parser.get("dataset"));
+    data.check_imu_gaps(cfg.imu_max_gap_s);
     if (!data.ground_truth() || data.ground_truth()->size() < 2) {
       throw datasets::InputError(datasets::InputErrorKind::kMissingPath, data.mav0_dir(), 0,
                                  "init-bench needs state_groundtruth_estimate0/data.csv");
@@ -434,6 +437,28 @@ int init_bench_command(const std::vector<std::string>& args) {
           rows.push_back(row);
         }
       }
+    }
+
+    const std::string gt_csv =
+        (std::filesystem::path(data.mav0_dir()) / "state_groundtruth_estimate0" / "data.csv")
+            .string();
+    if (num_windows == 0) {
+      std::ostringstream msg;
+      msg << "the tracked frames span less than one window (" << nkf << " keyframes "
+          << base.keyframe_interval_s << " s apart)";
+      throw datasets::InputError(
+          datasets::InputErrorKind::kNoData,
+          (std::filesystem::path(data.mav0_dir()) / "cam0" / "data.csv").string(), 0, msg.str());
+    }
+    if (std::all_of(rows.begin(), rows.end(),
+                    [](const WindowRow& r) { return r.outcome == "no_data"; })) {
+      throw datasets::InputError(datasets::InputErrorKind::kNoData, gt_csv, 0,
+                                 "none of the " + std::to_string(num_windows) +
+                                     " windows can be evaluated: " + rows.front().reason +
+                                     " (ground truth spans [" + std::to_string(gt.front().t_ns) +
+                                     ", " + std::to_string(gt.back().t_ns) + "] ns, the frames [" +
+                                     std::to_string(frames.front().t_ns) + ", " +
+                                     std::to_string(frames.back().t_ns) + "] ns)");
     }
 
     // Per-method summary.

@@ -45,6 +45,7 @@ int main(int argc, char** argv) {
     std::cerr << "vins " << command << ": internal error: " << e.what() << '\n';
     return 1;
   }
-  std::cerr << "vins: unknown command '" << command << "'\n\n" << kUsage;
+  std::cerr << "vins: unknown command '" << command
+            << "' (commands: run, eval, sim, init-bench, track-bench, bench; see 'vins --help')\n";
   return 2;
 }

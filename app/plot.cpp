@@ -1,13 +1,17 @@
 #include "app/plot.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <limits>
 #include <stdexcept>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+
+#include "datasets/input_error.h"
 
 namespace vins::app {
 
@@ -341,13 +345,38 @@ cv::Mat render_trajectory_plot(const std::vector<factors::NavState>& states,
 }
 
 void write_png(const cv::Mat& image, const std::string& path) {
+  check_png_path(path);
   bool ok = false;
   try {
     ok = cv::imwrite(path, image);
-  } catch (const cv::Exception& e) {
-    throw std::runtime_error("cannot write plot '" + path + "': " + e.what());
+  } catch (const cv::Exception&) {
+    ok = false;  // OpenCV's own text names its source file, not the user's problem
   }
-  if (!ok) throw std::runtime_error("cannot write plot '" + path + "'");
+  if (!ok) {
+    throw datasets::InputError(datasets::InputErrorKind::kMissingPath, path, 0,
+                               "cannot write the plot");
+  }
+}
+
+void check_png_path(const std::string& path) {
+  const std::filesystem::path p(path);
+  std::string ext = p.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  if (ext != ".png") {
+    throw datasets::InputError(datasets::InputErrorKind::kMissingPath, path, 0,
+                               "a plot is written as PNG: give a file name ending in .png");
+  }
+  std::error_code ec;
+  const std::filesystem::path folder = p.parent_path();
+  if (!folder.empty() && !std::filesystem::is_directory(folder, ec)) {
+    throw datasets::InputError(datasets::InputErrorKind::kMissingPath, path, 0,
+                               "folder " + folder.string() + " does not exist");
+  }
+  if (std::filesystem::is_directory(p, ec)) {
+    throw datasets::InputError(datasets::InputErrorKind::kMissingPath, path, 0,
+                               "is a folder, not a file name");
+  }
 }
 
 }  // namespace vins::app

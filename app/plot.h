@@ -19,7 +19,11 @@ cv::Mat render_eval_plot(const EvalResult& result, const std::string& title);
 cv::Mat render_trajectory_plot(const std::vector<factors::NavState>& states,
                                const std::string& title);
 
-/// Writes `image` as PNG; throws std::runtime_error naming the path if it cannot.
+/// Writes `image` as PNG; throws datasets::InputError kMissingPath naming the path if it cannot.
 void write_png(const cv::Mat& image, const std::string& path);
+
+/// Throws datasets::InputError kMissingPath unless `path` ends in .png and its folder exists
+/// (checked before the work whose result it would hold).
+void check_png_path(const std::string& path);
 
 }  // namespace vins::app

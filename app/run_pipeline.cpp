@@ -10,6 +10,7 @@
 #include <optional>
 #include <sstream>
 
+#include "app/args.h"
 #include "app/evaluation.h"
 #include "app/plot.h"
 #include "app/progress.h"
@@ -48,7 +49,11 @@ void write_text(const fs::path& path, const std::string& text) {
     throw datasets::InputError(datasets::InputErrorKind::kMissingPath, path.string(), 0,
                                "cannot write file");
   }
-  out << text;
+  out << text << std::flush;
+  if (!out) {
+    throw datasets::InputError(datasets::InputErrorKind::kMissingPath, path.string(), 0,
+                               "write failed");
+  }
 }
 
 /// The camera calibration of the run: from the config, or from the dataset's sensor.yaml.
@@ -173,6 +178,10 @@ class CalibrationCsvWriter {
     if (!out_.is_open()) open();
     for (; written_ < samples.size(); ++written_) write(samples[written_]);
     out_ << std::flush;
+    if (!out_) {
+      throw datasets::InputError(datasets::InputErrorKind::kMissingPath, path_.string(), 0,
+                                 "write failed");
+    }
   }
 
  private:
@@ -259,6 +268,15 @@ JsonValue run_pipeline(const RunRequest& request) {
   const auto wall_start = std::chrono::steady_clock::now();
   const config::Config& cfg = request.config;
   const datasets::EurocDataset data = datasets::EurocDataset::open(request.dataset_dir);
+  data.check_imu_gaps(cfg.imu_max_gap_s);
+  const std::vector<datasets::ImageEntry>& listed = data.images();
+  const double span_s = static_cast<double>(listed.back().t_ns - listed.front().t_ns) * 1e-9;
+  if (request.start_s > span_s) {
+    std::ostringstream msg;
+    msg << "option '--start' (" << request.start_s << " s) is past the last image (" << span_s
+        << " s after the first)";
+    throw UsageError(msg.str());
+  }
 
   frontend::CameraCalibration calib;
   Eigen::Isometry3d T_b_c;
@@ -308,7 +326,7 @@ JsonValue run_pipeline(const RunRequest& request) {
   const std::int64_t first_t = images.empty() ? 0 : images.front().t_ns;
   CalibrationCsvWriter calibration_csv(out_dir / "calibration.csv", first_t);
   const std::int64_t start_t = first_t + static_cast<std::int64_t>(request.start_s * 1e9);
-  const std::int64_t end_t = request.end_s < 0.0
+  const std::int64_t end_t = request.end_s < 0.0 || request.end_s > span_s
                                  ? std::numeric_limits<std::int64_t>::max()
                                  : first_t + static_cast<std::int64_t>(request.end_s * 1e9);
 

@@ -115,6 +115,10 @@ int sim_command(const std::vector<std::string>& args) {
     o.cam_rate_hz = parser.get_double("cam-rate", o.cam_rate_hz);
     o.static_duration_s = parser.get_double("static-duration", o.static_duration_s);
     o.start_time_ns = parser.get_int("start-time-ns", o.start_time_ns);
+    // Negative is the simulator's "natural start" value, not a time; 4e18 ns leaves room for
+    // the sequence within int64 (year 2096).
+    if (parser.has("start-time-ns") && !(o.start_time_ns >= 0 && o.start_time_ns <= 4e18))
+      throw UsageError("option '--start-time-ns' must be in [0, 4e18] ns");
     o.pixel_noise_sigma = parser.get_double("pixel-noise", o.pixel_noise_sigma);
     o.brightness_amplitude = parser.get_double("brightness-amplitude", o.brightness_amplitude);
     o.brightness_period_s = parser.get_double("brightness-period", o.brightness_period_s);

@@ -144,10 +144,40 @@ TEST_F(EvalCliTest, PlotIsWritten) {
   cv::Mat gray;
   cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
   EXPECT_GT(cv::countNonZero(gray < 200), 20000);
-  const RunResult bad = run("--groundtruth '" + kGroundTruth + "' --estimate '" + est +
-                            "' --plot '" + (dir_ / "missing_dir" / "x.png").string() + "'");
-  EXPECT_EQ(bad.exit_code, 1);
-  EXPECT_NE(bad.err.find("vins eval: error: cannot write plot"), std::string::npos) << bad.err;
+  const std::string missing = (dir_ / "missing_dir" / "x.png").string();
+  const RunResult bad =
+      run("--groundtruth '" + kGroundTruth + "' --estimate '" + est + "' --plot '" + missing + "'");
+  EXPECT_EQ(bad.exit_code, 10);
+  EXPECT_EQ(bad.err, "vins eval: error: " + missing + ": folder " +
+                         (dir_ / "missing_dir").string() + " does not exist\n");
+  const std::string txt = (dir_ / "x.txt").string();
+  const RunResult not_png =
+      run("--groundtruth '" + kGroundTruth + "' --estimate '" + est + "' --plot '" + txt + "'");
+  EXPECT_EQ(not_png.exit_code, 10);
+  EXPECT_EQ(not_png.err, "vins eval: error: " + txt +
+                             ": a plot is written as PNG: give a file name ending in .png\n");
+}
+
+TEST_F(EvalCliTest, TooFewPosesAreNamedAsSuch) {
+  const std::string two = (dir_ / "two.tum").string();
+  {
+    std::ofstream out(two);
+    out << "1403715273.262142976 0 0 0 0 0 0 1\n1403715273.312142976 0 0 0 0 0 0 1\n";
+  }
+  const RunResult r = run("--groundtruth '" + kGroundTruth + "' --estimate '" + two + "'");
+  EXPECT_EQ(r.exit_code, 17);
+  EXPECT_NE(r.err.find(two + ": the estimate has 2 pose(s); at least 10 are needed to compare "
+                             "trajectories"),
+            std::string::npos)
+      << r.err;
+}
+
+TEST_F(EvalCliTest, HugeMaxDtDoesNotOverflow) {
+  const std::string est = (dir_ / "huge_dt.csv").string();
+  std::filesystem::copy_file(kGroundTruth, est, std::filesystem::copy_options::overwrite_existing);
+  const RunResult r =
+      run("--groundtruth '" + kGroundTruth + "' --estimate '" + est + "' --max-dt 1e12");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
 }
 
 TEST_F(EvalCliTest, MismatchedTimeBasesRefusedWithHint) {

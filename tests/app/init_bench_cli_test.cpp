@@ -3,7 +3,10 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
 
 #include "app/cli_test_util.h"
@@ -17,7 +20,8 @@ namespace fs = std::filesystem;
 
 const std::string kSimConfig = std::string(VINS_SOURCE_DIR) + "/config/sim/sim_mono_imu.yaml";
 
-std::string first_line(const std::string& s) { return s.substr(0, s.find('\n')); }
+/// A usage error is one line that points to the command's help.
+const std::string kHelp = " (see 'vins init-bench --help')\n";
 
 // A 3 s figure8 (61 frames, 0 to 3.0 s), rendered once for the whole suite.
 class InitBenchCli : public ::testing::Test {
@@ -50,6 +54,44 @@ TEST_F(InitBenchCli, DefaultsToThePaperProtocolWhateverTheRunsWindow) {
   EXPECT_EQ(json_number(r.out, "windows"), 3.0) << r.out;
 }
 
+TEST_F(InitBenchCli, ASequenceShorterThanOneWindowIsAnError) {
+  const Result r = vins::test::run_vins(base() + "--keyframes 10 --interval 0.5");
+  EXPECT_EQ(r.code, 17);
+  EXPECT_EQ(r.out, "vins init-bench: error: " + (dir_ / "mav0" / "cam0" / "data.csv").string() +
+                       ": the tracked frames span less than one window (10 keyframes 0.5 s "
+                       "apart)\n");
+}
+
+TEST_F(InitBenchCli, GroundTruthThatCoversNoWindowIsAnError) {
+  const fs::path copy = dir_.string() + "_shifted_gt";
+  fs::remove_all(copy);
+  fs::copy(dir_, copy, fs::copy_options::recursive);
+  const fs::path gt = copy / "mav0" / "state_groundtruth_estimate0" / "data.csv";
+  std::ifstream in(gt);
+  std::ostringstream shifted;
+  for (std::string line; std::getline(in, line);) {
+    if (!line.empty() && line[0] != '#') {
+      const std::size_t comma = line.find(',');
+      line =
+          std::to_string(std::stoll(line.substr(0, comma)) + 1000000000000LL) + line.substr(comma);
+    }
+    shifted << line << '\n';
+  }
+  in.close();
+  std::ofstream(gt) << shifted.str();
+  const Result r = vins::test::run_vins("init-bench --config " + kSimConfig + " --dataset " +
+                                        copy.string() + " --method drt_tight");
+  fs::remove_all(copy);
+  EXPECT_EQ(r.code, 17);
+  EXPECT_EQ(r.out.rfind("vins init-bench: error: " + gt.string() +
+                            ": none of the 3 windows can be evaluated: no ground truth at a "
+                            "keyframe time (ground truth spans [",
+                        0),
+            0u)
+      << r.out;
+  EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
+}
+
 TEST_F(InitBenchCli, KeyframesAndIntervalFlagsSetTheWindow) {
   const Result r = vins::test::run_vins(base() + "--json --keyframes 8 --interval 0.15");
   ASSERT_EQ(r.code, 0) << r.out;
@@ -62,24 +104,25 @@ TEST_F(InitBenchCli, KeyframesAndIntervalFlagsSetTheWindow) {
 TEST_F(InitBenchCli, BadWindowFlagsAreUsageErrors) {
   Result r = vins::test::run_vins(base() + "--keyframes 3");
   EXPECT_EQ(r.code, 2);
-  EXPECT_EQ(first_line(r.out), "vins init-bench: option '--keyframes' must be in [4, 30]");
+  EXPECT_EQ(r.out, "vins init-bench: option '--keyframes' must be in [4, 30]" + kHelp);
   r = vins::test::run_vins(base() + "--interval 0");
   EXPECT_EQ(r.code, 2);
-  EXPECT_EQ(first_line(r.out), "vins init-bench: option '--interval' must be in [0.02, 2] s");
+  EXPECT_EQ(r.out, "vins init-bench: option '--interval' must be in [0.02, 2] s" + kHelp);
 }
 
 TEST_F(InitBenchCli, RefusesTheRunsWindowKeysInSet) {
   const Result r = vins::test::run_vins(base() + "--set initializer.keyframe_interval_s=0.3");
   EXPECT_EQ(r.code, 2);
-  EXPECT_EQ(first_line(r.out),
+  EXPECT_EQ(r.out,
             "vins init-bench: the window geometry comes from --keyframes and "
-            "--interval, not from --set initializer.keyframe_interval_s");
+            "--interval, not from --set initializer.keyframe_interval_s" +
+                kHelp);
 }
 
 TEST_F(InitBenchCli, ObservabilityCheckFlag) {
   Result r = vins::test::run_vins(base() + "--check-observability maybe");
   EXPECT_EQ(r.code, 2);
-  EXPECT_EQ(first_line(r.out), "vins init-bench: option '--check-observability' must be on or off");
+  EXPECT_EQ(r.out, "vins init-bench: option '--check-observability' must be on or off" + kHelp);
   r = vins::test::run_vins(base() + "--json --check-observability on");
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("\"check_observability\": true"), std::string::npos) << r.out;

@@ -40,7 +40,9 @@ TEST(VinsCommand, NoArgumentsPrintsUsageAndExits2) {
 TEST(VinsCommand, UnknownCommandExits2) {
   const Result r = run("fly");
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.out.find("vins: unknown command 'fly'"), std::string::npos);
+  EXPECT_EQ(r.out,
+            "vins: unknown command 'fly' (commands: run, eval, sim, init-bench, track-bench, "
+            "bench; see 'vins --help')\n");
 }
 
 TEST(VinsCommand, HelpExits0) {
@@ -55,13 +57,13 @@ TEST(VinsCommand, HelpExits0) {
 TEST(VinsRun, MissingRequiredOptionExits2) {
   const Result r = run("run --dataset " + kClip);
   EXPECT_EQ(r.code, 2);
-  EXPECT_EQ(r.out.substr(0, r.out.find('\n')), "vins run: missing required option '--config'");
+  EXPECT_EQ(r.out, "vins run: missing required option '--config' (see 'vins run --help')\n");
 }
 
 TEST(VinsRun, UnknownOptionExits2) {
   const Result r = run("run --config x --dataset y --bogus");
   EXPECT_EQ(r.code, 2);
-  EXPECT_EQ(r.out.substr(0, r.out.find('\n')), "vins run: unknown option '--bogus'");
+  EXPECT_EQ(r.out, "vins run: unknown option '--bogus' (see 'vins run --help')\n");
 }
 
 TEST(VinsRun, BadSetOverrideExits3WithKey) {
@@ -103,6 +105,26 @@ TEST(VinsRun, WriteCalibrationIntoAMissingFolderExits10BeforeTheRun) {
             "vins run: error: /nonexistent/folder/c.yaml: cannot write file: folder "
             "/nonexistent/folder does not exist\n");
   EXPECT_FALSE(fs::exists(out / "trajectory.tum"));  // nothing was run
+}
+
+TEST(VinsRun, StartPastTheLastImageExits2BeforeTheRun) {
+  const fs::path out = temp_dir("startpast");
+  const Result r = run("run --quiet --config " + kEurocConfig + " --dataset " + kClip +
+                       " --output " + out.string() + " --start 100");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(r.out,
+            "vins run: option '--start' (100 s) is past the last image (4.7 s after the first) "
+            "(see 'vins run --help')\n");
+  EXPECT_FALSE(fs::exists(out / "trajectory.tum"));
+}
+
+TEST(VinsRun, AnOutputThatCannotBeWrittenExits10) {
+  const fs::path out = temp_dir("diskfull");
+  fs::create_symlink("/dev/full", out / "summary.json");  // every write fails: ENOSPC
+  const Result r = run("run --quiet --config " + kEurocConfig + " --dataset " + kClip +
+                       " --output " + out.string());
+  EXPECT_EQ(r.code, 10);
+  EXPECT_EQ(r.out, "vins run: error: " + (out / "summary.json").string() + ": write failed\n");
 }
 
 TEST(VinsRun, MissingDatasetExits10) {

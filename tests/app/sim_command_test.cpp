@@ -53,6 +53,10 @@ TEST(SimCommand, BadCommandLinesExit2WithOneLine) {
   EXPECT_NE(r.out.find("--gyr-bias"), std::string::npos) << r.out;
   r = run_sim("--trajectory figure8 --trajectory-file f.txt --output /tmp/x");
   EXPECT_EQ(r.code, 2);
+  r = run_sim("--start-time-ns -1 --output /tmp/x");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(r.out,
+            "vins sim: option '--start-time-ns' must be in [0, 4e18] ns (see 'vins sim --help')\n");
 }
 
 TEST(SimCommand, MissingTrajectoryFileIsBadInput) {
