@@ -132,6 +132,14 @@ int sim_command(const std::vector<std::string>& args) {
     o.min_clearance_m = parser.get_double("clearance", o.min_clearance_m);
     o.png_compression = static_cast<int>(parser.get_int("png-compression", o.png_compression));
     o.write_images = !parser.has("no-images");
+    // Options that only apply to one kind of trajectory would be silently ignored by another.
+    if (parser.has("static-duration") && o.trajectory != "static_start")
+      throw UsageError("option '--static-duration' applies to --trajectory static_start only");
+    if (parser.has("file-start") && o.trajectory_file.empty())
+      throw UsageError("option '--file-start' applies to --trajectory-file only");
+    // A sequence needs at least two camera frames to be one.
+    if (parser.has("duration") && o.duration_s > 0.0 && o.duration_s * o.cam_rate_hz < 1.0)
+      throw UsageError("option '--duration' is shorter than one camera period (1 / --cam-rate)");
     const auto errors = o.validate();
     if (!errors.empty()) {
       std::string msg = "invalid options: ";

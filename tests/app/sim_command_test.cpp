@@ -53,6 +53,21 @@ TEST(SimCommand, BadCommandLinesExit2WithOneLine) {
   EXPECT_NE(r.out.find("--gyr-bias"), std::string::npos) << r.out;
   r = run_sim("--trajectory figure8 --trajectory-file f.txt --output /tmp/x");
   EXPECT_EQ(r.code, 2);
+  r = run_sim("--trajectory figure8 --static-duration 1 --output /tmp/x");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(r.out,
+            "vins sim: option '--static-duration' applies to --trajectory static_start only (see "
+            "'vins sim --help')\n");
+  r = run_sim("--file-start 3 --output /tmp/x");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(r.out,
+            "vins sim: option '--file-start' applies to --trajectory-file only (see 'vins sim "
+            "--help')\n");
+  r = run_sim("--duration 1e-9 --output /tmp/x");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(r.out,
+            "vins sim: option '--duration' is shorter than one camera period (1 / --cam-rate) (see "
+            "'vins sim --help')\n");
   r = run_sim("--start-time-ns -1 --output /tmp/x");
   EXPECT_EQ(r.code, 2);
   EXPECT_EQ(r.out,
