@@ -206,7 +206,7 @@ class Reader : public KeyVisitor {
   void boolean(const std::string& key, bool& value) override {
     const Leaf* leaf = take(key);
     if (!leaf) return;
-    const std::string s = scalar(*leaf, key);
+    const std::string s = unquoted(*leaf, key, "true or false");
     if (s == "true") {
       value = true;
     } else if (s == "false") {
@@ -300,7 +300,14 @@ class Reader : public KeyVisitor {
     fail(leaf, key, "expected a finite number, got '" + s + "'");
   }
   double as_number(const Leaf& leaf, const std::string& key) const {
-    return parse_number(leaf, key, scalar(leaf, key));
+    return parse_number(leaf, key, unquoted(leaf, key, "a number"));
+  }
+  /// The scalar of a plain (unquoted) value: "150" in quotes is a string, not a number.
+  std::string unquoted(const Leaf& leaf, const std::string& key, const std::string& what) const {
+    const std::string s = scalar(leaf, key);
+    if (leaf.node.Tag() == "!")
+      fail(leaf, key, "expected " + what + ", got the string \"" + s + "\"");
+    return s;
   }
   std::vector<double> as_numbers(const Leaf& leaf, const std::string& key, std::size_t n) const {
     if (!leaf.node.IsSequence() || leaf.node.size() != n) {
