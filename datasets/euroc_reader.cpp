@@ -238,7 +238,13 @@ cv::Mat EurocDataset::load_image(std::size_t index) const {
   }
   cv::Mat image;
   try {
-    if (!png_.decode(path, &image)) image = cv::imread(path, cv::IMREAD_GRAYSCALE);
+    if (!png_.decode(path, &image)) {
+      if (!png_.damage().empty()) {
+        throw InputError(InputErrorKind::kImageUnreadable, path, 0,
+                         "cannot decode image: " + png_.damage() + listed);
+      }
+      image = cv::imread(path, cv::IMREAD_GRAYSCALE);
+    }
   } catch (const cv::Exception& e) {
     throw InputError(InputErrorKind::kImageUnreadable, path, 0,
                      "cannot decode image: " + e.err + listed);

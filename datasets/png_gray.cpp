@@ -39,6 +39,36 @@ bool read_file(const std::string& path, Bytes* bytes) {
   return std::fread(bytes->data(), 1, bytes->size(), f.get()) == bytes->size();
 }
 
+/// Why a PNG file's chunk structure is broken (lengths, CRCs, IEND), or "" when it is sound.
+/// Found here, the damage need not go to libpng, which prints its own error lines to stderr.
+std::string structure_damage(const Bytes& bytes) {
+  const std::size_t n = bytes.size();
+  char text[160];
+  for (std::size_t pos = kSignature.size();;) {
+    if (n - pos < 12) {
+      std::snprintf(text, sizeof(text),
+                    "truncated PNG: %zu bytes, the file ends inside a chunk header at byte %zu", n,
+                    pos);
+      return text;
+    }
+    const std::uint32_t length = be32(&bytes[pos]);
+    const unsigned char* type = &bytes[pos + 4];
+    if (length > n - pos - 12) {
+      std::snprintf(text, sizeof(text),
+                    "truncated PNG: %zu bytes, chunk at byte %zu claims %u bytes of data", n, pos,
+                    length);
+      return text;
+    }
+    const uLong crc = crc32(crc32(0L, Z_NULL, 0), type, length + 4);
+    if (crc != be32(type + 4 + length)) {
+      std::snprintf(text, sizeof(text), "damaged PNG: the chunk at byte %zu fails its CRC", pos);
+      return text;
+    }
+    if (std::memcmp(type, "IEND", 4) == 0) return "";
+    pos += 12 + static_cast<std::size_t>(length);
+  }
+}
+
 /// Ancillary chunks that do not change the pixels cv::imread(IMREAD_GRAYSCALE) returns.
 bool harmless_ancillary(const unsigned char* type) {
   static constexpr std::array<const char*, 5> kTypes = {"tEXt", "zTXt", "iTXt", "tIME", "pHYs"};
@@ -173,10 +203,18 @@ class IdatStream {
 }  // namespace
 
 bool GrayPngDecoder::decode(const std::string& path, cv::Mat* image) {
+  damage_.clear();
   if (!read_file(path, &file_)) return false;
+  const std::size_t n = file_.size();
+  if (n < kSignature.size() || std::memcmp(file_.data(), kSignature.data(), 8) != 0) return false;
+  if (decode_png(image)) return true;
+  damage_ = structure_damage(file_);
+  return false;
+}
+
+bool GrayPngDecoder::decode_png(cv::Mat* image) {
   const Bytes& bytes = file_;
   const std::size_t n = bytes.size();
-  if (n < kSignature.size() || std::memcmp(bytes.data(), kSignature.data(), 8) != 0) return false;
 
   std::uint32_t width = 0, height = 0;
   std::vector<std::pair<const unsigned char*, std::size_t>> idat;

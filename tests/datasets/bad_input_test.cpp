@@ -211,7 +211,21 @@ std::vector<BadCase> bad_cases() {
       {"CorruptPng", "a truncated png (checked when the image is loaded)",
        [png1](const fs::path& m) { fs::resize_file(m / "cam0/data" / png1, 64); },
        K::kImageUnreadable,
-       "{M}/cam0/data/" + png1 + ": cannot decode image (listed at {M}/cam0/data.csv:3)", 1},
+       "{M}/cam0/data/" + png1 +
+           ": cannot decode image: truncated PNG: 64 bytes, chunk at byte 33 claims 1608 bytes "
+           "of data (listed at {M}/cam0/data.csv:3)",
+       1},
+      {"DamagedPng", "a png with one byte of its image data changed (checked when loaded)",
+       [png1](const fs::path& m) {
+         std::fstream f(m / "cam0/data" / png1, std::ios::in | std::ios::out | std::ios::binary);
+         f.seekp(50);
+         f.put('\x5a');
+       },
+       K::kImageUnreadable,
+       "{M}/cam0/data/" + png1 +
+           ": cannot decode image: damaged PNG: the chunk at byte 33 fails its CRC (listed at "
+           "{M}/cam0/data.csv:3)",
+       1},
       {"NotAPng", "a text file named .png (checked when loaded)",
        [](const fs::path& m) { write_text(m / "cam0/data" / (image_t(0) + ".png"), "hello\n"); },
        K::kImageUnreadable,
