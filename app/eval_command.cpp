@@ -19,6 +19,10 @@ namespace {
 /// Parses "a,b,c" into positive numbers; throws UsageError naming the option.
 std::vector<double> parse_positive_list(const std::string& option, const std::string& text) {
   std::vector<double> values;
+  if (!text.empty() && text.back() == ',') {
+    throw UsageError("option '--" + option + "' expects comma-separated positive numbers, got '" +
+                     text + "' (a trailing comma)");
+  }
   std::stringstream in(text);
   std::string item;
   while (std::getline(in, item, ',')) {

@@ -254,6 +254,13 @@ class Reader : public KeyVisitor {
     // Re-orthonormalize only what is visibly off, so that written values read back exactly.
     value.linear() = orth > 1e-12 ? Eigen::Quaterniond(R).normalized().toRotationMatrix() : R;
     value.translation() = m.block<3, 1>(0, 3);
+    // A camera 100 m from its IMU is a unit mix-up (mm written as m), not a rig.
+    if (!(value.translation().norm() <= 100.0)) {
+      std::ostringstream msg;
+      msg << "the translation is " << value.translation().norm()
+          << " m from the body frame (at most 100 m)";
+      fail(*leaf, key, msg.str());
+    }
   }
   void string_list(const std::string& key, std::vector<std::string>& value,
                    const std::vector<std::string>& allowed) override {
@@ -265,6 +272,9 @@ class Reader : public KeyVisitor {
       const std::string s = item.IsScalar() ? item.Scalar() : "";
       if (std::find(allowed.begin(), allowed.end(), s) == allowed.end()) {
         fail(*leaf, key, "unknown entry '" + s + "' (allowed: " + join(allowed) + ")");
+      }
+      if (std::find(value.begin(), value.end(), s) != value.end()) {
+        fail(*leaf, key, "'" + s + "' is listed twice");
       }
       value.push_back(s);
     }

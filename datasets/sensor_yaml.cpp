@@ -16,7 +16,10 @@ namespace vins::datasets {
 
 namespace {
 
-constexpr double kRotationTolerance = 1e-4;  ///< max |R^T R - I| entry accepted as a rotation
+constexpr double kRotationTolerance = 1e-4;    ///< max |R^T R - I| entry accepted as a rotation
+constexpr double kMaxSensorDistanceM = 100.0;  ///< farther from the body, T_BS is a mistake
+constexpr double kMinRateHz = 1.0;             ///< sensor rates outside [1, 100000] Hz are typos
+constexpr double kMaxRateHz = 100000.0;
 
 std::string format_number(double v) {
   std::ostringstream out;
@@ -153,6 +156,21 @@ class SensorFile {
     T->setIdentity();
     T->linear() = svd.matrixU() * svd.matrixV().transpose();
     T->translation() = raw->topRightCorner<3, 1>();
+    const double distance = T->translation().norm();
+    if (!(distance <= kMaxSensorDistanceM)) {
+      fail("T_BS", "the sensor is " + format_number(distance) + " m from the body frame (at most " +
+                       format_number(kMaxSensorDistanceM) + " m)");
+    }
+  }
+
+  /// A number under `key` within [lo, hi] (`unit` names it in the message).
+  double within(const std::string& key, double lo, double hi, const std::string& unit) const {
+    const double v = number(key);
+    if (!(v >= lo && v <= hi)) {
+      fail(key, "must be in [" + format_number(lo) + ", " + format_number(hi) + "] " + unit +
+                    " (found " + format_number(v) + ")");
+    }
+    return v;
   }
 
   const std::string& path() const { return path_; }
@@ -207,7 +225,7 @@ CameraSensor read_camera_sensor(const std::string& path) {
   file.check_sensor_type("camera");
   CameraSensor sensor;
   file.transform(&sensor.T_BS_file, &sensor.T_b_c);
-  sensor.rate_hz = file.positive("rate_hz");
+  sensor.rate_hz = file.within("rate_hz", kMinRateHz, kMaxRateHz, "Hz");
 
   const std::vector<double> res = file.numbers("resolution", 2, "integers (width, height)");
   for (std::size_t i = 0; i < 2; ++i) {
@@ -252,7 +270,7 @@ ImuSensor read_imu_sensor(const std::string& path) {
   file.check_sensor_type("imu");
   ImuSensor sensor;
   file.transform(&sensor.T_BS_file, &sensor.T_b_s);
-  sensor.rate_hz = file.positive("rate_hz");
+  sensor.rate_hz = file.within("rate_hz", kMinRateHz, kMaxRateHz, "Hz");
   sensor.noise.gyr_n = file.positive("gyroscope_noise_density");
   sensor.noise.gyr_w = file.positive("gyroscope_random_walk");
   sensor.noise.acc_n = file.positive("accelerometer_noise_density");

@@ -201,6 +201,9 @@ TEST_F(EvalCliTest, BadInputsAndUsageExitCodes) {
   EXPECT_EQ(run("--groundtruth a --estimate b --align se2").exit_code, 2);
   EXPECT_EQ(run("--groundtruth a --estimate b --max-dt -1").exit_code, 2);
   EXPECT_EQ(run("--groundtruth a --estimate b --rpe 5,x").exit_code, 2);
+  EXPECT_EQ(run("--groundtruth a --estimate b --rpe 1,").err,
+            "vins eval: option '--rpe' expects comma-separated positive numbers, got '1,' (a "
+            "trailing comma) (see 'vins eval --help')\n");
   EXPECT_EQ(run("--groundtruth a --estimate b --bogus").exit_code, 2);
   const RunResult missing =
       run("--groundtruth '" + (dir_ / "nope.csv").string() + "' --estimate '" + kGroundTruth + "'");

@@ -177,6 +177,17 @@ INSTANTIATE_TEST_SUITE_P(
                   {},
                   "FILE: tracker.equalize (line 8): expected true or false, got the string "
                   "\"true\""},
+        ErrorCase{"FormatListedTwice",
+                  kM + "output:\n  formats: [tum, tum]\n",
+                  {},
+                  "FILE: output.formats (line 8): 'tum' is listed twice"},
+        ErrorCase{"CameraFarFromTheBody",
+                  "camera:\n  intrinsics: [458, 457, 367, 248]\n  distortion: [0, 0, 0, 0]\n"
+                  "  T_b_c: [1, 0, 0, 2000, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]\nimu:\n"
+                  "  acc_n: 0.01\n  gyr_n: 0.001\n  acc_w: 0.001\n  gyr_w: 1.0e-5\n",
+                  {},
+                  "FILE: camera.T_b_c (line 4): the translation is 2000 m from the body frame (at "
+                  "most 100 m)"},
         ErrorCase{"DuplicateKey",
                   kM + "tracker:\n  max_features: 150\n  max_features: 100\n",
                   {},

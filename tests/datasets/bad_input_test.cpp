@@ -317,7 +317,12 @@ std::vector<BadCase> bad_cases() {
        "{M}/imu0/sensor.yaml: key 'accelerometer_noise_density': must be a number"},
       {"ImuRateZero", "imu0 rate_hz: 0",
        [](const fs::path& m) { replace_text(m / kImuYaml, "rate_hz: 200", "rate_hz: 0"); },
-       K::kCalibration, "{M}/imu0/sensor.yaml: key 'rate_hz': must be > 0 (found 0)"},
+       K::kCalibration, "{M}/imu0/sensor.yaml: key 'rate_hz': must be in [1, 100000] Hz (found 0)"},
+      {"CameraFarFromTheBody", "cam0 T_BS x translation of 2000 m (mm written as m)",
+       [](const fs::path& m) { replace_text(m / kCamYaml, "-0.0216401454975", "-2000.0"); },
+       K::kCalibration,
+       "{M}/cam0/sensor.yaml: key 'T_BS': the sensor is 2000 m from the body frame (at most 100 "
+       "m)"},
       {"SwappedSensorYaml", "imu0's sensor.yaml copied into cam0/",
        [](const fs::path& m) {
          fs::copy_file(m / kImuYaml, m / kCamYaml, fs::copy_options::overwrite_existing);
