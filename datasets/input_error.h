@@ -19,7 +19,8 @@ enum class InputErrorKind {
   kImuGap = 18,           ///< an IMU gap longer than the configured limit
 };
 
-/// Bad input: what() is one line "FILE:LINE: message" (or "FILE: message").
+/// Bad input: what() is one line "FILE:LINE: message" (or "FILE: message"); control bytes in
+/// it (from a damaged field) are shown as \xNN.
 class InputError : public std::runtime_error {
  public:
   InputError(InputErrorKind kind, const std::string& file, int line, const std::string& message);

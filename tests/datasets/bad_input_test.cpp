@@ -183,6 +183,10 @@ std::vector<BadCase> bad_cases() {
       {"ImuOverflow", "IMU value that overflows a double",
        [](const fs::path& m) { set_field(m / kImuCsv, 8, 1, "1e999"); }, K::kNonFinite,
        "{M}/imu0/data.csv:8: column 2 (w_RS_S_x [rad s^-1]): '1e999' overflows a double"},
+      {"ImuNulByte", "a NUL byte inside an IMU value (shown as \\x00, the message stays one line)",
+       [](const fs::path& m) { set_field(m / kImuCsv, 12, 6, std::string("9.8\0", 4)); },
+       K::kMalformedRow,
+       "{M}/imu0/data.csv:12: column 7 (a_RS_S_z [m s^-2]): '9.8\\x00' is not a number"},
       {"ImuGyroBeyondRange", "gyroscope value no IMU measures (it would integrate to NaN)",
        [](const fs::path& m) { set_field(m / kImuCsv, 9, 2, "1e300"); }, K::kNonFinite,
        "{M}/imu0/data.csv:9: column 3 (w_RS_S_y [rad s^-1]): 1e300 is beyond any IMU's range "
