@@ -13,6 +13,8 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace {
 
@@ -53,25 +55,20 @@ TEST(SimCommand, BadCommandLinesExit2WithOneLine) {
   EXPECT_NE(r.out.find("--gyr-bias"), std::string::npos) << r.out;
   r = run_sim("--trajectory figure8 --trajectory-file f.txt --output /tmp/x");
   EXPECT_EQ(r.code, 2);
-  r = run_sim("--trajectory figure8 --static-duration 1 --output /tmp/x");
-  EXPECT_EQ(r.code, 2);
-  EXPECT_EQ(r.out,
-            "vins sim: option '--static-duration' applies to --trajectory static_start only (see "
-            "'vins sim --help')\n");
-  r = run_sim("--file-start 3 --output /tmp/x");
-  EXPECT_EQ(r.code, 2);
-  EXPECT_EQ(r.out,
-            "vins sim: option '--file-start' applies to --trajectory-file only (see 'vins sim "
-            "--help')\n");
-  r = run_sim("--duration 1e-9 --output /tmp/x");
-  EXPECT_EQ(r.code, 2);
-  EXPECT_EQ(r.out,
-            "vins sim: option '--duration' is shorter than one camera period (1 / --cam-rate) (see "
-            "'vins sim --help')\n");
-  r = run_sim("--start-time-ns -1 --output /tmp/x");
-  EXPECT_EQ(r.code, 2);
-  EXPECT_EQ(r.out,
-            "vins sim: option '--start-time-ns' must be in [0, 4e18] ns (see 'vins sim --help')\n");
+  // Options the chosen trajectory would ignore, and values that are not a sequence: the
+  // whole output is one line.
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"--trajectory figure8 --static-duration 1",
+       "option '--static-duration' applies to --trajectory static_start only"},
+      {"--file-start 3", "option '--file-start' applies to --trajectory-file only"},
+      {"--duration 1e-9", "option '--duration' is shorter than one camera period (1 / --cam-rate)"},
+      {"--start-time-ns -1", "option '--start-time-ns' must be in [0, 4e18] ns"},
+  };
+  for (const auto& [args, message] : cases) {
+    r = run_sim(args + " --output /tmp/x");
+    EXPECT_EQ(r.code, 2) << args;
+    EXPECT_EQ(r.out, "vins sim: " + message + " (see 'vins sim --help')\n");
+  }
 }
 
 TEST(SimCommand, MissingTrajectoryFileIsBadInput) {
