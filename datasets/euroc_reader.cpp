@@ -22,6 +22,7 @@ constexpr double kGapFactor = 2.5;  ///< an IMU gap is longer than this many nom
 // about 200 g). A value past these is a corrupted row; integrated, it would only produce NaN.
 constexpr double kMaxGyroRadS = 100.0;
 constexpr double kMaxAccMS2 = 2000.0;
+constexpr double kRateMismatch = 1.5;  ///< median IMU period vs 1 / rate_hz: allowed factor
 
 /// Throws kTimestampOrder unless t is after the previous timestamp (prev_line > 0 if any).
 void check_order(const CsvTable& table, const CsvRow& row, std::int64_t t, std::int64_t prev_t,
@@ -162,6 +163,22 @@ EurocDataset EurocDataset::open(const std::string& dir) {
   ds.imu_csv_ = (imu0 / "data.csv").string();
   read_imu_csv(ds.imu_csv_, &ds.imu_, &ds.imu_lines_);
   const double period_ns = 1e9 / ds.imu_sensor_.rate_hz;
+  if (ds.imu_.size() >= 3) {
+    // The gap test measures against the nominal rate, so it must be the samples' rate.
+    std::vector<std::int64_t> dt(ds.imu_.size() - 1);
+    for (std::size_t i = 1; i < ds.imu_.size(); ++i)
+      dt[i - 1] = ds.imu_[i].t_ns - ds.imu_[i - 1].t_ns;
+    std::nth_element(dt.begin(), dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2), dt.end());
+    const double median_ns = static_cast<double>(dt[dt.size() / 2]);
+    if (median_ns > kRateMismatch * period_ns || median_ns < period_ns / kRateMismatch) {
+      std::ostringstream text;
+      text << "key 'rate_hz': " << ds.imu_sensor_.rate_hz << " Hz, but the samples in "
+           << ds.imu_csv_ << " are a median " << median_ns * 1e-6 << " ms apart ("
+           << 1e9 / median_ns << " Hz)";
+      throw InputError(InputErrorKind::kCalibration, (imu0 / "sensor.yaml").string(), 0,
+                       text.str());
+    }
+  }
   for (std::size_t i = 1; i < ds.imu_.size(); ++i) {
     const double dt_ns = static_cast<double>(ds.imu_[i].t_ns - ds.imu_[i - 1].t_ns);
     if (dt_ns > kGapFactor * period_ns) ++ds.report_.imu_gaps;

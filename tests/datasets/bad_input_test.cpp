@@ -322,6 +322,11 @@ std::vector<BadCase> bad_cases() {
       {"ImuRateZero", "imu0 rate_hz: 0",
        [](const fs::path& m) { replace_text(m / kImuYaml, "rate_hz: 200", "rate_hz: 0"); },
        K::kCalibration, "{M}/imu0/sensor.yaml: key 'rate_hz': must be in [1, 100000] Hz (found 0)"},
+      {"ImuRateMismatch", "imu0 rate_hz: 20 for samples 5 ms apart",
+       [](const fs::path& m) { replace_text(m / kImuYaml, "rate_hz: 200", "rate_hz: 20"); },
+       K::kCalibration,
+       "{M}/imu0/sensor.yaml: key 'rate_hz': 20 Hz, but the samples in {M}/imu0/data.csv are a "
+       "median 5 ms apart (200 Hz)"},
       {"CameraFarFromTheBody", "cam0 T_BS x translation of 2000 m (mm written as m)",
        [](const fs::path& m) { replace_text(m / kCamYaml, "-0.0216401454975", "-2000.0"); },
        K::kCalibration,
