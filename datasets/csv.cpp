@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <sstream>
 #include <system_error>
 
 #include "datasets/input_error.h"
@@ -195,6 +196,18 @@ double parse_double(const CsvTable& table, const CsvRow& row, std::size_t col) {
   if (!std::isfinite(value)) {
     fail(InputErrorKind::kNonFinite, table, row,
          table.column_name(col) + ": '" + text + "' is not finite");
+  }
+  return value;
+}
+
+double parse_bounded(const CsvTable& table, const CsvRow& row, std::size_t col, double limit,
+                     const std::string& unit, const std::string& what) {
+  const double value = parse_double(table, row, col);
+  if (std::abs(value) > limit) {
+    std::ostringstream text;
+    text << table.column_name(col) << ": " << row.fields[col] << " is beyond " << what
+         << " (at most " << limit << " " << unit << ")";
+    fail(InputErrorKind::kNonFinite, table, row, text.str());
   }
   return value;
 }

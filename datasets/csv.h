@@ -55,6 +55,16 @@ std::int64_t parse_int64(const CsvTable& table, const CsvRow& row, std::size_t c
 /// NaN, Inf or a value that overflows a double.
 double parse_double(const CsvTable& table, const CsvRow& row, std::size_t col);
 
+/// parse_double, and kNonFinite unless |value| <= limit: "<column>: <text> is beyond <what>
+/// (at most <limit> <unit>)". For values no sensor or trajectory has: a corrupted field.
+double parse_bounded(const CsvTable& table, const CsvRow& row, std::size_t col, double limit,
+                     const std::string& unit, const std::string& what);
+
+/// Limits of parse_bounded for trajectories: positions within 1e8 m of the origin (UTM and
+/// ECEF coordinates included), speeds below 1e4 m/s.
+inline constexpr double kMaxPositionM = 1e8;
+inline constexpr double kMaxSpeedMS = 1e4;
+
 /// True when `text` is entirely a decimal number (as parse_double accepts, NaN/Inf included).
 bool is_number(const std::string& text);
 

@@ -46,19 +46,6 @@ CsvTable read_nonempty(const std::string& path) {
   return table;
 }
 
-/// Parses column `col` and checks |value| <= limit (a sensor's range).
-double parse_in_range(const CsvTable& table, const CsvRow& row, std::size_t col, double limit,
-                      const char* unit) {
-  const double value = parse_double(table, row, col);
-  if (std::abs(value) > limit) {
-    std::ostringstream text;
-    text << table.column_name(col) << ": " << row.fields[col]
-         << " is beyond any IMU's range (at most " << limit << " " << unit << ")";
-    throw InputError(InputErrorKind::kNonFinite, table.path, row.line, text.str());
-  }
-  return value;
-}
-
 /// IMU samples and the csv line of each.
 void read_imu_csv(const std::string& path, std::vector<factors::ImuSample>* samples,
                   std::vector<int>* lines) {
@@ -72,8 +59,8 @@ void read_imu_csv(const std::string& path, std::vector<factors::ImuSample>* samp
     s.t_ns = parse_int64(table, row, 0);
     for (int i = 0; i < 3; ++i) {
       const std::size_t k = static_cast<std::size_t>(i);
-      s.gyr[i] = parse_in_range(table, row, 1 + k, kMaxGyroRadS, "rad/s");
-      s.acc[i] = parse_in_range(table, row, 4 + k, kMaxAccMS2, "m/s^2");
+      s.gyr[i] = parse_bounded(table, row, 1 + k, kMaxGyroRadS, "rad/s", "any IMU's range");
+      s.acc[i] = parse_bounded(table, row, 4 + k, kMaxAccMS2, "m/s^2", "any IMU's range");
     }
     check_order(table, row, s.t_ns, samples->empty() ? 0 : samples->back().t_ns, prev_line);
     prev_line = row.line;
@@ -93,6 +80,10 @@ std::vector<factors::NavState> read_groundtruth_csv(const std::string& path) {
     factors::NavState s;
     s.t_ns = parse_int64(table, row, 0);
     for (std::size_t i = 1; i < 17; ++i) v[i] = parse_double(table, row, i);
+    for (std::size_t i = 1; i <= 3; ++i)
+      parse_bounded(table, row, i, kMaxPositionM, "m", "any trajectory's extent");
+    for (std::size_t i = 8; i <= 10; ++i)
+      parse_bounded(table, row, i, kMaxSpeedMS, "m/s", "any vehicle's speed");
     s.p_w_b = Eigen::Vector3d(v[1], v[2], v[3]);
     Eigen::Quaterniond q(v[4], v[5], v[6], v[7]);
     const double norm = q.norm();

@@ -64,6 +64,11 @@ std::string structure_damage(const Bytes& bytes) {
       std::snprintf(text, sizeof(text), "damaged PNG: the chunk at byte %zu fails its CRC", pos);
       return text;
     }
+    if (pos == kSignature.size() && std::memcmp(type, "IHDR", 4) != 0) {
+      std::snprintf(text, sizeof(text), "damaged PNG: the first chunk is %.4s, not IHDR",
+                    reinterpret_cast<const char*>(type));
+      return text;
+    }
     if (std::memcmp(type, "IEND", 4) == 0) return "";
     pos += 12 + static_cast<std::size_t>(length);
   }
@@ -207,8 +212,10 @@ bool GrayPngDecoder::decode(const std::string& path, cv::Mat* image) {
   if (!read_file(path, &file_)) return false;
   const std::size_t n = file_.size();
   if (n < kSignature.size() || std::memcmp(file_.data(), kSignature.data(), 8) != 0) return false;
+  bad_data_.clear();
   if (decode_png(image)) return true;
   damage_ = structure_damage(file_);
+  if (damage_.empty()) damage_ = bad_data_;
   return false;
 }
 
@@ -249,7 +256,17 @@ bool GrayPngDecoder::decode_png(cv::Mat* image) {
     }
     pos += 12 + static_cast<std::size_t>(length);
   }
-  if (idat.empty()) return false;
+  // From here the file is an 8-bit gray PNG with known chunks only, which this decoder reads
+  // as libpng does: data that does not decode is damage, not a kind of PNG to leave to OpenCV.
+  char text[160];
+  std::snprintf(text, sizeof(text),
+                "damaged PNG: its image data does not decode to the %ux%u gray pixels of its "
+                "header",
+                width, height);
+  if (idat.empty()) {
+    bad_data_ = "damaged PNG: no image data (IDAT) before its end (IEND)";
+    return false;
+  }
 
   const auto w = static_cast<int>(width);
   const std::size_t stride = static_cast<std::size_t>(width) + 1;  // filter byte + pixels
@@ -259,7 +276,10 @@ bool GrayPngDecoder::decode_png(cv::Mat* image) {
   cv::Mat out(static_cast<int>(height), w, CV_8UC1);
   for (int y0 = 0; y0 < out.rows; y0 += kGroup) {
     const int count = std::min(kGroup, out.rows - y0);
-    if (!stream.read(rows_.data(), stride * static_cast<std::size_t>(count))) return false;
+    if (!stream.read(rows_.data(), stride * static_cast<std::size_t>(count))) {
+      bad_data_ = text;
+      return false;
+    }
     const auto raw = [&](int r) { return rows_.data() + stride * static_cast<std::size_t>(r); };
     for (int r = 0; r < count;) {
       const int y = y0 + r;
@@ -279,7 +299,10 @@ bool GrayPngDecoder::decode_png(cv::Mat* image) {
           continue;
         }
       }
-      if (!unfilter_row(raw(r)[0], raw(r) + 1, prev, w, out.ptr<unsigned char>(y))) return false;
+      if (!unfilter_row(raw(r)[0], raw(r) + 1, prev, w, out.ptr<unsigned char>(y))) {
+        bad_data_ = text;
+        return false;
+      }
       ++r;
     }
   }

@@ -3,9 +3,9 @@
 // per row; libpng's Paeth filter for one-byte pixels branches on every pixel, which made PNG
 // decoding about a fifth of a `vins run`. Anything else (colour, 16 bit, palette, interlaced,
 // unknown chunks) is declined, and the caller decodes the file with OpenCV, so the result stays
-// OpenCV's. A PNG whose chunk structure is damaged (truncated, a CRC that fails) is declined
-// with the reason in damage(), so that the caller reports it without handing the file to libpng,
-// which prints error lines of its own.
+// OpenCV's. A damaged PNG (truncated, a CRC that fails, or an 8-bit gray PNG whose image data
+// does not decode) is declined with the reason in damage(), so that the caller reports it
+// without handing the file to libpng, which prints error lines of its own.
 #pragma once
 
 #include <string>
@@ -24,14 +24,15 @@ class GrayPngDecoder {
   /// other than IHDR, IDAT, IEND and text/time/pHYs, a CRC or zlib error, or too much or too
   /// little image data.
   bool decode(const std::string& path, cv::Mat* image);
-  /// After decode() returned false for a file with the PNG signature: why its chunk structure
-  /// is broken, or "" when it is sound (another kind of PNG: let OpenCV decode it).
+  /// After decode() returned false for a file with the PNG signature: why it is damaged, or ""
+  /// when it is sound (another kind of PNG: let OpenCV decode it).
   const std::string& damage() const { return damage_; }
 
  private:
   bool decode_png(cv::Mat* image);  // decode() once the file is read and starts like a PNG
 
   std::string damage_;
+  std::string bad_data_;  // decode_png: why an 8-bit gray PNG's image data did not decode
   std::vector<unsigned char> file_;   // the whole file
   std::vector<unsigned char> rows_;   // a group of inflated rows: filter byte + pixels each
   std::vector<unsigned char> zeros_;  // the row above the first

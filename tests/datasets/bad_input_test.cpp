@@ -359,6 +359,14 @@ std::vector<BadCase> bad_cases() {
       {"GroundTruthNaN", "NaN position in the ground truth",
        [](const fs::path& m) { set_field(m / kGtCsv, 4, 1, "NaN"); }, K::kNonFinite,
        "{M}/state_groundtruth_estimate0/data.csv:4: column 2 (p_RS_R_x [m]): 'NaN' is not finite"},
+      {"GroundTruthPositionBeyondRange", "ground-truth position of 1e300 m (eval gave garbage)",
+       [](const fs::path& m) { set_field(m / kGtCsv, 5, 2, "1e300"); }, K::kNonFinite,
+       "{M}/state_groundtruth_estimate0/data.csv:5: column 3 (p_RS_R_y [m]): 1e300 is beyond any "
+       "trajectory's extent (at most 1e+08 m)"},
+      {"GroundTruthSpeedBeyondRange", "ground-truth velocity of 1e5 m/s",
+       [](const fs::path& m) { set_field(m / kGtCsv, 6, 9, "-1e5"); }, K::kNonFinite,
+       "{M}/state_groundtruth_estimate0/data.csv:6: column 10 (v_RS_R_y [m s^-1]): -1e5 is beyond "
+       "any vehicle's speed (at most 10000 m/s)"},
       {"GroundTruthZeroQuaternion", "ground-truth quaternion (0, 0, 0, 0)",
        [](const fs::path& m) {
          edit_fields(m / kGtCsv, 5, [](auto& f) { f[4] = f[5] = f[6] = f[7] = "0"; });

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -118,13 +119,16 @@ cv::Mat random_image(int width, int height, int seed) {
   return img;
 }
 
-/// Decodes the bytes with the fast decoder (writing them to a file first).
-bool decode_bytes(const std::string& bytes, cv::Mat* out) {
+/// Decodes the bytes with the fast decoder (writing them to a file first); *damage gets the
+/// decoder's damage() when given.
+bool decode_bytes(const std::string& bytes, cv::Mat* out, std::string* damage = nullptr) {
   TempDir dir("png");
   const fs::path p = dir.path() / "image.png";
   write_text(p, bytes);
   GrayPngDecoder decoder;
-  return decoder.decode(p.string(), out);
+  const bool ok = decoder.decode(p.string(), out);
+  if (damage) *damage = decoder.damage();
+  return ok;
 }
 
 void expect_same(const cv::Mat& a, const cv::Mat& b) {
@@ -228,11 +232,31 @@ TEST(GrayPng, DeclinesEveryOtherFileLeavingTheOutputUntouched) {
   cases.emplace_back("not zlib", kSignature + ihdr(20, 6) + chunk("IDAT", std::string(200, 'x')) +
                                      chunk("IEND", ""));
 
+  // Damaged files are reported by the decoder (libpng would print its own error line); sound
+  // PNGs of other kinds, and files that are no PNG at all, are left to OpenCV.
+  const std::map<std::string, std::string> damaged = {
+      {"signature only", "truncated PNG"},
+      {"truncated", "truncated PNG"},
+      {"no IEND", "truncated PNG"},
+      {"bad IHDR crc", "damaged PNG: the chunk at byte 8 fails its CRC"},
+      {"bad IDAT crc", "damaged PNG: the chunk at byte 33 fails its CRC"},
+      {"IDAT before IHDR", "damaged PNG: the first chunk is IDAT, not IHDR"},
+      {"too few rows", "damaged PNG: its image data does not decode to the 20x7 gray pixels"},
+      {"filter type 5", "damaged PNG: its image data does not decode to the 20x6 gray pixels"},
+      {"not zlib", "damaged PNG: its image data does not decode to the 20x6 gray pixels"},
+  };
   for (const auto& [name, bytes] : cases) {
     cv::Mat out(2, 2, CV_8UC1, cv::Scalar(42));
-    EXPECT_FALSE(decode_bytes(bytes, &out)) << name;
+    std::string damage;
+    EXPECT_FALSE(decode_bytes(bytes, &out, &damage)) << name;
     EXPECT_EQ(out.size(), cv::Size(2, 2)) << name;
     EXPECT_EQ(out.at<uchar>(0, 0), 42) << name;
+    const auto it = damaged.find(name);
+    if (it == damaged.end()) {
+      EXPECT_EQ(damage, "") << name;
+    } else {
+      EXPECT_EQ(damage.rfind(it->second, 0), 0u) << name << ": " << damage;
+    }
   }
   cv::Mat out;
   GrayPngDecoder decoder;

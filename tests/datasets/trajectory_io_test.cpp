@@ -109,6 +109,20 @@ TEST_F(TrajectoryIoTest, TumWriterFlushesEachRow) {
   EXPECT_DOUBLE_EQ(file.states[0].p_w_b.y(), 2.0);
 }
 
+TEST_F(TrajectoryIoTest, APositionNoTrajectoryHasIsAnError) {
+  const std::string tum = path("far.tum");
+  std::ofstream(tum) << "1.0 0 0 0 0 0 0 1\n1.1 1e300 0 0 0 0 0 1\n";
+  try {
+    read_tum(tum);
+    FAIL() << "1e300 m accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), tum +
+                                         ":2: column 2 (tx): 1e300 is beyond any trajectory's "
+                                         "extent (at most 1e+08 m)");
+    EXPECT_EQ(e.kind(), InputErrorKind::kNonFinite);
+  }
+}
+
 TEST(TrajectoryWriters, AFullDiskIsAnErrorNotASilentLoss) {
   // /dev/full accepts the open and fails every write (ENOSPC).
   for (int format = 0; format < 2; ++format) {
