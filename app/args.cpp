@@ -59,6 +59,11 @@ bool ArgParser::parse(const std::vector<std::string>& args) {
       }
       value = args[++i];
     }
+    // An empty value ('--output ""') is never meant: it would stand for the current folder, or
+    // for no file at all.
+    if (value.empty()) {
+      throw UsageError("option '--" + name + "' needs a non-empty value (" + spec.metavar + ")");
+    }
     auto& slot = values_[name];
     if (!slot.empty() && !spec.repeatable) {
       throw UsageError("option '--" + name + "' given more than once");

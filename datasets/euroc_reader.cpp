@@ -196,8 +196,11 @@ EurocDataset EurocDataset::open(const std::string& dir) {
                 prev_line);
     entry.path = (image_dir / name).string();
     if (!is_file(entry.path)) {
-      throw InputError(InputErrorKind::kImageUnreadable, cam_table.path, row.line,
-                       "listed image " + entry.path + " does not exist");
+      std::error_code exists_ec;
+      const bool exists = fs::exists(entry.path, exists_ec);
+      throw InputError(
+          InputErrorKind::kImageUnreadable, cam_table.path, row.line,
+          "listed image " + entry.path + (exists ? " is not a regular file" : " does not exist"));
     }
     prev_line = row.line;
     ds.images_.push_back(std::move(entry));

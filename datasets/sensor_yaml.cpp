@@ -1,5 +1,6 @@
 #include "datasets/sensor_yaml.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -48,6 +49,14 @@ class SensorFile {
     if (!fs_.root().isMap()) {
       throw InputError(InputErrorKind::kCalibration, path, 0,
                        "malformed YAML: expected a mapping of sensor keys");
+    }
+    // OpenCV keeps both entries of a repeated key and reads the first: say so instead.
+    std::vector<std::string> names;
+    const cv::FileNode root = fs_.root();
+    for (auto it = root.begin(); it != root.end(); ++it) {
+      const std::string name = (*it).name();
+      if (std::find(names.begin(), names.end(), name) != names.end()) fail(name, "is given twice");
+      names.push_back(name);
     }
   }
 

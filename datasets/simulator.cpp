@@ -428,9 +428,16 @@ void Simulator::write(const std::string& output_dir,
     for (std::size_t i = 0; i < frames_.size(); ++i) {
       const std::string path =
           (mav0 / "cam0" / "data" / (std::to_string(frames_[i].stamp_ns) + ".png")).string();
-      if (!cv::imwrite(path, render_frame(i), params)) {
-        throw InputError(InputErrorKind::kMissingPath, path, 0, "cannot write image");
+      // Encoded in memory and written here: a failed write (disk full) is ours to report, not
+      // libpng's, which prints its own line.
+      std::vector<unsigned char> png;
+      if (!cv::imencode(".png", render_frame(i), png, params)) {
+        throw InputError(InputErrorKind::kMissingPath, path, 0, "cannot encode image");
       }
+      std::ofstream out = open_out(path);
+      out.write(reinterpret_cast<const char*>(png.data()),
+                static_cast<std::streamsize>(png.size()));
+      check_written(out, path);
       if (progress) progress(i + 1, frames_.size());
     }
   }

@@ -63,12 +63,17 @@ TEST(SimCommand, BadCommandLinesExit2WithOneLine) {
       {"--file-start 3", "option '--file-start' applies to --trajectory-file only"},
       {"--duration 1e-9", "option '--duration' is shorter than one camera period (1 / --cam-rate)"},
       {"--start-time-ns -1", "option '--start-time-ns' must be in [0, 4e18] ns"},
+      {"--seed ''", "option '--seed' needs a non-empty value (N)"},
   };
   for (const auto& [args, message] : cases) {
     r = run_sim(args + " --output /tmp/x");
     EXPECT_EQ(r.code, 2) << args;
     EXPECT_EQ(r.out, "vins sim: " + message + " (see 'vins sim --help')\n");
   }
+  r = run_sim("--output ''");  // would write mav0/ into the current folder
+  EXPECT_EQ(r.out,
+            "vins sim: option '--output' needs a non-empty value (DIR) (see 'vins sim "
+            "--help')\n");
 }
 
 TEST(SimCommand, MissingTrajectoryFileIsBadInput) {

@@ -322,6 +322,19 @@ std::vector<BadCase> bad_cases() {
       {"ImuRateZero", "imu0 rate_hz: 0",
        [](const fs::path& m) { replace_text(m / kImuYaml, "rate_hz: 200", "rate_hz: 0"); },
        K::kCalibration, "{M}/imu0/sensor.yaml: key 'rate_hz': must be in [1, 100000] Hz (found 0)"},
+      {"ListedImageIsAFolder", "an image name that is a folder",
+       [](const fs::path& m) {
+         fs::remove(m / "cam0/data" / (image_t(2) + ".png"));
+         fs::create_directory(m / "cam0/data" / (image_t(2) + ".png"));
+       },
+       K::kImageUnreadable,
+       "{M}/cam0/data.csv:4: listed image {M}/cam0/data/" + image_t(2) +
+           ".png is not a regular file"},
+      {"CamYamlDuplicateKey", "cam0 sensor.yaml with a second intrinsics line",
+       [](const fs::path& m) {
+         std::ofstream(m / kCamYaml, std::ios::app) << "intrinsics: [300.0, 300.0, 367.2, 248.4]\n";
+       },
+       K::kCalibration, "{M}/cam0/sensor.yaml: key 'intrinsics': is given twice"},
       {"ImuRateMismatch", "imu0 rate_hz: 20 for samples 5 ms apart",
        [](const fs::path& m) { replace_text(m / kImuYaml, "rate_hz: 200", "rate_hz: 20"); },
        K::kCalibration,
