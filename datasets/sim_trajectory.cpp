@@ -361,9 +361,49 @@ std::unique_ptr<SimTrajectory> fit_recorded_trajectory(const std::string& name,
       span - start_offset_s, start_ns);
 }
 
+namespace {
+
+// A recorded trajectory to fly: gaps and jumps the fit would fill with made-up motion.
+constexpr double kMaxRecordedGapSteps = 10.0;  ///< a gap: this many median spacings ...
+constexpr double kMinRecordedGapS = 0.5;       ///< ... and at least this long
+constexpr double kMaxRecordedSpeedMS = 300.0;  ///< between two poses: faster is an outlier
+
+/// Throws InputError kMalformedRow naming the line of the first pose after a gap or a jump.
+void check_recorded_motion(const TrajectoryFile& file) {
+  const std::vector<factors::NavState>& poses = file.states;
+  if (poses.size() < 3) return;  // fit_recorded_trajectory names too short a file
+  std::vector<std::int64_t> steps;
+  for (std::size_t i = 1; i < poses.size(); ++i) steps.push_back(poses[i].t_ns - poses[i - 1].t_ns);
+  std::vector<std::int64_t> sorted = steps;
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2),
+                   sorted.end());
+  const double median_s = static_cast<double>(sorted[sorted.size() / 2]) * 1e-9;
+  for (std::size_t i = 1; i < poses.size(); ++i) {
+    const double dt_s = static_cast<double>(steps[i - 1]) * 1e-9;
+    std::ostringstream text;
+    if (dt_s > std::max(kMaxRecordedGapSteps * median_s, kMinRecordedGapS)) {
+      text << "a gap of " << dt_s << " s before this pose (the median spacing is " << median_s
+           << " s): the simulator would invent the motion in it";
+    } else {
+      const double speed = (poses[i].p_w_b - poses[i - 1].p_w_b).norm() / dt_s;
+      if (speed > kMaxRecordedSpeedMS) {
+        text << "the position jumps " << (poses[i].p_w_b - poses[i - 1].p_w_b).norm() << " m in "
+             << dt_s << " s (" << speed << " m/s, at most " << kMaxRecordedSpeedMS
+             << "): an outlier the fit would turn into motion";
+      }
+    }
+    if (!text.str().empty()) {
+      throw InputError(InputErrorKind::kMalformedRow, file.path, file.lines[i], text.str());
+    }
+  }
+}
+
+}  // namespace
+
 std::unique_ptr<SimTrajectory> make_trajectory(const SimOptions& options) {
   if (options.trajectory_file.empty()) return make_builtin_trajectory(options.trajectory, options);
   const TrajectoryFile file = read_trajectory(options.trajectory_file);
+  check_recorded_motion(file);
   try {
     return fit_recorded_trajectory("file:" + options.trajectory_file, file.states,
                                    options.trajectory_file_start_s, options.file_knot_spacing_s,

@@ -190,6 +190,7 @@ TrajectoryFile parse_tum(CsvTable table) {
     s.p_w_b = Eigen::Vector3d(v[1], v[2], v[3]);
     s.q_w_b = make_quaternion(v[7], v[4], v[5], v[6], table, row);
     file.states.push_back(s);
+    file.lines.push_back(row.line);
   }
   // Time unit from magnitude and median step.
   std::vector<double> approx(times.size());
@@ -270,6 +271,7 @@ TrajectoryFile parse_euroc(CsvTable table) {
     s.bg = Eigen::Vector3d(v[11], v[12], v[13]);
     s.ba = Eigen::Vector3d(v[14], v[15], v[16]);
     file.states.push_back(s);
+    file.lines.push_back(row.line);
   }
   file.columns = static_cast<int>(expected);
   file.has_velocity = expected >= 11;

@@ -73,6 +73,7 @@ struct TrajectoryFile {
   bool has_velocity = false;                         ///< velocities were in the file
   bool has_biases = false;                           ///< IMU biases were in the file
   std::vector<factors::NavState> states;             ///< strictly increasing t_ns [ns]
+  std::vector<int> lines;                            ///< file line of each state
   /// One-line description, e.g. "TUM, 8 columns, time in seconds, 2895 poses".
   std::string describe() const;
 };

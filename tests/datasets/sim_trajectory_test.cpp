@@ -1,11 +1,17 @@
 // Simulator trajectories: analytic derivatives, static start, noise-free IMU integrates back to
 // the truth, smoothing spline fits, real recorded trajectories.
+#include <unistd.h>
+
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <functional>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
 
+#include "datasets/input_error.h"
 #include "datasets/sim_trajectory.h"
 #include "datasets/simulator.h"
 #include "datasets/trajectory_io.h"
@@ -245,6 +251,49 @@ TEST(SimTrajectory, RecordedV101IsFollowedClosely) {
   EXPECT_LT(max_acc, 6.0);  // a drone, not a rattle: plausible accelerations ...
   EXPECT_LT(max_gyr, 2.5);  // ... and rates
   EXPECT_NEAR(traj->max_duration_s(), 144.7, 0.1);
+}
+
+/// Writes a TUM file of poses 0.05 s apart moving at 1 m/s along x; `edit` changes the rows.
+std::string recorded_file(const std::string& name, const std::function<void(int, double*)>& edit) {
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("vins_sim_recorded_" + std::to_string(::getpid()) + "_" + name))
+                               .string();
+  std::ofstream out(path);
+  for (int i = 0; i < 200; ++i) {
+    double row[2] = {100.0 + 0.05 * i, 0.05 * i};  // t [s], x [m]
+    edit(i, row);
+    out << std::fixed << row[0] << ' ' << row[1] << " 0 1.5 0 0 0 1\n";
+  }
+  return path;
+}
+
+TEST(SimTrajectory, RecordedGapsAndJumpsAreRefused) {
+  SimOptions options;
+  options.trajectory_file = recorded_file("gap", [](int i, double* row) {
+    if (i >= 100) row[0] += 5.0;
+  });
+  try {
+    make_trajectory(options);
+    FAIL() << "a 5 s hole was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), options.trajectory_file +
+                                         ":101: a gap of 5.05 s before this pose (the median "
+                                         "spacing is 0.05 s): the simulator would invent the "
+                                         "motion in it");
+  }
+  std::filesystem::remove(options.trajectory_file);
+  options.trajectory_file = recorded_file("jump", [](int i, double* row) {
+    if (i == 120) row[1] += 50.0;
+  });
+  try {
+    make_trajectory(options);
+    FAIL() << "a 50 m jump was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), options.trajectory_file +
+                                         ":121: the position jumps 50.05 m in 0.05 s (1001 m/s, "
+                                         "at most 300): an outlier the fit would turn into motion");
+  }
+  std::filesystem::remove(options.trajectory_file);
 }
 
 }  // namespace
