@@ -21,11 +21,13 @@ constexpr const char* kUsage =
     "\n"
     "Run 'vins <command> --help' for the options of a command.\n";
 
+constexpr const char* kCommands = "commands: run, eval, sim, init-bench, track-bench, bench";
+
 }  // namespace
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::cerr << kUsage;
+    std::cerr << "vins: no command given (" << kCommands << "; see 'vins --help')\n";
     return 2;
   }
   const std::string command = argv[1];
@@ -45,7 +47,7 @@ int main(int argc, char** argv) {
     std::cerr << "vins " << command << ": internal error: " << e.what() << '\n';
     return 1;
   }
-  std::cerr << "vins: unknown command '" << command
-            << "' (commands: run, eval, sim, init-bench, track-bench, bench; see 'vins --help')\n";
+  std::cerr << "vins: unknown command '" << command << "' (" << kCommands
+            << "; see 'vins --help')\n";
   return 2;
 }

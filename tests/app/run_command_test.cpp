@@ -31,10 +31,12 @@ fs::path temp_dir(const std::string& name) {
   return d;
 }
 
-TEST(VinsCommand, NoArgumentsPrintsUsageAndExits2) {
+TEST(VinsCommand, NoArgumentsIsOneLineAndExits2) {
   const Result r = run("");
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.out.find("usage: vins <command>"), std::string::npos);
+  EXPECT_EQ(r.out,
+            "vins: no command given (commands: run, eval, sim, init-bench, track-bench, bench; "
+            "see 'vins --help')\n");
 }
 
 TEST(VinsCommand, UnknownCommandExits2) {
