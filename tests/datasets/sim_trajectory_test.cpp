@@ -268,32 +268,26 @@ std::string recorded_file(const std::string& name, const std::function<void(int,
 }
 
 TEST(SimTrajectory, RecordedGapsAndJumpsAreRefused) {
-  SimOptions options;
-  options.trajectory_file = recorded_file("gap", [](int i, double* row) {
-    if (i >= 100) row[0] += 5.0;
-  });
-  try {
-    make_trajectory(options);
-    FAIL() << "a 5 s hole was accepted";
-  } catch (const InputError& e) {
-    EXPECT_EQ(std::string(e.what()), options.trajectory_file +
-                                         ":101: a gap of 5.05 s before this pose (the median "
-                                         "spacing is 0.05 s): the simulator would invent the "
-                                         "motion in it");
-  }
-  std::filesystem::remove(options.trajectory_file);
-  options.trajectory_file = recorded_file("jump", [](int i, double* row) {
-    if (i == 120) row[1] += 50.0;
-  });
-  try {
-    make_trajectory(options);
-    FAIL() << "a 50 m jump was accepted";
-  } catch (const InputError& e) {
-    EXPECT_EQ(std::string(e.what()), options.trajectory_file +
-                                         ":121: the position jumps 50.05 m in 0.05 s (1001 m/s, "
-                                         "at most 300): an outlier the fit would turn into motion");
-  }
-  std::filesystem::remove(options.trajectory_file);
+  const auto refused = [](const std::string& name, const std::function<void(int, double*)>& edit,
+                          const std::string& message) {
+    SimOptions options;
+    options.trajectory_file = recorded_file(name, edit);
+    try {
+      make_trajectory(options);
+      ADD_FAILURE() << name << " was accepted";
+    } catch (const InputError& e) {
+      EXPECT_EQ(std::string(e.what()), options.trajectory_file + message);
+    }
+    std::filesystem::remove(options.trajectory_file);
+  };
+  refused(
+      "gap", [](int i, double* row) { row[0] += i >= 100 ? 5.0 : 0.0; },
+      ":101: a gap of 5.05 s before this pose (the median spacing is 0.05 s): the simulator would "
+      "invent the motion in it");
+  refused(
+      "jump", [](int i, double* row) { row[1] += i == 120 ? 50.0 : 0.0; },
+      ":121: the position jumps 50.05 m in 0.05 s (1001 m/s, at most 300): an outlier the fit "
+      "would turn into motion");
 }
 
 }  // namespace
