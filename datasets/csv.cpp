@@ -212,6 +212,14 @@ double parse_bounded(const CsvTable& table, const CsvRow& row, std::size_t col, 
   return value;
 }
 
+double parse_pose_field(const CsvTable& table, const CsvRow& row, std::size_t col) {
+  if (col >= 1 && col <= 3)
+    return parse_bounded(table, row, col, kMaxPositionM, "m", "any trajectory's extent");
+  if (col >= 8 && col <= 10)
+    return parse_bounded(table, row, col, kMaxSpeedMS, "m/s", "any vehicle's speed");
+  return parse_double(table, row, col);
+}
+
 bool is_number(const std::string& text) {
   double value = 0.0;
   return parse_decimal(text, &value) != ParseStatus::kNotNumber;

@@ -65,6 +65,11 @@ double parse_bounded(const CsvTable& table, const CsvRow& row, std::size_t col, 
 inline constexpr double kMaxPositionM = 1e8;
 inline constexpr double kMaxSpeedMS = 1e4;
 
+/// Column `col` (>= 1) of a pose row whose columns 1-3 are a position and 8-10 a velocity (the
+/// EuRoC state layout; TUM rows share the position columns): parse_bounded by kMaxPositionM and
+/// kMaxSpeedMS there, parse_double elsewhere.
+double parse_pose_field(const CsvTable& table, const CsvRow& row, std::size_t col);
+
 /// True when `text` is entirely a decimal number (as parse_double accepts, NaN/Inf included).
 bool is_number(const std::string& text);
 

@@ -79,15 +79,7 @@ std::vector<factors::NavState> read_groundtruth_csv(const std::string& path) {
     double v[17];
     factors::NavState s;
     s.t_ns = parse_int64(table, row, 0);
-    for (std::size_t i = 1; i < 17; ++i) {
-      if (i <= 3) {
-        v[i] = parse_bounded(table, row, i, kMaxPositionM, "m", "any trajectory's extent");
-      } else if (i >= 8 && i <= 10) {
-        v[i] = parse_bounded(table, row, i, kMaxSpeedMS, "m/s", "any vehicle's speed");
-      } else {
-        v[i] = parse_double(table, row, i);
-      }
-    }
+    for (std::size_t i = 1; i < 17; ++i) v[i] = parse_pose_field(table, row, i);
     s.p_w_b = Eigen::Vector3d(v[1], v[2], v[3]);
     Eigen::Quaterniond q(v[4], v[5], v[6], v[7]);
     const double norm = q.norm();

@@ -183,10 +183,7 @@ TrajectoryFile parse_tum(CsvTable table) {
     }
     times.push_back(parse_time(table, row));
     double v[8];
-    for (std::size_t c = 1; c < 8; ++c) {
-      v[c] = c <= 3 ? parse_bounded(table, row, c, kMaxPositionM, "m", "any trajectory's extent")
-                    : parse_double(table, row, c);
-    }
+    for (std::size_t c = 1; c < 8; ++c) v[c] = parse_pose_field(table, row, c);
     factors::NavState s;
     s.p_w_b = Eigen::Vector3d(v[1], v[2], v[3]);
     s.q_w_b = make_quaternion(v[7], v[4], v[5], v[6], table, row);
@@ -259,15 +256,7 @@ TrajectoryFile parse_euroc(CsvTable table) {
     }
     const std::size_t used = expected >= 17 ? 17 : (expected >= 11 ? 11 : 8);
     double v[17] = {};
-    for (std::size_t c = 1; c < used; ++c) {
-      if (c <= 3) {
-        v[c] = parse_bounded(table, row, c, kMaxPositionM, "m", "any trajectory's extent");
-      } else if (c >= 8 && c <= 10) {
-        v[c] = parse_bounded(table, row, c, kMaxSpeedMS, "m/s", "any vehicle's speed");
-      } else {
-        v[c] = parse_double(table, row, c);
-      }
-    }
+    for (std::size_t c = 1; c < used; ++c) v[c] = parse_pose_field(table, row, c);
     factors::NavState s;
     s.t_ns = *t_ns;
     s.p_w_b = Eigen::Vector3d(v[1], v[2], v[3]);
