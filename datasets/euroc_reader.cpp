@@ -150,11 +150,18 @@ EurocDataset EurocDataset::open(const std::string& dir) {
   ds.imu_csv_ = (imu0 / "data.csv").string();
   read_imu_csv(ds.imu_csv_, &ds.imu_, &ds.imu_lines_);
   const double period_ns = 1e9 / ds.imu_sensor_.rate_hz;
-  if (ds.imu_.size() >= 3) {
+  std::vector<std::int64_t> dt(ds.imu_.size() - 1);  // read_nonempty: at least one sample
+  for (std::size_t i = 1; i < ds.imu_.size(); ++i) {
+    dt[i - 1] = ds.imu_[i].t_ns - ds.imu_[i - 1].t_ns;
+    const double dt_ns = static_cast<double>(dt[i - 1]);
+    if (dt_ns > kGapFactor * period_ns) ++ds.report_.imu_gaps;
+    if (dt_ns * 1e-9 > ds.report_.longest_imu_gap_s) {
+      ds.report_.longest_imu_gap_s = dt_ns * 1e-9;
+      ds.report_.longest_imu_gap_line = ds.imu_lines_[i];
+    }
+  }
+  if (dt.size() >= 2) {
     // The gap test measures against the nominal rate, so it must be the samples' rate.
-    std::vector<std::int64_t> dt(ds.imu_.size() - 1);
-    for (std::size_t i = 1; i < ds.imu_.size(); ++i)
-      dt[i - 1] = ds.imu_[i].t_ns - ds.imu_[i - 1].t_ns;
     std::nth_element(dt.begin(), dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2), dt.end());
     const double median_ns = static_cast<double>(dt[dt.size() / 2]);
     if (median_ns > kRateMismatch * period_ns || median_ns < period_ns / kRateMismatch) {
@@ -164,14 +171,6 @@ EurocDataset EurocDataset::open(const std::string& dir) {
            << 1e9 / median_ns << " Hz)";
       throw InputError(InputErrorKind::kCalibration, (imu0 / "sensor.yaml").string(), 0,
                        text.str());
-    }
-  }
-  for (std::size_t i = 1; i < ds.imu_.size(); ++i) {
-    const double dt_ns = static_cast<double>(ds.imu_[i].t_ns - ds.imu_[i - 1].t_ns);
-    if (dt_ns > kGapFactor * period_ns) ++ds.report_.imu_gaps;
-    if (dt_ns * 1e-9 > ds.report_.longest_imu_gap_s) {
-      ds.report_.longest_imu_gap_s = dt_ns * 1e-9;
-      ds.report_.longest_imu_gap_line = ds.imu_lines_[i];
     }
   }
 

@@ -380,21 +380,19 @@ void check_recorded_motion(const TrajectoryFile& file) {
   const double median_s = static_cast<double>(sorted[sorted.size() / 2]) * 1e-9;
   for (std::size_t i = 1; i < poses.size(); ++i) {
     const double dt_s = static_cast<double>(steps[i - 1]) * 1e-9;
+    const double jump_m = (poses[i].p_w_b - poses[i - 1].p_w_b).norm();
+    const bool gap = dt_s > std::max(kMaxRecordedGapSteps * median_s, kMinRecordedGapS);
+    if (!gap && !(jump_m / dt_s > kMaxRecordedSpeedMS)) continue;
     std::ostringstream text;
-    if (dt_s > std::max(kMaxRecordedGapSteps * median_s, kMinRecordedGapS)) {
+    if (gap) {
       text << "a gap of " << dt_s << " s before this pose (the median spacing is " << median_s
            << " s): the simulator would invent the motion in it";
     } else {
-      const double speed = (poses[i].p_w_b - poses[i - 1].p_w_b).norm() / dt_s;
-      if (speed > kMaxRecordedSpeedMS) {
-        text << "the position jumps " << (poses[i].p_w_b - poses[i - 1].p_w_b).norm() << " m in "
-             << dt_s << " s (" << speed << " m/s, at most " << kMaxRecordedSpeedMS
-             << "): an outlier the fit would turn into motion";
-      }
+      text << "the position jumps " << jump_m << " m in " << dt_s << " s (" << jump_m / dt_s
+           << " m/s, at most " << kMaxRecordedSpeedMS
+           << "): an outlier the fit would turn into motion";
     }
-    if (!text.str().empty()) {
-      throw InputError(InputErrorKind::kMalformedRow, file.path, file.lines[i], text.str());
-    }
+    throw InputError(InputErrorKind::kMalformedRow, file.path, file.lines[i], text.str());
   }
 }
 
