@@ -9,6 +9,8 @@
 #include <memory>
 #include <optional>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "app/args.h"
 #include "app/evaluation.h"
@@ -435,6 +437,8 @@ JsonValue run_pipeline(const RunRequest& request) {
   JsonValue report = JsonValue::object();
   report.set("imu_gaps", data.report().imu_gaps);
   report.set("longest_imu_gap_s", data.report().longest_imu_gap_s);
+  report.set("camera_gaps", data.report().camera_gaps);
+  report.set("longest_camera_gap_s", data.report().longest_camera_gap_s);
   report.set("images_outside_imu", static_cast<unsigned long long>(skipped_outside_imu));
   summary.set("dataset_report", report);
   summary.set("calibration", calibration_json(cfg, estimator, T_b_c, first_t));
@@ -575,6 +579,42 @@ void format_calibration(const JsonValue& c, bool initialized, std::ostream& out)
   }
 }
 
+/// The "data" line: the recoverable oddities of the dataset, when there are any.
+void format_dataset_report(const JsonValue& report, std::ostream& out) {
+  const auto count = [&report](const char* key) {
+    const JsonValue* v = report.find(key);
+    return v ? static_cast<long long>(v->number()) : 0LL;
+  };
+  const auto longest = [&report](const char* key) {
+    const JsonValue* v = report.find(key);
+    return v ? v->number() : 0.0;
+  };
+  std::vector<std::string> parts;
+  std::ostringstream part;
+  part.setf(std::ios::fixed);
+  part.precision(3);
+  if (const long long n = count("camera_gaps"); n > 0) {
+    part << n << " camera gap" << (n == 1 ? "" : "s") << " (longest "
+         << longest("longest_camera_gap_s") << " s)";
+    parts.push_back(part.str());
+    part.str("");
+  }
+  if (const long long n = count("imu_gaps"); n > 0) {
+    part << n << " IMU gap" << (n == 1 ? "" : "s") << " (longest " << longest("longest_imu_gap_s")
+         << " s)";
+    parts.push_back(part.str());
+    part.str("");
+  }
+  if (const long long n = count("images_outside_imu"); n > 0) {
+    part << n << " image" << (n == 1 ? "" : "s") << " outside the IMU span (skipped)";
+    parts.push_back(part.str());
+  }
+  if (parts.empty()) return;
+  out << "data          ";
+  for (std::size_t i = 0; i < parts.size(); ++i) out << (i > 0 ? ", " : "") << parts[i];
+  out << '\n';
+}
+
 }  // namespace
 
 std::string format_run_summary(const JsonValue& s) {
@@ -602,6 +642,7 @@ std::string format_run_summary(const JsonValue& s) {
   out << "poses         " << static_cast<long long>(num("poses_written")) << " written\n";
   const JsonValue* resets = s.find("resets");
   out << "resets        " << (resets ? resets->size() : 0) << '\n';
+  if (const JsonValue* report = s.find("dataset_report")) format_dataset_report(*report, out);
   out.precision(2);
   out << "time          " << num("wall_s") << " s wall for " << num("processed_span_s")
       << " s of data (" << num("realtime_factor") << "x real time)\n";

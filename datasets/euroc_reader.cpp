@@ -17,7 +17,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr double kGapFactor = 2.5;  ///< an IMU gap is longer than this many nominal periods
+constexpr double kGapFactor = 2.5;  ///< a gap is longer than this many nominal periods
 // Beyond every MEMS IMU's range (gyroscopes measure up to about 70 rad/s, accelerometers up to
 // about 200 g). A value past these is a corrupted row; integrated, it would only produce NaN.
 constexpr double kMaxGyroRadS = 100.0;
@@ -196,6 +196,14 @@ EurocDataset EurocDataset::open(const std::string& dir) {
       throw InputError(
           InputErrorKind::kImageUnreadable, cam_table.path, row.line,
           "listed image " + entry.path + (exists ? " is not a regular file" : " does not exist"));
+    }
+    if (!ds.images_.empty()) {
+      const double dt_ns = static_cast<double>(entry.t_ns - ds.images_.back().t_ns);
+      if (dt_ns > kGapFactor * 1e9 / ds.camera_.rate_hz) ++ds.report_.camera_gaps;
+      if (dt_ns * 1e-9 > ds.report_.longest_camera_gap_s) {
+        ds.report_.longest_camera_gap_s = dt_ns * 1e-9;
+        ds.report_.longest_camera_gap_line = row.line;
+      }
     }
     prev_line = row.line;
     ds.images_.push_back(std::move(entry));

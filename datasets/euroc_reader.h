@@ -32,8 +32,11 @@ struct DatasetReport {
   int imu_gaps = 0;                ///< IMU gaps longer than 2.5 nominal sample periods
   double longest_imu_gap_s = 0.0;  ///< longest gap between consecutive IMU samples [s]
   int longest_imu_gap_line = 0;    ///< imu0/data.csv line of the sample after that gap
-  int images_before_imu = 0;       ///< images earlier than the first IMU sample (skipped)
-  int images_after_imu = 0;        ///< images later than the last IMU sample (skipped)
+  int camera_gaps = 0;  ///< camera gaps: frames more than 2.5 nominal frame periods apart
+  double longest_camera_gap_s = 0.0;  ///< longest interval between consecutive frames [s]
+  int longest_camera_gap_line = 0;    ///< cam0/data.csv line of the frame after that gap
+  int images_before_imu = 0;          ///< images earlier than the first IMU sample (skipped)
+  int images_after_imu = 0;           ///< images later than the last IMU sample (skipped)
 };
 
 /// An opened EuRoC/ASL dataset. Cheap to move; holds no decoded image.
@@ -60,7 +63,7 @@ class EurocDataset {
   const CameraSensor& camera() const { return camera_; }
   /// imu0 noise densities, rate and T_BS.
   const ImuSensor& imu_sensor() const { return imu_sensor_; }
-  /// Counts of recoverable oddities (IMU gaps, images outside the IMU span).
+  /// Counts of recoverable oddities (IMU and camera gaps, images outside the IMU span).
   const DatasetReport& report() const { return report_; }
   /// Throws InputError kImuGap (naming imu0/data.csv and the line after the gap) when the
   /// longest IMU gap exceeds `max_gap_s` (config `imu.max_gap_s`); 0 accepts any gap.

@@ -220,6 +220,31 @@ TEST(RunSummary, SaysWhatWasNeverEstimated) {
       << text;
 }
 
+TEST(RunSummary, NamesTheDatasetsOdditiesOnlyWhenThereAreAny) {
+  JsonValue s = calibrated_summary(true);
+  JsonValue report = JsonValue::object();
+  report.set("imu_gaps", 0).set("longest_imu_gap_s", 0.005).set("camera_gaps", 0);
+  report.set("longest_camera_gap_s", 0.05).set("images_outside_imu", 0);
+  s.set("dataset_report", report);
+  EXPECT_EQ(format_run_summary(s).find("\ndata "), std::string::npos) << format_run_summary(s);
+
+  report.set("camera_gaps", 1).set("longest_camera_gap_s", 10.05);
+  s.set("dataset_report", report);
+  EXPECT_NE(format_run_summary(s).find("\nresets        0\ndata          1 camera gap (longest "
+                                       "10.050 s)\ntime  "),
+            std::string::npos)
+      << format_run_summary(s);
+
+  report.set("camera_gaps", 2).set("imu_gaps", 3).set("longest_imu_gap_s", 0.015);
+  report.set("images_outside_imu", 1);
+  s.set("dataset_report", report);
+  EXPECT_NE(format_run_summary(s).find("\ndata          2 camera gaps (longest 10.050 s), 3 IMU "
+                                       "gaps (longest 0.015 s), 1 image outside the IMU span "
+                                       "(skipped)\n"),
+            std::string::npos)
+      << format_run_summary(s);
+}
+
 TEST(RunSummary, NoCalibrationLinesWhenBothAreFixed) {
   JsonValue s = calibrated_summary(true);
   JsonValue c = JsonValue::object();

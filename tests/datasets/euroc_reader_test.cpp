@@ -261,6 +261,33 @@ TEST(EurocReader, ImuGapIsCountedAndDoesNotThrow) {
   EXPECT_NEAR(ds.report().longest_imu_gap_s, 0.015, 1e-12);
 }
 
+TEST(EurocReader, CameraGapIsCountedAndDoesNotThrow) {
+  TempDir tmp("camgap");
+  testing::write_small_dataset(tmp.path());
+  EXPECT_EQ(EurocDataset::open(tmp.path().string()).report().camera_gaps, 0);
+  const fs::path csv = tmp.path() / "mav0/cam0/data.csv";
+  std::vector<std::string> lines = read_lines(csv);
+  // Drop images 1 and 2 (csv lines 3, 4): one gap of 3 frame periods (> 2.5) = 0.15 s.
+  lines.erase(lines.begin() + 2, lines.begin() + 4);
+  write_lines(csv, lines);
+  const EurocDataset ds = EurocDataset::open(tmp.path().string());
+  EXPECT_EQ(ds.images().size(), 2u);
+  EXPECT_EQ(ds.report().camera_gaps, 1);
+  EXPECT_NEAR(ds.report().longest_camera_gap_s, 0.15, 1e-12);
+  EXPECT_EQ(ds.report().longest_camera_gap_line, 3);  // the frame after the gap
+
+  // One image missing (2 periods) is not a gap; the longest interval is still reported.
+  TempDir tmp2("camgap2");
+  testing::write_small_dataset(tmp2.path());
+  const fs::path csv2 = tmp2.path() / "mav0/cam0/data.csv";
+  lines = read_lines(csv2);
+  lines.erase(lines.begin() + 2);
+  write_lines(csv2, lines);
+  const EurocDataset ds2 = EurocDataset::open(tmp2.path().string());
+  EXPECT_EQ(ds2.report().camera_gaps, 0);
+  EXPECT_NEAR(ds2.report().longest_camera_gap_s, 0.1, 1e-12);
+}
+
 TEST(EurocReader, ImagesOutsideImuSpanAreCounted) {
   TempDir tmp("span");
   testing::write_small_dataset(tmp.path());
