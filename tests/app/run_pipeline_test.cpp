@@ -1,6 +1,7 @@
 // app::run_pipeline in-process: RunRequest::replace_observations decides what the estimator
 // sees of each published frame, and only that; an extrinsic that the first window pins is
-// refined there (calibration.extrinsic_first_window_ratio); and the run summary's calibration
+// refined there (calibration.extrinsic_first_window_ratio); a camera gap is bridged and
+// reported; and the run summary's calibration and data
 // lines (format_run_summary).
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -9,7 +10,9 @@
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <string>
+#include <vector>
 
 #include "app/evaluation.h"
 #include "app/run_pipeline.h"
@@ -131,6 +134,38 @@ TEST(RunPipeline, AnExtrinsicPinnedByTheFirstWindowIsRefinedThere) {
               100 * (t - data.camera().T_b_c.translation()).norm());
   EXPECT_LT(q.normalized().angularDistance(q_true) * 180.0 / M_PI, 0.2);
   EXPECT_LT((t - data.camera().T_b_c.translation()).norm(), 0.015);
+  fs::remove_all(dir);
+}
+
+TEST(RunPipeline, ACameraGapIsBridgedAndReported) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("vins_run_pipeline_gap_" + std::to_string(getpid()));
+  RunRequest request = simulated_request(dir, "figure8", 2, 10.0);
+  request.evaluate = true;
+  // Drop the images of 5.0-6.0 s (rows 100..119; line 1 is the header): one 1.05 s gap.
+  const fs::path csv = dir / "data/mav0/cam0/data.csv";
+  std::vector<std::string> lines;
+  {
+    std::ifstream in(csv);
+    for (std::string line; std::getline(in, line);) lines.push_back(line);
+  }
+  ASSERT_EQ(lines.size(), 202u);
+  lines.erase(lines.begin() + 101, lines.begin() + 121);
+  {
+    std::ofstream out(csv);
+    for (const std::string& line : lines) out << line << '\n';
+  }
+  request.output_dir = (dir / "run").string();
+  const JsonValue summary = run_pipeline(request);
+  const JsonValue& report = *summary.find("dataset_report");
+  EXPECT_EQ(number(report, "camera_gaps"), 1.0);
+  EXPECT_NEAR(number(report, "longest_camera_gap_s"), 1.05, 1e-9);
+  EXPECT_EQ(summary.find("resets")->size(), 0u);
+  // Every frame from the initialization (1.35 s) on has a pose: 181 frames, 27 before it.
+  EXPECT_EQ(number(summary, "poses_written"), 181.0 - 27.0);
+  const JsonValue& eval = *summary.find("evaluation");
+  std::printf("camera gap of 1.05 s: ATE %.2f cm\n", 100 * number(eval, "ate_rmse_m"));
+  EXPECT_LT(number(eval, "ate_rmse_m"), 0.03);  // 1.50 cm; 1.45 cm without the gap
   fs::remove_all(dir);
 }
 
