@@ -1,8 +1,7 @@
 // app::run_pipeline in-process: RunRequest::replace_observations decides what the estimator
 // sees of each published frame, and only that; an extrinsic that the first window pins is
 // refined there (calibration.extrinsic_first_window_ratio); a camera gap is bridged and
-// reported; and the run summary's calibration and data
-// lines (format_run_summary).
+// reported; and the run summary's calibration and data lines (format_run_summary).
 #include <gtest/gtest.h>
 #include <unistd.h>
 
