@@ -16,14 +16,8 @@ namespace vins::app {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr double kRadToDeg = 180.0 / M_PI;
 
 double seconds(std::int64_t t_ns) { return static_cast<double>(t_ns) * 1e-9; }
-
-/// Rotation angle [deg] of a unit quaternion.
-double angle_deg(const Eigen::Quaterniond& q) {
-  return 2.0 * std::atan2(q.vec().norm(), std::abs(q.w())) * kRadToDeg;
-}
 
 /// v rounded to 2 significant digits.
 double round_2_significant(double v) {
@@ -105,7 +99,7 @@ void relative_error(const MatchedPose& a, const MatchedPose& b, double& trans_m,
   relative_pose(a.p_gt, a.q_gt, b.p_gt, b.q_gt, p_gt, q_gt);
   relative_pose(a.p_est, a.q_est, b.p_est, b.q_est, p_est, q_est);
   trans_m = (q_gt.conjugate() * (p_est - p_gt)).norm();
-  rot_deg = angle_deg(q_gt.conjugate() * q_est);
+  rot_deg = factors::rotation_angle_deg(q_gt, q_est);
 }
 
 RpeEntry distance_rpe(const std::vector<MatchedPose>& m, const std::vector<double>& dist,
@@ -420,7 +414,7 @@ EvalResult evaluate(const std::vector<factors::NavState>& gt,
     m.p_est = r.transform.apply(e.p_w_b);
     m.q_est = (q_align * e.q_w_b).normalized();
     m.pos_err_m = (m.p_gt - m.p_est).norm();
-    m.rot_err_deg = angle_deg(m.q_gt.conjugate() * m.q_est);
+    m.rot_err_deg = factors::rotation_angle_deg(m.q_gt, m.q_est);
     pos_err.push_back(m.pos_err_m);
     rot_err.push_back(m.rot_err_deg);
     r.matches.push_back(m);
@@ -469,8 +463,8 @@ std::string format_summary_line(const EvalResult& r) {
 
 std::string format_report(const EvalResult& r) {
   std::ostringstream out;
-  const double yaw_deg = factors::yaw_of(r.transform.R) * kRadToDeg;
-  const double angle = Eigen::AngleAxisd(r.transform.R).angle() * kRadToDeg;
+  const double yaw_deg = factors::yaw_of(r.transform.R) * factors::kRadToDeg;
+  const double angle = Eigen::AngleAxisd(r.transform.R).angle() * factors::kRadToDeg;
   out << "association  " << r.matched << " of " << r.est_poses << " estimate poses matched to "
       << r.gt_poses << " ground-truth poses within " << fmt("%.4g", r.max_dt_s)
       << " s (largest |dt| " << fmt("%.4f", r.max_abs_dt_s) << " s)\n";
@@ -572,8 +566,8 @@ JsonValue to_json(const EvalResult& r) {
   j.set("drift_pct", stats_number(r.drift_pct));
   JsonValue transform = JsonValue::object();
   transform.set("scale", r.transform.scale);
-  transform.set("yaw_deg", factors::yaw_of(r.transform.R) * kRadToDeg);
-  transform.set("rotation_deg", Eigen::AngleAxisd(r.transform.R).angle() * kRadToDeg);
+  transform.set("yaw_deg", factors::yaw_of(r.transform.R) * factors::kRadToDeg);
+  transform.set("rotation_deg", Eigen::AngleAxisd(r.transform.R).angle() * factors::kRadToDeg);
   JsonValue t = JsonValue::array();
   for (int i = 0; i < 3; ++i) t.push(r.transform.t[i]);
   transform.set("t_m", t);
