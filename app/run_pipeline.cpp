@@ -333,7 +333,11 @@ JsonValue run_pipeline(const RunRequest& request) {
                                  : first_t + static_cast<std::int64_t>(request.end_s * 1e9);
 
   estimator::StageTimings app_timings;
-  ProgressLine progress(request.show_progress, images.size());
+  const auto in_range = [start_t, end_t](const datasets::ImageEntry& e) {
+    return e.t_ns >= start_t && e.t_ns <= end_t;
+  };
+  ProgressLine progress(request.show_progress, static_cast<std::size_t>(std::count_if(
+                                                   images.begin(), images.end(), in_range)));
   std::size_t processed = 0, published = 0, skipped_outside_imu = 0, features_sum = 0;
   std::size_t imu_index = 0;
   std::int64_t first_processed_t = 0, last_processed_t = 0;
@@ -343,7 +347,7 @@ JsonValue run_pipeline(const RunRequest& request) {
 
   for (std::size_t i = 0; i < images.size(); ++i) {
     const std::int64_t t_img = images[i].t_ns;
-    if (t_img < start_t || t_img > end_t) continue;
+    if (!in_range(images[i])) continue;
     const std::int64_t t_imu = t_img + td_ns;
     if (imu.empty() || t_imu < imu.front().t_ns || t_imu > imu.back().t_ns) {
       ++skipped_outside_imu;
@@ -414,10 +418,11 @@ JsonValue run_pipeline(const RunRequest& request) {
   summary.set("keyframes", estimator.keyframes());
   const auto init = estimator.init_event();
   summary.set("initialized", init.has_value());
-  summary.set("init_time_s",
-              init && !estimate.empty()
-                  ? JsonValue(static_cast<double>(estimate.front().t_ns - first_t) / kNsPerS)
-                  : JsonValue());
+  summary.set(
+      "init_time_s",
+      init && !estimate.empty()
+          ? JsonValue(static_cast<double>(estimate.front().t_ns - first_processed_t) / kNsPerS)
+          : JsonValue());
   summary.set("init_method", config::method_name(cfg.initializer.method));
   summary.set("init_attempts", estimator.init_attempts());
   if (!init && !estimator.last_init_failure().empty()) {

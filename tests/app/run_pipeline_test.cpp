@@ -168,6 +168,24 @@ TEST(RunPipeline, ACameraGapIsBridgedAndReported) {
   fs::remove_all(dir);
 }
 
+TEST(RunPipeline, InitTimeCountsFromTheFirstProcessedFrame) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("vins_run_pipeline_start_" + std::to_string(getpid()));
+  RunRequest request = simulated_request(dir, "figure8", 3, 6.0);
+  request.start_s = 1.0;
+  request.output_dir = (dir / "run").string();
+  const JsonValue summary = run_pipeline(request);
+  const datasets::EurocDataset data = datasets::EurocDataset::open(request.dataset_dir);
+  const std::vector<factors::NavState> poses =
+      datasets::read_tum((dir / "run" / "trajectory.tum").string()).states;
+  ASSERT_FALSE(poses.empty());
+  const std::int64_t first_processed = data.images().at(20).t_ns;  // 1.0 s at 20 Hz
+  EXPECT_NEAR(number(summary, "init_time_s"),
+              static_cast<double>(poses.front().t_ns - first_processed) * 1e-9, 1e-9);
+  EXPECT_LT(number(summary, "init_time_s"), 2.0);
+  fs::remove_all(dir);
+}
+
 /// The summary.json fields format_run_summary reads for a run with estimated calibration.
 JsonValue calibrated_summary(bool initialized) {
   JsonValue s = JsonValue::object();
