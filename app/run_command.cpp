@@ -21,7 +21,8 @@ int run_command(const std::vector<std::string>& args) {
   parser.add_value("end", "S", "stop S seconds after the first image (default: the end)");
   parser.add_flag("quiet", "no progress line and no summary on stdout");
   parser.add_flag("save-tracks", "also write tracks.csv (t_ns,id,u,v,x_norm,y_norm)");
-  parser.add_flag("save-track-images", "also write tracks/<t_ns>.png overlays of the tracks");
+  parser.add_flag("save-track-images",
+                  "write tracks.csv and tracks/<t_ns>.png overlays of the tracks");
   parser.add_flag("no-eval", "do not evaluate against the dataset's ground truth");
   parser.add_value("write-calibration", "FILE",
                    "write the config with the calibrated T_b_c and time offset (for --config)");

@@ -165,10 +165,10 @@ int sim_command(const std::vector<std::string>& args) {
     if (!parser.has("quiet")) {
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       std::printf(
-          "vins sim: %s, %.3f s, %zu images, %zu IMU samples, min distance to a surface %.2f m, "
+          "vins sim: %s, %.3f s, %zu images%s, %zu IMU samples, min distance to a surface %.2f m, "
           "%.1f s -> %s\n",
           sim.trajectory().name().c_str(), sim.seconds_since_start(sim.end_ns()),
-          o.write_images ? sim.frames().size() : std::size_t{0}, sim.imu().size(),
+          sim.frames().size(), o.write_images ? "" : " listed (no PNGs written)", sim.imu().size(),
           sim.min_surface_distance_m(), s, parser.get("output").c_str());
     }
     return 0;

@@ -117,6 +117,9 @@ TEST_F(SimOutput, ReadsBackThroughTheEurocReader) {
   EXPECT_NE(truth.find("initial_gyr_bias: [-0.002, 0.021, 0.076]\n"), std::string::npos);
   EXPECT_NE(truth.find("trajectory: \"figure8\"\n"), std::string::npos);
   EXPECT_NE(truth.find("room_min: ["), std::string::npos);
+  EXPECT_NE(truth.find("\nblur_samples: " + std::to_string(options.blur_samples) + "\n"),
+            std::string::npos);
+  EXPECT_NE(truth.find("\nstatic_duration_s: 3\n"), std::string::npos) << truth;
 }
 
 TEST_F(SimOutput, SameSeedGivesIdenticalFilesOtherSeedDoesNot) {
