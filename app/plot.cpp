@@ -188,7 +188,7 @@ void draw_panel(cv::Mat& img, const Panel& panel) {
   put_text(img, panel.xlabel, {area.x + (area.width - xl.width) / 2, area.y + area.height + 44},
            label_scale);
 
-  // Legend, top right inside the axes.
+  // Legend inside the axes, in the corner that hides the fewest data points (top right first).
   int rows = 0;
   int width = 0;
   for (const auto& s : panel.series) {
@@ -197,7 +197,33 @@ void draw_panel(cv::Mat& img, const Panel& panel) {
     width = std::max(width, text_size(s.label, 0.5).width);
   }
   if (rows > 0) {
-    const cv::Rect box(area.x + area.width - width - 58, area.y + 8, width + 50, rows * 22 + 8);
+    const cv::Size size(width + 50, rows * 22 + 8);
+    const int left = area.x + 8, right = area.x + area.width - size.width - 8;
+    const int top = area.y + 8, bottom = area.y + area.height - size.height - 8;
+    const cv::Rect corners[] = {{right, top, size.width, size.height},
+                                {left, top, size.width, size.height},
+                                {right, bottom, size.width, size.height},
+                                {left, bottom, size.width, size.height}};
+    const auto hidden = [&](const cv::Rect& r) {
+      int n = 0;
+      for (const auto& s : panel.series) {
+        for (const auto& p : s.points) {
+          if (!std::isfinite(p.x) || !std::isfinite(p.y)) continue;
+          const cv::Point q = to_pixel(p);
+          n += r.contains({q.x / static_cast<int>(kSubPixel), q.y / static_cast<int>(kSubPixel)});
+        }
+      }
+      return n;
+    };
+    cv::Rect box = corners[0];
+    int fewest = hidden(box);
+    for (const cv::Rect& c : corners) {
+      const int n = hidden(c);
+      if (n < fewest) {
+        fewest = n;
+        box = c;
+      }
+    }
     cv::rectangle(img, box, kWhite, cv::FILLED);
     cv::rectangle(img, box, cv::Scalar(150, 150, 150), 1);
     int row = 0;
