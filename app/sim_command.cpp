@@ -82,6 +82,9 @@ int sim_command(const std::vector<std::string>& args) {
   parser.add_value("brightness-period", "S", "period of the brightness change (default 10)");
   parser.add_value("exposure-ms", "MS", "motion blur: exposure time (default 0 = off)");
   parser.add_value("blur-samples", "N", "renders averaged over the exposure (default 5)");
+  parser.add_value("rolling-shutter-ms", "MS",
+                   "rolling shutter: readout time from the first to the last row (default 0 = "
+                   "global shutter)");
   parser.add_value("supersample", "N", "N x N rays per pixel (default 1)");
   parser.add_value("low-texture", "F",
                    "fraction of surfaces with a faint texture only (default 0)");
@@ -124,6 +127,7 @@ int sim_command(const std::vector<std::string>& args) {
     o.brightness_period_s = parser.get_double("brightness-period", o.brightness_period_s);
     o.exposure_s = parser.get_double("exposure-ms", 0.0) * 1e-3;
     o.blur_samples = static_cast<int>(parser.get_int("blur-samples", o.blur_samples));
+    o.rolling_shutter_readout_s = parser.get_double("rolling-shutter-ms", 0.0) * 1e-3;
     o.supersample = static_cast<int>(parser.get_int("supersample", o.supersample));
     o.low_texture_fraction = parser.get_double("low-texture", o.low_texture_fraction);
     o.texture_contrast = parser.get_double("texture-contrast", o.texture_contrast);

@@ -94,6 +94,9 @@ std::vector<std::string> SimOptions::validate() const {
   require(finite(exposure_s) && exposure_s >= 0.0 && exposure_s <= 0.1,
           "exposure_s must be in [0, 0.1] s");
   require(blur_samples >= 1 && blur_samples <= 64, "blur_samples must be in [1, 64]");
+  require(finite(rolling_shutter_readout_s) && rolling_shutter_readout_s >= 0.0 &&
+              rolling_shutter_readout_s <= 0.1,
+          "rolling_shutter_readout_s must be in [0, 0.1] s");
   require(supersample >= 1 && supersample <= 4, "supersample must be in [1, 4]");
   require(png_compression >= 0 && png_compression <= 9, "png_compression must be in [0, 9]");
   return errors;

@@ -64,7 +64,10 @@ struct SimOptions {
   double brightness_period_s = 10.0;  ///< period of the global brightness change [s]
   double exposure_s = 0.0;  ///< motion blur: exposure time centred on the capture time [s]; 0 = off
   int blur_samples = 5;     ///< renders averaged over the exposure when exposure_s > 0
-  int supersample = 1;      ///< rays per pixel along each axis (1: one ray at the pixel centre)
+  /// Rolling shutter: pixel row v is captured rolling_shutter_readout_s * v / height after row 0
+  /// (whose capture the image stamp marks) [s]; 0 = global shutter.
+  double rolling_shutter_readout_s = 0.0;
+  int supersample = 1;       ///< rays per pixel along each axis (1: one ray at the pixel centre)
   bool write_images = true;  ///< false: no PNGs (cam0/data.csv still lists every frame)
   int png_compression = 0;   ///< cv::imwrite PNG compression level [0, 9]; 0 = stored like EuRoC
 

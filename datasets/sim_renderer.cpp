@@ -192,7 +192,8 @@ float SimRenderer::trace(const float* o, const float* d, float spread, const int
   return v0 + frac * (v1 - v0);
 }
 
-void SimRenderer::accumulate(const Eigen::Isometry3d& T_w_c, float weight, float* accum) const {
+void SimRenderer::accumulate(const Eigen::Isometry3d& T_w_c, float weight, float* accum,
+                             int row_begin, int row_end) const {
   const Eigen::Matrix3f R = T_w_c.rotation().cast<float>();
   const Eigen::Vector3d o_d = T_w_c.translation();
   const float o[3] = {static_cast<float>(o_d.x()), static_cast<float>(o_d.y()),
@@ -217,6 +218,8 @@ void SimRenderer::accumulate(const Eigen::Isometry3d& T_w_c, float weight, float
   std::vector<int> candidates;
   candidates.reserve(num_objects);
   for (const Tile& tile : tiles_) {
+    const int y0 = std::max(tile.y0, row_begin), y1 = std::min(tile.y1, row_end);
+    if (y0 >= y1) continue;
     candidates.clear();
     for (int k = 1; k < num_objects; ++k) {
       const float dist = centre_c[k].norm();
@@ -229,7 +232,7 @@ void SimRenderer::accumulate(const Eigen::Isometry3d& T_w_c, float weight, float
       if (angle - beta <= tile.half_angle) candidates.push_back(k);
     }
     const int nc = static_cast<int>(candidates.size());
-    for (int y = tile.y0; y < tile.y1; ++y) {
+    for (int y = y0; y < y1; ++y) {
       for (int x = tile.x0; x < tile.x1; ++x) {
         const std::size_t pix = static_cast<std::size_t>(y) * width_ + x;
         const float* ray = &rays_[pix * n_sub * 3];
@@ -252,6 +255,11 @@ cv::Mat SimRenderer::render(const std::vector<Eigen::Isometry3d>& T_w_c, double 
   std::vector<float> acc(static_cast<std::size_t>(width_) * height_, 0.0f);
   const float w = 1.0f / static_cast<float>(T_w_c.size());
   for (const auto& T : T_w_c) accumulate(T, w, acc.data());
+  return to_image(acc, gain, noise_sigma, noise_seed);
+}
+
+cv::Mat SimRenderer::to_image(const std::vector<float>& acc, double gain, double noise_sigma,
+                              std::uint64_t noise_seed) const {
   cv::Mat img(height_, width_, CV_8UC1);
   const float g = static_cast<float>(gain);
   const float sigma = static_cast<float>(noise_sigma);

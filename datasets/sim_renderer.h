@@ -31,8 +31,19 @@ class SimRenderer {
   int height() const { return height_; }
 
   /// Adds weight * noise-free radiance [gray levels] seen from T_w_c (camera pose in world) to
-  /// accum (width * height floats, row-major).
-  void accumulate(const Eigen::Isometry3d& T_w_c, float weight, float* accum) const;
+  /// accum (width * height floats, row-major), on the pixel rows [row_begin, row_end) (a rolling
+  /// shutter renders each row from its own pose).
+  void accumulate(const Eigen::Isometry3d& T_w_c, float weight, float* accum, int row_begin,
+                  int row_end) const;
+  /// The same on every row.
+  void accumulate(const Eigen::Isometry3d& T_w_c, float weight, float* accum) const {
+    accumulate(T_w_c, weight, accum, 0, height_);
+  }
+
+  /// 8-bit image of accumulated radiance: gain * accum plus Gaussian noise of sigma gray levels
+  /// (stream noise_seed; none if sigma = 0), rounded and clamped.
+  cv::Mat to_image(const std::vector<float>& accum, double gain, double noise_sigma,
+                   std::uint64_t noise_seed) const;
 
   /// 8-bit image: gain * mean radiance over the poses (motion blur if several), plus Gaussian
   /// noise of sigma gray levels (stream noise_seed; none if sigma = 0), rounded and clamped.

@@ -241,17 +241,25 @@ double Simulator::brightness_gain(std::int64_t t_ns) const {
              std::sin(6.283185307179586 * seconds_since_start(t_ns) / options_.brightness_period_s);
 }
 
+std::int64_t Simulator::row_capture_ns(std::size_t index, double v) const {
+  const std::int64_t capture = frames_.at(index).capture_ns;
+  if (!(options_.rolling_shutter_readout_s > 0.0)) return capture;
+  return capture + static_cast<std::int64_t>(std::llround(options_.rolling_shutter_readout_s * v /
+                                                          renderer_->height() * 1e9));
+}
+
 cv::Mat Simulator::render_frame(std::size_t index) const {
   const SimFrame& f = frames_.at(index);
-  std::vector<Eigen::Isometry3d> poses;
+  // Exposure offsets of the blur samples around each row's capture.
+  std::vector<std::int64_t> offsets;
   if (options_.exposure_s > 0.0 && options_.blur_samples > 1) {
     const int n = options_.blur_samples;
     for (int i = 0; i < n; ++i) {
       const double dt = options_.exposure_s * ((i + 0.5) / n - 0.5);
-      poses.push_back(T_w_c(f.capture_ns + static_cast<std::int64_t>(std::llround(dt * 1e9))));
+      offsets.push_back(static_cast<std::int64_t>(std::llround(dt * 1e9)));
     }
   } else {
-    poses.push_back(T_w_c(f.capture_ns));
+    offsets.push_back(0);
   }
   const double sigma = options_.add_noise ? options_.pixel_noise_sigma : 0.0;
   // Seeded by the capture (not the stamp or the index): a time offset only restamps the images,
@@ -259,12 +267,26 @@ cv::Mat Simulator::render_frame(std::size_t index) const {
   const auto capture = static_cast<std::uint64_t>((f.capture_ns - start_ns_) / cam_period_ns_);
   const std::uint64_t noise_seed =
       sim_mix64(sim_stream_seed(options_.seed, kStreamPixelNoise) + capture);
-  return renderer_->render(poses, brightness_gain(f.capture_ns), sigma, noise_seed);
+  const double gain = brightness_gain(f.capture_ns);
+  if (!(options_.rolling_shutter_readout_s > 0.0)) {
+    std::vector<Eigen::Isometry3d> poses;
+    for (const std::int64_t dt : offsets) poses.push_back(T_w_c(f.capture_ns + dt));
+    return renderer_->render(poses, gain, sigma, noise_seed);
+  }
+  const int width = renderer_->width(), height = renderer_->height();
+  std::vector<float> acc(static_cast<std::size_t>(width) * height, 0.0f);
+  const float w = 1.0f / static_cast<float>(offsets.size());
+  for (int y = 0; y < height; ++y) {
+    const std::int64_t t = row_capture_ns(index, y);
+    for (const std::int64_t dt : offsets)
+      renderer_->accumulate(T_w_c(t + dt), w, acc.data(), y, y + 1);
+  }
+  return renderer_->to_image(acc, gain, sigma, noise_seed);
 }
 
 std::optional<Eigen::Vector3d> Simulator::landmark_at_pixel(std::size_t index,
                                                             const Eigen::Vector2d& uv) const {
-  const Eigen::Isometry3d T = T_w_c(frames_.at(index).capture_ns);
+  const Eigen::Isometry3d T = T_w_c(row_capture_ns(index, uv.y()));
   const Eigen::Vector3d ray = T.linear() * camera_->lift_bearing(uv);
   const auto hit = scene_->intersect(T.translation(), ray);
   if (!hit) return std::nullopt;
@@ -273,10 +295,17 @@ std::optional<Eigen::Vector3d> Simulator::landmark_at_pixel(std::size_t index,
 
 std::optional<Eigen::Vector2d> Simulator::project_visible(std::size_t index,
                                                           const Eigen::Vector3d& p_w) const {
-  const Eigen::Isometry3d T = T_w_c(frames_.at(index).capture_ns);
-  const Eigen::Vector3d p_c = T.inverse() * p_w;
-  if (p_c.z() < 0.05) return std::nullopt;
-  const Eigen::Vector2d uv = camera_->project(p_c);
+  // With a rolling shutter the row fixes the time and the time the row: iterate (each step
+  // shrinks the change by about readout * (image rate of the point) / height, well below 1).
+  Eigen::Isometry3d T = T_w_c(frames_.at(index).capture_ns);
+  Eigen::Vector2d uv;
+  const int steps = options_.rolling_shutter_readout_s > 0.0 ? 5 : 1;
+  for (int k = 0; k < steps; ++k) {
+    if (k > 0) T = T_w_c(row_capture_ns(index, uv.y()));
+    const Eigen::Vector3d p_c = T.inverse() * p_w;
+    if (p_c.z() < 0.05) return std::nullopt;
+    uv = camera_->project(p_c);
+  }
   if (!camera_->in_image(uv)) return std::nullopt;
   const Eigen::Vector3d ray = p_w - T.translation();
   const auto hit = scene_->intersect(T.translation(), ray);
@@ -400,6 +429,7 @@ void Simulator::write(const std::string& output_dir,
         << "brightness_period_s: " << num(o.brightness_period_s) << "\n"
         << "exposure_s: " << num(o.exposure_s) << "\n"
         << "blur_samples: " << o.blur_samples << "\n"
+        << "rolling_shutter_readout_s: " << num(o.rolling_shutter_readout_s) << "\n"
         << "supersample: " << o.supersample << "\n"
         << "texel_size_m: " << num(o.texel_size_m) << "\n"
         << "texture_contrast: " << num(o.texture_contrast) << "\n"

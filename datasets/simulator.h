@@ -106,6 +106,10 @@ class Simulator {
   /// Global brightness gain applied to the frame captured at t [-].
   double brightness_gain(std::int64_t t_ns) const;
 
+  /// Capture time of pixel row v of frame `index` (rolling shutter; the frame's capture_ns for
+  /// a global shutter) [ns on the IMU clock].
+  std::int64_t row_capture_ns(std::size_t index, double v) const;
+
   /// Frame `index` exactly as written to its PNG (blur, gain, pixel noise included).
   cv::Mat render_frame(std::size_t index) const;
 

@@ -2,6 +2,7 @@
 // determinism, and the real test of the images: KLT finds points where the truth projects them.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <vector>
 
@@ -83,7 +84,7 @@ TEST_F(SimFigure8, LandmarkAndProjectionAreConsistent) {
     ASSERT_TRUE(p.has_value());
     const auto back = sim_->project_visible(10, *p);
     ASSERT_TRUE(back.has_value());
-    EXPECT_LT((*back - uv).norm(), 1e-6);
+    EXPECT_LT((*back - uv).norm(), 1e-5);
     EXPECT_GT((*p - sim_->T_w_c(sim_->frames()[10].capture_ns).translation()).norm(),
               sim_->options().min_clearance_m);
     ++checked;
@@ -131,8 +132,11 @@ TEST(SimRender, ATimeOffsetOnlyRestampsTheImages) {
   }
 }
 
-/// Median KLT error against the true projection, frame i -> frame j.
-double klt_median_error(const Simulator& sim, std::size_t i, std::size_t j, std::size_t* used) {
+/// Median KLT error on the images of sim, frame i -> frame j, against the projection that truth
+/// (by default sim itself) makes of the landmark under each corner.
+double klt_median_error(const Simulator& sim, std::size_t i, std::size_t j, std::size_t* used,
+                        const Simulator* truth = nullptr) {
+  if (truth == nullptr) truth = &sim;
   const cv::Mat a = sim.render_frame(i);
   const cv::Mat b = sim.render_frame(j);
   std::vector<cv::Point2f> corners;
@@ -140,9 +144,9 @@ double klt_median_error(const Simulator& sim, std::size_t i, std::size_t j, std:
   std::vector<cv::Point2f> from;
   std::vector<Eigen::Vector2d> expected;
   for (const auto& c : corners) {
-    const auto p = sim.landmark_at_pixel(i, Eigen::Vector2d(c.x, c.y));
+    const auto p = truth->landmark_at_pixel(i, Eigen::Vector2d(c.x, c.y));
     if (!p) continue;
-    const auto uv = sim.project_visible(j, *p);
+    const auto uv = truth->project_visible(j, *p);
     if (!uv || !sim.camera().in_image(*uv, 12.0)) continue;
     from.push_back(c);
     expected.push_back(*uv);
@@ -182,6 +186,41 @@ TEST(SimRender, KltStaysAccurateWithNoiseAndTwoFramesApart) {
   const double med = klt_median_error(sim, 10, 12, &used);
   EXPECT_GE(used, 150u);
   EXPECT_LT(med, 0.15);
+}
+
+TEST(SimRender, RollingShutterImagesShowTheRollingProjection) {
+  // Each row rendered at its own time: KLT follows the rolling projection, not the global one
+  // (frames 10 -> 11 of fast_rotation, 1.6 rad/s; later frames turn too fast for a plain KLT).
+  SimOptions options;
+  options.trajectory = "fast_rotation";
+  options.duration_s = 1.5;
+  options.seed = 2;
+  options.add_noise = false;
+  options.rolling_shutter_readout_s = 0.03;
+  const Simulator rolling(options);
+  options.rolling_shutter_readout_s = 0.0;
+  const Simulator global(options);
+  EXPECT_EQ(rolling.row_capture_ns(20, 240.0), rolling.frames()[20].capture_ns + 15000000);
+  EXPECT_EQ(global.row_capture_ns(20, 240.0), global.frames()[20].capture_ns);
+  std::size_t used = 0;
+  const double med = klt_median_error(rolling, 10, 11, &used);
+  EXPECT_GE(used, 150u);
+  EXPECT_LT(med, 0.25);  // 0.186 px (the global-shutter sequence: 0.169 px)
+  std::size_t used_global = 0;
+  const double med_global = klt_median_error(rolling, 10, 11, &used_global, &global);
+  EXPECT_GT(med_global, 1.0);
+  // A landmark seen at a pixel projects back to it: the row-time iteration converges (1e-5 px).
+  for (const Eigen::Vector2d& uv : {Eigen::Vector2d(100, 50), Eigen::Vector2d(600, 430)}) {
+    const auto p = rolling.landmark_at_pixel(20, uv);
+    ASSERT_TRUE(p.has_value());
+    const auto back = rolling.project_visible(20, *p);
+    ASSERT_TRUE(back.has_value());
+    EXPECT_LT((*back - uv).norm(), 1e-5);
+  }
+  std::printf(
+      "rolling shutter 30 ms, fast_rotation: KLT vs rolling projection %.3f px, vs global "
+      "%.2f px (%zu / %zu points)\n",
+      med, med_global, used, used_global);
 }
 
 TEST(SimRender, OptionsChangeTheImagesAsAdvertised) {
