@@ -381,6 +381,11 @@ JsonValue run_pipeline(const RunRequest& request) {
     if (tracker.last_published()) {
       ++published;
       if (request.replace_observations) features = request.replace_observations(features);
+      if (calib_options.rolling_shutter_readout_s > 0.0) {
+        // Row v of a rolling shutter is captured readout * v / height after row 0.
+        for (frontend::FeatureObservation& f : features.features)
+          f.capture_delay_s = calib_options.rolling_shutter_readout_s * f.uv.y() / calib.height;
+      }
       features_sum += features.features.size();
       const estimator::FrameResult result = estimator.add_frame(features);
       if (result.state) {

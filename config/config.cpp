@@ -127,6 +127,7 @@ void visit_modules(KeyVisitor& v, Config& c) {
               {"fixed", "refine", "calibrate"});
   enum_choice(v, "calibration.time_offset", e.calibration.time_offset, {"fixed", "estimate"});
   v.number("calibration.time_offset_s", e.calibration.time_offset_s);
+  v.number("calibration.rolling_shutter_readout_s", e.calibration.rolling_shutter_readout_s);
   v.number("calibration.extrinsic_prior_rotation_deg", e.calibration.extrinsic_prior_rotation_deg);
   v.number("calibration.extrinsic_prior_translation_m",
            e.calibration.extrinsic_prior_translation_m);

@@ -67,6 +67,12 @@ std::int64_t Estimator::cut_offset_ns() const {
   return estimating_td() ? static_cast<std::int64_t>(std::llround(calib_.td_s * 1e9)) : td0_ns_;
 }
 
+bool Estimator::shifts_observations() const {
+  return estimating_td() || options_.calibration.rolling_shutter_readout_s > 0.0;
+}
+
+bool Estimator::keeps_window_imu() const { return shifts_observations(); }
+
 bool Estimator::estimating_td() const {
   return options_.calibration.time_offset == TimeOffsetMode::kEstimate;
 }
@@ -172,9 +178,9 @@ FrameResult Estimator::add_frame_initializing(const frontend::FrameFeatures& fra
   }
   init_buffer_.push(initial::InitKeyframe{frame.t_ns, frame.features}, t_imu_ns, std::move(preint));
   result.is_keyframe = true;
-  if (estimating_td()) {
+  if (keeps_window_imu()) {
     // Keep the IMU of every buffered init keyframe: the window's intervals are re-cut once td
-    // moves.
+    // moves, and the feature velocities take the gyroscope at every frame's time.
     const double range_s = options_.calibration.time_offset_range_s;
     trim_imu(*init_buffer_.oldest_imu_ns() -
              static_cast<std::int64_t>(std::llround(2.0 * range_s * 1e9)));
@@ -192,7 +198,7 @@ FrameResult Estimator::add_frame_initializing(const frontend::FrameFeatures& fra
     initial::InitResult init;
     std::string why;
     try {
-      init = initial::initialize(window, init_options_);
+      init = initial::initialize(unrolled(window, init_buffer_.imu_times(stride)), init_options_);
       why = initial::to_string(init.reason);
     } catch (const std::exception& e) {
       init.success = false;
@@ -418,7 +424,7 @@ std::optional<double> Estimator::initialize_at_time_offset(const initial::InitWi
       again = init_window;
       again.T_b_c = calib_.T_b_c;
       again.preint = recut_preintegrations(init_window, td_ns, &times);
-      init = initial::initialize(again, init_options_);
+      init = initial::initialize(unrolled(again, times), init_options_);
     } catch (const std::exception&) {
       break;
     }
@@ -490,8 +496,8 @@ FrameResult Estimator::add_frame_tracking(const frontend::FrameFeatures& frame,
   const FrameId id = next_id_++;
   window_.push(id, predicted, std::move(preint));
   newest_imu_ns_ = t_imu_ns;
-  if (estimating_td()) {
-    calib_.td_cut_ns[id] = t_imu_ns - frame.t_ns;
+  if (estimating_td()) calib_.td_cut_ns[id] = t_imu_ns - frame.t_ns;
+  if (keeps_window_imu()) {
     const double range_s = options_.calibration.time_offset_range_s;
     trim_imu(window_.at(0).state.t_ns -
              static_cast<std::int64_t>(std::llround(2.0 * range_s * 1e9)));
@@ -768,6 +774,36 @@ Eigen::Vector3d Estimator::gyro_at(std::int64_t t_ns) const {
   return factors::interpolate_sample(*std::prev(after), *after, t_ns).gyr;
 }
 
+initial::InitWindow Estimator::unrolled(const initial::InitWindow& window,
+                                        const std::vector<std::int64_t>& imu_times) const {
+  if (!(options_.calibration.rolling_shutter_readout_s > 0.0) || imu_.empty()) return window;
+  // Rotation only, the gyroscope bias not yet known: the camera turned by Exp(w_c delay) between
+  // the frame time and the row's capture, so the bearing at the frame time is that rotation of
+  // the observed one. (The window's terms, seeded with the observations as given, use the
+  // states' motion instead: FeatureManager::predict_velocities.)
+  initial::InitWindow out = window;
+  const Eigen::Matrix3d R_c_b = window.T_b_c.linear().transpose();
+  for (std::size_t k = 0; k < out.keyframes.size() && k < imu_times.size(); ++k) {
+    const Eigen::Vector3d w_c = R_c_b * gyro_at(imu_times[k]);
+    for (frontend::FeatureObservation& f : out.keyframes[k].features) {
+      const Eigen::Vector3d b =
+          factors::exp_so3(w_c * f.capture_delay_s) * Eigen::Vector3d(f.xy.x(), f.xy.y(), 1.0);
+      if (b.z() > 1e-9) f.xy = b.head<2>() / b.z();
+      f.capture_delay_s = 0.0;
+    }
+  }
+  return out;
+}
+
+Eigen::Vector3d Estimator::acc_at(std::int64_t t_ns) const {
+  const auto after =
+      std::lower_bound(imu_.begin(), imu_.end(), t_ns,
+                       [](const factors::ImuSample& x, std::int64_t t) { return x.t_ns < t; });
+  if (after == imu_.end()) return imu_.back().acc;
+  if (after == imu_.begin() || after->t_ns == t_ns) return after->acc;
+  return factors::interpolate_sample(*std::prev(after), *after, t_ns).acc;
+}
+
 std::map<FrameId, CameraRates> Estimator::camera_rates() const {
   std::map<FrameId, CameraRates> rates;
   if (imu_.empty()) return rates;
@@ -777,7 +813,22 @@ std::map<FrameId, CameraRates> Estimator::camera_rates() const {
     const WindowFrame& f = window_.at(k);
     const Eigen::Vector3d w_b = gyro_at(f.state.t_ns) - f.state.bg;
     const Eigen::Vector3d v_b = f.state.q_w_b.conjugate() * f.state.v_w_b;
-    rates[f.id] = CameraRates{R_c_b * w_b, R_c_b * (v_b + w_b.cross(t_b_c))};
+    CameraRates& r = rates[f.id];
+    r.angular = R_c_b * w_b;
+    r.linear = R_c_b * (v_b + w_b.cross(t_b_c));
+    if (options_.calibration.rolling_shutter_readout_s > 0.0) {
+      // For the row shifts: the angular acceleration as a backward difference of the gyroscope
+      // over 10 ms (the newest frame has no later samples), the camera centre's acceleration
+      // from the accelerometer (specific force = R_b_w (a + G)).
+      constexpr std::int64_t kStepNs = 10000000;
+      const Eigen::Vector3d alpha_b =
+          (w_b - (gyro_at(f.state.t_ns - kStepNs) - f.state.bg)) / (kStepNs * 1e-9);
+      const Eigen::Vector3d a_b = (acc_at(f.state.t_ns) - f.state.ba) -
+                                  f.state.q_w_b.conjugate() * G_ + alpha_b.cross(t_b_c) +
+                                  w_b.cross(w_b.cross(t_b_c));
+      r.angular_acceleration = R_c_b * alpha_b;
+      r.linear_acceleration = R_c_b * a_b;
+    }
   }
   return rates;
 }
@@ -786,7 +837,7 @@ SolveReport Estimator::solve_and_clean() {
   const TriangulationOptions& tri = options_.triangulation;
   const CameraPoses poses = window_.camera_poses(calib_.T_b_c);
   features_.triangulate(poses, tri);
-  if (estimating_td()) features_.predict_velocities(poses, camera_rates());
+  if (shifts_observations()) features_.predict_velocities(poses, camera_rates());
   const SolveReport report = optimizer_.solve(window_, features_, marginalizer_.prior(), calib_);
   timings_.add("solve", report.time_ms);
   if (estimating_td() && report.ok) recut_time_offset();

@@ -203,6 +203,16 @@ class Estimator {
   void trim_imu(std::int64_t keep_from_ns);
   std::int64_t cut_offset_ns() const;
   bool estimating_td() const;
+  /// Whether the visual terms move observations along their feature velocities (td estimated,
+  /// or a rolling shutter's row delays): the velocities are predicted before each solve.
+  bool shifts_observations() const;
+  /// Whether the IMU buffer keeps the whole window's samples (re-cuts, gyroscope at each frame).
+  bool keeps_window_imu() const;
+  /// The window as the initializer sees it: with a rolling shutter each observation turned
+  /// back from its row's capture to its keyframe's time (imu_times) with the gyroscope; as
+  /// given otherwise.
+  initial::InitWindow unrolled(const initial::InitWindow& window,
+                               const std::vector<std::int64_t>& imu_times) const;
   bool estimating_calibration() const;
   bool feed_hand_eye(const frontend::FrameFeatures& frame);
   /// When td is released at the initialization: solves the first window again (re-cut each
@@ -243,6 +253,8 @@ class Estimator {
   void recut_time_offset();
   /// Gyroscope rate at an IMU time, interpolated between the buffered samples (imu_ not empty).
   Eigen::Vector3d gyro_at(std::int64_t t_ns) const;
+  /// Accelerometer reading at an IMU time, interpolated likewise.
+  Eigen::Vector3d acc_at(std::int64_t t_ns) const;
   /// Camera rates of the window's frames, from their states (velocity, gyro bias), the
   /// gyroscope at their times and the extrinsic: what predict_velocities needs for td.
   std::map<FrameId, CameraRates> camera_rates() const;

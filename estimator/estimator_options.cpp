@@ -49,6 +49,9 @@ std::vector<std::string> EstimatorOptions::validate() const {
     e.push_back("failure.max_rotation_jump_deg must be in (0, 180] deg");
   if (!(std::abs(calibration.time_offset_s) <= 0.5))
     e.push_back("calibration.time_offset_s must be in [-0.5, 0.5] s");
+  if (!(calibration.rolling_shutter_readout_s >= 0.0 &&
+        calibration.rolling_shutter_readout_s <= 0.1))
+    e.push_back("calibration.rolling_shutter_readout_s must be in [0, 0.1] s");
   const CalibrationOptions& c = calibration;
   if (!(c.extrinsic_prior_rotation_deg >= 0.0 && c.extrinsic_prior_rotation_deg <= 180.0))
     e.push_back("calibration.extrinsic_prior_rotation_deg must be in [0, 180] deg");

@@ -55,6 +55,10 @@ struct CalibrationOptions {
   ExtrinsicMode extrinsic = ExtrinsicMode::kFixed;      ///< fixed | refine | calibrate
   TimeOffsetMode time_offset = TimeOffsetMode::kFixed;  ///< fixed | estimate
   double time_offset_s = 0.0;  ///< initial time offset: image stamp + td = IMU time [s]
+  /// Rolling shutter: time from the capture of the first pixel row to the last [s]; an
+  /// observation at row v was taken readout * v / height after the image's (row 0) time
+  /// (FeatureObservation::capture_delay_s). 0 = global shutter.
+  double rolling_shutter_readout_s = 0.0;
   double extrinsic_prior_rotation_deg =
       5.0;  ///< refine: sigma of the prior on R_bc around its start value [deg]; 0 = no prior
   double extrinsic_prior_translation_m =

@@ -6,6 +6,8 @@
 
 #include <Eigen/SVD>
 
+#include "factors/rotation.h"
+
 namespace vins::estimator {
 
 namespace {
@@ -27,7 +29,8 @@ int FeatureManager::add_frame(FrameId frame, const frontend::FrameFeatures& feat
     } else {
       ++tracked;
     }
-    it->second.observations[frame] = TrackObservation{f.xy, Eigen::Vector2d::Zero()};
+    it->second.observations[frame] =
+        TrackObservation{f.xy, Eigen::Vector2d::Zero(), f.capture_delay_s, Eigen::Vector2d::Zero()};
   }
   return tracked;
 }
@@ -48,6 +51,17 @@ void FeatureManager::predict_velocities(const CameraPoses& T_w_c,
       // observed ray the velocity would carry the observation's own noise).
       const Eigen::Vector3d dp = -rate->second.angular.cross(p_c) - rate->second.linear;
       obs.velocity = (dp.head<2>() - p_c.head<2>() / depth * dp.z()) / depth;
+      if (obs.capture_delay_s > 0.0) {
+        // Rolling shutter: the camera pose at the row's capture, delay d later, is
+        // R Exp(w d + alpha d^2 / 2) and c + R (u d + a d^2 / 2) (to second order in d), so the
+        // point is at Exp(-w d - alpha d^2 / 2) (p - u d - a d^2 / 2) in it.
+        const double d = obs.capture_delay_s;
+        const CameraRates& r = rate->second;
+        const Eigen::Vector3d turn = r.angular * d + 0.5 * d * d * r.angular_acceleration;
+        const Eigen::Vector3d move = r.linear * d + 0.5 * d * d * r.linear_acceleration;
+        const Eigen::Vector3d p_row = factors::exp_so3(-turn) * (p_c - move);
+        if (p_row.z() > 1e-6) obs.shift = p_row.head<2>() / p_row.z() - p_c.head<2>() / depth;
+      }
     }
   }
 }
@@ -136,15 +150,16 @@ int FeatureManager::triangulate(const CameraPoses& T_w_c, const TriangulationOpt
     std::vector<Eigen::Vector2d> xy;
     std::vector<Eigen::Isometry3d> poses;
     const Eigen::Vector3d ray_anchor =
-        (anchor_pose->second.linear() * homogeneous(track.observations.begin()->second.xy))
+        (anchor_pose->second.linear() * homogeneous(track.observations.begin()->second.at_frame()))
             .normalized();
     double best_cos = 1.0;
     for (const auto& [frame, obs] : track.observations) {
       auto pose = T_w_c.find(frame);
       if (pose == T_w_c.end()) continue;
-      xy.push_back(obs.xy);
+      xy.push_back(obs.at_frame());
       poses.push_back(pose->second);
-      const Eigen::Vector3d ray = (pose->second.linear() * homogeneous(obs.xy)).normalized();
+      const Eigen::Vector3d ray =
+          (pose->second.linear() * homogeneous(obs.at_frame())).normalized();
       best_cos = std::min(best_cos, ray.dot(ray_anchor));
     }
     if (static_cast<int>(xy.size()) < options.min_observations || best_cos > min_cos) continue;
@@ -177,7 +192,8 @@ bool FeatureManager::set_world_point(std::uint64_t id, const Eigen::Vector3d& p_
 }
 
 Eigen::Vector3d FeatureManager::world_point(const Track& track, const CameraPoses& T_w_c) const {
-  const Eigen::Vector3d p_c = homogeneous(track.observations.begin()->second.xy) / track.inv_depth;
+  const Eigen::Vector3d p_c =
+      homogeneous(track.observations.begin()->second.at_frame()) / track.inv_depth;
   return T_w_c.at(track.anchor()) * p_c;
 }
 
@@ -190,7 +206,7 @@ double FeatureManager::reprojection_error(const Track& track, const CameraPoses&
     if (pose == T_w_c.end()) continue;
     const Eigen::Vector3d p_c = pose->second.inverse() * p_w;
     if (p_c.z() <= 1e-9) return std::numeric_limits<double>::infinity();
-    sum += (p_c.head<2>() / p_c.z() - obs.xy).norm();
+    sum += (p_c.head<2>() / p_c.z() - obs.at_frame()).norm();
     ++n;
   }
   return n > 0 ? sum / n : 0.0;

@@ -31,6 +31,14 @@ struct TrackObservation {
   /// d(xy)/dt [1/s] for the time-offset terms: set by predict_velocities, zero until then (the
   /// frontend's differenced velocity is not taken: it carries the tracks' noise).
   Eigen::Vector2d velocity = Eigen::Vector2d::Zero();
+  /// Taken this long after its frame's time (rolling-shutter row delay) [s].
+  double capture_delay_s = 0.0;
+  /// How far the point moved on the normalized plane between the frame time and this
+  /// observation's capture (rolling shutter; set by predict_velocities from the states): the
+  /// observation at the frame time is xy - shift.
+  Eigen::Vector2d shift = Eigen::Vector2d::Zero();
+  /// The observation moved to its frame's time (xy for a global shutter).
+  Eigen::Vector2d at_frame() const { return xy - shift; }
 };
 
 /// Whether a track has a usable depth.
@@ -51,6 +59,10 @@ struct Track {
 struct CameraRates {
   Eigen::Vector3d angular = Eigen::Vector3d::Zero();  ///< angular velocity [rad/s]
   Eigen::Vector3d linear = Eigen::Vector3d::Zero();   ///< velocity of the camera centre [m/s]
+  /// Their rates of change (for the rolling-shutter shift: a row is up to a readout later)
+  /// [rad/s^2], [m/s^2].
+  Eigen::Vector3d angular_acceleration = Eigen::Vector3d::Zero();
+  Eigen::Vector3d linear_acceleration = Eigen::Vector3d::Zero();
 };
 
 /// Parallax statistics between two frames over their common tracks.

@@ -87,7 +87,8 @@ WindowFactors::WindowFactors(const EstimatorOptions& options, const factors::Imu
       G_(0.0, 0.0, noise.g_norm),
       focal_length_px_(focal_length_px),
       td0_s_(options.calibration.time_offset_s),
-      use_td_(options.calibration.time_offset == TimeOffsetMode::kEstimate) {}
+      estimate_td_(options.calibration.time_offset == TimeOffsetMode::kEstimate),
+      td_block_(estimate_td_ || options.calibration.rolling_shutter_readout_s > 0.0) {}
 
 std::shared_ptr<ceres::CostFunction> WindowFactors::imu(
     const factors::ImuPreintegration& preint) const {
@@ -114,10 +115,12 @@ std::vector<VisualTerm> WindowFactors::visual(const Track& track,
     term.track_id = track.id;
     term.anchor = anchor;
     term.frame = it->first;
-    if (use_td_) {
+    if (td_block_) {
+      // A rolling shutter's observation is first moved back from its row's capture to the
+      // frame time (shift, from the states), then by the time offset as any other.
       term.cost = std::make_shared<factors::ProjectionTdFactor>(
-          obs_i.xy, it->second.xy, obs_i.velocity, it->second.velocity, cut_of(anchor),
-          cut_of(it->first), sqrt_info);
+          obs_i.at_frame(), it->second.at_frame(), obs_i.velocity, it->second.velocity,
+          cut_of(anchor), cut_of(it->first), sqrt_info);
     } else {
       term.cost = std::make_shared<factors::ProjectionFactor>(obs_i.xy, it->second.xy, sqrt_info);
     }
@@ -130,7 +133,7 @@ std::vector<double*> WindowFactors::block_pointers(const VisualTerm& term,
                                                    WindowBlocks& blocks) const {
   std::vector<double*> p{blocks.pose.at(term.anchor), blocks.pose.at(term.frame), blocks.extrinsic,
                          blocks.inv_depth.at(term.track_id)};
-  if (use_td_) p.push_back(blocks.td);
+  if (td_block_) p.push_back(blocks.td);
   return p;
 }
 
@@ -140,7 +143,7 @@ std::vector<factors::BlockKey> WindowFactors::block_keys(const VisualTerm& term)
                                       {term.frame, BlockKind::kPose, 0},
                                       {0, BlockKind::kExtrinsic, 0},
                                       {0, BlockKind::kInverseDepth, term.track_id}};
-  if (use_td_) keys.push_back({0, BlockKind::kTimeOffset, 0});
+  if (td_block_) keys.push_back({0, BlockKind::kTimeOffset, 0});
   return keys;
 }
 
@@ -206,7 +209,7 @@ WindowTerms WindowFactors::window_terms(
     bool complete = true;
     for (const factors::BlockKey& key : prior->keys) {
       double* p = blocks.block(key);
-      const bool present = p != nullptr && (key.kind != BlockKind::kTimeOffset || use_td_) &&
+      const bool present = p != nullptr && (key.kind != BlockKind::kTimeOffset || td_block_) &&
                            (key.kind != BlockKind::kInverseDepth || depths.count(p) > 0);
       complete = complete && present;
       values.push_back(p);

@@ -52,7 +52,9 @@ class WindowFactors {
   std::shared_ptr<ceres::CostFunction> imu(const factors::ImuPreintegration& preint) const;
 
   /// Visual terms of one track over the frames present in blocks (blocks: pose_i, pose_j,
-  /// extrinsic, inverse depth, and the time offset when uses_time_offset()).
+  /// extrinsic, inverse depth, and the time offset when has_time_offset_block()). Each
+  /// observation is moved along its feature velocity from its capture (frame time + its
+  /// rolling-shutter delay) to the frame time.
   std::vector<VisualTerm> visual(const Track& track, const WindowBlocks& blocks) const;
 
   /// Parameter block pointers of a visual term, in the cost function's order.
@@ -91,15 +93,19 @@ class WindowFactors {
                            const std::shared_ptr<const factors::MarginalizationPrior>& prior,
                            const Calibration& calib, bool estimate_extrinsic) const;
 
-  /// True when visual terms carry the time-offset block.
-  bool uses_time_offset() const { return use_td_; }
+  /// True when the time offset is estimated (calibration.time_offset: estimate).
+  bool uses_time_offset() const { return estimate_td_; }
+  /// True when visual terms carry the time-offset block: td estimated, or a rolling shutter
+  /// (the block is then constant unless td is estimated).
+  bool has_time_offset_block() const { return td_block_; }
 
  private:
   EstimatorOptions options_;
   Eigen::Vector3d G_;
   double focal_length_px_;
   double td0_s_;
-  bool use_td_;
+  bool estimate_td_;
+  bool td_block_;
 };
 
 }  // namespace vins::estimator

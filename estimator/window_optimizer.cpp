@@ -45,12 +45,14 @@ SolveReport WindowOptimizer::solve(SlidingWindow& window, FeatureManager& featur
   const bool estimate_extrinsic = extrinsic_free(options_.calibration, calib);
   if (!estimate_extrinsic) problem.SetParameterBlockConstant(blocks.extrinsic);
   const bool estimate_td = factors_.uses_time_offset();
-  if (estimate_td) {
+  if (factors_.has_time_offset_block()) {
     problem.AddParameterBlock(blocks.td, 1);
-    const CalibrationOptions& c = options_.calibration;
-    problem.SetParameterLowerBound(blocks.td, 0, c.time_offset_s - c.time_offset_range_s);
-    problem.SetParameterUpperBound(blocks.td, 0, c.time_offset_s + c.time_offset_range_s);
-    if (calib.hold_time_offset) problem.SetParameterBlockConstant(blocks.td);
+    if (estimate_td) {
+      const CalibrationOptions& c = options_.calibration;
+      problem.SetParameterLowerBound(blocks.td, 0, c.time_offset_s - c.time_offset_range_s);
+      problem.SetParameterUpperBound(blocks.td, 0, c.time_offset_s + c.time_offset_range_s);
+    }
+    if (!estimate_td || calib.hold_time_offset) problem.SetParameterBlockConstant(blocks.td);
   }
   const WindowTerms terms =
       factors_.window_terms(window, features, blocks, prior, calib, estimate_extrinsic);

@@ -15,6 +15,9 @@ struct FeatureObservation {
   Eigen::Vector2d xy = Eigen::Vector2d::Zero();        ///< undistorted normalized plane (z = 1)
   Eigen::Vector2d velocity = Eigen::Vector2d::Zero();  ///< d(xy)/dt on the normalized plane [1/s]
   int track_length = 1;                                ///< images this id has been seen in
+  /// Capture time after the image's time (a rolling shutter's row delay; 0 for a global shutter,
+  /// filled by the caller from calibration.rolling_shutter_readout_s) [s].
+  double capture_delay_s = 0.0;
 };
 
 /// All features of one image.

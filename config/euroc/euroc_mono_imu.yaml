@@ -43,6 +43,7 @@ calibration:
   extrinsic: fixed
   time_offset: fixed
   time_offset_s: 0.0
+  rolling_shutter_readout_s: 0.0  # EuRoC's cameras are global shutter; e.g. 0.03 for a phone
 
 initializer:
   method: drt_tight

@@ -34,12 +34,13 @@ double number(const JsonValue& o, const char* key) {
 /// A fresh folder with a simulated sequence in data/, and a request to run on it with the
 /// simulation's config (no progress, no evaluation; output_dir left to the caller).
 RunRequest simulated_request(const fs::path& dir, const std::string& trajectory, std::uint64_t seed,
-                             double duration_s) {
+                             double duration_s, double rolling_shutter_readout_s = 0.0) {
   fs::remove_all(dir);
   datasets::SimOptions o;
   o.trajectory = trajectory;
   o.duration_s = duration_s;
   o.seed = seed;
+  o.rolling_shutter_readout_s = rolling_shutter_readout_s;
   datasets::Simulator(o).write((dir / "data").string());
   RunRequest request;
   request.config =
@@ -165,6 +166,27 @@ TEST(RunPipeline, ACameraGapIsBridgedAndReported) {
   const JsonValue& eval = *summary.find("evaluation");
   std::printf("camera gap of 1.05 s: ATE %.2f cm\n", 100 * number(eval, "ate_rmse_m"));
   EXPECT_LT(number(eval, "ate_rmse_m"), 0.03);  // 1.50 cm; 1.45 cm without the gap
+  fs::remove_all(dir);
+}
+
+TEST(RunPipeline, ARollingShutterIsModelledByItsReadoutTime) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("vins_run_pipeline_rs_" + std::to_string(getpid()));
+  RunRequest request = simulated_request(dir, "figure8", 2, 10.0, 0.03);
+  request.evaluate = true;
+  request.output_dir = (dir / "global").string();
+  const JsonValue global = run_pipeline(request);
+  request.config.estimator.calibration.rolling_shutter_readout_s = 0.03;
+  request.output_dir = (dir / "rolling").string();
+  const JsonValue rolling = run_pipeline(request);
+  const double ate_global = number(*global.find("evaluation"), "ate_rmse_m");
+  const double ate_rolling = number(*rolling.find("evaluation"), "ate_rmse_m");
+  std::printf("30 ms rolling shutter, figure8 10 s: ATE %.2f cm modelled, %.2f cm as global\n",
+              100 * ate_rolling, 100 * ate_global);
+  EXPECT_EQ(rolling.find("resets")->size(), 0u);
+  // 1.34 cm; the same motion with a global shutter gives 1.45 cm, read as one here 4.01 cm.
+  EXPECT_LT(ate_rolling, 0.02);
+  EXPECT_GT(ate_global, 2.0 * ate_rolling);
   fs::remove_all(dir);
 }
 

@@ -146,6 +146,50 @@ TEST(FeatureManager, PredictedVelocitiesAreTheDerivativeOfTheProjection) {
   EXPECT_EQ(checked, 60);
 }
 
+TEST(FeatureManager, RollingShutterShiftIsTheMotionUntilTheRowsCapture) {
+  const auto pts = random_points(30, 6);
+  CameraPoses poses;
+  FeatureManager fm;
+  for (int k = 0; k < 3; ++k) {
+    poses[k] = pose({0.2 * k, 0.1 * k, -0.05 * k}, Eigen::Vector3d(0.03 * k, -0.02 * k, 0.01));
+    frontend::FrameFeatures f = frame_of(k, poses[k], pts);
+    for (frontend::FeatureObservation& o : f.features) o.capture_delay_s = 0.001 * (o.id % 30);
+    fm.add_frame(k, f);
+  }
+  ASSERT_EQ(fm.triangulate(poses, TriangulationOptions{}), 30);
+  std::map<FrameId, CameraRates> rates;
+  for (int k = 0; k < 3; ++k) {
+    rates[k] = CameraRates{Eigen::Vector3d(2.5, -1.0, 0.8 * k), Eigen::Vector3d(0.5, -1.2, 0.3),
+                           Eigen::Vector3d(-8.0, 3.0, 1.0 * k), Eigen::Vector3d(2.0, 0.5, -4.0)};
+  }
+  // The points the shifts are computed from (the anchor's own shift then moves its ray).
+  std::map<std::uint64_t, Eigen::Vector3d> points;
+  for (const auto& [id, track] : fm.tracks()) points[id] = fm.world_point(track, poses);
+  fm.predict_velocities(poses, rates);
+  int checked = 0;
+  for (const auto& [id, track] : fm.tracks()) {
+    const Eigen::Vector3d& p_w = points.at(id);
+    for (const auto& [k, obs] : track.observations) {
+      // The camera d later (camera axes, second order): R Exp(w d + alpha d^2 / 2),
+      // c + R (v d + a d^2 / 2).
+      const double d = obs.capture_delay_s;
+      const CameraRates& r = rates.at(k);
+      Eigen::Isometry3d T = poses.at(k);
+      T.linear() = poses.at(k).linear() *
+                   factors::exp_so3(r.angular * d + 0.5 * d * d * r.angular_acceleration);
+      T.translation() +=
+          poses.at(k).linear() * (r.linear * d + 0.5 * d * d * r.linear_acceleration);
+      const Eigen::Vector2d expected = project(T, p_w) - project(poses.at(k), p_w);
+      EXPECT_LT((obs.shift - expected).norm(), 1e-12) << id << " " << k;
+      if (d == 0.0) {
+        EXPECT_EQ(obs.shift, Eigen::Vector2d::Zero());
+      }
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 90);
+}
+
 TEST(FeatureManager, TriangulationRejectsTinyBaselineAndPointsBehind) {
   const std::vector<Eigen::Vector3d> pts{{0.0, 0.0, 5.0}};
   CameraPoses poses{{0, Eigen::Isometry3d::Identity()},
