@@ -765,14 +765,16 @@ void Estimator::recut_time_offset() {
   newest_imu_ns_ = window_.newest().state.t_ns;
 }
 
-Eigen::Vector3d Estimator::gyro_at(std::int64_t t_ns) const {
+factors::ImuSample Estimator::imu_at(std::int64_t t_ns) const {
   const auto after =
       std::lower_bound(imu_.begin(), imu_.end(), t_ns,
                        [](const factors::ImuSample& x, std::int64_t t) { return x.t_ns < t; });
-  if (after == imu_.end()) return imu_.back().gyr;
-  if (after == imu_.begin() || after->t_ns == t_ns) return after->gyr;
-  return factors::interpolate_sample(*std::prev(after), *after, t_ns).gyr;
+  if (after == imu_.end()) return imu_.back();
+  if (after == imu_.begin() || after->t_ns == t_ns) return *after;
+  return factors::interpolate_sample(*std::prev(after), *after, t_ns);
 }
+
+Eigen::Vector3d Estimator::gyro_at(std::int64_t t_ns) const { return imu_at(t_ns).gyr; }
 
 initial::InitWindow Estimator::unrolled(const initial::InitWindow& window,
                                         const std::vector<std::int64_t>& imu_times) const {
@@ -795,15 +797,6 @@ initial::InitWindow Estimator::unrolled(const initial::InitWindow& window,
   return out;
 }
 
-Eigen::Vector3d Estimator::acc_at(std::int64_t t_ns) const {
-  const auto after =
-      std::lower_bound(imu_.begin(), imu_.end(), t_ns,
-                       [](const factors::ImuSample& x, std::int64_t t) { return x.t_ns < t; });
-  if (after == imu_.end()) return imu_.back().acc;
-  if (after == imu_.begin() || after->t_ns == t_ns) return after->acc;
-  return factors::interpolate_sample(*std::prev(after), *after, t_ns).acc;
-}
-
 std::map<FrameId, CameraRates> Estimator::camera_rates() const {
   std::map<FrameId, CameraRates> rates;
   if (imu_.empty()) return rates;
@@ -823,7 +816,7 @@ std::map<FrameId, CameraRates> Estimator::camera_rates() const {
       constexpr std::int64_t kStepNs = 10000000;
       const Eigen::Vector3d alpha_b =
           (w_b - (gyro_at(f.state.t_ns - kStepNs) - f.state.bg)) / (kStepNs * 1e-9);
-      const Eigen::Vector3d a_b = (acc_at(f.state.t_ns) - f.state.ba) -
+      const Eigen::Vector3d a_b = (imu_at(f.state.t_ns).acc - f.state.ba) -
                                   f.state.q_w_b.conjugate() * G_ + alpha_b.cross(t_b_c) +
                                   w_b.cross(w_b.cross(t_b_c));
       r.angular_acceleration = R_c_b * alpha_b;

@@ -251,10 +251,11 @@ class Estimator {
   /// The extrinsic settle stops below this fraction of the settle tolerances.
   static constexpr double kStartSettleFraction = 0.1;
   void recut_time_offset();
-  /// Gyroscope rate at an IMU time, interpolated between the buffered samples (imu_ not empty).
+  /// IMU reading at an IMU time, interpolated between the buffered samples (the nearest one
+  /// outside them; imu_ not empty).
+  factors::ImuSample imu_at(std::int64_t t_ns) const;
+  /// Its gyroscope rate.
   Eigen::Vector3d gyro_at(std::int64_t t_ns) const;
-  /// Accelerometer reading at an IMU time, interpolated likewise.
-  Eigen::Vector3d acc_at(std::int64_t t_ns) const;
   /// Camera rates of the window's frames, from their states (velocity, gyro bias), the
   /// gyroscope at their times and the extrinsic: what predict_velocities needs for td.
   std::map<FrameId, CameraRates> camera_rates() const;
