@@ -71,8 +71,6 @@ bool Estimator::shifts_observations() const {
   return estimating_td() || options_.calibration.rolling_shutter_readout_s > 0.0;
 }
 
-bool Estimator::keeps_window_imu() const { return shifts_observations(); }
-
 bool Estimator::estimating_td() const {
   return options_.calibration.time_offset == TimeOffsetMode::kEstimate;
 }
@@ -178,7 +176,7 @@ FrameResult Estimator::add_frame_initializing(const frontend::FrameFeatures& fra
   }
   init_buffer_.push(initial::InitKeyframe{frame.t_ns, frame.features}, t_imu_ns, std::move(preint));
   result.is_keyframe = true;
-  if (keeps_window_imu()) {
+  if (shifts_observations()) {
     // Keep the IMU of every buffered init keyframe: the window's intervals are re-cut once td
     // moves, and the feature velocities take the gyroscope at every frame's time.
     const double range_s = options_.calibration.time_offset_range_s;
@@ -497,7 +495,7 @@ FrameResult Estimator::add_frame_tracking(const frontend::FrameFeatures& frame,
   window_.push(id, predicted, std::move(preint));
   newest_imu_ns_ = t_imu_ns;
   if (estimating_td()) calib_.td_cut_ns[id] = t_imu_ns - frame.t_ns;
-  if (keeps_window_imu()) {
+  if (shifts_observations()) {
     const double range_s = options_.calibration.time_offset_range_s;
     trim_imu(window_.at(0).state.t_ns -
              static_cast<std::int64_t>(std::llround(2.0 * range_s * 1e9)));

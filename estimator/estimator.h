@@ -203,11 +203,10 @@ class Estimator {
   void trim_imu(std::int64_t keep_from_ns);
   std::int64_t cut_offset_ns() const;
   bool estimating_td() const;
-  /// Whether the visual terms move observations along their feature velocities (td estimated,
-  /// or a rolling shutter's row delays): the velocities are predicted before each solve.
+  /// Whether the visual terms move observations in time (td estimated, or a rolling shutter's
+  /// row delays): the feature velocities and row shifts are predicted before each solve, and
+  /// the IMU buffer keeps the whole window (re-cuts, the gyroscope at every frame's time).
   bool shifts_observations() const;
-  /// Whether the IMU buffer keeps the whole window's samples (re-cuts, gyroscope at each frame).
-  bool keeps_window_imu() const;
   /// The window as the initializer sees it: with a rolling shutter each observation turned
   /// back from its row's capture to its keyframe's time (imu_times) with the gyroscope; as
   /// given otherwise.
