@@ -18,6 +18,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -45,6 +46,8 @@ constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
 struct SequenceSpec {
   std::string name;              ///< row label and folder name
   datasets::SimOptions options;  ///< what to simulate
+  /// calibration.rolling_shutter_readout_s of the run (the configuration's when not set).
+  std::optional<double> readout_s;
 };
 
 datasets::SimOptions builtin(const std::string& trajectory, double duration_s, std::uint64_t seed) {
@@ -55,30 +58,58 @@ datasets::SimOptions builtin(const std::string& trajectory, double duration_s, s
   return o;
 }
 
-/// The sequences of a suite. The real trajectory needs `shared_data`.
-std::vector<SequenceSpec> make_suite(const std::string& suite, const std::string& shared_data) {
-  std::vector<SequenceSpec> specs;
-  if (suite == "quick") {
-    specs.push_back({"figure8_10s", builtin("figure8", 10.0, 1)});
-    return specs;
-  }
-  specs.push_back({"figure8", builtin("figure8", 30.0, 1)});
-  specs.push_back({"fast_rotation", builtin("fast_rotation", 30.0, 2)});
-  datasets::SimOptions still = builtin("static_start", 30.0, 3);
-  still.static_duration_s = 5.0;
-  specs.push_back({"static_start", still});
-  specs.push_back({"random_long", builtin("random_long", 180.0, 4)});
-  const fs::path file = fs::path(shared_data) / "groundtruth" / "V1_01_easy_body_tum_20hz.txt";
-  if (!fs::is_regular_file(file)) {
-    throw datasets::InputError(datasets::InputErrorKind::kMissingPath, file.string(), 0,
+/// A recorded trajectory of shared_data/groundtruth flown in the simulator (duration 0: all).
+datasets::SimOptions recorded(const std::string& shared_data, const std::string& file,
+                              double duration_s, std::uint64_t seed) {
+  const fs::path path = fs::path(shared_data) / "groundtruth" / file;
+  if (!fs::is_regular_file(path)) {
+    throw datasets::InputError(datasets::InputErrorKind::kMissingPath, path.string(), 0,
                                "real trajectory for the benchmark not found (give --shared-data "
                                "DIR, the folder holding groundtruth/)");
   }
-  datasets::SimOptions real;
-  real.trajectory_file = file.string();
-  real.duration_s = 0.0;
-  real.seed = 5;
-  specs.push_back({"v101_traj", real});
+  datasets::SimOptions o;
+  o.trajectory_file = path.string();
+  o.duration_s = duration_s;
+  o.seed = seed;
+  return o;
+}
+
+/// The rolling-shutter suite: each motion with a global shutter, then with a 30 ms readout run
+/// as a global shutter and with the readout modelled.
+std::vector<SequenceSpec> rolling_shutter_suite(const std::string& shared_data) {
+  constexpr double kReadoutS = 0.03;
+  const std::vector<std::pair<std::string, datasets::SimOptions>> motions{
+      {"figure8", builtin("figure8", 20.0, 2)},
+      {"fastrot", builtin("fast_rotation", 20.0, 2)},
+      {"v101", recorded(shared_data, "V1_01_easy_body_tum_20hz.txt", 60.0, 5)},
+      {"mh04", recorded(shared_data, "MH_04_difficult_body_tum_200hz.txt", 40.0, 3)}};
+  std::vector<SequenceSpec> specs;
+  for (const auto& [name, options] : motions) {
+    datasets::SimOptions rolling = options;
+    rolling.rolling_shutter_readout_s = kReadoutS;
+    specs.push_back({name + "_gs", options, 0.0});
+    specs.push_back({name + "_rs0", rolling, 0.0});
+    specs.push_back({name + "_rs", rolling, kReadoutS});
+  }
+  return specs;
+}
+
+/// The sequences of a suite. The real trajectories need `shared_data`.
+std::vector<SequenceSpec> make_suite(const std::string& suite, const std::string& shared_data) {
+  std::vector<SequenceSpec> specs;
+  if (suite == "quick") {
+    specs.push_back({"figure8_10s", builtin("figure8", 10.0, 1), std::nullopt});
+    return specs;
+  }
+  if (suite == "rolling_shutter") return rolling_shutter_suite(shared_data);
+  specs.push_back({"figure8", builtin("figure8", 30.0, 1), std::nullopt});
+  specs.push_back({"fast_rotation", builtin("fast_rotation", 30.0, 2), std::nullopt});
+  datasets::SimOptions still = builtin("static_start", 30.0, 3);
+  still.static_duration_s = 5.0;
+  specs.push_back({"static_start", still, std::nullopt});
+  specs.push_back({"random_long", builtin("random_long", 180.0, 4), std::nullopt});
+  specs.push_back(
+      {"v101_traj", recorded(shared_data, "V1_01_easy_body_tum_20hz.txt", 0.0, 5), std::nullopt});
   return specs;
 }
 
@@ -136,6 +167,10 @@ BenchRow bench_one(const SequenceSpec& spec, const config::Config& cfg, const fs
                             ? spec.options.trajectory
                             : fs::path(spec.options.trajectory_file).filename().string());
   row.set("seed", static_cast<unsigned long long>(spec.options.seed));
+  config::Config run_cfg = cfg;
+  if (spec.readout_s) run_cfg.estimator.calibration.rolling_shutter_readout_s = *spec.readout_s;
+  row.set("sim_rolling_shutter_readout_s", spec.options.rolling_shutter_readout_s);
+  row.set("run_rolling_shutter_readout_s", run_cfg.estimator.calibration.rolling_shutter_readout_s);
 
   const Stopwatch sim_clock;
   const datasets::Simulator sim(spec.options);
@@ -162,7 +197,7 @@ BenchRow bench_one(const SequenceSpec& spec, const config::Config& cfg, const fs
 
   if (tty) std::fprintf(stderr, "vins bench: %s: running\n", spec.name.c_str());
   RunRequest request;
-  request.config = cfg;
+  request.config = run_cfg;
   request.config.output.write_plot = false;
   request.dataset_dir = data_dir.string();
   request.output_dir = run_dir.string();
@@ -390,8 +425,11 @@ int bench_command(const std::vector<std::string>& args) {
       "calibration: issue 9 on figure8 (or --trajectory / --trajectory-file) per --seed: td\n"
       "+5 / -10 ms estimated, extrinsic refined from 3 deg / 3 cm and calibrated from identity,\n"
       "and refined with td -10 ms estimated (both unknown), each against the run with the true\n"
-      "calibration fixed; the targets met over the seeds.");
-  parser.add_value("suite", "NAME", "full, quick or calibration (default full)");
+      "calibration fixed; the targets met over the seeds.\n"
+      "rolling_shutter: figure8 and fast_rotation 20 s, V1_01 60 s and MH_04 40 s flown, each\n"
+      "with a global shutter (_gs), and with a 30 ms readout run as a global shutter (_rs0) and\n"
+      "with calibration.rolling_shutter_readout_s = 0.03 (_rs).");
+  parser.add_value("suite", "NAME", "full, quick, calibration or rolling_shutter (default full)");
   parser.add_value("seed", "N", "calibration suite: a seed of its sequences (default 1)", false,
                    true);
   parser.add_value("trajectory", "NAME",
@@ -413,9 +451,11 @@ int bench_command(const std::vector<std::string>& args) {
   parser.add_flag("keep", "keep the simulated datasets (WORK/<sequence>/data)");
   return run_guarded("bench", parser, args, [&parser]() {
     const std::string suite = parser.get("suite", "full");
-    if (suite != "full" && suite != "quick" && suite != "calibration") {
-      throw UsageError("option '--suite' must be 'full', 'quick' or 'calibration', got '" + suite +
-                       "'");
+    if (suite != "full" && suite != "quick" && suite != "calibration" &&
+        suite != "rolling_shutter") {
+      throw UsageError(
+          "option '--suite' must be 'full', 'quick', 'calibration' or 'rolling_shutter', got '" +
+          suite + "'");
     }
     if (suite != "calibration") {
       for (const char* option :
