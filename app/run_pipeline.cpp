@@ -96,6 +96,7 @@ JsonValue calibration_json(const config::Config& cfg, const estimator::Estimator
         o.time_offset == estimator::TimeOffsetMode::kEstimate ? "estimate" : "fixed");
   c.set("time_offset_s", estimator.time_offset_s());
   c.set("time_offset_s_initial", o.time_offset_s);
+  c.set("rolling_shutter_readout_s", o.rolling_shutter_readout_s);
   c.set("T_b_c", pose_json(estimator.T_b_c()));
   c.set("T_b_c_initial", pose_json(T_b_c_initial));
   c.set("rotation_change_deg", rotation_change_deg(estimator.T_b_c(), T_b_c_initial));
@@ -520,6 +521,10 @@ void format_calibration(const JsonValue& c, bool initialized, std::ostream& out)
     out.precision(precision);
     return out;
   };
+  if (given("rolling_shutter_readout_s") && number("rolling_shutter_readout_s") > 0.0) {
+    fixed(1) << "shutter       rolling, readout " << 1e3 * number("rolling_shutter_readout_s")
+             << " ms (calibration.rolling_shutter_readout_s)\n";
+  }
   if (given("time_offset_mode") && given("time_offset_mode")->text() == "estimate") {
     fixed(3) << "time offset   " << 1e3 * number("time_offset_s") << " ms (start "
              << 1e3 * number("time_offset_s_initial") << " ms)";

@@ -319,6 +319,21 @@ TEST(RunSummary, NamesTheDatasetsOdditiesOnlyWhenThereAreAny) {
       << format_run_summary(s);
 }
 
+TEST(RunSummary, NamesARollingShutterAndItsReadout) {
+  JsonValue s = calibrated_summary(true);
+  JsonValue c = JsonValue::object();
+  c.set("extrinsic_mode", "fixed").set("time_offset_mode", "fixed");
+  c.set("rolling_shutter_readout_s", 0.0);
+  s.set("calibration", c);
+  EXPECT_EQ(format_run_summary(s).find("shutter"), std::string::npos) << format_run_summary(s);
+  c.set("rolling_shutter_readout_s", 0.03);
+  s.set("calibration", c);
+  EXPECT_NE(format_run_summary(s).find("\nshutter       rolling, readout 30.0 ms "
+                                       "(calibration.rolling_shutter_readout_s)\n"),
+            std::string::npos)
+      << format_run_summary(s);
+}
+
 TEST(RunSummary, NoCalibrationLinesWhenBothAreFixed) {
   JsonValue s = calibrated_summary(true);
   JsonValue c = JsonValue::object();
