@@ -191,12 +191,13 @@ FrameResult Estimator::add_frame_initializing(const frontend::FrameFeatures& fra
   for (int stride = 1; stride <= init_buffer_.max_stride() && init_buffer_.has_window(stride);
        ++stride) {
     const initial::InitWindow window = *init_buffer_.window(stride, calib_.T_b_c, noise_.g_norm);
+    const std::vector<std::int64_t> imu_times = init_buffer_.imu_times(stride);
     const auto start = Clock::now();
     ++init_attempts_;
     initial::InitResult init;
     std::string why;
     try {
-      init = initial::initialize(unrolled(window, init_buffer_.imu_times(stride)), init_options_);
+      init = run_initializer(window, imu_times);
       why = initial::to_string(init.reason);
     } catch (const std::exception& e) {
       init.success = false;
@@ -207,7 +208,7 @@ FrameResult Estimator::add_frame_initializing(const frontend::FrameFeatures& fra
       last_init_failure_ = why;
       continue;
     }
-    const double first_cost = start_tracking(init, window, init_buffer_.imu_times(stride));
+    const double first_cost = start_tracking(init, window, imu_times);
     if (!initialized_) return result;  // the first solve already failed
     if (!init_event_) {
       init_event_ = InitEvent{frame.t_ns, initial::to_string(init_options_.method), init_attempts_};
@@ -422,7 +423,7 @@ std::optional<double> Estimator::initialize_at_time_offset(const initial::InitWi
       again = init_window;
       again.T_b_c = calib_.T_b_c;
       again.preint = recut_preintegrations(init_window, td_ns, &times);
-      init = initial::initialize(unrolled(again, times), init_options_);
+      init = run_initializer(again, times);
     } catch (const std::exception&) {
       break;
     }
@@ -774,9 +775,10 @@ factors::ImuSample Estimator::imu_at(std::int64_t t_ns) const {
 
 Eigen::Vector3d Estimator::gyro_at(std::int64_t t_ns) const { return imu_at(t_ns).gyr; }
 
-initial::InitWindow Estimator::unrolled(const initial::InitWindow& window,
-                                        const std::vector<std::int64_t>& imu_times) const {
-  if (!(options_.calibration.rolling_shutter_readout_s > 0.0) || imu_.empty()) return window;
+initial::InitResult Estimator::run_initializer(const initial::InitWindow& window,
+                                               const std::vector<std::int64_t>& imu_times) const {
+  if (!(options_.calibration.rolling_shutter_readout_s > 0.0) || imu_.empty())
+    return initial::initialize(window, init_options_);
   // Rotation only, the gyroscope bias not yet known: the camera turned by Exp(w_c delay) between
   // the frame time and the row's capture, so the bearing at the frame time is that rotation of
   // the observed one. (The window's terms, seeded with the observations as given, use the
@@ -792,7 +794,7 @@ initial::InitWindow Estimator::unrolled(const initial::InitWindow& window,
       f.capture_delay_s = 0.0;
     }
   }
-  return out;
+  return initial::initialize(out, init_options_);
 }
 
 std::map<FrameId, CameraRates> Estimator::camera_rates() const {

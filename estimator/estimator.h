@@ -207,11 +207,11 @@ class Estimator {
   /// row delays): the feature velocities and row shifts are predicted before each solve, and
   /// the IMU buffer keeps the whole window (re-cuts, the gyroscope at every frame's time).
   bool shifts_observations() const;
-  /// The window as the initializer sees it: with a rolling shutter each observation turned
-  /// back from its row's capture to its keyframe's time (imu_times) with the gyroscope; as
-  /// given otherwise.
-  initial::InitWindow unrolled(const initial::InitWindow& window,
-                               const std::vector<std::int64_t>& imu_times) const;
+  /// initial::initialize on the window; with a rolling shutter each observation is first turned
+  /// back from its row's capture to its keyframe's time (imu_times) with the gyroscope (the
+  /// initializer has no time-shifted terms).
+  initial::InitResult run_initializer(const initial::InitWindow& window,
+                                      const std::vector<std::int64_t>& imu_times) const;
   bool estimating_calibration() const;
   bool feed_hand_eye(const frontend::FrameFeatures& frame);
   /// When td is released at the initialization: solves the first window again (re-cut each

@@ -51,7 +51,7 @@ TEST(RollingShutterSim, ShiftMovesEachObservationToTheFrameTime) {
         o.id = frame.features.size();
         o.uv = *uv;
         o.xy = sim.camera().lift(*uv);
-        o.capture_delay_s = options.rolling_shutter_readout_s * uv->y() / 480.0;
+        o.capture_delay_s = options.rolling_shutter_readout_s * uv->y() / sim.renderer().height();
         frame.features.push_back(o);
         const Eigen::Vector3d p_c = T_w_c.inverse() * *p;
         global.push_back(p_c.head<2>() / p_c.z());
