@@ -4,27 +4,20 @@
 
 #include <algorithm>
 #include <cmath>
-#include <filesystem>
-#include <fstream>
-#include <functional>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
+#include <utility>
 
 #include "config/config_error.h"
+#include "config/yaml_source.h"
 
 namespace vins::config {
 
 namespace {
 
 constexpr const char* kFromDataset = "from_dataset";
-
-/// A leaf of the YAML tree, with the line it came from (1-based; 0 for --set values).
-struct Leaf {
-  YAML::Node node;
-  int line = 0;
-  std::string origin;  ///< file name or "--set"
-};
 
 /// Binds every config key to its field. The same table drives reading, writing and docs.
 class KeyVisitor {
@@ -182,10 +175,6 @@ const std::set<std::string>& required_keys() {
   return keys;
 }
 
-std::string describe(const Leaf& leaf, const std::string& key) {
-  return leaf.line > 0 ? key + " (line " + std::to_string(leaf.line) + ")" : key;
-}
-
 /// Reads values from the flattened YAML tree, with strict types.
 class Reader : public KeyVisitor {
  public:
@@ -240,28 +229,8 @@ class Reader : public KeyVisitor {
     for (int r = 0; r < 4; ++r) {
       for (int c = 0; c < 4; ++c) m(r, c) = v[4 * r + c];
     }
-    if ((m.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).norm() > 1e-9) {
-      fail(*leaf, key, "last row must be [0, 0, 0, 1]");
-    }
-    const Eigen::Matrix3d R = m.topLeftCorner<3, 3>();
-    const double orth = (R.transpose() * R - Eigen::Matrix3d::Identity()).norm();
-    if (orth > 1e-5 || R.determinant() < 0.0) {
-      std::ostringstream msg;
-      msg << "the rotation part is not a rotation (|R^T R - I| = " << orth
-          << ", det = " << R.determinant() << ")";
-      fail(*leaf, key, msg.str());
-    }
-    value.setIdentity();
-    // Re-orthonormalize only what is visibly off, so that written values read back exactly.
-    value.linear() = orth > 1e-12 ? Eigen::Quaterniond(R).normalized().toRotationMatrix() : R;
-    value.translation() = m.block<3, 1>(0, 3);
-    // A camera 100 m from its IMU is a unit mix-up (mm written as m), not a rig.
-    if (!(value.translation().norm() <= 100.0)) {
-      std::ostringstream msg;
-      msg << "the translation is " << value.translation().norm()
-          << " m from the body frame (at most 100 m)";
-      fail(*leaf, key, msg.str());
-    }
+    if (const std::string problem = pose_problem(m); !problem.empty()) fail(*leaf, key, problem);
+    value = pose_from_matrix(m);
   }
   void string_list(const std::string& key, std::vector<std::string>& value,
                    const std::vector<std::string>& allowed) override {
@@ -345,6 +314,10 @@ class Reader : public KeyVisitor {
 /// Writes values in YAML, one block per section.
 class Writer : public KeyVisitor {
  public:
+  /// Writes only the keys of `keys`, each followed by its comment (when not empty); every key
+  /// when `keys` is empty.
+  explicit Writer(std::map<std::string, std::string> keys) : keys_(std::move(keys)) {}
+
   void number(const std::string& key, double& value) override {
     std::ostringstream s;
     s.precision(17);
@@ -384,14 +357,19 @@ class Writer : public KeyVisitor {
     return s.str();
   }
   void emit(const std::string& key, const std::string& value) {
+    const auto selected = keys_.find(key);
+    if (!keys_.empty() && selected == keys_.end()) return;
     const auto dot = key.find('.');
     const std::string section = key.substr(0, dot);
     if (section != section_) {
       out_ << section << ":\n";
       section_ = section;
     }
-    out_ << "  " << key.substr(dot + 1) << ": " << value << '\n';
+    out_ << "  " << key.substr(dot + 1) << ": " << value;
+    if (selected != keys_.end() && !selected->second.empty()) out_ << "  # " << selected->second;
+    out_ << '\n';
   }
+  std::map<std::string, std::string> keys_;
   std::ostringstream out_;
   std::string section_;
 };
@@ -413,55 +391,6 @@ class KeyLister : public KeyVisitor {
   }
   std::vector<std::string> keys;
 };
-
-/// Flattens maps into dotted keys; sequences and scalars are leaves.
-void flatten(const YAML::Node& node, const std::string& prefix, const std::string& origin,
-             std::map<std::string, Leaf>& out) {
-  if (node.IsMap()) {
-    std::map<std::string, int> seen;  // key -> line, within this map
-    for (const auto& kv : node) {
-      if (!kv.first.IsScalar()) {
-        throw ConfigError(origin, prefix, "map keys must be plain names");
-      }
-      const std::string key = prefix.empty() ? kv.first.Scalar() : prefix + "." + kv.first.Scalar();
-      const int line = kv.first.Mark().line + 1;
-      const auto [first, fresh] = seen.emplace(kv.first.Scalar(), line);
-      if (!fresh) {
-        throw ConfigError(
-            origin, key + " (line " + std::to_string(line) + ")",
-            "duplicate key (first given on line " + std::to_string(first->second) + ")");
-      }
-      flatten(kv.second, key, origin, out);
-    }
-    return;
-  }
-  if (prefix.empty()) {
-    throw ConfigError(origin, "", "the top level must be a map of sections");
-  }
-  if (node.IsNull()) {
-    throw ConfigError(origin, prefix, "has no value");
-  }
-  out[prefix] = Leaf{node, node.Mark().line + 1, origin};
-}
-
-std::string read_text(const std::string& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) {
-    throw ConfigError(path, "", "is a folder, not a config file");
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    throw ConfigError(path, "", "cannot open the config file");
-  }
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  std::string text = ss.str();
-  // OpenCV-style "%YAML:1.0" first lines (as in VINS-Mono configs) are not YAML 1.2: blank it.
-  if (text.rfind("%YAML:", 0) == 0) {
-    text.replace(0, text.find('\n'), "");
-  }
-  return text;
-}
 
 /// Levenshtein distance, for "did you mean" hints on unknown keys.
 std::size_t edit_distance(const std::string& a, const std::string& b) {
@@ -486,14 +415,13 @@ ConfigError value_error(const std::string& file, const std::map<std::string, Lea
   return ConfigError(leaf->second.origin, describe(leaf->second, key), message);
 }
 
-/// Throws the first of a module's validation errors ("field message").
-void check_module(const std::string& file, const std::map<std::string, Leaf>& given,
-                  const std::string& section, const std::vector<std::string>& errors) {
-  if (errors.empty()) return;
+/// The first of a module's validation errors ("field message") as a key and its message.
+std::optional<KeyProblem> module_problem(const std::string& section,
+                                         const std::vector<std::string>& errors) {
+  if (errors.empty()) return std::nullopt;
   const std::string& msg = errors.front();
   const std::string field = msg.substr(0, msg.find(' '));
-  const std::string key = section.empty() ? field : section + "." + field;
-  throw value_error(file, given, key, msg.substr(msg.find(' ') + 1));
+  return KeyProblem{section.empty() ? field : section + "." + field, msg.substr(msg.find(' ') + 1)};
 }
 
 }  // namespace
@@ -520,19 +448,7 @@ std::vector<std::string> known_keys() {
 }
 
 Config load_config(const std::string& path, const std::vector<std::string>& overrides) {
-  YAML::Node root;
-  try {
-    const std::vector<YAML::Node> documents = YAML::LoadAll(read_text(path));
-    if (documents.size() > 1) {
-      throw ConfigError(path, "",
-                        "more than one YAML document (the second starts at line " +
-                            std::to_string(documents[1].Mark().line + 1) + "); give one per file");
-    }
-    if (!documents.empty()) root = documents.front();
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(path, "",
-                      "malformed YAML at line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
-  }
+  const YAML::Node root = load_yaml_file(path);
   if (!root.IsMap()) {
     throw ConfigError(path, "", "the top level must be a map of sections");
   }
@@ -613,25 +529,36 @@ Config load_config(const std::string& path, const std::vector<std::string>& over
     throw ConfigError(leaf.origin, describe(leaf, key), "unknown key" + hint);
   }
 
-  if (c.camera_source == CameraSource::kConfig) {
-    check_module(path, given, "camera", c.camera.validate());
-  }
-  check_module(path, given, "imu", c.imu.validate());
-  if (!(c.imu_max_gap_s >= 0.0 && c.imu_max_gap_s <= 10.0))
-    throw value_error(path, given, "imu.max_gap_s", "must be in [0, 10] s (0: no limit)");
-  check_module(path, given, "tracker", c.tracker.validate());
-  check_module(path, given, "initializer", c.initializer.validate());
-  check_module(path, given, "", c.estimator.validate());
-  if (!c.output.write_tum && !c.output.write_csv) {
-    throw value_error(path, given, "output.formats", "must name at least one of tum, csv");
+  if (const std::optional<KeyProblem> problem = first_invalid_key(c)) {
+    throw value_error(path, given, problem->key, problem->message);
   }
   return c;
 }
 
+std::optional<KeyProblem> first_invalid_key(const Config& c) {
+  std::optional<KeyProblem> problem;
+  if (c.camera_source == CameraSource::kConfig)
+    problem = module_problem("camera", c.camera.validate());
+  if (!problem) problem = module_problem("imu", c.imu.validate());
+  if (!problem && !(c.imu_max_gap_s >= 0.0 && c.imu_max_gap_s <= 10.0))
+    problem = KeyProblem{"imu.max_gap_s", "must be in [0, 10] s (0: no limit)"};
+  if (!problem) problem = module_problem("tracker", c.tracker.validate());
+  if (!problem) problem = module_problem("initializer", c.initializer.validate());
+  if (!problem) problem = module_problem("", c.estimator.validate());
+  if (!problem && !c.output.write_tum && !c.output.write_csv)
+    problem = KeyProblem{"output.formats", "must name at least one of tum, csv"};
+  return problem;
+}
+
 std::string to_yaml(const Config& config) {
+  return to_yaml(config,
+                 {{"# Effective configuration of a vins run (every key, defaults included)."}, {}});
+}
+
+std::string to_yaml(const Config& config, const YamlSelection& selection) {
   Config c = config;
-  Writer w;
-  w.raw("# Effective configuration of a vins run (every key, defaults included).");
+  Writer w(selection.keys);
+  for (const std::string& line : selection.header) w.raw(line);
   if (c.camera_source == CameraSource::kDataset) {
     w.raw(std::string("camera: ") + kFromDataset);
   } else {

@@ -2,6 +2,8 @@
 // This folder is the only user of yaml-cpp; every error names the file and the key path.
 #pragma once
 
+#include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -46,8 +48,28 @@ struct Config {
 /// Throws ConfigError naming the file (or "--set") and the full key path.
 Config load_config(const std::string& path, const std::vector<std::string>& overrides = {});
 
+/// A key whose value a module rejects, with the module's message.
+struct KeyProblem {
+  std::string key;      ///< dotted path, e.g. tracker.max_features
+  std::string message;  ///< e.g. "must be > 0"
+};
+
+/// The first key of `config` (in module order) whose value its module rejects; what
+/// load_config() reports for a file. nullopt when every value is valid.
+std::optional<KeyProblem> first_invalid_key(const Config& config);
+
 /// The effective configuration as YAML text that load_config() reads back to the same Config.
 std::string to_yaml(const Config& config);
+
+/// What to_yaml() writes of a Config: comment lines first, then the keys of `keys` (every key
+/// when empty), each with its trailing comment when that is not empty.
+struct YamlSelection {
+  std::vector<std::string> header;          ///< lines written first, each starting with '#'
+  std::map<std::string, std::string> keys;  ///< dotted key -> trailing comment
+};
+
+/// The keys `selection` names, in config order, after its header.
+std::string to_yaml(const Config& config, const YamlSelection& selection);
 
 /// Every key load_config() accepts, as dotted paths (for docs and tests).
 std::vector<std::string> known_keys();
