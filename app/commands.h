@@ -1,7 +1,7 @@
 // The subcommands of `vins`. Each takes its arguments (after the subcommand name) and
-// returns the process exit code: 0 success, 2 usage error, 3 config error, 4 nothing to write
-// for `vins run --write-calibration`, 10+ bad input (datasets::InputErrorKind), 1 any other
-// failure.
+// returns the process exit code: 0 success, 2 usage error, 3 config error (also a VINS config
+// that import-config cannot convert), 4 nothing to write for `vins run --write-calibration`,
+// 10+ bad input (datasets::InputErrorKind), 1 any other failure.
 #pragma once
 
 #include <string>
@@ -20,5 +20,6 @@ int sim_command(const std::vector<std::string>& args);
 int init_bench_command(const std::vector<std::string>& args);
 int track_bench_command(const std::vector<std::string>& args);
 int bench_command(const std::vector<std::string>& args);
+int import_config_command(const std::vector<std::string>& args);
 
 }  // namespace vins::app

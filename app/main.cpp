@@ -18,10 +18,12 @@ constexpr const char* kUsage =
     "  init-bench  benchmark the visual-inertial initializers on windows of a sequence\n"
     "  track-bench time the KLT feature tracker alone on a EuRoC/ASL folder\n"
     "  bench       end-to-end benchmark: simulated suite, run, evaluate, results table\n"
+    "  import-config  convert a VINS-Mono or VINS-Fusion config into a vins-drt config\n"
     "\n"
     "Run 'vins <command> --help' for the options of a command.\n";
 
-constexpr const char* kCommands = "commands: run, eval, sim, init-bench, track-bench, bench";
+constexpr const char* kCommands =
+    "commands: run, eval, sim, init-bench, track-bench, bench, import-config";
 
 }  // namespace
 
@@ -43,6 +45,7 @@ int main(int argc, char** argv) {
     if (command == "init-bench") return vins::app::init_bench_command(args);
     if (command == "track-bench") return vins::app::track_bench_command(args);
     if (command == "bench") return vins::app::bench_command(args);
+    if (command == "import-config") return vins::app::import_config_command(args);
   } catch (const std::exception& e) {
     std::cerr << "vins " << command << ": internal error: " << e.what() << '\n';
     return 1;

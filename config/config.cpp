@@ -318,12 +318,7 @@ class Writer : public KeyVisitor {
   /// when `keys` is empty.
   explicit Writer(std::map<std::string, std::string> keys) : keys_(std::move(keys)) {}
 
-  void number(const std::string& key, double& value) override {
-    std::ostringstream s;
-    s.precision(17);
-    s << value;
-    emit(key, s.str());
-  }
+  void number(const std::string& key, double& value) override { emit(key, shortest_text(value)); }
   void integer(const std::string& key, int& value) override { emit(key, std::to_string(value)); }
   void boolean(const std::string& key, bool& value) override {
     emit(key, value ? "true" : "false");
@@ -335,8 +330,15 @@ class Writer : public KeyVisitor {
     emit(key, list(value.data(), 4));
   }
   void pose(const std::string& key, Eigen::Isometry3d& value) override {
-    Eigen::Matrix<double, 4, 4, Eigen::RowMajor> m = value.matrix();
-    emit(key, list(m.data(), 16));
+    // One matrix row per line, aligned under the first.
+    const Eigen::Matrix4d m = value.matrix();
+    const std::string indent(key.size() - key.find('.') + 4, ' ');
+    std::string s = "[";
+    for (int r = 0; r < 4; ++r) {
+      for (int c = 0; c < 4; ++c) s += shortest_text(m(r, c)) + (c < 3 ? ", " : "");
+      s += r < 3 ? ",\n" + indent : "]";
+    }
+    emit(key, s);
   }
   void string_list(const std::string& key, std::vector<std::string>& value,
                    const std::vector<std::string>& /*allowed*/) override {
@@ -349,12 +351,9 @@ class Writer : public KeyVisitor {
 
  private:
   static std::string list(const double* v, int n) {
-    std::ostringstream s;
-    s.precision(17);
-    s << '[';
-    for (int i = 0; i < n; ++i) s << (i ? ", " : "") << v[i];
-    s << ']';
-    return s.str();
+    std::string s = "[";
+    for (int i = 0; i < n; ++i) s += (i ? ", " : "") + shortest_text(v[i]);
+    return s + "]";
   }
   void emit(const std::string& key, const std::string& value) {
     const auto selected = keys_.find(key);

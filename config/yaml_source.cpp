@@ -1,5 +1,7 @@
 #include "config/yaml_source.h"
 
+#include <array>
+#include <charconv>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -82,6 +84,19 @@ YAML::Node load_yaml_file(const std::string& path) {
     throw ConfigError(path, "",
                       "malformed YAML at line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
   }
+}
+
+std::string shortest_text(double value) {
+  std::array<char, 32> buf{};
+  const auto end = std::to_chars(buf.data(), buf.data() + buf.size(), value).ptr;
+  std::string text(buf.data(), end);
+  // "1e-04" -> "1e-4": the exponent without its leading zeros.
+  const auto e = text.find('e');
+  if (e != std::string::npos) {
+    const std::size_t digits = e + 2;
+    while (digits + 1 < text.size() && text[digits] == '0') text.erase(digits, 1);
+  }
+  return text;
 }
 
 std::string pose_problem(const Eigen::Matrix4d& m) {

@@ -33,6 +33,9 @@ void flatten(const YAML::Node& node, const std::string& prefix, const std::strin
 /// document.
 YAML::Node load_yaml_file(const std::string& path);
 
+/// The shortest text that reads back to exactly `value` ("0.08", not "0.080000000000000002").
+std::string shortest_text(double value);
+
 /// Why a 4x4 matrix is not a camera pose in the body frame (last row [0, 0, 0, 1], a rotation
 /// to 1e-5, a translation within 100 m); empty when it is one.
 std::string pose_problem(const Eigen::Matrix4d& m);

@@ -1,0 +1,170 @@
+// `vins import-config` as a user calls it: a VINS-Mono config of the simulator's rig becomes a
+// vins-drt config that runs the same trajectory as the shipped simulation config; errors are
+// one line with the documented exit codes.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "app/cli_test_util.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using vins::test::run_vins;
+
+/// The rig of `vins sim` (EuRoC's cam0 and its T_BS) and the IMU noise of
+/// config/sim/sim_mono_imu.yaml, written as a VINS-Mono user would. keyframe_parallax is the
+/// shipped config's 10 px at the camera's 458.654 px focal length, in VINS-Mono's 460 px unit.
+std::string vins_mono_config_of_the_simulator() {
+  std::ostringstream s;
+  s.precision(17);
+  s << "%YAML:1.0\n"
+       "imu_topic: \"/imu0\"\n"
+       "image_topic: \"/cam0/image_raw\"\n"
+       "model_type: PINHOLE\n"
+       "camera_name: camera\n"
+       "image_width: 752\n"
+       "image_height: 480\n"
+       "distortion_parameters:\n"
+       "   k1: -0.28340811\n"
+       "   k2: 0.07395907\n"
+       "   p1: 0.00019359\n"
+       "   p2: 1.76187114e-05\n"
+       "projection_parameters:\n"
+       "   fx: 458.654\n"
+       "   fy: 457.296\n"
+       "   cx: 367.215\n"
+       "   cy: 248.375\n"
+       "estimate_extrinsic: 0\n"
+       "extrinsicRotation: !!opencv-matrix\n"
+       "   rows: 3\n"
+       "   cols: 3\n"
+       "   dt: d\n"
+       "   data: [0.0148655429818, -0.999880929698, 0.00414029679422,\n"
+       "          0.999557249008, 0.0149672133247, 0.025715529948,\n"
+       "          -0.0257744366974, 0.00375618835797, 0.999660727178]\n"
+       "extrinsicTranslation: !!opencv-matrix\n"
+       "   rows: 3\n"
+       "   cols: 1\n"
+       "   dt: d\n"
+       "   data: [-0.0216401454975, -0.064676986768, 0.00981073058949]\n"
+       "max_cnt: 150\n"
+       "min_dist: 30\n"
+       "freq: 0\n"
+       "F_threshold: 1.0\n"
+       "equalize: 1\n"
+       "max_solver_time: 0.04\n"
+       "max_num_iterations: 8\n"
+       "keyframe_parallax: "
+    << 10.0 * 460.0 / 458.654
+    << "\n"
+       "acc_n: 0.004\n"
+       "gyr_n: 0.0003\n"
+       "acc_w: 0.006\n"
+       "gyr_w: 4.0e-5\n"
+       "g_norm: 9.81\n"
+       "loop_closure: 1\n"
+       "estimate_td: 0\n"
+       "td: 0.0\n";
+  return s.str();
+}
+
+/// Positions of a trajectory.tum.
+std::vector<Eigen::Vector3d> positions(const fs::path& tum) {
+  std::vector<Eigen::Vector3d> out;
+  std::ifstream in(tum);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream row(line);
+    double t = 0.0;
+    Eigen::Vector3d p;
+    row >> t >> p.x() >> p.y() >> p.z();
+    out.push_back(p);
+  }
+  return out;
+}
+
+class ImportConfigCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("vins_import_cli_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    vins_ = (dir_ / "vins_mono.yaml").string();
+    std::ofstream(vins_) << vins_mono_config_of_the_simulator();
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path dir_;
+  std::string vins_;
+};
+
+TEST_F(ImportConfigCli, AVinsMonoConfigRunsLikeTheShippedOne) {
+  const std::string ours = (dir_ / "ours.yaml").string();
+  const vins::test::CliResult imported =
+      run_vins("import-config --vins " + vins_ + " --output " + ours);
+  ASSERT_EQ(imported.code, 0) << imported.out;
+  EXPECT_EQ(imported.out.rfind(vins_ + ": VINS-Mono config\n", 0), 0u) << imported.out;
+  EXPECT_NE(imported.out.find("\n  max_cnt = 150 -> tracker.max_features\n"), std::string::npos);
+  EXPECT_NE(imported.out.find("\n  loop_closure: not converted (vins-drt is odometry, without "
+                              "loop closure)\n"),
+            std::string::npos);
+  EXPECT_NE(imported.out.find("\nwrote " + ours + " (run it with: vins run --config " + ours +
+                              " --dataset DIR)\n"),
+            std::string::npos);
+
+  const std::string data = (dir_ / "data").string();
+  ASSERT_EQ(run_vins("sim --trajectory figure8 --duration 6 --seed 3 --output " + data).code, 0);
+  const std::string shipped = std::string(VINS_SOURCE_DIR) + "/config/sim/sim_mono_imu.yaml";
+  for (const auto& [config, out] : {std::pair{ours, "a"}, std::pair{shipped, "b"}}) {
+    const vins::test::CliResult r =
+        run_vins("run --quiet --config " + config + " --dataset " + data + " --output " +
+                 (dir_ / out).string() + " --set output.write_plot=false");
+    ASSERT_EQ(r.code, 0) << r.out;
+  }
+  // The shipped config takes the camera from the dataset, whose T_BS reader re-orthonormalizes
+  // by SVD (the config reader by quaternion): the runs agree to rounding, not bit for bit.
+  const std::vector<Eigen::Vector3d> a = positions(dir_ / "a" / "trajectory.tum");
+  const std::vector<Eigen::Vector3d> b = positions(dir_ / "b" / "trajectory.tum");
+  ASSERT_GT(a.size(), 50u);
+  ASSERT_EQ(a.size(), b.size());
+  double worst = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) worst = std::max(worst, (a[i] - b[i]).norm());
+  EXPECT_LT(worst, 1e-6);
+}
+
+TEST_F(ImportConfigCli, ErrorsAreOneLineWithTheirExitCodes) {
+  std::string mei = vins_mono_config_of_the_simulator();
+  mei.replace(mei.find("PINHOLE"), 7, "MEI");
+  std::ofstream(dir_ / "mei.yaml") << mei;
+  const vins::test::CliResult r = run_vins("import-config --vins " + (dir_ / "mei.yaml").string() +
+                                           " --output " + (dir_ / "o.yaml").string());
+  EXPECT_EQ(r.code, 3);
+  EXPECT_EQ(r.out, "vins import-config: error: " + (dir_ / "mei.yaml").string() +
+                       ": model_type (line 4): MEI is not supported: vins-drt has PINHOLE "
+                       "(radial-tangential) and KANNALA_BRANDT (equidistant) cameras; calibrate "
+                       "with one of them\n");
+  EXPECT_FALSE(fs::exists(dir_ / "o.yaml"));
+
+  const std::string nowhere = (dir_ / "none" / "o.yaml").string();
+  const vins::test::CliResult folder =
+      run_vins("import-config --vins " + vins_ + " --output " + nowhere);
+  EXPECT_EQ(folder.code, 10);
+  EXPECT_EQ(folder.out, "vins import-config: error: " + nowhere + ": cannot write file: folder " +
+                            (dir_ / "none").string() + " does not exist\n");
+
+  const vins::test::CliResult usage = run_vins("import-config --vins " + vins_);
+  EXPECT_EQ(usage.code, 2);
+  EXPECT_NE(usage.out.find("--output"), std::string::npos) << usage.out;
+}
+
+}  // namespace
