@@ -22,6 +22,7 @@
 #include "datasets/trajectory_io.h"
 #include "estimator/calibration.h"
 #include "estimator/estimator.h"
+#include "estimator/imu_forward.h"
 #include "factors/rotation.h"
 #include "frontend/camera_model.h"
 #include "frontend/feature_tracker.h"
@@ -306,6 +307,15 @@ JsonValue run_pipeline(const RunRequest& request) {
   std::optional<datasets::EurocStateWriter> csv;
   if (cfg.output.write_tum) tum.emplace((out_dir / "trajectory.tum").string());
   if (cfg.output.write_csv) csv.emplace((out_dir / "trajectory.csv").string());
+  // The IMU-rate poses a controller would read: the newest estimate carried forward by every
+  // IMU sample as it arrives.
+  std::optional<datasets::TumWriter> imu_rate_tum;
+  std::optional<estimator::ImuForward> imu_forward;
+  if (cfg.output.write_imu_rate) {
+    imu_rate_tum.emplace((out_dir / "trajectory_imu.tum").string());
+    imu_forward.emplace(cfg.imu, cfg.imu.g_norm);
+  }
+  std::size_t imu_rate_poses = 0;
 
   frontend::FeatureTracker tracker(cfg.tracker, camera);
   std::optional<frontend::TrackWriter> track_writer;
@@ -358,7 +368,14 @@ JsonValue run_pipeline(const RunRequest& request) {
     // IMU up to and including the first sample at or after the frame time.
     while (imu_index < imu.size() &&
            (imu_index == 0 || imu[imu_index - 1].t_ns < t_imu + imu_ahead_ns)) {
-      estimator.add_imu(imu[imu_index++]);
+      estimator.add_imu(imu[imu_index]);
+      if (imu_forward) {
+        if (const auto state = imu_forward->add(imu[imu_index])) {
+          imu_rate_tum->write(state->t_ns, state->p_w_b, state->q_w_b);
+          ++imu_rate_poses;
+        }
+      }
+      ++imu_index;
     }
     cv::Mat gray;
     {
@@ -399,7 +416,10 @@ JsonValue run_pipeline(const RunRequest& request) {
           state.t_ns = estimate.back().t_ns + 1;  // a td estimate that moved back: keep order
         if (tum) tum->write(state.t_ns, state.p_w_b, state.q_w_b);
         if (csv) csv->write(state);
+        if (imu_forward) imu_forward->set_estimate(state);
         estimate.push_back(state);
+      } else if (imu_forward && !estimator.initialized()) {
+        imu_forward->clear_estimate();  // reset: nothing to carry forward until the next pose
       }
       calibration_csv.append(estimator.calibration_history());
     }
@@ -421,6 +441,8 @@ JsonValue run_pipeline(const RunRequest& request) {
   summary.set("mean_features",
               published ? static_cast<double>(features_sum) / static_cast<double>(published) : 0.0);
   summary.set("poses_written", static_cast<unsigned long long>(estimate.size()));
+  if (cfg.output.write_imu_rate)
+    summary.set("imu_rate_poses_written", static_cast<unsigned long long>(imu_rate_poses));
   summary.set("keyframes", estimator.keyframes());
   const auto init = estimator.init_event();
   summary.set("initialized", init.has_value());

@@ -28,6 +28,8 @@ struct OutputOptions {
   bool write_tum = true;    ///< trajectory.tum
   bool write_csv = true;    ///< trajectory.csv (EuRoC state layout)
   bool write_plot = false;  ///< trajectory.png (needs ground truth)
+  /// trajectory_imu.tum: the newest estimate propagated to every IMU sample
+  bool write_imu_rate = false;
 };
 
 /// Everything a run needs, each module's options in its own struct.

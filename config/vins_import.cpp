@@ -41,7 +41,6 @@ const std::map<std::string, std::string>& dropped_keys() {
       {"fast_relocalization", loop},
       {"pose_graph_save_path", loop},
       {"save_image", loop},
-      {"visualize_imu_forward", rviz},
       {"visualize_camera_pose", rviz},
       {"multiple_thread", "vins-drt runs one thread, so that runs are bit-identical"},
       {"max_solver_time",
@@ -184,6 +183,7 @@ class Importer {
     convert_tracker();
     convert_solver();
     convert_imu();
+    convert_output();
     for (const auto& [key, why] : dropped_keys()) {
       for (const VinsFile* file : files()) {
         if (file->has(key)) note(*file, key, key + ": not converted (" + why + ")");
@@ -430,6 +430,16 @@ class Importer {
     convert(main_, "acc_w", "imu.acc_w", shortest_text(imu.acc_w), density);
     convert(main_, "gyr_w", "imu.gyr_w", shortest_text(imu.gyr_w), density);
     optional_number("g_norm", "imu.g_norm", imu.g_norm);
+  }
+
+  void convert_output() {
+    if (!main_.has("visualize_imu_forward")) return;
+    auto& output = out_.config.output;
+    output.write_imu_rate = main_.flag("visualize_imu_forward");
+    convert(main_, "visualize_imu_forward", "output.write_imu_rate",
+            output.write_imu_rate ? "1" : "0",
+            output.write_imu_rate ? "trajectory_imu.tum: the estimate at every IMU sample"
+                                  : "frame-rate trajectory only");
   }
 
   void optional_number(const std::string& key, const std::string& our_key, double& value,

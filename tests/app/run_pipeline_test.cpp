@@ -1,7 +1,8 @@
 // app::run_pipeline in-process: RunRequest::replace_observations decides what the estimator
 // sees of each published frame, and only that; an extrinsic that the first window pins is
 // refined there (calibration.extrinsic_first_window_ratio); a camera gap is bridged and
-// reported; and the run summary's calibration and data lines (format_run_summary).
+// reported; IMU-rate poses follow every sample; and the run summary's calibration and data
+// lines (format_run_summary).
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -10,6 +11,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -166,6 +168,59 @@ TEST(RunPipeline, ACameraGapIsBridgedAndReported) {
   const JsonValue& eval = *summary.find("evaluation");
   std::printf("camera gap of 1.05 s: ATE %.2f cm\n", 100 * number(eval, "ate_rmse_m"));
   EXPECT_LT(number(eval, "ate_rmse_m"), 0.03);  // 1.50 cm; 1.45 cm without the gap
+  fs::remove_all(dir);
+}
+
+/// The first column (time [ns]) of a EuRoC csv.
+std::vector<std::int64_t> csv_times(const fs::path& csv) {
+  std::vector<std::int64_t> times;
+  std::ifstream in(csv);
+  for (std::string line; std::getline(in, line);) {
+    if (!line.empty() && line[0] != '#')
+      times.push_back(std::stoll(line.substr(0, line.find(','))));
+  }
+  return times;
+}
+
+std::string file_text(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+TEST(RunPipeline, ImuRatePosesCarryTheEstimateToEverySample) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("vins_run_pipeline_imu_rate_" + std::to_string(getpid()));
+  RunRequest request = simulated_request(dir, "figure8", 2, 8.0);
+  request.output_dir = (dir / "frames").string();
+  run_pipeline(request);
+  EXPECT_FALSE(fs::exists(dir / "frames" / "trajectory_imu.tum"));
+  request.config.output.write_imu_rate = true;
+  request.output_dir = (dir / "imu").string();
+  const JsonValue summary = run_pipeline(request);
+  // Switching it on changes nothing else.
+  EXPECT_EQ(file_text(dir / "imu" / "trajectory.tum"),
+            file_text(dir / "frames" / "trajectory.tum"));
+
+  // One pose per IMU sample after the first estimate, at the sample's time: the sample at the
+  // initializing frame's time arrives before that frame's estimate.
+  const auto frames = datasets::read_tum((dir / "imu" / "trajectory.tum").string()).states;
+  const auto imu_rate = datasets::read_tum((dir / "imu" / "trajectory_imu.tum").string()).states;
+  std::vector<std::int64_t> expected;
+  for (const std::int64_t t : csv_times(dir / "data" / "mav0" / "imu0" / "data.csv")) {
+    if (t > frames.front().t_ns && t <= frames.back().t_ns) expected.push_back(t);
+  }
+  ASSERT_EQ(imu_rate.size(), expected.size());
+  EXPECT_EQ(number(summary, "imu_rate_poses_written"), static_cast<double>(expected.size()));
+  for (std::size_t i = 0; i < expected.size(); ++i) ASSERT_EQ(imu_rate[i].t_ns, expected[i]);
+
+  const auto gt = datasets::read_euroc_state_csv(
+      (dir / "data" / "mav0" / "state_groundtruth_estimate0" / "data.csv").string());
+  const double ate_frames = evaluate(gt, frames, EvalOptions{}).ate_m.rmse;
+  const double ate_imu = evaluate(gt, imu_rate, EvalOptions{}).ate_m.rmse;
+  std::printf("figure8 8 s: ATE %.2f cm at frame rate, %.2f cm at IMU rate (%zu poses)\n",
+              100 * ate_frames, 100 * ate_imu, imu_rate.size());
+  EXPECT_LT(ate_imu, 1.2 * ate_frames);
+  EXPECT_LT(ate_imu, 0.02);
   fs::remove_all(dir);
 }
 

@@ -249,6 +249,10 @@ TEST_F(VinsImportTest, VinsMonoEurocConfigIsConvertedKeyByKey) {
                       "solver.max_solver_time_s=S trades that for a time bound)"));
   EXPECT_TRUE(reports(
       imported, "rolling_shutter_tr: not converted (rolling_shutter is not 1: a global shutter)"));
+  EXPECT_TRUE(reports(imported,
+                      "visualize_imu_forward = 0 -> output.write_imu_rate (frame-rate trajectory "
+                      "only)"));
+  EXPECT_FALSE(c.output.write_imu_rate);
   EXPECT_EQ(imported.report.back(), "visualize_camera_pose: not converted (no ROS visualization)");
 }
 
@@ -311,6 +315,15 @@ TEST_F(VinsImportTest, CalibrationFromScratchStartsFromIdentityAsInVins) {
                       "camera.T_b_c = identity (estimate_extrinsic 2 without an extrinsic: the "
                       "hand-eye calibration starts from identity and zero translation, as in "
                       "VINS)"));
+}
+
+TEST_F(VinsImportTest, ImuForwardVisualizationBecomesTheImuRateTrajectory) {
+  const VinsImport imported = import_vins_config(
+      write("v.yaml", edited(kVinsMono, "visualize_imu_forward: 0", "visualize_imu_forward: 1")));
+  EXPECT_TRUE(imported.config.output.write_imu_rate);
+  EXPECT_TRUE(reports(imported,
+                      "visualize_imu_forward = 1 -> output.write_imu_rate (trajectory_imu.tum: the "
+                      "estimate at every IMU sample)"));
 }
 
 TEST_F(VinsImportTest, RollingShutterReadoutIsTakenWhenTheShutterRolls) {
