@@ -1,5 +1,5 @@
-// `vins import-config`: converts a VINS-Mono or VINS-Fusion config into a vins-drt config and
-// lists what happened to each of its keys.
+// `vins import-config`: converts a VINS-Mono / VINS-Fusion config or a Kalibr calibration into
+// a vins-drt config and lists what happened to each of its keys.
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -7,22 +7,34 @@
 #include "app/command_runner.h"
 #include "app/commands.h"
 #include "config/config.h"
-#include "config/vins_import.h"
+#include "config/config_import.h"
 #include "datasets/input_error.h"
 
 namespace vins::app {
 
 int import_config_command(const std::vector<std::string>& args) {
-  ArgParser parser("import-config",
-                   "Converts a VINS-Mono or VINS-Fusion config (OpenCV %YAML:1.0; VINS-Fusion's\n"
-                   "cam0_calib file is read relative to it) into a vins-drt config for\n"
-                   "`vins run --config`, and prints one line per VINS key: the vins-drt key it\n"
-                   "became, or why it was not converted. Stereo, vision-only and MEI or\n"
-                   "SCARAMUZZA cameras are errors.");
-  parser.add_value("vins", "FILE", "the VINS-Mono or VINS-Fusion config", true);
+  ArgParser parser(
+      "import-config",
+      "Converts a VINS-Mono or VINS-Fusion config (OpenCV %YAML:1.0; VINS-Fusion's cam0_calib\n"
+      "file is read relative to it), or a Kalibr calibration (camchain and IMU yaml, also\n"
+      "OpenVINS's kalibr_imucam_chain / kalibr_imu_chain), into a vins-drt config for\n"
+      "`vins run --config`, and prints one line per key: the vins-drt key it became, or why\n"
+      "it was not converted. Stereo, vision-only and camera models vins-drt does not have\n"
+      "(MEI, omni, ds, eucm, fov) are errors.");
+  parser.add_value("vins", "FILE", "a VINS-Mono or VINS-Fusion config");
+  parser.add_value("kalibr-camchain", "FILE", "a Kalibr camchain-imucam yaml (needs --kalibr-imu)");
+  parser.add_value("kalibr-imu", "FILE", "a Kalibr IMU yaml (needs --kalibr-camchain)");
   parser.add_value("output", "FILE", "the vins-drt config to write (overwritten)", true);
   parser.add_flag("quiet", "print nothing on success");
   return run_guarded("import-config", parser, args, [&parser]() {
+    const bool vins = parser.has("vins");
+    const bool kalibr = parser.has("kalibr-camchain") || parser.has("kalibr-imu");
+    if (vins == kalibr) {
+      throw UsageError("give either --vins FILE or --kalibr-camchain FILE --kalibr-imu FILE");
+    }
+    if (kalibr && !(parser.has("kalibr-camchain") && parser.has("kalibr-imu"))) {
+      throw UsageError("--kalibr-camchain and --kalibr-imu go together");
+    }
     const std::string output = parser.get("output");
     if (const std::filesystem::path folder = std::filesystem::path(output).parent_path();
         !folder.empty() && !std::filesystem::is_directory(folder)) {
@@ -30,7 +42,10 @@ int import_config_command(const std::vector<std::string>& args) {
           datasets::InputErrorKind::kMissingPath, output, 0,
           "cannot write file: folder " + folder.string() + " does not exist");
     }
-    const config::VinsImport imported = config::import_vins_config(parser.get("vins"));
+    const config::ImportedConfig imported =
+        vins
+            ? config::import_vins_config(parser.get("vins"))
+            : config::import_kalibr_config(parser.get("kalibr-camchain"), parser.get("kalibr-imu"));
     {
       std::ofstream out(output);
       out << config::to_yaml(imported.config, imported.yaml) << std::flush;
@@ -42,7 +57,10 @@ int import_config_command(const std::vector<std::string>& args) {
     // What was written must be a config that vins run accepts.
     config::load_config(output);
     if (!parser.has("quiet")) {
-      std::cout << parser.get("vins") << ": " << config::to_string(imported.format) << " config\n";
+      std::cout << imported.format << ": ";
+      for (std::size_t i = 0; i < imported.files.size(); ++i)
+        std::cout << (i ? ", " : "") << imported.files[i];
+      std::cout << '\n';
       for (const std::string& line : imported.report) std::cout << "  " << line << '\n';
       std::cout << "wrote " << output << " (run it with: vins run --config " << output
                 << " --dataset DIR)\n";

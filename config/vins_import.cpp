@@ -1,4 +1,4 @@
-#include "config/vins_import.h"
+#include "config/config_import.h"
 
 #include <yaml-cpp/yaml.h>
 
@@ -11,6 +11,7 @@
 #include <utility>
 
 #include "config/config_error.h"
+#include "config/import_builder.h"
 #include "config/yaml_source.h"
 
 namespace vins::config {
@@ -58,167 +59,45 @@ std::string rounded(double value) {
   return s.str();
 }
 
-/// One VINS YAML file: its flattened keys, read with strict types; errors name file, key, line.
-class VinsFile {
- public:
-  explicit VinsFile(const std::string& path) : path_(path) {
-    const YAML::Node root = load_yaml_file(path);
-    if (!root.IsMap()) throw ConfigError(path, "", "the top level must be a map of keys");
-    flatten(root, "", path, leaves_);
-    for (const auto& kv : root) {
-      top_keys_.push_back(kv.first.Scalar());
-      lines_[kv.first.Scalar()] = kv.first.Mark().line + 1;
-    }
-  }
+enum class VinsFormat { kVinsMono, kVinsFusion };
 
-  const std::string& path() const { return path_; }
-  const std::vector<std::string>& top_keys() const { return top_keys_; }
-
-  /// True when the file has `key`, as a value or as a map.
-  bool has(const std::string& key) const {
-    if (leaves_.count(key)) return true;
-    const auto after = leaves_.lower_bound(key + ".");
-    return after != leaves_.end() && after->first.rfind(key + ".", 0) == 0;
-  }
-
-  /// "key (line N)".
-  std::string where(const std::string& key) const {
-    const auto leaf = leaves_.find(key);
-    if (leaf != leaves_.end()) return describe(leaf->second, key);
-    const auto top = lines_.find(key);
-    return top != lines_.end() ? key + " (line " + std::to_string(top->second) + ")" : key;
-  }
-
-  [[noreturn]] void fail(const std::string& key, const std::string& message) const {
-    throw ConfigError(path_, where(key), message);
-  }
-
-  std::string scalar(const std::string& key) const {
-    const Leaf& l = leaf(key);
-    if (!l.node.IsScalar()) fail(key, "expected a single value");
-    return l.node.Scalar();
-  }
-
-  double number(const std::string& key) const { return parse_number(key, scalar(key)); }
-
-  int integer(const std::string& key) const {
-    const double d = number(key);
-    if (d != std::floor(d) || std::abs(d) > 1e9) {
-      fail(key, "expected an integer, got '" + scalar(key) + "'");
-    }
-    return static_cast<int>(d);
-  }
-
-  /// A VINS switch: 0 or 1.
-  bool flag(const std::string& key) const {
-    const std::string s = scalar(key);
-    if (s != "0" && s != "1") fail(key, "expected 0 or 1, got '" + s + "'");
-    return s == "1";
-  }
-
-  /// An OpenCV matrix (`!!opencv-matrix` with rows, cols, dt and row-major data) of the given
-  /// size.
-  Eigen::MatrixXd matrix(const std::string& key, int rows, int cols) const {
-    if (!has(key)) throw ConfigError(path_, key, "missing required key");
-    if (leaves_.count(key)) {
-      fail(key, "expected an OpenCV matrix (rows, cols, dt, data), got a single value");
-    }
-    const int r = integer(key + ".rows");
-    const int c = integer(key + ".cols");
-    if (r != rows || c != cols) {
-      fail(key, "expected a " + std::to_string(rows) + "x" + std::to_string(cols) +
-                    " matrix, got " + std::to_string(r) + "x" + std::to_string(c));
-    }
-    const std::string data = key + ".data";
-    const Leaf& l = leaf(data);
-    if (!l.node.IsSequence() || l.node.size() != static_cast<std::size_t>(rows * cols)) {
-      fail(data, "expected a list of " + std::to_string(rows * cols) + " numbers");
-    }
-    Eigen::MatrixXd m(rows, cols);
-    for (int i = 0; i < rows * cols; ++i) {
-      const YAML::Node item = l.node[static_cast<std::size_t>(i)];
-      if (!item.IsScalar()) fail(data, "expected a list of numbers");
-      m(i / cols, i % cols) = parse_number(data, item.Scalar());
-    }
-    return m;
-  }
-
- private:
-  const Leaf& leaf(const std::string& key) const {
-    const auto it = leaves_.find(key);
-    if (it == leaves_.end()) {
-      if (has(key)) fail(key, "expected a value, got a map");
-      throw ConfigError(path_, key, "missing required key");
-    }
-    return it->second;
-  }
-  double parse_number(const std::string& key, const std::string& s) const {
-    try {
-      std::size_t used = 0;
-      const double d = std::stod(s, &used);
-      if (used == s.size() && std::isfinite(d)) return d;
-    } catch (const std::exception&) {
-    }
-    fail(key, "expected a finite number, got '" + s + "'");
-  }
-
-  std::string path_;
-  std::map<std::string, Leaf> leaves_;
-  std::vector<std::string> top_keys_;
-  std::map<std::string, int> lines_;
-};
-
-/// Builds a VinsImport from the config file and the camera file (the same file for VINS-Mono).
+/// Converts a VINS config file and its camera file (the same file for VINS-Mono).
 class Importer {
  public:
-  Importer(const VinsFile& main, const VinsFile& camera) : main_(main), camera_(camera) {}
+  Importer(const YamlFile& main, const YamlFile& camera, VinsFormat format)
+      : main_(main),
+        camera_(camera),
+        format_(format),
+        out_(format_ == VinsFormat::kVinsFusion ? "VINS-Fusion" : "VINS-Mono") {}
 
-  VinsImport run(VinsFormat format) {
-    out_.format = format;
-    out_.config.camera_source = CameraSource::kConfig;
-    if (format == VinsFormat::kVinsFusion) check_fusion_layout();
+  ImportedConfig run() {
+    if (format_ == VinsFormat::kVinsFusion) check_fusion_layout();
     convert_camera();
-    convert_extrinsic(format);
+    convert_extrinsic();
     convert_time();
     convert_tracker();
     convert_solver();
     convert_imu();
     convert_output();
     for (const auto& [key, why] : dropped_keys()) {
-      for (const VinsFile* file : files()) {
+      for (const YamlFile* file : files()) {
         if (file->has(key)) note(*file, key, key + ": not converted (" + why + ")");
       }
     }
-    validate();
-    write_report();
-    out_.yaml.header = {"# vins-drt configuration converted by `vins import-config` from the " +
-                            to_string(format) + " config",
-                        "# " + main_.path() +
-                            (&main_ == &camera_ ? "" : " (camera: " + camera_.path() + ")") +
-                            "; each key's comment names its source.",
-                        "# Keys not given take the defaults of config/README.md."};
-    return std::move(out_);
+    return out_.finish(files());
   }
 
  private:
-  /// Records that `vins_key` of `file` gave `our_key`.
-  void convert(const VinsFile& file, const std::string& vins_key, const std::string& our_key,
+  void convert(const YamlFile& file, const std::string& key, const std::string& our_key,
                const std::string& value_text, const std::string& remark = "") {
-    out_.yaml.keys[our_key] = vins_key;
-    sources_[our_key] = {&file, vins_key};
-    const std::string top = vins_key.substr(0, vins_key.find('.'));
-    std::string line = vins_key + " = " + value_text + " -> " + our_key;
-    if (!remark.empty()) line += " (" + remark + ")";
-    lines_[{&file, top}].push_back(line);
+    out_.convert(file, key, our_key, value_text, remark);
   }
-  /// Records a report line for a key that is read but not converted as such.
-  void note(const VinsFile& file, const std::string& vins_key, const std::string& line) {
-    lines_[{&file, vins_key}].push_back(line);
+  void note(const YamlFile& file, const std::string& key, const std::string& line) {
+    out_.note(file, key, line);
   }
   /// A key the VINS file does not give, set to VINS's own default and reported as `line`.
   void set_default(const std::string& our_key, const std::string& line) {
-    out_.yaml.keys[our_key] = "not in the VINS file: VINS's default";
-    defaults_.push_back(line);
+    out_.set_default(our_key, "not in the VINS file: VINS's default", line);
   }
 
   void check_fusion_layout() {
@@ -240,16 +119,16 @@ class Importer {
   }
 
   void convert_camera() {
-    Config& c = out_.config;
+    Config& c = out_.config();
     const std::string model = camera_.scalar("model_type");
     note(camera_, "model_type", "model_type = " + model);
     if (model == "PINHOLE") {
       c.camera.distortion_model = frontend::DistortionModel::kRadialTangential;
       c.camera.intrinsics = vector4(camera_, "projection_parameters", {"fx", "fy", "cx", "cy"});
       c.camera.distortion = vector4(camera_, "distortion_parameters", {"k1", "k2", "p1", "p2"});
-      convert(camera_, "projection_parameters", "camera.intrinsics", list(c.camera.intrinsics),
+      convert(camera_, "projection_parameters", "camera.intrinsics", list_text(c.camera.intrinsics),
               "fx, fy, cx, cy");
-      convert(camera_, "distortion_parameters", "camera.distortion", list(c.camera.distortion),
+      convert(camera_, "distortion_parameters", "camera.distortion", list_text(c.camera.distortion),
               "k1, k2, p1, p2");
     } else if (model == "KANNALA_BRANDT") {
       // camodocal's equidistant model: theta_d = theta + k2 theta^3 + k3 theta^5 + k4 theta^7
@@ -257,9 +136,9 @@ class Importer {
       c.camera.distortion_model = frontend::DistortionModel::kEquidistant;
       c.camera.intrinsics = vector4(camera_, "projection_parameters", {"mu", "mv", "u0", "v0"});
       c.camera.distortion = vector4(camera_, "projection_parameters", {"k2", "k3", "k4", "k5"});
-      convert(camera_, "projection_parameters", "camera.intrinsics", list(c.camera.intrinsics),
+      convert(camera_, "projection_parameters", "camera.intrinsics", list_text(c.camera.intrinsics),
               "mu, mv, u0, v0");
-      convert(camera_, "projection_parameters", "camera.distortion", list(c.camera.distortion),
+      convert(camera_, "projection_parameters", "camera.distortion", list_text(c.camera.distortion),
               "k2, k3, k4, k5: equidistant k1..k4");
     } else if (model == "MEI" || model == "SCARAMUZZA") {
       camera_.fail("model_type",
@@ -269,15 +148,14 @@ class Importer {
     } else {
       camera_.fail("model_type", "expected PINHOLE or KANNALA_BRANDT, got '" + model + "'");
     }
-    out_.yaml.keys["camera.distortion_model"] = "model_type";
-    sources_["camera.distortion_model"] = {&camera_, "model_type"};
+    out_.write_key("camera.distortion_model", "model_type");
     c.camera.width = image_size("image_width");
     c.camera.height = image_size("image_height");
   }
 
   /// The image width or height: the camera file's, which a VINS-Fusion config may repeat.
   int image_size(const std::string& key) {
-    const VinsFile& file = camera_.has(key) ? camera_ : main_;
+    const YamlFile& file = camera_.has(key) ? camera_ : main_;
     const int size = file.integer(key);
     if (&file != &main_ && main_.has(key)) {
       const int repeated = main_.integer(key);
@@ -292,8 +170,8 @@ class Importer {
     return size;
   }
 
-  void convert_extrinsic(VinsFormat format) {
-    auto& calib = out_.config.estimator.calibration;
+  void convert_extrinsic() {
+    auto& calib = out_.config().estimator.calibration;
     const int mode = main_.integer("estimate_extrinsic");
     if (mode < 0 || mode > 2) {
       main_.fail("estimate_extrinsic", "expected 0, 1 or 2, got " + std::to_string(mode));
@@ -304,8 +182,9 @@ class Importer {
     convert(main_, "estimate_extrinsic", "calibration.extrinsic", std::to_string(mode),
             mode == 0 ? "fixed" : (mode == 1 ? "refine" : "calibrate"));
 
-    const std::string key = format == VinsFormat::kVinsFusion ? "body_T_cam0" : "extrinsicRotation";
-    const bool given = format == VinsFormat::kVinsFusion
+    const std::string key =
+        format_ == VinsFormat::kVinsFusion ? "body_T_cam0" : "extrinsicRotation";
+    const bool given = format_ == VinsFormat::kVinsFusion
                            ? main_.has(key)
                            : main_.has(key) || main_.has("extrinsicTranslation");
     if (!given && mode == 2) {
@@ -315,25 +194,25 @@ class Importer {
       return;
     }
     Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
-    if (format == VinsFormat::kVinsFusion) {
-      m = main_.matrix(key, 4, 4);
+    if (format_ == VinsFormat::kVinsFusion) {
+      m = main_.opencv_matrix(key, 4, 4);
     } else {
-      m.topLeftCorner<3, 3>() = main_.matrix("extrinsicRotation", 3, 3);
-      m.topRightCorner<3, 1>() = main_.matrix("extrinsicTranslation", 3, 1);
+      m.topLeftCorner<3, 3>() = main_.opencv_matrix("extrinsicRotation", 3, 3);
+      m.topRightCorner<3, 1>() = main_.opencv_matrix("extrinsicTranslation", 3, 1);
     }
     if (const std::string problem = pose_problem(m); !problem.empty()) main_.fail(key, problem);
-    out_.config.T_b_c = pose_from_matrix(m);
-    if (format == VinsFormat::kVinsFusion) {
+    out_.config().T_b_c = pose_from_matrix(m);
+    if (format_ == VinsFormat::kVinsFusion) {
       convert(main_, key, "camera.T_b_c", "4x4", "camera pose in the body frame");
     } else {
       convert(main_, "extrinsicRotation", "camera.T_b_c", "3x3", "R_b_c: rotation part");
       convert(main_, "extrinsicTranslation", "camera.T_b_c", "3x1", "t_b_c: translation part");
-      out_.yaml.keys["camera.T_b_c"] = "extrinsicRotation, extrinsicTranslation";
+      out_.write_key("camera.T_b_c", "extrinsicRotation, extrinsicTranslation");
     }
   }
 
   void convert_time() {
-    auto& calib = out_.config.estimator.calibration;
+    auto& calib = out_.config().estimator.calibration;
     if (main_.has("estimate_td")) {
       const bool estimate = main_.flag("estimate_td");
       calib.time_offset =
@@ -363,7 +242,7 @@ class Importer {
               shortest_text(calib.rolling_shutter_readout_s));
     } else {
       calib.rolling_shutter_readout_s = 0.0;
-      out_.yaml.keys["calibration.rolling_shutter_readout_s"] = "global shutter";
+      out_.write_key("calibration.rolling_shutter_readout_s", "global shutter");
       if (main_.has("rolling_shutter_tr")) {
         note(main_, "rolling_shutter_tr",
              "rolling_shutter_tr: not converted (rolling_shutter is not 1: a global shutter)");
@@ -372,7 +251,7 @@ class Importer {
   }
 
   void convert_tracker() {
-    auto& t = out_.config.tracker;
+    auto& t = out_.config().tracker;
     if (main_.has("max_cnt")) {
       t.max_features = main_.integer("max_cnt");
       convert(main_, "max_cnt", "tracker.max_features", std::to_string(t.max_features));
@@ -402,7 +281,7 @@ class Importer {
   }
 
   void convert_solver() {
-    auto& e = out_.config.estimator;
+    auto& e = out_.config().estimator;
     if (main_.has("max_num_iterations")) {
       e.solver.max_iterations = main_.integer("max_num_iterations");
       convert(main_, "max_num_iterations", "solver.max_iterations",
@@ -410,7 +289,7 @@ class Importer {
     }
     if (main_.has("keyframe_parallax")) {
       const double vins = main_.number("keyframe_parallax");
-      const double focal = out_.config.camera.intrinsics[0];
+      const double focal = out_.config().camera.intrinsics[0];
       e.window.keyframe_parallax_px = vins * focal / kVinsFocalLength;
       convert(main_, "keyframe_parallax", "window.keyframe_parallax_px", shortest_text(vins),
               "VINS counts it at a 460 px focal length, vins-drt at the camera's " +
@@ -419,7 +298,7 @@ class Importer {
   }
 
   void convert_imu() {
-    auto& imu = out_.config.imu;
+    auto& imu = out_.config().imu;
     const std::string density = "as a continuous-time density, see config/README.md";
     imu.acc_n = main_.number("acc_n");
     imu.gyr_n = main_.number("gyr_n");
@@ -434,7 +313,7 @@ class Importer {
 
   void convert_output() {
     if (!main_.has("visualize_imu_forward")) return;
-    auto& output = out_.config.output;
+    auto& output = out_.config().output;
     output.write_imu_rate = main_.flag("visualize_imu_forward");
     convert(main_, "visualize_imu_forward", "output.write_imu_rate",
             output.write_imu_rate ? "1" : "0",
@@ -449,68 +328,33 @@ class Importer {
     convert(main_, key, our_key, shortest_text(value), remark);
   }
 
-  Eigen::Vector4d vector4(const VinsFile& file, const std::string& section,
+  Eigen::Vector4d vector4(const YamlFile& file, const std::string& section,
                           const std::array<const char*, 4>& names) const {
     Eigen::Vector4d v;
     for (int i = 0; i < 4; ++i)
       v[i] = file.number(section + "." + names[static_cast<std::size_t>(i)]);
     return v;
   }
-  static std::string list(const Eigen::Vector4d& v) {
-    return "[" + shortest_text(v[0]) + ", " + shortest_text(v[1]) + ", " + shortest_text(v[2]) +
-           ", " + shortest_text(v[3]) + "]";
-  }
-
-  /// A converted value that vins-drt rejects is reported at its VINS key.
-  void validate() const {
-    const std::optional<KeyProblem> problem = first_invalid_key(out_.config);
-    if (!problem) return;
-    const auto source = sources_.find(problem->key);
-    if (source == sources_.end()) throw ConfigError(main_.path(), problem->key, problem->message);
-    const auto& [file, vins_key] = source->second;
-    file->fail(vins_key, problem->message + " (as " + problem->key + ")");
-  }
-
-  void write_report() {
-    for (const VinsFile* file : files()) {
-      for (const std::string& key : file->top_keys()) {
-        const auto lines = lines_.find({file, key});
-        if (lines == lines_.end()) {
-          out_.report.push_back(key + ": not recognized, not converted (" + file->where(key) + ")");
-        } else {
-          out_.report.insert(out_.report.end(), lines->second.begin(), lines->second.end());
-        }
-      }
-    }
-    for (const std::string& line : defaults_) out_.report.push_back(line);
-  }
 
   /// The config file, then the camera file when it is another one.
-  std::vector<const VinsFile*> files() const {
+  std::vector<const YamlFile*> files() const {
     if (&camera_ == &main_) return {&main_};
     return {&main_, &camera_};
   }
 
-  const VinsFile& main_;
-  const VinsFile& camera_;
-  VinsImport out_;
-  std::map<std::string, std::pair<const VinsFile*, std::string>> sources_;
-  std::map<std::pair<const VinsFile*, std::string>, std::vector<std::string>> lines_;
-  std::vector<std::string> defaults_;
+  const YamlFile& main_;
+  const YamlFile& camera_;
+  VinsFormat format_;
+  ImportBuilder out_;
 };
 
 }  // namespace
 
-std::string to_string(VinsFormat format) {
-  return format == VinsFormat::kVinsFusion ? "VINS-Fusion" : "VINS-Mono";
-}
-
-VinsImport import_vins_config(const std::string& path) {
-  const VinsFile main(path);
+ImportedConfig import_vins_config(const std::string& path) {
+  const YamlFile main(path);
   const bool fusion = main.has("cam0_calib") || main.has("body_T_cam0") || main.has("num_of_cam");
   if (!fusion) {
-    VinsImport out = Importer(main, main).run(VinsFormat::kVinsMono);
-    return out;
+    return Importer(main, main, VinsFormat::kVinsMono).run();
   }
   const std::string calib = main.scalar("cam0_calib");
   const std::filesystem::path camera_path =
@@ -518,10 +362,8 @@ VinsImport import_vins_config(const std::string& path) {
   if (!std::filesystem::exists(camera_path)) {
     main.fail("cam0_calib", "the camera file " + camera_path.string() + " does not exist");
   }
-  const VinsFile camera(camera_path.string());
-  VinsImport out = Importer(main, camera).run(VinsFormat::kVinsFusion);
-  out.camera_file = camera_path.string();
-  return out;
+  const YamlFile camera(camera_path.string());
+  return Importer(main, camera, VinsFormat::kVinsFusion).run();
 }
 
 }  // namespace vins::config

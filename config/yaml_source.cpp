@@ -1,7 +1,10 @@
 #include "config/yaml_source.h"
 
+#include <algorithm>
 #include <array>
 #include <charconv>
+#include <cmath>
+#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -43,7 +46,7 @@ std::string describe(const Leaf& leaf, const std::string& key) {
 }
 
 void flatten(const YAML::Node& node, const std::string& prefix, const std::string& origin,
-             std::map<std::string, Leaf>& out) {
+             std::map<std::string, Leaf>& out, int key_line) {
   if (node.IsMap()) {
     std::map<std::string, int> seen;  // key -> line, within this map
     for (const auto& kv : node) {
@@ -58,7 +61,7 @@ void flatten(const YAML::Node& node, const std::string& prefix, const std::strin
             origin, key + " (line " + std::to_string(line) + ")",
             "duplicate key (first given on line " + std::to_string(first->second) + ")");
       }
-      flatten(kv.second, key, origin, out);
+      flatten(kv.second, key, origin, out, line);
     }
     return;
   }
@@ -68,7 +71,7 @@ void flatten(const YAML::Node& node, const std::string& prefix, const std::strin
   if (node.IsNull()) {
     throw ConfigError(origin, prefix, "has no value");
   }
-  out[prefix] = Leaf{node, node.Mark().line + 1, origin};
+  out[prefix] = Leaf{node, key_line > 0 ? key_line : node.Mark().line + 1, origin};
 }
 
 YAML::Node load_yaml_file(const std::string& path) {
@@ -128,6 +131,139 @@ Eigen::Isometry3d pose_from_matrix(const Eigen::Matrix4d& m) {
       orthogonality_error(R) > 1e-12 ? Eigen::Quaterniond(R).normalized().toRotationMatrix() : R;
   pose.translation() = m.block<3, 1>(0, 3);
   return pose;
+}
+
+YamlFile::YamlFile(const std::string& path) : path_(path) {
+  const YAML::Node root = load_yaml_file(path);
+  if (!root.IsMap()) throw ConfigError(path, "", "the top level must be a map of keys");
+  flatten(root, "", path, leaves_);
+  for (const auto& kv : root) {
+    top_keys_.push_back(kv.first.Scalar());
+    lines_[kv.first.Scalar()] = kv.first.Mark().line + 1;
+  }
+}
+
+std::vector<std::string> YamlFile::children(const std::string& key) const {
+  std::map<int, std::string> by_line;  // a child map's line is its first leaf's
+  std::map<std::string, int> first_line;
+  const std::string prefix = key + ".";
+  for (auto it = leaves_.lower_bound(prefix);
+       it != leaves_.end() && it->first.rfind(prefix, 0) == 0; ++it) {
+    const std::string rest = it->first.substr(prefix.size());
+    const std::string name = rest.substr(0, rest.find('.'));
+    const auto [at, fresh] = first_line.emplace(name, it->second.line);
+    if (!fresh) at->second = std::min(at->second, it->second.line);
+  }
+  for (const auto& [name, line] : first_line) by_line[line] = name;
+  std::vector<std::string> out;
+  for (const auto& [line, name] : by_line) out.push_back(name);
+  return out;
+}
+
+bool YamlFile::has(const std::string& key) const {
+  if (leaves_.count(key)) return true;
+  const auto after = leaves_.lower_bound(key + ".");
+  return after != leaves_.end() && after->first.rfind(key + ".", 0) == 0;
+}
+
+std::string YamlFile::where(const std::string& key) const {
+  const auto leaf = leaves_.find(key);
+  if (leaf != leaves_.end()) return describe(leaf->second, key);
+  const auto top = lines_.find(key);
+  return top != lines_.end() ? key + " (line " + std::to_string(top->second) + ")" : key;
+}
+
+void YamlFile::fail(const std::string& key, const std::string& message) const {
+  throw ConfigError(path_, where(key), message);
+}
+
+std::string YamlFile::scalar(const std::string& key) const {
+  const Leaf& l = leaf(key);
+  if (!l.node.IsScalar()) fail(key, "expected a single value");
+  return l.node.Scalar();
+}
+
+double YamlFile::number(const std::string& key) const { return parse_number(key, scalar(key)); }
+
+int YamlFile::integer(const std::string& key) const {
+  const double d = number(key);
+  if (d != std::floor(d) || std::abs(d) > 1e9) {
+    fail(key, "expected an integer, got '" + scalar(key) + "'");
+  }
+  return static_cast<int>(d);
+}
+
+bool YamlFile::flag(const std::string& key) const {
+  const std::string s = scalar(key);
+  if (s != "0" && s != "1") fail(key, "expected 0 or 1, got '" + s + "'");
+  return s == "1";
+}
+
+std::vector<double> YamlFile::numbers(const std::string& key, std::size_t n) const {
+  const Leaf& l = leaf(key);
+  if (!l.node.IsSequence() || l.node.size() != n) {
+    fail(key, "expected a list of " + std::to_string(n) + " numbers");
+  }
+  std::vector<double> out;
+  for (const auto& item : l.node) {
+    if (!item.IsScalar()) fail(key, "expected a list of " + std::to_string(n) + " numbers");
+    out.push_back(parse_number(key, item.Scalar()));
+  }
+  return out;
+}
+
+Eigen::MatrixXd YamlFile::opencv_matrix(const std::string& key, int rows, int cols) const {
+  if (!has(key)) throw ConfigError(path_, key, "missing required key");
+  if (leaves_.count(key)) {
+    fail(key, "expected an OpenCV matrix (rows, cols, dt, data), got a single value");
+  }
+  const int r = integer(key + ".rows");
+  const int c = integer(key + ".cols");
+  if (r != rows || c != cols) {
+    fail(key, "expected a " + std::to_string(rows) + "x" + std::to_string(cols) + " matrix, got " +
+                  std::to_string(r) + "x" + std::to_string(c));
+  }
+  const std::vector<double> v = numbers(key + ".data", static_cast<std::size_t>(rows * cols));
+  Eigen::MatrixXd m(rows, cols);
+  for (int i = 0; i < rows * cols; ++i) m(i / cols, i % cols) = v[static_cast<std::size_t>(i)];
+  return m;
+}
+
+Eigen::MatrixXd YamlFile::row_list(const std::string& key, int rows, int cols) const {
+  const Leaf& l = leaf(key);
+  const std::string shape =
+      "expected " + std::to_string(rows) + " rows of " + std::to_string(cols) + " numbers";
+  if (!l.node.IsSequence() || l.node.size() != static_cast<std::size_t>(rows)) fail(key, shape);
+  Eigen::MatrixXd m(rows, cols);
+  for (int r = 0; r < rows; ++r) {
+    const YAML::Node row = l.node[static_cast<std::size_t>(r)];
+    if (!row.IsSequence() || row.size() != static_cast<std::size_t>(cols)) fail(key, shape);
+    for (int c = 0; c < cols; ++c) {
+      const YAML::Node item = row[static_cast<std::size_t>(c)];
+      if (!item.IsScalar()) fail(key, shape);
+      m(r, c) = parse_number(key, item.Scalar());
+    }
+  }
+  return m;
+}
+
+const Leaf& YamlFile::leaf(const std::string& key) const {
+  const auto it = leaves_.find(key);
+  if (it == leaves_.end()) {
+    if (has(key)) fail(key, "expected a value, got a map");
+    throw ConfigError(path_, key, "missing required key");
+  }
+  return it->second;
+}
+
+double YamlFile::parse_number(const std::string& key, const std::string& s) const {
+  try {
+    std::size_t used = 0;
+    const double d = std::stod(s, &used);
+    if (used == s.size() && std::isfinite(d)) return d;
+  } catch (const std::exception&) {
+  }
+  fail(key, "expected a finite number, got '" + s + "'");
 }
 
 }  // namespace vins::config

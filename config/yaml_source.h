@@ -7,7 +7,9 @@
 
 #include <map>
 #include <string>
+#include <vector>
 
+#include <Eigen/Core>
 #include <Eigen/Geometry>
 
 namespace vins::config {
@@ -22,11 +24,12 @@ struct Leaf {
 /// "key (line N)", or the key alone for a leaf without a line (--set).
 std::string describe(const Leaf& leaf, const std::string& key);
 
-/// Flattens maps into dotted keys below `prefix`; sequences and scalars are leaves. Throws
+/// Flattens maps into dotted keys below `prefix`; sequences and scalars are leaves, each with
+/// the line of its key (`key_line` for `node` itself; 0: the node's own line). Throws
 /// ConfigError for duplicate keys, non-scalar map keys, null values and a top level that is
 /// not a map.
 void flatten(const YAML::Node& node, const std::string& prefix, const std::string& origin,
-             std::map<std::string, Leaf>& out);
+             std::map<std::string, Leaf>& out, int key_line = 0);
 
 /// The one YAML document of the file at `path` (an OpenCV-style "%YAML:1.0" first line is
 /// accepted); throws ConfigError for a missing file, a folder, malformed YAML or a second
@@ -43,5 +46,45 @@ std::string pose_problem(const Eigen::Matrix4d& m);
 /// The pose of a matrix that passed pose_problem(); its rotation is re-orthonormalized only
 /// when visibly off, so that written values read back exactly.
 Eigen::Isometry3d pose_from_matrix(const Eigen::Matrix4d& m);
+
+/// One YAML file of another tool (VINS, Kalibr): its flattened keys, read with strict types;
+/// every error names the file, the key and its line.
+class YamlFile {
+ public:
+  /// Reads `path` (a map at the top level); throws ConfigError.
+  explicit YamlFile(const std::string& path);
+
+  const std::string& path() const { return path_; }
+  /// The top-level keys in file order.
+  const std::vector<std::string>& top_keys() const { return top_keys_; }
+  /// The names of the keys directly under the map `key`, in file order.
+  std::vector<std::string> children(const std::string& key) const;
+  /// True when the file has `key` (dotted), as a value or as a map.
+  bool has(const std::string& key) const;
+  /// "key (line N)".
+  std::string where(const std::string& key) const;
+  [[noreturn]] void fail(const std::string& key, const std::string& message) const;
+
+  std::string scalar(const std::string& key) const;
+  double number(const std::string& key) const;
+  int integer(const std::string& key) const;
+  /// A switch written 0 or 1.
+  bool flag(const std::string& key) const;
+  /// A list of n numbers.
+  std::vector<double> numbers(const std::string& key, std::size_t n) const;
+  /// An OpenCV matrix (`!!opencv-matrix` with rows, cols, dt and row-major data) of this size.
+  Eigen::MatrixXd opencv_matrix(const std::string& key, int rows, int cols) const;
+  /// A matrix written as a list of rows (Kalibr's `- [a, b, c, d]`) of this size.
+  Eigen::MatrixXd row_list(const std::string& key, int rows, int cols) const;
+
+ private:
+  const Leaf& leaf(const std::string& key) const;
+  double parse_number(const std::string& key, const std::string& s) const;
+
+  std::string path_;
+  std::map<std::string, Leaf> leaves_;
+  std::vector<std::string> top_keys_;
+  std::map<std::string, int> lines_;
+};
 
 }  // namespace vins::config

@@ -1,6 +1,6 @@
-// `vins import-config` as a user calls it: a VINS-Mono config of the simulator's rig becomes a
-// vins-drt config that runs the same trajectory as the shipped simulation config; errors are
-// one line with the documented exit codes.
+// `vins import-config` as a user calls it: a VINS-Mono config and a Kalibr calibration of the
+// simulator's rig become vins-drt configs that run the same trajectory as the shipped
+// simulation config; errors are one line with the documented exit codes.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -8,9 +8,11 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/LU>
 
 #include "app/cli_test_util.h"
 
@@ -76,6 +78,35 @@ std::string vins_mono_config_of_the_simulator() {
   return s.str();
 }
 
+/// The same rig as a Kalibr camchain (T_cam_imu: IMU to camera coordinates) and IMU yaml.
+std::pair<std::string, std::string> kalibr_files_of_the_simulator() {
+  Eigen::Matrix4d T_b_c;
+  T_b_c << 0.0148655429818, -0.999880929698, 0.00414029679422, -0.0216401454975, 0.999557249008,
+      0.0149672133247, 0.025715529948, -0.064676986768, -0.0257744366974, 0.00375618835797,
+      0.999660727178, 0.00981073058949, 0, 0, 0, 1;
+  const Eigen::Matrix4d T_cam_imu = T_b_c.inverse();
+  std::ostringstream cams;
+  cams.precision(17);
+  cams << "cam0:\n  T_cam_imu:\n";
+  for (int r = 0; r < 4; ++r) {
+    cams << "  - [" << T_cam_imu(r, 0) << ", " << T_cam_imu(r, 1) << ", " << T_cam_imu(r, 2) << ", "
+         << T_cam_imu(r, 3) << "]\n";
+  }
+  cams << "  camera_model: pinhole\n"
+          "  distortion_coeffs: [-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05]\n"
+          "  distortion_model: radtan\n"
+          "  intrinsics: [458.654, 457.296, 367.215, 248.375]\n"
+          "  resolution: [752, 480]\n"
+          "  timeshift_cam_imu: 0.0\n";
+  const std::string imu =
+      "accelerometer_noise_density: 0.004\n"
+      "accelerometer_random_walk: 0.006\n"
+      "gyroscope_noise_density: 0.0003\n"
+      "gyroscope_random_walk: 4.0e-5\n"
+      "update_rate: 200.0\n";
+  return {cams.str(), imu};
+}
+
 /// Positions of a trajectory.tum.
 std::vector<Eigen::Vector3d> positions(const fs::path& tum) {
   std::vector<Eigen::Vector3d> out;
@@ -108,38 +139,53 @@ class ImportConfigCli : public ::testing::Test {
   std::string vins_;
 };
 
-TEST_F(ImportConfigCli, AVinsMonoConfigRunsLikeTheShippedOne) {
-  const std::string ours = (dir_ / "ours.yaml").string();
+TEST_F(ImportConfigCli, VinsAndKalibrConfigsRunLikeTheShippedOne) {
+  const std::string from_vins = (dir_ / "from_vins.yaml").string();
   const vins::test::CliResult imported =
-      run_vins("import-config --vins " + vins_ + " --output " + ours);
+      run_vins("import-config --vins " + vins_ + " --output " + from_vins);
   ASSERT_EQ(imported.code, 0) << imported.out;
-  EXPECT_EQ(imported.out.rfind(vins_ + ": VINS-Mono config\n", 0), 0u) << imported.out;
+  EXPECT_EQ(imported.out.rfind("VINS-Mono: " + vins_ + "\n", 0), 0u) << imported.out;
   EXPECT_NE(imported.out.find("\n  max_cnt = 150 -> tracker.max_features\n"), std::string::npos);
   EXPECT_NE(imported.out.find("\n  loop_closure: not converted (vins-drt is odometry, without "
                               "loop closure)\n"),
             std::string::npos);
-  EXPECT_NE(imported.out.find("\nwrote " + ours + " (run it with: vins run --config " + ours +
-                              " --dataset DIR)\n"),
+  EXPECT_NE(imported.out.find("\nwrote " + from_vins + " (run it with: vins run --config " +
+                              from_vins + " --dataset DIR)\n"),
             std::string::npos);
+
+  const auto [cams, imu] = kalibr_files_of_the_simulator();
+  std::ofstream(dir_ / "camchain.yaml") << cams;
+  std::ofstream(dir_ / "imu.yaml") << imu;
+  const std::string from_kalibr = (dir_ / "from_kalibr.yaml").string();
+  const vins::test::CliResult kalibr =
+      run_vins("import-config --quiet --kalibr-camchain " + (dir_ / "camchain.yaml").string() +
+               " --kalibr-imu " + (dir_ / "imu.yaml").string() + " --output " + from_kalibr);
+  ASSERT_EQ(kalibr.code, 0) << kalibr.out;
+  EXPECT_EQ(kalibr.out, "");
 
   const std::string data = (dir_ / "data").string();
   ASSERT_EQ(run_vins("sim --trajectory figure8 --duration 6 --seed 3 --output " + data).code, 0);
   const std::string shipped = std::string(VINS_SOURCE_DIR) + "/config/sim/sim_mono_imu.yaml";
-  for (const auto& [config, out] : {std::pair{ours, "a"}, std::pair{shipped, "b"}}) {
+  for (const auto& [config, out] : {std::pair{shipped, "shipped"}, std::pair{from_vins, "vins"},
+                                    std::pair{from_kalibr, "kalibr"}}) {
     const vins::test::CliResult r =
         run_vins("run --quiet --config " + config + " --dataset " + data + " --output " +
                  (dir_ / out).string() + " --set output.write_plot=false");
     ASSERT_EQ(r.code, 0) << r.out;
   }
   // The shipped config takes the camera from the dataset, whose T_BS reader re-orthonormalizes
-  // by SVD (the config reader by quaternion): the runs agree to rounding, not bit for bit.
-  const std::vector<Eigen::Vector3d> a = positions(dir_ / "a" / "trajectory.tum");
-  const std::vector<Eigen::Vector3d> b = positions(dir_ / "b" / "trajectory.tum");
-  ASSERT_GT(a.size(), 50u);
-  ASSERT_EQ(a.size(), b.size());
-  double worst = 0.0;
-  for (std::size_t i = 0; i < a.size(); ++i) worst = std::max(worst, (a[i] - b[i]).norm());
-  EXPECT_LT(worst, 1e-6);
+  // by SVD (the config reader by quaternion), and the Kalibr extrinsic is inverted: the runs
+  // agree to rounding, not bit for bit.
+  const std::vector<Eigen::Vector3d> reference = positions(dir_ / "shipped" / "trajectory.tum");
+  ASSERT_GT(reference.size(), 50u);
+  for (const char* imported_run : {"vins", "kalibr"}) {
+    const std::vector<Eigen::Vector3d> p = positions(dir_ / imported_run / "trajectory.tum");
+    ASSERT_EQ(p.size(), reference.size()) << imported_run;
+    double worst = 0.0;
+    for (std::size_t i = 0; i < p.size(); ++i)
+      worst = std::max(worst, (p[i] - reference[i]).norm());
+    EXPECT_LT(worst, 1e-6) << imported_run;
+  }
 }
 
 TEST_F(ImportConfigCli, ErrorsAreOneLineWithTheirExitCodes) {
@@ -165,6 +211,19 @@ TEST_F(ImportConfigCli, ErrorsAreOneLineWithTheirExitCodes) {
   const vins::test::CliResult usage = run_vins("import-config --vins " + vins_);
   EXPECT_EQ(usage.code, 2);
   EXPECT_NE(usage.out.find("--output"), std::string::npos) << usage.out;
+  const vins::test::CliResult both = run_vins("import-config --vins " + vins_ +
+                                              " --kalibr-camchain c.yaml --kalibr-imu i.yaml "
+                                              "--output o.yaml");
+  EXPECT_EQ(both.code, 2);
+  EXPECT_EQ(both.out,
+            "vins import-config: give either --vins FILE or --kalibr-camchain FILE --kalibr-imu "
+            "FILE (see 'vins import-config --help')\n");
+  const vins::test::CliResult half =
+      run_vins("import-config --kalibr-camchain c.yaml --output o.yaml");
+  EXPECT_EQ(half.code, 2);
+  EXPECT_EQ(half.out,
+            "vins import-config: --kalibr-camchain and --kalibr-imu go together (see 'vins "
+            "import-config --help')\n");
 }
 
 }  // namespace

@@ -10,15 +10,14 @@
 
 #include "config/config.h"
 #include "config/config_error.h"
-#include "config/vins_import.h"
+#include "config/config_import.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 using vins::config::ConfigError;
 using vins::config::import_vins_config;
-using vins::config::VinsFormat;
-using vins::config::VinsImport;
+using vins::config::ImportedConfig;
 
 /// A VINS-Mono config for the EuRoC VI-sensor in VINS-Mono's layout (the camera keys inline,
 /// the extrinsic as two OpenCV matrices), with the usual ROS, loop-closure and display keys.
@@ -191,16 +190,16 @@ class VinsImportTest : public ::testing::Test {
     }
     return "";
   }
-  static bool reports(const VinsImport& imported, const std::string& line) {
+  static bool reports(const ImportedConfig& imported, const std::string& line) {
     return std::find(imported.report.begin(), imported.report.end(), line) != imported.report.end();
   }
   fs::path dir_;
 };
 
 TEST_F(VinsImportTest, VinsMonoEurocConfigIsConvertedKeyByKey) {
-  const VinsImport imported = import_vins_config(write("euroc.yaml", kVinsMono));
-  EXPECT_EQ(imported.format, VinsFormat::kVinsMono);
-  EXPECT_TRUE(imported.camera_file.empty());
+  const ImportedConfig imported = import_vins_config(write("euroc.yaml", kVinsMono));
+  EXPECT_EQ(imported.format, "VINS-Mono");
+  EXPECT_EQ(imported.files, std::vector<std::string>({(dir_ / "euroc.yaml").string()}));
   const vins::config::Config& c = imported.config;
   EXPECT_EQ(c.camera_source, vins::config::CameraSource::kConfig);
   EXPECT_EQ(c.camera.width, 752);
@@ -257,7 +256,7 @@ TEST_F(VinsImportTest, VinsMonoEurocConfigIsConvertedKeyByKey) {
 }
 
 TEST_F(VinsImportTest, WrittenConfigLoadsBackToTheImportedSettings) {
-  const VinsImport imported = import_vins_config(write("euroc.yaml", kVinsMono));
+  const ImportedConfig imported = import_vins_config(write("euroc.yaml", kVinsMono));
   const std::string text = vins::config::to_yaml(imported.config, imported.yaml);
   EXPECT_NE(text.find("  max_features: 150  # max_cnt\n"), std::string::npos);
   EXPECT_NE(text.find("  acc_n: 0.08  # acc_n\n"), std::string::npos);
@@ -271,9 +270,9 @@ TEST_F(VinsImportTest, WrittenConfigLoadsBackToTheImportedSettings) {
 
 TEST_F(VinsImportTest, VinsFusionReadsItsKannalaBrandtCameraFile) {
   const std::string camera = write("cam0_kb.yaml", kKannalaBrandt);
-  const VinsImport imported = import_vins_config(write("fusion.yaml", kVinsFusion));
-  EXPECT_EQ(imported.format, VinsFormat::kVinsFusion);
-  EXPECT_EQ(imported.camera_file, camera);
+  const ImportedConfig imported = import_vins_config(write("fusion.yaml", kVinsFusion));
+  EXPECT_EQ(imported.format, "VINS-Fusion");
+  EXPECT_EQ(imported.files, std::vector<std::string>({(dir_ / "fusion.yaml").string(), camera}));
   const vins::config::Config& c = imported.config;
   EXPECT_EQ(c.camera.distortion_model, vins::frontend::DistortionModel::kEquidistant);
   EXPECT_EQ(c.camera.intrinsics, Eigen::Vector4d(280.5, 281.25, 320.5, 240.25));
@@ -307,7 +306,7 @@ TEST_F(VinsImportTest, CalibrationFromScratchStartsFromIdentityAsInVins) {
   std::string text = edited(kVinsMono, "estimate_extrinsic: 0", "estimate_extrinsic: 2");
   const auto from = text.find("extrinsicRotation:");
   text.erase(from, text.find("max_cnt:") - from);
-  const VinsImport imported = import_vins_config(write("v.yaml", text));
+  const ImportedConfig imported = import_vins_config(write("v.yaml", text));
   EXPECT_EQ(imported.config.estimator.calibration.extrinsic,
             vins::estimator::ExtrinsicMode::kCalibrate);
   EXPECT_TRUE(imported.config.T_b_c.isApprox(Eigen::Isometry3d::Identity(), 0.0));
@@ -318,7 +317,7 @@ TEST_F(VinsImportTest, CalibrationFromScratchStartsFromIdentityAsInVins) {
 }
 
 TEST_F(VinsImportTest, ImuForwardVisualizationBecomesTheImuRateTrajectory) {
-  const VinsImport imported = import_vins_config(
+  const ImportedConfig imported = import_vins_config(
       write("v.yaml", edited(kVinsMono, "visualize_imu_forward: 0", "visualize_imu_forward: 1")));
   EXPECT_TRUE(imported.config.output.write_imu_rate);
   EXPECT_TRUE(reports(imported,
@@ -329,7 +328,7 @@ TEST_F(VinsImportTest, ImuForwardVisualizationBecomesTheImuRateTrajectory) {
 TEST_F(VinsImportTest, RollingShutterReadoutIsTakenWhenTheShutterRolls) {
   const std::string text = edited(edited(kVinsMono, "rolling_shutter: 0", "rolling_shutter: 1"),
                                   "rolling_shutter_tr: 0", "rolling_shutter_tr: 0.033");
-  const VinsImport imported = import_vins_config(write("v.yaml", text));
+  const ImportedConfig imported = import_vins_config(write("v.yaml", text));
   EXPECT_EQ(imported.config.estimator.calibration.rolling_shutter_readout_s, 0.033);
   EXPECT_TRUE(
       reports(imported, "rolling_shutter_tr = 0.033 -> calibration.rolling_shutter_readout_s"));
