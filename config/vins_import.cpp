@@ -122,24 +122,44 @@ class Importer {
     Config& c = out_.config();
     const std::string model = camera_.scalar("model_type");
     note(camera_, "model_type", "model_type = " + model);
-    if (model == "PINHOLE") {
-      c.camera.distortion_model = frontend::DistortionModel::kRadialTangential;
-      c.camera.intrinsics = vector4(camera_, "projection_parameters", {"fx", "fy", "cx", "cy"});
-      c.camera.distortion = vector4(camera_, "distortion_parameters", {"k1", "k2", "p1", "p2"});
-      convert(camera_, "projection_parameters", "camera.intrinsics", list_text(c.camera.intrinsics),
-              "fx, fy, cx, cy");
-      convert(camera_, "distortion_parameters", "camera.distortion", list_text(c.camera.distortion),
-              "k1, k2, p1, p2");
-    } else if (model == "KANNALA_BRANDT") {
-      // camodocal's equidistant model: theta_d = theta + k2 theta^3 + k3 theta^5 + k4 theta^7
-      // + k5 theta^9, u = mu theta_d cos(phi) + u0: Kalibr's equidistant k1..k4.
-      c.camera.distortion_model = frontend::DistortionModel::kEquidistant;
-      c.camera.intrinsics = vector4(camera_, "projection_parameters", {"mu", "mv", "u0", "v0"});
-      c.camera.distortion = vector4(camera_, "projection_parameters", {"k2", "k3", "k4", "k5"});
-      convert(camera_, "projection_parameters", "camera.intrinsics", list_text(c.camera.intrinsics),
-              "mu, mv, u0, v0");
-      convert(camera_, "projection_parameters", "camera.distortion", list_text(c.camera.distortion),
-              "k2, k3, k4, k5: equidistant k1..k4");
+    /// Where a camodocal model keeps its four intrinsics and four distortion coefficients.
+    struct Layout {
+      frontend::DistortionModel model;
+      const char* intrinsics_section;
+      std::array<const char*, 4> intrinsics;
+      const char* distortion_section;
+      std::array<const char*, 4> distortion;
+      const char* distortion_remark;
+    };
+    // camodocal's KANNALA_BRANDT: theta_d = theta + k2 theta^3 + k3 theta^5 + k4 theta^7
+    // + k5 theta^9, u = mu theta_d cos(phi) + u0: Kalibr's equidistant k1..k4.
+    static const std::map<std::string, Layout> layouts = {
+        {"PINHOLE",
+         {frontend::DistortionModel::kRadialTangential,
+          "projection_parameters",
+          {"fx", "fy", "cx", "cy"},
+          "distortion_parameters",
+          {"k1", "k2", "p1", "p2"},
+          "k1, k2, p1, p2"}},
+        {"KANNALA_BRANDT",
+         {frontend::DistortionModel::kEquidistant,
+          "projection_parameters",
+          {"mu", "mv", "u0", "v0"},
+          "projection_parameters",
+          {"k2", "k3", "k4", "k5"},
+          "k2, k3, k4, k5: equidistant k1..k4"}},
+    };
+    if (const auto layout = layouts.find(model); layout != layouts.end()) {
+      const Layout& l = layout->second;
+      c.camera.distortion_model = l.model;
+      c.camera.intrinsics = vector4(camera_, l.intrinsics_section, l.intrinsics);
+      c.camera.distortion = vector4(camera_, l.distortion_section, l.distortion);
+      const std::string names = std::string(l.intrinsics[0]) + ", " + l.intrinsics[1] + ", " +
+                                l.intrinsics[2] + ", " + l.intrinsics[3];
+      convert(camera_, l.intrinsics_section, "camera.intrinsics", list_text(c.camera.intrinsics),
+              names);
+      convert(camera_, l.distortion_section, "camera.distortion", list_text(c.camera.distortion),
+              l.distortion_remark);
     } else if (model == "MEI" || model == "SCARAMUZZA") {
       camera_.fail("model_type",
                    model +

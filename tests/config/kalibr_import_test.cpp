@@ -2,9 +2,6 @@
 // the extrinsic's direction, every key converted or reported, one-line errors.
 #include <gtest/gtest.h>
 
-#include <algorithm>
-#include <filesystem>
-#include <fstream>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -15,10 +12,10 @@
 #include "config/config.h"
 #include "config/config_error.h"
 #include "config/config_import.h"
+#include "config/import_test_util.h"
 
 namespace {
 
-namespace fs = std::filesystem;
 using vins::config::ConfigError;
 using vins::config::import_kalibr_config;
 using vins::config::ImportedConfig;
@@ -87,42 +84,15 @@ constexpr const char* kImuChain =
     "  time_offset: 0.0\n"
     "  update_rate: 200.0\n";
 
-class KalibrImportTest : public ::testing::Test {
+class KalibrImportTest : public vins::test::ImportTest {
  protected:
-  void SetUp() override {
-    dir_ =
-        fs::temp_directory_path() /
-        ("vins_kalibr_test_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
-         "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string write(const std::string& name, const std::string& text) {
-    const std::string path = (dir_ / name).string();
-    std::ofstream(path) << text;
-    return path;
-  }
-  ImportedConfig import(const std::string& cams, const std::string& imu) {
+  ImportedConfig import(const std::string& cams, const std::string& imu) const {
     return import_kalibr_config(write("camchain.yaml", cams), write("imu.yaml", imu));
   }
-  /// The ConfigError of importing, with the folder written as DIR ("" if none).
-  std::string error_of(const std::string& cams, const std::string& imu = kImu) {
-    try {
-      import(cams, imu);
-    } catch (const ConfigError& e) {
-      std::string msg = e.what();
-      for (auto at = msg.find(dir_.string()); at != std::string::npos;
-           at = msg.find(dir_.string())) {
-        msg.replace(at, dir_.string().size(), "DIR");
-      }
-      return msg;
-    }
-    return "";
+  /// The ConfigError of importing these files.
+  std::string error_of(const std::string& cams, const std::string& imu = kImu) const {
+    return ImportTest::error_of([&] { import(cams, imu); });
   }
-  static bool reports(const ImportedConfig& imported, const std::string& line) {
-    return std::find(imported.report.begin(), imported.report.end(), line) != imported.report.end();
-  }
-  fs::path dir_;
 };
 
 TEST_F(KalibrImportTest, KalibrCamchainIsInvertedIntoTheCameraPoseInTheImuFrame) {
@@ -216,12 +186,7 @@ TEST_F(KalibrImportTest, EquidistantAndUndistortedCameras) {
 TEST_F(KalibrImportTest, EachProblemIsOneLineNamingFileKeyAndLine) {
   const Eigen::Isometry3d truth = camera_in_imu();
   const std::string good = camchain(rows("T_cam_imu", truth.inverse().matrix()));
-  const auto edited = [](std::string text, const std::string& from, const std::string& to) {
-    const auto at = text.find(from);
-    EXPECT_NE(at, std::string::npos) << from;
-    if (at != std::string::npos) text.replace(at, from.size(), to);
-    return text;
-  };
+
   const std::vector<std::pair<std::string, std::string>> cases = {
       {edited(good, "camera_model: pinhole", "camera_model: omni"),
        "DIR/camchain.yaml: cam0.camera_model (line 8): omni is not supported: vins-drt has "

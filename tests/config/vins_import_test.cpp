@@ -2,19 +2,16 @@
 // config loads back to the same settings, and each problem is one line naming file, key, line.
 #include <gtest/gtest.h>
 
-#include <algorithm>
-#include <filesystem>
-#include <fstream>
 #include <string>
 #include <vector>
 
 #include "config/config.h"
 #include "config/config_error.h"
 #include "config/config_import.h"
+#include "config/import_test_util.h"
 
 namespace {
 
-namespace fs = std::filesystem;
 using vins::config::ConfigError;
 using vins::config::import_vins_config;
 using vins::config::ImportedConfig;
@@ -151,49 +148,14 @@ projection_parameters:
    v0: 240.25
 )";
 
-class VinsImportTest : public ::testing::Test {
+class VinsImportTest : public vins::test::ImportTest {
  protected:
-  void SetUp() override {
-    dir_ =
-        fs::temp_directory_path() /
-        ("vins_import_test_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
-         "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string write(const std::string& name, const std::string& text) {
-    const std::string path = (dir_ / name).string();
-    std::ofstream(path) << text;
-    return path;
-  }
-  /// The text with `from` (which must occur) replaced by `to`.
-  static std::string edited(std::string text, const std::string& from, const std::string& to) {
-    const auto at = text.find(from);
-    EXPECT_NE(at, std::string::npos) << from;
-    if (at != std::string::npos) text.replace(at, from.size(), to);
-    return text;
-  }
-  /// The ConfigError of importing `text` as v.yaml (the camera file as cam0_kb.yaml), with
-  /// the folder written as DIR ("" if none).
+  /// The ConfigError of importing `text` as v.yaml (the camera file as cam0_kb.yaml).
   std::string error_of(const std::string& text, const std::string& camera = kKannalaBrandt) {
     write("cam0_kb.yaml", camera);
     const std::string path = write("v.yaml", text);
-    try {
-      import_vins_config(path);
-    } catch (const ConfigError& e) {
-      std::string msg = e.what();
-      for (auto at = msg.find(dir_.string()); at != std::string::npos;
-           at = msg.find(dir_.string())) {
-        msg.replace(at, dir_.string().size(), "DIR");
-      }
-      return msg;
-    }
-    return "";
+    return ImportTest::error_of([&path] { import_vins_config(path); });
   }
-  static bool reports(const ImportedConfig& imported, const std::string& line) {
-    return std::find(imported.report.begin(), imported.report.end(), line) != imported.report.end();
-  }
-  fs::path dir_;
 };
 
 TEST_F(VinsImportTest, VinsMonoEurocConfigIsConvertedKeyByKey) {
