@@ -1,7 +1,6 @@
 #include "datasets/simulator.h"
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -11,6 +10,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "datasets/euroc_writer.h"
 #include "datasets/input_error.h"
 #include "datasets/sim_random.h"
 #include "datasets/trajectory_io.h"
@@ -20,37 +20,10 @@ namespace vins::datasets {
 namespace {
 
 /// Shortest decimal text that reads back to exactly the same double.
-std::string num(double v) {
-  char buf[64];
-  const auto res = std::to_chars(buf, buf + sizeof(buf), v);
-  return std::string(buf, res.ptr);
-}
+std::string num(double v) { return number_text(v); }
 
 std::string vec3(const Eigen::Vector3d& v) {
   return "[" + num(v.x()) + ", " + num(v.y()) + ", " + num(v.z()) + "]";
-}
-
-std::ofstream open_out(const std::string& path) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw InputError(InputErrorKind::kMissingPath, path, 0, "cannot create file");
-  return out;
-}
-
-void check_written(std::ofstream& out, const std::string& path) {
-  out.flush();
-  if (!out) throw InputError(InputErrorKind::kMissingPath, path, 0, "write failed");
-}
-
-std::string matrix_data(const Eigen::Matrix4d& T, const std::string& indent) {
-  std::string s = "[";
-  for (int r = 0; r < 4; ++r) {
-    for (int c = 0; c < 4; ++c) {
-      s += num(T(r, c));
-      if (r < 3 || c < 3) s += ", ";
-    }
-    if (r < 3) s += "\n" + indent;
-  }
-  return s + "]";
 }
 
 std::string kind_name(SceneObject::Kind k) {
@@ -327,77 +300,24 @@ void Simulator::write(const std::string& output_dir,
   }
   const SimOptions& o = options_;
 
-  {  // cam0
-    const std::string path = (mav0 / "cam0" / "sensor.yaml").string();
-    std::ofstream out = open_out(path);
-    const frontend::CameraCalibration& c = o.camera;
-    out << "%YAML:1.0\n"
-        << "# General sensor definitions.\n"
-        << "sensor_type: camera\n"
-        << "comment: vins sim synthetic cam0 (EuRoC VI-Sensor layout)\n\n"
-        << "# Sensor extrinsics wrt. the body-frame.\n"
-        << "T_BS:\n  cols: 4\n  rows: 4\n  data: " << matrix_data(o.T_b_c, "         ") << "\n\n"
-        << "# Camera specific definitions.\n"
-        << "rate_hz: " << num(o.cam_rate_hz) << "\n"
-        << "resolution: [" << c.width << ", " << c.height << "]\n"
-        << "camera_model: pinhole\n"
-        << "intrinsics: [" << num(c.intrinsics[0]) << ", " << num(c.intrinsics[1]) << ", "
-        << num(c.intrinsics[2]) << ", " << num(c.intrinsics[3]) << "] #fu, fv, cu, cv\n"
-        << "distortion_model: " << frontend::to_string(c.distortion_model) << "\n"
-        << "distortion_coefficients: [" << num(c.distortion[0]) << ", " << num(c.distortion[1])
-        << ", " << num(c.distortion[2]) << ", " << num(c.distortion[3]) << "]\n";
-    check_written(out, path);
-  }
-  {  // imu0
-    const std::string path = (mav0 / "imu0" / "sensor.yaml").string();
-    std::ofstream out = open_out(path);
-    out << "%YAML:1.0\n"
-        << "#Default imu sensor yaml file\n"
-        << "sensor_type: imu\n"
-        << "comment: vins sim synthetic IMU (ADIS16448 noise model)\n\n"
-        << "# Sensor extrinsics wrt. the body-frame.\n"
-        << "T_BS:\n  cols: 4\n  rows: 4\n  data: "
-        << matrix_data(Eigen::Matrix4d::Identity(), "         ") << "\n"
-        << "rate_hz: " << num(o.imu_rate_hz) << "\n\n"
-        << "# inertial sensor noise model parameters (static)\n"
-        << "gyroscope_noise_density: " << num(o.imu_noise.gyr_n)
-        << "     # [ rad / s / sqrt(Hz) ]   ( gyro \"white noise\" )\n"
-        << "gyroscope_random_walk: " << num(o.imu_noise.gyr_w)
-        << "       # [ rad / s^2 / sqrt(Hz) ] ( gyro bias diffusion )\n"
-        << "accelerometer_noise_density: " << num(o.imu_noise.acc_n)
-        << "  # [ m / s^2 / sqrt(Hz) ]   ( accel \"white noise\" )\n"
-        << "accelerometer_random_walk: " << num(o.imu_noise.acc_w)
-        << "    # [ m / s^3 / sqrt(Hz) ].  ( accel bias diffusion )\n";
-    check_written(out, path);
-  }
-  {
-    const std::string path = (mav0 / "imu0" / "data.csv").string();
-    std::ofstream out = open_out(path);
-    out << "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],"
-           "a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n";
-    std::string line;
-    for (const auto& m : imu_) {
-      line = std::to_string(m.t_ns);
-      for (int i = 0; i < 3; ++i) line += "," + num(m.gyr[i]);
-      for (int i = 0; i < 3; ++i) line += "," + num(m.acc[i]);
-      line += '\n';
-      out << line;
-    }
-    check_written(out, path);
-  }
+  write_camera_sensor_yaml((mav0 / "cam0" / "sensor.yaml").string(), o.camera, o.T_b_c,
+                           o.cam_rate_hz, "vins sim synthetic cam0 (EuRoC VI-Sensor layout)");
+  write_imu_sensor_yaml((mav0 / "imu0" / "sensor.yaml").string(), o.imu_noise, o.imu_rate_hz,
+                        "vins sim synthetic IMU (ADIS16448 noise model)");
+  write_imu_csv((mav0 / "imu0" / "data.csv").string(), imu_);
   {
     EurocStateWriter gt((mav0 / "state_groundtruth_estimate0" / "data.csv").string());
     for (const auto& s : truth_) gt.write(s);
   }
   {
     const std::string path = (mav0 / "body.yaml").string();
-    std::ofstream out = open_out(path);
+    std::ofstream out = open_output(path);
     out << "%YAML:1.0\ncomment: vins sim synthetic body (body frame = IMU frame imu0)\n";
     check_written(out, path);
   }
   {
     const std::string path = (mav0 / "sim_truth.yaml").string();
-    std::ofstream out = open_out(path);
+    std::ofstream out = open_output(path);
     const Eigen::AlignedBox3d room = scene_->room();
     out << "# Hidden truth of a `vins sim` sequence (what an estimator must not be told).\n"
         << "generator: vins sim\n"
@@ -449,27 +369,14 @@ void Simulator::write(const std::string& output_dir,
     check_written(out, path);
   }
   {
-    const std::string path = (mav0 / "cam0" / "data.csv").string();
-    std::ofstream out = open_out(path);
-    out << "#timestamp [ns],filename\n";
-    for (const auto& f : frames_) out << f.stamp_ns << ',' << f.stamp_ns << ".png\n";
-    check_written(out, path);
+    std::vector<std::int64_t> stamps;
+    for (const auto& f : frames_) stamps.push_back(f.stamp_ns);
+    write_image_list((mav0 / "cam0" / "data.csv").string(), stamps);
   }
   if (o.write_images) {
-    const std::vector<int> params = {cv::IMWRITE_PNG_COMPRESSION, o.png_compression};
     for (std::size_t i = 0; i < frames_.size(); ++i) {
-      const std::string path =
-          (mav0 / "cam0" / "data" / (std::to_string(frames_[i].stamp_ns) + ".png")).string();
-      // Encoded in memory and written here: a failed write (disk full) is ours to report, not
-      // libpng's, which prints its own line.
-      std::vector<unsigned char> png;
-      if (!cv::imencode(".png", render_frame(i), png, params)) {
-        throw InputError(InputErrorKind::kMissingPath, path, 0, "cannot encode image");
-      }
-      std::ofstream out = open_out(path);
-      out.write(reinterpret_cast<const char*>(png.data()),
-                static_cast<std::streamsize>(png.size()));
-      check_written(out, path);
+      write_png((mav0 / "cam0" / "data" / (std::to_string(frames_[i].stamp_ns) + ".png")).string(),
+                render_frame(i), o.png_compression);
       if (progress) progress(i + 1, frames_.size());
     }
   }
