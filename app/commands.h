@@ -21,5 +21,6 @@ int init_bench_command(const std::vector<std::string>& args);
 int track_bench_command(const std::vector<std::string>& args);
 int bench_command(const std::vector<std::string>& args);
 int import_config_command(const std::vector<std::string>& args);
+int bag_command(const std::vector<std::string>& args);
 
 }  // namespace vins::app

@@ -19,11 +19,12 @@ constexpr const char* kUsage =
     "  track-bench    time the KLT feature tracker alone on a EuRoC/ASL folder\n"
     "  bench          end-to-end benchmark: simulated suite, run, evaluate, results table\n"
     "  import-config  convert a VINS-Mono / VINS-Fusion config or a Kalibr calibration\n"
+    "  bag-to-euroc   convert a ROS 1 bag of a camera and an IMU into a EuRoC/ASL folder\n"
     "\n"
     "Run 'vins <command> --help' for the options of a command.\n";
 
 constexpr const char* kCommands =
-    "commands: run, eval, sim, init-bench, track-bench, bench, import-config";
+    "commands: run, eval, sim, init-bench, track-bench, bench, import-config, bag-to-euroc";
 
 }  // namespace
 
@@ -46,6 +47,7 @@ int main(int argc, char** argv) {
     if (command == "track-bench") return vins::app::track_bench_command(args);
     if (command == "bench") return vins::app::bench_command(args);
     if (command == "import-config") return vins::app::import_config_command(args);
+    if (command == "bag-to-euroc") return vins::app::bag_command(args);
   } catch (const std::exception& e) {
     std::cerr << "vins " << command << ": internal error: " << e.what() << '\n';
     return 1;

@@ -36,7 +36,7 @@ TEST(VinsCommand, NoArgumentsIsOneLineAndExits2) {
   EXPECT_EQ(r.code, 2);
   EXPECT_EQ(r.out,
             "vins: no command given (commands: run, eval, sim, init-bench, track-bench, bench, "
-            "import-config; see 'vins --help')\n");
+            "import-config, bag-to-euroc; see 'vins --help')\n");
 }
 
 TEST(VinsCommand, UnknownCommandExits2) {
@@ -44,12 +44,12 @@ TEST(VinsCommand, UnknownCommandExits2) {
   EXPECT_EQ(r.code, 2);
   EXPECT_EQ(r.out,
             "vins: unknown command 'fly' (commands: run, eval, sim, init-bench, track-bench, "
-            "bench, import-config; see 'vins --help')\n");
+            "bench, import-config, bag-to-euroc; see 'vins --help')\n");
 }
 
 TEST(VinsCommand, HelpExits0) {
   EXPECT_EQ(run("--help").code, 0);
-  for (const char* cmd : {"run", "eval", "sim", "init-bench", "import-config"}) {
+  for (const char* cmd : {"run", "eval", "sim", "init-bench", "import-config", "bag-to-euroc"}) {
     const Result r = run(std::string(cmd) + " --help");
     EXPECT_EQ(r.code, 0) << cmd;
     EXPECT_NE(r.out.find(std::string("usage: vins ") + cmd), std::string::npos) << r.out;

@@ -1,0 +1,64 @@
+// `vins bag-to-euroc`: a ROS 1 bag of a camera and an IMU as a EuRoC/ASL folder for `vins run`.
+#include <cstdio>
+#include <iostream>
+
+#include "app/command_runner.h"
+#include "app/commands.h"
+#include "config/config.h"
+#include "config/config_error.h"
+#include "datasets/bag_converter.h"
+
+namespace vins::app {
+
+int bag_command(const std::vector<std::string>& args) {
+  ArgParser parser(
+      "bag-to-euroc",
+      "Converts a ROS 1 bag (format 2.0, uncompressed chunks) of a camera and an IMU into a\n"
+      "EuRoC/ASL folder that `vins run` reads: sensor_msgs/Image (mono8, 8UC1, rgb8, bgr8,\n"
+      "rgba8, bgra8) or sensor_msgs/CompressedImage as gray PNG files named by their header\n"
+      "stamps, sensor_msgs/Imu as imu0/data.csv. A bag has no calibration: the sensor.yaml\n"
+      "files take the camera section and the IMU noise of --config (vins import-config writes\n"
+      "one from a VINS or Kalibr calibration). Without --image-topic / --imu-topic the bag's\n"
+      "only topic of each kind is used.");
+  parser.add_value("bag", "FILE", "the .bag file", true);
+  parser.add_value("config", "FILE", "a vins-drt config with a camera section", true);
+  parser.add_value("output", "DIR", "the EuRoC/ASL folder to write (mav0/ inside)", true);
+  parser.add_value("image-topic", "TOPIC", "the camera topic (default: the only image topic)");
+  parser.add_value("imu-topic", "TOPIC", "the IMU topic (default: the only IMU topic)");
+  parser.add_flag("quiet", "print nothing on success");
+  return run_guarded("bag-to-euroc", parser, args, [&parser]() {
+    const config::Config cfg = config::load_config(parser.get("config"));
+    if (cfg.camera_source != config::CameraSource::kConfig) {
+      throw config::ConfigError(parser.get("config"), "camera",
+                                "bag-to-euroc needs a camera section (a bag has no calibration "
+                                "to take from_dataset)");
+    }
+    datasets::BagConversionOptions o;
+    o.bag = parser.get("bag");
+    o.output_dir = parser.get("output");
+    o.image_topic = parser.get("image-topic");
+    o.imu_topic = parser.get("imu-topic");
+    o.camera = cfg.camera;
+    o.T_b_c = cfg.T_b_c.matrix();
+    o.noise = cfg.imu;
+    const datasets::BagConversion r = datasets::convert_bag_to_euroc(o);
+    if (!parser.has("quiet")) {
+      char line[256];
+      std::snprintf(line, sizeof(line), "%s (%s): %zu images, %.2f Hz, %.2f s\n",
+                    r.image_topic.c_str(), r.image_type.c_str(), r.images, r.image_rate_hz,
+                    static_cast<double>(r.last_ns - r.first_ns) * 1e-9);
+      std::cout << line;
+      std::snprintf(line, sizeof(line), "%s (sensor_msgs/Imu): %zu samples, %.1f Hz\n",
+                    r.imu_topic.c_str(), r.imu_samples, r.imu_rate_hz);
+      std::cout << line;
+      if (r.reordered > 0) {
+        std::cout << r.reordered << " messages were out of stamp order in the bag (sorted)\n";
+      }
+      std::cout << "wrote " << o.output_dir << " (run it with: vins run --config "
+                << parser.get("config") << " --dataset " << o.output_dir << ")\n";
+    }
+    return 0;
+  });
+}
+
+}  // namespace vins::app

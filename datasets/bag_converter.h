@@ -1,0 +1,46 @@
+// A ROS 1 bag of a camera and an IMU as a EuRoC/ASL folder that `vins run` reads: the images as
+// PNG at their header stamps, the IMU samples, and sensor.yaml files from a vins-drt config's
+// camera and IMU noise (a bag has no calibration).
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "factors/imu_options.h"
+#include "frontend/camera_model.h"
+
+namespace vins::datasets {
+
+struct BagConversionOptions {
+  std::string bag;                     ///< the .bag file
+  std::string output_dir;              ///< the folder to write (mav0/ inside); created
+  std::string image_topic;             ///< empty: the bag's one image topic
+  std::string imu_topic;               ///< empty: the bag's one IMU topic
+  frontend::CameraCalibration camera;  ///< written to cam0/sensor.yaml; its size is checked
+  Eigen::Matrix4d T_b_c = Eigen::Matrix4d::Identity();  ///< camera pose in the IMU frame
+  factors::ImuNoiseOptions noise;                       ///< written to imu0/sensor.yaml
+  int png_compression = 1;                              ///< OpenCV PNG level, 0..9
+};
+
+/// What a conversion wrote.
+struct BagConversion {
+  std::string image_topic, image_type, imu_topic;
+  std::size_t images = 0;
+  std::size_t imu_samples = 0;
+  double image_rate_hz = 0.0;  ///< from the median stamp spacing
+  double imu_rate_hz = 0.0;
+  std::int64_t first_ns = 0, last_ns = 0;  ///< span of the image stamps
+  /// Messages whose stamps were out of arrival order (sorted in the output).
+  std::size_t reordered = 0;
+};
+
+/// Converts, writing each image as it is read. Throws InputError naming the bag: no such topic (listing the bag's image and IMU topics), two
+/// candidate topics, an unsupported image, an image of another size than the camera, two
+/// messages with one stamp, a zero stamp, fewer than two images or IMU samples.
+BagConversion convert_bag_to_euroc(const BagConversionOptions& options);
+
+}  // namespace vins::datasets

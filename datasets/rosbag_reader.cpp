@@ -1,0 +1,339 @@
+#include "datasets/rosbag_reader.h"
+
+#include <cstring>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "datasets/input_error.h"
+
+namespace vins::datasets {
+
+namespace {
+
+constexpr char kVersionLine[] = "#ROSBAG V2.0\n";
+constexpr std::uint8_t kOpMessage = 0x02;
+constexpr std::uint8_t kOpBagHeader = 0x03;
+constexpr std::uint8_t kOpChunk = 0x05;
+constexpr std::uint8_t kOpConnection = 0x07;
+
+std::uint32_t u32(const std::uint8_t* p) {
+  return static_cast<std::uint32_t>(p[0]) | (static_cast<std::uint32_t>(p[1]) << 8) |
+         (static_cast<std::uint32_t>(p[2]) << 16) | (static_cast<std::uint32_t>(p[3]) << 24);
+}
+
+/// The name=value fields of a record header (or of a connection header in a record's data);
+/// empty with *error set when they do not parse.
+std::map<std::string, std::string> parse_fields(const std::uint8_t* p, std::size_t n,
+                                                std::string* error) {
+  std::map<std::string, std::string> fields;
+  std::size_t at = 0;
+  while (at < n) {
+    if (n - at < 4) {
+      *error = "a header field length runs past the header";
+      return {};
+    }
+    const std::uint32_t len = u32(p + at);
+    at += 4;
+    if (len > n - at) {
+      *error = "a header field runs past the header";
+      return {};
+    }
+    const std::string field(reinterpret_cast<const char*>(p + at), len);
+    at += len;
+    const auto eq = field.find('=');
+    if (eq == std::string::npos) {
+      *error = "a header field has no '='";
+      return {};
+    }
+    fields[field.substr(0, eq)] = field.substr(eq + 1);
+  }
+  return fields;
+}
+
+/// Reads little-endian values from a serialized message, failing past its end.
+class MessageCursor {
+ public:
+  MessageCursor(const BagReader& bag, const BagMessage& m) : bag_(bag), m_(m) {}
+  std::uint32_t u32() {
+    need(4);
+    const std::uint32_t v = datasets::u32(m_.data + at_);
+    at_ += 4;
+    return v;
+  }
+  std::uint8_t u8() {
+    need(1);
+    return m_.data[at_++];
+  }
+  double f64() {
+    need(8);
+    double v = 0.0;
+    std::memcpy(&v, m_.data + at_, 8);  // little-endian hosts only (x86-64, arm64)
+    at_ += 8;
+    return v;
+  }
+  std::string string() {
+    const std::uint32_t n = u32();
+    need(n);
+    std::string s(reinterpret_cast<const char*>(m_.data + at_), n);
+    at_ += n;
+    return s;
+  }
+  /// A uint8[] field: its length and the bytes in place.
+  std::pair<const std::uint8_t*, std::size_t> bytes() {
+    const std::uint32_t n = u32();
+    need(n);
+    const std::uint8_t* p = m_.data + at_;
+    at_ += n;
+    return {p, n};
+  }
+  /// std_msgs/Header: seq, stamp, frame_id; returns the stamp [ns].
+  std::int64_t header() {
+    u32();  // seq
+    const std::uint32_t sec = u32();
+    const std::uint32_t nsec = u32();
+    string();  // frame_id
+    if (nsec >= 1000000000u) fail("header stamp nanoseconds " + std::to_string(nsec) + " >= 1e9");
+    return static_cast<std::int64_t>(sec) * 1000000000 + nsec;
+  }
+  [[noreturn]] void fail(const std::string& why) const {
+    throw InputError(InputErrorKind::kMalformedRow, bag_.path(), 0,
+                     m_.connection->type + " message at byte " + std::to_string(m_.offset) +
+                         " on " + m_.connection->topic + ": " + why);
+  }
+
+ private:
+  void need(std::size_t n) const {
+    if (n > m_.size - at_) fail("shorter than its fields (" + std::to_string(m_.size) + " bytes)");
+  }
+  const BagReader& bag_;
+  const BagMessage& m_;
+  std::size_t at_ = 0;
+};
+
+}  // namespace
+
+BagReader::BagReader(const std::string& path) : path_(path), in_(path, std::ios::binary) {
+  if (!in_) throw InputError(InputErrorKind::kMissingPath, path, 0, "cannot open the bag");
+  in_.seekg(0, std::ios::end);
+  size_ = static_cast<std::uint64_t>(in_.tellg());
+  in_.seekg(0);
+  char line[sizeof(kVersionLine) - 1] = {};
+  in_.read(line, sizeof(line));
+  if (!in_ || std::memcmp(line, kVersionLine, sizeof(line)) != 0) {
+    throw InputError(InputErrorKind::kMalformedRow, path, 0,
+                     std::string(line, line + sizeof(line)).rfind("#ROSBAG V", 0) == 0
+                         ? "not a version 2.0 bag (re-record or `rosbag fix` it)"
+                         : "not a ROS bag (no '#ROSBAG V2.0' first line)");
+  }
+  Record header;
+  if (!next(&header) || header.header["op"] != std::string(1, static_cast<char>(kOpBagHeader))) {
+    fail(sizeof(kVersionLine) - 1, "expected the bag header record");
+  }
+  const std::string& index_pos = header.header["index_pos"];
+  if (index_pos.size() != 8) fail(sizeof(kVersionLine) - 1, "the bag header has no index_pos");
+  const auto* p = reinterpret_cast<const std::uint8_t*>(index_pos.data());
+  index_pos_ = static_cast<std::uint64_t>(u32(p)) | (static_cast<std::uint64_t>(u32(p + 4)) << 32);
+  if (index_pos_ > size_) {
+    throw InputError(InputErrorKind::kMalformedRow, path, 0,
+                     "truncated: its index is at byte " + std::to_string(index_pos_) +
+                         " of a file of " + std::to_string(size_) + " bytes (copy it again)");
+  }
+  first_record_ = static_cast<std::uint64_t>(in_.tellg());
+}
+
+void BagReader::read_connections() {
+  if (index_pos_ == 0) {
+    for_each_message([](const BagMessage&) {});
+    return;
+  }
+  in_.clear();
+  in_.seekg(static_cast<std::streamoff>(index_pos_));
+  Record record;
+  while (next(&record)) {
+    if (static_cast<std::uint8_t>(record.header["op"][0]) == kOpConnection) {
+      add_connection(record.header, record.data.data(), record.data.size(), record.offset);
+    }
+  }
+}
+
+void BagReader::fail(std::uint64_t offset, const std::string& message) const {
+  throw InputError(InputErrorKind::kMalformedRow, path_, 0,
+                   "byte " + std::to_string(offset) + ": " + message);
+}
+
+bool BagReader::next(Record* record) {
+  const std::uint64_t offset = static_cast<std::uint64_t>(in_.tellg());
+  if (offset == size_) return false;
+  record->offset = offset;
+  const auto read_block = [&](std::vector<std::uint8_t>* bytes, const char* what) {
+    std::uint8_t len_bytes[4];
+    if (!in_.read(reinterpret_cast<char*>(len_bytes), 4)) {
+      fail(offset, std::string("the record's ") + what + " length runs past the end of the file");
+    }
+    const std::uint32_t len = u32(len_bytes);
+    const std::uint64_t here = static_cast<std::uint64_t>(in_.tellg());
+    if (len > size_ - here) {
+      fail(offset, std::string("the record's ") + what + " (" + std::to_string(len) +
+                       " bytes) runs past the end of the file (truncated bag?)");
+    }
+    bytes->resize(len);
+    in_.read(reinterpret_cast<char*>(bytes->data()), len);
+  };
+  std::vector<std::uint8_t> header;
+  read_block(&header, "header");
+  std::string error;
+  record->header = parse_fields(header.data(), header.size(), &error);
+  if (!error.empty()) fail(offset, error);
+  if (record->header["op"].size() != 1) fail(offset, "the record has no op field");
+  read_block(&record->data, "data");
+  return true;
+}
+
+void BagReader::add_connection(const std::map<std::string, std::string>& header,
+                               const std::uint8_t* data, std::size_t size, std::uint64_t offset) {
+  const auto conn = header.find("conn");
+  if (conn == header.end() || conn->second.size() != 4) fail(offset, "connection without an id");
+  std::string error;
+  const auto fields = parse_fields(data, size, &error);
+  if (!error.empty()) fail(offset, "connection header: " + error);
+  const auto type = fields.find("type");
+  const auto topic = header.find("topic");
+  if (type == fields.end() || topic == header.end()) {
+    fail(offset, "connection without a topic or type");
+  }
+  connections_[u32(reinterpret_cast<const std::uint8_t*>(conn->second.data()))] =
+      BagConnection{topic->second, type->second};
+}
+
+void BagReader::parse_records(const std::vector<std::uint8_t>& bytes, std::uint64_t chunk_offset,
+                              const std::function<void(const BagMessage&)>& visit) {
+  std::size_t at = 0;
+  while (at < bytes.size()) {
+    const std::uint64_t offset = chunk_offset;
+    const auto block = [&](const char* what) {
+      if (bytes.size() - at < 4) fail(offset, std::string("chunk: a ") + what + " length is cut");
+      const std::uint32_t len = u32(bytes.data() + at);
+      at += 4;
+      if (len > bytes.size() - at) {
+        fail(offset, std::string("chunk: a record's ") + what + " runs past the chunk");
+      }
+      const std::pair<const std::uint8_t*, std::size_t> b{bytes.data() + at, len};
+      at += len;
+      return b;
+    };
+    const auto [h, hn] = block("header");
+    const auto [d, dn] = block("data");
+    std::string error;
+    const auto header = parse_fields(h, hn, &error);
+    if (!error.empty()) fail(offset, "chunk: " + error);
+    const auto op = header.find("op");
+    if (op == header.end() || op->second.size() != 1) fail(offset, "chunk: a record has no op");
+    if (static_cast<std::uint8_t>(op->second[0]) == kOpConnection) {
+      add_connection(header, d, dn, offset);
+    } else if (static_cast<std::uint8_t>(op->second[0]) == kOpMessage) {
+      const auto conn = header.find("conn");
+      const auto time = header.find("time");
+      if (conn == header.end() || conn->second.size() != 4 || time == header.end() ||
+          time->second.size() != 8) {
+        fail(offset, "chunk: a message without conn or time");
+      }
+      const auto* c = reinterpret_cast<const std::uint8_t*>(conn->second.data());
+      const auto found = connections_.find(u32(c));
+      if (found == connections_.end()) {
+        fail(offset, "chunk: a message on connection " + std::to_string(u32(c)) +
+                         " before its connection record");
+      }
+      const auto* t = reinterpret_cast<const std::uint8_t*>(time->second.data());
+      BagMessage m;
+      m.connection = &found->second;
+      m.receive_ns = static_cast<std::int64_t>(u32(t)) * 1000000000 + u32(t + 4);
+      m.data = d;
+      m.size = dn;
+      m.offset = offset;
+      visit(m);
+    }
+  }
+}
+
+void BagReader::for_each_message(const std::function<void(const BagMessage&)>& visit) {
+  in_.clear();
+  in_.seekg(static_cast<std::streamoff>(first_record_));
+  Record record;
+  while (next(&record)) {
+    const std::uint8_t op = static_cast<std::uint8_t>(record.header["op"][0]);
+    if (op == kOpConnection) {
+      add_connection(record.header, record.data.data(), record.data.size(), record.offset);
+    } else if (op == kOpChunk) {
+      const std::string compression = record.header["compression"];
+      if (compression != "none") {
+        fail(record.offset, "a " + compression +
+                                "-compressed chunk: vins reads uncompressed bags (`rosbag "
+                                "decompress` the bag first)");
+      }
+      parse_records(record.data, record.offset, visit);
+    }
+  }
+}
+
+factors::ImuSample decode_imu(const BagReader& bag, const BagMessage& message) {
+  MessageCursor c(bag, message);
+  factors::ImuSample s;
+  s.t_ns = c.header();
+  for (int i = 0; i < 4 + 9; ++i) c.f64();  // orientation, its covariance
+  for (int i = 0; i < 3; ++i) s.gyr[i] = c.f64();
+  for (int i = 0; i < 9; ++i) c.f64();
+  for (int i = 0; i < 3; ++i) s.acc[i] = c.f64();
+  for (int i = 0; i < 9; ++i) c.f64();
+  return s;
+}
+
+cv::Mat decode_gray_image(const BagReader& bag, const BagMessage& message, std::int64_t* stamp_ns) {
+  MessageCursor c(bag, message);
+  *stamp_ns = c.header();
+  if (message.connection->type == "sensor_msgs/CompressedImage") {
+    const std::string format = c.string();
+    const auto [p, n] = c.bytes();
+    const cv::Mat encoded(1, static_cast<int>(n), CV_8UC1, const_cast<std::uint8_t*>(p));
+    cv::Mat gray = cv::imdecode(encoded, cv::IMREAD_GRAYSCALE);
+    if (gray.empty()) c.fail("the " + format + " image does not decode");
+    return gray;
+  }
+  const std::uint32_t height = c.u32();
+  const std::uint32_t width = c.u32();
+  const std::string encoding = c.string();
+  c.u8();  // is_bigendian: irrelevant for 8-bit channels
+  const std::uint32_t step = c.u32();
+  const auto [p, n] = c.bytes();
+  const std::map<std::string, std::pair<int, int>> encodings = {
+      // channels, cv::cvtColor code to gray (-1: already gray)
+      {"mono8", {1, -1}},
+      {"8UC1", {1, -1}},
+      {"rgb8", {3, cv::COLOR_RGB2GRAY}},
+      {"bgr8", {3, cv::COLOR_BGR2GRAY}},
+      {"rgba8", {4, cv::COLOR_RGBA2GRAY}},
+      {"bgra8", {4, cv::COLOR_BGRA2GRAY}}};
+  const auto e = encodings.find(encoding);
+  if (e == encodings.end()) {
+    c.fail("encoding '" + encoding +
+           "' is not supported (mono8, 8UC1, rgb8, bgr8, rgba8, bgra8 or a CompressedImage)");
+  }
+  const int channels = e->second.first;
+  if (width == 0 || height == 0 || width > 20000 || height > 20000 ||
+      step < width * static_cast<std::uint32_t>(channels) ||
+      static_cast<std::uint64_t>(step) * height > n) {
+    c.fail(std::to_string(width) + "x" + std::to_string(height) + " " + encoding + " with step " +
+           std::to_string(step) + " does not fit its " + std::to_string(n) + " bytes of data");
+  }
+  const cv::Mat view(static_cast<int>(height), static_cast<int>(width), CV_8UC(channels),
+                     const_cast<std::uint8_t*>(p), step);
+  cv::Mat gray;
+  if (e->second.second < 0) {
+    gray = view.clone();
+  } else {
+    cv::cvtColor(view, gray, e->second.second);
+  }
+  return gray;
+}
+
+}  // namespace vins::datasets

@@ -1,0 +1,83 @@
+// ROS 1 bag files (format 2.0, http://wiki.ros.org/Bags/Format/2.0) read without ROS: the
+// records in file order, the messages of uncompressed chunks, and the three sensor_msgs types
+// a visual-inertial recording has (Imu, Image, CompressedImage). Every problem is an InputError
+// naming the bag and the byte offset of the record.
+#pragma once
+
+#include <cstdint>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "factors/imu_types.h"
+
+namespace vins::datasets {
+
+/// A connection: one topic with its message type.
+struct BagConnection {
+  std::string topic;
+  std::string type;  ///< e.g. sensor_msgs/Imu
+};
+
+/// One message: its connection, the recorder's receive time and the serialized bytes.
+struct BagMessage {
+  const BagConnection* connection = nullptr;
+  std::int64_t receive_ns = 0;
+  const std::uint8_t* data = nullptr;
+  std::size_t size = 0;
+  std::uint64_t offset = 0;  ///< byte offset of the message record in the file (of its chunk)
+};
+
+class BagReader {
+ public:
+  /// Opens the bag and checks its version line and bag header record; throws InputError.
+  explicit BagReader(const std::string& path);
+
+  /// Reads the connection records of the index section at the end of the bag (where the bag
+  /// header points); an unindexed bag (a recording that was cut) is scanned whole instead.
+  void read_connections();
+
+  /// Calls `visit` for every message, in file order, from the first record on. A compressed chunk
+  /// (bz2, lz4), a record that runs past the end or a malformed header throws InputError.
+  void for_each_message(const std::function<void(const BagMessage&)>& visit);
+
+  /// Connections by id (complete after for_each_message).
+  const std::map<std::uint32_t, BagConnection>& connections() const { return connections_; }
+  const std::string& path() const { return path_; }
+
+ private:
+  struct Record {
+    std::map<std::string, std::string> header;
+    std::vector<std::uint8_t> data;
+    std::uint64_t offset = 0;
+  };
+  /// The next record of the file; false at the end of the file.
+  bool next(Record* record);
+  void parse_records(const std::vector<std::uint8_t>& bytes, std::uint64_t chunk_offset,
+                     const std::function<void(const BagMessage&)>& visit);
+  void add_connection(const std::map<std::string, std::string>& header, const std::uint8_t* data,
+                      std::size_t size, std::uint64_t offset);
+  [[noreturn]] void fail(std::uint64_t offset, const std::string& message) const;
+
+  std::string path_;
+  std::ifstream in_;
+  std::uint64_t size_ = 0;
+  std::uint64_t first_record_ = 0;  ///< the record after the bag header
+  std::uint64_t index_pos_ = 0;     ///< the bag header's index_pos (0: not indexed)
+  std::map<std::uint32_t, BagConnection> connections_;
+};
+
+/// sensor_msgs/Imu: angular velocity and linear acceleration at the header stamp. Throws
+/// InputError (naming the bag and message offset) for a message that is too short.
+factors::ImuSample decode_imu(const BagReader& bag, const BagMessage& message);
+
+/// sensor_msgs/Image (mono8, 8UC1, rgb8, bgr8, rgba8, bgra8) or sensor_msgs/CompressedImage
+/// (any format OpenCV decodes) as an 8-bit gray image; *stamp_ns receives the header stamp.
+/// Throws InputError for other encodings (16-bit, Bayer), a truncated or undecodable image.
+cv::Mat decode_gray_image(const BagReader& bag, const BagMessage& message, std::int64_t* stamp_ns);
+
+}  // namespace vins::datasets

@@ -1,0 +1,251 @@
+// ROS 1 bags to EuRoC folders: a simulated sequence written as a bag comes back image for image
+// and sample for sample; encodings; topic choice; one-line errors for damaged or unusable bags.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "datasets/bag_converter.h"
+#include "datasets/bag_test_writer.h"
+#include "datasets/euroc_fixture.h"
+#include "datasets/euroc_reader.h"
+#include "datasets/input_error.h"
+#include "datasets/rosbag_reader.h"
+#include "datasets/simulator.h"
+
+namespace vins::datasets {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::TempDir;
+using Writer = vins::test::BagTestWriter;
+
+/// A short simulated sequence (1.5 s: 30 images, 300 IMU samples) and its reader.
+struct Sequence {
+  explicit Sequence(const fs::path& dir) : data(EurocDataset::open(simulate(dir))) {}
+  static SimOptions options() {
+    SimOptions o;
+    o.trajectory = "figure8";
+    o.duration_s = 1.5;
+    o.seed = 7;
+    return o;
+  }
+  static std::string simulate(const fs::path& dir) {
+    Simulator(options()).write(dir.string());
+    return dir.string();
+  }
+  EurocDataset data;
+  frontend::CameraCalibration camera = options().camera;
+  Eigen::Matrix4d T_b_c = options().T_b_c;
+  factors::ImuNoiseOptions noise = options().imu_noise;
+};
+
+/// The sequence as a bag: images on /cam0/image_raw (mono8 unless told), IMU on /imu0, in
+/// receive order (each message received 2 ms after its stamp).
+Writer::Bytes bag_of(const Sequence& s, Writer writer = Writer(),
+                     const std::string& encoding = "mono8") {
+  const std::uint32_t cam = writer.connection(
+      "/cam0/image_raw", encoding == "png" ? "sensor_msgs/CompressedImage" : "sensor_msgs/Image");
+  const std::uint32_t imu = writer.connection("/imu0", "sensor_msgs/Imu");
+  std::size_t k = 0;
+  const auto& images = s.data.images();
+  for (std::size_t i = 0; i < images.size(); ++i) {
+    while (k < s.data.imu().size() && s.data.imu()[k].t_ns <= images[i].t_ns) {
+      writer.message(imu, s.data.imu()[k].t_ns + 2000000,
+                     Writer::imu(s.data.imu()[k], static_cast<std::uint32_t>(k)));
+      ++k;
+    }
+    cv::Mat gray = cv::imread(images[i].path, cv::IMREAD_GRAYSCALE);
+    cv::Mat m = gray;
+    if (encoding == "rgb8") cv::cvtColor(gray, m, cv::COLOR_GRAY2RGB);
+    writer.message(
+        cam, images[i].t_ns + 2000000,
+        encoding == "png"
+            ? Writer::compressed_image(m, "png", images[i].t_ns, static_cast<std::uint32_t>(i))
+            : Writer::image(m, encoding, images[i].t_ns, static_cast<std::uint32_t>(i)));
+  }
+  for (; k < s.data.imu().size(); ++k) {
+    writer.message(imu, s.data.imu()[k].t_ns + 2000000,
+                   Writer::imu(s.data.imu()[k], static_cast<std::uint32_t>(k)));
+  }
+  return writer.finish();
+}
+
+BagConversionOptions options_for(const Sequence& s, const fs::path& bag, const fs::path& out) {
+  BagConversionOptions o;
+  o.bag = bag.string();
+  o.output_dir = out.string();
+  o.camera = s.camera;
+  o.T_b_c = s.T_b_c;
+  o.noise = s.noise;
+  return o;
+}
+
+/// The message of the InputError that converting throws, with the folder written as DIR.
+std::string error_of(const BagConversionOptions& o, const fs::path& dir) {
+  try {
+    convert_bag_to_euroc(o);
+  } catch (const InputError& e) {
+    std::string msg = e.what();
+    for (auto at = msg.find(dir.string()); at != std::string::npos; at = msg.find(dir.string())) {
+      msg.replace(at, dir.string().size(), "DIR");
+    }
+    return msg;
+  }
+  return "";
+}
+
+TEST(RosBag, ASimulatedSequenceComesBackImageForImageAndSampleForSample) {
+  TempDir dir("rosbag");
+  const Sequence s(dir.path() / "sim");
+  Writer::save((dir.path() / "seq.bag").string(), bag_of(s, Writer(150000)));
+  const BagConversion r =
+      convert_bag_to_euroc(options_for(s, dir.path() / "seq.bag", dir.path() / "out"));
+  EXPECT_EQ(r.image_topic, "/cam0/image_raw");
+  EXPECT_EQ(r.image_type, "sensor_msgs/Image");
+  EXPECT_EQ(r.imu_topic, "/imu0");
+  EXPECT_EQ(r.images, s.data.images().size());
+  EXPECT_EQ(r.imu_samples, s.data.imu().size());
+  EXPECT_NEAR(r.image_rate_hz, 20.0, 1e-9);
+  EXPECT_NEAR(r.imu_rate_hz, 200.0, 1e-9);
+  EXPECT_EQ(r.reordered, 0u);
+
+  const EurocDataset back = EurocDataset::open((dir.path() / "out").string());
+  ASSERT_EQ(back.images().size(), s.data.images().size());
+  for (std::size_t i = 0; i < back.images().size(); ++i) {
+    ASSERT_EQ(back.images()[i].t_ns, s.data.images()[i].t_ns);
+    const cv::Mat a = cv::imread(back.images()[i].path, cv::IMREAD_UNCHANGED);
+    const cv::Mat b = cv::imread(s.data.images()[i].path, cv::IMREAD_UNCHANGED);
+    ASSERT_EQ(a.type(), CV_8UC1);
+    ASSERT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0) << i;
+  }
+  ASSERT_EQ(back.imu().size(), s.data.imu().size());
+  for (std::size_t i = 0; i < back.imu().size(); ++i) {
+    ASSERT_EQ(back.imu()[i].t_ns, s.data.imu()[i].t_ns);
+    ASSERT_EQ(back.imu()[i].gyr, s.data.imu()[i].gyr);
+    ASSERT_EQ(back.imu()[i].acc, s.data.imu()[i].acc);
+  }
+  EXPECT_EQ(back.camera().calib.intrinsics, s.camera.intrinsics);
+  EXPECT_LT((back.camera().T_b_c.matrix() - s.T_b_c).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_EQ(back.imu_sensor().rate_hz, 200.0);
+}
+
+TEST(RosBag, ColourAndCompressedImagesBecomeGray) {
+  TempDir dir("rosbag_encodings");
+  const Sequence s(dir.path() / "sim");
+  const cv::Mat first = cv::imread(s.data.images().front().path, cv::IMREAD_GRAYSCALE);
+  for (const std::string encoding : {"rgb8", "png"}) {
+    const fs::path bag = dir.path() / (encoding + ".bag");
+    Writer::save(bag.string(), bag_of(s, Writer(), encoding));
+    const BagConversion r = convert_bag_to_euroc(options_for(s, bag, dir.path() / encoding));
+    EXPECT_EQ(r.image_type,
+              encoding == "png" ? "sensor_msgs/CompressedImage" : "sensor_msgs/Image");
+    const cv::Mat back = cv::imread((dir.path() / encoding / "mav0/cam0/data" /
+                                     (std::to_string(s.data.images().front().t_ns) + ".png"))
+                                        .string(),
+                                    cv::IMREAD_UNCHANGED);
+    ASSERT_EQ(back.type(), CV_8UC1) << encoding;
+    // Gray to RGB and back is exact; PNG is lossless.
+    EXPECT_EQ(cv::norm(back, first, cv::NORM_INF), 0.0) << encoding;
+  }
+}
+
+TEST(RosBag, EachProblemIsOneLineNamingTheBag) {
+  TempDir dir("rosbag_errors");
+  const Sequence s(dir.path() / "sim");
+  const fs::path bag = dir.path() / "b.bag";
+  const auto save = [&bag](const Writer::Bytes& bytes) { Writer::save(bag.string(), bytes); };
+  const BagConversionOptions o = options_for(s, bag, dir.path() / "out");
+  const Writer::Bytes good = bag_of(s);
+
+  Writer::Bytes cut(good.begin(), good.begin() + 300000);
+  save(cut);
+  std::uint64_t index_pos = 0;  // the bag header's index_pos field, at byte 39
+  for (int i = 7; i >= 0; --i)
+    index_pos = (index_pos << 8) | good[39 + static_cast<std::size_t>(i)];
+  EXPECT_GT(index_pos, 300000u);
+  EXPECT_EQ(error_of(o, dir.path()), "DIR/b.bag: truncated: its index is at byte " +
+                                         std::to_string(index_pos) +
+                                         " of a file of 300000 bytes (copy it again)");
+  // A recording that was cut has no index (index_pos 0): its last record is cut short (here
+  // the first chunk, which holds a whole 361 kB image).
+  std::fill(cut.begin() + 39, cut.begin() + 47, 0);
+  save(cut);
+  const std::string unindexed = error_of(o, dir.path());
+  EXPECT_EQ(unindexed.substr(0, unindexed.find(" (")), "DIR/b.bag: byte 4109: the record's data");
+  EXPECT_EQ(unindexed.substr(unindexed.find(") runs")),
+            ") runs past the end of the file (truncated bag?)");
+  std::ofstream(bag) << "#ROSBAG V1.2\nold";
+  EXPECT_EQ(error_of(o, dir.path()),
+            "DIR/b.bag: not a version 2.0 bag (re-record or `rosbag fix` it)");
+  std::ofstream(bag) << "timestamp,filename\n";
+  EXPECT_EQ(error_of(o, dir.path()), "DIR/b.bag: not a ROS bag (no '#ROSBAG V2.0' first line)");
+  save(bag_of(s, Writer(200000, "bz2")));
+  EXPECT_EQ(error_of(o, dir.path()),
+            "DIR/b.bag: byte 4109: a bz2-compressed chunk: vins reads uncompressed bags (`rosbag "
+            "decompress` the bag first)");
+
+  save(good);
+  BagConversionOptions wrong_topic = o;
+  wrong_topic.image_topic = "/cam1/image_raw";
+  EXPECT_EQ(error_of(wrong_topic, dir.path()),
+            "DIR/b.bag: no topic /cam1/image_raw (the bag's image topics: /cam0/image_raw)");
+  wrong_topic.image_topic = "/imu0";
+  EXPECT_EQ(error_of(wrong_topic, dir.path()),
+            "DIR/b.bag: topic /imu0 is sensor_msgs/Imu, not an image topic (the bag's image "
+            "topics: /cam0/image_raw)");
+  BagConversionOptions small = o;
+  small.camera.width = 640;
+  EXPECT_EQ(error_of(small, dir.path()).substr(error_of(small, dir.path()).find("image is")),
+            "image is 752x480, the camera 640x480");
+
+  // Two cameras: the topic must be named.
+  Writer two;
+  const std::uint32_t a = two.connection("/cam0/image_raw", "sensor_msgs/Image");
+  const std::uint32_t b = two.connection("/cam1/image_raw", "sensor_msgs/Image");
+  const std::uint32_t imu = two.connection("/imu0", "sensor_msgs/Imu");
+  const cv::Mat image(480, 752, CV_8UC1, cv::Scalar(90));
+  two.message(a, 1000000000, Writer::image(image, "mono8", 1000000000, 0));
+  two.message(b, 1000000000, Writer::image(image, "mono16", 1000000000, 0));
+  two.message(imu, 1000000000, Writer::imu(s.data.imu()[0], 0));
+  save(two.finish());
+  EXPECT_EQ(error_of(o, dir.path()),
+            "DIR/b.bag: the bag has several image topics (/cam0/image_raw, /cam1/image_raw): "
+            "choose one");
+  BagConversionOptions cam1 = o;
+  cam1.image_topic = "/cam1/image_raw";
+  const std::string mono16 = error_of(cam1, dir.path());
+  EXPECT_NE(mono16.find("sensor_msgs/Image message at byte "), std::string::npos) << mono16;
+  EXPECT_EQ(mono16.substr(mono16.find(" on ")),
+            " on /cam1/image_raw: encoding 'mono16' is not supported (mono8, 8UC1, rgb8, bgr8, "
+            "rgba8, bgra8 or a CompressedImage)");
+
+  // Stamps: zero, and two messages with one stamp.
+  Writer stamps;
+  const std::uint32_t c = stamps.connection("/cam0/image_raw", "sensor_msgs/Image");
+  stamps.connection("/imu0", "sensor_msgs/Imu");
+  stamps.message(c, 1000000000, Writer::image(image, "mono8", 1000000000, 0));
+  stamps.message(c, 1050000000, Writer::image(image, "mono8", 1000000000, 1));
+  save(stamps.finish());
+  const std::string twice = error_of(o, dir.path());
+  EXPECT_EQ(twice.substr(twice.find(": its")),
+            ": its header stamp 1000000000 ns is also the stamp of the message at byte 4109");
+  Writer zero;
+  const std::uint32_t z = zero.connection("/cam0/image_raw", "sensor_msgs/Image");
+  zero.connection("/imu0", "sensor_msgs/Imu");
+  zero.message(z, 1000000000, Writer::image(image, "mono8", 0, 0));
+  save(zero.finish());
+  const std::string unstamped = error_of(o, dir.path());
+  EXPECT_EQ(unstamped.substr(unstamped.find(": its")),
+            ": its header stamp is 0 (the driver does not stamp messages)");
+}
+
+}  // namespace
+}  // namespace vins::datasets
