@@ -461,6 +461,8 @@ JsonValue run_pipeline(const RunRequest& request) {
     JsonValue item = JsonValue::object();
     item.set("t_s", static_cast<double>(r.t_ns - first_t) / kNsPerS);
     item.set("reason", r.reason);
+    item.set("bridged_s", r.bridged_s ? JsonValue(*r.bridged_s) : JsonValue());
+    item.set("continued", r.continued);
     resets.push(item);
   }
   summary.set("resets", resets);
@@ -678,7 +680,34 @@ std::string format_run_summary(const JsonValue& s) {
   }
   out << "poses         " << static_cast<long long>(num("poses_written")) << " written\n";
   const JsonValue* resets = s.find("resets");
-  out << "resets        " << (resets ? resets->size() : 0) << '\n';
+  out << "resets        " << (resets ? resets->size() : 0);
+  if (resets && resets->size() > 0) {
+    // Whether the trajectory goes on in one frame across them (failure.continue_after_reset).
+    std::size_t continued = 0;
+    double longest = 0.0;
+    for (std::size_t i = 0; i < resets->size(); ++i) {
+      const JsonValue& r = resets->at(i);
+      const JsonValue* c = r.find("continued");
+      if (c && c->boolean()) {
+        ++continued;
+        longest = std::max(longest, r.find("bridged_s")->number());
+      }
+    }
+    std::ostringstream line;
+    line.precision(2);
+    line << std::fixed;
+    if (continued == resets->size()) {
+      line << " (the trajectory continues across " << (continued == 1 ? "it" : "each")
+           << ": the IMU carried the pose for " << (continued == 1 ? "" : "at most ") << longest
+           << " s)";
+    } else {
+      line << " (" << continued << " continued by the IMU; after the "
+           << (resets->size() - continued == 1 ? "other" : "others")
+           << " the poses are in a new frame or none followed)";
+    }
+    out << line.str();
+  }
+  out << '\n';
   if (const JsonValue* report = s.find("dataset_report")) format_dataset_report(*report, out);
   out.precision(2);
   out << "time          " << num("wall_s") << " s wall for " << num("processed_span_s")

@@ -116,6 +116,8 @@ void visit_modules(KeyVisitor& v, Config& c) {
   v.number("failure.max_gyr_bias", e.failure.max_gyr_bias);
   v.number("failure.max_position_jump_m", e.failure.max_position_jump_m);
   v.number("failure.max_rotation_jump_deg", e.failure.max_rotation_jump_deg);
+  v.boolean("failure.continue_after_reset", e.failure.continue_after_reset);
+  v.number("failure.max_bridge_s", e.failure.max_bridge_s);
   enum_choice(v, "calibration.extrinsic", e.calibration.extrinsic,
               {"fixed", "refine", "calibrate"});
   enum_choice(v, "calibration.time_offset", e.calibration.time_offset, {"fixed", "estimate"});

@@ -56,6 +56,7 @@ Estimator::Estimator(const EstimatorOptions& options,
   for (const std::string& e : noise.validate()) errors.push_back(e);
   if (!(focal_length_px > 0.0)) errors.push_back("focal_length_px must be > 0");
   if (!errors.empty()) throw std::invalid_argument("Estimator: " + join(errors));
+  if (options.failure.continue_after_reset) bridge_.emplace(noise, noise.g_norm);
   calib_.hold_time_offset = estimating_td();
   if (options.calibration.extrinsic == ExtrinsicMode::kCalibrate) {
     hand_eye_.emplace(options.calibration.hand_eye_pair_depth);
@@ -83,11 +84,59 @@ void Estimator::add_imu(const factors::ImuSample& sample) {
   if (!imu_.empty() && sample.t_ns <= imu_.back().t_ns)
     throw std::invalid_argument("Estimator::add_imu: IMU times must strictly increase");
   imu_.push_back(sample);
+  if (bridge_) bridge_->add(sample);
 }
 
 std::optional<factors::NavState> Estimator::latest_state() const {
   if (!initialized_ || window_.empty()) return std::nullopt;
-  return window_.newest().state;
+  return to_output(window_.newest().state);
+}
+
+factors::NavState Estimator::to_output(const factors::NavState& world) const {
+  if (!aligned_) return world;
+  factors::NavState s = world;
+  s.p_w_b = R_out_w_ * world.p_w_b + t_out_w_;
+  s.v_w_b = R_out_w_ * world.v_w_b;
+  s.q_w_b = Eigen::Quaterniond(R_out_w_ * world.q_w_b.toRotationMatrix()).normalized();
+  return s;
+}
+
+factors::NavState Estimator::publish(const factors::NavState& world) {
+  if (bridging_) {
+    bridging_ = false;
+    ResetEvent& reset = resets_.back();
+    // The oldest window frame after the last published pose: the new initialization's states
+    // reach back over its window, so the IMU need carry the pose only that far (dead reckoning
+    // drifts with the square of the time).
+    const factors::NavState* anchor = &world;
+    for (int i = 0; i < window_.size(); ++i) {
+      if (window_.at(i).state.t_ns >= last_published_->t_ns) {
+        anchor = &window_.at(i).state;
+        break;
+      }
+    }
+    const std::optional<factors::NavState> carried = bridge_->state_at(anchor->t_ns);
+    const double bridged_s = static_cast<double>(anchor->t_ns - last_published_->t_ns) * 1e-9;
+    reset.bridged_s = bridged_s;
+    if (carried && bridged_s <= options_.failure.max_bridge_s) {
+      // Both frames are gravity-aligned: the new one differs by a yaw and an origin. The yaw is
+      // that of the carried attitude against the new one, the origin puts the new pose where
+      // the IMU carried the old one.
+      const Eigen::Matrix3d d =
+          carried->q_w_b.toRotationMatrix() * anchor->q_w_b.toRotationMatrix().transpose();
+      const double yaw = std::atan2(d(1, 0) - d(0, 1), d(0, 0) + d(1, 1));
+      R_out_w_ = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      t_out_w_ = carried->p_w_b - R_out_w_ * anchor->p_w_b;
+      aligned_ = true;
+      reset.continued = true;
+    } else {
+      aligned_ = false;  // too long on the IMU alone: a frame of its own
+    }
+  }
+  const factors::NavState out = to_output(world);
+  last_published_ = out;
+  if (bridge_) bridge_->set_estimate(out);
+  return out;
 }
 
 std::optional<Eigen::Quaterniond> Estimator::predict_camera_rotation(std::int64_t t0_ns,
@@ -223,7 +272,7 @@ FrameResult Estimator::add_frame_initializing(const frontend::FrameFeatures& fra
       if (!initialized_) return result;
     }
     record_calibration(frame.t_ns);
-    result.state = window_.newest().state;
+    result.state = publish(window_.newest().state);
     return result;
   }
   return result;
@@ -557,7 +606,7 @@ FrameResult Estimator::add_frame_tracking(const frontend::FrameFeatures& frame,
   record_calibration(frame.t_ns);
 
   result.is_keyframe = decision.is_keyframe;
-  result.state = window_.newest().state;
+  result.state = publish(window_.newest().state);
   return result;
 }
 
@@ -585,7 +634,10 @@ double Estimator::starvation_s(int num_tracked, std::int64_t t_ns) {
 }
 
 void Estimator::reset(std::int64_t t_ns, const std::string& reason) {
-  resets_.push_back(ResetEvent{t_ns, reason});
+  resets_.push_back(ResetEvent{t_ns, reason, std::nullopt, false});
+  // The trajectory continues from the last published pose, if there was one; a reset before
+  // any pose after the previous reset leaves that one pending.
+  if (bridge_ && last_published_ && !bridging_) bridging_ = true;
   initialized_ = false;
   starved_since_ns_.reset();
   window_.clear();

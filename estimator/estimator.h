@@ -22,6 +22,7 @@
 #include "estimator/calibration_uncertainty.h"
 #include "estimator/estimator_options.h"
 #include "estimator/feature_manager.h"
+#include "estimator/imu_forward.h"
 #include "estimator/keyframe_policy.h"
 #include "estimator/marginalizer.h"
 #include "estimator/sliding_window.h"
@@ -50,6 +51,11 @@ struct FrameResult {
 struct ResetEvent {
   std::int64_t t_ns = 0;  ///< frame time of the failure [ns]
   std::string reason;     ///< what the failure detector saw
+  /// failure.continue_after_reset: seconds the IMU carried the last pose before the reset to
+  /// the first pose after it, whose frame was aligned there; nullopt while no pose followed,
+  /// or when the trajectory could not be continued (see continued).
+  std::optional<double> bridged_s;
+  bool continued = false;  ///< the poses after the reset are in the frame of those before it
 };
 
 /// The first successful initialization.
@@ -87,7 +93,7 @@ class Estimator {
 
   /// True while tracking.
   bool initialized() const { return initialized_; }
-  /// Body state at the newest frame while tracking.
+  /// Body state at the newest frame while tracking (in the output frame, as add_frame gives it).
   std::optional<factors::NavState> latest_state() const;
   /// Resets so far.
   const std::vector<ResetEvent>& resets() const { return resets_; }
@@ -196,6 +202,12 @@ class Estimator {
   /// True when sigma pins td: below calibration.time_offset_release_sigma_s.
   bool pins_time_offset(const std::optional<CalibrationSigma>& sigma) const;
   void reset(std::int64_t t_ns, const std::string& reason);
+  /// The state in the output frame: the world frame of the first initialization, into which
+  /// later initializations are turned (yaw) and moved (failure.continue_after_reset).
+  factors::NavState to_output(const factors::NavState& world) const;
+  /// Publishes a window state: aligns a new initialization's frame to the bridged pose when
+  /// one is pending, converts it to the output frame and takes it as the bridge's estimate.
+  factors::NavState publish(const factors::NavState& world);
   SolveReport solve_and_clean();
   void slide(SlideAction action);
   factors::ImuPreintegration preintegrate(std::int64_t t0_ns, std::int64_t t1_ns,
@@ -295,6 +307,14 @@ class Estimator {
   WindowOptimizer optimizer_;
   Marginalizer marginalizer_;
   CalibrationUncertainty uncertainty_;
+
+  /// The last published pose, carried by the IMU (continue_after_reset).
+  std::optional<ImuForward> bridge_;
+  std::optional<factors::NavState> last_published_;
+  bool bridging_ = false;  ///< a reset happened since the last published pose
+  bool aligned_ = false;   ///< the world frame is turned and moved into the output frame
+  Eigen::Matrix3d R_out_w_ = Eigen::Matrix3d::Identity();  ///< output frame <- world (yaw)
+  Eigen::Vector3d t_out_w_ = Eigen::Vector3d::Zero();
 
   std::vector<ResetEvent> resets_;
   std::optional<InitEvent> init_event_;

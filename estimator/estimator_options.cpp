@@ -47,6 +47,8 @@ std::vector<std::string> EstimatorOptions::validate() const {
   if (!(failure.max_position_jump_m > 0.0)) e.push_back("failure.max_position_jump_m must be > 0");
   if (!(failure.max_rotation_jump_deg > 0.0 && failure.max_rotation_jump_deg <= 180.0))
     e.push_back("failure.max_rotation_jump_deg must be in (0, 180] deg");
+  if (!(failure.max_bridge_s > 0.0 && failure.max_bridge_s <= 600.0))
+    e.push_back("failure.max_bridge_s must be in (0, 600] s");
   if (!(std::abs(calibration.time_offset_s) <= 0.5))
     e.push_back("calibration.time_offset_s must be in [-0.5, 0.5] s");
   if (!(calibration.rolling_shutter_readout_s >= 0.0 &&

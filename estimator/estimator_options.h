@@ -49,6 +49,12 @@ struct FailureOptions {
   double max_gyr_bias = 1.0;              ///< |bg| above this -> failure [rad/s]
   double max_position_jump_m = 5.0;       ///< position change in one frame [m]
   double max_rotation_jump_deg = 50.0;    ///< rotation change in one frame [deg]
+  /// After a reset, the trajectory continues in the frame of the poses before it: the last pose
+  /// is carried by the IMU to the first pose after the new initialization, which sets the new
+  /// world frame's yaw and origin. false: each initialization starts a frame of its own.
+  bool continue_after_reset = true;
+  /// ... when the IMU carried it at most this long [s] (dead reckoning drifts quadratically).
+  double max_bridge_s = 10.0;
 };
 
 struct CalibrationOptions {

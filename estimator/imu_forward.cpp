@@ -42,6 +42,20 @@ void ImuForward::start_from_estimate() {
   for (; k < recent_.size(); ++k) since_estimate_->add(recent_[k]);
 }
 
+std::optional<factors::NavState> ImuForward::state_at(std::int64_t t_ns) const {
+  if (!estimate_ || recent_.empty() || t_ns < estimate_->t_ns || t_ns > recent_.back().t_ns ||
+      recent_.front().t_ns > estimate_->t_ns) {
+    return std::nullopt;
+  }
+  if (t_ns == estimate_->t_ns) return estimate_;
+  const std::vector<factors::ImuSample> samples(recent_.begin(), recent_.end());
+  factors::NavState s = factors::ImuPreintegration::from_samples(
+                            samples, estimate_->t_ns, t_ns, noise_, estimate_->ba, estimate_->bg)
+                            .predict(*estimate_, G_);
+  s.t_ns = t_ns;
+  return s;
+}
+
 std::optional<factors::NavState> ImuForward::add(const factors::ImuSample& sample) {
   if (!recent_.empty() && sample.t_ns <= recent_.back().t_ns) {
     throw std::invalid_argument("ImuForward::add: sample times must strictly increase");

@@ -30,6 +30,10 @@ class ImuForward {
   /// otherwise). Returns the state at its time when there is an estimate at or before it.
   std::optional<factors::NavState> add(const factors::ImuSample& sample);
 
+  /// The estimate carried to t_ns (between it and the newest sample, interpolated there);
+  /// nullopt without an estimate or outside that span.
+  std::optional<factors::NavState> state_at(std::int64_t t_ns) const;
+
   /// Forgets the estimate (after a reset of the estimator): add() returns nothing until the
   /// next set_estimate().
   void clear_estimate();

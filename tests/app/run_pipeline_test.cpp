@@ -1,8 +1,8 @@
 // app::run_pipeline in-process: RunRequest::replace_observations decides what the estimator
 // sees of each published frame, and only that; an extrinsic that the first window pins is
 // refined there (calibration.extrinsic_first_window_ratio); a camera gap is bridged and
-// reported; IMU-rate poses follow every sample; and the run summary's calibration and data
-// lines (format_run_summary).
+// reported; IMU-rate poses follow every sample; the trajectory continues across a reset; and
+// the run summary's calibration and data lines (format_run_summary).
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -224,6 +224,55 @@ TEST(RunPipeline, ImuRatePosesCarryTheEstimateToEverySample) {
   fs::remove_all(dir);
 }
 
+// The camera sees nothing for 1.6 s: the estimator resets, and initializes again once it sees.
+// With failure.continue_after_reset the IMU carries the last pose to the new window's oldest
+// frame, whose yaw and origin align the new world frame: measured ATE 2.81 cm over the whole
+// run (0.55 s carried), against 2.17 m when each initialization starts a frame of its own.
+TEST(RunPipeline, TheTrajectoryContinuesAcrossAReset) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("vins_run_pipeline_reset_" + std::to_string(getpid()));
+  RunRequest request = simulated_request(dir, "figure8", 1, 16.0);
+  request.evaluate = true;
+  const std::int64_t t0 = datasets::EurocDataset::open(request.dataset_dir).images().front().t_ns;
+  request.replace_observations = [t0](const frontend::FrameFeatures& f) {
+    const double t = static_cast<double>(f.t_ns - t0) * 1e-9;
+    if (t < 8.0 || t >= 9.6) return f;
+    frontend::FrameFeatures blind;
+    blind.t_ns = f.t_ns;
+    return blind;
+  };
+  request.output_dir = (dir / "continued").string();
+  const JsonValue continued = run_pipeline(request);
+  request.config.estimator.failure.continue_after_reset = false;
+  request.output_dir = (dir / "restarted").string();
+  const JsonValue restarted = run_pipeline(request);
+
+  ASSERT_EQ(continued.find("resets")->size(), 1u);
+  const JsonValue& reset = continued.find("resets")->at(0);
+  EXPECT_TRUE(reset.find("continued")->boolean());
+  EXPECT_GT(number(reset, "bridged_s"), 0.0);
+  EXPECT_LT(number(reset, "bridged_s"), 2.0);
+  EXPECT_FALSE(restarted.find("resets")->at(0).find("continued")->boolean());
+  const double ate_continued = number(*continued.find("evaluation"), "ate_rmse_m");
+  const double ate_restarted = number(*restarted.find("evaluation"), "ate_rmse_m");
+  std::printf(
+      "camera blind for 1.6 s: ATE %.2f cm continued (%.2f s on the IMU), %.2f cm "
+      "restarted\n",
+      100 * ate_continued, number(reset, "bridged_s"), 100 * ate_restarted);
+  EXPECT_LT(ate_continued, 0.04);
+  EXPECT_GT(ate_restarted, 10.0 * ate_continued);
+  // The poses before the reset are the same either way.
+  const auto a = datasets::read_tum((dir / "continued" / "trajectory.tum").string()).states;
+  const auto b = datasets::read_tum((dir / "restarted" / "trajectory.tum").string()).states;
+  const std::int64_t reset_ns = t0 + static_cast<std::int64_t>(number(reset, "t_s") * 1e9);
+  std::size_t before = 0;
+  for (; before < a.size() && a[before].t_ns < reset_ns; ++before) {
+    ASSERT_EQ(a[before].p_w_b, b[before].p_w_b);
+  }
+  EXPECT_GT(before, 100u);
+  fs::remove_all(dir);
+}
+
 TEST(RunPipeline, ARollingShutterIsModelledByItsReadoutTime) {
   const fs::path dir =
       fs::temp_directory_path() / ("vins_run_pipeline_rs_" + std::to_string(getpid()));
@@ -370,6 +419,35 @@ TEST(RunSummary, NamesTheDatasetsOdditiesOnlyWhenThereAreAny) {
   EXPECT_NE(format_run_summary(s).find("\ndata          2 camera gaps (longest 10.050 s), 3 IMU "
                                        "gaps (longest 0.015 s), 1 image outside the IMU span "
                                        "(skipped)\n"),
+            std::string::npos)
+      << format_run_summary(s);
+}
+
+TEST(RunSummary, SaysWhetherTheTrajectoryContinuesAcrossResets) {
+  JsonValue s = calibrated_summary(true);
+  const auto reset = [](double bridged_s, bool continued) {
+    JsonValue r = JsonValue::object();
+    r.set("t_s", 8.45).set("reason", "too few features (0 < 10 for 0.45 s)");
+    r.set("bridged_s", bridged_s).set("continued", continued);
+    return r;
+  };
+  JsonValue resets = JsonValue::array();
+  resets.push(reset(0.55, true));
+  s.set("resets", resets);
+  EXPECT_NE(format_run_summary(s).find("\nresets        1 (the trajectory continues across it: "
+                                       "the IMU carried the pose for 0.55 s)\n"),
+            std::string::npos)
+      << format_run_summary(s);
+  resets.push(reset(1.25, true));
+  s.set("resets", resets);
+  EXPECT_NE(format_run_summary(s).find("\nresets        2 (the trajectory continues across "
+                                       "each: the IMU carried the pose for at most 1.25 s)\n"),
+            std::string::npos)
+      << format_run_summary(s);
+  resets.push(reset(12.5, false));
+  s.set("resets", resets);
+  EXPECT_NE(format_run_summary(s).find("\nresets        3 (2 continued by the IMU; after the "
+                                       "other the poses are in a new frame or none followed)\n"),
             std::string::npos)
       << format_run_summary(s);
 }

@@ -114,6 +114,27 @@ TEST(ImuForward, ANewEstimateTakesOverWithTheSamplesAlreadyReceived) {
   EXPECT_EQ(at->p_w_b, motion.state(samples[1].t_ns).p_w_b);
 }
 
+TEST(ImuForward, StateAtAnyTimeBetweenTheEstimateAndTheNewestSample) {
+  const Motion motion;
+  ImuForward forward(noise(), kG);
+  forward.add(motion.sample(0));
+  forward.set_estimate(motion.state(kDtNs / 2));
+  EXPECT_FALSE(forward.state_at(kDtNs));  // no sample after the estimate yet
+  std::optional<factors::NavState> at_sample;
+  for (int k = 1; k <= 100; ++k) at_sample = forward.add(motion.sample(k * kDtNs));
+  const auto same = forward.state_at(100 * kDtNs);
+  ASSERT_TRUE(same && at_sample);
+  EXPECT_LT((same->p_w_b - at_sample->p_w_b).norm(), 1e-12);
+  // Between samples: the truth to the midpoint rule's accuracy.
+  const std::int64_t t = 57 * kDtNs + 1234567;
+  const auto between = forward.state_at(t);
+  ASSERT_TRUE(between);
+  EXPECT_EQ(between->t_ns, t);
+  EXPECT_LT((between->p_w_b - motion.state(t).p_w_b).norm(), 1e-7);
+  EXPECT_FALSE(forward.state_at(kDtNs / 4));    // before the estimate
+  EXPECT_FALSE(forward.state_at(101 * kDtNs));  // after the newest sample
+}
+
 TEST(ImuForward, NothingAfterAResetUntilTheNextEstimate) {
   const Motion motion;
   ImuForward forward(noise(), kG);
