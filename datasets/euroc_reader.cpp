@@ -123,7 +123,11 @@ EurocDataset EurocDataset::open(const std::string& dir) {
   }
   if (!is_dir(given)) {
     throw InputError(InputErrorKind::kMissingPath, dir, 0,
-                     "not a folder (give the folder containing mav0/)");
+                     given.extension() == ".bag"
+                         ? "a ROS bag, not a EuRoC/ASL folder: convert it first with `vins "
+                           "bag-to-euroc --bag " +
+                               dir + " --config CONFIG --output DIR`"
+                         : "not a folder (give the folder containing mav0/)");
   }
   EurocDataset ds;
   fs::path mav0;

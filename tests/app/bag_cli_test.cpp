@@ -92,6 +92,14 @@ TEST(BagToEurocCli, ABagOfASimulatedRecordingRunsLikeTheRecording) {
   EXPECT_GT(std::count(a.begin(), a.end(), '\n'), 50);
   EXPECT_EQ(a, read_file(dir / "from_bag" / "trajectory.tum"));
 
+  const vins::test::CliResult bag_as_dataset =
+      run_vins("run --quiet --config " + config + " --dataset " + bag);
+  EXPECT_EQ(bag_as_dataset.code, 10);
+  EXPECT_EQ(bag_as_dataset.out, "vins run: error: " + bag +
+                                    ": a ROS bag, not a EuRoC/ASL folder: convert it first with "
+                                    "`vins bag-to-euroc --bag " +
+                                    bag + " --config CONFIG --output DIR`\n");
+
   const vins::test::CliResult missing =
       run_vins("bag-to-euroc --bag " + (dir / "none.bag").string() + " --config " + config +
                " --output " + (dir / "x").string());
