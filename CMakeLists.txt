@@ -15,6 +15,7 @@ find_package(Ceres 2.1 REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs video calib3d features2d)
 find_package(yaml-cpp REQUIRED)
 find_package(ZLIB REQUIRED)
+find_package(BZip2 REQUIRED)
 find_package(GTest REQUIRED)
 
 # Real EuRoC data shipped beside the repository (see ../shared/data/README.md).

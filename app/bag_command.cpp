@@ -13,7 +13,8 @@ namespace vins::app {
 int bag_command(const std::vector<std::string>& args) {
   ArgParser parser(
       "bag-to-euroc",
-      "Converts a ROS 1 bag (format 2.0, uncompressed chunks) of a camera and an IMU into a\n"
+      "Converts a ROS 1 bag (format 2.0, uncompressed or bz2 chunks) of a camera and an IMU into "
+      "a\n"
       "EuRoC/ASL folder that `vins run` reads: sensor_msgs/Image (mono8, 8UC1, rgb8, bgr8,\n"
       "rgba8, bgra8) or sensor_msgs/CompressedImage as gray PNG files named by their header\n"
       "stamps, sensor_msgs/Imu as imu0/data.csv. A bag has no calibration: the sensor.yaml\n"

@@ -1,5 +1,7 @@
 #include "datasets/rosbag_reader.h"
 
+#include <bzlib.h>
+
 #include <cstring>
 
 #include <opencv2/imgcodecs.hpp>
@@ -256,6 +258,25 @@ void BagReader::parse_records(const std::vector<std::uint8_t>& bytes, std::uint6
   }
 }
 
+std::vector<std::uint8_t> BagReader::decompress_bz2(const Record& chunk) const {
+  const auto size = chunk.header.find("size");
+  if (size == chunk.header.end() || size->second.size() != 4) {
+    fail(chunk.offset, "a bz2 chunk without its uncompressed size");
+  }
+  unsigned int n = u32(reinterpret_cast<const std::uint8_t*>(size->second.data()));
+  std::vector<std::uint8_t> out(n);
+  std::vector<std::uint8_t> in = chunk.data;  // the bzip2 API takes non-const input
+  unsigned int produced = n;
+  const int rc = BZ2_bzBuffToBuffDecompress(reinterpret_cast<char*>(out.data()), &produced,
+                                            reinterpret_cast<char*>(in.data()),
+                                            static_cast<unsigned int>(in.size()), 0, 0);
+  if (rc != BZ_OK || produced != n) {
+    fail(chunk.offset, "a bz2 chunk does not decompress to its " + std::to_string(n) +
+                           " bytes (bzip2 error " + std::to_string(rc) + ")");
+  }
+  return out;
+}
+
 void BagReader::for_each_message(const std::function<void(const BagMessage&)>& visit) {
   in_.clear();
   in_.seekg(static_cast<std::streamoff>(first_record_));
@@ -266,12 +287,15 @@ void BagReader::for_each_message(const std::function<void(const BagMessage&)>& v
       add_connection(record.header, record.data.data(), record.data.size(), record.offset);
     } else if (op == kOpChunk) {
       const std::string compression = record.header["compression"];
-      if (compression != "none") {
+      if (compression == "none") {
+        parse_records(record.data, record.offset, visit);
+      } else if (compression == "bz2") {
+        parse_records(decompress_bz2(record), record.offset, visit);
+      } else {
         fail(record.offset, "a " + compression +
-                                "-compressed chunk: vins reads uncompressed bags (`rosbag "
-                                "decompress` the bag first)");
+                                "-compressed chunk: vins reads uncompressed and bz2 bags "
+                                "(`rosbag decompress` the bag first)");
       }
-      parse_records(record.data, record.offset, visit);
     }
   }
 }

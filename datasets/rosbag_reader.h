@@ -1,7 +1,7 @@
 // ROS 1 bag files (format 2.0, http://wiki.ros.org/Bags/Format/2.0) read without ROS: the
-// records in file order, the messages of uncompressed chunks, and the three sensor_msgs types
-// a visual-inertial recording has (Imu, Image, CompressedImage). Every problem is an InputError
-// naming the bag and the byte offset of the record.
+// records in file order, the messages of uncompressed and bz2-compressed chunks, and the three
+// sensor_msgs types a visual-inertial recording has (Imu, Image, CompressedImage). Every problem is
+// an InputError naming the bag and the byte offset of the record.
 #pragma once
 
 #include <cstdint>
@@ -41,8 +41,9 @@ class BagReader {
   /// header points); an unindexed bag (a recording that was cut) is scanned whole instead.
   void read_connections();
 
-  /// Calls `visit` for every message, in file order, from the first record on. A compressed chunk
-  /// (bz2, lz4), a record that runs past the end or a malformed header throws InputError.
+  /// Calls `visit` for every message, in file order, from the first record on. An lz4 chunk
+  /// (not read: `rosbag decompress` the bag first), a bz2 chunk that does not decompress, a
+  /// record that runs past the end or a malformed header throws InputError.
   void for_each_message(const std::function<void(const BagMessage&)>& visit);
 
   /// Connections by id (complete after for_each_message).
@@ -57,6 +58,8 @@ class BagReader {
   };
   /// The next record of the file; false at the end of the file.
   bool next(Record* record);
+  /// The records of a bz2-compressed chunk.
+  std::vector<std::uint8_t> decompress_bz2(const Record& chunk) const;
   void parse_records(const std::vector<std::uint8_t>& bytes, std::uint64_t chunk_offset,
                      const std::function<void(const BagMessage&)>& visit);
   void add_connection(const std::map<std::string, std::string>& header, const std::uint8_t* data,

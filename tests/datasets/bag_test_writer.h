@@ -5,6 +5,8 @@
 // does (little-endian, uint32-prefixed strings and arrays).
 #pragma once
 
+#include <bzlib.h>
+
 #include <cstdint>
 #include <cstring>
 #include <fstream>
@@ -25,7 +27,7 @@ class BagTestWriter {
   using Bytes = std::vector<std::uint8_t>;
 
   /// Chunks are closed once their data passes chunk_bytes; `compression` is what their
-  /// headers claim (the data is never compressed).
+  /// headers say: "bz2" chunks are compressed with bzip2, any other name is written as is.
   explicit BagTestWriter(std::size_t chunk_bytes = 200000, std::string compression = "none")
       : chunk_bytes_(chunk_bytes), compression_(std::move(compression)) {}
 
@@ -210,7 +212,17 @@ class BagTestWriter {
     field(&header, "op", Bytes{0x05});
     field(&header, "compression", Bytes(compression_.begin(), compression_.end()));
     field(&header, "size", u32(static_cast<std::uint32_t>(chunk_.size())));
-    append_record(&body_, header, chunk_);
+    if (compression_ == "bz2") {
+      Bytes packed(chunk_.size() + chunk_.size() / 100 + 600);
+      unsigned int n = static_cast<unsigned int>(packed.size());
+      BZ2_bzBuffToBuffCompress(reinterpret_cast<char*>(packed.data()), &n,
+                               reinterpret_cast<char*>(chunk_.data()),
+                               static_cast<unsigned int>(chunk_.size()), 9, 0, 0);
+      packed.resize(n);
+      append_record(&body_, header, packed);
+    } else {
+      append_record(&body_, header, chunk_);
+    }
     ChunkInfo info{pos, chunk_start_, chunk_end_, {}};
     for (const auto& [id, entries] : chunk_index_) {
       Bytes index_header, data;

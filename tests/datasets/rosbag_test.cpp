@@ -137,6 +137,27 @@ TEST(RosBag, ASimulatedSequenceComesBackImageForImageAndSampleForSample) {
   EXPECT_EQ(back.imu_sensor().rate_hz, 200.0);
 }
 
+TEST(RosBag, Bz2ChunksAreRead) {
+  TempDir dir("rosbag_bz2");
+  const Sequence s(dir.path() / "sim");
+  Writer::save((dir.path() / "plain.bag").string(), bag_of(s));
+  Writer::save((dir.path() / "bz2.bag").string(), bag_of(s, Writer(200000, "bz2")));
+  EXPECT_LT(fs::file_size(dir.path() / "bz2.bag"), fs::file_size(dir.path() / "plain.bag"));
+  convert_bag_to_euroc(options_for(s, dir.path() / "plain.bag", dir.path() / "plain"));
+  const BagConversion r =
+      convert_bag_to_euroc(options_for(s, dir.path() / "bz2.bag", dir.path() / "bz2"));
+  EXPECT_EQ(r.images, s.data.images().size());
+  EXPECT_EQ(r.imu_samples, s.data.imu().size());
+  for (const char* file : {"mav0/imu0/data.csv", "mav0/cam0/data.csv"}) {
+    EXPECT_EQ(testing::read_text(dir.path() / "bz2" / file),
+              testing::read_text(dir.path() / "plain" / file))
+        << file;
+  }
+  const std::string png = "mav0/cam0/data/" + std::to_string(s.data.images()[5].t_ns) + ".png";
+  EXPECT_EQ(testing::read_text(dir.path() / "bz2" / png),
+            testing::read_text(dir.path() / "plain" / png));
+}
+
 TEST(RosBag, ColourAndCompressedImagesBecomeGray) {
   TempDir dir("rosbag_encodings");
   const Sequence s(dir.path() / "sim");
@@ -187,10 +208,16 @@ TEST(RosBag, EachProblemIsOneLineNamingTheBag) {
             "DIR/b.bag: not a version 2.0 bag (re-record or `rosbag fix` it)");
   std::ofstream(bag) << "timestamp,filename\n";
   EXPECT_EQ(error_of(o, dir.path()), "DIR/b.bag: not a ROS bag (no '#ROSBAG V2.0' first line)");
-  save(bag_of(s, Writer(200000, "bz2")));
+  save(bag_of(s, Writer(200000, "lz4")));
   EXPECT_EQ(error_of(o, dir.path()),
-            "DIR/b.bag: byte 4109: a bz2-compressed chunk: vins reads uncompressed bags (`rosbag "
-            "decompress` the bag first)");
+            "DIR/b.bag: byte 4109: a lz4-compressed chunk: vins reads uncompressed and bz2 bags "
+            "(`rosbag decompress` the bag first)");
+  Writer::Bytes damaged = bag_of(s, Writer(200000, "bz2"));
+  damaged[4109 + 200] ^= 0xff;  // inside the first chunk's compressed data
+  save(damaged);
+  EXPECT_EQ(error_of(o, dir.path()),
+            "DIR/b.bag: byte 4109: a bz2 chunk does not decompress to its 361748 bytes (bzip2 "
+            "error -4)");
 
   save(good);
   BagConversionOptions wrong_topic = o;
