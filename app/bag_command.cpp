@@ -52,6 +52,10 @@ int bag_command(const std::vector<std::string>& args) {
       std::snprintf(line, sizeof(line), "%s (sensor_msgs/Imu): %zu samples, %.1f Hz\n",
                     r.imu_topic.c_str(), r.imu_samples, r.imu_rate_hz);
       std::cout << line;
+      if (r.cut_at) {
+        std::cout << "the bag has no index and ends in a cut record at byte " << *r.cut_at
+                  << " (a recording that was stopped): the messages before it are converted\n";
+      }
       if (r.reordered > 0) {
         std::cout << r.reordered << " messages were out of stamp order in the bag (sorted)\n";
       }

@@ -118,6 +118,7 @@ void visit_modules(KeyVisitor& v, Config& c) {
   v.number("failure.max_rotation_jump_deg", e.failure.max_rotation_jump_deg);
   v.boolean("failure.continue_after_reset", e.failure.continue_after_reset);
   v.number("failure.max_bridge_s", e.failure.max_bridge_s);
+  v.number("failure.max_bridge_velocity_error", e.failure.max_bridge_velocity_error);
   enum_choice(v, "calibration.extrinsic", e.calibration.extrinsic,
               {"fixed", "refine", "calibrate"});
   enum_choice(v, "calibration.time_offset", e.calibration.time_offset, {"fixed", "estimate"});

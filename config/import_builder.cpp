@@ -31,13 +31,24 @@ void ImportBuilder::set_default(const std::string& our_key, const std::string& c
   defaults_.push_back(line);
 }
 
+void ImportBuilder::register_source(const std::string& our_key, const YamlFile& file,
+                                    const std::string& key) {
+  write_key(our_key, key);
+  sources_[our_key] = {&file, key};
+}
+
 void ImportBuilder::write_key(const std::string& our_key, const std::string& comment) {
   out_.yaml.keys[our_key] = comment;
 }
 
 ImportedConfig ImportBuilder::finish(const std::vector<const YamlFile*>& files) {
   if (const std::optional<KeyProblem> problem = first_invalid_key(out_.config)) {
-    const auto source = sources_.find(problem->key);
+    // The camera checks the resolution as a whole: report it at the key of the bad side.
+    const int height = out_.config.camera.height;
+    const std::string our_key = problem->key != "camera.resolution" ? problem->key
+                                : height >= 1 && height <= 100000   ? "camera.width"
+                                                                    : "camera.height";
+    const auto source = sources_.find(our_key);
     if (source == sources_.end()) {
       throw ConfigError(files.front()->path(), problem->key, problem->message);
     }

@@ -29,6 +29,9 @@ class ImportBuilder {
   /// `our_key`, which the files do not give, is written (with `comment`) at the value set in
   /// config(); `line` goes at the end of the report.
   void set_default(const std::string& our_key, const std::string& comment, const std::string& line);
+  /// `our_key` came from `key` of `file` (and is written with that comment) without a report
+  /// line of its own.
+  void register_source(const std::string& our_key, const YamlFile& file, const std::string& key);
   /// `our_key` is written with `comment` without a report line of its own.
   void write_key(const std::string& our_key, const std::string& comment);
 

@@ -120,7 +120,7 @@ class KalibrImporter {
         camchain_, "cam0.resolution", "camera.width",
         "[" + std::to_string(c.camera.width) + ", " + std::to_string(c.camera.height) + "]",
         "and camera.height");
-    out_.write_key("camera.height", "cam0.resolution");
+    out_.register_source("camera.height", camchain_, "cam0.resolution");
 
     convert_extrinsic();
 

@@ -18,7 +18,8 @@ namespace vins::config {
 
 namespace {
 
-/// VINS-Mono's FOCAL_LENGTH: its keyframe_parallax is in pixels of a 460 px focal length.
+/// VINS-Mono's FOCAL_LENGTH: its keyframe_parallax and F_threshold are in pixels of a virtual
+/// camera with a 460 px focal length.
 constexpr double kVinsFocalLength = 460.0;
 
 /// Keys of VINS files that vins-drt has no use for, with the reason.
@@ -278,7 +279,7 @@ class Importer {
     }
     optional_number("min_dist", "tracker.min_distance_px", t.min_distance_px);
     optional_number("freq", "tracker.publish_rate_hz", t.publish_rate_hz);
-    optional_number("F_threshold", "tracker.ransac_threshold_px", t.ransac_threshold_px);
+    rescaled("F_threshold", "tracker.ransac_threshold_px", t.ransac_threshold_px);
     if (main_.has("equalize")) {
       t.equalize = main_.flag("equalize");
       convert(main_, "equalize", "tracker.equalize", t.equalize ? "1" : "0");
@@ -307,14 +308,18 @@ class Importer {
       convert(main_, "max_num_iterations", "solver.max_iterations",
               std::to_string(e.solver.max_iterations));
     }
-    if (main_.has("keyframe_parallax")) {
-      const double vins = main_.number("keyframe_parallax");
-      const double focal = out_.config().camera.intrinsics[0];
-      e.window.keyframe_parallax_px = vins * focal / kVinsFocalLength;
-      convert(main_, "keyframe_parallax", "window.keyframe_parallax_px", shortest_text(vins),
-              "VINS counts it at a 460 px focal length, vins-drt at the camera's " +
-                  shortest_text(focal) + " px: " + rounded(e.window.keyframe_parallax_px) + " px");
-    }
+    rescaled("keyframe_parallax", "window.keyframe_parallax_px", e.window.keyframe_parallax_px);
+  }
+
+  /// A VINS threshold in pixels of its virtual 460 px camera, in the camera's own pixels.
+  void rescaled(const std::string& key, const std::string& our_key, double& value) {
+    if (!main_.has(key)) return;
+    const double vins = main_.number(key);
+    const double focal = out_.config().camera.intrinsics[0];
+    value = vins * focal / kVinsFocalLength;
+    convert(main_, key, our_key, shortest_text(vins),
+            "VINS counts it at a 460 px focal length, vins-drt at the camera's " +
+                shortest_text(focal) + " px: " + rounded(value) + " px");
   }
 
   void convert_imu() {

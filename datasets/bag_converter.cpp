@@ -124,6 +124,7 @@ BagConversion convert_bag_to_euroc(const BagConversionOptions& o) {
       imu.push_back(s);
     }
   });
+  out.cut_at = bag.cut_at();
   if (image_at.size() < 2 || imu.size() < 2) {
     throw InputError(InputErrorKind::kNoData, bag.path(), 0,
                      "needs at least two images and two IMU samples (" + out.image_topic + ": " +

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -36,11 +37,15 @@ struct BagConversion {
   std::int64_t first_ns = 0, last_ns = 0;  ///< span of the image stamps
   /// Messages whose stamps were out of arrival order (sorted in the output).
   std::size_t reordered = 0;
+  /// A bag without an index (a recording that was stopped) that ends in a cut record: its
+  /// byte; the messages before it are converted.
+  std::optional<std::uint64_t> cut_at;
 };
 
-/// Converts, writing each image as it is read. Throws InputError naming the bag: no such topic (listing the bag's image and IMU topics), two
-/// candidate topics, an unsupported image, an image of another size than the camera, two
-/// messages with one stamp, a zero stamp, fewer than two images or IMU samples.
+/// Converts, writing each image as it is read. Throws InputError naming the bag: no such topic
+/// (listing the bag's image and IMU topics), two candidate topics, an unsupported image, an image
+/// of another size than the camera, two messages with one stamp, a zero stamp, fewer than two
+/// images or IMU samples.
 BagConversion convert_bag_to_euroc(const BagConversionOptions& options);
 
 }  // namespace vins::datasets

@@ -18,6 +18,9 @@ constexpr std::uint8_t kOpMessage = 0x02;
 constexpr std::uint8_t kOpBagHeader = 0x03;
 constexpr std::uint8_t kOpChunk = 0x05;
 constexpr std::uint8_t kOpConnection = 0x07;
+/// A chunk's uncompressed size at most (rosbag's default chunks are 768 kB; a 20 Mpx colour
+/// image is 60 MB).
+constexpr unsigned int kMaxChunkBytes = 1u << 30;
 
 std::uint32_t u32(const std::uint8_t* p) {
   return static_cast<std::uint32_t>(p[0]) | (static_cast<std::uint32_t>(p[1]) << 8) |
@@ -168,28 +171,38 @@ bool BagReader::next(Record* record) {
   const std::uint64_t offset = static_cast<std::uint64_t>(in_.tellg());
   if (offset == size_) return false;
   record->offset = offset;
+  // A recording that was stopped (no index) may end in a cut record: the records before it are
+  // read, the cut is reported (cut_at). In an indexed bag a cut record is an error.
+  const auto cut = [&](const std::string& message) {
+    if (index_pos_ != 0 || offset < first_record_) fail(offset, message + " (truncated bag?)");
+    cut_at_ = offset;
+    in_.clear();
+    in_.seekg(static_cast<std::streamoff>(size_));
+    return false;
+  };
   const auto read_block = [&](std::vector<std::uint8_t>* bytes, const char* what) {
     std::uint8_t len_bytes[4];
     if (!in_.read(reinterpret_cast<char*>(len_bytes), 4)) {
-      fail(offset, std::string("the record's ") + what + " length runs past the end of the file");
+      return cut(std::string("the record's ") + what + " length runs past the end of the file");
     }
     const std::uint32_t len = u32(len_bytes);
     const std::uint64_t here = static_cast<std::uint64_t>(in_.tellg());
     if (len > size_ - here) {
-      fail(offset, std::string("the record's ") + what + " (" + std::to_string(len) +
-                       " bytes) runs past the end of the file (truncated bag?)");
+      return cut(std::string("the record's ") + what + " (" + std::to_string(len) +
+                 " bytes) runs past the end of the file");
     }
     bytes->resize(len);
     in_.read(reinterpret_cast<char*>(bytes->data()), len);
+    return true;
   };
   std::vector<std::uint8_t> header;
-  read_block(&header, "header");
+  if (!read_block(&header, "header")) return false;
   std::string error;
   record->header = parse_fields(header.data(), header.size(), &error);
   if (!error.empty()) fail(offset, error);
   if (record->header["op"].size() != 1) fail(offset, "the record has no op field");
-  read_block(&record->data, "data");
-  return true;
+  record->data_offset = static_cast<std::uint64_t>(in_.tellg()) + 4;
+  return read_block(&record->data, "data");
 }
 
 void BagReader::add_connection(const std::map<std::string, std::string>& header,
@@ -209,10 +222,12 @@ void BagReader::add_connection(const std::map<std::string, std::string>& header,
 }
 
 void BagReader::parse_records(const std::vector<std::uint8_t>& bytes, std::uint64_t chunk_offset,
+                              std::optional<std::uint64_t> data_offset,
                               const std::function<void(const BagMessage&)>& visit) {
   std::size_t at = 0;
   while (at < bytes.size()) {
-    const std::uint64_t offset = chunk_offset;
+    // Uncompressed, a record's own byte in the file; compressed, its chunk's.
+    const std::uint64_t offset = data_offset ? *data_offset + at : chunk_offset;
     const auto block = [&](const char* what) {
       if (bytes.size() - at < 4) fail(offset, std::string("chunk: a ") + what + " length is cut");
       const std::uint32_t len = u32(bytes.data() + at);
@@ -234,42 +249,51 @@ void BagReader::parse_records(const std::vector<std::uint8_t>& bytes, std::uint6
     if (static_cast<std::uint8_t>(op->second[0]) == kOpConnection) {
       add_connection(header, d, dn, offset);
     } else if (static_cast<std::uint8_t>(op->second[0]) == kOpMessage) {
-      const auto conn = header.find("conn");
-      const auto time = header.find("time");
-      if (conn == header.end() || conn->second.size() != 4 || time == header.end() ||
-          time->second.size() != 8) {
-        fail(offset, "chunk: a message without conn or time");
-      }
-      const auto* c = reinterpret_cast<const std::uint8_t*>(conn->second.data());
-      const auto found = connections_.find(u32(c));
-      if (found == connections_.end()) {
-        fail(offset, "chunk: a message on connection " + std::to_string(u32(c)) +
-                         " before its connection record");
-      }
-      const auto* t = reinterpret_cast<const std::uint8_t*>(time->second.data());
-      BagMessage m;
-      m.connection = &found->second;
-      m.receive_ns = static_cast<std::int64_t>(u32(t)) * 1000000000 + u32(t + 4);
-      m.data = d;
-      m.size = dn;
-      m.offset = offset;
-      visit(m);
+      visit_message(header, d, dn, offset, visit);
     }
   }
 }
 
-std::vector<std::uint8_t> BagReader::decompress_bz2(const Record& chunk) const {
+void BagReader::visit_message(const std::map<std::string, std::string>& header,
+                              const std::uint8_t* data, std::size_t size, std::uint64_t offset,
+                              const std::function<void(const BagMessage&)>& visit) const {
+  const auto conn = header.find("conn");
+  const auto time = header.find("time");
+  if (conn == header.end() || conn->second.size() != 4 || time == header.end() ||
+      time->second.size() != 8) {
+    fail(offset, "a message without conn or time");
+  }
+  const auto* c = reinterpret_cast<const std::uint8_t*>(conn->second.data());
+  const auto found = connections_.find(u32(c));
+  if (found == connections_.end()) {
+    fail(offset,
+         "a message on connection " + std::to_string(u32(c)) + " before its connection record");
+  }
+  const auto* t = reinterpret_cast<const std::uint8_t*>(time->second.data());
+  BagMessage m;
+  m.connection = &found->second;
+  m.receive_ns = static_cast<std::int64_t>(u32(t)) * 1000000000 + u32(t + 4);
+  m.data = data;
+  m.size = size;
+  m.offset = offset;
+  visit(m);
+}
+
+std::vector<std::uint8_t> BagReader::decompress_bz2(Record& chunk) const {
   const auto size = chunk.header.find("size");
   if (size == chunk.header.end() || size->second.size() != 4) {
     fail(chunk.offset, "a bz2 chunk without its uncompressed size");
   }
   unsigned int n = u32(reinterpret_cast<const std::uint8_t*>(size->second.data()));
+  if (n > kMaxChunkBytes) {
+    fail(chunk.offset, "a bz2 chunk claims " + std::to_string(n) + " bytes uncompressed (at most " +
+                           std::to_string(kMaxChunkBytes) + ")");
+  }
   std::vector<std::uint8_t> out(n);
-  std::vector<std::uint8_t> in = chunk.data;  // the bzip2 API takes non-const input
   unsigned int produced = n;
   const int rc = BZ2_bzBuffToBuffDecompress(reinterpret_cast<char*>(out.data()), &produced,
-                                            reinterpret_cast<char*>(in.data()),
-                                            static_cast<unsigned int>(in.size()), 0, 0);
+                                            reinterpret_cast<char*>(chunk.data.data()),
+                                            static_cast<unsigned int>(chunk.data.size()), 0, 0);
   if (rc != BZ_OK || produced != n) {
     fail(chunk.offset, "a bz2 chunk does not decompress to its " + std::to_string(n) +
                            " bytes (bzip2 error " + std::to_string(rc) + ")");
@@ -280,19 +304,25 @@ std::vector<std::uint8_t> BagReader::decompress_bz2(const Record& chunk) const {
 void BagReader::for_each_message(const std::function<void(const BagMessage&)>& visit) {
   in_.clear();
   in_.seekg(static_cast<std::streamoff>(first_record_));
+  cut_at_.reset();
   Record record;
   while (next(&record)) {
     const std::uint8_t op = static_cast<std::uint8_t>(record.header["op"][0]);
     if (op == kOpConnection) {
       add_connection(record.header, record.data.data(), record.data.size(), record.offset);
+    } else if (op == kOpMessage) {
+      // Outside a chunk: a recording stopped while its chunk was open (rosbag writes the chunk
+      // header with size 0 first).
+      visit_message(record.header, record.data.data(), record.data.size(), record.offset, visit);
     } else if (op == kOpChunk) {
-      const std::string compression = record.header["compression"];
-      if (compression == "none") {
-        parse_records(record.data, record.offset, visit);
-      } else if (compression == "bz2") {
-        parse_records(decompress_bz2(record), record.offset, visit);
+      const auto compression = record.header.find("compression");
+      if (compression == record.header.end()) fail(record.offset, "a chunk without compression");
+      if (compression->second == "none") {
+        parse_records(record.data, record.offset, record.data_offset, visit);
+      } else if (compression->second == "bz2") {
+        parse_records(decompress_bz2(record), record.offset, std::nullopt, visit);
       } else {
-        fail(record.offset, "a " + compression +
+        fail(record.offset, "a " + compression->second +
                                 "-compressed chunk: vins reads uncompressed and bz2 bags "
                                 "(`rosbag decompress` the bag first)");
       }

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <functional>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -29,7 +30,8 @@ struct BagMessage {
   std::int64_t receive_ns = 0;
   const std::uint8_t* data = nullptr;
   std::size_t size = 0;
-  std::uint64_t offset = 0;  ///< byte offset of the message record in the file (of its chunk)
+  std::uint64_t offset =
+      0;  ///< byte of the message record in the file (of its chunk if compressed)
 };
 
 class BagReader {
@@ -38,7 +40,7 @@ class BagReader {
   explicit BagReader(const std::string& path);
 
   /// Reads the connection records of the index section at the end of the bag (where the bag
-  /// header points); an unindexed bag (a recording that was cut) is scanned whole instead.
+  /// header points); a bag without an index (a recording that was stopped) is scanned whole.
   void read_connections();
 
   /// Calls `visit` for every message, in file order, from the first record on. An lz4 chunk
@@ -48,20 +50,30 @@ class BagReader {
 
   /// Connections by id (complete after for_each_message).
   const std::map<std::uint32_t, BagConnection>& connections() const { return connections_; }
+  /// After for_each_message on a bag without an index (a recording that was stopped): the byte
+  /// of the cut record it ended in, whose messages are lost; nullopt when it ended cleanly.
+  std::optional<std::uint64_t> cut_at() const { return cut_at_; }
   const std::string& path() const { return path_; }
 
  private:
   struct Record {
     std::map<std::string, std::string> header;
     std::vector<std::uint8_t> data;
-    std::uint64_t offset = 0;
+    std::uint64_t offset = 0;       ///< of the record
+    std::uint64_t data_offset = 0;  ///< of its data
   };
   /// The next record of the file; false at the end of the file.
   bool next(Record* record);
-  /// The records of a bz2-compressed chunk.
-  std::vector<std::uint8_t> decompress_bz2(const Record& chunk) const;
+  /// The records of a bz2-compressed chunk (its data is handed to bzip2 in place).
+  std::vector<std::uint8_t> decompress_bz2(Record& chunk) const;
+  /// The connection and message records of a chunk's (uncompressed) data; data_offset: where
+  /// the data is in the file when it is the file's own bytes.
   void parse_records(const std::vector<std::uint8_t>& bytes, std::uint64_t chunk_offset,
+                     std::optional<std::uint64_t> data_offset,
                      const std::function<void(const BagMessage&)>& visit);
+  void visit_message(const std::map<std::string, std::string>& header, const std::uint8_t* data,
+                     std::size_t size, std::uint64_t offset,
+                     const std::function<void(const BagMessage&)>& visit) const;
   void add_connection(const std::map<std::string, std::string>& header, const std::uint8_t* data,
                       std::size_t size, std::uint64_t offset);
   [[noreturn]] void fail(std::uint64_t offset, const std::string& message) const;
@@ -69,8 +81,9 @@ class BagReader {
   std::string path_;
   std::ifstream in_;
   std::uint64_t size_ = 0;
-  std::uint64_t first_record_ = 0;  ///< the record after the bag header
-  std::uint64_t index_pos_ = 0;     ///< the bag header's index_pos (0: not indexed)
+  std::uint64_t first_record_ = UINT64_MAX;  ///< the record after the bag header (none yet)
+  std::uint64_t index_pos_ = 0;              ///< the bag header's index_pos (0: not indexed)
+  std::optional<std::uint64_t> cut_at_;
   std::map<std::uint32_t, BagConnection> connections_;
 };
 

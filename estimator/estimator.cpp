@@ -84,7 +84,14 @@ void Estimator::add_imu(const factors::ImuSample& sample) {
   if (!imu_.empty() && sample.t_ns <= imu_.back().t_ns)
     throw std::invalid_argument("Estimator::add_imu: IMU times must strictly increase");
   imu_.push_back(sample);
-  if (bridge_) bridge_->add(sample);
+  if (bridge_) {
+    bridge_->add(sample);
+    // Carried longer than it may be used: stop integrating (and holding) the samples.
+    if (bridging_ && sample.t_ns - last_published_->t_ns >
+                         static_cast<std::int64_t>(options_.failure.max_bridge_s * 1e9)) {
+      bridge_->clear_estimate();
+    }
+  }
 }
 
 std::optional<factors::NavState> Estimator::latest_state() const {
@@ -104,7 +111,6 @@ factors::NavState Estimator::to_output(const factors::NavState& world) const {
 factors::NavState Estimator::publish(const factors::NavState& world) {
   if (bridging_) {
     bridging_ = false;
-    ResetEvent& reset = resets_.back();
     // The oldest window frame after the last published pose: the new initialization's states
     // reach back over its window, so the IMU need carry the pose only that far (dead reckoning
     // drifts with the square of the time).
@@ -117,7 +123,7 @@ factors::NavState Estimator::publish(const factors::NavState& world) {
     }
     const std::optional<factors::NavState> carried = bridge_->state_at(anchor->t_ns);
     const double bridged_s = static_cast<double>(anchor->t_ns - last_published_->t_ns) * 1e-9;
-    reset.bridged_s = bridged_s;
+    bool continued = false;
     if (carried && bridged_s <= options_.failure.max_bridge_s) {
       // Both frames are gravity-aligned: the new one differs by a yaw and an origin. The yaw is
       // that of the carried attitude against the new one, the origin puts the new pose where
@@ -125,12 +131,18 @@ factors::NavState Estimator::publish(const factors::NavState& world) {
       const Eigen::Matrix3d d =
           carried->q_w_b.toRotationMatrix() * anchor->q_w_b.toRotationMatrix().transpose();
       const double yaw = std::atan2(d(1, 0) - d(0, 1), d(0, 0) + d(1, 1));
-      R_out_w_ = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-      t_out_w_ = carried->p_w_b - R_out_w_ * anchor->p_w_b;
-      aligned_ = true;
-      reset.continued = true;
-    } else {
-      aligned_ = false;  // too long on the IMU alone: a frame of its own
+      const Eigen::Matrix3d R = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      continued =
+          (carried->v_w_b - R * anchor->v_w_b).norm() <= options_.failure.max_bridge_velocity_error;
+      if (continued) {
+        R_out_w_ = R;
+        t_out_w_ = carried->p_w_b - R * anchor->p_w_b;
+      }
+    }
+    aligned_ = continued;  // otherwise a frame of its own
+    for (std::size_t i = bridge_first_reset_; i < resets_.size(); ++i) {
+      resets_[i].bridged_s = bridged_s;
+      resets_[i].continued = continued;
     }
   }
   const factors::NavState out = to_output(world);
@@ -637,7 +649,10 @@ void Estimator::reset(std::int64_t t_ns, const std::string& reason) {
   resets_.push_back(ResetEvent{t_ns, reason, std::nullopt, false});
   // The trajectory continues from the last published pose, if there was one; a reset before
   // any pose after the previous reset leaves that one pending.
-  if (bridge_ && last_published_ && !bridging_) bridging_ = true;
+  if (bridge_ && last_published_ && !bridging_) {
+    bridging_ = true;
+    bridge_first_reset_ = resets_.size() - 1;
+  }
   initialized_ = false;
   starved_since_ns_.reset();
   window_.clear();

@@ -51,11 +51,14 @@ struct FrameResult {
 struct ResetEvent {
   std::int64_t t_ns = 0;  ///< frame time of the failure [ns]
   std::string reason;     ///< what the failure detector saw
-  /// failure.continue_after_reset: seconds the IMU carried the last pose before the reset to
-  /// the first pose after it, whose frame was aligned there; nullopt while no pose followed,
-  /// or when the trajectory could not be continued (see continued).
+  /// failure.continue_after_reset: seconds from the last pose before the reset to the frame
+  /// where the next initialization was aligned to it (or would have been); nullopt while no
+  /// pose followed. Resets in a row before a pose share it.
   std::optional<double> bridged_s;
-  bool continued = false;  ///< the poses after the reset are in the frame of those before it
+  /// The poses after the reset are in the frame of those before it (not when the IMU carried
+  /// the pose longer than failure.max_bridge_s, or its velocity disagreed with the new
+  /// initialization's by more than failure.max_bridge_velocity_error).
+  bool continued = false;
 };
 
 /// The first successful initialization.
@@ -311,8 +314,9 @@ class Estimator {
   /// The last published pose, carried by the IMU (continue_after_reset).
   std::optional<ImuForward> bridge_;
   std::optional<factors::NavState> last_published_;
-  bool bridging_ = false;  ///< a reset happened since the last published pose
-  bool aligned_ = false;   ///< the world frame is turned and moved into the output frame
+  bool bridging_ = false;               ///< a reset happened since the last published pose
+  std::size_t bridge_first_reset_ = 0;  ///< the first of those resets
+  bool aligned_ = false;  ///< the world frame is turned and moved into the output frame
   Eigen::Matrix3d R_out_w_ = Eigen::Matrix3d::Identity();  ///< output frame <- world (yaw)
   Eigen::Vector3d t_out_w_ = Eigen::Vector3d::Zero();
 

@@ -49,6 +49,8 @@ std::vector<std::string> EstimatorOptions::validate() const {
     e.push_back("failure.max_rotation_jump_deg must be in (0, 180] deg");
   if (!(failure.max_bridge_s > 0.0 && failure.max_bridge_s <= 600.0))
     e.push_back("failure.max_bridge_s must be in (0, 600] s");
+  if (!(failure.max_bridge_velocity_error > 0.0))
+    e.push_back("failure.max_bridge_velocity_error must be > 0 m/s");
   if (!(std::abs(calibration.time_offset_s) <= 0.5))
     e.push_back("calibration.time_offset_s must be in [-0.5, 0.5] s");
   if (!(calibration.rolling_shutter_readout_s >= 0.0 &&

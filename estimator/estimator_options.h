@@ -53,8 +53,11 @@ struct FailureOptions {
   /// is carried by the IMU to the first pose after the new initialization, which sets the new
   /// world frame's yaw and origin. false: each initialization starts a frame of its own.
   bool continue_after_reset = true;
-  /// ... when the IMU carried it at most this long [s] (dead reckoning drifts quadratically).
+  /// ... when the IMU carried it at most this long [s] (dead reckoning drifts quadratically),
   double max_bridge_s = 10.0;
+  /// ... and the carried velocity is within this of the new initialization's [m/s] (a pose that
+  /// was already diverging before the reset is not carried on).
+  double max_bridge_velocity_error = 1.0;
 };
 
 struct CalibrationOptions {

@@ -22,8 +22,9 @@ namespace fs = std::filesystem;
 using vins::test::run_vins;
 
 /// The rig of `vins sim` (EuRoC's cam0 and its T_BS) and the IMU noise of
-/// config/sim/sim_mono_imu.yaml, written as a VINS-Mono user would. keyframe_parallax is the
-/// shipped config's 10 px at the camera's 458.654 px focal length, in VINS-Mono's 460 px unit.
+/// config/sim/sim_mono_imu.yaml, written as a VINS-Mono user would. keyframe_parallax and
+/// F_threshold are the shipped config's 10 px and 1 px at the camera's 458.654 px focal length,
+/// in VINS-Mono's 460 px unit.
 std::string vins_mono_config_of_the_simulator() {
   std::ostringstream s;
   s.precision(17);
@@ -60,7 +61,9 @@ std::string vins_mono_config_of_the_simulator() {
        "max_cnt: 150\n"
        "min_dist: 30\n"
        "freq: 0\n"
-       "F_threshold: 1.0\n"
+       "F_threshold: "
+    << 1.0 * 460.0 / 458.654
+    << "\n"
        "equalize: 1\n"
        "max_solver_time: 0.04\n"
        "max_num_iterations: 8\n"

@@ -261,6 +261,16 @@ TEST(RunPipeline, TheTrajectoryContinuesAcrossAReset) {
       100 * ate_continued, number(reset, "bridged_s"), 100 * ate_restarted);
   EXPECT_LT(ate_continued, 0.04);
   EXPECT_GT(ate_restarted, 10.0 * ate_continued);
+  // A carried velocity that disagrees with the new initialization's is not carried on: then the
+  // poses after the reset are those of the restarted run.
+  request.config.estimator.failure.continue_after_reset = true;
+  request.config.estimator.failure.max_bridge_velocity_error = 1e-6;
+  request.output_dir = (dir / "disagreeing").string();
+  const JsonValue disagreeing = run_pipeline(request);
+  EXPECT_FALSE(disagreeing.find("resets")->at(0).find("continued")->boolean());
+  EXPECT_EQ(number(disagreeing.find("resets")->at(0), "bridged_s"), number(reset, "bridged_s"));
+  EXPECT_EQ(file_text(dir / "disagreeing" / "trajectory.tum"),
+            file_text(dir / "restarted" / "trajectory.tum"));
   // The poses before the reset are the same either way.
   const auto a = datasets::read_tum((dir / "continued" / "trajectory.tum").string()).states;
   const auto b = datasets::read_tum((dir / "restarted" / "trajectory.tum").string()).states;

@@ -181,7 +181,7 @@ TEST_F(VinsImportTest, VinsMonoEurocConfigIsConvertedKeyByKey) {
   EXPECT_EQ(c.tracker.max_features, 150);
   EXPECT_EQ(c.tracker.min_distance_px, 30.0);
   EXPECT_EQ(c.tracker.publish_rate_hz, 10.0);
-  EXPECT_EQ(c.tracker.ransac_threshold_px, 1.0);
+  EXPECT_DOUBLE_EQ(c.tracker.ransac_threshold_px, 1.0 * 461.6 / 460.0);  // 460 px units too
   EXPECT_TRUE(c.tracker.equalize);
   EXPECT_EQ(c.estimator.solver.max_iterations, 8);
   EXPECT_EQ(c.estimator.solver.max_solver_time_s, 0.0);
@@ -249,6 +249,7 @@ TEST_F(VinsImportTest, VinsFusionReadsItsKannalaBrandtCameraFile) {
   EXPECT_EQ(c.tracker.forward_backward_px, 0.0);  // flow_back: 0
   EXPECT_EQ(c.tracker.publish_rate_hz, 0.0);
   EXPECT_DOUBLE_EQ(c.estimator.window.keyframe_parallax_px, 15.0 * 280.5 / 460.0);
+  EXPECT_DOUBLE_EQ(c.tracker.ransac_threshold_px, 1.5 * 280.5 / 460.0);
   EXPECT_TRUE(reports(imported, "num_of_cam = 1: monocular"));
   EXPECT_TRUE(reports(imported, "image_width = 640: as in the camera file"));
   EXPECT_TRUE(reports(imported, "use_gpu: not recognized, not converted (use_gpu (line 37))"));

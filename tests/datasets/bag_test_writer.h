@@ -56,6 +56,19 @@ class BagTestWriter {
     if (chunk_.size() >= chunk_bytes_) close_chunk();
   }
 
+  /// The file as `rosbag record` leaves it when it is stopped: no index (index_pos 0), and the
+  /// open chunk's header written with size 0 and no data, its records after it at the top level.
+  Bytes recording_stopped() {
+    Bytes open_chunk;
+    Bytes header;
+    field(&header, "op", Bytes{0x05});
+    field(&header, "compression", Bytes{'n', 'o', 'n', 'e'});
+    field(&header, "size", u32(0));
+    append_record(&open_chunk, header, Bytes{});
+    append(&open_chunk, chunk_);
+    return file_with(0, open_chunk);
+  }
+
   /// The whole file.
   Bytes finish() {
     close_chunk();
@@ -77,9 +90,13 @@ class BagTestWriter {
       }
       append_record(&index, header, data);
     }
+    return file_with(13 + 4096 + body_.size(), index);
+  }
+
+  /// The version line, the bag header with index_pos, the closed chunks, then `tail`.
+  Bytes file_with(std::uint64_t index_pos, const Bytes& tail) const {
     const std::string version = "#ROSBAG V2.0\n";
     Bytes file(version.begin(), version.end());
-    const std::uint64_t index_pos = version.size() + 4096 + body_.size();
     Bytes header;
     field(&header, "op", Bytes{0x03});
     field(&header, "index_pos", u64(index_pos));
@@ -88,7 +105,7 @@ class BagTestWriter {
     const Bytes padding(4096 - 8 - header.size(), ' ');
     append_record(&file, header, padding);
     append(&file, body_);
-    append(&file, index);
+    append(&file, tail);
     return file;
   }
 

@@ -50,7 +50,7 @@ struct Sequence {
 /// The sequence as a bag: images on /cam0/image_raw (mono8 unless told), IMU on /imu0, in
 /// receive order (each message received 2 ms after its stamp).
 Writer::Bytes bag_of(const Sequence& s, Writer writer = Writer(),
-                     const std::string& encoding = "mono8") {
+                     const std::string& encoding = "mono8", bool stopped = false) {
   const std::uint32_t cam = writer.connection(
       "/cam0/image_raw", encoding == "png" ? "sensor_msgs/CompressedImage" : "sensor_msgs/Image");
   const std::uint32_t imu = writer.connection("/imu0", "sensor_msgs/Imu");
@@ -75,7 +75,7 @@ Writer::Bytes bag_of(const Sequence& s, Writer writer = Writer(),
     writer.message(imu, s.data.imu()[k].t_ns + 2000000,
                    Writer::imu(s.data.imu()[k], static_cast<std::uint32_t>(k)));
   }
-  return writer.finish();
+  return stopped ? writer.recording_stopped() : writer.finish();
 }
 
 BagConversionOptions options_for(const Sequence& s, const fs::path& bag, const fs::path& out) {
@@ -158,6 +158,18 @@ TEST(RosBag, Bz2ChunksAreRead) {
             testing::read_text(dir.path() / "plain" / png));
 }
 
+TEST(RosBag, ARecordingStoppedWithItsChunkOpenIsReadWhole) {
+  TempDir dir("rosbag_stopped");
+  const Sequence s(dir.path() / "sim");
+  // One chunk that was never closed: every record after its empty header, at the top level.
+  Writer::save((dir.path() / "stopped.bag").string(), bag_of(s, Writer(100000000), "mono8", true));
+  const BagConversion r =
+      convert_bag_to_euroc(options_for(s, dir.path() / "stopped.bag", dir.path() / "out"));
+  EXPECT_EQ(r.images, s.data.images().size());
+  EXPECT_EQ(r.imu_samples, s.data.imu().size());
+  EXPECT_FALSE(r.cut_at);
+}
+
 TEST(RosBag, ColourAndCompressedImagesBecomeGray) {
   TempDir dir("rosbag_encodings");
   const Sequence s(dir.path() / "sim");
@@ -195,14 +207,17 @@ TEST(RosBag, EachProblemIsOneLineNamingTheBag) {
   EXPECT_EQ(error_of(o, dir.path()), "DIR/b.bag: truncated: its index is at byte " +
                                          std::to_string(index_pos) +
                                          " of a file of 300000 bytes (copy it again)");
-  // A recording that was cut has no index (index_pos 0): its last record is cut short (here
-  // the first chunk, which holds a whole 361 kB image).
+  // A recording that was stopped has no index (index_pos 0) and may end in a cut record: what
+  // comes before it is converted, and the cut is reported.
+  cut =
+      Writer::Bytes(good.begin(), good.begin() + static_cast<std::ptrdiff_t>(3 * good.size() / 4));
   std::fill(cut.begin() + 39, cut.begin() + 47, 0);
   save(cut);
-  const std::string unindexed = error_of(o, dir.path());
-  EXPECT_EQ(unindexed.substr(0, unindexed.find(" (")), "DIR/b.bag: byte 4109: the record's data");
-  EXPECT_EQ(unindexed.substr(unindexed.find(") runs")),
-            ") runs past the end of the file (truncated bag?)");
+  const BagConversion partial = convert_bag_to_euroc(o);
+  ASSERT_TRUE(partial.cut_at);
+  EXPECT_LT(*partial.cut_at, cut.size());
+  EXPECT_GT(partial.images, 10u);
+  EXPECT_LT(partial.images, s.data.images().size());
   std::ofstream(bag) << "#ROSBAG V1.2\nold";
   EXPECT_EQ(error_of(o, dir.path()),
             "DIR/b.bag: not a version 2.0 bag (re-record or `rosbag fix` it)");
@@ -263,7 +278,11 @@ TEST(RosBag, EachProblemIsOneLineNamingTheBag) {
   save(stamps.finish());
   const std::string twice = error_of(o, dir.path());
   EXPECT_EQ(twice.substr(twice.find(": its")),
-            ": its header stamp 1000000000 ns is also the stamp of the message at byte 4109");
+            ": its header stamp 1000000000 ns is also the stamp of the message at byte 4336");
+  // Each message is named by its own byte: the second one is in the next chunk, after the
+  // first's 361 kB, the first chunk's index record and the second chunk's header.
+  EXPECT_EQ(twice.substr(0, twice.find(": its")),
+            "DIR/b.bag: /cam0/image_raw message at byte 365504");
   Writer zero;
   const std::uint32_t z = zero.connection("/cam0/image_raw", "sensor_msgs/Image");
   zero.connection("/imu0", "sensor_msgs/Imu");
