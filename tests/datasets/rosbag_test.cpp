@@ -234,6 +234,15 @@ TEST(RosBag, EachProblemIsOneLineNamingTheBag) {
             "DIR/b.bag: byte 4109: a bz2 chunk does not decompress to its 361748 bytes (bzip2 "
             "error -4)");
 
+  // The first chunk's header says it holds 4 GiB uncompressed (its size field is at byte 4149:
+  // after the record's length, op and compression=bz2).
+  Writer::Bytes huge = bag_of(s, Writer(200000, "bz2"));
+  std::fill(huge.begin() + 4149, huge.begin() + 4153, 0xff);
+  save(huge);
+  EXPECT_EQ(error_of(o, dir.path()),
+            "DIR/b.bag: byte 4109: a bz2 chunk claims 4294967295 bytes uncompressed (at most "
+            "1073741824)");
+
   save(good);
   BagConversionOptions wrong_topic = o;
   wrong_topic.image_topic = "/cam1/image_raw";
