@@ -1,13 +1,13 @@
 // `vins import-config`: converts a VINS-Mono / VINS-Fusion config or a Kalibr calibration into
 // a vins-drt config and lists what happened to each of its keys.
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 
 #include "app/command_runner.h"
 #include "app/commands.h"
 #include "config/config.h"
 #include "config/config_import.h"
+#include "datasets/euroc_writer.h"
 #include "datasets/input_error.h"
 
 namespace vins::app {
@@ -47,12 +47,9 @@ int import_config_command(const std::vector<std::string>& args) {
             ? config::import_vins_config(parser.get("vins"))
             : config::import_kalibr_config(parser.get("kalibr-camchain"), parser.get("kalibr-imu"));
     {
-      std::ofstream out(output);
-      out << config::to_yaml(imported.config, imported.yaml) << std::flush;
-      if (!out) {
-        throw datasets::InputError(datasets::InputErrorKind::kMissingPath, output, 0,
-                                   "cannot write file");
-      }
+      std::ofstream out = datasets::open_output(output);
+      out << config::to_yaml(imported.config, imported.yaml);
+      datasets::check_written(out, output);
     }
     // What was written must be a config that vins run accepts.
     config::load_config(output);

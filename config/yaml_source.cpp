@@ -1,8 +1,6 @@
 #include "config/yaml_source.h"
 
 #include <algorithm>
-#include <array>
-#include <charconv>
 #include <cmath>
 #include <exception>
 #include <filesystem>
@@ -11,6 +9,7 @@
 #include <vector>
 
 #include "config/config_error.h"
+#include "datasets/euroc_writer.h"
 
 namespace vins::config {
 
@@ -90,10 +89,8 @@ YAML::Node load_yaml_file(const std::string& path) {
 }
 
 std::string shortest_text(double value) {
-  std::array<char, 32> buf{};
-  const auto end = std::to_chars(buf.data(), buf.data() + buf.size(), value).ptr;
-  std::string text(buf.data(), end);
-  // "1e-04" -> "1e-4": the exponent without its leading zeros.
+  std::string text = datasets::number_text(value);
+  // "1e-04" -> "1e-4": the exponent without its leading zeros (sensor.yaml files keep them).
   const auto e = text.find('e');
   if (e != std::string::npos) {
     const std::size_t digits = e + 2;

@@ -36,7 +36,8 @@ void flatten(const YAML::Node& node, const std::string& prefix, const std::strin
 /// document.
 YAML::Node load_yaml_file(const std::string& path);
 
-/// The shortest text that reads back to exactly `value` ("0.08", not "0.080000000000000002").
+/// The shortest text that reads back to exactly `value` ("0.08", not "0.080000000000000002";
+/// datasets::number_text with the exponent's leading zeros dropped: "1e-4").
 std::string shortest_text(double value);
 
 /// Why a 4x4 matrix is not a camera pose in the body frame (last row [0, 0, 0, 1], a rotation
