@@ -46,6 +46,8 @@ void enum_choice(KeyVisitor& v, const std::string& key, Enum& value,
 void visit_camera(KeyVisitor& v, Config& c) {
   v.integer("camera.width", c.camera.width);
   v.integer("camera.height", c.camera.height);
+  enum_choice(v, "camera.model", c.camera.projection, {"pinhole", "omni"});
+  v.number("camera.xi", c.camera.xi);
   enum_choice(v, "camera.distortion_model", c.camera.distortion_model,
               {"radial-tangential", "equidistant"});
   v.vector4("camera.intrinsics", c.camera.intrinsics);

@@ -2,7 +2,8 @@
 // already set up: a VINS-Mono or VINS-Fusion config (OpenCV "%YAML:1.0" files with camodocal
 // camera keys), or a Kalibr calibration (camchain + IMU yaml, as OpenVINS reads them too).
 // Every key of the files is either converted or reported with the reason it is not; what cannot
-// be honoured (a MEI camera, stereo, vision only) is an error naming the file, key and line.
+// be honoured (a SCARAMUZZA camera, stereo, vision only) is an error naming the file, key and
+// line.
 #pragma once
 
 #include <string>

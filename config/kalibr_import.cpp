@@ -66,17 +66,28 @@ class KalibrImporter {
   void convert_camera() {
     Config& c = out_.config();
     const std::string model = camchain_.scalar("cam0.camera_model");
-    if (model != "pinhole") {
+    if (model != "pinhole" && model != "omni") {
       camchain_.fail("cam0.camera_model",
-                     model == "omni" || model == "ds" || model == "eucm"
+                     model == "ds" || model == "eucm"
                          ? model +
-                               " is not supported: vins-drt has pinhole cameras with "
-                               "radtan or equidistant distortion; calibrate with one of them"
-                         : "expected pinhole, got '" + model + "'");
+                               " is not supported: vins-drt has pinhole and omni cameras; "
+                               "calibrate with one of them"
+                         : "expected pinhole or omni, got '" + model + "'");
     }
-    out_.note(camchain_, "cam0", "cam0.camera_model = pinhole");
-    const std::vector<double> k = camchain_.numbers("cam0.intrinsics", 4);
-    c.camera.intrinsics = Eigen::Vector4d(k[0], k[1], k[2], k[3]);
+    const bool omni = model == "omni";
+    // Kalibr's omni intrinsics lead with the mirror parameter: [xi, fu, fv, pu, pv].
+    const std::vector<double> k = camchain_.numbers("cam0.intrinsics", omni ? 5 : 4);
+    const std::size_t first = omni ? 1 : 0;
+    c.camera.intrinsics = Eigen::Vector4d(k[first], k[first + 1], k[first + 2], k[first + 3]);
+    if (omni) {
+      c.camera.projection = frontend::ProjectionModel::kOmni;
+      c.camera.xi = k[0];
+      out_.convert(camchain_, "cam0.camera_model", "camera.model", model, "the unified model");
+      out_.convert(camchain_, "cam0.intrinsics", "camera.xi", shortest_text(c.camera.xi),
+                   "its first value");
+    } else {
+      out_.note(camchain_, "cam0", "cam0.camera_model = pinhole");
+    }
     out_.convert(camchain_, "cam0.intrinsics", "camera.intrinsics", list_text(c.camera.intrinsics),
                  "fu, fv, pu, pv");
 

@@ -149,6 +149,14 @@ class Importer {
           "projection_parameters",
           {"k2", "k3", "k4", "k5"},
           "k2, k3, k4, k5: equidistant k1..k4"}},
+        // camodocal's MEI: the unified model, gamma1 / gamma2 being the focal lengths.
+        {"MEI",
+         {frontend::DistortionModel::kRadialTangential,
+          "projection_parameters",
+          {"gamma1", "gamma2", "u0", "v0"},
+          "distortion_parameters",
+          {"k1", "k2", "p1", "p2"},
+          "k1, k2, p1, p2"}},
     };
     if (const auto layout = layouts.find(model); layout != layouts.end()) {
       const Layout& l = layout->second;
@@ -161,13 +169,19 @@ class Importer {
               names);
       convert(camera_, l.distortion_section, "camera.distortion", list_text(c.camera.distortion),
               l.distortion_remark);
-    } else if (model == "MEI" || model == "SCARAMUZZA") {
+      if (model == "MEI") {
+        c.camera.projection = frontend::ProjectionModel::kOmni;
+        c.camera.xi = camera_.number("mirror_parameters.xi");
+        convert(camera_, "mirror_parameters.xi", "camera.xi", shortest_text(c.camera.xi),
+                "camera.model omni");
+        out_.write_key("camera.model", "model_type MEI");
+      }
+    } else if (model == "SCARAMUZZA") {
       camera_.fail("model_type",
-                   model +
-                       " is not supported: vins-drt has PINHOLE (radial-tangential) and "
-                       "KANNALA_BRANDT (equidistant) cameras; calibrate with one of them");
+                   "SCARAMUZZA is not supported: vins-drt has PINHOLE, KANNALA_BRANDT and MEI "
+                   "cameras; calibrate with one of them");
     } else {
-      camera_.fail("model_type", "expected PINHOLE or KANNALA_BRANDT, got '" + model + "'");
+      camera_.fail("model_type", "expected PINHOLE, KANNALA_BRANDT or MEI, got '" + model + "'");
     }
     out_.write_key("camera.distortion_model", "model_type");
     c.camera.width = image_size("image_width");

@@ -54,10 +54,12 @@ void write_camera_sensor_yaml(const std::string& path, const frontend::CameraCal
       << "# Camera specific definitions.\n"
       << "rate_hz: " << number_text(rate_hz) << "\n"
       << "resolution: [" << c.width << ", " << c.height << "]\n"
-      << "camera_model: pinhole\n"
-      << "intrinsics: [" << number_text(c.intrinsics[0]) << ", " << number_text(c.intrinsics[1])
-      << ", " << number_text(c.intrinsics[2]) << ", " << number_text(c.intrinsics[3])
-      << "] #fu, fv, cu, cv\n"
+      << "camera_model: " << frontend::to_string(c.projection) << "\n"
+      << "intrinsics: ["
+      << (c.projection == frontend::ProjectionModel::kOmni ? number_text(c.xi) + ", " : "")
+      << number_text(c.intrinsics[0]) << ", " << number_text(c.intrinsics[1]) << ", "
+      << number_text(c.intrinsics[2]) << ", " << number_text(c.intrinsics[3]) << "] #"
+      << (c.projection == frontend::ProjectionModel::kOmni ? "xi, " : "") << "fu, fv, cu, cv\n"
       << "distortion_model: " << frontend::to_string(c.distortion_model) << "\n"
       << "distortion_coefficients: [" << number_text(c.distortion[0]) << ", "
       << number_text(c.distortion[1]) << ", " << number_text(c.distortion[2]) << ", "

@@ -248,17 +248,25 @@ CameraSensor read_camera_sensor(const std::string& path) {
   sensor.calib.height = static_cast<int>(res[1]);
 
   const std::string camera_model = file.text("camera_model");
-  if (camera_model != "pinhole") {
-    file.fail("camera_model", "'" + camera_model + "' is not supported (only 'pinhole')");
+  if (camera_model != "pinhole" && camera_model != "omni") {
+    file.fail("camera_model", "'" + camera_model + "' is not supported ('pinhole' or 'omni')");
   }
-  const std::vector<double> k = file.numbers("intrinsics", 4, "numbers (fu, fv, cu, cv)");
+  // Kalibr's omni intrinsics lead with the mirror parameter: [xi, fu, fv, cu, cv].
+  const bool omni = camera_model == "omni";
+  const std::vector<double> k = omni ? file.numbers("intrinsics", 5, "numbers (xi, fu, fv, cu, cv)")
+                                     : file.numbers("intrinsics", 4, "numbers (fu, fv, cu, cv)");
   const char* names[] = {"fu", "fv", "cu", "cv"};
   for (std::size_t i = 0; i < 4; ++i) {
-    if (!(k[i] > 0.0)) {
+    const double v = k[i + (omni ? 1 : 0)];
+    if (!(v > 0.0)) {
       file.fail("intrinsics",
-                std::string(names[i]) + " must be > 0 (found " + format_number(k[i]) + ")");
+                std::string(names[i]) + " must be > 0 (found " + format_number(v) + ")");
     }
-    sensor.calib.intrinsics[static_cast<int>(i)] = k[i];
+    sensor.calib.intrinsics[static_cast<int>(i)] = v;
+  }
+  if (omni) {
+    sensor.calib.projection = frontend::ProjectionModel::kOmni;
+    sensor.calib.xi = k[0];
   }
   sensor.calib.distortion_model = distortion_model(file);
   const std::vector<double> d = file.numbers("distortion_coefficients", 4, "numbers");

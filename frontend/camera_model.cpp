@@ -90,6 +90,21 @@ Eigen::Vector2d pixel_to_distorted(const Eigen::Vector4d& in, const Eigen::Vecto
 /// Lifts uv to a unit bearing for either model; returns false when the inversion fails.
 bool lift_bearing_impl(const CameraCalibration& c, const Eigen::Vector2d& uv, Eigen::Vector3d* f) {
   const Eigen::Vector2d pd = pixel_to_distorted(c.intrinsics, uv);
+  if (c.projection == ProjectionModel::kOmni) {
+    // Undistort, then back onto the unit sphere: s = (e m, e - xi) with
+    // e = (xi + sqrt(1 + (1 - xi^2) r^2)) / (1 + r^2), r = |m|.
+    Eigen::Vector2d m;
+    const bool ok = radtan_undistort(c.distortion, pd, &m);
+    const double r2 = m.squaredNorm();
+    const double disc = 1.0 + (1.0 - c.xi * c.xi) * r2;
+    if (!(disc >= 0.0)) {
+      *f = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+      return false;
+    }
+    const double e = (c.xi + std::sqrt(disc)) / (1.0 + r2);
+    *f = Eigen::Vector3d(e * m.x(), e * m.y(), e - c.xi);
+    return ok;
+  }
   if (c.distortion_model == DistortionModel::kRadialTangential) {
     Eigen::Vector2d xy;
     const bool ok = radtan_undistort(c.distortion, pd, &xy);
@@ -111,7 +126,10 @@ bool lift_bearing_impl(const CameraCalibration& c, const Eigen::Vector2d& uv, Ei
 /// Projects the bearing f (any norm; less than 90 deg off axis for radial-tangential).
 Eigen::Vector2d project_bearing(const CameraCalibration& c, const Eigen::Vector3d& f) {
   Eigen::Vector2d pd;
-  if (c.distortion_model == DistortionModel::kRadialTangential) {
+  if (c.projection == ProjectionModel::kOmni) {
+    const Eigen::Vector3d s = f.normalized();
+    pd = radtan_distort(c.distortion, s.head<2>() / (s.z() + c.xi), nullptr);
+  } else if (c.distortion_model == DistortionModel::kRadialTangential) {
     pd = radtan_distort(c.distortion, f.head<2>() / f.z(), nullptr);
   } else {
     const double rho = f.head<2>().norm();
@@ -123,11 +141,13 @@ Eigen::Vector2d project_bearing(const CameraCalibration& c, const Eigen::Vector3
   }
   return {c.intrinsics[0] * pd.x() + c.intrinsics[2], c.intrinsics[1] * pd.y() + c.intrinsics[3]};
 }
-void require_valid(const CameraCalibration& calib, DistortionModel expected) {
+void require_valid(const CameraCalibration& calib, ProjectionModel projection,
+                   DistortionModel expected) {
   std::vector<std::string> errors = calib.validate();
-  if (calib.distortion_model != expected) {
-    errors.push_back("distortion_model is " + to_string(calib.distortion_model) +
-                     ", this camera class implements " + to_string(expected));
+  if (calib.distortion_model != expected || calib.projection != projection) {
+    errors.push_back("camera is " + to_string(calib.projection) + " " +
+                     to_string(calib.distortion_model) + ", this camera class implements " +
+                     to_string(projection) + " " + to_string(expected));
   }
   if (errors.empty()) return;
   std::ostringstream msg;
@@ -152,6 +172,10 @@ DistortionModel parse_distortion_model(const std::string& name) {
                               "equidistant/fisheye/kannala-brandt)");
 }
 
+std::string to_string(ProjectionModel model) {
+  return model == ProjectionModel::kOmni ? "omni" : "pinhole";
+}
+
 std::string to_string(DistortionModel model) {
   return model == DistortionModel::kRadialTangential ? "radial-tangential" : "equidistant";
 }
@@ -172,6 +196,14 @@ std::vector<std::string> CameraCalibration::validate() const {
     e.push_back("intrinsics cu, cv (the principal point) must lie inside the image [px]");
   }
   if (!distortion.allFinite()) e.push_back("distortion coefficients must be finite");
+  if (projection == ProjectionModel::kOmni) {
+    if (!(xi >= 0.0 && xi <= 10.0)) e.push_back("xi must be in [0, 10]");
+    if (distortion_model != DistortionModel::kRadialTangential) {
+      e.push_back("distortion_model must be radial-tangential for an omni camera");
+    }
+  } else if (xi != 0.0) {
+    e.push_back("xi is for omni cameras only (0 for a pinhole)");
+  }
   if (!e.empty()) return e;
 
   // The distortion must be invertible over the whole image: every border pixel (the
@@ -228,7 +260,7 @@ bool CameraModel::in_image(const Eigen::Vector2d& uv, double border_px) const {
 }
 
 RadialTangentialCamera::RadialTangentialCamera(const CameraCalibration& calib) : calib_(calib) {
-  require_valid(calib_, DistortionModel::kRadialTangential);
+  require_valid(calib_, ProjectionModel::kPinhole, DistortionModel::kRadialTangential);
 }
 
 Eigen::Vector2d RadialTangentialCamera::project(const Eigen::Vector3d& p_c,
@@ -259,7 +291,7 @@ Eigen::Vector2d RadialTangentialCamera::lift(const Eigen::Vector2d& uv) const {
 }
 
 EquidistantCamera::EquidistantCamera(const CameraCalibration& calib) : calib_(calib) {
-  require_valid(calib_, DistortionModel::kEquidistant);
+  require_valid(calib_, ProjectionModel::kPinhole, DistortionModel::kEquidistant);
 }
 
 Eigen::Vector2d EquidistantCamera::project(const Eigen::Vector3d& p_c,
@@ -318,7 +350,50 @@ Eigen::Vector3d EquidistantCamera::lift_bearing(const Eigen::Vector2d& uv) const
   return f;
 }
 
+OmniCamera::OmniCamera(const CameraCalibration& calib) : calib_(calib) {
+  require_valid(calib_, ProjectionModel::kOmni, DistortionModel::kRadialTangential);
+}
+
+Eigen::Vector2d OmniCamera::project(const Eigen::Vector3d& p_c,
+                                    Eigen::Matrix<double, 2, 3>* J) const {
+  // (x, y) = (X, Y) / w with w = Z + xi |p| (the sphere point's projection, scaled by |p|).
+  const double xi = calib_.xi;
+  const double norm = p_c.norm();
+  const double w = p_c.z() + xi * norm;
+  if (!(w > 1e-12 * norm)) {
+    if (J != nullptr) J->setConstant(std::numeric_limits<double>::quiet_NaN());
+    return Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
+  }
+  const Eigen::Vector2d m = p_c.head<2>() / w;
+  const Eigen::Vector4d& in = calib_.intrinsics;
+  Eigen::Matrix2d Jd;
+  const Eigen::Vector2d pd = radtan_distort(calib_.distortion, m, J != nullptr ? &Jd : nullptr);
+  if (J != nullptr) {
+    // dm/dp = [I2 | 0] / w - m dw/dp^T / w, dw/dp = e_z + xi p / |p|.
+    const Eigen::Vector3d dw = Eigen::Vector3d::UnitZ() + (xi / norm) * p_c;
+    Eigen::Matrix<double, 2, 3> dm;
+    dm << 1.0, 0.0, 0.0, 0.0, 1.0, 0.0;
+    dm = (dm - m * dw.transpose()) / w;
+    const Eigen::Matrix2d K = Eigen::Vector2d(in[0], in[1]).asDiagonal();
+    *J = K * Jd * dm;
+  }
+  return {in[0] * pd.x() + in[2], in[1] * pd.y() + in[3]};
+}
+
+Eigen::Vector2d OmniCamera::lift(const Eigen::Vector2d& uv) const {
+  const Eigen::Vector3d f = lift_bearing(uv);
+  if (!(f.z() > 1e-12)) return Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
+  return f.head<2>() / f.z();
+}
+
+Eigen::Vector3d OmniCamera::lift_bearing(const Eigen::Vector2d& uv) const {
+  Eigen::Vector3d f;
+  lift_bearing_impl(calib_, uv, &f);
+  return f;
+}
+
 std::unique_ptr<CameraModel> make_camera(const CameraCalibration& calib) {
+  if (calib.projection == ProjectionModel::kOmni) return std::make_unique<OmniCamera>(calib);
   if (calib.distortion_model == DistortionModel::kEquidistant) {
     return std::make_unique<EquidistantCamera>(calib);
   }

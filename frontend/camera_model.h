@@ -4,6 +4,10 @@
 //  - radial-tangential (OpenCV pinhole "plumb bob" with k3 = 0): for x = X/Z, y = Y/Z,
 //    r2 = x^2 + y^2, xd = x (1 + k1 r2 + k2 r2^2) + 2 p1 x y + p2 (r2 + 2 x^2),
 //    yd = y (1 + k1 r2 + k2 r2^2) + p1 (r2 + 2 y^2) + 2 p2 x y, u = fu xd + cu, v = fv yd + cv.
+//  - omni (the unified model of Mei & Rives, Kalibr's omni, camodocal's MEI) with
+//    radial-tangential distortion: the point is put on the unit sphere, s = p / |p|, and
+//    projected from (0, 0, -xi): (x, y) = (s_x, s_y) / (s_z + xi); then radial-tangential
+//    distortion and fu, fv, cu, cv as above. xi = 0 is the pinhole.
 //  - equidistant / Kannala-Brandt (OpenCV fisheye): theta = atan2(sqrt(X^2 + Y^2), Z),
 //    theta_d = theta (1 + k1 theta^2 + k2 theta^4 + k3 theta^6 + k4 theta^8),
 //    (xd, yd) = theta_d (X, Y) / sqrt(X^2 + Y^2), u = fu xd + cu, v = fv yd + cv.
@@ -21,6 +25,15 @@ namespace vins::frontend {
 /// Which distortion model a camera uses.
 enum class DistortionModel { kRadialTangential, kEquidistant };
 
+/// How a camera maps rays to the plane before the distortion.
+enum class ProjectionModel {
+  kPinhole,  ///< (x, y) = (X, Y) / Z
+  kOmni,     ///< the unified model: (x, y) = (s_x, s_y) / (s_z + xi), s = p / |p|
+};
+
+/// "pinhole" or "omni".
+std::string to_string(ProjectionModel model);
+
 /// Parses a Kalibr/config name ("radial-tangential", "radtan", "equidistant", "fisheye",
 /// "kannala-brandt"); throws std::invalid_argument naming the accepted names otherwise.
 DistortionModel parse_distortion_model(const std::string& name);
@@ -36,6 +49,8 @@ struct CameraCalibration {
   DistortionModel distortion_model = DistortionModel::kRadialTangential;
   /// radial-tangential: k1, k2, p1, p2; equidistant: k1, k2, k3, k4.
   Eigen::Vector4d distortion{-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05};
+  ProjectionModel projection = ProjectionModel::kPinhole;
+  double xi = 0.0;  ///< omni: the mirror parameter, in [0, 10]; 0 for the pinhole
 
   /// Error strings (empty when valid). Besides ranges, checks that the distortion is
   /// invertible over the whole image (lift then project returns every border pixel).
@@ -105,7 +120,25 @@ class EquidistantCamera final : public CameraModel {
   CameraCalibration calib_;
 };
 
-/// Builds the model named by calib.distortion_model; throws std::invalid_argument if invalid.
+/// The unified omnidirectional model (Mei & Rives) with radial-tangential distortion.
+class OmniCamera final : public CameraModel {
+ public:
+  /// Throws std::invalid_argument if calib is invalid or not omni with radial-tangential.
+  explicit OmniCamera(const CameraCalibration& calib);
+  /// NaN for a point the model cannot see (s_z + xi <= 0).
+  Eigen::Vector2d project(const Eigen::Vector3d& p_c,
+                          Eigen::Matrix<double, 2, 3>* J = nullptr) const override;
+  /// NaN for a pixel whose ray is 90 deg or more off the axis (use lift_bearing).
+  Eigen::Vector2d lift(const Eigen::Vector2d& uv) const override;
+  Eigen::Vector3d lift_bearing(const Eigen::Vector2d& uv) const override;
+  const CameraCalibration& calibration() const override { return calib_; }
+
+ private:
+  CameraCalibration calib_;
+};
+
+/// Builds the model named by calib.projection and calib.distortion_model; throws
+/// std::invalid_argument if invalid.
 std::unique_ptr<CameraModel> make_camera(const CameraCalibration& calib);
 
 }  // namespace vins::frontend

@@ -11,6 +11,9 @@ foreach(module ${VINS_TEST_MODULES})
       VINS_SHARED_DATA_DIR="${VINS_SHARED_DATA_DIR}"
       VINS_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
       VINS_BINARY="$<TARGET_FILE:vins>")
+    if(module STREQUAL "frontend")
+      target_link_libraries(test_frontend PRIVATE opencv_ccalib)  # cv::omnidir, a reference
+    endif()
     if(module STREQUAL "app")
       add_dependencies(test_${module} vins)
     endif()

@@ -193,15 +193,14 @@ TEST_F(ImportConfigCli, VinsAndKalibrConfigsRunLikeTheShippedOne) {
 
 TEST_F(ImportConfigCli, ErrorsAreOneLineWithTheirExitCodes) {
   std::string mei = vins_mono_config_of_the_simulator();
-  mei.replace(mei.find("PINHOLE"), 7, "MEI");
+  mei.replace(mei.find("PINHOLE"), 7, "SCARAMUZZA");
   std::ofstream(dir_ / "mei.yaml") << mei;
   const vins::test::CliResult r = run_vins("import-config --vins " + (dir_ / "mei.yaml").string() +
                                            " --output " + (dir_ / "o.yaml").string());
   EXPECT_EQ(r.code, 3);
   EXPECT_EQ(r.out, "vins import-config: error: " + (dir_ / "mei.yaml").string() +
-                       ": model_type (line 4): MEI is not supported: vins-drt has PINHOLE "
-                       "(radial-tangential) and KANNALA_BRANDT (equidistant) cameras; calibrate "
-                       "with one of them\n");
+                       ": model_type (line 4): SCARAMUZZA is not supported: vins-drt has "
+                       "PINHOLE, KANNALA_BRANDT and MEI cameras; calibrate with one of them\n");
   EXPECT_FALSE(fs::exists(dir_ / "o.yaml"));
 
   const std::string nowhere = (dir_ / "none" / "o.yaml").string();

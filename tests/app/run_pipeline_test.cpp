@@ -283,6 +283,40 @@ TEST(RunPipeline, TheTrajectoryContinuesAcrossAReset) {
   fs::remove_all(dir);
 }
 
+// A unified-model (omni, MEI) camera: the simulator renders through the same model, the
+// sensor.yaml carries it (camera_model omni, Kalibr's [xi, fu, fv, cu, cv]) and the run reads it.
+TEST(RunPipeline, AnOmniCameraIsTrackedThroughItsModel) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("vins_run_pipeline_omni_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  datasets::SimOptions o;
+  o.trajectory = "figure8";
+  o.duration_s = 10.0;
+  o.seed = 2;
+  o.camera.projection = frontend::ProjectionModel::kOmni;
+  o.camera.xi = 1.0;
+  o.camera.intrinsics << 917.0, 915.0, 367.2, 248.4;  // EuRoC's field of view at xi = 1
+  o.camera.distortion << -0.05, 0.01, 1e-4, -1e-4;
+  datasets::Simulator(o).write((dir / "data").string());
+  const datasets::EurocDataset data = datasets::EurocDataset::open((dir / "data").string());
+  EXPECT_EQ(data.camera().calib.projection, frontend::ProjectionModel::kOmni);
+  EXPECT_EQ(data.camera().calib.xi, 1.0);
+
+  RunRequest request;
+  request.config =
+      config::load_config(std::string(VINS_SOURCE_DIR) + "/config/sim/sim_mono_imu.yaml");
+  request.dataset_dir = (dir / "data").string();
+  request.show_progress = false;
+  request.evaluate = true;
+  request.output_dir = (dir / "run").string();
+  const JsonValue summary = run_pipeline(request);
+  const double ate = number(*summary.find("evaluation"), "ate_rmse_m");
+  std::printf("omni camera (xi 1), figure8 10 s: ATE %.2f cm\n", 100 * ate);
+  EXPECT_EQ(summary.find("resets")->size(), 0u);
+  EXPECT_LT(ate, 0.03);
+  fs::remove_all(dir);
+}
+
 TEST(RunPipeline, ARollingShutterIsModelledByItsReadoutTime) {
   const fs::path dir =
       fs::temp_directory_path() / ("vins_run_pipeline_rs_" + std::to_string(getpid()));

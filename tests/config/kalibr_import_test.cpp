@@ -169,6 +169,23 @@ TEST_F(KalibrImportTest, OpenVinsFilesGiveTheSameConfig) {
                       "density, as vins-drt reads it)"));
 }
 
+TEST_F(KalibrImportTest, OmniCamerasKeepTheirMirrorParameter) {
+  std::string cams = camchain(rows("T_imu_cam", camera_in_imu().matrix()));
+  cams = edited(edited(cams, "camera_model: pinhole", "camera_model: omni"),
+                "intrinsics: [458.654, 457.296, 367.215, 248.375]",
+                "intrinsics: [1.25, 1040.5, 1038.25, 370.5, 245.25]");
+  const ImportedConfig imported = import(cams, kImu);
+  EXPECT_EQ(imported.config.camera.projection, vins::frontend::ProjectionModel::kOmni);
+  EXPECT_EQ(imported.config.camera.xi, 1.25);
+  EXPECT_EQ(imported.config.camera.intrinsics, Eigen::Vector4d(1040.5, 1038.25, 370.5, 245.25));
+  EXPECT_TRUE(reports(imported, "cam0.intrinsics = 1.25 -> camera.xi (its first value)"));
+  EXPECT_TRUE(reports(imported, "cam0.camera_model = omni -> camera.model (the unified model)"));
+  // omni with equidistant distortion is not a model vins-drt has.
+  EXPECT_EQ(error_of(edited(cams, "distortion_model: radtan", "distortion_model: equidistant")),
+            "DIR/camchain.yaml: cam0.distortion_model (line 10): must be radial-tangential for an "
+            "omni camera (as camera.distortion_model)");
+}
+
 TEST_F(KalibrImportTest, EquidistantAndUndistortedCameras) {
   const std::string base = camchain(rows("T_imu_cam", camera_in_imu().matrix()));
   std::string equi = base;
@@ -188,9 +205,11 @@ TEST_F(KalibrImportTest, EachProblemIsOneLineNamingFileKeyAndLine) {
   const std::string good = camchain(rows("T_cam_imu", truth.inverse().matrix()));
 
   const std::vector<std::pair<std::string, std::string>> cases = {
+      {edited(good, "camera_model: pinhole", "camera_model: ds"),
+       "DIR/camchain.yaml: cam0.camera_model (line 8): ds is not supported: vins-drt has "
+       "pinhole and omni cameras; calibrate with one of them"},
       {edited(good, "camera_model: pinhole", "camera_model: omni"),
-       "DIR/camchain.yaml: cam0.camera_model (line 8): omni is not supported: vins-drt has "
-       "pinhole cameras with radtan or equidistant distortion; calibrate with one of them"},
+       "DIR/camchain.yaml: cam0.intrinsics (line 11): expected a list of 5 numbers"},
       {edited(good, "distortion_model: radtan", "distortion_model: fov"),
        "DIR/camchain.yaml: cam0.distortion_model (line 10): fov is not supported: vins-drt has "
        "radtan and equidistant distortion"},

@@ -265,6 +265,46 @@ TEST_F(VinsImportTest, VinsFusionReadsItsKannalaBrandtCameraFile) {
                  "k3, k4, k5: equidistant k1..k4)"}));
 }
 
+TEST_F(VinsImportTest, MeiCamerasBecomeOmni) {
+  // VINS-Fusion's EuRoC configs describe cam0 with camodocal's MEI model.
+  const std::string camera = write("cam0_mei.yaml", R"(%YAML:1.0
+---
+model_type: MEI
+camera_name: camera
+image_width: 752
+image_height: 480
+mirror_parameters:
+   xi: 1.25
+distortion_parameters:
+   k1: -0.1
+   k2: 0.05
+   p1: 2e-4
+   p2: -1e-4
+projection_parameters:
+   gamma1: 1040.5
+   gamma2: 1038.25
+   u0: 370.5
+   v0: 245.25
+)");
+  const ImportedConfig imported = import_vins_config(
+      write("fusion.yaml", edited(edited(kVinsFusion, "cam0_kb.yaml", "cam0_mei.yaml"),
+                                  "image_width: 640", "image_width: 752")));
+  const vins::config::Config& c = imported.config;
+  EXPECT_EQ(c.camera.projection, vins::frontend::ProjectionModel::kOmni);
+  EXPECT_EQ(c.camera.xi, 1.25);
+  EXPECT_EQ(c.camera.distortion_model, vins::frontend::DistortionModel::kRadialTangential);
+  EXPECT_EQ(c.camera.intrinsics, Eigen::Vector4d(1040.5, 1038.25, 370.5, 245.25));
+  EXPECT_EQ(c.camera.distortion, Eigen::Vector4d(-0.1, 0.05, 2e-4, -1e-4));
+  EXPECT_TRUE(reports(imported, "mirror_parameters.xi = 1.25 -> camera.xi (camera.model omni)"));
+  const std::string text = vins::config::to_yaml(imported.config, imported.yaml);
+  EXPECT_NE(text.find("  model: omni  # model_type MEI\n  xi: 1.25  # mirror_parameters.xi\n"),
+            std::string::npos)
+      << text;
+  const vins::config::Config loaded = vins::config::load_config(write("ours.yaml", text));
+  EXPECT_EQ(vins::config::to_yaml(loaded), vins::config::to_yaml(imported.config));
+  (void)camera;
+}
+
 TEST_F(VinsImportTest, CalibrationFromScratchStartsFromIdentityAsInVins) {
   std::string text = edited(kVinsMono, "estimate_extrinsic: 0", "estimate_extrinsic: 2");
   const auto from = text.find("extrinsicRotation:");
@@ -301,11 +341,13 @@ TEST_F(VinsImportTest, EachProblemIsOneLineNamingFileKeyAndLine) {
   const std::string mono = kVinsMono;
   const std::string fusion = kVinsFusion;
   const std::vector<std::pair<std::string, std::string>> cases = {
-      {edited(mono, "model_type: PINHOLE", "model_type: MEI"),
-       "DIR/v.yaml: model_type (line 7): MEI is not supported: vins-drt has PINHOLE "
-       "(radial-tangential) and KANNALA_BRANDT (equidistant) cameras; calibrate with one of them"},
+      {edited(mono, "model_type: PINHOLE", "model_type: SCARAMUZZA"),
+       "DIR/v.yaml: model_type (line 7): SCARAMUZZA is not supported: vins-drt has PINHOLE, "
+       "KANNALA_BRANDT and MEI cameras; calibrate with one of them"},
       {edited(mono, "model_type: PINHOLE", "model_type: pinhole"),
-       "DIR/v.yaml: model_type (line 7): expected PINHOLE or KANNALA_BRANDT, got 'pinhole'"},
+       "DIR/v.yaml: model_type (line 7): expected PINHOLE, KANNALA_BRANDT or MEI, got 'pinhole'"},
+      {edited(mono, "model_type: PINHOLE", "model_type: MEI"),
+       "DIR/v.yaml: projection_parameters.gamma1: missing required key"},
       {edited(mono, "   fx: 4.616e+02\n", ""),
        "DIR/v.yaml: projection_parameters.fx: missing required key"},
       {edited(mono, "max_cnt: 150", "max_cnt: many"),

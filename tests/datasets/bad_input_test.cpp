@@ -287,12 +287,18 @@ std::vector<BadCase> bad_cases() {
        K::kCalibration,
        "{M}/cam0/sensor.yaml: key 'distortion_model': 'omnidir' is not supported (use "
        "'radial-tangential' or 'equidistant')"},
-      {"CameraModelNotPinhole", "camera_model: omni",
+      {"CameraModelUnsupported", "camera_model: ds (double sphere)",
+       [](const fs::path& m) {
+         replace_text(m / kCamYaml, "camera_model: pinhole", "camera_model: ds");
+       },
+       K::kCalibration,
+       "{M}/cam0/sensor.yaml: key 'camera_model': 'ds' is not supported ('pinhole' or 'omni')"},
+      {"OmniWithoutXi", "camera_model: omni with the 4 pinhole intrinsics",
        [](const fs::path& m) {
          replace_text(m / kCamYaml, "camera_model: pinhole", "camera_model: omni");
        },
        K::kCalibration,
-       "{M}/cam0/sensor.yaml: key 'camera_model': 'omni' is not supported (only 'pinhole')"},
+       "{M}/cam0/sensor.yaml: key 'intrinsics': expected 5 numbers (xi, fu, fv, cu, cv), found 4"},
       {"ResolutionZero", "resolution: [752, 0]",
        [](const fs::path& m) { replace_text(m / kCamYaml, "[752, 480]", "[752, 0]"); },
        K::kCalibration,

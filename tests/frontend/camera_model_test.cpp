@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 #include <opencv2/calib3d.hpp>
+#include <opencv2/ccalib/omnidir.hpp>
 #include <opencv2/core.hpp>
 
 #include "frontend/camera_model.h"
@@ -36,6 +37,16 @@ CameraCalibration moderate_fisheye_calibration() {
   c.intrinsics << 360.0, 361.0, 370.0, 245.0;
   c.distortion_model = DistortionModel::kEquidistant;
   c.distortion << -0.012, 0.025, -0.017, 0.004;
+  return c;
+}
+
+/// A unified-model (omni / MEI) camera on the EuRoC image size, 100 deg across.
+CameraCalibration omni_calibration() {
+  CameraCalibration c;
+  c.projection = ProjectionModel::kOmni;
+  c.xi = 1.0;
+  c.intrinsics << 830.0, 828.0, 370.0, 245.0;
+  c.distortion << -0.05, 0.01, 1e-4, -1e-4;
   return c;
 }
 
@@ -105,6 +116,52 @@ TEST(CameraModel, EquidistantRoundTripWholeImage) {
   EXPECT_LT(max_round_trip_error(*cam, true), 1e-6);
 }
 
+TEST(CameraModel, OmniRoundTripWholeImage) {
+  const auto cam = make_camera(omni_calibration());
+  EXPECT_LT(max_round_trip_error(*cam, false), 1e-6);
+  EXPECT_LT(max_round_trip_error(*cam, true), 1e-6);
+  EXPECT_NEAR(cam->lift_bearing(Eigen::Vector2d(0.0, 0.0)).norm(), 1.0, 1e-12);
+}
+
+TEST(CameraModel, OmniWithXiZeroIsThePinhole) {
+  CameraCalibration c = omni_calibration();
+  c.xi = 0.0;
+  CameraCalibration pinhole = c;
+  pinhole.projection = ProjectionModel::kPinhole;
+  const auto omni = make_camera(c);
+  const auto plain = make_camera(pinhole);
+  for (const Eigen::Vector3d& p : {Eigen::Vector3d(0.3, -0.2, 2.0), Eigen::Vector3d(-1, 0.5, 3)}) {
+    EXPECT_LT((omni->project(p) - plain->project(p)).norm(), 1e-9);
+  }
+  EXPECT_LT((omni->lift(Eigen::Vector2d(100, 50)) - plain->lift(Eigen::Vector2d(100, 50))).norm(),
+            1e-12);
+}
+
+TEST(CameraModel, OmniMatchesOpenCvOmnidir) {
+  // cv::omnidir (opencv_contrib's ccalib) implements the same unified model.
+  const CameraCalibration c = omni_calibration();
+  const auto cam = make_camera(c);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> xy(-1.0, 1.0), z(0.5, 6.0);
+  std::vector<cv::Vec3d> points;
+  for (int i = 0; i < 200; ++i) {
+    const double d = z(rng);
+    points.emplace_back(xy(rng) * d, xy(rng) * d, d);
+  }
+  const cv::Matx33d K(c.intrinsics[0], 0.0, c.intrinsics[2], 0.0, c.intrinsics[1], c.intrinsics[3],
+                      0.0, 0.0, 1.0);
+  const cv::Vec4d D(c.distortion[0], c.distortion[1], c.distortion[2], c.distortion[3]);
+  std::vector<cv::Vec2d> expected;
+  cv::omnidir::projectPoints(points, expected, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), K, c.xi, D);
+  double worst = 0.0;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Eigen::Vector2d uv =
+        cam->project(Eigen::Vector3d(points[i][0], points[i][1], points[i][2]));
+    worst = std::max(worst, (uv - Eigen::Vector2d(expected[i][0], expected[i][1])).norm());
+  }
+  EXPECT_LT(worst, 1e-9);
+}
+
 TEST(CameraModel, WideFisheyeBearingsBeyondNinetyDegrees) {
   const auto cam = make_camera(wide_fisheye_calibration());
   EXPECT_LT(max_round_trip_error(*cam, true), 1e-6);
@@ -120,7 +177,8 @@ TEST(CameraModel, WideFisheyeBearingsBeyondNinetyDegrees) {
 }
 
 TEST(CameraModel, LiftOfPrincipalPointIsTheAxis) {
-  for (const CameraCalibration& c : {euroc_calibration(), moderate_fisheye_calibration()}) {
+  for (const CameraCalibration& c :
+       {euroc_calibration(), moderate_fisheye_calibration(), omni_calibration()}) {
     const auto cam = make_camera(c);
     const Eigen::Vector2d pp(c.intrinsics[2], c.intrinsics[3]);
     EXPECT_LT(cam->lift(pp).norm(), 1e-12);
@@ -154,6 +212,7 @@ TEST(CameraModel, ProjectionJacobianMatchesNumeric) {
   check_jacobian(*make_camera(euroc_calibration()), &rng);
   check_jacobian(*make_camera(moderate_fisheye_calibration()), &rng);
   check_jacobian(*make_camera(wide_fisheye_calibration()), &rng);
+  check_jacobian(*make_camera(omni_calibration()), &rng);
 }
 
 TEST(CameraModel, ProjectMatchesOpenCv) {
@@ -261,6 +320,21 @@ TEST(CameraModel, ValidateRejectsBadCalibrations) {
   // Asking a model class for the other model's calibration is an error.
   EXPECT_THROW(EquidistantCamera{CameraCalibration{}}, std::invalid_argument);
   EXPECT_THROW(RadialTangentialCamera{moderate_fisheye_calibration()}, std::invalid_argument);
+  EXPECT_THROW(RadialTangentialCamera{omni_calibration()}, std::invalid_argument);
+  EXPECT_THROW(OmniCamera{CameraCalibration{}}, std::invalid_argument);
+
+  // Omni: xi in [0, 10], radial-tangential only; xi on a pinhole is a mistake.
+  c = omni_calibration();
+  c.xi = -0.5;
+  EXPECT_EQ(c.validate(), std::vector<std::string>({"xi must be in [0, 10]"}));
+  c = omni_calibration();
+  c.distortion_model = DistortionModel::kEquidistant;
+  EXPECT_EQ(c.validate(), std::vector<std::string>(
+                              {"distortion_model must be radial-tangential for an omni camera"}));
+  c = CameraCalibration{};
+  c.xi = 1.0;
+  EXPECT_EQ(c.validate(),
+            std::vector<std::string>({"xi is for omni cameras only (0 for a pinhole)"}));
 }
 
 TEST(CameraModel, ParseDistortionModelNames) {
