@@ -8,6 +8,8 @@
 
 #include "app/command_runner.h"
 #include "app/commands.h"
+#include "config/config.h"
+#include "config/config_error.h"
 #include "datasets/simulator.h"
 
 namespace vins::app {
@@ -73,6 +75,9 @@ int sim_command(const std::vector<std::string>& args) {
                    "initial accelerometer bias [m/s^2] (default -0.013,0.103,0.093)");
   parser.add_value("imu-rate", "HZ", "IMU rate (default 200)");
   parser.add_value("cam-rate", "HZ", "camera rate (default 20)");
+  parser.add_value("camera-config", "FILE",
+                   "render through the camera section of this vins-drt config (model, intrinsics,\n"
+                   "distortion, resolution, T_b_c; default: EuRoC's cam0)");
   parser.add_value("static-duration", "S", "static_start: seconds standing still (default 3)");
   parser.add_value("start-time-ns", "NS",
                    "first timestamp (default 1400000000000000000, or the file's own time)");
@@ -116,6 +121,15 @@ int sim_command(const std::vector<std::string>& args) {
     if (parser.has("acc-bias")) o.initial_acc_bias = parse_vec3("acc-bias", parser.get("acc-bias"));
     o.imu_rate_hz = parser.get_double("imu-rate", o.imu_rate_hz);
     o.cam_rate_hz = parser.get_double("cam-rate", o.cam_rate_hz);
+    if (parser.has("camera-config")) {
+      const config::Config rig = config::load_config(parser.get("camera-config"));
+      if (rig.camera_source != config::CameraSource::kConfig) {
+        throw config::ConfigError(parser.get("camera-config"), "camera",
+                                  "--camera-config needs a camera section, not from_dataset");
+      }
+      o.camera = rig.camera;
+      o.T_b_c = rig.T_b_c.matrix();
+    }
     o.static_duration_s = parser.get_double("static-duration", o.static_duration_s);
     o.start_time_ns = parser.get_int("start-time-ns", o.start_time_ns);
     // Negative is the simulator's "natural start" value, not a time; 4e18 ns leaves room for

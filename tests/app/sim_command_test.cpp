@@ -113,3 +113,45 @@ TEST(SimCommand, WritesAEurocFolder) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(SimCommand, RendersThroughTheCameraOfAConfig) {
+  const fs::path dir = temp_dir("camera_config");
+  fs::create_directories(dir);
+  std::ofstream(dir / "rig.yaml")
+      << "camera:\n"
+         "  width: 640\n"
+         "  height: 400\n"
+         "  model: omni\n"
+         "  xi: 1.2\n"
+         "  intrinsics: [760, 758, 320, 200]\n"
+         "  distortion: [-0.05, 0.01, 0.0001, -0.0001]\n"
+         "  T_b_c: [0, 0, 1, 0.05, -1, 0, 0, 0.01, 0, -1, 0, 0, 0, 0, 0, 1]\n"
+         "imu:\n"
+         "  acc_n: 0.004\n"
+         "  gyr_n: 0.0003\n"
+         "  acc_w: 0.006\n"
+         "  gyr_w: 4.0e-5\n";
+  const Result r = run_sim("--trajectory figure8 --duration 0.5 --seed 3 --quiet --camera-config " +
+                           (dir / "rig.yaml").string() + " --output " + (dir / "seq").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const std::string yaml = slurp(dir / "seq" / "mav0" / "cam0" / "sensor.yaml");
+  EXPECT_NE(yaml.find("resolution: [640, 400]\ncamera_model: omni\n"
+                      "intrinsics: [1.2, 760, 758, 320, 200] #xi, fu, fv, cu, cv\n"),
+            std::string::npos)
+      << yaml;
+  EXPECT_NE(yaml.find("data: [0, 0, 1, 0.05, \n"), std::string::npos) << yaml;
+
+  std::ofstream(dir / "from_dataset.yaml") << "camera: from_dataset\nimu:\n  acc_n: 0.004\n"
+                                              "  gyr_n: 0.0003\n  acc_w: 0.006\n  gyr_w: 4.0e-5\n";
+  const Result bad =
+      run_sim("--trajectory figure8 --duration 0.5 --camera-config " +
+              (dir / "from_dataset.yaml").string() + " --output " + (dir / "x").string());
+  EXPECT_EQ(bad.code, 3);
+  EXPECT_EQ(bad.out, "vins sim: error: " + (dir / "from_dataset.yaml").string() +
+                         ": camera: --camera-config needs a camera section, not from_dataset\n");
+  fs::remove_all(dir);
+}
+
+}  // namespace
