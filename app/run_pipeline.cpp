@@ -324,7 +324,7 @@ JsonValue run_pipeline(const RunRequest& request) {
                          request.save_track_images ? (out_dir / "tracks").string() : "");
   }
   estimator::Estimator estimator(cfg.estimator, cfg.initializer, cfg.imu, T_b_c,
-                                 calib.intrinsics[0]);
+                                 calib.intrinsics[0] * calib.image_scale());
 
   const auto& images = data.images();
   const auto& imu = data.imu();

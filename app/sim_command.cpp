@@ -50,7 +50,8 @@ std::string builtin_list() {
 int sim_command(const std::vector<std::string>& args) {
   ArgParser parser(
       "sim",
-      "Writes a synthetic EuRoC/ASL sequence (cam0 752x480 @ 20 Hz, imu0 @ 200 Hz, ground truth\n"
+      "Writes a synthetic EuRoC/ASL sequence (cam0 752x480 @ 20 Hz unless --camera-config,\n"
+      "imu0 @ 200 Hz, ground truth\n"
       "@ 200 Hz, sim_truth.yaml with the hidden truth) of a textured room, flown along a\n"
       "built-in or recorded trajectory. Same options and seed: byte-identical output.\n"
       "See datasets/SIMULATOR.md.");
@@ -76,8 +77,7 @@ int sim_command(const std::vector<std::string>& args) {
   parser.add_value("imu-rate", "HZ", "IMU rate (default 200)");
   parser.add_value("cam-rate", "HZ", "camera rate (default 20)");
   parser.add_value("camera-config", "FILE",
-                   "render through the camera section of this vins-drt config (model, intrinsics,\n"
-                   "distortion, resolution, T_b_c; default: EuRoC's cam0)");
+                   "render through the camera of this vins-drt config (default: EuRoC's cam0)");
   parser.add_value("static-duration", "S", "static_start: seconds standing still (default 3)");
   parser.add_value("start-time-ns", "NS",
                    "first timestamp (default 1400000000000000000, or the file's own time)");

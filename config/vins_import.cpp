@@ -329,7 +329,8 @@ class Importer {
   void rescaled(const std::string& key, const std::string& our_key, double& value) {
     if (!main_.has(key)) return;
     const double vins = main_.number(key);
-    const double focal = out_.config().camera.intrinsics[0];
+    // The camera's pixels per unit of the normalized plane (omni: fx / (1 + xi)).
+    const double focal = out_.config().camera.intrinsics[0] * out_.config().camera.image_scale();
     value = vins * focal / kVinsFocalLength;
     convert(main_, key, our_key, shortest_text(vins),
             "VINS counts it at a 460 px focal length, vins-drt at the camera's " +

@@ -265,6 +265,9 @@ CameraSensor read_camera_sensor(const std::string& path) {
     sensor.calib.intrinsics[static_cast<int>(i)] = v;
   }
   if (omni) {
+    if (!(k[0] >= 0.0 && k[0] <= 10.0)) {
+      file.fail("intrinsics", "xi must be in [0, 10] (found " + format_number(k[0]) + ")");
+    }
     sensor.calib.projection = frontend::ProjectionModel::kOmni;
     sensor.calib.xi = k[0];
   }

@@ -84,13 +84,12 @@ void Estimator::add_imu(const factors::ImuSample& sample) {
   if (!imu_.empty() && sample.t_ns <= imu_.back().t_ns)
     throw std::invalid_argument("Estimator::add_imu: IMU times must strictly increase");
   imu_.push_back(sample);
-  if (bridge_) {
+  // Past failure.max_bridge_s after the last pose the bridge could not be used: its samples
+  // are not held (the alignment, at the new window's oldest frame, needs them only up to it).
+  if (bridge_ &&
+      !(bridging_ && sample.t_ns - last_published_->t_ns >
+                         static_cast<std::int64_t>(options_.failure.max_bridge_s * 1e9))) {
     bridge_->add(sample);
-    // Carried longer than it may be used: stop integrating (and holding) the samples.
-    if (bridging_ && sample.t_ns - last_published_->t_ns >
-                         static_cast<std::int64_t>(options_.failure.max_bridge_s * 1e9)) {
-      bridge_->clear_estimate();
-    }
   }
 }
 
@@ -144,6 +143,9 @@ factors::NavState Estimator::publish(const factors::NavState& world) {
       resets_[i].bridged_s = bridged_s;
       resets_[i].continued = continued;
     }
+    // A fresh bridge: the old one may have stopped taking samples (the gap would be
+    // interpolated over); it carries from the next sample on.
+    bridge_.emplace(noise_, noise_.g_norm);
   }
   const factors::NavState out = to_output(world);
   last_published_ = out;

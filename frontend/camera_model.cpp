@@ -219,6 +219,12 @@ std::vector<std::string> CameraCalibration::validate() const {
                                              : Eigen::Vector2d(w, s * h);
       Eigen::Vector3d f;
       const bool ok = lift_bearing_impl(*this, uv, &f);
+      if (projection == ProjectionModel::kOmni && !f.allFinite()) {
+        // Outside the image circle (xi > 1): no ray, not a distortion that folds. Check that the
+        // undistortion itself holds there.
+        Eigen::Vector2d m;
+        if (radtan_undistort(distortion, pixel_to_distorted(intrinsics, uv), &m)) continue;
+      }
       if (!ok || !f.allFinite() || (project_bearing(*this, f) - uv).norm() > 1e-6) {
         std::ostringstream msg;
         msg << "distortion coefficients are not invertible over the image (pixel " << uv.x() << ", "
@@ -250,7 +256,7 @@ Eigen::Vector2d CameraModel::undistort_pixel(const Eigen::Vector2d& uv) const {
 
 double CameraModel::focal_length() const {
   const Eigen::Vector4d& in = calibration().intrinsics;
-  return 0.5 * (in[0] + in[1]);
+  return 0.5 * (in[0] + in[1]) * calibration().image_scale();
 }
 
 bool CameraModel::in_image(const Eigen::Vector2d& uv, double border_px) const {
@@ -360,7 +366,8 @@ Eigen::Vector2d OmniCamera::project(const Eigen::Vector3d& p_c,
   const double xi = calib_.xi;
   const double norm = p_c.norm();
   const double w = p_c.z() + xi * norm;
-  if (!(w > 1e-12 * norm)) {
+  // Seen: s_z > -min(xi, 1 / xi). For xi > 1 the rays further back fold onto the front.
+  if (!(w > 1e-12 * norm) || (xi > 1.0 && !(p_c.z() * xi > -norm))) {
     if (J != nullptr) J->setConstant(std::numeric_limits<double>::quiet_NaN());
     return Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
   }

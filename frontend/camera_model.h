@@ -7,7 +7,9 @@
 //  - omni (the unified model of Mei & Rives, Kalibr's omni, camodocal's MEI) with
 //    radial-tangential distortion: the point is put on the unit sphere, s = p / |p|, and
 //    projected from (0, 0, -xi): (x, y) = (s_x, s_y) / (s_z + xi); then radial-tangential
-//    distortion and fu, fv, cu, cv as above. xi = 0 is the pinhole.
+//    distortion and fu, fv, cu, cv as above. xi = 0 is the pinhole. The model sees the rays
+//    with s_z > -min(xi, 1 / xi); for xi > 1, pixels beyond r^2 = 1 / (xi^2 - 1) on the plane
+//    (outside the image circle) have no ray.
 //  - equidistant / Kannala-Brandt (OpenCV fisheye): theta = atan2(sqrt(X^2 + Y^2), Z),
 //    theta_d = theta (1 + k1 theta^2 + k2 theta^4 + k3 theta^6 + k4 theta^8),
 //    (xd, yd) = theta_d (X, Y) / sqrt(X^2 + Y^2), u = fu xd + cu, v = fv yd + cv.
@@ -52,6 +54,12 @@ struct CameraCalibration {
   ProjectionModel projection = ProjectionModel::kPinhole;
   double xi = 0.0;  ///< omni: the mirror parameter, in [0, 10]; 0 for the pinhole
 
+  /// Pixels per unit of the normalized plane at the image centre: 1 for a pinhole, 1 / (1 + xi)
+  /// for omni (whose fu, fv count on the plane of the sphere's projection), times fu or fv.
+  double image_scale() const {
+    return projection == ProjectionModel::kOmni ? 1.0 / (1.0 + xi) : 1.0;
+  }
+
   /// Error strings (empty when valid). Besides ranges, checks that the distortion is
   /// invertible over the whole image (lift then project returns every border pixel).
   std::vector<std::string> validate() const;
@@ -71,7 +79,8 @@ class CameraModel {
   /// NaN for a fisheye pixel whose ray is 90 deg or more off the axis (use lift_bearing).
   virtual Eigen::Vector2d lift(const Eigen::Vector2d& uv) const = 0;
 
-  /// Unit bearing of pixel uv (valid for every pixel, also beyond 90 deg for fisheyes).
+  /// Unit bearing of pixel uv (also beyond 90 deg for fisheyes; NaN outside an omni model's
+  /// image circle).
   virtual Eigen::Vector3d lift_bearing(const Eigen::Vector2d& uv) const;
 
   /// The calibration this model was built from.
@@ -84,7 +93,8 @@ class CameraModel {
   /// Pixel of the undistorted pinhole camera with the same fu, fv, cu, cv (no distortion).
   Eigen::Vector2d undistort_pixel(const Eigen::Vector2d& uv) const;
 
-  /// Mean focal length (fu + fv) / 2 [px], to convert pixel thresholds to the normalized plane.
+  /// Mean focal length (fu + fv) / 2 [px] times CameraCalibration::image_scale(), to convert
+  /// pixel thresholds to the normalized plane.
   double focal_length() const;
 
   /// True when uv lies inside the image shrunk by border_px on each side.

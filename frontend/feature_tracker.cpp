@@ -67,6 +67,16 @@ FeatureTracker::FeatureTracker(const TrackerOptions& options,
   if (options_.equalize) {
     clahe_.emplace(options_.clahe_clip_limit, options_.clahe_tiles);
   }
+  const CameraCalibration& calib = camera_->calibration();
+  if (calib.projection != ProjectionModel::kPinhole ||
+      calib.distortion_model != DistortionModel::kRadialTangential) {
+    seeing_ = cv::Mat(calib.height, calib.width, CV_8UC1, cv::Scalar(0));
+    for (int v = 0; v < calib.height; ++v) {
+      for (int u = 0; u < calib.width; ++u) {
+        if (camera_->lift(Eigen::Vector2d(u, v)).allFinite()) seeing_.at<uchar>(v, u) = 255;
+      }
+    }
+  }
 }
 
 void FeatureTracker::set_predictions(const std::map<std::uint64_t, Eigen::Vector2d>& predicted_uv) {
@@ -225,8 +235,9 @@ FrameFeatures FeatureTracker::track(std::int64_t t_ns, const cv::Mat& gray) {
     std::vector<cv::Point2f> un_prev, un_cur;
     std::vector<Eigen::Vector2d> cur_xy(n);
     const Eigen::Vector4d& in = calib.intrinsics;
-    const auto pinhole = [&in](const Eigen::Vector2d& xy) {
-      return Eigen::Vector2d(in[0] * xy.x() + in[2], in[1] * xy.y() + in[3]);
+    const double scale = calib.image_scale();
+    const auto pinhole = [&in, scale](const Eigen::Vector2d& xy) {
+      return Eigen::Vector2d(scale * in[0] * xy.x() + in[2], scale * in[1] * xy.y() + in[3]);
     };
     for (std::size_t i = 0; i < n; ++i) {
       if (!keep[i]) continue;
@@ -329,6 +340,9 @@ void FeatureTracker::detect_new(const cv::Mat& img) {
   if (img.cols > 2 * b && img.rows > 2 * b) {
     mask_(cv::Rect(b, b, img.cols - 2 * b, img.rows - 2 * b)).setTo(255);
   }
+  // Fisheye and omni cameras: no corners where the lift to the normalized plane fails (rays
+  // 90 deg or more off the axis, outside an omni image circle).
+  if (!seeing_.empty()) mask_ &= seeing_;
   std::vector<std::size_t> order(tracks_.size());
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [this](std::size_t a, std::size_t c) {

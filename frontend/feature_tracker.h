@@ -126,6 +126,9 @@ class FeatureTracker {
   TrackerStats stats_;
   cv::Mat equalized_;
   cv::Mat mask_;
+  /// Pixels whose lift to the normalized plane is finite (fisheye / omni cameras; empty for
+  /// a pinhole radial-tangential camera, which lifts everywhere).
+  cv::Mat seeing_;
   CornerDetector detector_;
   std::vector<cv::Point2f> corners_;
 };

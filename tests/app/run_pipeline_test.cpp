@@ -314,6 +314,21 @@ TEST(RunPipeline, AnOmniCameraIsTrackedThroughItsModel) {
   std::printf("omni camera (xi 1), figure8 10 s: ATE %.2f cm\n", 100 * ate);
   EXPECT_EQ(summary.find("resets")->size(), 0u);
   EXPECT_LT(ate, 0.03);
+
+  // A wide one (rays up to 130 deg off the axis in the corners): no feature is published
+  // where the lift to the normalized plane fails.
+  fs::remove_all(dir / "data");
+  o.camera.intrinsics << 300.0, 300.0, 367.2, 248.4;
+  datasets::Simulator(o).write((dir / "data").string());
+  request.output_dir = (dir / "wide").string();
+  request.save_tracks = true;
+  const JsonValue wide = run_pipeline(request);
+  const std::string tracks = file_text(dir / "wide" / "tracks.csv");
+  EXPECT_GT(tracks.size(), 100000u);
+  EXPECT_EQ(tracks.find("nan"), std::string::npos);
+  const double ate_wide = number(*wide.find("evaluation"), "ate_rmse_m");
+  std::printf("wide omni camera (xi 1, fu 300), figure8 10 s: ATE %.2f cm\n", 100 * ate_wide);
+  EXPECT_LT(ate_wide, 0.05);
   fs::remove_all(dir);
 }
 

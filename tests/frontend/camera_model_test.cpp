@@ -123,6 +123,29 @@ TEST(CameraModel, OmniRoundTripWholeImage) {
   EXPECT_NEAR(cam->lift_bearing(Eigen::Vector2d(0.0, 0.0)).norm(), 1.0, 1e-12);
 }
 
+TEST(CameraModel, OmniBeyondXiOneHasAnImageCircle) {
+  // A camodocal MEI calibration of a wide lens (xi near 2, as LVI-SAM publishes one): the image
+  // corners lie outside the model's circle r^2 < 1 / (xi^2 - 1) and have no ray. That is not a
+  // distortion that folds: the calibration is valid, those pixels lift to NaN.
+  CameraCalibration c;
+  c.width = 720;
+  c.height = 540;
+  c.projection = ProjectionModel::kOmni;
+  c.xi = 1.9927;
+  c.intrinsics << 669.9, 669.1, 360.0, 270.0;
+  c.distortion << -0.0399, 0.1516, 0.0, 0.0;
+  EXPECT_EQ(c.validate(), std::vector<std::string>());
+  const auto cam = make_camera(c);
+  EXPECT_FALSE(cam->lift_bearing(Eigen::Vector2d(0.0, 0.0)).allFinite());
+  EXPECT_FALSE(cam->lift(Eigen::Vector2d(0.0, 0.0)).allFinite());
+  const Eigen::Vector2d centre(400.0, 300.0);
+  EXPECT_LT((cam->project(3.0 * cam->lift_bearing(centre)) - centre).norm(), 1e-9);
+  // Rays with s_z <= -1 / xi fold onto the front branch: not seen.
+  EXPECT_FALSE(cam->project(Eigen::Vector3d(0.0, 0.0, -1.0)).allFinite());
+  EXPECT_FALSE(cam->project(Eigen::Vector3d(0.2, 0.0, -1.0)).allFinite());
+  EXPECT_TRUE(cam->project(Eigen::Vector3d(1.0, 0.0, -0.3)).allFinite());  // s_z -0.29 > -0.50
+}
+
 TEST(CameraModel, OmniWithXiZeroIsThePinhole) {
   CameraCalibration c = omni_calibration();
   c.xi = 0.0;
