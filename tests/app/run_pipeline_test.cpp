@@ -271,6 +271,23 @@ TEST(RunPipeline, TheTrajectoryContinuesAcrossAReset) {
   EXPECT_EQ(number(disagreeing.find("resets")->at(0), "bridged_s"), number(reset, "bridged_s"));
   EXPECT_EQ(file_text(dir / "disagreeing" / "trajectory.tum"),
             file_text(dir / "restarted" / "trajectory.tum"));
+  // failure.max_bridge_s bounds the carry to the new window's oldest frame (0.55 s here), not to
+  // the initialization, which comes more than a second after the last pose: 0.6 s still
+  // continues, 0.5 s
+  // does not.
+  request.config.estimator.failure.max_bridge_velocity_error = 1.0;
+  request.config.estimator.failure.max_bridge_s = 0.6;
+  request.output_dir = (dir / "bounded").string();
+  const JsonValue bounded = run_pipeline(request);
+  EXPECT_TRUE(bounded.find("resets")->at(0).find("continued")->boolean());
+  EXPECT_EQ(file_text(dir / "bounded" / "trajectory.tum"),
+            file_text(dir / "continued" / "trajectory.tum"));
+  request.config.estimator.failure.max_bridge_s = 0.5;
+  request.output_dir = (dir / "too_long").string();
+  const JsonValue too_long = run_pipeline(request);
+  EXPECT_FALSE(too_long.find("resets")->at(0).find("continued")->boolean());
+  EXPECT_EQ(file_text(dir / "too_long" / "trajectory.tum"),
+            file_text(dir / "restarted" / "trajectory.tum"));
   // The poses before the reset are the same either way.
   const auto a = datasets::read_tum((dir / "continued" / "trajectory.tum").string()).states;
   const auto b = datasets::read_tum((dir / "restarted" / "trajectory.tum").string()).states;
