@@ -271,10 +271,9 @@ TEST(RunPipeline, TheTrajectoryContinuesAcrossAReset) {
   EXPECT_EQ(number(disagreeing.find("resets")->at(0), "bridged_s"), number(reset, "bridged_s"));
   EXPECT_EQ(file_text(dir / "disagreeing" / "trajectory.tum"),
             file_text(dir / "restarted" / "trajectory.tum"));
-  // failure.max_bridge_s bounds the carry to the new window's oldest frame (0.55 s here), not to
-  // the initialization, which comes more than a second after the last pose: 0.6 s still
-  // continues, 0.5 s
-  // does not.
+  // failure.max_bridge_s bounds the carry to the new window's oldest frame (0.55 s here), not
+  // to the initialization, which comes more than a second after the last pose: 0.6 s still
+  // continues, 0.5 s does not.
   request.config.estimator.failure.max_bridge_velocity_error = 1.0;
   request.config.estimator.failure.max_bridge_s = 0.6;
   request.output_dir = (dir / "bounded").string();
