@@ -89,7 +89,7 @@ void Estimator::add_imu(const factors::ImuSample& sample) {
   if (bridge_ &&
       !(bridging_ && sample.t_ns - last_published_->t_ns >
                          static_cast<std::int64_t>(options_.failure.max_bridge_s * 1e9))) {
-    bridge_->add(sample);
+    bridge_->hold(sample);
   }
 }
 
@@ -103,7 +103,7 @@ factors::NavState Estimator::to_output(const factors::NavState& world) const {
   factors::NavState s = world;
   s.p_w_b = R_out_w_ * world.p_w_b + t_out_w_;
   s.v_w_b = R_out_w_ * world.v_w_b;
-  s.q_w_b = Eigen::Quaterniond(R_out_w_ * world.q_w_b.toRotationMatrix()).normalized();
+  s.q_w_b = q_out_w_ * world.q_w_b;
   return s;
 }
 
@@ -135,6 +135,7 @@ factors::NavState Estimator::publish(const factors::NavState& world) {
           (carried->v_w_b - R * anchor->v_w_b).norm() <= options_.failure.max_bridge_velocity_error;
       if (continued) {
         R_out_w_ = R;
+        q_out_w_ = Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()));
         t_out_w_ = carried->p_w_b - R * anchor->p_w_b;
       }
     }

@@ -317,7 +317,8 @@ class Estimator {
   bool bridging_ = false;               ///< a reset happened since the last published pose
   std::size_t bridge_first_reset_ = 0;  ///< the first of those resets
   bool aligned_ = false;  ///< the world frame is turned and moved into the output frame
-  Eigen::Matrix3d R_out_w_ = Eigen::Matrix3d::Identity();  ///< output frame <- world (yaw)
+  Eigen::Matrix3d R_out_w_ = Eigen::Matrix3d::Identity();        ///< output frame <- world (yaw)
+  Eigen::Quaterniond q_out_w_ = Eigen::Quaterniond::Identity();  ///< the same rotation
   Eigen::Vector3d t_out_w_ = Eigen::Vector3d::Zero();
 
   std::vector<ResetEvent> resets_;

@@ -14,7 +14,13 @@ ImuForward::ImuForward(const factors::ImuNoiseOptions& noise, double g_norm)
 
 void ImuForward::set_estimate(const factors::NavState& state) {
   estimate_ = state;
-  start_from_estimate();
+  since_estimate_.reset();  // integrated at the next add(), from the samples held after it
+  trim_to_estimate();
+}
+
+void ImuForward::trim_to_estimate() {
+  // Keep the last sample at or before the estimate: the interpolation needs it.
+  while (recent_.size() >= 2 && recent_[1].t_ns <= estimate_->t_ns) recent_.pop_front();
 }
 
 void ImuForward::clear_estimate() {
@@ -23,10 +29,8 @@ void ImuForward::clear_estimate() {
 }
 
 void ImuForward::start_from_estimate() {
-  since_estimate_.reset();
   const std::int64_t t = estimate_->t_ns;
-  // Keep the last sample at or before the estimate: the interpolation needs it.
-  while (recent_.size() >= 2 && recent_[1].t_ns <= t) recent_.pop_front();
+  trim_to_estimate();
   if (recent_.empty() || recent_.back().t_ns < t) return;  // starts with the next sample
   std::size_t k = 0;
   factors::ImuSample first = recent_.front();
@@ -56,16 +60,19 @@ std::optional<factors::NavState> ImuForward::state_at(std::int64_t t_ns) const {
   return s;
 }
 
-std::optional<factors::NavState> ImuForward::add(const factors::ImuSample& sample) {
+void ImuForward::hold(const factors::ImuSample& sample) {
   if (!recent_.empty() && sample.t_ns <= recent_.back().t_ns) {
-    throw std::invalid_argument("ImuForward::add: sample times must strictly increase");
+    throw std::invalid_argument("ImuForward: sample times must strictly increase");
   }
   recent_.push_back(sample);
   if (!estimate_) {
     while (recent_.size() > 2) recent_.pop_front();
-    return std::nullopt;
   }
-  if (sample.t_ns < estimate_->t_ns) return std::nullopt;
+}
+
+std::optional<factors::NavState> ImuForward::add(const factors::ImuSample& sample) {
+  hold(sample);
+  if (!estimate_ || sample.t_ns < estimate_->t_ns) return std::nullopt;
   if (!since_estimate_) {
     start_from_estimate();
   } else {

@@ -23,12 +23,18 @@ class ImuForward {
   ImuForward(const factors::ImuNoiseOptions& noise, double g_norm);
 
   /// Takes `state` (its time, pose, velocity and biases) as the newest estimate. The samples
-  /// received after state.t_ns are integrated from it; none is returned again.
+  /// received after state.t_ns are integrated from it at the next add(); none is returned
+  /// again.
   void set_estimate(const factors::NavState& state);
 
   /// Receives the next sample (times strictly increasing; throws std::invalid_argument
   /// otherwise). Returns the state at its time when there is an estimate at or before it.
   std::optional<factors::NavState> add(const factors::ImuSample& sample);
+
+  /// Receives the next sample without integrating it (times strictly increasing; throws
+  /// std::invalid_argument otherwise): for state_at() alone, as the estimator's reset bridge
+  /// uses it.
+  void hold(const factors::ImuSample& sample);
 
   /// The estimate carried to t_ns (between it and the newest sample, interpolated there);
   /// nullopt without an estimate or outside that span.
@@ -40,6 +46,7 @@ class ImuForward {
 
  private:
   void start_from_estimate();
+  void trim_to_estimate();
 
   factors::ImuNoiseOptions noise_;
   Eigen::Vector3d G_;
