@@ -1,4 +1,4 @@
-cmake_minimum_required(VERSION 3.16)
+cmake_minimum_required(VERSION 3.18)
 project(vins_drt LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 17)
@@ -16,6 +16,15 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs video calib3d f
 find_package(yaml-cpp REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(BZip2 REQUIRED)
+find_package(SQLite3 REQUIRED)
+# zstd and lz4 (ROS 2 bags' compressions): plain library and header lookups, no pkg-config.
+foreach(lib zstd lz4)
+  find_path(${lib}_INCLUDE_DIR ${lib}.h REQUIRED)
+  find_library(${lib}_LIBRARY ${lib} REQUIRED)
+  add_library(vins_${lib} INTERFACE)
+  target_include_directories(vins_${lib} INTERFACE ${${lib}_INCLUDE_DIR})
+  target_link_libraries(vins_${lib} INTERFACE ${${lib}_LIBRARY})
+endforeach()
 find_package(GTest REQUIRED)
 
 # Real EuRoC data shipped beside the repository (see ../shared/data/README.md).

@@ -1,4 +1,4 @@
-// `vins bag-to-euroc`: a ROS 1 bag of a camera and an IMU as a EuRoC/ASL folder for `vins run`.
+// `vins bag-to-euroc`: a ROS bag of a camera and an IMU as a EuRoC/ASL folder for `vins run`.
 #include <cstdio>
 #include <iostream>
 
@@ -13,15 +13,16 @@ namespace vins::app {
 int bag_command(const std::vector<std::string>& args) {
   ArgParser parser(
       "bag-to-euroc",
-      "Converts a ROS 1 bag (format 2.0, uncompressed or bz2 chunks) of a camera and an IMU into "
-      "a\n"
-      "EuRoC/ASL folder that `vins run` reads: sensor_msgs/Image (mono8, 8UC1, rgb8, bgr8,\n"
-      "rgba8, bgra8) or sensor_msgs/CompressedImage as gray PNG files named by their header\n"
-      "stamps, sensor_msgs/Imu as imu0/data.csv. A bag has no calibration: the sensor.yaml\n"
+      "Converts a ROS bag of a camera and an IMU into a EuRoC/ASL folder that `vins run` reads.\n"
+      "ROS 1 bags (format 2.0; uncompressed, bz2 or lz4 chunks) and ROS 2 bags (a rosbag2\n"
+      "folder, or its .mcap file (uncompressed, zstd or lz4 chunks) or .db3 file) are read:\n"
+      "sensor_msgs/Image (mono8, 8UC1, rgb8, bgr8, rgba8, bgra8) or sensor_msgs/CompressedImage\n"
+      "as gray PNG files named by their header stamps, sensor_msgs/Imu as imu0/data.csv.\n"
+      "A bag has no calibration: the sensor.yaml\n"
       "files take the camera section and the IMU noise of --config (vins import-config writes\n"
       "one from a VINS or Kalibr calibration). Without --image-topic / --imu-topic the bag's\n"
       "only topic of each kind is used.");
-  parser.add_value("bag", "FILE", "the .bag file", true);
+  parser.add_value("bag", "PATH", "the .bag, .mcap or .db3 file, or a rosbag2 folder", true);
   parser.add_value("config", "FILE", "a vins-drt config with a camera section", true);
   parser.add_value("output", "DIR", "the EuRoC/ASL folder to write (mav0/ inside)", true);
   parser.add_value("image-topic", "TOPIC", "the camera topic (default: the only image topic)");
@@ -49,11 +50,11 @@ int bag_command(const std::vector<std::string>& args) {
                     r.image_topic.c_str(), r.image_type.c_str(), r.images, r.image_rate_hz,
                     static_cast<double>(r.last_ns - r.first_ns) * 1e-9);
       std::cout << line;
-      std::snprintf(line, sizeof(line), "%s (sensor_msgs/Imu): %zu samples, %.1f Hz\n",
-                    r.imu_topic.c_str(), r.imu_samples, r.imu_rate_hz);
+      std::snprintf(line, sizeof(line), "%s (%s): %zu samples, %.1f Hz\n", r.imu_topic.c_str(),
+                    r.imu_type.c_str(), r.imu_samples, r.imu_rate_hz);
       std::cout << line;
       if (r.cut_at) {
-        std::cout << "the bag has no index and ends in a cut record at byte " << *r.cut_at
+        std::cout << "the bag ends in a cut record at byte " << *r.cut_at
                   << " (a recording that was stopped): the messages before it are converted\n";
       }
       if (r.reordered > 0) {

@@ -19,7 +19,7 @@ constexpr const char* kUsage =
     "  track-bench    time the KLT feature tracker alone on a EuRoC/ASL folder\n"
     "  bench          end-to-end benchmark: simulated suite, run, evaluate, results table\n"
     "  import-config  convert a VINS-Mono / VINS-Fusion config or a Kalibr calibration\n"
-    "  bag-to-euroc   convert a ROS 1 bag of a camera and an IMU into a EuRoC/ASL folder\n"
+    "  bag-to-euroc   convert a ROS 1 or ROS 2 bag of a camera and an IMU into a EuRoC/ASL folder\n"
     "\n"
     "Run 'vins <command> --help' for the options of a command.\n";
 

@@ -7,7 +7,7 @@
 
 #include "datasets/euroc_writer.h"
 #include "datasets/input_error.h"
-#include "datasets/rosbag_reader.h"
+#include "datasets/ros_message.h"
 
 namespace vins::datasets {
 
@@ -16,24 +16,28 @@ namespace {
 namespace fs = std::filesystem;
 
 bool is_image_type(const std::string& type) {
-  return type == "sensor_msgs/Image" || type == "sensor_msgs/CompressedImage";
+  const std::string t = ros1_type_name(type);
+  return t == "sensor_msgs/Image" || t == "sensor_msgs/CompressedImage";
 }
+
+bool is_imu_type(const std::string& type) { return ros1_type_name(type) == "sensor_msgs/Imu"; }
 
 /// The topic to convert: `wanted`, which must have one of the types `accepts` takes, or the
 /// bag's only topic of such a type.
-std::string choose_topic(const BagReader& bag, const std::string& wanted, const std::string& what,
+std::string choose_topic(const RosRecording& bag, const std::vector<RosTopic>& topics,
+                         const std::string& wanted, const std::string& what,
                          const std::function<bool(const std::string&)>& accepts) {
   std::set<std::string> candidates;
   std::string all;
-  for (const auto& [id, c] : bag.connections()) {
-    if (accepts(c.type)) candidates.insert(c.topic);
+  for (const RosTopic& c : topics) {
+    if (accepts(c.type)) candidates.insert(c.name);
   }
   for (const std::string& topic : candidates) all += (all.empty() ? "" : ", ") + topic;
   if (all.empty()) all = "none";
   if (!wanted.empty()) {
     if (candidates.count(wanted)) return wanted;
-    for (const auto& [id, c] : bag.connections()) {
-      if (c.topic == wanted) {
+    for (const RosTopic& c : topics) {
+      if (c.name == wanted) {
         throw InputError(InputErrorKind::kNoData, bag.path(), 0,
                          "topic " + wanted + " is " + c.type + ", not an " + what +
                              " topic (the bag's " + what + " topics: " + all + ")");
@@ -62,12 +66,15 @@ double rate_hz(std::vector<std::int64_t> stamps) {
 }  // namespace
 
 BagConversion convert_bag_to_euroc(const BagConversionOptions& o) {
-  BagReader bag(o.bag);
-  bag.read_connections();
+  const std::unique_ptr<RosRecording> recording = open_ros_recording(o.bag);
+  RosRecording& bag = *recording;
+  const std::vector<RosTopic> topics = bag.topics();
   BagConversion out;
-  out.image_topic = choose_topic(bag, o.image_topic, "image", is_image_type);
-  out.imu_topic = choose_topic(bag, o.imu_topic, "IMU",
-                               [](const std::string& type) { return type == "sensor_msgs/Imu"; });
+  out.image_topic = choose_topic(bag, topics, o.image_topic, "image", is_image_type);
+  out.imu_topic = choose_topic(bag, topics, o.imu_topic, "IMU", is_imu_type);
+  for (const RosTopic& t : topics) {
+    if (t.name == out.imu_topic) out.imu_type = t.type;
+  }
 
   const fs::path mav0 = fs::path(o.output_dir) / "mav0";
   for (const fs::path& dir : {mav0 / "cam0" / "data", mav0 / "imu0"}) {
@@ -79,13 +86,13 @@ BagConversion convert_bag_to_euroc(const BagConversionOptions& o) {
     }
   }
 
-  std::map<std::int64_t, std::uint64_t> image_at;  // stamp -> message offset
-  std::map<std::int64_t, std::uint64_t> imu_at;
+  std::map<std::int64_t, std::string> image_at;  // stamp -> where the message is
+  std::map<std::int64_t, std::string> imu_at;
   std::vector<factors::ImuSample> imu;
   std::int64_t last_image = 0, last_imu = 0;
-  const auto check_stamp = [&bag](std::int64_t stamp, const BagMessage& m,
-                                  const std::map<std::int64_t, std::uint64_t>& seen) {
-    const std::string where = m.connection->topic + " message at byte " + std::to_string(m.offset);
+  const auto check_stamp = [&bag](std::int64_t stamp, const RosMessage& m,
+                                  const std::map<std::int64_t, std::string>& seen) {
+    const std::string where = m.topic->name + " message " + m.where;
     if (stamp == 0) {
       throw InputError(InputErrorKind::kTimestampOrder, bag.path(), 0,
                        where + ": its header stamp is 0 (the driver does not stamp messages)");
@@ -93,34 +100,33 @@ BagConversion convert_bag_to_euroc(const BagConversionOptions& o) {
     if (const auto first = seen.find(stamp); first != seen.end()) {
       throw InputError(InputErrorKind::kTimestampOrder, bag.path(), 0,
                        where + ": its header stamp " + std::to_string(stamp) +
-                           " ns is also the stamp of the message at byte " +
-                           std::to_string(first->second));
+                           " ns is also the stamp of the message " + first->second);
     }
   };
-  bag.for_each_message([&](const BagMessage& m) {
-    if (m.connection->topic == out.image_topic && is_image_type(m.connection->type)) {
-      out.image_type = m.connection->type;
+  bag.for_each_message([&](const RosMessage& m) {
+    if (m.topic->name == out.image_topic && is_image_type(m.topic->type)) {
+      out.image_type = m.topic->type;
       std::int64_t stamp = 0;
-      const cv::Mat gray = decode_gray_image(bag, m, &stamp);
+      const cv::Mat gray = decode_gray_image(bag.path(), m, &stamp);
       check_stamp(stamp, m, image_at);
       if (gray.cols != o.camera.width || gray.rows != o.camera.height) {
-        throw InputError(
-            InputErrorKind::kImageSize, bag.path(), 0,
-            m.connection->topic + " message at byte " + std::to_string(m.offset) + ": image is " +
-                std::to_string(gray.cols) + "x" + std::to_string(gray.rows) + ", the camera " +
-                std::to_string(o.camera.width) + "x" + std::to_string(o.camera.height));
+        throw InputError(InputErrorKind::kImageSize, bag.path(), 0,
+                         m.topic->name + " message " + m.where + ": image is " +
+                             std::to_string(gray.cols) + "x" + std::to_string(gray.rows) +
+                             ", the camera " + std::to_string(o.camera.width) + "x" +
+                             std::to_string(o.camera.height));
       }
       if (stamp < last_image) ++out.reordered;
       last_image = std::max(last_image, stamp);
-      image_at[stamp] = m.offset;
+      image_at[stamp] = m.where;
       write_png((mav0 / "cam0" / "data" / (std::to_string(stamp) + ".png")).string(), gray,
                 o.png_compression);
-    } else if (m.connection->topic == out.imu_topic && m.connection->type == "sensor_msgs/Imu") {
-      const factors::ImuSample s = decode_imu(bag, m);
+    } else if (m.topic->name == out.imu_topic && is_imu_type(m.topic->type)) {
+      const factors::ImuSample s = decode_imu(bag.path(), m);
       check_stamp(s.t_ns, m, imu_at);
       if (s.t_ns < last_imu) ++out.reordered;
       last_imu = std::max(last_imu, s.t_ns);
-      imu_at[s.t_ns] = m.offset;
+      imu_at[s.t_ns] = m.where;
       imu.push_back(s);
     }
   });
@@ -135,7 +141,7 @@ BagConversion convert_bag_to_euroc(const BagConversionOptions& o) {
     return a.t_ns < b.t_ns;
   });
   std::vector<std::int64_t> stamps, imu_stamps;
-  for (const auto& [stamp, offset] : image_at) stamps.push_back(stamp);
+  for (const auto& [stamp, where] : image_at) stamps.push_back(stamp);
   for (const auto& s : imu) imu_stamps.push_back(s.t_ns);
 
   out.images = stamps.size();

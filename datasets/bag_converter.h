@@ -1,6 +1,6 @@
-// A ROS 1 bag of a camera and an IMU as a EuRoC/ASL folder that `vins run` reads: the images as
-// PNG at their header stamps, the IMU samples, and sensor.yaml files from a vins-drt config's
-// camera and IMU noise (a bag has no calibration).
+// A ROS bag of a camera and an IMU (ROS 1, or ROS 2 in MCAP or SQLite storage) as a EuRoC/ASL
+// folder that `vins run` reads: the images as PNG at their header stamps, the IMU samples, and
+// sensor.yaml files from a vins-drt config's camera and IMU noise (a bag has no calibration).
 #pragma once
 
 #include <cstdint>
@@ -17,7 +17,7 @@
 namespace vins::datasets {
 
 struct BagConversionOptions {
-  std::string bag;                     ///< the .bag file
+  std::string bag;                     ///< the .bag, .mcap or .db3 file, or a rosbag2 folder
   std::string output_dir;              ///< the folder to write (mav0/ inside); created
   std::string image_topic;             ///< empty: the bag's one image topic
   std::string imu_topic;               ///< empty: the bag's one IMU topic
@@ -29,7 +29,7 @@ struct BagConversionOptions {
 
 /// What a conversion wrote.
 struct BagConversion {
-  std::string image_topic, image_type, imu_topic;
+  std::string image_topic, image_type, imu_topic, imu_type;
   std::size_t images = 0;
   std::size_t imu_samples = 0;
   double image_rate_hz = 0.0;  ///< from the median stamp spacing
@@ -37,8 +37,8 @@ struct BagConversion {
   std::int64_t first_ns = 0, last_ns = 0;  ///< span of the image stamps
   /// Messages whose stamps were out of arrival order (sorted in the output).
   std::size_t reordered = 0;
-  /// A bag without an index (a recording that was stopped) that ends in a cut record: its
-  /// byte; the messages before it are converted.
+  /// A recording that was stopped while it was written and ends in a cut record: its byte; the
+  /// messages before it are converted.
   std::optional<std::uint64_t> cut_at;
 };
 

@@ -121,12 +121,13 @@ EurocDataset EurocDataset::open(const std::string& dir) {
   if (!fs::exists(given, ec)) {
     throw InputError(InputErrorKind::kMissingPath, dir, 0, "dataset folder does not exist");
   }
+  const std::string convert =
+      "convert it first with `vins bag-to-euroc --bag " + dir + " --config CONFIG --output DIR`";
   if (!is_dir(given)) {
+    const std::string ext = given.extension().string();
     throw InputError(InputErrorKind::kMissingPath, dir, 0,
-                     given.extension() == ".bag"
-                         ? "a ROS bag, not a EuRoC/ASL folder: convert it first with `vins "
-                           "bag-to-euroc --bag " +
-                               dir + " --config CONFIG --output DIR`"
+                     ext == ".bag" || ext == ".mcap" || ext == ".db3"
+                         ? "a ROS bag, not a EuRoC/ASL folder: " + convert
                          : "not a folder (give the folder containing mav0/)");
   }
   EurocDataset ds;
@@ -137,6 +138,9 @@ EurocDataset EurocDataset::open(const std::string& dir) {
   } else if (is_dir(given / "cam0") || is_dir(given / "imu0")) {
     mav0 = given;
     ds.root_ = given.has_parent_path() ? given.parent_path().string() : std::string(".");
+  } else if (fs::exists(given / "metadata.yaml", ec)) {
+    throw InputError(InputErrorKind::kMissingPath, dir, 0,
+                     "a ROS 2 bag, not a EuRoC/ASL folder: " + convert);
   } else {
     throw InputError(InputErrorKind::kMissingPath, dir, 0,
                      "no mav0/ folder (expected " + (given / "mav0").string() + ")");

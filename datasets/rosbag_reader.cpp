@@ -1,12 +1,8 @@
 #include "datasets/rosbag_reader.h"
 
-#include <bzlib.h>
-
 #include <cstring>
 
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-
+#include "datasets/decompress.h"
 #include "datasets/input_error.h"
 
 namespace vins::datasets {
@@ -18,10 +14,6 @@ constexpr std::uint8_t kOpMessage = 0x02;
 constexpr std::uint8_t kOpBagHeader = 0x03;
 constexpr std::uint8_t kOpChunk = 0x05;
 constexpr std::uint8_t kOpConnection = 0x07;
-/// A chunk's uncompressed size at most (rosbag's default chunks are 768 kB; a 20 Mpx colour
-/// image is 60 MB).
-constexpr unsigned int kMaxChunkBytes = 1u << 30;
-
 std::uint32_t u32(const std::uint8_t* p) {
   return static_cast<std::uint32_t>(p[0]) | (static_cast<std::uint32_t>(p[1]) << 8) |
          (static_cast<std::uint32_t>(p[2]) << 16) | (static_cast<std::uint32_t>(p[3]) << 24);
@@ -56,66 +48,6 @@ std::map<std::string, std::string> parse_fields(const std::uint8_t* p, std::size
   return fields;
 }
 
-/// Reads little-endian values from a serialized message, failing past its end.
-class MessageCursor {
- public:
-  MessageCursor(const BagReader& bag, const BagMessage& m) : bag_(bag), m_(m) {}
-  std::uint32_t u32() {
-    need(4);
-    const std::uint32_t v = datasets::u32(m_.data + at_);
-    at_ += 4;
-    return v;
-  }
-  std::uint8_t u8() {
-    need(1);
-    return m_.data[at_++];
-  }
-  double f64() {
-    need(8);
-    double v = 0.0;
-    std::memcpy(&v, m_.data + at_, 8);  // little-endian hosts only (x86-64, arm64)
-    at_ += 8;
-    return v;
-  }
-  std::string string() {
-    const std::uint32_t n = u32();
-    need(n);
-    std::string s(reinterpret_cast<const char*>(m_.data + at_), n);
-    at_ += n;
-    return s;
-  }
-  /// A uint8[] field: its length and the bytes in place.
-  std::pair<const std::uint8_t*, std::size_t> bytes() {
-    const std::uint32_t n = u32();
-    need(n);
-    const std::uint8_t* p = m_.data + at_;
-    at_ += n;
-    return {p, n};
-  }
-  /// std_msgs/Header: seq, stamp, frame_id; returns the stamp [ns].
-  std::int64_t header() {
-    u32();  // seq
-    const std::uint32_t sec = u32();
-    const std::uint32_t nsec = u32();
-    string();  // frame_id
-    if (nsec >= 1000000000u) fail("header stamp nanoseconds " + std::to_string(nsec) + " >= 1e9");
-    return static_cast<std::int64_t>(sec) * 1000000000 + nsec;
-  }
-  [[noreturn]] void fail(const std::string& why) const {
-    throw InputError(InputErrorKind::kMalformedRow, bag_.path(), 0,
-                     m_.connection->type + " message at byte " + std::to_string(m_.offset) +
-                         " on " + m_.connection->topic + ": " + why);
-  }
-
- private:
-  void need(std::size_t n) const {
-    if (n > m_.size - at_) fail("shorter than its fields (" + std::to_string(m_.size) + " bytes)");
-  }
-  const BagReader& bag_;
-  const BagMessage& m_;
-  std::size_t at_ = 0;
-};
-
 }  // namespace
 
 BagReader::BagReader(const std::string& path) : path_(path), in_(path, std::ios::binary) {
@@ -149,7 +81,7 @@ BagReader::BagReader(const std::string& path) : path_(path), in_(path, std::ios:
 
 void BagReader::read_connections() {
   if (index_pos_ == 0) {
-    for_each_message([](const BagMessage&) {});
+    for_each_message([](const RosMessage&) {});
     return;
   }
   in_.clear();
@@ -218,12 +150,12 @@ void BagReader::add_connection(const std::map<std::string, std::string>& header,
     fail(offset, "connection without a topic or type");
   }
   connections_[u32(reinterpret_cast<const std::uint8_t*>(conn->second.data()))] =
-      BagConnection{topic->second, type->second};
+      RosTopic{topic->second, type->second, "ros1"};
 }
 
 void BagReader::parse_records(const std::vector<std::uint8_t>& bytes, std::uint64_t chunk_offset,
                               std::optional<std::uint64_t> data_offset,
-                              const std::function<void(const BagMessage&)>& visit) {
+                              const std::function<void(const RosMessage&)>& visit) {
   std::size_t at = 0;
   while (at < bytes.size()) {
     // Uncompressed, a record's own byte in the file; compressed, its chunk's.
@@ -256,7 +188,7 @@ void BagReader::parse_records(const std::vector<std::uint8_t>& bytes, std::uint6
 
 void BagReader::visit_message(const std::map<std::string, std::string>& header,
                               const std::uint8_t* data, std::size_t size, std::uint64_t offset,
-                              const std::function<void(const BagMessage&)>& visit) const {
+                              const std::function<void(const RosMessage&)>& visit) const {
   const auto conn = header.find("conn");
   const auto time = header.find("time");
   if (conn == header.end() || conn->second.size() != 4 || time == header.end() ||
@@ -270,38 +202,37 @@ void BagReader::visit_message(const std::map<std::string, std::string>& header,
          "a message on connection " + std::to_string(u32(c)) + " before its connection record");
   }
   const auto* t = reinterpret_cast<const std::uint8_t*>(time->second.data());
-  BagMessage m;
-  m.connection = &found->second;
+  RosMessage m;
+  m.topic = &found->second;
   m.receive_ns = static_cast<std::int64_t>(u32(t)) * 1000000000 + u32(t + 4);
   m.data = data;
   m.size = size;
-  m.offset = offset;
+  m.where = "at byte " + std::to_string(offset);
   visit(m);
 }
 
-std::vector<std::uint8_t> BagReader::decompress_bz2(Record& chunk) const {
+std::vector<std::uint8_t> BagReader::decompress(Record& chunk,
+                                                const std::string& compression) const {
   const auto size = chunk.header.find("size");
   if (size == chunk.header.end() || size->second.size() != 4) {
-    fail(chunk.offset, "a bz2 chunk without its uncompressed size");
+    fail(chunk.offset, "a " + compression + " chunk without its uncompressed size");
   }
-  unsigned int n = u32(reinterpret_cast<const std::uint8_t*>(size->second.data()));
-  if (n > kMaxChunkBytes) {
-    fail(chunk.offset, "a bz2 chunk claims " + std::to_string(n) + " bytes uncompressed (at most " +
-                           std::to_string(kMaxChunkBytes) + ")");
-  }
-  std::vector<std::uint8_t> out(n);
-  unsigned int produced = n;
-  const int rc = BZ2_bzBuffToBuffDecompress(reinterpret_cast<char*>(out.data()), &produced,
-                                            reinterpret_cast<char*>(chunk.data.data()),
-                                            static_cast<unsigned int>(chunk.data.size()), 0, 0);
-  if (rc != BZ_OK || produced != n) {
-    fail(chunk.offset, "a bz2 chunk does not decompress to its " + std::to_string(n) +
-                           " bytes (bzip2 error " + std::to_string(rc) + ")");
-  }
+  const std::size_t n = u32(reinterpret_cast<const std::uint8_t*>(size->second.data()));
+  std::vector<std::uint8_t> out;
+  const std::string error = compression == "bz2"
+                                ? decompress_bz2(chunk.data.data(), chunk.data.size(), n, &out)
+                                : decompress_lz4(chunk.data.data(), chunk.data.size(), n, &out);
+  if (!error.empty()) fail(chunk.offset, "a " + compression + " chunk " + error);
   return out;
 }
 
-void BagReader::for_each_message(const std::function<void(const BagMessage&)>& visit) {
+std::vector<RosTopic> BagReader::topics() {
+  std::vector<RosTopic> out;
+  for (const auto& [id, topic] : connections_) out.push_back(topic);
+  return out;
+}
+
+void BagReader::for_each_message(const std::function<void(const RosMessage&)>& visit) {
   in_.clear();
   in_.seekg(static_cast<std::streamoff>(first_record_));
   cut_at_.reset();
@@ -319,75 +250,14 @@ void BagReader::for_each_message(const std::function<void(const BagMessage&)>& v
       if (compression == record.header.end()) fail(record.offset, "a chunk without compression");
       if (compression->second == "none") {
         parse_records(record.data, record.offset, record.data_offset, visit);
-      } else if (compression->second == "bz2") {
-        parse_records(decompress_bz2(record), record.offset, std::nullopt, visit);
+      } else if (compression->second == "bz2" || compression->second == "lz4") {
+        parse_records(decompress(record, compression->second), record.offset, std::nullopt, visit);
       } else {
-        fail(record.offset, "a " + compression->second +
-                                "-compressed chunk: vins reads uncompressed and bz2 bags "
-                                "(`rosbag decompress` the bag first)");
+        fail(record.offset, "a chunk compressed with '" + compression->second +
+                                "': vins reads uncompressed, bz2 and lz4 chunks");
       }
     }
   }
-}
-
-factors::ImuSample decode_imu(const BagReader& bag, const BagMessage& message) {
-  MessageCursor c(bag, message);
-  factors::ImuSample s;
-  s.t_ns = c.header();
-  for (int i = 0; i < 4 + 9; ++i) c.f64();  // orientation, its covariance
-  for (int i = 0; i < 3; ++i) s.gyr[i] = c.f64();
-  for (int i = 0; i < 9; ++i) c.f64();
-  for (int i = 0; i < 3; ++i) s.acc[i] = c.f64();
-  for (int i = 0; i < 9; ++i) c.f64();
-  return s;
-}
-
-cv::Mat decode_gray_image(const BagReader& bag, const BagMessage& message, std::int64_t* stamp_ns) {
-  MessageCursor c(bag, message);
-  *stamp_ns = c.header();
-  if (message.connection->type == "sensor_msgs/CompressedImage") {
-    const std::string format = c.string();
-    const auto [p, n] = c.bytes();
-    const cv::Mat encoded(1, static_cast<int>(n), CV_8UC1, const_cast<std::uint8_t*>(p));
-    cv::Mat gray = cv::imdecode(encoded, cv::IMREAD_GRAYSCALE);
-    if (gray.empty()) c.fail("the " + format + " image does not decode");
-    return gray;
-  }
-  const std::uint32_t height = c.u32();
-  const std::uint32_t width = c.u32();
-  const std::string encoding = c.string();
-  c.u8();  // is_bigendian: irrelevant for 8-bit channels
-  const std::uint32_t step = c.u32();
-  const auto [p, n] = c.bytes();
-  const std::map<std::string, std::pair<int, int>> encodings = {
-      // channels, cv::cvtColor code to gray (-1: already gray)
-      {"mono8", {1, -1}},
-      {"8UC1", {1, -1}},
-      {"rgb8", {3, cv::COLOR_RGB2GRAY}},
-      {"bgr8", {3, cv::COLOR_BGR2GRAY}},
-      {"rgba8", {4, cv::COLOR_RGBA2GRAY}},
-      {"bgra8", {4, cv::COLOR_BGRA2GRAY}}};
-  const auto e = encodings.find(encoding);
-  if (e == encodings.end()) {
-    c.fail("encoding '" + encoding +
-           "' is not supported (mono8, 8UC1, rgb8, bgr8, rgba8, bgra8 or a CompressedImage)");
-  }
-  const int channels = e->second.first;
-  if (width == 0 || height == 0 || width > 20000 || height > 20000 ||
-      step < width * static_cast<std::uint32_t>(channels) ||
-      static_cast<std::uint64_t>(step) * height > n) {
-    c.fail(std::to_string(width) + "x" + std::to_string(height) + " " + encoding + " with step " +
-           std::to_string(step) + " does not fit its " + std::to_string(n) + " bytes of data");
-  }
-  const cv::Mat view(static_cast<int>(height), static_cast<int>(width), CV_8UC(channels),
-                     const_cast<std::uint8_t*>(p), step);
-  cv::Mat gray;
-  if (e->second.second < 0) {
-    gray = view.clone();
-  } else {
-    cv::cvtColor(view, gray, e->second.second);
-  }
-  return gray;
 }
 
 }  // namespace vins::datasets

@@ -11,6 +11,7 @@
 #include "app/cli_test_util.h"
 #include "datasets/bag_test_writer.h"
 #include "datasets/euroc_reader.h"
+#include "datasets/ros2_test_writer.h"
 
 namespace {
 
@@ -104,8 +105,60 @@ TEST(BagToEurocCli, ABagOfASimulatedRecordingRunsLikeTheRecording) {
       run_vins("bag-to-euroc --bag " + (dir / "none.bag").string() + " --config " + config +
                " --output " + (dir / "x").string());
   EXPECT_EQ(missing.code, 10);
-  EXPECT_EQ(missing.out,
-            "vins bag-to-euroc: error: " + (dir / "none.bag").string() + ": cannot open the bag\n");
+  EXPECT_EQ(missing.out, "vins bag-to-euroc: error: " + (dir / "none.bag").string() +
+                             ": no such file or folder\n");
+  fs::remove_all(dir);
+}
+
+TEST(BagToEurocCli, ARos2BagFolderConverts) {
+  const fs::path dir = fs::temp_directory_path() / "vins_bag_cli_ros2_test";
+  fs::remove_all(dir);
+  fs::create_directories(dir / "recording");
+  const std::string sim = (dir / "sim").string();
+  ASSERT_EQ(run_vins("sim --trajectory figure8 --duration 2 --seed 3 --output " + sim).code, 0);
+  const auto data = vins::datasets::EurocDataset::open(sim);
+
+  // `ros2 bag record` writes a folder: metadata.yaml and the MCAP file (zstd chunks here).
+  vins::test::McapTestWriter writer("zstd");
+  const std::uint16_t cam = writer.channel("/cam0/image_raw", "sensor_msgs/msg/Image");
+  const std::uint16_t imu = writer.channel("/imu0", "sensor_msgs/msg/Imu");
+  std::size_t k = 0;
+  for (const auto& image : data.images()) {
+    for (; k < data.imu().size() && data.imu()[k].t_ns <= image.t_ns; ++k) {
+      writer.message(imu, data.imu()[k].t_ns + 1000000, vins::test::cdr_imu(data.imu()[k]));
+    }
+    writer.message(
+        cam, image.t_ns + 5000000,
+        vins::test::cdr_image(cv::imread(image.path, cv::IMREAD_GRAYSCALE), "mono8", image.t_ns));
+  }
+  const fs::path bag = dir / "recording";
+  BagTestWriter::save((bag / "recording_0.mcap").string(), writer.finish());
+  std::ofstream(bag / "metadata.yaml") << "rosbag2_bagfile_information:\n  version: 8\n";
+  const std::string config = (dir / "rig.yaml").string();
+  std::ofstream(config) << config_with_camera();
+
+  const vins::test::CliResult as_dataset =
+      run_vins("run --quiet --config " + config + " --dataset " + bag.string());
+  EXPECT_EQ(as_dataset.code, 10);
+  EXPECT_EQ(as_dataset.out, "vins run: error: " + bag.string() +
+                                ": a ROS 2 bag, not a EuRoC/ASL folder: convert it first with "
+                                "`vins bag-to-euroc --bag " +
+                                bag.string() + " --config CONFIG --output DIR`\n");
+
+  const std::string converted = (dir / "converted").string();
+  const vins::test::CliResult r = run_vins("bag-to-euroc --bag " + bag.string() + " --config " +
+                                           config + " --output " + converted);
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_EQ(r.out,
+            "/cam0/image_raw (sensor_msgs/msg/Image): 41 images, 20.00 Hz, 2.00 s\n"
+            "/imu0 (sensor_msgs/msg/Imu): " +
+                std::to_string(k) +
+                " samples, 200.0 Hz\n"
+                "wrote " +
+                converted + " (run it with: vins run --config " + config + " --dataset " +
+                converted + ")\n");
+  EXPECT_EQ(read_file(fs::path(converted) / "mav0/cam0/data.csv"),
+            read_file(fs::path(sim) / "mav0/cam0/data.csv"));
   fs::remove_all(dir);
 }
 

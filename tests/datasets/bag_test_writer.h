@@ -6,6 +6,7 @@
 #pragma once
 
 #include <bzlib.h>
+#include <lz4frame.h>
 
 #include <cstdint>
 #include <cstring>
@@ -27,7 +28,8 @@ class BagTestWriter {
   using Bytes = std::vector<std::uint8_t>;
 
   /// Chunks are closed once their data passes chunk_bytes; `compression` is what their
-  /// headers say: "bz2" chunks are compressed with bzip2, any other name is written as is.
+  /// headers say: "bz2" chunks are compressed with bzip2, "lz4" ones as an LZ4 frame with a
+  /// content checksum (as roslz4 writes them), any other name is written as is.
   explicit BagTestWriter(std::size_t chunk_bytes = 200000, std::string compression = "none")
       : chunk_bytes_(chunk_bytes), compression_(std::move(compression)) {}
 
@@ -236,6 +238,14 @@ class BagTestWriter {
                                reinterpret_cast<char*>(chunk_.data()),
                                static_cast<unsigned int>(chunk_.size()), 9, 0, 0);
       packed.resize(n);
+      append_record(&body_, header, packed);
+    } else if (compression_ == "lz4") {
+      LZ4F_preferences_t prefs{};
+      prefs.frameInfo.blockMode = LZ4F_blockIndependent;
+      prefs.frameInfo.contentChecksumFlag = LZ4F_contentChecksumEnabled;
+      Bytes packed(LZ4F_compressFrameBound(chunk_.size(), &prefs));
+      packed.resize(
+          LZ4F_compressFrame(packed.data(), packed.size(), chunk_.data(), chunk_.size(), &prefs));
       append_record(&body_, header, packed);
     } else {
       append_record(&body_, header, chunk_);

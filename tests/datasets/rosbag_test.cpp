@@ -13,6 +13,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "datasets/bag_converter.h"
+#include "datasets/bag_fixture.h"
 #include "datasets/bag_test_writer.h"
 #include "datasets/euroc_fixture.h"
 #include "datasets/euroc_reader.h"
@@ -23,83 +24,32 @@
 namespace vins::datasets {
 namespace {
 
-namespace fs = std::filesystem;
 using testing::TempDir;
 using Writer = vins::test::BagTestWriter;
 
-/// A short simulated sequence (1.5 s: 30 images, 300 IMU samples) and its reader.
-struct Sequence {
-  explicit Sequence(const fs::path& dir) : data(EurocDataset::open(simulate(dir))) {}
-  static SimOptions options() {
-    SimOptions o;
-    o.trajectory = "figure8";
-    o.duration_s = 1.5;
-    o.seed = 7;
-    return o;
-  }
-  static std::string simulate(const fs::path& dir) {
-    Simulator(options()).write(dir.string());
-    return dir.string();
-  }
-  EurocDataset data;
-  frontend::CameraCalibration camera = options().camera;
-  Eigen::Matrix4d T_b_c = options().T_b_c;
-  factors::ImuNoiseOptions noise = options().imu_noise;
-};
-
 /// The sequence as a bag: images on /cam0/image_raw (mono8 unless told), IMU on /imu0, in
-/// receive order (each message received 2 ms after its stamp).
+/// receive order.
 Writer::Bytes bag_of(const Sequence& s, Writer writer = Writer(),
                      const std::string& encoding = "mono8", bool stopped = false) {
   const std::uint32_t cam = writer.connection(
       "/cam0/image_raw", encoding == "png" ? "sensor_msgs/CompressedImage" : "sensor_msgs/Image");
   const std::uint32_t imu = writer.connection("/imu0", "sensor_msgs/Imu");
-  std::size_t k = 0;
-  const auto& images = s.data.images();
-  for (std::size_t i = 0; i < images.size(); ++i) {
-    while (k < s.data.imu().size() && s.data.imu()[k].t_ns <= images[i].t_ns) {
-      writer.message(imu, s.data.imu()[k].t_ns + 2000000,
-                     Writer::imu(s.data.imu()[k], static_cast<std::uint32_t>(k)));
-      ++k;
-    }
-    cv::Mat gray = cv::imread(images[i].path, cv::IMREAD_GRAYSCALE);
-    cv::Mat m = gray;
-    if (encoding == "rgb8") cv::cvtColor(gray, m, cv::COLOR_GRAY2RGB);
-    writer.message(
-        cam, images[i].t_ns + 2000000,
-        encoding == "png"
-            ? Writer::compressed_image(m, "png", images[i].t_ns, static_cast<std::uint32_t>(i))
-            : Writer::image(m, encoding, images[i].t_ns, static_cast<std::uint32_t>(i)));
-  }
-  for (; k < s.data.imu().size(); ++k) {
-    writer.message(imu, s.data.imu()[k].t_ns + 2000000,
-                   Writer::imu(s.data.imu()[k], static_cast<std::uint32_t>(k)));
-  }
+  in_receive_order(
+      s,
+      [&](std::size_t i, std::int64_t receive_ns) {
+        const auto& image = s.data.images()[i];
+        cv::Mat m = cv::imread(image.path, cv::IMREAD_GRAYSCALE);
+        if (encoding == "rgb8") cv::cvtColor(m.clone(), m, cv::COLOR_GRAY2RGB);
+        const auto seq = static_cast<std::uint32_t>(i);
+        writer.message(cam, receive_ns,
+                       encoding == "png" ? Writer::compressed_image(m, "png", image.t_ns, seq)
+                                         : Writer::image(m, encoding, image.t_ns, seq));
+      },
+      [&](std::size_t k, std::int64_t receive_ns) {
+        writer.message(imu, receive_ns,
+                       Writer::imu(s.data.imu()[k], static_cast<std::uint32_t>(k)));
+      });
   return stopped ? writer.recording_stopped() : writer.finish();
-}
-
-BagConversionOptions options_for(const Sequence& s, const fs::path& bag, const fs::path& out) {
-  BagConversionOptions o;
-  o.bag = bag.string();
-  o.output_dir = out.string();
-  o.camera = s.camera;
-  o.T_b_c = s.T_b_c;
-  o.noise = s.noise;
-  return o;
-}
-
-/// The message of the InputError that converting throws, with the folder written as DIR.
-std::string error_of(const BagConversionOptions& o, const fs::path& dir) {
-  try {
-    convert_bag_to_euroc(o);
-  } catch (const InputError& e) {
-    std::string msg = e.what();
-    for (auto at = msg.find(dir.string()); at != std::string::npos; at = msg.find(dir.string())) {
-      msg.replace(at, dir.string().size(), "DIR");
-    }
-    return msg;
-  }
-  return "";
 }
 
 TEST(RosBag, ASimulatedSequenceComesBackImageForImageAndSampleForSample) {
@@ -137,25 +87,27 @@ TEST(RosBag, ASimulatedSequenceComesBackImageForImageAndSampleForSample) {
   EXPECT_EQ(back.imu_sensor().rate_hz, 200.0);
 }
 
-TEST(RosBag, Bz2ChunksAreRead) {
+TEST(RosBag, Bz2AndLz4ChunksAreRead) {
   TempDir dir("rosbag_bz2");
   const Sequence s(dir.path() / "sim");
   Writer::save((dir.path() / "plain.bag").string(), bag_of(s));
-  Writer::save((dir.path() / "bz2.bag").string(), bag_of(s, Writer(200000, "bz2")));
-  EXPECT_LT(fs::file_size(dir.path() / "bz2.bag"), fs::file_size(dir.path() / "plain.bag"));
   convert_bag_to_euroc(options_for(s, dir.path() / "plain.bag", dir.path() / "plain"));
-  const BagConversion r =
-      convert_bag_to_euroc(options_for(s, dir.path() / "bz2.bag", dir.path() / "bz2"));
-  EXPECT_EQ(r.images, s.data.images().size());
-  EXPECT_EQ(r.imu_samples, s.data.imu().size());
-  for (const char* file : {"mav0/imu0/data.csv", "mav0/cam0/data.csv"}) {
-    EXPECT_EQ(testing::read_text(dir.path() / "bz2" / file),
-              testing::read_text(dir.path() / "plain" / file))
-        << file;
+  for (const std::string compression : {"bz2", "lz4"}) {
+    const fs::path bag = dir.path() / (compression + ".bag");
+    Writer::save(bag.string(), bag_of(s, Writer(200000, compression)));
+    EXPECT_LT(fs::file_size(bag), fs::file_size(dir.path() / "plain.bag"));
+    const BagConversion r = convert_bag_to_euroc(options_for(s, bag, dir.path() / compression));
+    EXPECT_EQ(r.images, s.data.images().size());
+    EXPECT_EQ(r.imu_samples, s.data.imu().size());
+    for (const char* file : {"mav0/imu0/data.csv", "mav0/cam0/data.csv"}) {
+      EXPECT_EQ(testing::read_text(dir.path() / compression / file),
+                testing::read_text(dir.path() / "plain" / file))
+          << compression << " " << file;
+    }
+    const std::string png = "mav0/cam0/data/" + std::to_string(s.data.images()[5].t_ns) + ".png";
+    EXPECT_EQ(testing::read_text(dir.path() / compression / png),
+              testing::read_text(dir.path() / "plain" / png));
   }
-  const std::string png = "mav0/cam0/data/" + std::to_string(s.data.images()[5].t_ns) + ".png";
-  EXPECT_EQ(testing::read_text(dir.path() / "bz2" / png),
-            testing::read_text(dir.path() / "plain" / png));
 }
 
 TEST(RosBag, ARecordingStoppedWithItsChunkOpenIsReadWhole) {
@@ -222,11 +174,18 @@ TEST(RosBag, EachProblemIsOneLineNamingTheBag) {
   EXPECT_EQ(error_of(o, dir.path()),
             "DIR/b.bag: not a version 2.0 bag (re-record or `rosbag fix` it)");
   std::ofstream(bag) << "timestamp,filename\n";
-  EXPECT_EQ(error_of(o, dir.path()), "DIR/b.bag: not a ROS bag (no '#ROSBAG V2.0' first line)");
-  save(bag_of(s, Writer(200000, "lz4")));
   EXPECT_EQ(error_of(o, dir.path()),
-            "DIR/b.bag: byte 4109: a lz4-compressed chunk: vins reads uncompressed and bz2 bags "
-            "(`rosbag decompress` the bag first)");
+            "DIR/b.bag: not a ROS bag (a ROS 1 .bag, or a ROS 2 bag's .mcap or .db3 file)");
+  save(bag_of(s, Writer(200000, "zlib")));
+  EXPECT_EQ(error_of(o, dir.path()),
+            "DIR/b.bag: byte 4109: a chunk compressed with 'zlib': vins reads uncompressed, bz2 "
+            "and lz4 chunks");
+  Writer::Bytes damaged_lz4 = bag_of(s, Writer(200000, "lz4"));
+  damaged_lz4[4109 + 200] ^= 0xff;  // inside the first chunk's compressed data
+  save(damaged_lz4);
+  EXPECT_EQ(error_of(o, dir.path()),
+            "DIR/b.bag: byte 4109: a lz4 chunk does not decompress (LZ4 frame: "
+            "ERROR_contentChecksum_invalid)");
   Writer::Bytes damaged = bag_of(s, Writer(200000, "bz2"));
   damaged[4109 + 200] ^= 0xff;  // inside the first chunk's compressed data
   save(damaged);

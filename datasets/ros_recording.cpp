@@ -1,0 +1,117 @@
+// open_ros_recording: which reader a file or rosbag2 folder needs.
+#include <algorithm>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <tuple>
+
+#include "datasets/input_error.h"
+#include "datasets/mcap_reader.h"
+#include "datasets/ros_message.h"
+#include "datasets/rosbag_reader.h"
+#include "datasets/sqlite_bag_reader.h"
+
+namespace vins::datasets {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+/// A rosbag2 bag split into several files: their messages one file after the other.
+class SplitRecording : public RosRecording {
+ public:
+  SplitRecording(std::string path, std::vector<std::unique_ptr<RosRecording>> files)
+      : path_(std::move(path)), files_(std::move(files)) {}
+  const std::string& path() const override { return path_; }
+  std::vector<RosTopic> topics() override {
+    std::vector<RosTopic> out;
+    std::set<std::pair<std::string, std::string>> seen;
+    for (const auto& file : files_) {
+      for (const RosTopic& t : file->topics()) {
+        if (seen.insert({t.name, t.type}).second) out.push_back(t);
+      }
+    }
+    return out;
+  }
+  void for_each_message(const std::function<void(const RosMessage&)>& visit) override {
+    for (const auto& file : files_) file->for_each_message(visit);
+  }
+  std::optional<std::uint64_t> cut_at() const override { return files_.back()->cut_at(); }
+
+ private:
+  std::string path_;
+  std::vector<std::unique_ptr<RosRecording>> files_;
+};
+
+bool has_suffix(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() &&
+         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+/// rosbag2 names a split bag's files <bag>_<index>.<ext>: ordered by stem, then index.
+std::tuple<std::string, long long, std::string> split_order(const fs::path& file) {
+  const std::string stem = file.stem().string();
+  const auto underscore = stem.find_last_of('_');
+  if (underscore != std::string::npos && underscore + 1 < stem.size() &&
+      stem.find_first_not_of("0123456789", underscore + 1) == std::string::npos &&
+      stem.size() - underscore - 1 <= 15) {
+    return {stem.substr(0, underscore), std::stoll(stem.substr(underscore + 1)), stem};
+  }
+  return {stem, -1, stem};
+}
+
+std::unique_ptr<RosRecording> open_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(InputErrorKind::kMissingPath, path, 0, "cannot open the file");
+  char head[16] = {};
+  in.read(head, sizeof(head));
+  const auto got = static_cast<std::size_t>(in.gcount());
+  const auto starts = [&](const char* magic, std::size_t n) {
+    return got >= n && std::memcmp(head, magic, n) == 0;
+  };
+  if (starts("#ROSBAG", 7)) {
+    auto bag = std::make_unique<BagReader>(path);
+    bag->read_connections();
+    return bag;
+  }
+  if (starts("\x89MCAP", 5)) return std::make_unique<McapReader>(path);
+  if (starts("SQLite format 3", 16)) return std::make_unique<SqliteBagReader>(path);
+  if (starts("\x28\xb5\x2f\xfd", 4)) {
+    throw InputError(InputErrorKind::kMalformedRow, path, 0,
+                     "a zstd-compressed file (rosbag2's compression_mode file): decompress it "
+                     "first (`zstd -d`)");
+  }
+  throw InputError(InputErrorKind::kMalformedRow, path, 0,
+                   "not a ROS bag (a ROS 1 .bag, or a ROS 2 bag's .mcap or .db3 file)");
+}
+
+}  // namespace
+
+std::unique_ptr<RosRecording> open_ros_recording(const std::string& path) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) {
+    throw InputError(InputErrorKind::kMissingPath, path, 0, "no such file or folder");
+  }
+  if (!fs::is_directory(path, ec)) return open_file(path);
+  std::vector<fs::path> files;
+  for (const auto& entry : fs::directory_iterator(path, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (has_suffix(name, ".mcap") || has_suffix(name, ".db3") || has_suffix(name, ".mcap.zstd") ||
+        has_suffix(name, ".db3.zstd")) {
+      files.push_back(entry.path());
+    }
+  }
+  if (files.empty()) {
+    throw InputError(InputErrorKind::kMissingPath, path, 0,
+                     "a folder without .mcap or .db3 files (not a rosbag2 bag)");
+  }
+  std::sort(files.begin(), files.end(),
+            [](const fs::path& a, const fs::path& b) { return split_order(a) < split_order(b); });
+  std::vector<std::unique_ptr<RosRecording>> readers;
+  for (const fs::path& file : files) readers.push_back(open_file(file.string()));
+  if (readers.size() == 1) return std::move(readers.front());
+  return std::make_unique<SplitRecording>(path, std::move(readers));
+}
+
+}  // namespace vins::datasets

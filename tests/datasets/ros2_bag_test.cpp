@@ -1,0 +1,342 @@
+// ROS 2 bags to EuRoC folders: a simulated sequence written as an MCAP file (uncompressed, zstd
+// and lz4 chunks), a SQLite database (plain and zstd messages) or a split rosbag2 folder converts
+// to the very files its ROS 1 bag gives; CDR and XCDR2 decode alike; a stopped recording is read
+// up to its cut; one-line errors for damaged or unusable files.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "datasets/bag_converter.h"
+#include "datasets/bag_fixture.h"
+#include "datasets/bag_test_writer.h"
+#include "datasets/euroc_fixture.h"
+#include "datasets/input_error.h"
+#include "datasets/ros2_test_writer.h"
+#include "datasets/ros_message.h"
+
+namespace vins::datasets {
+namespace {
+
+using testing::TempDir;
+using vins::test::Bytes;
+using vins::test::McapTestWriter;
+using vins::test::SqliteTestWriter;
+
+/// The sequence as an MCAP file: /cam0/image_raw (sensor_msgs/msg/Image, mono8) and /imu0, in
+/// receive order; messages from `first` on (in that order) up to `last`.
+Bytes mcap_of(const Sequence& s, McapTestWriter writer = McapTestWriter(), bool summary = true,
+              std::size_t first = 0, std::size_t last = SIZE_MAX) {
+  const std::uint16_t cam = writer.channel("/cam0/image_raw", "sensor_msgs/msg/Image");
+  const std::uint16_t imu = writer.channel("/imu0", "sensor_msgs/msg/Imu");
+  std::size_t n = 0;
+  in_receive_order(
+      s,
+      [&](std::size_t i, std::int64_t receive_ns) {
+        if (n++ < first || n > last) return;
+        const auto& image = s.data.images()[i];
+        writer.message(cam, receive_ns,
+                       vins::test::cdr_image(cv::imread(image.path, cv::IMREAD_GRAYSCALE), "mono8",
+                                             image.t_ns));
+      },
+      [&](std::size_t k, std::int64_t receive_ns) {
+        if (n++ < first || n > last) return;
+        writer.message(imu, receive_ns, vins::test::cdr_imu(s.data.imu()[k]));
+      });
+  return writer.finish(summary);
+}
+
+std::vector<SqliteTestWriter::Message> messages_of(const Sequence& s) {
+  std::vector<SqliteTestWriter::Message> out;
+  in_receive_order(
+      s,
+      [&](std::size_t i, std::int64_t receive_ns) {
+        const auto& image = s.data.images()[i];
+        out.push_back({0, receive_ns,
+                       vins::test::cdr_image(cv::imread(image.path, cv::IMREAD_GRAYSCALE), "mono8",
+                                             image.t_ns)});
+      },
+      [&](std::size_t k, std::int64_t receive_ns) {
+        out.push_back({1, receive_ns, vins::test::cdr_imu(s.data.imu()[k])});
+      });
+  return out;
+}
+
+const std::vector<std::pair<std::string, std::string>> kTopics = {
+    {"/cam0/image_raw", "sensor_msgs/msg/Image"}, {"/imu0", "sensor_msgs/msg/Imu"}};
+
+/// Every file a conversion wrote, by its path under the folder, with its bytes.
+std::map<std::string, std::string> files_of(const fs::path& dir) {
+  std::map<std::string, std::string> out;
+  for (const auto& entry : fs::recursive_directory_iterator(dir)) {
+    if (!entry.is_regular_file()) continue;
+    std::string text = testing::read_text(entry.path());
+    // sensor.yaml names its source bag and topic in its comment line.
+    if (entry.path().filename() == "sensor.yaml") {
+      const auto at = text.find("\ncomment: ");
+      text.erase(at, text.find('\n', at + 1) - at);
+    }
+    out[fs::relative(entry.path(), dir).string()] = text;
+  }
+  return out;
+}
+
+/// The files of `a` missing from `b` or different in it, and those `b` has in addition.
+std::string differences(const std::map<std::string, std::string>& a,
+                        const std::map<std::string, std::string>& b) {
+  std::string out;
+  for (const auto& [name, text] : a) {
+    const auto other = b.find(name);
+    if (other == b.end() || other->second != text) out += name + " ";
+  }
+  for (const auto& [name, text] : b) {
+    if (!a.count(name)) out += "+" + name + " ";
+  }
+  return out;
+}
+
+/// The ROS 1 bag's conversion of the sequence, the reference every ROS 2 form must match.
+std::map<std::string, std::string> ros1_reference(const Sequence& s, const fs::path& dir) {
+  vins::test::BagTestWriter writer;
+  const std::uint32_t cam = writer.connection("/cam0/image_raw", "sensor_msgs/Image");
+  const std::uint32_t imu = writer.connection("/imu0", "sensor_msgs/Imu");
+  in_receive_order(
+      s,
+      [&](std::size_t i, std::int64_t receive_ns) {
+        const auto& image = s.data.images()[i];
+        writer.message(cam, receive_ns,
+                       vins::test::BagTestWriter::image(
+                           cv::imread(image.path, cv::IMREAD_GRAYSCALE), "mono8", image.t_ns, 0));
+      },
+      [&](std::size_t k, std::int64_t receive_ns) {
+        writer.message(imu, receive_ns, vins::test::BagTestWriter::imu(s.data.imu()[k], 0));
+      });
+  vins::test::BagTestWriter::save((dir / "ros1.bag").string(), writer.finish());
+  convert_bag_to_euroc(options_for(s, dir / "ros1.bag", dir / "ros1"));
+  return files_of(dir / "ros1");
+}
+
+TEST(Ros2Bag, McapFilesConvertToTheFilesTheirRos1BagGives) {
+  TempDir dir("ros2_mcap");
+  const Sequence s(dir.path() / "sim");
+  const auto reference = ros1_reference(s, dir.path());
+  ASSERT_EQ(reference.size(), s.data.images().size() + 4);  // the PNGs, 2 csv, 2 sensor.yaml
+  struct Case {
+    std::string name, compression;
+    bool summary;
+  };
+  for (const Case& c : {Case{"plain", "", true}, Case{"zstd", "zstd", true},
+                        Case{"lz4", "lz4", true}, Case{"no_summary", "zstd", false}}) {
+    const fs::path file = dir.path() / (c.name + ".mcap");
+    vins::test::BagTestWriter::save(file.string(),
+                                    mcap_of(s, McapTestWriter(c.compression), c.summary));
+    const BagConversion r = convert_bag_to_euroc(options_for(s, file, dir.path() / c.name));
+    EXPECT_EQ(r.image_type, "sensor_msgs/msg/Image") << c.name;
+    EXPECT_EQ(r.imu_type, "sensor_msgs/msg/Imu") << c.name;
+    EXPECT_EQ(r.images, s.data.images().size()) << c.name;
+    EXPECT_EQ(r.imu_samples, s.data.imu().size()) << c.name;
+    EXPECT_EQ(r.reordered, 0u);
+    EXPECT_FALSE(r.cut_at);
+    EXPECT_EQ(differences(files_of(dir.path() / c.name), reference), "") << c.name;
+  }
+  EXPECT_LT(fs::file_size(dir.path() / "zstd.mcap"), fs::file_size(dir.path() / "plain.mcap"));
+  EXPECT_LT(fs::file_size(dir.path() / "lz4.mcap"), fs::file_size(dir.path() / "plain.mcap"));
+}
+
+TEST(Ros2Bag, SqliteDatabasesAndSplitFoldersConvertAlike) {
+  TempDir dir("ros2_sqlite");
+  const Sequence s(dir.path() / "sim");
+  const auto reference = ros1_reference(s, dir.path());
+  for (const bool zstd : {false, true}) {
+    const std::string name = zstd ? "zstd_messages" : "plain";
+    const fs::path db = dir.path() / (name + ".db3");
+    SqliteTestWriter::write(db.string(), kTopics, messages_of(s), zstd);
+    const BagConversion r = convert_bag_to_euroc(options_for(s, db, dir.path() / name));
+    EXPECT_EQ(r.images, s.data.images().size()) << name;
+    EXPECT_EQ(differences(files_of(dir.path() / name), reference), "") << name;
+  }
+  // A rosbag2 folder split into files bag_9 and bag_10: read in that order (not by name).
+  const fs::path bag = dir.path() / "split";
+  fs::create_directories(bag);
+  std::ofstream(bag / "metadata.yaml") << "rosbag2_bagfile_information:\n  version: 5\n";
+  const std::size_t n = s.data.images().size() + s.data.imu().size();
+  vins::test::BagTestWriter::save((bag / "bag_9.mcap").string(),
+                                  mcap_of(s, McapTestWriter("zstd"), true, 0, n / 2));
+  vins::test::BagTestWriter::save((bag / "bag_10.mcap").string(),
+                                  mcap_of(s, McapTestWriter("zstd"), true, n / 2));
+  const BagConversion r = convert_bag_to_euroc(options_for(s, bag, dir.path() / "from_split"));
+  EXPECT_EQ(r.images, s.data.images().size());
+  EXPECT_EQ(r.imu_samples, s.data.imu().size());
+  EXPECT_EQ(r.reordered, 0u);
+  EXPECT_EQ(differences(files_of(dir.path() / "from_split"), reference), "");
+}
+
+TEST(Ros2Bag, CdrAndXcdr2MessagesDecodeAlike) {
+  factors::ImuSample sample;
+  sample.t_ns = 1403715273262142976;
+  sample.gyr = Eigen::Vector3d(-0.0991, 0.1382, 0.0084);
+  sample.acc = Eigen::Vector3d(8.1394, -0.4658, -3.1546);
+  cv::Mat image(3, 5, CV_8UC1);
+  for (int i = 0; i < 15; ++i) image.data[i] = static_cast<std::uint8_t>(17 * i);
+  for (const bool xcdr2 : {false, true}) {
+    const RosTopic imu_topic{"/imu0", "sensor_msgs/msg/Imu", "cdr"};
+    const Bytes imu = vins::test::cdr_imu(sample, xcdr2);
+    // The header (stamp, then the frame id "imu4" as 4 + 5 bytes) is 17 bytes: plain CDR pads
+    // it to the doubles' 8-byte alignment, XCDR2 to 4.
+    EXPECT_EQ(imu.size(), xcdr2 ? 4u + 20u + 8u * 37u : 4u + 24u + 8u * 37u);
+    RosMessage m{&imu_topic, 0, imu.data(), imu.size(), "at byte 0"};
+    const factors::ImuSample back = decode_imu("f", m);
+    EXPECT_EQ(back.t_ns, sample.t_ns);
+    EXPECT_EQ(back.gyr, sample.gyr);
+    EXPECT_EQ(back.acc, sample.acc);
+
+    const RosTopic image_topic{"/cam0", "sensor_msgs/msg/Image", "cdr"};
+    const Bytes bytes = vins::test::cdr_image(image, "mono8", 5000000123, xcdr2);
+    const RosMessage mi{&image_topic, 0, bytes.data(), bytes.size(), "at byte 0"};
+    std::int64_t stamp = 0;
+    const cv::Mat gray = decode_gray_image("f", mi, &stamp);
+    EXPECT_EQ(stamp, 5000000123);
+    EXPECT_EQ(cv::norm(gray, image, cv::NORM_INF), 0.0);
+  }
+  const RosTopic png_topic{"/cam0", "sensor_msgs/msg/CompressedImage", "cdr"};
+  const Bytes png = vins::test::cdr_compressed_image(image, "png", 7000000001);
+  const RosMessage mp{&png_topic, 0, png.data(), png.size(), "at byte 0"};
+  std::int64_t stamp = 0;
+  EXPECT_EQ(cv::norm(decode_gray_image("f", mp, &stamp), image, cv::NORM_INF), 0.0);
+  EXPECT_EQ(stamp, 7000000001);
+}
+
+TEST(Ros2Bag, AStoppedMcapRecordingIsReadUpToItsCut) {
+  TempDir dir("ros2_stopped");
+  const Sequence s(dir.path() / "sim");
+  // A recorder killed while writing: no Data End, summary or footer, the last chunk cut.
+  const Bytes whole = mcap_of(s, McapTestWriter("lz4", 200000));
+  const Bytes cut(whole.begin(), whole.begin() + static_cast<std::ptrdiff_t>(whole.size() * 3 / 4));
+  const fs::path file = dir.path() / "stopped.mcap";
+  vins::test::BagTestWriter::save(file.string(), cut);
+  const BagConversion r = convert_bag_to_euroc(options_for(s, file, dir.path() / "out"));
+  ASSERT_TRUE(r.cut_at);
+  EXPECT_LT(*r.cut_at, cut.size());
+  EXPECT_GT(r.images, 10u);
+  EXPECT_LT(r.images, s.data.images().size());
+}
+
+TEST(Ros2Bag, EachProblemIsOneLineNamingTheFile) {
+  TempDir dir("ros2_errors");
+  const Sequence s(dir.path() / "sim");
+  const fs::path file = dir.path() / "b.mcap";
+  const auto save = [&file](const Bytes& bytes) {
+    vins::test::BagTestWriter::save(file.string(), bytes);
+  };
+  const BagConversionOptions o = options_for(s, file, dir.path() / "out");
+  // The first chunk is at byte 42: the magic (8), then the Header record (9 + 4 + 4 + 4 + 13).
+  constexpr std::size_t kChunk = 42;
+
+  EXPECT_EQ(error_of(o, dir.path()), "DIR/b.mcap: no such file or folder");
+  std::ofstream(file) << "\x89MCAP1\r\nrest";
+  EXPECT_EQ(error_of(o, dir.path()),
+            "DIR/b.mcap: an MCAP file of major version '1' (vins reads version 0)");
+  Bytes zstd_file = {0x28, 0xb5, 0x2f, 0xfd, 0, 0, 0, 0};
+  save(zstd_file);
+  EXPECT_EQ(error_of(o, dir.path()),
+            "DIR/b.mcap: a zstd-compressed file (rosbag2's compression_mode file): decompress it "
+            "first (`zstd -d`)");
+
+  Bytes damaged = mcap_of(s);
+  damaged[kChunk + 400] ^= 0xff;  // inside the first chunk's records
+  save(damaged);
+  EXPECT_EQ(error_of(o, dir.path()),
+            "DIR/b.mcap: byte 42: a chunk whose records fail their CRC (damaged file)");
+  // The chunk's records field starts after its prefix (9) and its fields (28, then the
+  // compression "zstd" (4 + 4) and the records' length (8)): there, the zstd frame's magic.
+  Bytes damaged_zstd = mcap_of(s, McapTestWriter("zstd"));
+  damaged_zstd[kChunk + 9 + 28 + 8 + 8] ^= 0xff;
+  save(damaged_zstd);
+  EXPECT_EQ(error_of(o, dir.path()),
+            "DIR/b.mcap: byte 42: a zstd chunk does not decompress (zstd: Unknown frame "
+            "descriptor)");
+  save(mcap_of(s, McapTestWriter("brotli")));
+  EXPECT_EQ(error_of(o, dir.path()),
+            "DIR/b.mcap: byte 42: a chunk compressed with 'brotli': vins reads uncompressed, zstd "
+            "and lz4 chunks");
+  Bytes huge = mcap_of(s, McapTestWriter("zstd"));
+  // The chunk's uncompressed_size, after its opcode, length and two timestamps.
+  std::fill(huge.begin() + kChunk + 9 + 16, huge.begin() + kChunk + 9 + 24, 0xff);
+  save(huge);
+  EXPECT_EQ(error_of(o, dir.path()),
+            "DIR/b.mcap: byte 42: a zstd chunk claims 18446744073709551615 bytes uncompressed (at "
+            "most 1073741824)");
+  Bytes bad_summary = mcap_of(s);
+  // The footer's summary_start, 20 bytes of content before the trailing magic.
+  std::fill(bad_summary.end() - 8 - 20, bad_summary.end() - 8 - 12, 0xee);
+  save(bad_summary);
+  EXPECT_EQ(error_of(o, dir.path()),
+            "DIR/b.mcap: byte " + std::to_string(bad_summary.size() - 8 - 29) +
+                ": the footer's summary_start 17216961135462248174 is past the end of the file");
+
+  // Messages the decoder cannot read: another encoding, big-endian CDR.
+  McapTestWriter json;
+  const std::uint16_t cam = json.channel("/cam0/image_raw", "sensor_msgs/msg/Image");
+  const std::uint16_t imu = json.channel("/imu0", "sensor_msgs/msg/Imu", "json");
+  json.message(
+      cam, 1000000000,
+      vins::test::cdr_image(cv::Mat(480, 752, CV_8UC1, cv::Scalar(90)), "mono8", 1000000000));
+  json.message(imu, 1000000000, Bytes{'{', '}'});
+  save(json.finish());
+  const std::string encoding = error_of(o, dir.path());
+  // In an uncompressed chunk a message is named by its own byte: after the image's.
+  EXPECT_EQ(encoding,
+            "DIR/b.mcap: sensor_msgs/msg/Imu message at byte 361325 on /imu0: message encoding "
+            "'json' is not read (ros1 or cdr is)");
+  McapTestWriter big;
+  big.channel("/cam0/image_raw", "sensor_msgs/msg/Image");
+  const std::uint16_t big_imu = big.channel("/imu0", "sensor_msgs/msg/Imu");
+  Bytes big_endian = vins::test::cdr_imu(s.data.imu()[0]);
+  big_endian[1] = 0x00;
+  big.message(big_imu, 1000000000, big_endian);
+  save(big.finish());
+  EXPECT_EQ(error_of(o, dir.path()),
+            "DIR/b.mcap: sensor_msgs/msg/Imu message at byte 180 on /imu0: CDR representation "
+            "0x0000 is not read (little-endian CDR or XCDR2 is)");
+
+  // SQLite: another database, a message on a topic the bag does not have, repeated stamps.
+  const fs::path db = dir.path() / "b.db3";
+  BagConversionOptions odb = options_for(s, db, dir.path() / "out");
+  {
+    sqlite3* other = nullptr;
+    sqlite3_open(db.string().c_str(), &other);
+    sqlite3_exec(other, "CREATE TABLE t(x INTEGER);", nullptr, nullptr, nullptr);
+    sqlite3_close(other);
+  }
+  EXPECT_EQ(error_of(odb, dir.path()),
+            "DIR/b.db3: not a rosbag2 database (its topics table: no such table: topics)");
+  fs::remove(db);
+  std::vector<SqliteTestWriter::Message> messages = messages_of(s);
+  messages[3].topic = 5;
+  SqliteTestWriter::write(db.string(), kTopics, messages);
+  EXPECT_EQ(error_of(odb, dir.path()),
+            "DIR/b.db3: message with id 4 is on topic id 6, which the topics table does not have");
+  fs::remove(db);
+  messages = messages_of(s);
+  messages.insert(messages.begin() + 2, messages[1]);
+  SqliteTestWriter::write(db.string(), kTopics, messages);
+  // messages[1] is the first image (after the IMU sample at its stamp).
+  EXPECT_EQ(error_of(odb, dir.path()),
+            "DIR/b.db3: /cam0/image_raw message with id 3: its header stamp " +
+                std::to_string(s.data.images()[0].t_ns) +
+                " ns is also the stamp of the message with id 2");
+
+  // A folder without bag files.
+  fs::create_directories(dir.path() / "empty");
+  BagConversionOptions folder = options_for(s, dir.path() / "empty", dir.path() / "out");
+  EXPECT_EQ(error_of(folder, dir.path()),
+            "DIR/empty: a folder without .mcap or .db3 files (not a rosbag2 bag)");
+}
+
+}  // namespace
+}  // namespace vins::datasets
