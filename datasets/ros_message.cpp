@@ -155,17 +155,25 @@ cv::Mat decode_gray_image(const std::string& path, const RosMessage& message,
   const std::uint32_t step = c.u32();
   const auto [p, n] = c.bytes();
   const std::map<std::string, std::pair<int, int>> encodings = {
-      // channels, cv::cvtColor code to gray (-1: already gray)
+      // channels, cv::cvtColor code to gray (-1: already gray). OpenCV names a Bayer pattern by
+      // its second row's first two pixels: ROS's rggb is OpenCV's BG. ROS's yuv422 is UYVY.
       {"mono8", {1, -1}},
       {"8UC1", {1, -1}},
       {"rgb8", {3, cv::COLOR_RGB2GRAY}},
       {"bgr8", {3, cv::COLOR_BGR2GRAY}},
       {"rgba8", {4, cv::COLOR_RGBA2GRAY}},
-      {"bgra8", {4, cv::COLOR_BGRA2GRAY}}};
+      {"bgra8", {4, cv::COLOR_BGRA2GRAY}},
+      {"bayer_rggb8", {1, cv::COLOR_BayerBG2GRAY}},
+      {"bayer_bggr8", {1, cv::COLOR_BayerRG2GRAY}},
+      {"bayer_gbrg8", {1, cv::COLOR_BayerGR2GRAY}},
+      {"bayer_grbg8", {1, cv::COLOR_BayerGB2GRAY}},
+      {"yuv422", {2, cv::COLOR_YUV2GRAY_UYVY}},
+      {"yuv422_yuy2", {2, cv::COLOR_YUV2GRAY_YUY2}}};
   const auto e = encodings.find(encoding);
   if (e == encodings.end()) {
     c.fail("encoding '" + encoding +
-           "' is not supported (mono8, 8UC1, rgb8, bgr8, rgba8, bgra8 or a CompressedImage)");
+           "' is not supported (mono8, 8UC1, rgb8, bgr8, rgba8, bgra8, bayer_rggb8, bayer_bggr8, "
+           "bayer_gbrg8, bayer_grbg8, yuv422, yuv422_yuy2 or a CompressedImage)");
   }
   const int channels = e->second.first;
   if (width == 0 || height == 0 || width > 20000 || height > 20000 ||
@@ -173,6 +181,10 @@ cv::Mat decode_gray_image(const std::string& path, const RosMessage& message,
       static_cast<std::uint64_t>(step) * height > n) {
     c.fail(std::to_string(width) + "x" + std::to_string(height) + " " + encoding + " with step " +
            std::to_string(step) + " does not fit its " + std::to_string(n) + " bytes of data");
+  }
+  if (channels == 2 && width % 2 != 0) {
+    c.fail(encoding + " with an odd width (" + std::to_string(width) +
+           "): its pixels come in pairs");
   }
   const cv::Mat view(static_cast<int>(height), static_cast<int>(width), CV_8UC(channels),
                      const_cast<std::uint8_t*>(p), step);

@@ -66,9 +66,10 @@ std::unique_ptr<RosRecording> open_ros_recording(const std::string& path);
 /// InputError (naming the file and the message) for a message that is too short.
 factors::ImuSample decode_imu(const std::string& path, const RosMessage& message);
 
-/// sensor_msgs/Image (mono8, 8UC1, rgb8, bgr8, rgba8, bgra8) or sensor_msgs/CompressedImage
-/// (any format OpenCV decodes) as an 8-bit gray image; *stamp_ns receives the header stamp.
-/// Throws InputError for other encodings (16-bit, Bayer), a truncated or undecodable image.
+/// sensor_msgs/Image (mono8, 8UC1, rgb8, bgr8, rgba8, bgra8, the four 8-bit Bayer patterns,
+/// yuv422 (UYVY) and yuv422_yuy2) or sensor_msgs/CompressedImage (any format OpenCV decodes)
+/// as an 8-bit gray image; *stamp_ns receives the header stamp. Throws InputError for other
+/// encodings (16-bit), a truncated or undecodable image.
 cv::Mat decode_gray_image(const std::string& path, const RosMessage& message,
                           std::int64_t* stamp_ns);
 

@@ -211,6 +211,60 @@ TEST(Ros2Bag, CdrAndXcdr2MessagesDecodeAlike) {
   EXPECT_EQ(stamp, 7000000001);
 }
 
+TEST(RosMessage, BayerAndYuvImagesBecomeGray) {
+  const RosTopic topic{"/cam0", "sensor_msgs/msg/Image", "cdr"};
+  const auto decode = [&topic](const cv::Mat& raw, const std::string& encoding) {
+    const Bytes bytes = vins::test::cdr_image(raw, encoding, 1000000000);
+    const RosMessage m{&topic, 0, bytes.data(), bytes.size(), "at byte 0"};
+    std::int64_t stamp = 0;
+    return decode_gray_image("f", m, &stamp);
+  };
+  // A uniform colour (R 200, G 100, B 50) seen through each Bayer pattern: inside the image
+  // the demosaiced gray is 0.299 R + 0.587 G + 0.114 B = 124.2 only when the pattern is read
+  // as the one it is (read with red and blue swapped it would be 96.5).
+  const std::map<char, std::uint8_t> colour = {{'r', 200}, {'g', 100}, {'b', 50}};
+  for (const std::string pattern : {"rggb", "bggr", "gbrg", "grbg"}) {
+    cv::Mat raw(8, 10, CV_8UC1);
+    for (int r = 0; r < raw.rows; ++r) {
+      for (int c = 0; c < raw.cols; ++c) {
+        raw.at<std::uint8_t>(r, c) =
+            colour.at(pattern[static_cast<std::size_t>(2 * (r % 2) + c % 2)]);
+      }
+    }
+    const cv::Mat gray = decode(raw, "bayer_" + pattern + "8");
+    ASSERT_EQ(gray.type(), CV_8UC1);
+    ASSERT_EQ(gray.size(), raw.size());
+    for (int r = 2; r < raw.rows - 2; ++r) {
+      for (int c = 2; c < raw.cols - 2; ++c) {
+        EXPECT_NEAR(gray.at<std::uint8_t>(r, c), 124, 1) << pattern << " " << r << "," << c;
+      }
+    }
+  }
+  // YUV 4:2:2: the gray image is the Y bytes, UYVY (ROS's yuv422) or YUYV (yuv422_yuy2).
+  cv::Mat y(4, 6, CV_8UC1);
+  for (int i = 0; i < 24; ++i) y.data[i] = static_cast<std::uint8_t>(10 * i + 3);
+  for (const bool uyvy : {true, false}) {
+    cv::Mat packed(4, 6, CV_8UC2);
+    for (int r = 0; r < 4; ++r) {
+      for (int c = 0; c < 6; ++c) {
+        const std::uint8_t chroma = c % 2 == 0 ? 90 : 160;  // U on even pixels, V on odd
+        packed.at<cv::Vec2b>(r, c) = uyvy ? cv::Vec2b(chroma, y.at<std::uint8_t>(r, c))
+                                          : cv::Vec2b(y.at<std::uint8_t>(r, c), chroma);
+      }
+    }
+    EXPECT_EQ(cv::norm(decode(packed, uyvy ? "yuv422" : "yuv422_yuy2"), y, cv::NORM_INF), 0.0)
+        << uyvy;
+  }
+  try {
+    decode(cv::Mat(4, 5, CV_8UC2, cv::Scalar(0, 0)), "yuv422");
+    ADD_FAILURE() << "an odd width decoded";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "f: sensor_msgs/msg/Image message at byte 0 on /cam0: yuv422 with an odd width (5): "
+              "its pixels come in pairs");
+  }
+}
+
 TEST(Ros2Bag, AStoppedMcapRecordingIsReadUpToItsCut) {
   TempDir dir("ros2_stopped");
   const Sequence s(dir.path() / "sim");
