@@ -28,8 +28,16 @@ int bag_command(const std::vector<std::string>& args) {
   parser.add_value("output", "DIR", "the EuRoC/ASL folder to write (mav0/ inside)", true);
   parser.add_value("image-topic", "TOPIC", "the camera topic (default: the only image topic)");
   parser.add_value("imu-topic", "TOPIC", "the IMU topic (default: the only IMU topic)");
+  parser.add_value("accel-topic", "TOPIC",
+                   "an IMU published as two topics (RealSense): the accelerometer's, interpolated "
+                   "at the stamps of --gyro-topic");
+  parser.add_value("gyro-topic", "TOPIC", "an IMU published as two topics: the gyroscope's");
   parser.add_flag("quiet", "print nothing on success");
   return run_guarded("bag-to-euroc", parser, args, [&parser]() {
+    if (parser.get("accel-topic").empty() != parser.get("gyro-topic").empty() ||
+        (parser.has("accel-topic") && parser.has("imu-topic"))) {
+      throw UsageError("--accel-topic and --gyro-topic go together, without --imu-topic");
+    }
     const config::Config cfg = config::load_config(parser.get("config"));
     if (cfg.camera_source != config::CameraSource::kConfig) {
       throw config::ConfigError(parser.get("config"), "camera",
@@ -41,6 +49,8 @@ int bag_command(const std::vector<std::string>& args) {
     o.output_dir = parser.get("output");
     o.image_topic = parser.get("image-topic");
     o.imu_topic = parser.get("imu-topic");
+    o.accel_topic = parser.get("accel-topic");
+    o.gyro_topic = parser.get("gyro-topic");
     o.camera = cfg.camera;
     o.T_b_c = cfg.T_b_c.matrix();
     o.noise = cfg.imu;
@@ -54,6 +64,14 @@ int bag_command(const std::vector<std::string>& args) {
       std::snprintf(line, sizeof(line), "%s (%s): %zu samples, %.1f Hz\n", r.imu_topic.c_str(),
                     r.imu_type.c_str(), r.imu_samples, r.imu_rate_hz);
       std::cout << line;
+      if (!r.accel_topic.empty()) {
+        std::snprintf(line, sizeof(line),
+                      "%s: %zu samples, %.1f Hz, interpolated at the %zu gyroscope stamps within "
+                      "them (%zu outside)\n",
+                      r.accel_topic.c_str(), r.accel_samples, r.accel_rate_hz, r.imu_samples,
+                      r.gyro_outside_accel);
+        std::cout << line;
+      }
       if (r.cut_at) {
         std::cout << "the bag ends in a cut record at byte " << *r.cut_at
                   << " (a recording that was stopped): the messages before it are converted\n";

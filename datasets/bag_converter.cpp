@@ -1,6 +1,7 @@
 #include "datasets/bag_converter.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <filesystem>
 #include <map>
 #include <set>
@@ -50,7 +51,10 @@ std::string choose_topic(const RosRecording& bag, const std::vector<RosTopic>& t
     throw InputError(InputErrorKind::kNoData, bag.path(), 0,
                      candidates.empty()
                          ? "the bag has no " + what + " topic"
-                         : "the bag has several " + what + " topics (" + all + "): choose one");
+                         : "the bag has several " + what + " topics (" + all + "): choose one" +
+                               (what == "IMU" ? " (or an accelerometer and a gyroscope topic, for "
+                                                "an IMU published as two)"
+                                              : ""));
   }
   return *candidates.begin();
 }
@@ -63,6 +67,44 @@ double rate_hz(std::vector<std::int64_t> stamps) {
   return 1e9 / static_cast<double>(dt[dt.size() / 2]);
 }
 
+/// The gyroscope samples with the acceleration interpolated linearly at their stamps, those
+/// before the first or after the last acceleration left out (counted in *outside). An
+/// acceleration gap over ten median spacings throws: the samples in it would be invented.
+std::vector<factors::ImuSample> interpolate_acceleration(
+    const std::string& bag, const std::string& accel_topic,
+    const std::vector<factors::ImuSample>& accel, double accel_rate_hz,
+    std::vector<factors::ImuSample> gyro, std::size_t* outside) {
+  std::sort(gyro.begin(), gyro.end(), [](const factors::ImuSample& a, const factors::ImuSample& b) {
+    return a.t_ns < b.t_ns;
+  });
+  const double max_gap_s = 10.0 / accel_rate_hz;
+  std::vector<factors::ImuSample> out;
+  std::size_t j = 0;  // accel[j].t_ns <= t <= accel[j + 1].t_ns
+  for (factors::ImuSample s : gyro) {
+    if (s.t_ns < accel.front().t_ns || s.t_ns > accel.back().t_ns) {
+      ++*outside;
+      continue;
+    }
+    while (j + 2 < accel.size() && accel[j + 1].t_ns < s.t_ns) ++j;
+    const factors::ImuSample& a = accel[j];
+    const factors::ImuSample& b = accel[j + 1];
+    const double gap_s = static_cast<double>(b.t_ns - a.t_ns) * 1e-9;
+    if (gap_s > max_gap_s) {
+      char why[200];
+      std::snprintf(why, sizeof(why),
+                    "has no sample for %.3f s after %.9f s (its median spacing is %.4f s): the "
+                    "acceleration cannot be interpolated there",
+                    gap_s, static_cast<double>(a.t_ns) * 1e-9, 1.0 / accel_rate_hz);
+      throw InputError(InputErrorKind::kImuGap, bag, 0,
+                       "accelerometer topic " + accel_topic + " " + why);
+    }
+    const double w = static_cast<double>(s.t_ns - a.t_ns) / static_cast<double>(b.t_ns - a.t_ns);
+    s.acc = (1.0 - w) * a.acc + w * b.acc;
+    out.push_back(s);
+  }
+  return out;
+}
+
 }  // namespace
 
 BagConversion convert_bag_to_euroc(const BagConversionOptions& o) {
@@ -71,7 +113,19 @@ BagConversion convert_bag_to_euroc(const BagConversionOptions& o) {
   const std::vector<RosTopic> topics = bag.topics();
   BagConversion out;
   out.image_topic = choose_topic(bag, topics, o.image_topic, "image", is_image_type);
-  out.imu_topic = choose_topic(bag, topics, o.imu_topic, "IMU", is_imu_type);
+  const bool split_imu = !o.accel_topic.empty() || !o.gyro_topic.empty();
+  if (split_imu) {
+    if (o.accel_topic.empty() || o.gyro_topic.empty() || !o.imu_topic.empty() ||
+        o.accel_topic == o.gyro_topic) {
+      throw InputError(InputErrorKind::kNoData, bag.path(), 0,
+                       "an IMU published apart needs an accelerometer topic and a different "
+                       "gyroscope topic, and no IMU topic");
+    }
+    out.accel_topic = choose_topic(bag, topics, o.accel_topic, "IMU", is_imu_type);
+    out.imu_topic = choose_topic(bag, topics, o.gyro_topic, "IMU", is_imu_type);
+  } else {
+    out.imu_topic = choose_topic(bag, topics, o.imu_topic, "IMU", is_imu_type);
+  }
   for (const RosTopic& t : topics) {
     if (t.name == out.imu_topic) out.imu_type = t.type;
   }
@@ -87,8 +141,8 @@ BagConversion convert_bag_to_euroc(const BagConversionOptions& o) {
   }
 
   std::map<std::int64_t, std::string> image_at;  // stamp -> where the message is
-  std::map<std::int64_t, std::string> imu_at;
-  std::vector<factors::ImuSample> imu;
+  std::map<std::int64_t, std::string> imu_at, accel_at;
+  std::vector<factors::ImuSample> imu, accel;
   std::int64_t last_image = 0, last_imu = 0;
   const auto check_stamp = [&bag](std::int64_t stamp, const RosMessage& m,
                                   const std::map<std::int64_t, std::string>& seen) {
@@ -121,6 +175,11 @@ BagConversion convert_bag_to_euroc(const BagConversionOptions& o) {
       image_at[stamp] = m.where;
       write_png((mav0 / "cam0" / "data" / (std::to_string(stamp) + ".png")).string(), gray,
                 o.png_compression);
+    } else if (split_imu && m.topic->name == out.accel_topic && is_imu_type(m.topic->type)) {
+      const factors::ImuSample s = decode_imu(bag.path(), m);
+      check_stamp(s.t_ns, m, accel_at);
+      accel_at[s.t_ns] = m.where;
+      accel.push_back(s);
     } else if (m.topic->name == out.imu_topic && is_imu_type(m.topic->type)) {
       const factors::ImuSample s = decode_imu(bag.path(), m);
       check_stamp(s.t_ns, m, imu_at);
@@ -131,15 +190,30 @@ BagConversion convert_bag_to_euroc(const BagConversionOptions& o) {
     }
   });
   out.cut_at = bag.cut_at();
+  const auto by_stamp = [](const factors::ImuSample& a, const factors::ImuSample& b) {
+    return a.t_ns < b.t_ns;
+  };
+  if (split_imu) {
+    if (accel.size() < 2) {
+      throw InputError(InputErrorKind::kNoData, bag.path(), 0,
+                       "needs at least two acceleration samples (" + out.accel_topic + ": " +
+                           std::to_string(accel.size()) + ")");
+    }
+    std::sort(accel.begin(), accel.end(), by_stamp);
+    std::vector<std::int64_t> accel_stamps;
+    for (const auto& s : accel) accel_stamps.push_back(s.t_ns);
+    out.accel_samples = accel.size();
+    out.accel_rate_hz = rate_hz(accel_stamps);
+    imu = interpolate_acceleration(bag.path(), out.accel_topic, accel, out.accel_rate_hz, imu,
+                                   &out.gyro_outside_accel);
+  }
   if (image_at.size() < 2 || imu.size() < 2) {
     throw InputError(InputErrorKind::kNoData, bag.path(), 0,
                      "needs at least two images and two IMU samples (" + out.image_topic + ": " +
                          std::to_string(image_at.size()) + ", " + out.imu_topic + ": " +
                          std::to_string(imu.size()) + ")");
   }
-  std::sort(imu.begin(), imu.end(), [](const factors::ImuSample& a, const factors::ImuSample& b) {
-    return a.t_ns < b.t_ns;
-  });
+  std::sort(imu.begin(), imu.end(), by_stamp);
   std::vector<std::int64_t> stamps, imu_stamps;
   for (const auto& [stamp, where] : image_at) stamps.push_back(stamp);
   for (const auto& s : imu) imu_stamps.push_back(s.t_ns);
@@ -155,8 +229,12 @@ BagConversion convert_bag_to_euroc(const BagConversionOptions& o) {
   write_camera_sensor_yaml((mav0 / "cam0" / "sensor.yaml").string(), o.camera, o.T_b_c,
                            out.image_rate_hz,
                            "vins bag-to-euroc from " + out.image_topic + " in " + o.bag);
-  write_imu_sensor_yaml((mav0 / "imu0" / "sensor.yaml").string(), o.noise, out.imu_rate_hz,
-                        "vins bag-to-euroc from " + out.imu_topic + " in " + o.bag);
+  write_imu_sensor_yaml(
+      (mav0 / "imu0" / "sensor.yaml").string(), o.noise, out.imu_rate_hz,
+      "vins bag-to-euroc from " + out.imu_topic +
+          (split_imu ? " and " + out.accel_topic + " (the acceleration interpolated at its stamps)"
+                     : "") +
+          " in " + o.bag);
   return out;
 }
 

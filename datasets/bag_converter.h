@@ -17,10 +17,13 @@
 namespace vins::datasets {
 
 struct BagConversionOptions {
-  std::string bag;                     ///< the .bag, .mcap or .db3 file, or a rosbag2 folder
-  std::string output_dir;              ///< the folder to write (mav0/ inside); created
-  std::string image_topic;             ///< empty: the bag's one image topic
-  std::string imu_topic;               ///< empty: the bag's one IMU topic
+  std::string bag;          ///< the .bag, .mcap or .db3 file, or a rosbag2 folder
+  std::string output_dir;   ///< the folder to write (mav0/ inside); created
+  std::string image_topic;  ///< empty: the bag's one image topic
+  std::string imu_topic;    ///< empty: the bag's one IMU topic
+  /// An IMU published as two topics (RealSense's accel/sample and gyro/sample): both set, the
+  /// acceleration is interpolated linearly at the gyroscope's stamps (imu_topic stays empty).
+  std::string accel_topic, gyro_topic;
   frontend::CameraCalibration camera;  ///< written to cam0/sensor.yaml; its size is checked
   Eigen::Matrix4d T_b_c = Eigen::Matrix4d::Identity();  ///< camera pose in the IMU frame
   factors::ImuNoiseOptions noise;                       ///< written to imu0/sensor.yaml
@@ -29,7 +32,12 @@ struct BagConversionOptions {
 
 /// What a conversion wrote.
 struct BagConversion {
-  std::string image_topic, image_type, imu_topic, imu_type;
+  std::string image_topic, image_type, imu_topic, imu_type;  ///< imu: the gyroscope's if split
+  std::string accel_topic;                                   ///< set when the IMU was two topics
+  std::size_t accel_samples = 0;                             ///< the accelerometer topic's messages
+  double accel_rate_hz = 0.0;
+  /// Gyroscope samples before the first or after the last acceleration, left out.
+  std::size_t gyro_outside_accel = 0;
   std::size_t images = 0;
   std::size_t imu_samples = 0;
   double image_rate_hz = 0.0;  ///< from the median stamp spacing
@@ -45,7 +53,8 @@ struct BagConversion {
 /// Converts, writing each image as it is read. Throws InputError naming the bag: no such topic
 /// (listing the bag's image and IMU topics), two candidate topics, an unsupported image, an image
 /// of another size than the camera, two messages with one stamp, a zero stamp, fewer than two
-/// images or IMU samples.
+/// images or IMU samples, an accelerometer topic without its gyroscope topic (or the other way
+/// round) or with a gap the acceleration cannot be interpolated over.
 BagConversion convert_bag_to_euroc(const BagConversionOptions& options);
 
 }  // namespace vins::datasets

@@ -159,6 +159,14 @@ TEST(BagToEurocCli, ARos2BagFolderConverts) {
                 converted + ")\n");
   EXPECT_EQ(read_file(fs::path(converted) / "mav0/cam0/data.csv"),
             read_file(fs::path(sim) / "mav0/cam0/data.csv"));
+
+  const vins::test::CliResult lone =
+      run_vins("bag-to-euroc --bag " + bag.string() + " --config " + config + " --output " +
+               converted + " --accel-topic /imu0");
+  EXPECT_EQ(lone.code, 2);
+  EXPECT_EQ(lone.out,
+            "vins bag-to-euroc: --accel-topic and --gyro-topic go together, without --imu-topic "
+            "(see 'vins bag-to-euroc --help')\n");
   fs::remove_all(dir);
 }
 

@@ -265,6 +265,95 @@ TEST(RosMessage, BayerAndYuvImagesBecomeGray) {
   }
 }
 
+TEST(Ros2Bag, AnImuPublishedAsTwoTopicsIsMerged) {
+  TempDir dir("ros2_split_imu");
+  const Sequence s(dir.path() / "sim");
+  // As a RealSense publishes it: the gyroscope at 200 Hz, the accelerometer at 100 Hz (every
+  // other sample, from the second on), each a sensor_msgs/msg/Imu with the other half zero.
+  const auto& samples = s.data.imu();
+  McapTestWriter writer("zstd");
+  const std::uint16_t cam =
+      writer.channel("/camera/infra1/image_rect_raw", "sensor_msgs/msg/Image");
+  const std::uint16_t gyro = writer.channel("/camera/gyro/sample", "sensor_msgs/msg/Imu");
+  const std::uint16_t accel = writer.channel("/camera/accel/sample", "sensor_msgs/msg/Imu");
+  in_receive_order(
+      s,
+      [&](std::size_t i, std::int64_t receive_ns) {
+        const auto& image = s.data.images()[i];
+        writer.message(cam, receive_ns,
+                       vins::test::cdr_image(cv::imread(image.path, cv::IMREAD_GRAYSCALE), "mono8",
+                                             image.t_ns));
+      },
+      [&](std::size_t k, std::int64_t receive_ns) {
+        factors::ImuSample g = samples[k], a = samples[k];
+        g.acc.setZero();
+        a.gyr.setZero();
+        writer.message(gyro, receive_ns, vins::test::cdr_imu(g));
+        if (k % 2 == 1) writer.message(accel, receive_ns + 1000, vins::test::cdr_imu(a));
+      });
+  const fs::path file = dir.path() / "realsense.mcap";
+  vins::test::BagTestWriter::save(file.string(), writer.finish());
+
+  BagConversionOptions o = options_for(s, file, dir.path() / "out");
+  EXPECT_EQ(error_of(o, dir.path()),
+            "DIR/realsense.mcap: the bag has several IMU topics (/camera/accel/sample, "
+            "/camera/gyro/sample): choose one (or an accelerometer and a gyroscope topic, for an "
+            "IMU published as two)");
+  o.accel_topic = "/camera/accel/sample";
+  EXPECT_EQ(error_of(o, dir.path()),
+            "DIR/realsense.mcap: an IMU published apart needs an accelerometer topic and a "
+            "different gyroscope topic, and no IMU topic");
+  o.gyro_topic = "/camera/gyro/sample";
+  const BagConversion r = convert_bag_to_euroc(o);
+  EXPECT_EQ(r.imu_topic, "/camera/gyro/sample");
+  EXPECT_EQ(r.accel_topic, "/camera/accel/sample");
+  EXPECT_EQ(r.accel_samples, samples.size() / 2);
+  EXPECT_NEAR(r.accel_rate_hz, 100.0, 1e-9);
+  // The gyroscope samples before the first acceleration (sample 0) and after the last (an odd
+  // index) are left out.
+  const std::size_t last_accel = samples.size() % 2 == 0 ? samples.size() - 1 : samples.size() - 2;
+  EXPECT_EQ(r.gyro_outside_accel, 1 + (samples.size() - 1 - last_accel));
+  EXPECT_EQ(r.imu_samples, last_accel);
+  EXPECT_NEAR(r.imu_rate_hz, 200.0, 1e-9);
+
+  const EurocDataset back = EurocDataset::open((dir.path() / "out").string());
+  ASSERT_EQ(back.imu().size(), last_accel);
+  for (std::size_t i = 0; i < back.imu().size(); ++i) {
+    const std::size_t k = i + 1;
+    ASSERT_EQ(back.imu()[i].t_ns, samples[k].t_ns);
+    ASSERT_EQ(back.imu()[i].gyr, samples[k].gyr);
+    // Where an acceleration was published it is kept; between two it is their midpoint.
+    const Eigen::Vector3d expected =
+        k % 2 == 1 ? samples[k].acc
+                   : Eigen::Vector3d(0.5 * (samples[k - 1].acc + samples[k + 1].acc));
+    ASSERT_LT((back.imu()[i].acc - expected).norm(), 1e-12) << k;
+  }
+
+  // An accelerometer that stops for a while: its gap is not filled in.
+  McapTestWriter gap_writer;
+  gap_writer.channel("/cam0", "sensor_msgs/msg/Image");
+  const std::uint16_t g2 = gap_writer.channel("/gyro", "sensor_msgs/msg/Imu");
+  const std::uint16_t a2 = gap_writer.channel("/accel", "sensor_msgs/msg/Imu");
+  for (std::size_t k = 0; k < 100; ++k) {
+    gap_writer.message(g2, samples[k].t_ns, vins::test::cdr_imu(samples[k]));
+    if (k % 2 == 1 && (k < 40 || k > 70)) {
+      gap_writer.message(a2, samples[k].t_ns, vins::test::cdr_imu(samples[k]));
+    }
+  }
+  vins::test::BagTestWriter::save(file.string(), gap_writer.finish());
+  BagConversionOptions gap = options_for(s, file, dir.path() / "gap");
+  gap.image_topic = "/cam0";
+  gap.accel_topic = "/accel";
+  gap.gyro_topic = "/gyro";
+  char expected[300];
+  std::snprintf(expected, sizeof(expected),
+                "DIR/realsense.mcap: accelerometer topic /accel has no sample for 0.160 s after "
+                "%.9f s (its median spacing is 0.0100 s): the acceleration cannot be interpolated "
+                "there",
+                static_cast<double>(samples[39].t_ns) * 1e-9);
+  EXPECT_EQ(error_of(gap, dir.path()), expected);
+}
+
 TEST(Ros2Bag, AStoppedMcapRecordingIsReadUpToItsCut) {
   TempDir dir("ros2_stopped");
   const Sequence s(dir.path() / "sim");
