@@ -1,16 +1,21 @@
 #include "datasets/decompress.h"
 
 #include <bzlib.h>
-#include <lz4.h>
 #include <lz4frame.h>
+#define ZSTD_STATIC_LINKING_ONLY  // ZSTD_decompressBound
 #include <zstd.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <memory>
 
 namespace vins::datasets {
 
 namespace {
+
+/// Output is produced in blocks of this size and appended, so that memory follows what the
+/// data really holds, not what a header claims.
+constexpr std::size_t kBlock = std::size_t{1} << 18;
 
 std::string too_large(std::size_t size) {
   return "claims " + std::to_string(size) + " bytes uncompressed (at most " +
@@ -21,72 +26,105 @@ std::string wrong_size(std::size_t got, std::size_t size) {
   return "decompresses to " + std::to_string(got) + " bytes, not its " + std::to_string(size);
 }
 
+std::string more_than(std::size_t size) {
+  return "decompresses to more than its " + std::to_string(size) + " bytes";
+}
+
+/// Room for what a claim of `size` bytes may need, without trusting a large claim.
+void reserve(std::vector<std::uint8_t>* out, std::size_t size, std::size_t n) {
+  out->clear();
+  out->reserve(std::min(size, 8 * n + kBlock));
+}
+
 }  // namespace
 
 std::string decompress_bz2(const std::uint8_t* in, std::size_t n, std::size_t size,
                            std::vector<std::uint8_t>* out) {
   if (size > kMaxUncompressedBytes) return too_large(size);
-  out->assign(size, 0);
-  auto produced = static_cast<unsigned int>(size);
-  const int rc = BZ2_bzBuffToBuffDecompress(reinterpret_cast<char*>(out->data()), &produced,
-                                            const_cast<char*>(reinterpret_cast<const char*>(in)),
-                                            static_cast<unsigned int>(n), 0, 0);
-  if (rc != BZ_OK || produced != size) {
+  reserve(out, size, n);
+  bz_stream s{};
+  if (BZ2_bzDecompressInit(&s, 0, 0) != BZ_OK) return "cannot start a bzip2 decompression";
+  const std::unique_ptr<bz_stream, int (*)(bz_stream*)> end(&s, BZ2_bzDecompressEnd);
+  s.next_in = const_cast<char*>(reinterpret_cast<const char*>(in));
+  s.avail_in = static_cast<unsigned int>(n);
+  std::vector<std::uint8_t> block(kBlock);
+  int rc = BZ_OK;
+  while (rc == BZ_OK) {
+    s.next_out = reinterpret_cast<char*>(block.data());
+    s.avail_out = static_cast<unsigned int>(block.size());
+    rc = BZ2_bzDecompress(&s);
+    out->insert(out->end(), block.data(), block.data() + (block.size() - s.avail_out));
+    if (out->size() > size) return more_than(size);
+    if (rc == BZ_OK && s.avail_in == 0 && s.avail_out != 0) rc = BZ_UNEXPECTED_EOF;
+  }
+  if (rc != BZ_STREAM_END) {
     return "does not decompress to its " + std::to_string(size) + " bytes (bzip2 error " +
            std::to_string(rc) + ")";
   }
+  if (s.avail_in != 0) return "has " + std::to_string(s.avail_in) + " bytes after its bz2 stream";
+  if (out->size() != size) return wrong_size(out->size(), size);
   return "";
 }
 
 std::string decompress_lz4(const std::uint8_t* in, std::size_t n, std::size_t size,
                            std::vector<std::uint8_t>* out) {
   if (size > kMaxUncompressedBytes) return too_large(size);
-  out->assign(size, 0);
-  const bool framed = n >= 4 && in[0] == 0x04 && in[1] == 0x22 && in[2] == 0x4d && in[3] == 0x18;
-  if (!framed) {
-    const int got =
-        LZ4_decompress_safe(reinterpret_cast<const char*>(in), reinterpret_cast<char*>(out->data()),
-                            static_cast<int>(n), static_cast<int>(size));
-    if (got < 0) return "does not decompress (a damaged LZ4 block)";
-    if (static_cast<std::size_t>(got) != size)
-      return wrong_size(static_cast<std::size_t>(got), size);
-    return "";
+  // An LZ4 sequence expands at most 255-fold, plus a frame's few bytes of framing.
+  if (size > 255 * n + 64) {
+    return "claims " + std::to_string(size) + " bytes uncompressed, more than its " +
+           std::to_string(n) + " bytes of LZ4 can hold";
   }
+  reserve(out, size, n);
   LZ4F_dctx* raw = nullptr;
   if (LZ4F_isError(LZ4F_createDecompressionContext(&raw, LZ4F_VERSION))) {
     return "cannot start an LZ4 decompression";
   }
   const std::unique_ptr<LZ4F_dctx, decltype(&LZ4F_freeDecompressionContext)> dctx(
       raw, LZ4F_freeDecompressionContext);
-  out->resize(size + 1);  // one byte more, where a frame holding more than `size` shows
-  std::size_t in_at = 0, out_at = 0, hint = 1;
-  while (hint != 0 && in_at < n && out_at <= size) {
+  std::vector<std::uint8_t> block(kBlock);
+  std::size_t in_at = 0, hint = 1;
+  while (hint != 0 && in_at < n) {
     std::size_t in_n = n - in_at;
-    std::size_t out_n = size + 1 - out_at;
-    hint = LZ4F_decompress(dctx.get(), out->data() + out_at, &out_n, in + in_at, &in_n, nullptr);
+    std::size_t out_n = block.size();
+    hint = LZ4F_decompress(dctx.get(), block.data(), &out_n, in + in_at, &in_n, nullptr);
     if (LZ4F_isError(hint)) {
       return std::string("does not decompress (LZ4 frame: ") + LZ4F_getErrorName(hint) + ")";
     }
     in_at += in_n;
-    out_at += out_n;
+    out->insert(out->end(), block.data(), block.data() + out_n);
+    if (out->size() > size) return more_than(size);
   }
-  if (out_at > size) return "decompresses to more than its " + std::to_string(size) + " bytes";
   if (hint != 0) return "does not decompress (LZ4 frame cut short)";
-  if (out_at != size) return wrong_size(out_at, size);
-  out->resize(size);
+  if (in_at != n) return "has " + std::to_string(n - in_at) + " bytes after its LZ4 frame";
+  if (out->size() != size) return wrong_size(out->size(), size);
   return "";
 }
 
 std::string decompress_zstd(const std::uint8_t* in, std::size_t n, std::size_t size,
                             std::vector<std::uint8_t>* out) {
   if (size != SIZE_MAX && size > kMaxUncompressedBytes) return too_large(size);
+  // What the frames can hold at most (from their headers and block counts).
+  const unsigned long long can_hold = ZSTD_decompressBound(in, n);
+  if (ZSTD_isError(can_hold) == 0 && size != SIZE_MAX && size > can_hold) {
+    return "claims " + std::to_string(size) + " bytes uncompressed, more than its " +
+           std::to_string(n) + " bytes of zstd can hold";
+  }
+  const std::size_t bound =
+      size != SIZE_MAX
+          ? size
+          : static_cast<std::size_t>(std::min<unsigned long long>(
+                kMaxUncompressedBytes, ZSTD_isError(can_hold) ? kMaxUncompressedBytes : can_hold));
   const std::unique_ptr<ZSTD_DCtx, decltype(&ZSTD_freeDCtx)> dctx(ZSTD_createDCtx(), ZSTD_freeDCtx);
   if (!dctx) return "cannot start a zstd decompression";
-  out->clear();
-  out->reserve(size != SIZE_MAX ? size : 4 * n);
+  const unsigned long long content = ZSTD_getFrameContentSize(in, n);
+  if (content <= bound) {
+    out->clear();
+    out->reserve(static_cast<std::size_t>(content));
+  } else {
+    reserve(out, bound, n);
+  }
   ZSTD_inBuffer input{in, n, 0};
   std::vector<std::uint8_t> block(ZSTD_DStreamOutSize());
-  const std::size_t bound = size != SIZE_MAX ? size : kMaxUncompressedBytes;
   std::size_t left = 0;
   for (;;) {
     ZSTD_outBuffer output{block.data(), block.size(), 0};
@@ -95,10 +133,7 @@ std::string decompress_zstd(const std::uint8_t* in, std::size_t n, std::size_t s
       return std::string("does not decompress (zstd: ") + ZSTD_getErrorName(left) + ")";
     }
     out->insert(out->end(), block.data(), block.data() + output.pos);
-    if (out->size() > bound) {
-      return size != SIZE_MAX ? "decompresses to more than its " + std::to_string(size) + " bytes"
-                              : too_large(out->size());
-    }
+    if (out->size() > bound) return size != SIZE_MAX ? more_than(size) : too_large(out->size());
     // Done when the input is used up and the decoder did not stop for room.
     if (input.pos == input.size && output.pos < output.size) break;
   }

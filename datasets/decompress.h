@@ -14,12 +14,13 @@ namespace vins::datasets {
 /// 768 kB, a 20 Mpx colour image 60 MB).
 constexpr std::size_t kMaxUncompressedBytes = std::size_t{1} << 30;
 
-/// Decompresses n bytes that hold exactly `size` bytes uncompressed into *out.
+/// Decompresses n bytes that hold exactly `size` bytes uncompressed into *out, one bz2 stream.
+/// Every decompressor grows its output as the data produces it, so a size claimed in a
+/// damaged header costs no memory.
 std::string decompress_bz2(const std::uint8_t* in, std::size_t n, std::size_t size,
                            std::vector<std::uint8_t>* out);
 
-/// An LZ4 frame (what roslz4 and MCAP write), or a raw LZ4 block when the bytes do not start
-/// with the frame's magic number.
+/// One LZ4 frame (what roslz4 and MCAP write), nothing after it.
 std::string decompress_lz4(const std::uint8_t* in, std::size_t n, std::size_t size,
                            std::vector<std::uint8_t>* out);
 

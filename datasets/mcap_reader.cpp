@@ -21,6 +21,9 @@ constexpr std::uint8_t kOpChunk = 0x06;
 constexpr std::uint8_t kOpDataEnd = 0x0f;
 constexpr std::size_t kRecordPrefix = 9;  // opcode, uint64 content length
 constexpr std::size_t kFooterContent = 8 + 8 + 4;
+/// A record the reader holds in memory at most: a chunk of the largest uncompressed size, with
+/// room for its fields.
+constexpr std::uint64_t kMaxRecordBytes = kMaxUncompressedBytes + (std::uint64_t{1} << 20);
 
 template <typename T>
 T le(const std::uint8_t* p) {
@@ -119,6 +122,11 @@ McapReader::McapReader(const std::string& path) : path_(path), in_(path, std::io
   Record header;
   if (!next(&header) || header.op != kOpHeader) fail(8, "expected the Header record");
   first_record_ = static_cast<std::uint64_t>(in_.tellg());
+  if (summary_start_ != 0 && summary_start_ < first_record_) {
+    fail(size_ - (kRecordPrefix + kFooterContent + 8), "the footer's summary_start " +
+                                                           std::to_string(summary_start_) +
+                                                           " is before the first record");
+  }
 }
 
 void McapReader::fail(std::uint64_t offset, const std::string& message) const {
@@ -154,6 +162,11 @@ bool McapReader::next(Record* record) {
     in_.seekg(static_cast<std::streamoff>(length), std::ios::cur);
     return true;
   }
+  if (length > kMaxRecordBytes) {
+    fail(offset, "a " + std::string(record_name(record->op)) + " record of " +
+                     std::to_string(length) + " bytes (at most " + std::to_string(kMaxRecordBytes) +
+                     ")");
+  }
   record->content.resize(length);
   in_.read(reinterpret_cast<char*>(record->content.data()), static_cast<std::streamsize>(length));
   if (!in_) fail(offset, "cannot read the record");
@@ -178,6 +191,12 @@ void McapReader::handle(std::uint8_t op, const std::uint8_t* p, std::size_t n, s
     if (schema != 0) {
       const auto found = schemas_.find(schema);
       if (found == schemas_.end()) {
+        // A summary may repeat the channels without their schemas (the mcap writers'
+        // noRepeatedSchemas): the data section has them.
+        if (visit == nullptr) {
+          summary_incomplete_ = true;
+          return;
+        }
         fail(offset, "channel " + topic.name + " refers to schema " + std::to_string(schema) +
                          " before its Schema record");
       }
@@ -200,6 +219,7 @@ void McapReader::handle(std::uint8_t op, const std::uint8_t* p, std::size_t n, s
     m.data = p + f.at();
     m.size = f.left();
     m.where = "at byte " + std::to_string(offset);
+    inflate_message(path_, &m, &inflated_);  // rosbag2's compression_mode message
     (*visit)(m);
   }
 }
@@ -237,8 +257,8 @@ void McapReader::parse_chunk(const Record& chunk,
                            "': vins reads uncompressed, zstd and lz4 chunks");
   }
   if (crc != 0) {
-    const auto actual =
-        static_cast<std::uint32_t>(crc32(crc32(0L, Z_NULL, 0), records, static_cast<uInt>(size)));
+    const auto actual = static_cast<std::uint32_t>(
+        crc32_z(crc32(0L, Z_NULL, 0), records, static_cast<z_size_t>(size)));
     if (actual != crc) {
       fail(chunk.offset, "a chunk whose records fail their CRC (damaged file)");
     }
@@ -268,7 +288,10 @@ std::vector<RosTopic> McapReader::topics() {
       handle(record.op, record.content.data(), record.content.size(), record.offset, nullptr);
     }
   }
-  if (channels_.empty()) for_each_message([](const RosMessage&) {});
+  if (channels_.empty() || summary_incomplete_) {
+    channels_.clear();
+    for_each_message([](const RosMessage&) {});
+  }
   std::vector<RosTopic> out;
   for (const auto& [id, topic] : channels_) out.push_back(topic);
   return out;

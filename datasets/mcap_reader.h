@@ -37,8 +37,7 @@ class McapReader : public RosRecording {
   /// The next record; false at the end of the file, or at a cut record of a file without a
   /// footer (cut_at_ set).
   bool next(Record* record);
-  /// The records of a chunk's (uncompressed) records field; records_offset: where that field
-  /// is in the file when it is the file's own bytes.
+  /// The records of a chunk, decompressed and CRC-checked.
   void parse_chunk(const Record& chunk, const std::function<void(const RosMessage&)>* visit);
   /// Schema, Channel and Message records; others are skipped.
   void handle(std::uint8_t op, const std::uint8_t* p, std::size_t n, std::uint64_t offset,
@@ -48,9 +47,11 @@ class McapReader : public RosRecording {
   std::string path_;
   std::ifstream in_;
   std::uint64_t size_ = 0;
-  std::uint64_t first_record_ = 0;   ///< the record after the Header
-  std::uint64_t summary_start_ = 0;  ///< from the footer (0: no summary section or no footer)
-  bool has_footer_ = false;          ///< the file ends in a footer and the magic
+  std::uint64_t first_record_ = 0;      ///< the record after the Header
+  std::uint64_t summary_start_ = 0;     ///< from the footer (0: no summary section or no footer)
+  bool has_footer_ = false;             ///< the file ends in a footer and the magic
+  bool summary_incomplete_ = false;     ///< its summary has channels whose schemas it lacks
+  std::vector<std::uint8_t> inflated_;  ///< a zstd-compressed message, decompressed
   std::optional<std::uint64_t> cut_at_;
   std::map<std::uint16_t, std::string> schemas_;  ///< schema id -> its name (the message type)
   std::map<std::uint16_t, RosTopic> channels_;

@@ -8,6 +8,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "datasets/decompress.h"
 #include "datasets/input_error.h"
 
 namespace vins::datasets {
@@ -124,6 +125,17 @@ std::string ros1_type_name(const std::string& type) {
   return at == std::string::npos ? type : type.substr(0, at) + type.substr(at + 4);
 }
 
+void inflate_message(const std::string& path, RosMessage* m, std::vector<std::uint8_t>* buffer) {
+  if (!is_zstd_frame(m->data, m->size)) return;
+  const std::string error = decompress_zstd(m->data, m->size, SIZE_MAX, buffer);
+  if (!error.empty()) {
+    throw InputError(InputErrorKind::kMalformedRow, path, 0,
+                     m->topic->name + " message " + m->where + ": compressed with zstd, " + error);
+  }
+  m->data = buffer->data();
+  m->size = buffer->size();
+}
+
 factors::ImuSample decode_imu(const std::string& path, const RosMessage& message) {
   MessageCursor c(path, message);
   factors::ImuSample s;
@@ -143,8 +155,14 @@ cv::Mat decode_gray_image(const std::string& path, const RosMessage& message,
   if (ros1_type_name(message.topic->type) == "sensor_msgs/CompressedImage") {
     const std::string format = c.string();
     const auto [p, n] = c.bytes();
+    if (n == 0) c.fail("the " + format + " image is empty");
     const cv::Mat encoded(1, static_cast<int>(n), CV_8UC1, const_cast<std::uint8_t*>(p));
-    cv::Mat gray = cv::imdecode(encoded, cv::IMREAD_GRAYSCALE);
+    cv::Mat gray;
+    try {
+      gray = cv::imdecode(encoded, cv::IMREAD_GRAYSCALE);
+    } catch (const cv::Exception&) {
+      gray.release();  // OpenCV's decoders throw on some damaged data: as undecodable
+    }
     if (gray.empty()) c.fail("the " + format + " image does not decode");
     return gray;
   }

@@ -62,6 +62,11 @@ class RosRecording {
 /// missing path or another kind of file.
 std::unique_ptr<RosRecording> open_ros_recording(const std::string& path);
 
+/// rosbag2's compression_mode message stores each message as a zstd frame: when `m`'s data is
+/// one, it is decompressed into *buffer and `m` points there. Throws InputError naming `path`
+/// when the frame does not decompress.
+void inflate_message(const std::string& path, RosMessage* m, std::vector<std::uint8_t>* buffer);
+
 /// sensor_msgs/Imu: angular velocity and linear acceleration at the header stamp. Throws
 /// InputError (naming the file and the message) for a message that is too short.
 factors::ImuSample decode_imu(const std::string& path, const RosMessage& message);

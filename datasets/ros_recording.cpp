@@ -18,7 +18,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-/// A rosbag2 bag split into several files: their messages one file after the other.
+/// A rosbag2 bag split into several files: their messages one file after the other, each
+/// named by its file.
 class SplitRecording : public RosRecording {
  public:
   SplitRecording(std::string path, std::vector<std::unique_ptr<RosRecording>> files)
@@ -35,7 +36,20 @@ class SplitRecording : public RosRecording {
     return out;
   }
   void for_each_message(const std::function<void(const RosMessage&)>& visit) override {
-    for (const auto& file : files_) file->for_each_message(visit);
+    for (std::size_t i = 0; i < files_.size(); ++i) {
+      const std::string name = fs::path(files_[i]->path()).filename().string();
+      files_[i]->for_each_message([&](const RosMessage& m) {
+        RosMessage named = m;
+        named.where = "in " + name + " " + m.where;
+        visit(named);
+      });
+      // The recorder goes on to the next file only once a file is complete.
+      if (i + 1 < files_.size() && files_[i]->cut_at()) {
+        throw InputError(InputErrorKind::kMalformedRow, files_[i]->path(), 0,
+                         "cut at byte " + std::to_string(*files_[i]->cut_at()) +
+                             ", yet later files of the bag follow (a damaged copy?)");
+      }
+    }
   }
   std::optional<std::uint64_t> cut_at() const override { return files_.back()->cut_at(); }
 
@@ -43,6 +57,37 @@ class SplitRecording : public RosRecording {
   std::string path_;
   std::vector<std::unique_ptr<RosRecording>> files_;
 };
+
+/// The file list of a rosbag2 folder's metadata.yaml (its relative_file_paths), empty when it
+/// has none. A small reader of that one key: rosbag2 writes it as a block list.
+std::vector<std::string> listed_files(const fs::path& metadata) {
+  std::ifstream in(metadata);
+  std::vector<std::string> files;
+  std::string line;
+  std::size_t key_indent = std::string::npos;
+  while (std::getline(in, line)) {
+    const std::size_t indent = line.find_first_not_of(' ');
+    if (indent == std::string::npos) continue;
+    if (key_indent == std::string::npos) {
+      if (line.compare(indent, 20, "relative_file_paths:") == 0) key_indent = indent;
+      continue;
+    }
+    if (indent < key_indent || line[indent] != '-') {
+      if (indent <= key_indent) break;
+      continue;
+    }
+    const std::size_t start = line.find_first_not_of(' ', indent + 1);
+    if (start == std::string::npos) continue;
+    std::string file = line.substr(start);
+    while (!file.empty() && (file.back() == ' ' || file.back() == '\r')) file.pop_back();
+    if (file.size() >= 2 && (file.front() == '"' || file.front() == '\'') &&
+        file.back() == file.front()) {
+      file = file.substr(1, file.size() - 2);
+    }
+    files.push_back(file);
+  }
+  return files;
+}
 
 bool has_suffix(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() &&
@@ -94,20 +139,32 @@ std::unique_ptr<RosRecording> open_ros_recording(const std::string& path) {
     throw InputError(InputErrorKind::kMissingPath, path, 0, "no such file or folder");
   }
   if (!fs::is_directory(path, ec)) return open_file(path);
+  // The files metadata.yaml lists, in its order; without one, the folder's bag files.
   std::vector<fs::path> files;
-  for (const auto& entry : fs::directory_iterator(path, ec)) {
-    const std::string name = entry.path().filename().string();
-    if (has_suffix(name, ".mcap") || has_suffix(name, ".db3") || has_suffix(name, ".mcap.zstd") ||
-        has_suffix(name, ".db3.zstd")) {
-      files.push_back(entry.path());
+  const fs::path metadata = fs::path(path) / "metadata.yaml";
+  for (const std::string& name : listed_files(metadata)) {
+    if (!fs::exists(fs::path(path) / name, ec)) {
+      throw InputError(InputErrorKind::kMissingPath, metadata.string(), 0,
+                       "lists " + name + ", which the folder does not have");
     }
+    files.push_back(fs::path(path) / name);
+  }
+  if (files.empty()) {
+    for (const auto& entry : fs::directory_iterator(path, ec)) {
+      const std::string name = entry.path().filename().string();
+      if (name[0] == '.') continue;  // hidden, e.g. macOS's ._ files
+      if (has_suffix(name, ".mcap") || has_suffix(name, ".db3") || has_suffix(name, ".mcap.zstd") ||
+          has_suffix(name, ".db3.zstd")) {
+        files.push_back(entry.path());
+      }
+    }
+    std::sort(files.begin(), files.end(),
+              [](const fs::path& a, const fs::path& b) { return split_order(a) < split_order(b); });
   }
   if (files.empty()) {
     throw InputError(InputErrorKind::kMissingPath, path, 0,
                      "a folder without .mcap or .db3 files (not a rosbag2 bag)");
   }
-  std::sort(files.begin(), files.end(),
-            [](const fs::path& a, const fs::path& b) { return split_order(a) < split_order(b); });
   std::vector<std::unique_ptr<RosRecording>> readers;
   for (const fs::path& file : files) readers.push_back(open_file(file.string()));
   if (readers.size() == 1) return std::move(readers.front());

@@ -4,7 +4,6 @@
 
 #include <algorithm>
 
-#include "datasets/decompress.h"
 #include "datasets/input_error.h"
 
 namespace vins::datasets {
@@ -75,14 +74,7 @@ void SqliteBagReader::for_each_message(const std::function<void(const RosMessage
     m.receive_ns = sqlite3_column_int64(raw, 2);
     m.data = static_cast<const std::uint8_t*>(sqlite3_column_blob(raw, 3));
     m.size = static_cast<std::size_t>(sqlite3_column_bytes(raw, 3));
-    if (is_zstd_frame(m.data, m.size)) {
-      const std::string error = decompress_zstd(m.data, m.size, SIZE_MAX, &inflated);
-      if (!error.empty()) {
-        fail(m.topic->name + " message " + m.where + ": compressed with zstd, " + error);
-      }
-      m.data = inflated.data();
-      m.size = inflated.size();
-    }
+    inflate_message(path_, &m, &inflated);
     visit(m);
   }
   if (rc != SQLITE_DONE) fail("reading the messages table: " + std::string(sqlite3_errmsg(db_)));

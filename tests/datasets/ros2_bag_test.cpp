@@ -4,6 +4,8 @@
 // up to its cut; one-line errors for damaged or unusable files.
 #include <gtest/gtest.h>
 
+#include <bzlib.h>
+
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -15,6 +17,7 @@
 #include "datasets/bag_converter.h"
 #include "datasets/bag_fixture.h"
 #include "datasets/bag_test_writer.h"
+#include "datasets/decompress.h"
 #include "datasets/euroc_fixture.h"
 #include "datasets/input_error.h"
 #include "datasets/ros2_test_writer.h"
@@ -211,6 +214,64 @@ TEST(Ros2Bag, CdrAndXcdr2MessagesDecodeAlike) {
   EXPECT_EQ(stamp, 7000000001);
 }
 
+TEST(Decompress, OutputFollowsTheDataNotTheClaims) {
+  Bytes data(100000);
+  for (std::size_t i = 0; i < data.size(); ++i) data[i] = static_cast<std::uint8_t>(i * i % 251);
+  LZ4F_preferences_t prefs{};
+  Bytes lz4(LZ4F_compressFrameBound(data.size(), &prefs));
+  lz4.resize(LZ4F_compressFrame(lz4.data(), lz4.size(), data.data(), data.size(), &prefs));
+  Bytes zst(ZSTD_compressBound(data.size()));
+  zst.resize(ZSTD_compress(zst.data(), zst.size(), data.data(), data.size(), 3));
+  Bytes bz(data.size() + 1000);
+  auto bz_n = static_cast<unsigned int>(bz.size());
+  BZ2_bzBuffToBuffCompress(reinterpret_cast<char*>(bz.data()), &bz_n,
+                           reinterpret_cast<char*>(data.data()),
+                           static_cast<unsigned int>(data.size()), 9, 0, 0);
+  bz.resize(bz_n);
+  std::vector<std::uint8_t> out;
+  EXPECT_EQ(decompress_lz4(lz4.data(), lz4.size(), data.size(), &out), "");
+  EXPECT_EQ(out, data);
+  EXPECT_EQ(decompress_zstd(zst.data(), zst.size(), data.size(), &out), "");
+  EXPECT_EQ(out, data);
+  EXPECT_EQ(decompress_zstd(zst.data(), zst.size(), SIZE_MAX, &out), "");
+  EXPECT_EQ(out, data);
+  EXPECT_EQ(decompress_bz2(bz.data(), bz.size(), data.size(), &out), "");
+  EXPECT_EQ(out, data);
+
+  // A damaged size claim costs no memory: a 1 GiB claim from a few bytes fails at once.
+  const std::size_t gib = kMaxUncompressedBytes;
+  EXPECT_EQ(decompress_lz4(lz4.data(), 100, gib, &out),
+            "claims 1073741824 bytes uncompressed, more than its 100 bytes of LZ4 can hold");
+  EXPECT_EQ(decompress_zstd(zst.data(), zst.size(), gib, &out),
+            "claims 1073741824 bytes uncompressed, more than its " + std::to_string(zst.size()) +
+                " bytes of zstd can hold");
+  EXPECT_EQ(decompress_bz2(bz.data(), bz.size(), gib, &out),
+            "decompresses to 100000 bytes, not its 1073741824");
+  EXPECT_LT(out.capacity(), std::size_t{8} << 20);
+  EXPECT_EQ(decompress_lz4(lz4.data(), lz4.size(), data.size() - 1, &out),
+            "decompresses to more than its 99999 bytes");
+
+  // Bytes after the data, data cut short.
+  Bytes longer = lz4;
+  longer.insert(longer.end(), 8, 0x55);
+  EXPECT_EQ(decompress_lz4(longer.data(), longer.size(), data.size(), &out),
+            "has 8 bytes after its LZ4 frame");
+  EXPECT_EQ(decompress_lz4(lz4.data(), lz4.size() - 10, data.size(), &out),
+            "does not decompress (LZ4 frame cut short)");
+  Bytes bz_longer = bz;
+  bz_longer.insert(bz_longer.end(), 3, 0x55);
+  EXPECT_EQ(decompress_bz2(bz_longer.data(), bz_longer.size(), data.size(), &out),
+            "has 3 bytes after its bz2 stream");
+  EXPECT_EQ(decompress_bz2(bz.data(), bz.size() - 10, data.size(), &out),
+            "does not decompress to its 100000 bytes (bzip2 error -7)");
+  EXPECT_EQ(decompress_zstd(zst.data(), zst.size() - 10, data.size(), &out),
+            "does not decompress (zstd frame cut short)");
+  Bytes not_lz4 = lz4;
+  not_lz4[0] ^= 0xff;
+  EXPECT_EQ(decompress_lz4(not_lz4.data(), not_lz4.size(), data.size(), &out),
+            "does not decompress (LZ4 frame: ERROR_frameType_unknown)");
+}
+
 TEST(RosMessage, BayerAndYuvImagesBecomeGray) {
   const RosTopic topic{"/cam0", "sensor_msgs/msg/Image", "cdr"};
   const auto decode = [&topic](const cv::Mat& raw, const std::string& encoding) {
@@ -367,6 +428,95 @@ TEST(Ros2Bag, AStoppedMcapRecordingIsReadUpToItsCut) {
   EXPECT_LT(*r.cut_at, cut.size());
   EXPECT_GT(r.images, 10u);
   EXPECT_LT(r.images, s.data.images().size());
+  // Every message before the cut chunk is converted: the output is the start of the whole's.
+  vins::test::BagTestWriter::save((dir.path() / "whole.mcap").string(), whole);
+  convert_bag_to_euroc(options_for(s, dir.path() / "whole.mcap", dir.path() / "whole"));
+  for (const char* csv : {"mav0/imu0/data.csv", "mav0/cam0/data.csv"}) {
+    const std::string part = testing::read_text(dir.path() / "out" / csv);
+    const std::string all = testing::read_text(dir.path() / "whole" / csv);
+    EXPECT_EQ(all.substr(0, part.size()), part) << csv;
+    EXPECT_LT(part.size(), all.size()) << csv;
+  }
+}
+
+TEST(Ros2Bag, TheSummaryNamesTheTopicsAndMayLackTheSchemas) {
+  TempDir dir("ros2_summary");
+  const Sequence s(dir.path() / "sim");
+  const fs::path file = dir.path() / "b.mcap";
+  // The topics come from the summary alone: with the first chunk damaged, they are listed, and
+  // reading the messages then fails at the chunk.
+  Bytes damaged = mcap_of(s);
+  damaged[42 + 400] ^= 0xff;
+  vins::test::BagTestWriter::save(file.string(), damaged);
+  const std::unique_ptr<RosRecording> bag = open_ros_recording(file.string());
+  ASSERT_EQ(bag->topics().size(), 2u);
+  EXPECT_EQ(bag->topics()[0].type, "sensor_msgs/msg/Image");
+  EXPECT_THROW(bag->for_each_message([](const RosMessage&) {}), InputError);
+
+  // A summary with the channels but not their schemas (mcap's noRepeatedSchemas): the topics
+  // are taken from the data section.
+  McapTestWriter writer("zstd");
+  writer.summary_schemas = false;
+  vins::test::BagTestWriter::save(file.string(), mcap_of(s, writer));
+  const auto reference = ros1_reference(s, dir.path());
+  const BagConversion r = convert_bag_to_euroc(options_for(s, file, dir.path() / "out"));
+  EXPECT_EQ(r.image_type, "sensor_msgs/msg/Image");
+  EXPECT_EQ(differences(files_of(dir.path() / "out"), reference), "");
+
+  // Messages compressed one by one (rosbag2's compression_mode message in an MCAP file).
+  McapTestWriter per_message;
+  per_message.zstd_messages = true;
+  vins::test::BagTestWriter::save(file.string(), mcap_of(s, per_message));
+  convert_bag_to_euroc(options_for(s, file, dir.path() / "per_message"));
+  EXPECT_EQ(differences(files_of(dir.path() / "per_message"), reference), "");
+}
+
+TEST(Ros2Bag, ASplitFolderIsReadInTheOrderItsMetadataLists) {
+  TempDir dir("ros2_split");
+  const Sequence s(dir.path() / "sim");
+  const auto reference = ros1_reference(s, dir.path());
+  const fs::path bag = dir.path() / "bag";
+  fs::create_directories(bag);
+  const std::size_t n = s.data.images().size() + s.data.imu().size();
+  const Bytes first = mcap_of(s, McapTestWriter("zstd"), true, 0, n / 2);
+  vins::test::BagTestWriter::save((bag / "run_b.mcap").string(), first);
+  vins::test::BagTestWriter::save((bag / "run_a.mcap").string(),
+                                  mcap_of(s, McapTestWriter("zstd"), true, n / 2));
+  // Files the metadata does not list are not read: an old recording, a macOS resource fork.
+  vins::test::BagTestWriter::save((bag / "old.mcap").string(), Bytes{'x'});
+  vins::test::BagTestWriter::save((bag / "._run_b.mcap").string(), Bytes{'x'});
+  std::ofstream(bag / "metadata.yaml") << "rosbag2_bagfile_information:\n"
+                                          "  version: 8\n"
+                                          "  storage_identifier: mcap\n"
+                                          "  relative_file_paths:\n"
+                                          "    - run_b.mcap\n"
+                                          "    - \"run_a.mcap\"\n"
+                                          "  duration:\n"
+                                          "    nanoseconds: 1500000000\n";
+  const BagConversion r = convert_bag_to_euroc(options_for(s, bag, dir.path() / "out"));
+  EXPECT_EQ(r.reordered, 0u);
+  EXPECT_EQ(differences(files_of(dir.path() / "out"), reference), "");
+
+  const BagConversionOptions o = options_for(s, bag, dir.path() / "out2");
+  // Messages are named by their file.
+  vins::test::BagTestWriter::save((bag / "run_a.mcap").string(),
+                                  mcap_of(s, McapTestWriter(), true, n / 2 - 1));
+  const std::string twice = error_of(o, dir.path());
+  EXPECT_EQ(twice.substr(0, twice.find(" at byte")), "DIR/bag: /imu0 message in run_a.mcap");
+  EXPECT_NE(twice.find("is also the stamp of the message in run_b.mcap at byte "),
+            std::string::npos)
+      << twice;
+  // A file cut short before the last one: a damaged copy, not a stopped recording.
+  vins::test::BagTestWriter::save((bag / "run_b.mcap").string(),
+                                  Bytes(first.begin(), first.end() - 2000));
+  const std::string cut = error_of(o, dir.path());
+  EXPECT_EQ(cut.substr(0, 27), "DIR/bag/run_b.mcap: cut at ");
+  EXPECT_EQ(cut.substr(cut.find(", yet")), ", yet later files of the bag follow (a damaged copy?)");
+  std::ofstream(bag / "metadata.yaml") << "rosbag2_bagfile_information:\n"
+                                          "  relative_file_paths:\n"
+                                          "  - run_c.mcap\n";
+  EXPECT_EQ(error_of(o, dir.path()),
+            "DIR/bag/metadata.yaml: lists run_c.mcap, which the folder does not have");
 }
 
 TEST(Ros2Bag, EachProblemIsOneLineNamingTheFile) {
@@ -446,6 +596,21 @@ TEST(Ros2Bag, EachProblemIsOneLineNamingTheFile) {
   EXPECT_EQ(error_of(o, dir.path()),
             "DIR/b.mcap: sensor_msgs/msg/Imu message at byte 180 on /imu0: CDR representation "
             "0x0000 is not read (little-endian CDR or XCDR2 is)");
+
+  // An empty CompressedImage.
+  McapTestWriter empty;
+  const std::uint16_t compressed =
+      empty.channel("/cam0/image_raw", "sensor_msgs/msg/CompressedImage");
+  empty.channel("/imu0", "sensor_msgs/msg/Imu");
+  vins::test::CdrWriter no_data;
+  no_data.header(1000000000, "cam0");
+  no_data.string("jpeg");
+  no_data.u32(0);
+  empty.message(compressed, 1000000000, no_data.bytes());
+  save(empty.finish());
+  EXPECT_EQ(error_of(o, dir.path()),
+            "DIR/b.mcap: sensor_msgs/msg/CompressedImage message at byte 202 on /cam0/image_raw: "
+            "the jpeg image is empty");
 
   // SQLite: another database, a message on a topic the bag does not have, repeated stamps.
   const fs::path db = dir.path() / "b.db3";

@@ -142,7 +142,13 @@ class McapTestWriter {
     append(&m, le<std::uint32_t>(sequence_++));
     append(&m, le<std::uint64_t>(static_cast<std::uint64_t>(log_ns)));
     append(&m, le<std::uint64_t>(static_cast<std::uint64_t>(log_ns)));
-    append(&m, data);
+    if (zstd_messages) {
+      Bytes packed(ZSTD_compressBound(data.size()));
+      packed.resize(ZSTD_compress(packed.data(), packed.size(), data.data(), data.size(), 3));
+      append(&m, packed);
+    } else {
+      append(&m, data);
+    }
     record(&chunk_, 0x05, m);
     start_ = std::min(start_, static_cast<std::uint64_t>(log_ns));
     end_ = std::max(end_, static_cast<std::uint64_t>(log_ns));
@@ -162,7 +168,9 @@ class McapTestWriter {
     std::uint64_t summary_start = 0;
     if (with_summary) {
       summary_start = file.size();
-      for (const auto& [schema, channel] : channels_) record(&file, 0x03, schema);
+      if (summary_schemas) {
+        for (const auto& [schema, channel] : channels_) record(&file, 0x03, schema);
+      }
       for (const auto& [schema, channel] : channels_) record(&file, 0x04, channel);
     }
     Bytes footer;
@@ -173,6 +181,11 @@ class McapTestWriter {
     file.insert(file.end(), kMagic, kMagic + 8);
     return file;
   }
+
+  /// Each message's data as a zstd frame (rosbag2's compression_mode message).
+  bool zstd_messages = false;
+  /// The summary repeats the schemas (false: its channels only, as mcap's noRepeatedSchemas).
+  bool summary_schemas = true;
 
   template <typename T>
   static Bytes le(T v) {
