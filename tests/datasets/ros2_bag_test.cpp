@@ -597,6 +597,25 @@ TEST(Ros2Bag, EachProblemIsOneLineNamingTheFile) {
             "DIR/b.mcap: sensor_msgs/msg/Imu message at byte 180 on /imu0: CDR representation "
             "0x0000 is not read (little-endian CDR or XCDR2 is)");
 
+  // A message shorter than its fields, a string without its NUL.
+  for (const bool no_nul : {false, true}) {
+    McapTestWriter w;
+    w.channel("/cam0/image_raw", "sensor_msgs/msg/Image");
+    const std::uint16_t imu_channel = w.channel("/imu0", "sensor_msgs/msg/Imu");
+    Bytes bad = vins::test::cdr_imu(s.data.imu()[0]);
+    if (no_nul) {
+      bad[4 + 8 + 4 + 4] = 'x';  // the frame id "imu4": its NUL after the 4 characters
+    } else {
+      bad.resize(100);
+    }
+    w.message(imu_channel, 1000000000, bad);
+    save(w.finish());
+    EXPECT_EQ(error_of(o, dir.path()),
+              std::string("DIR/b.mcap: sensor_msgs/msg/Imu message at byte 180 on /imu0: ") +
+                  (no_nul ? "a string without its terminating NUL"
+                          : "shorter than its fields (100 bytes)"));
+  }
+
   // An empty CompressedImage.
   McapTestWriter empty;
   const std::uint16_t compressed =
