@@ -1,5 +1,6 @@
 // `vins bag-to-euroc`: a ROS bag of a camera and an IMU as a EuRoC/ASL folder for `vins run`.
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 
 #include "app/command_runner.h"
@@ -32,6 +33,10 @@ int bag_command(const std::vector<std::string>& args) {
                    "an IMU published as two topics (RealSense): the accelerometer's, interpolated "
                    "at the stamps of --gyro-topic");
   parser.add_value("gyro-topic", "TOPIC", "an IMU published as two topics: the gyroscope's");
+  parser.add_value("groundtruth-topic", "TOPIC",
+                   "a reference pose topic (PoseStamped, PoseWithCovarianceStamped, "
+                   "TransformStamped, Odometry: motion capture) written as OUTPUT/groundtruth.tum "
+                   "for vins eval");
   parser.add_flag("quiet", "print nothing on success");
   return run_guarded("bag-to-euroc", parser, args, [&parser]() {
     if (parser.get("accel-topic").empty() != parser.get("gyro-topic").empty() ||
@@ -51,6 +56,7 @@ int bag_command(const std::vector<std::string>& args) {
     o.imu_topic = parser.get("imu-topic");
     o.accel_topic = parser.get("accel-topic");
     o.gyro_topic = parser.get("gyro-topic");
+    o.groundtruth_topic = parser.get("groundtruth-topic");
     o.camera = cfg.camera;
     o.T_b_c = cfg.T_b_c.matrix();
     o.noise = cfg.imu;
@@ -72,6 +78,12 @@ int bag_command(const std::vector<std::string>& args) {
                       r.gyro_outside_accel);
         std::cout << line;
       }
+      if (r.groundtruth_poses > 0) {
+        std::snprintf(line, sizeof(line), "%s (%s): %zu poses, %.1f Hz -> groundtruth.tum\n",
+                      o.groundtruth_topic.c_str(), r.groundtruth_type.c_str(), r.groundtruth_poses,
+                      r.groundtruth_rate_hz);
+        std::cout << line;
+      }
       if (r.cut_at) {
         std::cout << "the bag ends in a cut record at byte " << *r.cut_at
                   << " (a recording that was stopped): the messages before it are converted\n";
@@ -81,6 +93,12 @@ int bag_command(const std::vector<std::string>& args) {
       }
       std::cout << "wrote " << o.output_dir << " (run it with: vins run --config "
                 << parser.get("config") << " --dataset " << o.output_dir << ")\n";
+      if (r.groundtruth_poses > 0) {
+        std::cout << "evaluate a run against the poses with: vins eval --groundtruth "
+                  << (std::filesystem::path(o.output_dir) / "groundtruth.tum").string()
+                  << " --estimate RUN/trajectory.tum (the poses are of the tracked body, not of "
+                     "the IMU: an offset between them shows in the error)\n";
+      }
     }
     return 0;
   });

@@ -9,6 +9,7 @@
 #include "datasets/euroc_writer.h"
 #include "datasets/input_error.h"
 #include "datasets/ros_message.h"
+#include "datasets/trajectory_io.h"
 
 namespace vins::datasets {
 
@@ -40,8 +41,9 @@ std::string choose_topic(const RosRecording& bag, const std::vector<RosTopic>& t
     for (const RosTopic& c : topics) {
       if (c.name == wanted) {
         throw InputError(InputErrorKind::kNoData, bag.path(), 0,
-                         "topic " + wanted + " is " + c.type + ", not an " + what +
-                             " topic (the bag's " + what + " topics: " + all + ")");
+                         "topic " + wanted + " is " + c.type + ", not " +
+                             (what == "pose" ? "a " : "an ") + what + " topic (the bag's " + what +
+                             " topics: " + all + ")");
       }
     }
     throw InputError(InputErrorKind::kNoData, bag.path(), 0,
@@ -126,8 +128,13 @@ BagConversion convert_bag_to_euroc(const BagConversionOptions& o) {
   } else {
     out.imu_topic = choose_topic(bag, topics, o.imu_topic, "IMU", is_imu_type);
   }
+  std::string groundtruth_topic;
+  if (!o.groundtruth_topic.empty()) {
+    groundtruth_topic = choose_topic(bag, topics, o.groundtruth_topic, "pose", is_pose_type);
+  }
   for (const RosTopic& t : topics) {
     if (t.name == out.imu_topic) out.imu_type = t.type;
+    if (t.name == groundtruth_topic) out.groundtruth_type = t.type;
   }
 
   const fs::path mav0 = fs::path(o.output_dir) / "mav0";
@@ -141,8 +148,9 @@ BagConversion convert_bag_to_euroc(const BagConversionOptions& o) {
   }
 
   std::map<std::int64_t, std::string> image_at;  // stamp -> where the message is
-  std::map<std::int64_t, std::string> imu_at, accel_at;
+  std::map<std::int64_t, std::string> imu_at, accel_at, pose_at;
   std::vector<factors::ImuSample> imu, accel;
+  std::vector<RosPose> poses;
   std::int64_t last_image = 0, last_imu = 0;
   const auto check_stamp = [&bag](std::int64_t stamp, const RosMessage& m,
                                   const std::map<std::int64_t, std::string>& seen) {
@@ -175,6 +183,11 @@ BagConversion convert_bag_to_euroc(const BagConversionOptions& o) {
       image_at[stamp] = m.where;
       write_png((mav0 / "cam0" / "data" / (std::to_string(stamp) + ".png")).string(), gray,
                 o.png_compression);
+    } else if (m.topic->name == groundtruth_topic && is_pose_type(m.topic->type)) {
+      const RosPose pose = decode_pose(bag.path(), m);
+      check_stamp(pose.t_ns, m, pose_at);
+      pose_at[pose.t_ns] = m.where;
+      poses.push_back(pose);
     } else if (split_imu && m.topic->name == out.accel_topic && is_imu_type(m.topic->type)) {
       const factors::ImuSample s = decode_imu(bag.path(), m);
       check_stamp(s.t_ns, m, accel_at);
@@ -226,6 +239,23 @@ BagConversion convert_bag_to_euroc(const BagConversionOptions& o) {
   out.imu_rate_hz = rate_hz(imu_stamps);
   write_image_list((mav0 / "cam0" / "data.csv").string(), stamps);
   write_imu_csv((mav0 / "imu0" / "data.csv").string(), imu);
+  if (!groundtruth_topic.empty()) {
+    if (poses.size() < 2) {
+      throw InputError(InputErrorKind::kNoData, bag.path(), 0,
+                       "needs at least two poses on " + groundtruth_topic + " (" +
+                           std::to_string(poses.size()) + ")");
+    }
+    std::sort(poses.begin(), poses.end(),
+              [](const RosPose& a, const RosPose& b) { return a.t_ns < b.t_ns; });
+    TumWriter tum((fs::path(o.output_dir) / "groundtruth.tum").string());
+    std::vector<std::int64_t> pose_stamps;
+    for (const RosPose& pose : poses) {
+      tum.write(pose.t_ns, pose.p, pose.q);
+      pose_stamps.push_back(pose.t_ns);
+    }
+    out.groundtruth_poses = poses.size();
+    out.groundtruth_rate_hz = rate_hz(pose_stamps);
+  }
   write_camera_sensor_yaml((mav0 / "cam0" / "sensor.yaml").string(), o.camera, o.T_b_c,
                            out.image_rate_hz,
                            "vins bag-to-euroc from " + out.image_topic + " in " + o.bag);

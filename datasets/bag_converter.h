@@ -24,6 +24,9 @@ struct BagConversionOptions {
   /// An IMU published as two topics (RealSense's accel/sample and gyro/sample): both set, the
   /// acceleration is interpolated linearly at the gyroscope's stamps (imu_topic stays empty).
   std::string accel_topic, gyro_topic;
+  /// A motion-capture or other reference pose topic (is_pose_type): written as
+  /// OUTPUT/groundtruth.tum for `vins eval`; empty: none.
+  std::string groundtruth_topic;
   frontend::CameraCalibration camera;  ///< written to cam0/sensor.yaml; its size is checked
   Eigen::Matrix4d T_b_c = Eigen::Matrix4d::Identity();  ///< camera pose in the IMU frame
   factors::ImuNoiseOptions noise;                       ///< written to imu0/sensor.yaml
@@ -38,6 +41,9 @@ struct BagConversion {
   double accel_rate_hz = 0.0;
   /// Gyroscope samples before the first or after the last acceleration, left out.
   std::size_t gyro_outside_accel = 0;
+  std::string groundtruth_type;       ///< set with a ground-truth topic
+  std::size_t groundtruth_poses = 0;  ///< written to groundtruth.tum
+  double groundtruth_rate_hz = 0.0;
   std::size_t images = 0;
   std::size_t imu_samples = 0;
   double image_rate_hz = 0.0;  ///< from the median stamp spacing

@@ -1,6 +1,7 @@
 #include "datasets/ros_message.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <map>
@@ -134,6 +135,40 @@ void inflate_message(const std::string& path, RosMessage* m, std::vector<std::ui
   }
   m->data = buffer->data();
   m->size = buffer->size();
+}
+
+bool is_pose_type(const std::string& type) {
+  const std::string t = ros1_type_name(type);
+  return t == "geometry_msgs/PoseStamped" || t == "geometry_msgs/PoseWithCovarianceStamped" ||
+         t == "geometry_msgs/TransformStamped" || t == "nav_msgs/Odometry";
+}
+
+RosPose decode_pose(const std::string& path, const RosMessage& message) {
+  MessageCursor c(path, message);
+  const std::string type = ros1_type_name(message.topic->type);
+  RosPose pose;
+  pose.t_ns = c.header();
+  if (type == "geometry_msgs/TransformStamped" || type == "nav_msgs/Odometry") {
+    c.string();  // child_frame_id
+  }
+  for (int i = 0; i < 3; ++i) pose.p[i] = c.f64();
+  double xyzw[4];
+  for (double& v : xyzw) v = c.f64();
+  const Eigen::Quaterniond q(xyzw[3], xyzw[0], xyzw[1], xyzw[2]);
+  char why[300];
+  if (!pose.p.allFinite()) {
+    std::snprintf(why, sizeof(why), "position (%g, %g, %g) is not finite", pose.p.x(), pose.p.y(),
+                  pose.p.z());
+    c.fail(why);
+  }
+  if (!std::isfinite(q.norm()) || std::abs(q.norm() - 1.0) > 1e-2) {
+    std::snprintf(why, sizeof(why),
+                  "orientation (x, y, z, w) (%g, %g, %g, %g) has norm %g, expected 1", xyzw[0],
+                  xyzw[1], xyzw[2], xyzw[3], q.norm());
+    c.fail(why);
+  }
+  pose.q = q.normalized();
+  return pose;
 }
 
 factors::ImuSample decode_imu(const std::string& path, const RosMessage& message) {

@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <opencv2/core.hpp>
 
 #include "factors/imu_types.h"
@@ -66,6 +68,22 @@ std::unique_ptr<RosRecording> open_ros_recording(const std::string& path);
 /// one, it is decompressed into *buffer and `m` points there. Throws InputError naming `path`
 /// when the frame does not decompress.
 void inflate_message(const std::string& path, RosMessage* m, std::vector<std::uint8_t>* buffer);
+
+/// A pose message's stamp and pose (of its child frame, or of the pose's frame, in its
+/// header's frame).
+struct RosPose {
+  std::int64_t t_ns = 0;
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
+};
+
+/// The types decode_pose reads: geometry_msgs PoseStamped, PoseWithCovarianceStamped and
+/// TransformStamped, nav_msgs/Odometry (ROS 1 or ROS 2 names).
+bool is_pose_type(const std::string& type);
+
+/// A pose message (is_pose_type) at its header stamp; its orientation normalized. Throws
+/// InputError for a message too short or an orientation whose norm is not 1 (within 1e-2).
+RosPose decode_pose(const std::string& path, const RosMessage& message);
 
 /// sensor_msgs/Imu: angular velocity and linear acceleration at the header stamp. Throws
 /// InputError (naming the file and the message) for a message that is too short.

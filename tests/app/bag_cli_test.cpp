@@ -131,6 +131,11 @@ TEST(BagToEurocCli, ARos2BagFolderConverts) {
         cam, image.t_ns + 5000000,
         vins::test::cdr_image(cv::imread(image.path, cv::IMREAD_GRAYSCALE), "mono8", image.t_ns));
   }
+  const std::uint16_t mocap = writer.channel("/mocap/rig", "geometry_msgs/msg/TransformStamped");
+  for (const auto& state : *data.ground_truth()) {
+    writer.message(mocap, state.t_ns + 2000000,
+                   vins::test::cdr_pose("TransformStamped", state.t_ns, state.p_w_b, state.q_w_b));
+  }
   const fs::path bag = dir / "recording";
   BagTestWriter::save((bag / "recording_0.mcap").string(), writer.finish());
   std::ofstream(bag / "metadata.yaml") << "rosbag2_bagfile_information:\n  version: 8\n";
@@ -146,17 +151,50 @@ TEST(BagToEurocCli, ARos2BagFolderConverts) {
                                 bag.string() + " --config CONFIG --output DIR`\n");
 
   const std::string converted = (dir / "converted").string();
-  const vins::test::CliResult r = run_vins("bag-to-euroc --bag " + bag.string() + " --config " +
-                                           config + " --output " + converted);
+  const vins::test::CliResult r =
+      run_vins("bag-to-euroc --bag " + bag.string() + " --config " + config + " --output " +
+               converted + " --groundtruth-topic /mocap/rig");
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_EQ(r.out,
             "/cam0/image_raw (sensor_msgs/msg/Image): 41 images, 20.00 Hz, 2.00 s\n"
             "/imu0 (sensor_msgs/msg/Imu): " +
                 std::to_string(k) +
                 " samples, 200.0 Hz\n"
+                "/mocap/rig (geometry_msgs/msg/TransformStamped): " +
+                std::to_string(data.ground_truth()->size()) +
+                " poses, 200.0 Hz -> groundtruth.tum\n"
                 "wrote " +
                 converted + " (run it with: vins run --config " + config + " --dataset " +
-                converted + ")\n");
+                converted +
+                ")\n"
+                "evaluate a run against the poses with: vins eval --groundtruth " +
+                converted +
+                "/groundtruth.tum --estimate RUN/trajectory.tum (the poses are of the "
+                "tracked body, not of the IMU: an offset between them shows in the "
+                "error)\n");
+  // The written ground truth evaluates like the simulator's own.
+  const std::string estimate = (dir / "run").string();
+  ASSERT_EQ(run_vins("run --quiet --no-eval --config " + config + " --dataset " + converted +
+                     " --output " + estimate + " --set output.write_plot=false")
+                .code,
+            0);
+  const vins::test::CliResult from_bag =
+      run_vins("eval --json --groundtruth " + converted + "/groundtruth.tum --estimate " +
+               estimate + "/trajectory.tum");
+  const vins::test::CliResult from_sim =
+      run_vins("eval --json --groundtruth " + sim + "/mav0/state_groundtruth_estimate0/data.csv" +
+               " --estimate " + estimate + "/trajectory.tum");
+  ASSERT_EQ(from_bag.code, 0) << from_bag.out;
+  ASSERT_EQ(from_sim.code, 0) << from_sim.out;
+  const auto number = [](const std::string& json, const std::string& key) {
+    const auto at = json.find("\"" + key + "\": ");
+    EXPECT_NE(at, std::string::npos) << key;
+    return at == std::string::npos ? 0.0 : std::stod(json.substr(at + key.size() + 4));
+  };
+  for (const char* key : {"matched", "ate_rmse_m", "rot_rmse_deg"}) {
+    EXPECT_NEAR(number(from_bag.out, key), number(from_sim.out, key), 1e-6) << key;
+  }
+  EXPECT_GT(number(from_bag.out, "matched"), 10.0);
   EXPECT_EQ(read_file(fs::path(converted) / "mav0/cam0/data.csv"),
             read_file(fs::path(sim) / "mav0/cam0/data.csv"));
 

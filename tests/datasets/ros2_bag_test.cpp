@@ -22,6 +22,7 @@
 #include "datasets/input_error.h"
 #include "datasets/ros2_test_writer.h"
 #include "datasets/ros_message.h"
+#include "datasets/trajectory_io.h"
 
 namespace vins::datasets {
 namespace {
@@ -413,6 +414,78 @@ TEST(Ros2Bag, AnImuPublishedAsTwoTopicsIsMerged) {
                 "there",
                 static_cast<double>(samples[39].t_ns) * 1e-9);
   EXPECT_EQ(error_of(gap, dir.path()), expected);
+}
+
+TEST(Ros2Bag, APoseTopicBecomesGroundTruthForEval) {
+  TempDir dir("ros2_groundtruth");
+  const Sequence s(dir.path() / "sim");
+  ASSERT_TRUE(s.data.ground_truth());
+  const auto& gt = *s.data.ground_truth();
+  // A motion-capture topic at the ground truth's rate, next to the camera and the IMU.
+  McapTestWriter writer("zstd");
+  const std::uint16_t cam = writer.channel("/cam0/image_raw", "sensor_msgs/msg/Image");
+  const std::uint16_t imu = writer.channel("/imu0", "sensor_msgs/msg/Imu");
+  const std::uint16_t mocap = writer.channel("/vicon/body", "geometry_msgs/msg/PoseStamped");
+  in_receive_order(
+      s,
+      [&](std::size_t i, std::int64_t receive_ns) {
+        const auto& image = s.data.images()[i];
+        writer.message(cam, receive_ns,
+                       vins::test::cdr_image(cv::imread(image.path, cv::IMREAD_GRAYSCALE), "mono8",
+                                             image.t_ns));
+      },
+      [&](std::size_t k, std::int64_t receive_ns) {
+        writer.message(imu, receive_ns, vins::test::cdr_imu(s.data.imu()[k]));
+      });
+  for (const factors::NavState& state : gt) {
+    writer.message(mocap, state.t_ns + 3000000,
+                   vins::test::cdr_pose("PoseStamped", state.t_ns, state.p_w_b, state.q_w_b));
+  }
+  const fs::path file = dir.path() / "mocap.mcap";
+  vins::test::BagTestWriter::save(file.string(), writer.finish());
+  BagConversionOptions o = options_for(s, file, dir.path() / "out");
+  o.groundtruth_topic = "/imu0";
+  EXPECT_EQ(error_of(o, dir.path()),
+            "DIR/mocap.mcap: topic /imu0 is sensor_msgs/msg/Imu, not a pose topic (the bag's "
+            "pose topics: /vicon/body)");
+  o.groundtruth_topic = "/vicon/body";
+  const BagConversion r = convert_bag_to_euroc(o);
+  EXPECT_EQ(r.groundtruth_type, "geometry_msgs/msg/PoseStamped");
+  EXPECT_EQ(r.groundtruth_poses, gt.size());
+  const TrajectoryFile back = read_trajectory((dir.path() / "out" / "groundtruth.tum").string());
+  ASSERT_EQ(back.states.size(), gt.size());
+  for (std::size_t i = 0; i < gt.size(); ++i) {
+    ASSERT_EQ(back.states[i].t_ns, gt[i].t_ns);
+    ASSERT_LT((back.states[i].p_w_b - gt[i].p_w_b).norm(), 1e-8) << i;  // TUM's printed digits
+    ASSERT_LT(back.states[i].q_w_b.angularDistance(gt[i].q_w_b), 1e-8) << i;
+  }
+
+  // The other pose types decode alike; an orientation that is no rotation is an error.
+  const Eigen::Vector3d p(1.5, -2.25, 0.75);
+  const Eigen::Quaterniond q = Eigen::Quaterniond(0.9, 0.1, -0.3, 0.2).normalized();
+  for (const std::string type :
+       {"PoseStamped", "PoseWithCovarianceStamped", "TransformStamped", "Odometry"}) {
+    const RosTopic topic{
+        "/pose", (type == "Odometry" ? "nav_msgs/msg/" : "geometry_msgs/msg/") + type, "cdr"};
+    EXPECT_TRUE(is_pose_type(topic.type)) << type;
+    const Bytes bytes = vins::test::cdr_pose(type, 7000000000, p, q);
+    const RosPose pose =
+        decode_pose("f", RosMessage{&topic, 0, bytes.data(), bytes.size(), "at byte 0"});
+    EXPECT_EQ(pose.t_ns, 7000000000) << type;
+    EXPECT_EQ(pose.p, p) << type;
+    EXPECT_LT(pose.q.angularDistance(q), 1e-15) << type;
+  }
+  const RosTopic topic{"/pose", "geometry_msgs/msg/PoseStamped", "cdr"};
+  const Bytes zero =
+      vins::test::cdr_pose("PoseStamped", 7000000000, p, Eigen::Quaterniond(0.0, 0.0, 0.0, 0.0));
+  try {
+    decode_pose("f", RosMessage{&topic, 0, zero.data(), zero.size(), "at byte 0"});
+    ADD_FAILURE() << "a zero orientation decoded";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "f: geometry_msgs/msg/PoseStamped message at byte 0 on /pose: orientation (x, y, z, "
+              "w) (0, 0, 0, 0) has norm 0, expected 1");
+  }
 }
 
 TEST(Ros2Bag, AStoppedMcapRecordingIsReadUpToItsCut) {

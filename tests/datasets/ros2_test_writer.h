@@ -21,6 +21,8 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include <Eigen/Geometry>
+
 #include "factors/imu_types.h"
 
 namespace vins::test {
@@ -101,6 +103,24 @@ inline Bytes cdr_compressed_image(const cv::Mat& m, const std::string& format,
   std::vector<std::uint8_t> encoded;
   cv::imencode("." + format, m, encoded);
   w.sequence(encoded.data(), encoded.size());
+  return w.bytes();
+}
+
+/// geometry_msgs/msg/PoseStamped, PoseWithCovarianceStamped, TransformStamped or
+/// nav_msgs/msg/Odometry (`type` without the package) of a pose at stamp_ns.
+inline Bytes cdr_pose(const std::string& type, std::int64_t stamp_ns, const Eigen::Vector3d& p,
+                      const Eigen::Quaterniond& q) {
+  CdrWriter w;
+  w.header(stamp_ns, "world");
+  if (type == "TransformStamped" || type == "Odometry") w.string("body");
+  for (int i = 0; i < 3; ++i) w.f64(p[i]);
+  for (double v : {q.x(), q.y(), q.z(), q.w()}) w.f64(v);
+  if (type == "PoseWithCovarianceStamped" || type == "Odometry") {
+    for (int i = 0; i < 36; ++i) w.f64(i % 7 == 0 ? 0.01 : 0.0);
+  }
+  if (type == "Odometry") {
+    for (int i = 0; i < 6 + 36; ++i) w.f64(0.0);  // twist and its covariance
+  }
   return w.bytes();
 }
 
