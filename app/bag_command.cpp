@@ -83,6 +83,11 @@ int bag_command(const std::vector<std::string>& args) {
                       o.groundtruth_topic.c_str(), r.groundtruth_type.c_str(), r.groundtruth_poses,
                       r.groundtruth_rate_hz);
         std::cout << line;
+        if (r.groundtruth_invalid > 0) {
+          std::cout << r.groundtruth_invalid
+                    << " poses left out: not finite, or an orientation that is no rotation (the "
+                       "tracker had lost the body)\n";
+        }
       }
       if (r.cut_at) {
         std::cout << "the bag ends in a cut record at byte " << *r.cut_at

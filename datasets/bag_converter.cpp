@@ -185,6 +185,10 @@ BagConversion convert_bag_to_euroc(const BagConversionOptions& o) {
                 o.png_compression);
     } else if (m.topic->name == groundtruth_topic && is_pose_type(m.topic->type)) {
       const RosPose pose = decode_pose(bag.path(), m);
+      if (!pose.valid) {
+        ++out.groundtruth_invalid;
+        return;
+      }
       check_stamp(pose.t_ns, m, pose_at);
       pose_at[pose.t_ns] = m.where;
       poses.push_back(pose);
@@ -226,6 +230,12 @@ BagConversion convert_bag_to_euroc(const BagConversionOptions& o) {
                          std::to_string(image_at.size()) + ", " + out.imu_topic + ": " +
                          std::to_string(imu.size()) + ")");
   }
+  if (!groundtruth_topic.empty() && poses.size() < 2) {
+    throw InputError(InputErrorKind::kNoData, bag.path(), 0,
+                     "needs at least two valid poses on " + groundtruth_topic + " (" +
+                         std::to_string(poses.size()) + ", and " +
+                         std::to_string(out.groundtruth_invalid) + " left out)");
+  }
   std::sort(imu.begin(), imu.end(), by_stamp);
   std::vector<std::int64_t> stamps, imu_stamps;
   for (const auto& [stamp, where] : image_at) stamps.push_back(stamp);
@@ -240,11 +250,6 @@ BagConversion convert_bag_to_euroc(const BagConversionOptions& o) {
   write_image_list((mav0 / "cam0" / "data.csv").string(), stamps);
   write_imu_csv((mav0 / "imu0" / "data.csv").string(), imu);
   if (!groundtruth_topic.empty()) {
-    if (poses.size() < 2) {
-      throw InputError(InputErrorKind::kNoData, bag.path(), 0,
-                       "needs at least two poses on " + groundtruth_topic + " (" +
-                           std::to_string(poses.size()) + ")");
-    }
     std::sort(poses.begin(), poses.end(),
               [](const RosPose& a, const RosPose& b) { return a.t_ns < b.t_ns; });
     TumWriter tum((fs::path(o.output_dir) / "groundtruth.tum").string());

@@ -43,6 +43,9 @@ struct BagConversion {
   std::size_t gyro_outside_accel = 0;
   std::string groundtruth_type;       ///< set with a ground-truth topic
   std::size_t groundtruth_poses = 0;  ///< written to groundtruth.tum
+  /// Poses left out: not finite, or an orientation that is no rotation (a tracker that lost
+  /// the body).
+  std::size_t groundtruth_invalid = 0;
   double groundtruth_rate_hz = 0.0;
   std::size_t images = 0;
   std::size_t imu_samples = 0;

@@ -117,12 +117,9 @@ std::string decompress_zstd(const std::uint8_t* in, std::size_t n, std::size_t s
   const std::unique_ptr<ZSTD_DCtx, decltype(&ZSTD_freeDCtx)> dctx(ZSTD_createDCtx(), ZSTD_freeDCtx);
   if (!dctx) return "cannot start a zstd decompression";
   const unsigned long long content = ZSTD_getFrameContentSize(in, n);
-  if (content <= bound) {
-    out->clear();
-    out->reserve(static_cast<std::size_t>(content));
-  } else {
-    reserve(out, bound, n);
-  }
+  // A frame header's content size is a claim too: the reservation stays within what the
+  // compressed bytes make likely, and the output grows past it only as the data produces it.
+  reserve(out, content <= bound ? static_cast<std::size_t>(content) : bound, n);
   ZSTD_inBuffer input{in, n, 0};
   std::vector<std::uint8_t> block(ZSTD_DStreamOutSize());
   std::size_t left = 0;
@@ -134,8 +131,9 @@ std::string decompress_zstd(const std::uint8_t* in, std::size_t n, std::size_t s
     }
     out->insert(out->end(), block.data(), block.data() + output.pos);
     if (out->size() > bound) return size != SIZE_MAX ? more_than(size) : too_large(out->size());
-    // Done when the input is used up and the decoder did not stop for room.
-    if (input.pos == input.size && output.pos < output.size) break;
+    // Done when the input is used up and either a frame just ended or the decoder did not stop
+    // for room (asking again at a frame's end would start reading a next frame).
+    if (input.pos == input.size && (left == 0 || output.pos < output.size)) break;
   }
   if (left != 0) return "does not decompress (zstd frame cut short)";
   if (size != SIZE_MAX && out->size() != size) return wrong_size(out->size(), size);

@@ -155,18 +155,8 @@ RosPose decode_pose(const std::string& path, const RosMessage& message) {
   double xyzw[4];
   for (double& v : xyzw) v = c.f64();
   const Eigen::Quaterniond q(xyzw[3], xyzw[0], xyzw[1], xyzw[2]);
-  char why[300];
-  if (!pose.p.allFinite()) {
-    std::snprintf(why, sizeof(why), "position (%g, %g, %g) is not finite", pose.p.x(), pose.p.y(),
-                  pose.p.z());
-    c.fail(why);
-  }
-  if (!std::isfinite(q.norm()) || std::abs(q.norm() - 1.0) > 1e-2) {
-    std::snprintf(why, sizeof(why),
-                  "orientation (x, y, z, w) (%g, %g, %g, %g) has norm %g, expected 1", xyzw[0],
-                  xyzw[1], xyzw[2], xyzw[3], q.norm());
-    c.fail(why);
-  }
+  pose.valid = pose.p.allFinite() && std::isfinite(q.norm()) && std::abs(q.norm() - 1.0) <= 1e-2;
+  if (!pose.valid) return pose;
   pose.q = q.normalized();
   return pose;
 }
@@ -209,7 +199,8 @@ cv::Mat decode_gray_image(const std::string& path, const RosMessage& message,
   const auto [p, n] = c.bytes();
   const std::map<std::string, std::pair<int, int>> encodings = {
       // channels, cv::cvtColor code to gray (-1: already gray). OpenCV names a Bayer pattern by
-      // its second row's first two pixels: ROS's rggb is OpenCV's BG. ROS's yuv422 is UYVY.
+      // the second row's second and third pixels: ROS's rggb is OpenCV's BG. ROS's yuv422 is
+      // UYVY and yuv422_yuy2 YUYV, the names newer sensor_msgs give by their fourcc.
       {"mono8", {1, -1}},
       {"8UC1", {1, -1}},
       {"rgb8", {3, cv::COLOR_RGB2GRAY}},
@@ -221,12 +212,14 @@ cv::Mat decode_gray_image(const std::string& path, const RosMessage& message,
       {"bayer_gbrg8", {1, cv::COLOR_BayerGR2GRAY}},
       {"bayer_grbg8", {1, cv::COLOR_BayerGB2GRAY}},
       {"yuv422", {2, cv::COLOR_YUV2GRAY_UYVY}},
-      {"yuv422_yuy2", {2, cv::COLOR_YUV2GRAY_YUY2}}};
+      {"uyvy", {2, cv::COLOR_YUV2GRAY_UYVY}},
+      {"yuv422_yuy2", {2, cv::COLOR_YUV2GRAY_YUY2}},
+      {"yuyv", {2, cv::COLOR_YUV2GRAY_YUY2}}};
   const auto e = encodings.find(encoding);
   if (e == encodings.end()) {
     c.fail("encoding '" + encoding +
            "' is not supported (mono8, 8UC1, rgb8, bgr8, rgba8, bgra8, bayer_rggb8, bayer_bggr8, "
-           "bayer_gbrg8, bayer_grbg8, yuv422, yuv422_yuy2 or a CompressedImage)");
+           "bayer_gbrg8, bayer_grbg8, yuv422 or uyvy, yuv422_yuy2 or yuyv, or a CompressedImage)");
   }
   const int channels = e->second.first;
   if (width == 0 || height == 0 || width > 20000 || height > 20000 ||

@@ -75,14 +75,17 @@ struct RosPose {
   std::int64_t t_ns = 0;
   Eigen::Vector3d p = Eigen::Vector3d::Zero();
   Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
+  /// False for what a tracker publishes when it has lost the body: a position not finite, an
+  /// orientation whose norm is not 1 (within 1e-2), e.g. all zeros.
+  bool valid = true;
 };
 
 /// The types decode_pose reads: geometry_msgs PoseStamped, PoseWithCovarianceStamped and
 /// TransformStamped, nav_msgs/Odometry (ROS 1 or ROS 2 names).
 bool is_pose_type(const std::string& type);
 
-/// A pose message (is_pose_type) at its header stamp; its orientation normalized. Throws
-/// InputError for a message too short or an orientation whose norm is not 1 (within 1e-2).
+/// A pose message (is_pose_type) at its header stamp; its orientation normalized when valid.
+/// Throws InputError for a message too short.
 RosPose decode_pose(const std::string& path, const RosMessage& message);
 
 /// sensor_msgs/Imu: angular velocity and linear acceleration at the header stamp. Throws

@@ -79,10 +79,11 @@ std::vector<std::string> listed_files(const fs::path& metadata) {
     const std::size_t start = line.find_first_not_of(' ', indent + 1);
     if (start == std::string::npos) continue;
     std::string file = line.substr(start);
-    while (!file.empty() && (file.back() == ' ' || file.back() == '\r')) file.pop_back();
-    if (file.size() >= 2 && (file.front() == '"' || file.front() == '\'') &&
-        file.back() == file.front()) {
-      file = file.substr(1, file.size() - 2);
+    if (file.front() == '"' || file.front() == '\'') {
+      file = file.substr(1, file.find(file.front(), 1) - 1);  // quoted: up to the closing quote
+    } else {
+      file = file.substr(0, file.find(" #"));  // unquoted: up to a comment
+      while (!file.empty() && (file.back() == ' ' || file.back() == '\r')) file.pop_back();
     }
     files.push_back(file);
   }
@@ -143,11 +144,14 @@ std::unique_ptr<RosRecording> open_ros_recording(const std::string& path) {
   std::vector<fs::path> files;
   const fs::path metadata = fs::path(path) / "metadata.yaml";
   for (const std::string& name : listed_files(metadata)) {
-    if (!fs::exists(fs::path(path) / name, ec)) {
+    // rosbag2 metadata up to version 3 prefixes each file with the bag folder's name.
+    fs::path file = fs::path(path) / name;
+    if (!fs::exists(file, ec)) file = fs::path(path) / fs::path(name).filename();
+    if (!fs::exists(file, ec)) {
       throw InputError(InputErrorKind::kMissingPath, metadata.string(), 0,
                        "lists " + name + ", which the folder does not have");
     }
-    files.push_back(fs::path(path) / name);
+    files.push_back(file);
   }
   if (files.empty()) {
     for (const auto& entry : fs::directory_iterator(path, ec)) {

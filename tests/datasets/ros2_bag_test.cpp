@@ -168,6 +168,8 @@ TEST(Ros2Bag, SqliteDatabasesAndSplitFoldersConvertAlike) {
   const fs::path bag = dir.path() / "split";
   fs::create_directories(bag);
   std::ofstream(bag / "metadata.yaml") << "rosbag2_bagfile_information:\n  version: 5\n";
+  // A hidden file (macOS's resource forks) is not a part of the bag.
+  vins::test::BagTestWriter::save((bag / "._bag_9.mcap").string(), Bytes{'x'});
   const std::size_t n = s.data.images().size() + s.data.imu().size();
   vins::test::BagTestWriter::save((bag / "bag_9.mcap").string(),
                                   mcap_of(s, McapTestWriter("zstd"), true, 0, n / 2));
@@ -238,6 +240,23 @@ TEST(Decompress, OutputFollowsTheDataNotTheClaims) {
   EXPECT_EQ(out, data);
   EXPECT_EQ(decompress_bz2(bz.data(), bz.size(), data.size(), &out), "");
   EXPECT_EQ(out, data);
+
+  // Data of exactly the decoder's output block (128 KiB): its frame ends as the block fills.
+  const Bytes exact(ZSTD_DStreamOutSize(), 7);
+  Bytes exact_zst(ZSTD_compressBound(exact.size()));
+  exact_zst.resize(
+      ZSTD_compress(exact_zst.data(), exact_zst.size(), exact.data(), exact.size(), 3));
+  EXPECT_EQ(decompress_zstd(exact_zst.data(), exact_zst.size(), exact.size(), &out), "");
+  EXPECT_EQ(out, exact);
+  EXPECT_EQ(decompress_zstd(exact_zst.data(), exact_zst.size(), SIZE_MAX, &out), "");
+  EXPECT_EQ(out, exact);
+  // A zstd frame whose header claims 1 GiB of content for its 4 raw bytes: a claim too, that
+  // costs no memory (frame header 0xE0: single segment, 8-byte content size; then one last raw
+  // block of 4 bytes).
+  const Bytes fake = {0x28, 0xb5, 0x2f, 0xfd, 0xe0, 0, 0,   0,   0x40, 0,
+                      0,    0,    0,    0x21, 0,    0, 'a', 'b', 'c',  'd'};
+  EXPECT_NE(decompress_zstd(fake.data(), fake.size(), SIZE_MAX, &out), "");
+  EXPECT_LT(out.capacity(), std::size_t{8} << 20);
 
   // A damaged size claim costs no memory: a 1 GiB claim from a few bytes fails at once.
   const std::size_t gib = kMaxUncompressedBytes;
@@ -316,6 +335,8 @@ TEST(RosMessage, BayerAndYuvImagesBecomeGray) {
     }
     EXPECT_EQ(cv::norm(decode(packed, uyvy ? "yuv422" : "yuv422_yuy2"), y, cv::NORM_INF), 0.0)
         << uyvy;
+    // Newer sensor_msgs name them by their fourcc.
+    EXPECT_EQ(cv::norm(decode(packed, uyvy ? "uyvy" : "yuyv"), y, cv::NORM_INF), 0.0) << uyvy;
   }
   try {
     decode(cv::Mat(4, 5, CV_8UC2, cv::Scalar(0, 0)), "yuv422");
@@ -441,6 +462,10 @@ TEST(Ros2Bag, APoseTopicBecomesGroundTruthForEval) {
     writer.message(mocap, state.t_ns + 3000000,
                    vins::test::cdr_pose("PoseStamped", state.t_ns, state.p_w_b, state.q_w_b));
   }
+  // A pose of a tracker that lost the body, at a stamp of its own.
+  writer.message(mocap, gt.back().t_ns + 4000000,
+                 vins::test::cdr_pose("PoseStamped", gt.back().t_ns + 1000000, gt.back().p_w_b,
+                                      Eigen::Quaterniond(0.0, 0.0, 0.0, 0.0)));
   const fs::path file = dir.path() / "mocap.mcap";
   vins::test::BagTestWriter::save(file.string(), writer.finish());
   BagConversionOptions o = options_for(s, file, dir.path() / "out");
@@ -452,6 +477,7 @@ TEST(Ros2Bag, APoseTopicBecomesGroundTruthForEval) {
   const BagConversion r = convert_bag_to_euroc(o);
   EXPECT_EQ(r.groundtruth_type, "geometry_msgs/msg/PoseStamped");
   EXPECT_EQ(r.groundtruth_poses, gt.size());
+  EXPECT_EQ(r.groundtruth_invalid, 1u);
   const TrajectoryFile back = read_trajectory((dir.path() / "out" / "groundtruth.tum").string());
   ASSERT_EQ(back.states.size(), gt.size());
   for (std::size_t i = 0; i < gt.size(); ++i) {
@@ -475,17 +501,16 @@ TEST(Ros2Bag, APoseTopicBecomesGroundTruthForEval) {
     EXPECT_EQ(pose.p, p) << type;
     EXPECT_LT(pose.q.angularDistance(q), 1e-15) << type;
   }
+  // What a tracker publishes when it has lost the body: left out, not an error.
   const RosTopic topic{"/pose", "geometry_msgs/msg/PoseStamped", "cdr"};
   const Bytes zero =
       vins::test::cdr_pose("PoseStamped", 7000000000, p, Eigen::Quaterniond(0.0, 0.0, 0.0, 0.0));
-  try {
-    decode_pose("f", RosMessage{&topic, 0, zero.data(), zero.size(), "at byte 0"});
-    ADD_FAILURE() << "a zero orientation decoded";
-  } catch (const InputError& e) {
-    EXPECT_EQ(std::string(e.what()),
-              "f: geometry_msgs/msg/PoseStamped message at byte 0 on /pose: orientation (x, y, z, "
-              "w) (0, 0, 0, 0) has norm 0, expected 1");
-  }
+  EXPECT_FALSE(
+      decode_pose("f", RosMessage{&topic, 0, zero.data(), zero.size(), "at byte 0"}).valid);
+  const Bytes lost =
+      vins::test::cdr_pose("PoseStamped", 7000000000, Eigen::Vector3d(std::nan(""), 0.0, 0.0), q);
+  EXPECT_FALSE(
+      decode_pose("f", RosMessage{&topic, 0, lost.data(), lost.size(), "at byte 0"}).valid);
 }
 
 TEST(Ros2Bag, AStoppedMcapRecordingIsReadUpToItsCut) {
@@ -562,7 +587,7 @@ TEST(Ros2Bag, ASplitFolderIsReadInTheOrderItsMetadataLists) {
                                           "  version: 8\n"
                                           "  storage_identifier: mcap\n"
                                           "  relative_file_paths:\n"
-                                          "    - run_b.mcap\n"
+                                          "    - bag/run_b.mcap  # before version 4\n"
                                           "    - \"run_a.mcap\"\n"
                                           "  duration:\n"
                                           "    nanoseconds: 1500000000\n";

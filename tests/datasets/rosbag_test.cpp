@@ -235,8 +235,8 @@ TEST(RosBag, EachProblemIsOneLineNamingTheBag) {
   EXPECT_NE(mono16.find("sensor_msgs/Image message at byte "), std::string::npos) << mono16;
   EXPECT_EQ(mono16.substr(mono16.find(" on ")),
             " on /cam1/image_raw: encoding 'mono16' is not supported (mono8, 8UC1, rgb8, bgr8, "
-            "rgba8, bgra8, bayer_rggb8, bayer_bggr8, bayer_gbrg8, bayer_grbg8, yuv422, "
-            "yuv422_yuy2 or a CompressedImage)");
+            "rgba8, bgra8, bayer_rggb8, bayer_bggr8, bayer_gbrg8, bayer_grbg8, yuv422 or uyvy, "
+            "yuv422_yuy2 or yuyv, or a CompressedImage)");
 
   // Stamps: zero, and two messages with one stamp.
   Writer stamps;
