@@ -99,10 +99,10 @@ int bag_command(const std::vector<std::string>& args) {
       std::cout << "wrote " << o.output_dir << " (run it with: vins run --config "
                 << parser.get("config") << " --dataset " << o.output_dir << ")\n";
       if (r.groundtruth_poses > 0) {
-        std::cout << "evaluate a run against the poses with: vins eval --groundtruth "
+        std::cout << "vins run evaluates against the poses of "
                   << (std::filesystem::path(o.output_dir) / "groundtruth.tum").string()
-                  << " --estimate RUN/trajectory.tum (the poses are of the tracked body, not of "
-                     "the IMU: an offset between them shows in the error)\n";
+                  << " (they are of the tracked body, not of the IMU: an offset between them "
+                     "shows in the error)\n";
       }
     }
     return 0;

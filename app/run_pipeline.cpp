@@ -505,10 +505,12 @@ JsonValue run_pipeline(const RunRequest& request) {
 
   const fs::path plot_path = out_dir / "trajectory.png";
   bool plotted = false;
-  if (request.evaluate && data.ground_truth() && estimate.size() >= 2) {
+  if (request.evaluate && data.reference_poses() && estimate.size() >= 2) {
     try {
-      const EvalResult result = evaluate(*data.ground_truth(), estimate, EvalOptions{});
-      summary.set("evaluation", to_json(result));
+      const EvalResult result = evaluate(*data.reference_poses(), estimate, EvalOptions{});
+      JsonValue evaluation = to_json(result);
+      evaluation.set("groundtruth", data.reference_path());
+      summary.set("evaluation", evaluation);
       if (cfg.output.write_plot) {
         write_png(render_eval_plot(result, "vins run: " + request.dataset_dir), plot_path.string());
         plotted = true;
@@ -716,8 +718,12 @@ std::string format_run_summary(const JsonValue& s) {
     const JsonValue* ate = eval->find("ate_rmse_m");
     const JsonValue* align = eval->find("align");
     out.precision(4);
+    const JsonValue* source = eval->find("groundtruth");
+    // A bag's reference poses are of the tracked body, not of the IMU: said where they are used.
+    const bool body_poses = source != nullptr && fs::path(source->text()).extension() == ".tum";
     out << "ATE           " << (ate ? ate->number() : 0.0) << " m RMSE ("
-        << (align ? align->text() : "") << " alignment)\n";
+        << (align ? align->text() : "") << " alignment"
+        << (body_poses ? ", against the poses of " + source->text() : std::string()) << ")\n";
   } else if (const JsonValue* err = s.find("evaluation_error")) {
     out << "evaluation    " << err->text() << '\n';
   }

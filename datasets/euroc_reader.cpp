@@ -10,6 +10,7 @@
 
 #include "datasets/csv.h"
 #include "datasets/input_error.h"
+#include "datasets/trajectory_io.h"
 
 namespace vins::datasets {
 
@@ -219,7 +220,14 @@ EurocDataset EurocDataset::open(const std::string& dir) {
   }
 
   const fs::path gt = mav0 / "state_groundtruth_estimate0" / "data.csv";
-  if (fs::exists(gt, ec)) ds.ground_truth_ = read_groundtruth_csv(gt.string());
+  if (fs::exists(gt, ec)) {
+    ds.ground_truth_ = read_groundtruth_csv(gt.string());
+    ds.reference_path_ = gt.string();
+  } else if (const fs::path tum = fs::path(ds.root_) / "groundtruth.tum"; fs::exists(tum, ec)) {
+    TrajectoryFile file = read_tum(tum.string());
+    ds.reference_poses_ = std::move(file.states);
+    ds.reference_path_ = tum.string();
+  }
 
   const std::int64_t imu_begin = ds.imu_.front().t_ns;
   const std::int64_t imu_end = ds.imu_.back().t_ns;

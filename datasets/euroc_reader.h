@@ -58,6 +58,14 @@ class EurocDataset {
   const std::optional<std::vector<factors::NavState>>& ground_truth() const {
     return ground_truth_;
   }
+  /// Reference poses to evaluate a run against: the ground truth's, or, when the dataset has
+  /// none, those of a TUM file groundtruth.tum beside mav0/ (what `vins bag-to-euroc
+  /// --groundtruth-topic` writes: poses only, no velocities or biases). nullopt without either.
+  const std::optional<std::vector<factors::NavState>>& reference_poses() const {
+    return ground_truth_ ? ground_truth_ : reference_poses_;
+  }
+  /// The file reference_poses() come from (empty without one).
+  const std::string& reference_path() const { return reference_path_; }
 
   /// cam0 calibration; T_b_c is the camera pose in the IMU (body) frame.
   const CameraSensor& camera() const { return camera_; }
@@ -81,6 +89,8 @@ class EurocDataset {
 
   std::string root_;
   std::string mav0_;
+  std::optional<std::vector<factors::NavState>> reference_poses_;
+  std::string reference_path_;
   std::string cam_csv_;
   std::string cam_yaml_;
   std::vector<ImageEntry> images_;

@@ -167,17 +167,24 @@ TEST(BagToEurocCli, ARos2BagFolderConverts) {
                 converted + " (run it with: vins run --config " + config + " --dataset " +
                 converted +
                 ")\n"
-                "evaluate a run against the poses with: vins eval --groundtruth " +
+                "vins run evaluates against the poses of " +
                 converted +
-                "/groundtruth.tum --estimate RUN/trajectory.tum (the poses are of the "
-                "tracked body, not of the IMU: an offset between them shows in the "
-                "error)\n");
+                "/groundtruth.tum (they are of the tracked body, not of the IMU: an "
+                "offset between them shows in the error)\n");
   // The written ground truth evaluates like the simulator's own.
   const std::string estimate = (dir / "run").string();
-  ASSERT_EQ(run_vins("run --quiet --no-eval --config " + config + " --dataset " + converted +
-                     " --output " + estimate + " --set output.write_plot=false")
-                .code,
-            0);
+  // vins run evaluates against the groundtruth.tum beside mav0/ by itself, and says so.
+  const vins::test::CliResult run =
+      run_vins("run --config " + config + " --dataset " + converted + " --output " + estimate +
+               " --set output.write_plot=false");
+  ASSERT_EQ(run.code, 0) << run.out;
+  EXPECT_NE(run.out.find(" m RMSE (posyaw alignment, against the poses of " + converted +
+                         "/groundtruth.tum)\n"),
+            std::string::npos)
+      << run.out;
+  const std::string summary = read_file(fs::path(estimate) / "summary.json");
+  EXPECT_NE(summary.find("\"groundtruth\": \"" + converted + "/groundtruth.tum\""),
+            std::string::npos);
   const vins::test::CliResult from_bag =
       run_vins("eval --json --groundtruth " + converted + "/groundtruth.tum --estimate " +
                estimate + "/trajectory.tum");
@@ -194,6 +201,7 @@ TEST(BagToEurocCli, ARos2BagFolderConverts) {
   for (const char* key : {"matched", "ate_rmse_m", "rot_rmse_deg"}) {
     EXPECT_NEAR(number(from_bag.out, key), number(from_sim.out, key), 1e-6) << key;
   }
+  EXPECT_NEAR(number(summary, "ate_rmse_m"), number(from_bag.out, "ate_rmse_m"), 1e-9);
   EXPECT_GT(number(from_bag.out, "matched"), 10.0);
   EXPECT_EQ(read_file(fs::path(converted) / "mav0/cam0/data.csv"),
             read_file(fs::path(sim) / "mav0/cam0/data.csv"));

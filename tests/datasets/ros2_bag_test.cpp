@@ -478,6 +478,14 @@ TEST(Ros2Bag, APoseTopicBecomesGroundTruthForEval) {
   EXPECT_EQ(r.groundtruth_type, "geometry_msgs/msg/PoseStamped");
   EXPECT_EQ(r.groundtruth_poses, gt.size());
   EXPECT_EQ(r.groundtruth_invalid, 1u);
+  // The converted folder evaluates against those poses (it has no EuRoC ground truth).
+  const EurocDataset converted = EurocDataset::open((dir.path() / "out").string());
+  EXPECT_FALSE(converted.ground_truth());
+  ASSERT_TRUE(converted.reference_poses());
+  EXPECT_EQ(converted.reference_poses()->size(), gt.size());
+  EXPECT_EQ(converted.reference_path(), (dir.path() / "out" / "groundtruth.tum").string());
+  EXPECT_EQ(s.data.reference_path(),
+            (dir.path() / "sim" / "mav0" / "state_groundtruth_estimate0" / "data.csv").string());
   const TrajectoryFile back = read_trajectory((dir.path() / "out" / "groundtruth.tum").string());
   ASSERT_EQ(back.states.size(), gt.size());
   for (std::size_t i = 0; i < gt.size(); ++i) {
