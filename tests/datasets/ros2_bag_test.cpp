@@ -8,6 +8,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -32,10 +33,18 @@ using vins::test::Bytes;
 using vins::test::McapTestWriter;
 using vins::test::SqliteTestWriter;
 
+/// Image i of the sequence as a sensor_msgs/msg/Image (mono8) at its stamp.
+Bytes image_message(const Sequence& s, std::size_t i) {
+  const auto& image = s.data.images()[i];
+  return vins::test::cdr_image(cv::imread(image.path, cv::IMREAD_GRAYSCALE), "mono8", image.t_ns);
+}
+
 /// The sequence as an MCAP file: /cam0/image_raw (sensor_msgs/msg/Image, mono8) and /imu0, in
-/// receive order; messages from `first` on (in that order) up to `last`.
+/// receive order; messages from `first` on (in that order) up to `last`; `more` adds to the
+/// file before it is finished.
 Bytes mcap_of(const Sequence& s, McapTestWriter writer = McapTestWriter(), bool summary = true,
-              std::size_t first = 0, std::size_t last = SIZE_MAX) {
+              std::size_t first = 0, std::size_t last = SIZE_MAX,
+              const std::function<void(McapTestWriter&)>& more = nullptr) {
   const std::uint16_t cam = writer.channel("/cam0/image_raw", "sensor_msgs/msg/Image");
   const std::uint16_t imu = writer.channel("/imu0", "sensor_msgs/msg/Imu");
   std::size_t n = 0;
@@ -43,15 +52,13 @@ Bytes mcap_of(const Sequence& s, McapTestWriter writer = McapTestWriter(), bool 
       s,
       [&](std::size_t i, std::int64_t receive_ns) {
         if (n++ < first || n > last) return;
-        const auto& image = s.data.images()[i];
-        writer.message(cam, receive_ns,
-                       vins::test::cdr_image(cv::imread(image.path, cv::IMREAD_GRAYSCALE), "mono8",
-                                             image.t_ns));
+        writer.message(cam, receive_ns, image_message(s, i));
       },
       [&](std::size_t k, std::int64_t receive_ns) {
         if (n++ < first || n > last) return;
         writer.message(imu, receive_ns, vins::test::cdr_imu(s.data.imu()[k]));
       });
+  if (more) more(writer);
   return writer.finish(summary);
 }
 
@@ -60,10 +67,7 @@ std::vector<SqliteTestWriter::Message> messages_of(const Sequence& s) {
   in_receive_order(
       s,
       [&](std::size_t i, std::int64_t receive_ns) {
-        const auto& image = s.data.images()[i];
-        out.push_back({0, receive_ns,
-                       vins::test::cdr_image(cv::imread(image.path, cv::IMREAD_GRAYSCALE), "mono8",
-                                             image.t_ns)});
+        out.push_back({0, receive_ns, image_message(s, i)});
       },
       [&](std::size_t k, std::int64_t receive_ns) {
         out.push_back({1, receive_ns, vins::test::cdr_imu(s.data.imu()[k])});
@@ -362,10 +366,7 @@ TEST(Ros2Bag, AnImuPublishedAsTwoTopicsIsMerged) {
   in_receive_order(
       s,
       [&](std::size_t i, std::int64_t receive_ns) {
-        const auto& image = s.data.images()[i];
-        writer.message(cam, receive_ns,
-                       vins::test::cdr_image(cv::imread(image.path, cv::IMREAD_GRAYSCALE), "mono8",
-                                             image.t_ns));
+        writer.message(cam, receive_ns, image_message(s, i));
       },
       [&](std::size_t k, std::int64_t receive_ns) {
         factors::ImuSample g = samples[k], a = samples[k];
@@ -442,32 +443,20 @@ TEST(Ros2Bag, APoseTopicBecomesGroundTruthForEval) {
   const Sequence s(dir.path() / "sim");
   ASSERT_TRUE(s.data.ground_truth());
   const auto& gt = *s.data.ground_truth();
-  // A motion-capture topic at the ground truth's rate, next to the camera and the IMU.
-  McapTestWriter writer("zstd");
-  const std::uint16_t cam = writer.channel("/cam0/image_raw", "sensor_msgs/msg/Image");
-  const std::uint16_t imu = writer.channel("/imu0", "sensor_msgs/msg/Imu");
-  const std::uint16_t mocap = writer.channel("/vicon/body", "geometry_msgs/msg/PoseStamped");
-  in_receive_order(
-      s,
-      [&](std::size_t i, std::int64_t receive_ns) {
-        const auto& image = s.data.images()[i];
-        writer.message(cam, receive_ns,
-                       vins::test::cdr_image(cv::imread(image.path, cv::IMREAD_GRAYSCALE), "mono8",
-                                             image.t_ns));
-      },
-      [&](std::size_t k, std::int64_t receive_ns) {
-        writer.message(imu, receive_ns, vins::test::cdr_imu(s.data.imu()[k]));
-      });
-  for (const factors::NavState& state : gt) {
-    writer.message(mocap, state.t_ns + 3000000,
-                   vins::test::cdr_pose("PoseStamped", state.t_ns, state.p_w_b, state.q_w_b));
-  }
-  // A pose of a tracker that lost the body, at a stamp of its own.
-  writer.message(mocap, gt.back().t_ns + 4000000,
-                 vins::test::cdr_pose("PoseStamped", gt.back().t_ns + 1000000, gt.back().p_w_b,
-                                      Eigen::Quaterniond(0.0, 0.0, 0.0, 0.0)));
+  // A motion-capture topic at the ground truth's rate, next to the camera and the IMU, and a
+  // pose of a tracker that lost the body, at a stamp of its own.
+  const Bytes bag = mcap_of(s, McapTestWriter("zstd"), true, 0, SIZE_MAX, [&](McapTestWriter& w) {
+    const std::uint16_t mocap = w.channel("/vicon/body", "geometry_msgs/msg/PoseStamped");
+    for (const factors::NavState& state : gt) {
+      w.message(mocap, state.t_ns + 3000000,
+                vins::test::cdr_pose("PoseStamped", state.t_ns, state.p_w_b, state.q_w_b));
+    }
+    w.message(mocap, gt.back().t_ns + 4000000,
+              vins::test::cdr_pose("PoseStamped", gt.back().t_ns + 1000000, gt.back().p_w_b,
+                                   Eigen::Quaterniond(0.0, 0.0, 0.0, 0.0)));
+  });
   const fs::path file = dir.path() / "mocap.mcap";
-  vins::test::BagTestWriter::save(file.string(), writer.finish());
+  vins::test::BagTestWriter::save(file.string(), bag);
   BagConversionOptions o = options_for(s, file, dir.path() / "out");
   o.groundtruth_topic = "/imu0";
   EXPECT_EQ(error_of(o, dir.path()),
