@@ -69,16 +69,14 @@ double rate_hz(std::vector<std::int64_t> stamps) {
   return 1e9 / static_cast<double>(dt[dt.size() / 2]);
 }
 
-/// The gyroscope samples with the acceleration interpolated linearly at their stamps, those
-/// before the first or after the last acceleration left out (counted in *outside). An
-/// acceleration gap over ten median spacings throws: the samples in it would be invented.
+/// The gyroscope samples (sorted) with the acceleration (sorted) interpolated linearly at their
+/// stamps, those before the first or after the last acceleration left out (counted in
+/// *outside). An acceleration gap over ten median spacings throws: the samples in it would be
+/// invented.
 std::vector<factors::ImuSample> interpolate_acceleration(
     const std::string& bag, const std::string& accel_topic,
     const std::vector<factors::ImuSample>& accel, double accel_rate_hz,
-    std::vector<factors::ImuSample> gyro, std::size_t* outside) {
-  std::sort(gyro.begin(), gyro.end(), [](const factors::ImuSample& a, const factors::ImuSample& b) {
-    return a.t_ns < b.t_ns;
-  });
+    const std::vector<factors::ImuSample>& gyro, std::size_t* outside) {
   const double max_gap_s = 10.0 / accel_rate_hz;
   std::vector<factors::ImuSample> out;
   std::size_t j = 0;  // accel[j].t_ns <= t <= accel[j + 1].t_ns
@@ -210,6 +208,7 @@ BagConversion convert_bag_to_euroc(const BagConversionOptions& o) {
   const auto by_stamp = [](const factors::ImuSample& a, const factors::ImuSample& b) {
     return a.t_ns < b.t_ns;
   };
+  std::sort(imu.begin(), imu.end(), by_stamp);
   if (split_imu) {
     if (accel.size() < 2) {
       throw InputError(InputErrorKind::kNoData, bag.path(), 0,
@@ -236,7 +235,6 @@ BagConversion convert_bag_to_euroc(const BagConversionOptions& o) {
                          std::to_string(poses.size()) + ", and " +
                          std::to_string(out.groundtruth_invalid) + " left out)");
   }
-  std::sort(imu.begin(), imu.end(), by_stamp);
   std::vector<std::int64_t> stamps, imu_stamps;
   for (const auto& [stamp, where] : image_at) stamps.push_back(stamp);
   for (const auto& s : imu) imu_stamps.push_back(s.t_ns);

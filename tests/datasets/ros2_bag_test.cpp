@@ -624,6 +624,22 @@ TEST(Ros2Bag, EachProblemIsOneLineNamingTheFile) {
   const BagConversionOptions o = options_for(s, file, dir.path() / "out");
   // The first chunk is at byte 42: the magic (8), then the Header record (9 + 4 + 4 + 4 + 13).
   constexpr std::size_t kChunk = 42;
+  // In an uncompressed chunk, each record is named by its own byte. McapTestWriter's records:
+  // the chunk's start after its prefix and fields (9, 28, the empty compression 4, the records'
+  // length 8), a Schema (prefix, id, name, "ros2msg", "# test\n"), a Channel (prefix, id,
+  // schema id, topic, encoding, an empty metadata map), a Message (prefix, channel, sequence,
+  // two times, data).
+  constexpr std::size_t kRecords = kChunk + 9 + 28 + 4 + 8;
+  const auto schema_bytes = [](const std::string& type) {
+    return 9 + 2 + (4 + type.size()) + (4 + 7) + (4 + 7);
+  };
+  const auto channel_bytes = [](const std::string& topic, const std::string& encoding) {
+    return 9 + 2 + 2 + (4 + topic.size()) + (4 + encoding.size()) + 4;
+  };
+  const auto message_bytes = [](std::size_t data) { return 9 + 2 + 4 + 8 + 8 + data; };
+  // A first IMU message, after its schema and channel.
+  const std::size_t first_imu =
+      kRecords + schema_bytes("sensor_msgs/msg/Imu") + channel_bytes("/imu0", "cdr");
 
   EXPECT_EQ(error_of(o, dir.path()), "DIR/b.mcap: no such file or folder");
   std::ofstream(file) << "\x89MCAP1\r\nrest";
@@ -671,16 +687,19 @@ TEST(Ros2Bag, EachProblemIsOneLineNamingTheFile) {
   McapTestWriter json;
   const std::uint16_t cam = json.channel("/cam0/image_raw", "sensor_msgs/msg/Image");
   const std::uint16_t imu = json.channel("/imu0", "sensor_msgs/msg/Imu", "json");
-  json.message(
-      cam, 1000000000,
-      vins::test::cdr_image(cv::Mat(480, 752, CV_8UC1, cv::Scalar(90)), "mono8", 1000000000));
+  const Bytes gray =
+      vins::test::cdr_image(cv::Mat(480, 752, CV_8UC1, cv::Scalar(90)), "mono8", 1000000000);
+  json.message(cam, 1000000000, gray);
   json.message(imu, 1000000000, Bytes{'{', '}'});
   save(json.finish());
-  const std::string encoding = error_of(o, dir.path());
-  // In an uncompressed chunk a message is named by its own byte: after the image's.
-  EXPECT_EQ(encoding,
-            "DIR/b.mcap: sensor_msgs/msg/Imu message at byte 361325 on /imu0: message encoding "
-            "'json' is not read (ros1 or cdr is)");
+  // The IMU message comes after the image's schema, channel and message, and its own.
+  const std::size_t json_imu = kRecords + schema_bytes("sensor_msgs/msg/Image") +
+                               channel_bytes("/cam0/image_raw", "cdr") +
+                               message_bytes(gray.size()) + schema_bytes("sensor_msgs/msg/Imu") +
+                               channel_bytes("/imu0", "json");
+  EXPECT_EQ(error_of(o, dir.path()),
+            "DIR/b.mcap: sensor_msgs/msg/Imu message at byte " + std::to_string(json_imu) +
+                " on /imu0: message encoding 'json' is not read (ros1 or cdr is)");
   McapTestWriter big;
   big.channel("/cam0/image_raw", "sensor_msgs/msg/Image");
   const std::uint16_t big_imu = big.channel("/imu0", "sensor_msgs/msg/Imu");
@@ -689,8 +708,9 @@ TEST(Ros2Bag, EachProblemIsOneLineNamingTheFile) {
   big.message(big_imu, 1000000000, big_endian);
   save(big.finish());
   EXPECT_EQ(error_of(o, dir.path()),
-            "DIR/b.mcap: sensor_msgs/msg/Imu message at byte 180 on /imu0: CDR representation "
-            "0x0000 is not read (little-endian CDR or XCDR2 is)");
+            "DIR/b.mcap: sensor_msgs/msg/Imu message at byte " + std::to_string(first_imu) +
+                " on /imu0: CDR representation 0x0000 is not read (little-endian CDR or XCDR2 "
+                "is)");
 
   // A message shorter than its fields, a string without its NUL.
   for (const bool no_nul : {false, true}) {
@@ -705,10 +725,10 @@ TEST(Ros2Bag, EachProblemIsOneLineNamingTheFile) {
     }
     w.message(imu_channel, 1000000000, bad);
     save(w.finish());
-    EXPECT_EQ(error_of(o, dir.path()),
-              std::string("DIR/b.mcap: sensor_msgs/msg/Imu message at byte 180 on /imu0: ") +
-                  (no_nul ? "a string without its terminating NUL"
-                          : "shorter than its fields (100 bytes)"));
+    EXPECT_EQ(error_of(o, dir.path()), "DIR/b.mcap: sensor_msgs/msg/Imu message at byte " +
+                                           std::to_string(first_imu) + " on /imu0: " +
+                                           (no_nul ? "a string without its terminating NUL"
+                                                   : "shorter than its fields (100 bytes)"));
   }
 
   // An empty CompressedImage.
@@ -723,8 +743,10 @@ TEST(Ros2Bag, EachProblemIsOneLineNamingTheFile) {
   empty.message(compressed, 1000000000, no_data.bytes());
   save(empty.finish());
   EXPECT_EQ(error_of(o, dir.path()),
-            "DIR/b.mcap: sensor_msgs/msg/CompressedImage message at byte 202 on /cam0/image_raw: "
-            "the jpeg image is empty");
+            "DIR/b.mcap: sensor_msgs/msg/CompressedImage message at byte " +
+                std::to_string(kRecords + schema_bytes("sensor_msgs/msg/CompressedImage") +
+                               channel_bytes("/cam0/image_raw", "cdr")) +
+                " on /cam0/image_raw: the jpeg image is empty");
 
   // SQLite: another database, a message on a topic the bag does not have, repeated stamps.
   const fs::path db = dir.path() / "b.db3";
