@@ -105,6 +105,59 @@ std::vector<factors::ImuSample> interpolate_acceleration(
   return out;
 }
 
+/// The folder a conversion writes into, OUTPUT/bag-to-euroc.partial: its mav0/ and
+/// groundtruth.tum are moved into OUTPUT when the conversion succeeds, and it is removed when the
+/// conversion fails, so that OUTPUT never holds a half-converted dataset (nor, after a failed
+/// conversion into a folder of stale files, a mix). One left by a killed conversion is removed.
+class PartialOutput {
+ public:
+  explicit PartialOutput(const fs::path& output) : output_(output), dir_(output / kName) {
+    for (const char* name : {"mav0", "groundtruth.tum"}) {
+      std::error_code ec;
+      if (fs::exists(output / name, ec)) {
+        throw InputError(InputErrorKind::kMissingPath, (output / name).string(), 0,
+                         "already exists: bag-to-euroc writes a new dataset (give another "
+                         "--output, or remove it)");
+      }
+    }
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+    for (const fs::path& d : {dir_ / "mav0" / "cam0" / "data", dir_ / "mav0" / "imu0"}) {
+      fs::create_directories(d, ec);
+      if (ec) {
+        throw InputError(InputErrorKind::kMissingPath, d.string(), 0,
+                         "cannot create the folder: " + ec.message());
+      }
+    }
+  }
+  PartialOutput(const PartialOutput&) = delete;
+  PartialOutput& operator=(const PartialOutput&) = delete;
+  ~PartialOutput() {
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+  }
+
+  const fs::path& dir() const { return dir_; }
+
+  /// Moves what was written into OUTPUT.
+  void commit() {
+    for (const char* name : {"mav0", "groundtruth.tum"}) {
+      std::error_code ec;
+      if (!fs::exists(dir_ / name, ec)) continue;
+      fs::rename(dir_ / name, output_ / name, ec);
+      if (ec) {
+        throw InputError(
+            InputErrorKind::kMissingPath, (output_ / name).string(), 0,
+            "cannot move the converted " + std::string(name) + " there: " + ec.message());
+      }
+    }
+  }
+
+ private:
+  static constexpr const char* kName = "bag-to-euroc.partial";
+  fs::path output_, dir_;
+};
+
 }  // namespace
 
 BagConversion convert_bag_to_euroc(const BagConversionOptions& o) {
@@ -135,15 +188,8 @@ BagConversion convert_bag_to_euroc(const BagConversionOptions& o) {
     if (t.name == groundtruth_topic) out.groundtruth_type = t.type;
   }
 
-  const fs::path mav0 = fs::path(o.output_dir) / "mav0";
-  for (const fs::path& dir : {mav0 / "cam0" / "data", mav0 / "imu0"}) {
-    std::error_code ec;
-    fs::create_directories(dir, ec);
-    if (ec) {
-      throw InputError(InputErrorKind::kMissingPath, dir.string(), 0,
-                       "cannot create the folder: " + ec.message());
-    }
-  }
+  PartialOutput partial(o.output_dir);
+  const fs::path mav0 = partial.dir() / "mav0";
 
   std::map<std::int64_t, std::string> image_at;  // stamp -> where the message is
   std::map<std::int64_t, std::string> imu_at, accel_at, pose_at;
@@ -250,7 +296,7 @@ BagConversion convert_bag_to_euroc(const BagConversionOptions& o) {
   if (!groundtruth_topic.empty()) {
     std::sort(poses.begin(), poses.end(),
               [](const RosPose& a, const RosPose& b) { return a.t_ns < b.t_ns; });
-    TumWriter tum((fs::path(o.output_dir) / "groundtruth.tum").string());
+    TumWriter tum((partial.dir() / "groundtruth.tum").string());
     std::vector<std::int64_t> pose_stamps;
     for (const RosPose& pose : poses) {
       tum.write(pose.t_ns, pose.p, pose.q);
@@ -268,6 +314,7 @@ BagConversion convert_bag_to_euroc(const BagConversionOptions& o) {
           (split_imu ? " and " + out.accel_topic + " (the acceleration interpolated at its stamps)"
                      : "") +
           " in " + o.bag);
+  partial.commit();
   return out;
 }
 

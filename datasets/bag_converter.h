@@ -17,8 +17,9 @@
 namespace vins::datasets {
 
 struct BagConversionOptions {
-  std::string bag;          ///< the .bag, .mcap or .db3 file, or a rosbag2 folder
-  std::string output_dir;   ///< the folder to write (mav0/ inside); created
+  std::string bag;  ///< the .bag, .mcap or .db3 file, or a rosbag2 folder
+  /// The folder to write (mav0/ and groundtruth.tum inside; neither may exist yet); created.
+  std::string output_dir;
   std::string image_topic;  ///< empty: the bag's one image topic
   std::string imu_topic;    ///< empty: the bag's one IMU topic
   /// An IMU published as two topics (RealSense's accel/sample and gyro/sample): both set, the
@@ -59,7 +60,9 @@ struct BagConversion {
   std::optional<std::uint64_t> cut_at;
 };
 
-/// Converts, writing each image as it is read. Throws InputError naming the bag: no such topic
+/// Converts, writing each image as it is read, into OUTPUT/bag-to-euroc.partial/, whose files
+/// move into OUTPUT at the end; a conversion that fails removes it. Throws InputError naming
+/// OUTPUT/mav0 or OUTPUT/groundtruth.tum when it exists, or naming the bag: no such topic
 /// (listing the bag's image and IMU topics), two candidate topics, an unsupported image, an image
 /// of another size than the camera, two messages with one stamp, a zero stamp, fewer than two
 /// images or IMU samples, an accelerometer topic without its gyroscope topic (or the other way

@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <memory>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -72,6 +73,17 @@ std::string structure_damage(const Bytes& bytes) {
     if (std::memcmp(type, "IEND", 4) == 0) return "";
     pos += 12 + static_cast<std::size_t>(length);
   }
+}
+
+/// For a JPEG file (starting with its SOI marker, FF D8) without an end marker (EOI, FF D9):
+/// that it is cut short, which libjpeg decodes without a word, grey from the cut down. Bytes
+/// after the end marker (padding) are ignored, as libjpeg ignores them. "" otherwise.
+std::string jpeg_damage(const Bytes& bytes) {
+  for (std::size_t i = bytes.size() - 1; i >= 2; --i) {
+    if (bytes[i] == 0xD9 && bytes[i - 1] == 0xFF) return "";
+  }
+  return "truncated JPEG: " + std::to_string(bytes.size()) +
+         " bytes, without the end marker (FF D9)";
 }
 
 /// Ancillary chunks that do not change the pixels cv::imread(IMREAD_GRAYSCALE) returns.
@@ -210,7 +222,21 @@ class IdatStream {
 bool GrayPngDecoder::decode(const std::string& path, cv::Mat* image) {
   damage_.clear();
   if (!read_file(path, &file_)) return false;
+  return decode_file(image);
+}
+
+bool GrayPngDecoder::decode(const unsigned char* data, std::size_t size, cv::Mat* image) {
+  damage_.clear();
+  file_.assign(data, data + size);
+  return decode_file(image);
+}
+
+bool GrayPngDecoder::decode_file(cv::Mat* image) {
   const std::size_t n = file_.size();
+  if (n >= 2 && file_[0] == 0xFF && file_[1] == 0xD8) {
+    damage_ = jpeg_damage(file_);
+    return false;
+  }
   if (n < kSignature.size() || std::memcmp(file_.data(), kSignature.data(), 8) != 0) return false;
   bad_data_.clear();
   if (decode_png(image)) return true;

@@ -5,9 +5,12 @@
 // unknown chunks) is declined, and the caller decodes the file with OpenCV, so the result stays
 // OpenCV's. A damaged PNG (truncated, a CRC that fails, or an 8-bit gray PNG whose image data
 // does not decode) is declined with the reason in damage(), so that the caller reports it
-// without handing the file to libpng, which prints error lines of its own.
+// without handing the file to libpng, which prints error lines of its own. A JPEG file cut short
+// (no end marker) is declined with its damage() too: libjpeg decodes it without a word, grey
+// from the cut down.
 #pragma once
 
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -24,12 +27,16 @@ class GrayPngDecoder {
   /// other than IHDR, IDAT, IEND and text/time/pHYs, a CRC or zlib error, or too much or too
   /// little image data.
   bool decode(const std::string& path, cv::Mat* image);
+  /// The same for a PNG file's bytes held in memory (a ROS CompressedImage's data).
+  bool decode(const unsigned char* data, std::size_t size, cv::Mat* image);
   /// After decode() returned false for a file with the PNG signature: why it is damaged, or ""
-  /// when it is sound (another kind of PNG: let OpenCV decode it).
+  /// when it is sound (another kind of PNG: let OpenCV decode it). For a JPEG file (always
+  /// declined, for OpenCV to decode): that it is cut short, or "".
   const std::string& damage() const { return damage_; }
 
  private:
-  bool decode_png(cv::Mat* image);  // decode() once the file is read and starts like a PNG
+  bool decode_file(cv::Mat* image);  // decode() once file_ holds the bytes
+  bool decode_png(cv::Mat* image);   // decode() once the file is read and starts like a PNG
 
   std::string damage_;
   std::string bad_data_;  // decode_png: why an 8-bit gray PNG's image data did not decode

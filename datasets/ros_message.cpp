@@ -11,6 +11,7 @@
 
 #include "datasets/decompress.h"
 #include "datasets/input_error.h"
+#include "datasets/png_gray.h"
 
 namespace vins::datasets {
 
@@ -181,8 +182,11 @@ cv::Mat decode_gray_image(const std::string& path, const RosMessage& message,
     const std::string format = c.string();
     const auto [p, n] = c.bytes();
     if (n == 0) c.fail("the " + format + " image is empty");
-    const cv::Mat encoded(1, static_cast<int>(n), CV_8UC1, const_cast<std::uint8_t*>(p));
     cv::Mat gray;
+    GrayPngDecoder png;
+    if (png.decode(p, n, &gray)) return gray;
+    if (!png.damage().empty()) c.fail("the " + format + " image: " + png.damage());
+    const cv::Mat encoded(1, static_cast<int>(n), CV_8UC1, const_cast<std::uint8_t*>(p));
     try {
       gray = cv::imdecode(encoded, cv::IMREAD_GRAYSCALE);
     } catch (const cv::Exception&) {

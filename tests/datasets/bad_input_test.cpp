@@ -19,6 +19,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
 
 #include "datasets/euroc_fixture.h"
 #include "datasets/euroc_reader.h"
@@ -229,6 +230,20 @@ std::vector<BadCase> bad_cases() {
        "{M}/cam0/data/" + png1 +
            ": cannot decode image: damaged PNG: the chunk at byte 33 fails its CRC (listed at "
            "{M}/cam0/data.csv:3)",
+       1},
+      {"TruncatedJpeg", "a JPEG image cut short (checked when loaded; libjpeg decodes it silently)",
+       [png1](const fs::path& m) {
+         const fs::path file = m / "cam0/data" / png1;
+         std::vector<unsigned char> jpeg;
+         cv::imencode(".jpg", cv::imread(file.string(), cv::IMREAD_GRAYSCALE), jpeg);
+         jpeg.resize(1000);
+         std::ofstream(file, std::ios::binary)
+             .write(reinterpret_cast<const char*>(jpeg.data()), 1000);
+       },
+       K::kImageUnreadable,
+       "{M}/cam0/data/" + png1 +
+           ": cannot decode image: truncated JPEG: 1000 bytes, without the end marker (FF D9) "
+           "(listed at {M}/cam0/data.csv:3)",
        1},
       {"NotAPng", "a text file named .png (checked when loaded)",
        [](const fs::path& m) { write_text(m / "cam0/data" / (image_t(0) + ".png"), "hello\n"); },

@@ -352,6 +352,52 @@ TEST(RosMessage, BayerAndYuvImagesBecomeGray) {
   }
 }
 
+TEST(RosMessage, ACompressedImageCutShortIsAnErrorNotGrey) {
+  const RosTopic topic{"/cam0", "sensor_msgs/msg/CompressedImage", "cdr"};
+  cv::Mat image(24, 32, CV_8UC1);
+  cv::randu(image, 0, 256);
+  // The compressed bytes of `format`, the first `keep` of them and then `pad` zero bytes.
+  const auto decode = [&](const std::string& format, double keep, std::size_t pad) {
+    std::vector<std::uint8_t> encoded;
+    cv::imencode("." + format, image, encoded);
+    encoded.resize(static_cast<std::size_t>(keep * static_cast<double>(encoded.size())));
+    encoded.resize(encoded.size() + pad, 0);
+    vins::test::CdrWriter w;
+    w.header(1000000000, "cam0");
+    w.string(format);
+    w.sequence(encoded.data(), encoded.size());
+    const Bytes bytes = w.bytes();
+    const RosMessage m{&topic, 0, bytes.data(), bytes.size(), "at byte 0"};
+    std::int64_t stamp = 0;
+    try {
+      const cv::Mat gray = decode_gray_image("f", m, &stamp);
+      return std::string(gray.size() == image.size() ? "decoded" : "wrong size");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+  };
+  EXPECT_EQ(decode("png", 1.0, 0), "decoded");
+  EXPECT_EQ(decode("jpg", 1.0, 0), "decoded");
+  // Padding after a JPEG's end marker is ignored, as libjpeg ignores it.
+  EXPECT_EQ(decode("jpg", 1.0, 16), "decoded");
+  std::vector<std::uint8_t> jpg;
+  cv::imencode(".jpg", image, jpg);
+  const std::size_t half = jpg.size() / 2;
+  // OpenCV decodes this JPEG to a full-size image, grey below the cut, without a word.
+  EXPECT_EQ(decode("jpg", 0.5, 0),
+            "f: sensor_msgs/msg/CompressedImage message at byte 0 on "
+            "/cam0: the jpg image: truncated JPEG: " +
+                std::to_string(half) + " bytes, without the end marker (FF D9)");
+  // libpng would print lines of its own; the PNG's chunks are checked first.
+  std::vector<std::uint8_t> png;
+  cv::imencode(".png", image, png);
+  EXPECT_EQ(decode("png", 0.5, 0),
+            "f: sensor_msgs/msg/CompressedImage message at byte 0 on /cam0: the png image: "
+            "truncated PNG: " +
+                std::to_string(png.size() / 2) + " bytes, chunk at byte 33 claims " +
+                std::to_string(png.size() - 57) + " bytes of data");
+}
+
 TEST(Ros2Bag, AnImuPublishedAsTwoTopicsIsMerged) {
   TempDir dir("ros2_split_imu");
   const Sequence s(dir.path() / "sim");

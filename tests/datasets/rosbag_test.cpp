@@ -144,6 +144,11 @@ TEST(RosBag, ColourAndCompressedImagesBecomeGray) {
 
 TEST(RosBag, EachProblemIsOneLineNamingTheBag) {
   TempDir dir("rosbag_errors");
+  const auto entries_of = [](const fs::path& folder) {
+    std::vector<std::string> names;
+    for (const auto& e : fs::directory_iterator(folder)) names.push_back(e.path().filename());
+    return names;
+  };
   const Sequence s(dir.path() / "sim");
   const fs::path bag = dir.path() / "b.bag";
   const auto save = [&bag](const Writer::Bytes& bytes) { Writer::save(bag.string(), bytes); };
@@ -170,16 +175,29 @@ TEST(RosBag, EachProblemIsOneLineNamingTheBag) {
   EXPECT_LT(*partial.cut_at, cut.size());
   EXPECT_GT(partial.images, 10u);
   EXPECT_LT(partial.images, s.data.images().size());
+  // A conversion writes a new dataset: it does not mix its files into an existing one.
+  EXPECT_EQ(error_of(o, dir.path()),
+            "DIR/out/mav0: already exists: bag-to-euroc writes a new dataset (give another "
+            "--output, or remove it)");
+  fs::rename(dir.path() / "out" / "mav0", dir.path() / "other_mav0");
+  std::ofstream(dir.path() / "out" / "groundtruth.tum") << "stale\n";
+  EXPECT_EQ(error_of(o, dir.path()),
+            "DIR/out/groundtruth.tum: already exists: bag-to-euroc writes a new dataset (give "
+            "another --output, or remove it)");
+  fs::remove(dir.path() / "out" / "groundtruth.tum");
   std::ofstream(bag) << "#ROSBAG V1.2\nold";
   EXPECT_EQ(error_of(o, dir.path()),
             "DIR/b.bag: not a version 2.0 bag (re-record or `rosbag fix` it)");
   std::ofstream(bag) << "timestamp,filename\n";
   EXPECT_EQ(error_of(o, dir.path()),
             "DIR/b.bag: not a ROS bag (a ROS 1 .bag, or a ROS 2 bag's .mcap or .db3 file)");
+  // What a killed conversion left is removed; so is what a failed one wrote.
+  fs::create_directories(dir.path() / "out" / "bag-to-euroc.partial" / "mav0");
   save(bag_of(s, Writer(200000, "zlib")));
   EXPECT_EQ(error_of(o, dir.path()),
             "DIR/b.bag: byte 4109: a chunk compressed with 'zlib': vins reads uncompressed, bz2 "
             "and lz4 chunks");
+  EXPECT_EQ(entries_of(dir.path() / "out"), std::vector<std::string>{});
   Writer::Bytes damaged_lz4 = bag_of(s, Writer(200000, "lz4"));
   damaged_lz4[4109 + 200] ^= 0xff;  // inside the first chunk's compressed data
   save(damaged_lz4);
@@ -192,6 +210,13 @@ TEST(RosBag, EachProblemIsOneLineNamingTheBag) {
   EXPECT_EQ(error_of(o, dir.path()),
             "DIR/b.bag: byte 4109: a bz2 chunk does not decompress to its 361748 bytes (bzip2 "
             "error -4)");
+  Writer::Bytes late = bag_of(s, Writer(200000, "bz2"));
+  late[late.size() / 2] ^= 0xff;  // a chunk after images were written
+  save(late);
+  EXPECT_EQ(error_of(o, dir.path()),
+            "DIR/b.bag: byte 3481323: a bz2 chunk does not decompress to its 364672 bytes (bzip2 "
+            "error -4)");
+  EXPECT_EQ(entries_of(dir.path() / "out"), std::vector<std::string>{});
 
   // The first chunk's header says it holds 4 GiB uncompressed (its size field is at byte 4149:
   // after the record's length, op and compression=bz2).
