@@ -67,8 +67,9 @@ int eval_command(const std::vector<std::string>& args) {
       "state csv (state_groundtruth_estimate0, or our trajectory.csv; integer ns) or "
       "TUM text (t x y z qx qy qz qw; t in seconds or nanoseconds, detected). Poses "
       "are body (IMU) poses; they are associated by nearest timestamp, aligned, and "
-      "the absolute (ATE) and relative (RPE) errors are reported. Drift = mean over "
-      "the RPE lengths of the mean translation error in % of the distance. Exit codes: 0 ok, "
+      "the absolute (ATE) and relative (RPE) errors are reported. Drift = KITTI's average "
+      "translational error: translation error / length over the RPE segments of all lengths "
+      "together, in %. Exit codes: 0 ok, "
       "2 usage, 10-16 unreadable or malformed file, 17 the trajectories cannot be compared (too "
       "few poses match in time, the message says why: s vs ns, time offset, --max-dt; or sim3 "
       "on an estimate that does not move).");
@@ -106,7 +107,9 @@ int eval_command(const std::vector<std::string>& args) {
     try {
       result = evaluate(gt.states, est.states, options);
     } catch (const EvalError& e) {
-      throw datasets::InputError(datasets::InputErrorKind::kNoData, est.path, 0,
+      const bool about_gt = e.subject() == EvalError::Subject::kGroundTruth;
+      throw datasets::InputError(datasets::InputErrorKind::kNoData, about_gt ? gt.path : est.path,
+                                 0,
                                  std::string(e.what()) + " [ground truth: " + gt.describe() +
                                      "; estimate: " + est.describe() + "]");
     }

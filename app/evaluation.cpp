@@ -45,7 +45,12 @@ std::string mismatch_hint(const std::vector<factors::NavState>& gt,
   if (gt_mid > 0.0 && est_mid > 0.0) {
     const double decades = std::log10(gt_mid / est_mid);
     const double nearest = std::round(decades / 3.0) * 3.0;
-    if (std::abs(nearest) >= 3.0 && std::abs(decades - nearest) < 1.0) {
+    // A unit mix-up, when the estimate's times in the other unit fall in the ground truth's
+    // span; otherwise only the time bases differ (the hint below).
+    const double scale = std::pow(10.0, nearest);
+    const bool units = std::abs(nearest) >= 3.0 && std::abs(decades - nearest) < 1.0 &&
+                       e1 * scale >= g0 && e0 * scale <= g1;
+    if (units) {
       if (nearest == 9.0) {
         hint << "estimate times look like seconds while ground truth is in nanoseconds";
       } else if (nearest == -9.0) {
@@ -102,8 +107,17 @@ void relative_error(const MatchedPose& a, const MatchedPose& b, double& trans_m,
   rot_deg = factors::rotation_angle_deg(q_gt, q_est);
 }
 
+/// A path-length segment ends at the first matched pose at least its length further along the
+/// ground truth. One that has to go further than this share of its length past it, and further
+/// than kMaxOvershootSteps median steps between matched poses, spans a gap in the estimate and
+/// is left out (its error would be that of a longer segment).
+constexpr double kMaxOvershootShare = 0.2;
+constexpr double kMaxOvershootSteps = 3.0;
+
 RpeEntry distance_rpe(const std::vector<MatchedPose>& m, const std::vector<double>& dist,
-                      double length) {
+                      double median_step_m, double length) {
+  const double max_overshoot =
+      std::max(kMaxOvershootShare * length, kMaxOvershootSteps * median_step_m);
   RpeEntry entry;
   entry.kind = RpeEntry::Kind::kDistance;
   entry.delta = length;
@@ -113,15 +127,17 @@ RpeEntry distance_rpe(const std::vector<MatchedPose>& m, const std::vector<doubl
                                      dist[i] + length);
     if (it == dist.end()) break;
     const std::size_t j = static_cast<std::size_t>(it - dist.begin());
-    const double travelled = dist[j] - dist[i];
-    if (travelled <= 0.0) continue;
+    if (dist[j] - dist[i] - length > max_overshoot) {
+      ++entry.over_gaps;
+      continue;
+    }
     double t_err = 0.0;
     double r_err = 0.0;
     relative_error(m[i], m[j], t_err, r_err);
     trans.push_back(t_err);
     rot.push_back(r_err);
-    pct.push_back(100.0 * t_err / travelled);
-    deg_per_m.push_back(r_err / travelled);
+    pct.push_back(100.0 * t_err / length);
+    deg_per_m.push_back(r_err / length);
   }
   entry.trans_m = compute_stats(trans);
   entry.rot_deg = compute_stats(rot);
@@ -352,8 +368,9 @@ EvalResult evaluate(const std::vector<factors::NavState>& gt,
                     const std::vector<factors::NavState>& est, const EvalOptions& options) {
   const auto errors = options.validate();
   if (!errors.empty()) throw std::invalid_argument("evaluation options: " + errors.front());
-  if (gt.empty()) throw EvalError("the ground truth has no poses");
-  if (est.empty()) throw EvalError("the estimate has no poses");
+  if (gt.empty())
+    throw EvalError("the ground truth has no poses", EvalError::Subject::kGroundTruth);
+  if (est.empty()) throw EvalError("the estimate has no poses", EvalError::Subject::kEstimate);
 
   EvalResult r;
   r.align = options.align;
@@ -367,12 +384,16 @@ EvalResult evaluate(const std::vector<factors::NavState>& gt,
   const auto needed = std::max<std::size_t>(
       options.min_matches, static_cast<std::size_t>(std::ceil(options.min_match_fraction *
                                                               static_cast<double>(smaller))));
-  for (const auto& [name, n] :
-       {std::pair<const char*, std::size_t>{"estimate", est.size()}, {"ground truth", gt.size()}}) {
+  for (const auto& [subject, n] :
+       {std::pair<EvalError::Subject, std::size_t>{EvalError::Subject::kEstimate, est.size()},
+        {EvalError::Subject::kGroundTruth, gt.size()}}) {
     if (n < options.min_matches) {
-      throw EvalError(std::string("the ") + name + " has " + std::to_string(n) +
-                      " pose(s); at least " + std::to_string(options.min_matches) +
-                      " are needed to compare trajectories");
+      throw EvalError(std::string("the ") +
+                          (subject == EvalError::Subject::kEstimate ? "estimate" : "ground truth") +
+                          " has " + std::to_string(n) + " pose(s); at least " +
+                          std::to_string(options.min_matches) +
+                          " are needed to compare trajectories",
+                      subject);
     }
   }
   if (r.matched < needed) {
@@ -397,7 +418,8 @@ EvalResult evaluate(const std::vector<factors::NavState>& gt,
   if (options.align == Alignment::kSim3 && !(spread > 0.0)) {
     throw EvalError(
         "sim3 alignment needs a moving estimate (all matched estimate positions "
-        "coincide); use se3, posyaw or none");
+        "coincide); use se3, posyaw or none",
+        EvalError::Subject::kEstimate);
   }
   r.transform = align_points(src, dst, options.align);
   r.sim3_scale = spread > 0.0 ? umeyama_alignment(src, dst, true).scale : kNaN;
@@ -427,6 +449,11 @@ EvalResult evaluate(const std::vector<factors::NavState>& gt,
     dist[k] = dist[k - 1] + (r.matches[k].p_gt - r.matches[k - 1].p_gt).norm();
   }
   r.path_length_m = dist.back();
+  std::vector<double> steps;
+  for (std::size_t k = 1; k < r.matched; ++k) steps.push_back(dist[k] - dist[k - 1]);
+  std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2),
+                   steps.end());
+  const double median_step_m = steps.empty() ? 0.0 : steps[steps.size() / 2];
 
   std::vector<double> lengths = options.rpe_lengths_m;
   if (lengths.empty() && r.path_length_m > 0.0) {
@@ -436,15 +463,16 @@ EvalResult evaluate(const std::vector<factors::NavState>& gt,
     }
   }
   double drift_sum = 0.0;
-  int drift_count = 0;
+  std::size_t drift_count = 0;
   for (const double l : lengths) {
-    r.rpe.push_back(distance_rpe(r.matches, dist, l));
-    if (std::isfinite(r.rpe.back().trans_pct)) {
-      drift_sum += r.rpe.back().trans_pct;
-      ++drift_count;
+    r.rpe.push_back(distance_rpe(r.matches, dist, median_step_m, l));
+    const RpeEntry& e = r.rpe.back();
+    if (e.trans_m.count > 0) {
+      drift_sum += e.trans_pct * static_cast<double>(e.trans_m.count);
+      drift_count += e.trans_m.count;
     }
   }
-  r.drift_pct = drift_count > 0 ? drift_sum / drift_count : kNaN;
+  r.drift_pct = drift_count > 0 ? drift_sum / static_cast<double>(drift_count) : kNaN;
   for (const double d : options.rpe_deltas_s) {
     r.rpe.push_back(time_rpe(r.matches, d, options.max_dt_s));
   }
@@ -533,11 +561,20 @@ std::string format_report(const EvalResult& r) {
     }
     out << line;
   }
-  out << "  (trans/rot: mean over all segments starting at every matched pose)\n";
+  out << "  (trans/rot: mean over all segments starting at every matched pose; [%] and [deg/m]: "
+         "over the length)\n";
+  std::size_t over_gaps = 0;
+  for (const auto& e : r.rpe) over_gaps += e.over_gaps;
+  if (over_gaps > 0) {
+    out << "  (" << over_gaps
+        << " segment(s) left out: they span a gap in the estimate, ending over "
+        << fmt("%.0f", 100.0 * kMaxOvershootShare) << " % of their length and "
+        << fmt("%.0f", kMaxOvershootSteps) << " pose spacings past it)\n";
+  }
   out << "\ndrift        "
       << (std::isfinite(r.drift_pct) ? fmt("%.3f", r.drift_pct) + " % of distance travelled"
                                      : std::string("- (path too short for RPE segments)"))
-      << " (mean over the RPE lengths of the mean translation error / distance)\n";
+      << " (KITTI's average: translation error / length over the segments of all lengths)\n";
   return out.str();
 }
 
@@ -586,6 +623,7 @@ JsonValue to_json(const EvalResult& r) {
     item.set("kind", distance ? "distance" : "time");
     item.set(distance ? "delta_m" : "delta_s", e.delta);
     item.set("pairs", e.trans_m.count);
+    if (distance) item.set("left_out_over_gaps", e.over_gaps);
     item.set("trans_rmse_m", stats_number(e.trans_m.rmse));
     item.set("trans_mean_m", stats_number(e.trans_m.mean));
     item.set("trans_median_m", stats_number(e.trans_m.median));

@@ -105,8 +105,12 @@ struct RpeEntry {
   double delta = 0.0;           ///< segment length [m] or time delta [s]
   ErrorStats trans_m;           ///< translation error of the relative pose [m]
   ErrorStats rot_deg;           ///< rotation error of the relative pose [deg]
-  double trans_pct = 0.0;      ///< mean translation error / ground-truth distance [%] (NaN if none)
-  double rot_deg_per_m = 0.0;  ///< mean rotation error / ground-truth distance [deg/m]
+  double trans_pct = 0.0;       ///< mean translation error / segment length [%] (NaN if none)
+  double rot_deg_per_m = 0.0;   ///< mean rotation error / segment length [deg/m]
+  /// Path-length segments left out because they span a gap in the estimate: the first matched
+  /// pose at least the length further along the ground truth is further past it than 20 % of
+  /// the length and than 3 median steps between matched poses.
+  std::size_t over_gaps = 0;
 };
 
 /// One matched pose after alignment (the plot and per-pose outputs).
@@ -136,9 +140,9 @@ struct EvalResult {
   ErrorStats ate_m;                      ///< absolute position error [m]
   ErrorStats rot_deg;                    ///< absolute rotation error [deg]
   double path_length_m = 0.0;            ///< ground-truth path length over the matched poses [m]
-  /// Drift [% of distance travelled]: the mean over the path-length RPE entries of their
-  /// mean translation error in % (KITTI's average translational error); NaN if the path is
-  /// too short for any segment.
+  /// Drift [% of distance travelled]: KITTI's average translational error, the translation
+  /// error / length averaged over the segments of all path-length RPE entries together; NaN if
+  /// the path is too short for any segment.
   double drift_pct = 0.0;
   std::vector<RpeEntry> rpe;         ///< path-length entries first, then time deltas
   std::vector<MatchedPose> matches;  ///< matched poses, time order
@@ -148,7 +152,14 @@ struct EvalResult {
 /// alignment of an estimate that does not move).
 class EvalError : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  /// The trajectory the error is about (kBoth: how they relate, e.g. too few matches).
+  enum class Subject { kGroundTruth, kEstimate, kBoth };
+  explicit EvalError(const std::string& what, Subject subject = Subject::kBoth)
+      : std::runtime_error(what), subject_(subject) {}
+  Subject subject() const { return subject_; }
+
+ private:
+  Subject subject_;
 };
 
 /// Associates, aligns and computes all metrics. Throws EvalError when fewer than

@@ -170,6 +170,15 @@ TEST_F(EvalCliTest, TooFewPosesAreNamedAsSuch) {
                              "trajectories"),
             std::string::npos)
       << r.err;
+  // A ground truth that is too short is named, not the estimate beside it.
+  const RunResult gt = run("--groundtruth '" + two + "' --estimate '" + kGroundTruth + "'");
+  EXPECT_EQ(gt.exit_code, 17);
+  EXPECT_EQ(gt.err.rfind("vins eval: error: " + two +
+                             ": the ground truth has 2 pose(s); at least 10 are needed to compare "
+                             "trajectories [ground truth: ",
+                         0),
+            0u)
+      << gt.err;
 }
 
 TEST_F(EvalCliTest, HugeMaxDtDoesNotOverflow) {

@@ -259,6 +259,75 @@ TEST(Evaluation, PathLengthRpeAndDriftOfAScaleError) {
   EXPECT_LT(evaluate(gt, est, o).drift_pct, 1e-6);
 }
 
+TEST(Evaluation, RpeIsOverTheLengthAndDriftPoolsAllSegmentsAsKitti) {
+  // Straight line along x, 1/8 m every 0.1 s; the estimate 1 % too long. A 0.3 m segment ends
+  // at the first pose at least 0.3 m on, 0.375 m (3 steps): its error 1 % of 0.375 m is
+  // 1.25 % of its length, as KITTI's devkit divides by the length (not 1 % of the distance).
+  // (It ends 0.075 m past its length: over 20 % of it, but within 3 pose spacings: no gap.)
+  std::vector<NavState> gt, est;
+  for (int i = 0; i < 400; ++i) {
+    NavState s;
+    s.t_ns = kT0 + i * 100000000LL;
+    s.p_w_b = Eigen::Vector3d(i / 8.0, 0.0, 1.0);
+    gt.push_back(s);
+    // Beyond 25 m the estimate is also 2 % too long: longer segments see more of it.
+    s.p_w_b.x() = 1.01 * s.p_w_b.x() + 0.02 * std::max(0.0, s.p_w_b.x() - 25.0);
+    est.push_back(s);
+  }
+  EvalOptions o = options(Alignment::kNone);
+  o.rpe_lengths_m = {0.3, 20.0};
+  o.rpe_deltas_s = {};
+  const EvalResult r = evaluate(gt, est, o);
+  ASSERT_EQ(r.rpe.size(), 2u);
+  EXPECT_EQ(r.rpe[0].trans_m.count, 397u);  // starts 0 .. 396
+  EXPECT_EQ(r.rpe[1].trans_m.count, 240u);  // 20 m = 160 steps: starts 0 .. 239
+  // Segments wholly before 25 m: 1.25 %; after: 3.75 %; the 20 m ones by their share past 25 m.
+  double short_sum = 0.0, long_sum = 0.0;
+  for (int i = 0; i < 397; ++i) {
+    const double a = i / 8.0, b = (i + 3) / 8.0;
+    short_sum +=
+        100.0 * (0.01 * (b - a) + 0.02 * (std::max(0.0, b - 25.0) - std::max(0.0, a - 25.0))) / 0.3;
+  }
+  for (int i = 0; i < 240; ++i) {
+    const double a = i / 8.0, b = (i + 160) / 8.0;
+    long_sum += 100.0 *
+                (0.01 * (b - a) + 0.02 * (std::max(0.0, b - 25.0) - std::max(0.0, a - 25.0))) /
+                20.0;
+  }
+  EXPECT_NEAR(r.rpe[0].trans_pct, short_sum / 397, 1e-9);
+  EXPECT_NEAR(r.rpe[1].trans_pct, long_sum / 240, 1e-9);
+  // Drift: the mean over all 637 segments, as KITTI averages, not the mean of the two means.
+  EXPECT_NEAR(r.drift_pct, (short_sum + long_sum) / 637, 1e-9);
+  EXPECT_GT(std::abs(r.drift_pct - 0.5 * (r.rpe[0].trans_pct + r.rpe[1].trans_pct)), 0.05);
+  EXPECT_EQ(r.rpe[0].over_gaps, 0u);
+}
+
+TEST(Evaluation, APathLengthSegmentOverAGapInTheEstimateIsLeftOut) {
+  // 1 m/s along x, a pose every 0.1 s, the estimate without poses between 10 and 15 s. A
+  // 1.05 m segment starting at 9.0 .. 10.0 s would end after the gap, 5-6 m on (past its length
+  // by more than 20 % of it and 3 pose spacings): those 11 are left out (and counted); one
+  // starting at 8.9 s ends at 10.0 s, 1.1 m on, and counts.
+  std::vector<NavState> gt, est;
+  for (int i = 0; i < 300; ++i) {
+    NavState s;
+    s.t_ns = kT0 + i * 100000000LL;
+    s.p_w_b = Eigen::Vector3d(0.1 * i, 0.0, 1.0);
+    gt.push_back(s);
+    if (i <= 100 || i >= 150) est.push_back(s);
+  }
+  EvalOptions o = options(Alignment::kNone);
+  o.rpe_lengths_m = {1.05};
+  o.rpe_deltas_s = {};
+  const EvalResult r = evaluate(gt, est, o);
+  ASSERT_EQ(r.rpe.size(), 1u);
+  EXPECT_EQ(r.rpe[0].over_gaps, 11u);
+  EXPECT_EQ(r.rpe[0].trans_m.count, 251u - 11u - 11u);  // the last 11 starts have no end
+  EXPECT_NE(to_json(r).dump(0).find("\"left_out_over_gaps\":11"), std::string::npos);
+  EXPECT_NE(format_report(r).find("(11 segment(s) left out: they span a gap in the estimate, "
+                                  "ending over 20 % of their length and 3 pose spacings past it)"),
+            std::string::npos);
+}
+
 TEST(Evaluation, TimeRpeOfAGyroDrift) {
   // Same positions, orientation drifting about body z by 0.01 rad/s: 0.573 deg per second.
   std::vector<NavState> gt, est;
@@ -311,6 +380,19 @@ TEST(Evaluation, ShiftedTimeBaseGivesClearError) {
               "only 0 of 400 estimate poses match a ground-truth pose within 0.01 s (need 40): "
               "time bases differ by 100.000 s (estimate starts at 1403715373.262 s, ground "
               "truth at 1403715273.262 s; the time spans do not overlap)");
+  }
+  // Times from 1000 s against 1.4e9 s differ by a factor near 1e6, yet in microseconds the
+  // estimate would not fall in the ground truth's span: the time bases differ, not the units.
+  const auto late = make_trajectory(20.0, 20.0, 1000000000000LL);
+  try {
+    evaluate(gt, late, EvalOptions{});
+    FAIL() << "expected EvalError";
+  } catch (const EvalError& e) {
+    EXPECT_NE(
+        std::string(e.what()).find(": time bases differ by -1403714273.262 s (estimate starts "
+                                   "at 1000.000 s"),
+        std::string::npos)
+        << e.what();
   }
 }
 
