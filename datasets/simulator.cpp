@@ -38,6 +38,15 @@ std::string kind_name(SceneObject::Kind k) {
   return "?";
 }
 
+/// Whether mav0 holds a sequence `vins sim` wrote: its sim_truth.yaml starts as write() starts it.
+bool is_sim_sequence(const std::filesystem::path& mav0) {
+  std::ifstream in(mav0 / "sim_truth.yaml");
+  std::string first, second;
+  return std::getline(in, first) && std::getline(in, second) &&
+         first.rfind("# Hidden truth of a `vins sim` sequence", 0) == 0 &&
+         second == "generator: vins sim";
+}
+
 }  // namespace
 
 SimImuData simulate_imu(const SimTrajectory& trajectory, std::int64_t start_ns, std::int64_t end_ns,
@@ -291,6 +300,20 @@ void Simulator::write(const std::string& output_dir,
   namespace fs = std::filesystem;
   const fs::path mav0 = fs::path(output_dir) / "mav0";
   std::error_code ec;
+  if (fs::exists(mav0, ec)) {
+    // A sequence this command wrote is replaced whole (rewriting it in place would leave the
+    // images of a longer one behind, unlisted); any other dataset is left alone.
+    if (!is_sim_sequence(mav0)) {
+      throw InputError(InputErrorKind::kMissingPath, mav0.string(), 0,
+                       "already exists and is not a vins sim sequence (no sim_truth.yaml of "
+                       "vins sim in it): give another --output, or remove it");
+    }
+    fs::remove_all(mav0, ec);
+    if (ec) {
+      throw InputError(InputErrorKind::kMissingPath, mav0.string(), 0,
+                       "cannot remove the sequence written before: " + ec.message());
+    }
+  }
   for (const char* sub : {"cam0/data", "imu0", "state_groundtruth_estimate0"}) {
     fs::create_directories(mav0 / sub, ec);
     if (ec) {

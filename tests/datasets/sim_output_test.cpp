@@ -140,6 +140,31 @@ TEST_F(SimOutput, SameSeedGivesIdenticalFilesOtherSeedDoesNot) {
   EXPECT_GE(differing, 12);  // IMU, ground truth, truth file and every image differ
 }
 
+TEST_F(SimOutput, ASequenceWrittenAgainReplacesItsOwnAndNoOtherDataset) {
+  SimOptions options = short_options();
+  write_sim_sequence(options, (dir_ / "a").string());
+  options.duration_s = 0.5;
+  write_sim_sequence(options, (dir_ / "a").string());
+  write_sim_sequence(options, (dir_ / "b").string());
+  // The shorter sequence written over the longer is the shorter one alone: no images of the
+  // first left behind, unlisted.
+  EXPECT_TRUE(tree(dir_ / "a") == tree(dir_ / "b"));
+  EXPECT_EQ(tree(dir_ / "a").size(), 7u + 11u);
+  // A dataset vins sim did not write (no sim_truth.yaml of it) is not touched.
+  fs::remove(dir_ / "b" / "mav0" / "sim_truth.yaml");
+  try {
+    write_sim_sequence(options, (dir_ / "b").string());
+    ADD_FAILURE() << "wrote over a dataset of another origin";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              (dir_ / "b" / "mav0").string() +
+                  ": already exists and is not a vins sim sequence (no sim_truth.yaml of vins "
+                  "sim in it): give another --output, or remove it");
+    EXPECT_EQ(e.exit_code(), 10);
+  }
+  EXPECT_EQ(tree(dir_ / "b").size(), 6u + 11u);
+}
+
 TEST_F(SimOutput, RecordedTrajectoryStaysInsideItsRoom) {
   SimOptions options;
   options.trajectory_file =
