@@ -574,6 +574,13 @@ int init_bench_command(const std::vector<std::string>& args) {
     json.set("keyframe_interval_s", base.keyframe_interval_s);
     json.set("min_excitation", base.min_excitation);
     json.set("check_observability", base.check_observability);
+    // The methods the check applies to: DRT solves that hold the accelerometer bias at zero.
+    JsonValue checked = JsonValue::array();
+    if (base.check_observability) {
+      if (!base.estimate_acc_bias) checked.push("drt_tight");
+      checked.push("drt_loose");
+    }
+    json.set("check_observability_applies_to", checked);
     json.set("acc_bias_bound", base.acc_bias_bound);
     json.set("max_predicted_scale_error", base.max_predicted_scale_error);
     json.set("max_predicted_gravity_deg", base.max_predicted_gravity_deg);
@@ -593,6 +600,11 @@ int init_bench_command(const std::vector<std::string>& args) {
                 << "\n  rate = successes / excited windows; grav [deg], scale [-], bg% [%], vel "
                    "[m/s] over claimed successes on excited windows; ms = CPU time of initialize() "
                    "over all attempts\n";
+      if (base.check_observability && base.estimate_acc_bias) {
+        std::cout << "  the observability check applies to drt_loose only here: drt_tight "
+                     "estimates the accelerometer bias (--set initializer.estimate_acc_bias=false "
+                     "for the paper's form, which it checks), and sfm is no DRT solve\n";
+      }
     }
     return 0;
   });

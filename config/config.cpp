@@ -459,6 +459,9 @@ Config load_config(const std::string& path, const std::vector<std::string>& over
   }
   std::map<std::string, Leaf> leaves;
   flatten(root, "", path, leaves);
+  // A --set of one camera key over `camera: from_dataset` (which it replaces): named when the
+  // camera section it leaves lacks keys, as the file does not.
+  std::string camera_key_over_dataset;
 
   for (const auto& item : overrides) {
     const auto eq = item.find('=');
@@ -476,6 +479,7 @@ Config load_config(const std::string& path, const std::vector<std::string>& over
     for (auto it = leaves.begin(); it != leaves.end();) {
       const bool inside = it->first == key || it->first.rfind(key + ".", 0) == 0 ||
                           key.rfind(it->first + ".", 0) == 0;
+      if (inside && it->first == "camera" && key != "camera") camera_key_over_dataset = key;
       it = inside ? leaves.erase(it) : std::next(it);
     }
     if (value.IsMap()) {
@@ -507,7 +511,16 @@ Config load_config(const std::string& path, const std::vector<std::string>& over
     }
     Reader camera_reader(path, leaves);
     for (const char* key : {"camera.intrinsics", "camera.distortion", "camera.T_b_c"}) {
-      if (!leaves.count(key)) throw ConfigError(path, key, "missing required key");
+      if (leaves.count(key)) continue;
+      if (!camera_key_over_dataset.empty()) {
+        throw ConfigError("--set", camera_key_over_dataset,
+                          std::string("the config takes its camera from the dataset (camera: ") +
+                              kFromDataset +
+                              "), which one camera key cannot amend: give the whole camera "
+                              "section in the config (" +
+                              key + " is missing), or change the dataset's cam0/sensor.yaml");
+      }
+      throw ConfigError(path, key, "missing required key");
     }
     visit_camera(camera_reader, c);
   }
@@ -549,6 +562,19 @@ std::optional<KeyProblem> first_invalid_key(const Config& c) {
     problem = KeyProblem{"imu.max_gap_s", "must be in [0, 10] s (0: no limit)"};
   if (!problem) problem = module_problem("tracker", c.tracker.validate());
   if (!problem) problem = module_problem("initializer", c.initializer.validate());
+  // The check predicts the error of an accelerometer bias the DRT solve holds at zero: with
+  // the bias estimated, or with sfm, it would do nothing.
+  if (!problem && c.initializer.check_observability &&
+      (c.initializer.method == initial::InitMethod::kSfm ||
+       (c.initializer.method == initial::InitMethod::kDrtTight &&
+        c.initializer.estimate_acc_bias))) {
+    problem = KeyProblem{"initializer.check_observability",
+                         c.initializer.method == initial::InitMethod::kSfm
+                             ? "has no effect with initializer.method sfm (it checks a DRT solve)"
+                             : "has no effect while drt_tight estimates the accelerometer bias "
+                               "(initializer.estimate_acc_bias: true): it predicts the error of "
+                               "a bias held at zero; set estimate_acc_bias: false with it"};
+  }
   if (!problem) problem = module_problem("", c.estimator.validate());
   if (!problem && !c.output.write_tum && !c.output.write_csv)
     problem = KeyProblem{"output.formats", "must name at least one of tum, csv"};

@@ -271,6 +271,25 @@ INSTANTIATE_TEST_SUITE_P(
                   kM,
                   {"calibration.uncertainty_interval_s=-1"},
                   "--set: calibration.uncertainty_interval_s: must be in [0, 60] s"},
+        ErrorCase{"OneCameraKeyOverACameraFromTheDataset",
+                  kM,
+                  {"camera.T_b_c=[1,0,0,0,0,1,0,0,0,0,1,0,0,0,0,1]"},
+                  "--set: camera.T_b_c: the config takes its camera from the dataset (camera: "
+                  "from_dataset), which one camera key cannot amend: give the whole camera "
+                  "section in the config (camera.intrinsics is missing), or change the "
+                  "dataset's cam0/sensor.yaml"},
+        ErrorCase{"ObservabilityCheckWithTheBiasEstimated",
+                  kM,
+                  {"initializer.check_observability=true"},
+                  "--set: initializer.check_observability: has no effect while drt_tight "
+                  "estimates the accelerometer bias (initializer.estimate_acc_bias: true): it "
+                  "predicts the error of a bias held at zero; set estimate_acc_bias: false with "
+                  "it"},
+        ErrorCase{"ObservabilityCheckWithSfm",
+                  kM + "initializer:\n  method: sfm\n  check_observability: true\n",
+                  {},
+                  "FILE: initializer.check_observability (line 9): has no effect with "
+                  "initializer.method sfm (it checks a DRT solve)"},
         ErrorCase{"NoFormats",
                   kM + "output:\n  formats: []\n",
                   {},
