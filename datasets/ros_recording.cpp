@@ -107,6 +107,27 @@ std::tuple<std::string, long long, std::string> split_order(const fs::path& file
   return {stem, -1, stem};
 }
 
+/// Throws unless the files (sorted by split_order) are named as rosbag2 names the parts of one
+/// split bag: one stem and extension, each with an index.
+void check_split_names(const std::string& folder, const std::vector<fs::path>& files) {
+  const std::string stem = std::get<0>(split_order(files.front()));
+  const std::string ext = files.front().extension().string();
+  for (const fs::path& file : files) {
+    const auto order = split_order(file);
+    if (std::get<1>(order) >= 0 && std::get<0>(order) == stem && file.extension() == ext) continue;
+    std::string names;
+    for (std::size_t i = 0; i < files.size() && i < 3; ++i) {
+      names += (i ? ", " : "") + files[i].filename().string();
+    }
+    if (files.size() > 3) names += ", ...";
+    throw InputError(InputErrorKind::kMissingPath, folder, 0,
+                     "a folder of " + std::to_string(files.size()) + " bag files (" + names +
+                         ") without metadata.yaml, not named as the parts of one split bag "
+                         "(NAME_0" +
+                         ext + ", NAME_1" + ext + ", ...): give one file as --bag");
+  }
+}
+
 std::unique_ptr<RosRecording> open_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(InputErrorKind::kMissingPath, path, 0, "cannot open the file");
@@ -164,6 +185,9 @@ std::unique_ptr<RosRecording> open_ros_recording(const std::string& path) {
     }
     std::sort(files.begin(), files.end(),
               [](const fs::path& a, const fs::path& b) { return split_order(a) < split_order(b); });
+    // Without metadata.yaml, several files are one split bag only when named as rosbag2 names
+    // the parts of one (a folder of separate bags would be read as one, its stamps clashing).
+    if (files.size() > 1) check_split_names(path, files);
   }
   if (files.empty()) {
     throw InputError(InputErrorKind::kMissingPath, path, 0,

@@ -826,6 +826,17 @@ TEST(Ros2Bag, EachProblemIsOneLineNamingTheFile) {
   BagConversionOptions folder = options_for(s, dir.path() / "empty", dir.path() / "out");
   EXPECT_EQ(error_of(folder, dir.path()),
             "DIR/empty: a folder without .mcap or .db3 files (not a rosbag2 bag)");
+  // A folder of separate bags, without metadata.yaml: not read as one split bag.
+  McapTestWriter one;
+  one.channel("/imu0", "sensor_msgs/msg/Imu");
+  const Bytes bytes = one.finish();
+  for (const char* name : {"morning.mcap", "evening.mcap"}) {
+    vins::test::BagTestWriter::save((dir.path() / "empty" / name).string(), bytes);
+  }
+  EXPECT_EQ(error_of(folder, dir.path()),
+            "DIR/empty: a folder of 2 bag files (evening.mcap, morning.mcap) without "
+            "metadata.yaml, not named as the parts of one split bag (NAME_0.mcap, NAME_1.mcap, "
+            "...): give one file as --bag");
 }
 
 }  // namespace
