@@ -484,7 +484,12 @@ int bench_command(const std::vector<std::string>& args) {
             found = true;
           }
         }
-        if (!found) throw UsageError("option '--only': no sequence '" + name + "' in the suite");
+        if (!found) {
+          std::string names;
+          for (const SequenceSpec& s : specs) names += (names.empty() ? "" : ", ") + s.name;
+          throw UsageError("option '--only': no sequence '" + name + "' in the " + suite +
+                           " suite (it has " + names + ")");
+        }
       }
       specs = kept;
     }

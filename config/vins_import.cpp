@@ -392,6 +392,11 @@ class Importer {
 
 ImportedConfig import_vins_config(const std::string& path) {
   const YamlFile main(path);
+  for (const char* kalibr_key : {"cam0", "imu0"}) {
+    if (!main.has(kalibr_key) || main.has("model_type")) continue;
+    main.fail(kalibr_key,
+              "a Kalibr file, not a VINS config: use --kalibr-camchain and --kalibr-imu");
+  }
   const bool fusion = main.has("cam0_calib") || main.has("body_T_cam0") || main.has("num_of_cam");
   if (!fusion) {
     return Importer(main, main, VinsFormat::kVinsMono).run();

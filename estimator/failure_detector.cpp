@@ -19,7 +19,9 @@ std::optional<std::string> detect_failure(const FailureCheckInput& input,
   // A solve that fails while features are missing (e.g. no visual term left) failed for that.
   if (starved && (input.starved_s >= options.max_feature_starvation_s || !input.solver_ok)) {
     why << "too few features (" << input.num_tracked << " < " << options.min_tracked_features
-        << " for " << input.starved_s << " s)";
+        << " for " << input.starved_s << " s"
+        << (input.starved_s < options.max_feature_starvation_s ? ", and the solve failed" : "")
+        << ")";
     return why.str();
   }
   if (!input.solver_ok || !is_finite(input.after)) return std::string("solver breakdown");

@@ -372,6 +372,12 @@ TEST_F(VinsImportTest, EachProblemIsOneLineNamingFileKeyAndLine) {
        "DIR/v.yaml: max_cnt (line 68): duplicate key (first given on line 36)"},
       {"%YAML:1.0\nmax_cnt: [150\n",
        "DIR/v.yaml: malformed YAML at line 3: end of sequence flow not found"},
+      {"cam0:\n  camera_model: pinhole\n  intrinsics: [458.6, 457.3, 367.2, 248.4]\n",
+       "DIR/v.yaml: cam0 (line 1): a Kalibr file, not a VINS config: use --kalibr-camchain and "
+       "--kalibr-imu"},
+      {"imu0:\n  accelerometer_noise_density: 0.002\n",
+       "DIR/v.yaml: imu0 (line 1): a Kalibr file, not a VINS config: use --kalibr-camchain and "
+       "--kalibr-imu"},
       {edited(fusion, "num_of_cam: 1", "num_of_cam: 2"),
        "DIR/v.yaml: num_of_cam (line 4): expected 1, got 2: vins-drt is monocular (set 1 to use "
        "cam0 alone)"},

@@ -36,7 +36,8 @@ TEST(FailureDetector, EachThresholdTriggersAtItsBoundary) {
   in.starved_s = 0.95 * opt.max_feature_starvation_s;
   EXPECT_FALSE(detect_failure(in, opt).has_value());
   in.solver_ok = false;  // no visual term left: the missing features are the reason
-  EXPECT_EQ(detect_failure(in, opt).value_or(""), "too few features (0 < 10 for 0.95 s)");
+  EXPECT_EQ(detect_failure(in, opt).value_or(""),
+            "too few features (0 < 10 for 0.95 s, and the solve failed)");
   in.solver_ok = true;
   opt.max_feature_starvation_s = 0.0;
   in.starved_s = 0.0;
