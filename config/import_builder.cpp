@@ -43,11 +43,7 @@ void ImportBuilder::write_key(const std::string& our_key, const std::string& com
 
 ImportedConfig ImportBuilder::finish(const std::vector<const YamlFile*>& files) {
   if (const std::optional<KeyProblem> problem = first_invalid_key(out_.config)) {
-    // The camera checks the resolution as a whole: report it at the key of the bad side.
-    const int height = out_.config.camera.height;
-    const std::string our_key = problem->key != "camera.resolution" ? problem->key
-                                : height >= 1 && height <= 100000   ? "camera.width"
-                                                                    : "camera.height";
+    const std::string& our_key = problem->key;
     const auto source = sources_.find(our_key);
     if (source == sources_.end()) {
       throw ConfigError(files.front()->path(), problem->key, problem->message);

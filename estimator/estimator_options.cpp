@@ -35,8 +35,11 @@ std::vector<std::string> EstimatorOptions::validate() const {
     e.push_back("solver.init_acc_bias_sigma must be in [0, 10] m/s^2");
   if (triangulation.min_observations < 2)
     e.push_back("triangulation.min_observations must be >= 2");
-  if (!(triangulation.min_depth_m > 0.0 && triangulation.max_depth_m > triangulation.min_depth_m))
-    e.push_back("triangulation.min_depth_m must be > 0 and < triangulation.max_depth_m");
+  if (!(triangulation.min_depth_m > 0.0)) {
+    e.push_back("triangulation.min_depth_m must be > 0 m");
+  } else if (!(triangulation.max_depth_m > triangulation.min_depth_m)) {
+    e.push_back("triangulation.max_depth_m must be > triangulation.min_depth_m");
+  }
   if (!(triangulation.min_ray_angle_deg >= 0.0 && triangulation.min_ray_angle_deg < 90.0))
     e.push_back("triangulation.min_ray_angle_deg must be in [0, 90) deg");
   if (failure.min_tracked_features < 0) e.push_back("failure.min_tracked_features must be >= 0");

@@ -182,9 +182,11 @@ std::string to_string(DistortionModel model) {
 
 std::vector<std::string> CameraCalibration::validate() const {
   std::vector<std::string> e;
-  if (width < 1 || width > 100000 || height < 1 || height > 100000) {
-    e.push_back("resolution must be in [1, 100000] px (got " + std::to_string(width) + "x" +
-                std::to_string(height) + ")");
+  const std::string size = std::to_string(width) + "x" + std::to_string(height);
+  if (width < 1 || width > 100000) {
+    e.push_back("width must be in [1, 100000] px (got " + size + ")");
+  } else if (height < 1 || height > 100000) {
+    e.push_back("height must be in [1, 100000] px (got " + size + ")");
   }
   // Below 1 px the field of view is a hemisphere; far beyond 1e6 px, a microscope.
   if (!(intrinsics[0] >= 1.0 && intrinsics[1] >= 1.0 && intrinsics[0] <= 1e6 &&

@@ -188,6 +188,20 @@ INSTANTIATE_TEST_SUITE_P(
                   {},
                   "FILE: camera.T_b_c (line 4): the translation is 2000 m from the body frame (at "
                   "most 100 m)"},
+        ErrorCase{"CameraWidthByItsKey",
+                  "camera:\n  intrinsics: [458, 457, 367, 248]\n  distortion: [0, 0, 0, 0]\n"
+                  "  T_b_c: [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]\n" +
+                      kM.substr(kM.find("imu:")),
+                  {"camera.width=0"},
+                  "--set: camera.width: must be in [1, 100000] px (got 0x480)"},
+        ErrorCase{"MaxDepthByItsKey",
+                  kM + "triangulation:\n  min_depth_m: 0.5\n",
+                  {"triangulation.max_depth_m=0.1"},
+                  "--set: triangulation.max_depth_m: must be > triangulation.min_depth_m"},
+        ErrorCase{"MinDepthByItsKey",
+                  kM + "triangulation:\n  min_depth_m: 0\n",
+                  {},
+                  "FILE: triangulation.min_depth_m (line 8): must be > 0 m"},
         ErrorCase{"DuplicateKey",
                   kM + "tracker:\n  max_features: 150\n  max_features: 100\n",
                   {},

@@ -222,7 +222,7 @@ TEST_F(KalibrImportTest, EachProblemIsOneLineNamingFileKeyAndLine) {
        "camera.intrinsics)"},
       {edited(good, "resolution: [752, 480]", "resolution: [752, 0]"),
        "DIR/camchain.yaml: cam0.resolution (line 12): must be in [1, 100000] px (got 752x0) (as "
-       "camera.resolution)"},
+       "camera.height)"},
       {camchain(""), "DIR/camchain.yaml: cam0.T_cam_imu: missing required key"},
       {camchain(rows("T_cam_imu", truth.inverse().matrix()) + rows("T_imu_cam", truth.matrix())),
        "DIR/camchain.yaml: cam0.T_imu_cam (line 7): cam0 gives both T_cam_imu and T_imu_cam; "

@@ -396,7 +396,7 @@ TEST_F(VinsImportTest, EachProblemIsOneLineNamingFileKeyAndLine) {
   EXPECT_EQ(error_of(edited(fusion, "image_height: 480\n", ""),
                      edited(kKannalaBrandt, "image_height: 480", "image_height: 0")),
             "DIR/cam0_kb.yaml: image_height (line 6): must be in [1, 100000] px (got 640x0) (as "
-            "camera.resolution)");
+            "camera.height)");
   EXPECT_EQ(error_of(fusion, edited(kKannalaBrandt, "mu: 280.5", "mu: -280.5")),
             "DIR/cam0_kb.yaml: projection_parameters (line 7): fu, fv must be in [1, 1e6] px (as "
             "camera.intrinsics)");
