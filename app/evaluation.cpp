@@ -108,16 +108,16 @@ void relative_error(const MatchedPose& a, const MatchedPose& b, double& trans_m,
 }
 
 /// A path-length segment ends at the first matched pose at least its length further along the
-/// ground truth. One that has to go further than this share of its length past it, and further
-/// than kMaxOvershootSteps median steps between matched poses, spans a gap in the estimate and
-/// is left out (its error would be that of a longer segment).
+/// ground truth (KITTI's devkit takes the first beyond it: they differ on exact ties only). One
+/// that ends further past its length than this share of it, on a step between matched poses
+/// longer in time than kGapSpacings median spacings, spans a gap in the estimate and is left
+/// out (its error would be that of a longer segment). Time, not distance: a platform standing
+/// still has short steps, not gaps.
 constexpr double kMaxOvershootShare = 0.2;
-constexpr double kMaxOvershootSteps = 3.0;
+constexpr double kGapSpacings = 3.0;
 
 RpeEntry distance_rpe(const std::vector<MatchedPose>& m, const std::vector<double>& dist,
-                      double median_step_m, double length) {
-  const double max_overshoot =
-      std::max(kMaxOvershootShare * length, kMaxOvershootSteps * median_step_m);
+                      std::int64_t median_spacing_ns, double length) {
   RpeEntry entry;
   entry.kind = RpeEntry::Kind::kDistance;
   entry.delta = length;
@@ -127,7 +127,9 @@ RpeEntry distance_rpe(const std::vector<MatchedPose>& m, const std::vector<doubl
                                      dist[i] + length);
     if (it == dist.end()) break;
     const std::size_t j = static_cast<std::size_t>(it - dist.begin());
-    if (dist[j] - dist[i] - length > max_overshoot) {
+    const auto last_step_ns = static_cast<double>(m[j].t_ns - m[j - 1].t_ns);
+    if (dist[j] - dist[i] - length > kMaxOvershootShare * length &&
+        last_step_ns > kGapSpacings * static_cast<double>(median_spacing_ns)) {
       ++entry.over_gaps;
       continue;
     }
@@ -449,11 +451,14 @@ EvalResult evaluate(const std::vector<factors::NavState>& gt,
     dist[k] = dist[k - 1] + (r.matches[k].p_gt - r.matches[k - 1].p_gt).norm();
   }
   r.path_length_m = dist.back();
-  std::vector<double> steps;
-  for (std::size_t k = 1; k < r.matched; ++k) steps.push_back(dist[k] - dist[k - 1]);
-  std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2),
-                   steps.end());
-  const double median_step_m = steps.empty() ? 0.0 : steps[steps.size() / 2];
+  std::vector<std::int64_t> spacing;
+  for (std::size_t k = 1; k < r.matched; ++k) {
+    spacing.push_back(r.matches[k].t_ns - r.matches[k - 1].t_ns);
+  }
+  std::nth_element(spacing.begin(),
+                   spacing.begin() + static_cast<std::ptrdiff_t>(spacing.size() / 2),
+                   spacing.end());
+  const std::int64_t median_spacing_ns = spacing.empty() ? 0 : spacing[spacing.size() / 2];
 
   std::vector<double> lengths = options.rpe_lengths_m;
   if (lengths.empty() && r.path_length_m > 0.0) {
@@ -465,7 +470,7 @@ EvalResult evaluate(const std::vector<factors::NavState>& gt,
   double drift_sum = 0.0;
   std::size_t drift_count = 0;
   for (const double l : lengths) {
-    r.rpe.push_back(distance_rpe(r.matches, dist, median_step_m, l));
+    r.rpe.push_back(distance_rpe(r.matches, dist, median_spacing_ns, l));
     const RpeEntry& e = r.rpe.back();
     if (e.trans_m.count > 0) {
       drift_sum += e.trans_pct * static_cast<double>(e.trans_m.count);
@@ -568,11 +573,12 @@ std::string format_report(const EvalResult& r) {
   if (over_gaps > 0) {
     out << "  (" << over_gaps
         << " segment(s) left out: they span a gap in the estimate, ending over "
-        << fmt("%.0f", 100.0 * kMaxOvershootShare) << " % of their length and "
-        << fmt("%.0f", kMaxOvershootSteps) << " pose spacings past it)\n";
+        << fmt("%.0f", 100.0 * kMaxOvershootShare) << " % of their length past it after over "
+        << fmt("%.0f", kGapSpacings) << " median pose spacings without a pose)\n";
   }
   out << "\ndrift        "
       << (std::isfinite(r.drift_pct) ? fmt("%.3f", r.drift_pct) + " % of distance travelled"
+          : over_gaps > 0            ? std::string("- (every RPE segment spans a gap)")
                                      : std::string("- (path too short for RPE segments)"))
       << " (KITTI's average: translation error / length over the segments of all lengths)\n";
   return out.str();

@@ -108,8 +108,8 @@ struct RpeEntry {
   double trans_pct = 0.0;       ///< mean translation error / segment length [%] (NaN if none)
   double rot_deg_per_m = 0.0;   ///< mean rotation error / segment length [deg/m]
   /// Path-length segments left out because they span a gap in the estimate: the first matched
-  /// pose at least the length further along the ground truth is further past it than 20 % of
-  /// the length and than 3 median steps between matched poses.
+  /// pose at least the length further along the ground truth is over 20 % of the length past
+  /// it, and comes over 3 median pose spacings after the pose before it.
   std::size_t over_gaps = 0;
 };
 

@@ -236,6 +236,13 @@ double correlation(const std::vector<double>& a, const std::vector<double>& b) {
   return va > 0.0 && vb > 0.0 ? cov / std::sqrt(va * vb) : NAN;
 }
 
+/// Whether the observability check (when on) applies to a method: a DRT solve that holds the
+/// accelerometer bias at zero.
+bool observability_checked(const initial::InitializerOptions& o, initial::InitMethod m) {
+  return o.check_observability && (m == initial::InitMethod::kDrtLoose ||
+                                   (m == initial::InitMethod::kDrtTight && !o.estimate_acc_bias));
+}
+
 }  // namespace
 
 int init_bench_command(const std::vector<std::string>& args) {
@@ -266,6 +273,12 @@ int init_bench_command(const std::vector<std::string>& args) {
                                        "and --interval, not from --set ") +
                            key);
         }
+      }
+      // The check applies per method, and init-bench runs the methods of --method.
+      if (kv.rfind("initializer.check_observability=", 0) == 0) {
+        throw UsageError(
+            "the observability check comes from --check-observability on|off, not from --set "
+            "initializer.check_observability");
       }
     }
     config::Config cfg = config::load_config(parser.get("config"), parser.get_all("set"));
@@ -576,9 +589,8 @@ int init_bench_command(const std::vector<std::string>& args) {
     json.set("check_observability", base.check_observability);
     // The methods the check applies to: DRT solves that hold the accelerometer bias at zero.
     JsonValue checked = JsonValue::array();
-    if (base.check_observability) {
-      if (!base.estimate_acc_bias) checked.push("drt_tight");
-      checked.push("drt_loose");
+    for (const initial::InitMethod m : methods) {
+      if (observability_checked(base, m)) checked.push(initial::to_string(m));
     }
     json.set("check_observability_applies_to", checked);
     json.set("acc_bias_bound", base.acc_bias_bound);
@@ -600,10 +612,13 @@ int init_bench_command(const std::vector<std::string>& args) {
                 << "\n  rate = successes / excited windows; grav [deg], scale [-], bg% [%], vel "
                    "[m/s] over claimed successes on excited windows; ms = CPU time of initialize() "
                    "over all attempts\n";
-      if (base.check_observability && base.estimate_acc_bias) {
-        std::cout << "  the observability check applies to drt_loose only here: drt_tight "
-                     "estimates the accelerometer bias (--set initializer.estimate_acc_bias=false "
-                     "for the paper's form, which it checks), and sfm is no DRT solve\n";
+      for (const initial::InitMethod m : methods) {
+        if (!base.check_observability || observability_checked(base, m)) continue;
+        std::cout << "  the observability check does not apply to " << initial::to_string(m)
+                  << (m == initial::InitMethod::kSfm
+                          ? " (no DRT solve)\n"
+                          : " while it estimates the accelerometer bias (--set "
+                            "initializer.estimate_acc_bias=false for the paper's form)\n");
       }
     }
     return 0;

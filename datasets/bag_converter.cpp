@@ -112,16 +112,28 @@ std::vector<factors::ImuSample> interpolate_acceleration(
 class PartialOutput {
  public:
   explicit PartialOutput(const fs::path& output) : output_(output), dir_(output / kName) {
+    std::error_code ec;
+    if (fs::exists(output, ec) && !fs::is_directory(output, ec)) {
+      throw InputError(InputErrorKind::kMissingPath, output.string(), 0, "not a folder");
+    }
     for (const char* name : {"mav0", "groundtruth.tum"}) {
-      std::error_code ec;
-      if (fs::exists(output / name, ec)) {
+      // symlink_status: a dangling link is there too (the final move would fail on it).
+      if (fs::exists(fs::symlink_status(output / name, ec))) {
         throw InputError(InputErrorKind::kMissingPath, (output / name).string(), 0,
                          "already exists: bag-to-euroc writes a new dataset (give another "
                          "--output, or remove it)");
       }
     }
-    std::error_code ec;
+    // The folders this conversion creates, outermost first, to remove again if it fails.
+    for (fs::path p = output; !p.empty() && !fs::exists(p, ec); p = p.parent_path()) {
+      created_.insert(created_.begin(), p);
+      if (p == p.parent_path()) break;
+    }
     fs::remove_all(dir_, ec);
+    if (ec) {
+      throw InputError(InputErrorKind::kMissingPath, dir_.string(), 0,
+                       "cannot remove what an earlier conversion left: " + ec.message());
+    }
     for (const fs::path& d : {dir_ / "mav0" / "cam0" / "data", dir_ / "mav0" / "imu0"}) {
       fs::create_directories(d, ec);
       if (ec) {
@@ -135,12 +147,15 @@ class PartialOutput {
   ~PartialOutput() {
     std::error_code ec;
     fs::remove_all(dir_, ec);
+    if (committed_) return;
+    for (auto p = created_.rbegin(); p != created_.rend(); ++p) fs::remove(*p, ec);  // if empty
   }
 
   const fs::path& dir() const { return dir_; }
 
   /// Moves what was written into OUTPUT.
   void commit() {
+    committed_ = true;
     for (const char* name : {"mav0", "groundtruth.tum"}) {
       std::error_code ec;
       if (!fs::exists(dir_ / name, ec)) continue;
@@ -156,6 +171,8 @@ class PartialOutput {
  private:
   static constexpr const char* kName = "bag-to-euroc.partial";
   fs::path output_, dir_;
+  std::vector<fs::path> created_;
+  bool committed_ = false;
 };
 
 }  // namespace

@@ -75,15 +75,39 @@ std::string structure_damage(const Bytes& bytes) {
   }
 }
 
-/// For a JPEG file (starting with its SOI marker, FF D8) without an end marker (EOI, FF D9):
-/// that it is cut short, which libjpeg decodes without a word, grey from the cut down. Bytes
-/// after the end marker (padding) are ignored, as libjpeg ignores them. "" otherwise.
+/// For a JPEG file (starting with its SOI marker, FF D8) that is cut short: its marker segments
+/// end inside one, or the entropy-coded data after the first start of scan (SOS) has no end
+/// marker (EOI, FF D9; it cannot occur inside that data). libjpeg decodes such a file without a
+/// word, grey from the cut down. The segments before the scan are walked by their lengths, so an
+/// EOI inside one (an EXIF thumbnail's) does not count; bytes after the end marker (padding) are
+/// ignored, as libjpeg ignores them. "" otherwise, and for a stream that does not parse as
+/// marker segments (left to OpenCV).
 std::string jpeg_damage(const Bytes& bytes) {
-  for (std::size_t i = bytes.size() - 1; i >= 2; --i) {
-    if (bytes[i] == 0xD9 && bytes[i - 1] == 0xFF) return "";
+  const std::size_t n = bytes.size();
+  const std::string cut = "truncated JPEG: " + std::to_string(n) + " bytes, ";
+  std::size_t pos = 2;
+  while (true) {
+    if (pos >= n) return cut + "ending before its image data";
+    if (bytes[pos] != 0xFF) return "";
+    while (pos + 1 < n && bytes[pos + 1] == 0xFF) ++pos;  // fill bytes
+    if (pos + 1 >= n) return cut + "ending before its image data";
+    const unsigned char marker = bytes[pos + 1];
+    if (marker == 0xD9) return "";
+    if (marker == 0x01 || (marker >= 0xD0 && marker <= 0xD7)) {  // no length field
+      pos += 2;
+      continue;
+    }
+    if (pos + 4 > n) return cut + "ending inside a marker segment";
+    const std::size_t length = (static_cast<std::size_t>(bytes[pos + 2]) << 8) | bytes[pos + 3];
+    if (length < 2) return "";
+    if (pos + 2 + length > n) return cut + "ending inside a marker segment";
+    pos += 2 + length;
+    if (marker == 0xDA) break;
   }
-  return "truncated JPEG: " + std::to_string(bytes.size()) +
-         " bytes, without the end marker (FF D9)";
+  for (std::size_t i = pos; i + 1 < n; ++i) {
+    if (bytes[i] == 0xFF && bytes[i + 1] == 0xD9) return "";
+  }
+  return cut + "without the end marker (FF D9)";
 }
 
 /// Ancillary chunks that do not change the pixels cv::imread(IMREAD_GRAYSCALE) returns.

@@ -110,6 +110,10 @@ std::tuple<std::string, long long, std::string> split_order(const fs::path& file
 /// Throws unless the files (sorted by split_order) are named as rosbag2 names the parts of one
 /// split bag: one stem and extension, each with an index.
 void check_split_names(const std::string& folder, const std::vector<fs::path>& files) {
+  // A file rosbag2 compressed whole is reported as such when it is opened.
+  for (const fs::path& file : files) {
+    if (file.extension() == ".zstd") return;
+  }
   const std::string stem = std::get<0>(split_order(files.front()));
   const std::string ext = files.front().extension().string();
   for (const fs::path& file : files) {

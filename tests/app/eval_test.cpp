@@ -263,7 +263,7 @@ TEST(Evaluation, RpeIsOverTheLengthAndDriftPoolsAllSegmentsAsKitti) {
   // Straight line along x, 1/8 m every 0.1 s; the estimate 1 % too long. A 0.3 m segment ends
   // at the first pose at least 0.3 m on, 0.375 m (3 steps): its error 1 % of 0.375 m is
   // 1.25 % of its length, as KITTI's devkit divides by the length (not 1 % of the distance).
-  // (It ends 0.075 m past its length: over 20 % of it, but within 3 pose spacings: no gap.)
+  // (It ends 0.075 m past its length, over 20 % of it, but with no gap in time: it counts.)
   std::vector<NavState> gt, est;
   for (int i = 0; i < 400; ++i) {
     NavState s;
@@ -305,8 +305,8 @@ TEST(Evaluation, RpeIsOverTheLengthAndDriftPoolsAllSegmentsAsKitti) {
 TEST(Evaluation, APathLengthSegmentOverAGapInTheEstimateIsLeftOut) {
   // 1 m/s along x, a pose every 0.1 s, the estimate without poses between 10 and 15 s. A
   // 1.05 m segment starting at 9.0 .. 10.0 s would end after the gap, 5-6 m on (past its length
-  // by more than 20 % of it and 3 pose spacings): those 11 are left out (and counted); one
-  // starting at 8.9 s ends at 10.0 s, 1.1 m on, and counts.
+  // by more than 20 % of it, on a 5 s step): those 11 are left out (and counted); one starting
+  // at 8.9 s ends at 10.0 s, 1.1 m on, and counts.
   std::vector<NavState> gt, est;
   for (int i = 0; i < 300; ++i) {
     NavState s;
@@ -324,8 +324,25 @@ TEST(Evaluation, APathLengthSegmentOverAGapInTheEstimateIsLeftOut) {
   EXPECT_EQ(r.rpe[0].trans_m.count, 251u - 11u - 11u);  // the last 11 starts have no end
   EXPECT_NE(to_json(r).dump(0).find("\"left_out_over_gaps\":11"), std::string::npos);
   EXPECT_NE(format_report(r).find("(11 segment(s) left out: they span a gap in the estimate, "
-                                  "ending over 20 % of their length and 3 pose spacings past it)"),
+                                  "ending over 20 % of their length past it after over 3 median "
+                                  "pose spacings without a pose)"),
             std::string::npos);
+  // Standing still is no gap: 70 poses at rest, then 30 steps of 0.35 m (10 Hz), the estimate
+  // 1 % too long. A 0.5 m segment ends 0.7 m on, 40 % past its length, yet every one counts.
+  std::vector<NavState> still_gt, still_est;
+  for (int i = 0; i < 100; ++i) {
+    NavState s;
+    s.t_ns = kT0 + i * 100000000LL;
+    s.p_w_b = Eigen::Vector3d(0.35 * std::max(0, i - 70), 0.0, 1.0);
+    still_gt.push_back(s);
+    s.p_w_b.x() *= 1.01;
+    still_est.push_back(s);
+  }
+  o.rpe_lengths_m = {0.5};
+  const EvalResult still = evaluate(still_gt, still_est, o);
+  EXPECT_EQ(still.rpe[0].over_gaps, 0u);
+  EXPECT_EQ(still.rpe[0].trans_m.count, 71u + 27u);  // starts 0 .. 70 end at 72; 71 .. 97 at +2
+  EXPECT_NEAR(still.drift_pct, 100.0 * 0.01 * 0.7 / 0.5, 1e-9);
 }
 
 TEST(Evaluation, TimeRpeOfAGyroDrift) {

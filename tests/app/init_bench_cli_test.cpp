@@ -123,13 +123,17 @@ TEST_F(InitBenchCli, ObservabilityCheckFlag) {
   Result r = vins::test::run_vins(base() + "--check-observability maybe");
   EXPECT_EQ(r.code, 2);
   EXPECT_EQ(r.out, "vins init-bench: option '--check-observability' must be on or off" + kHelp);
+  r = vins::test::run_vins(base() + "--set initializer.check_observability=true");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(r.out,
+            "vins init-bench: the observability check comes from --check-observability on|off, "
+            "not from --set initializer.check_observability" +
+                kHelp);
   r = vins::test::run_vins(base() + "--json --check-observability on");
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("\"check_observability\": true"), std::string::npos) << r.out;
-  // drt_tight estimates the accelerometer bias by default: the check is for drt_loose.
-  EXPECT_NE(r.out.find("\"check_observability_applies_to\": [\n    \"drt_loose\"\n  ]"),
-            std::string::npos)
-      << r.out;
+  // drt_tight estimates the accelerometer bias by default: the check does not apply to it.
+  EXPECT_NE(r.out.find("\"check_observability_applies_to\": []"), std::string::npos) << r.out;
   EXPECT_EQ(json_number(r.out, "acc_bias_bound"), 0.15);
   EXPECT_EQ(json_number(r.out, "max_predicted_scale_error"), 0.10);
   // Off by default (the initializer option), so the default run is the unchecked one.

@@ -388,6 +388,33 @@ TEST(RosMessage, ACompressedImageCutShortIsAnErrorNotGrey) {
             "f: sensor_msgs/msg/CompressedImage message at byte 0 on "
             "/cam0: the jpg image: truncated JPEG: " +
                 std::to_string(half) + " bytes, without the end marker (FF D9)");
+  // An end marker inside a segment before the image data (an EXIF thumbnail's) does not count.
+  std::vector<std::uint8_t> thumb = jpg;
+  const std::vector<std::uint8_t> app1 = {0xFF, 0xE1, 0x00, 0x08, 'E', 'x', 0xFF, 0xD8, 0xFF, 0xD9};
+  thumb.insert(thumb.begin() + 2, app1.begin(), app1.end());
+  thumb.resize(thumb.size() / 2);
+  vins::test::CdrWriter w;
+  w.header(1000000000, "cam0");
+  w.string("jpeg");
+  w.sequence(thumb.data(), thumb.size());
+  const Bytes thumb_bytes = w.bytes();
+  const RosMessage thumb_message{&topic, 0, thumb_bytes.data(), thumb_bytes.size(), "at byte 0"};
+  std::int64_t stamp = 0;
+  try {
+    decode_gray_image("f", thumb_message, &stamp);
+    ADD_FAILURE() << "a cut JPEG with a thumbnail decoded";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "f: sensor_msgs/msg/CompressedImage message at byte 0 on /cam0: the jpeg image: "
+              "truncated JPEG: " +
+                  std::to_string(thumb.size()) + " bytes, without the end marker (FF D9)");
+  }
+  // Cut inside the segments before the image data.
+  EXPECT_EQ(decode("jpg", 0.02, 0),
+            "f: sensor_msgs/msg/CompressedImage message at byte 0 on /cam0: the jpg image: "
+            "truncated JPEG: " +
+                std::to_string(static_cast<std::size_t>(0.02 * static_cast<double>(jpg.size()))) +
+                " bytes, ending inside a marker segment");
   // libpng would print lines of its own; the PNG's chunks are checked first.
   std::vector<std::uint8_t> png;
   cv::imencode(".png", image, png);
@@ -837,6 +864,15 @@ TEST(Ros2Bag, EachProblemIsOneLineNamingTheFile) {
             "DIR/empty: a folder of 2 bag files (evening.mcap, morning.mcap) without "
             "metadata.yaml, not named as the parts of one split bag (NAME_0.mcap, NAME_1.mcap, "
             "...): give one file as --bag");
+  // Parts compressed whole by rosbag2: that is what is said.
+  for (const char* name : {"morning.mcap", "evening.mcap"}) fs::remove(dir.path() / "empty" / name);
+  for (const char* name : {"run_0.mcap.zstd", "run_1.mcap.zstd"}) {
+    vins::test::BagTestWriter::save((dir.path() / "empty" / name).string(),
+                                    Bytes{0x28, 0xb5, 0x2f, 0xfd, 0});
+  }
+  EXPECT_EQ(error_of(folder, dir.path()),
+            "DIR/empty/run_0.mcap.zstd: a zstd-compressed file (rosbag2's compression_mode "
+            "file): decompress it first (`zstd -d`)");
 }
 
 }  // namespace

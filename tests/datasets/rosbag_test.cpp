@@ -198,6 +198,19 @@ TEST(RosBag, EachProblemIsOneLineNamingTheBag) {
             "DIR/b.bag: byte 4109: a chunk compressed with 'zlib': vins reads uncompressed, bz2 "
             "and lz4 chunks");
   EXPECT_EQ(entries_of(dir.path() / "out"), std::vector<std::string>{});
+  // The folders a failed conversion created are removed again.
+  BagConversionOptions deep = o;
+  deep.output_dir = (dir.path() / "new" / "deep").string();
+  EXPECT_EQ(error_of(deep, dir.path()).substr(0, 16), "DIR/b.bag: byte ");
+  EXPECT_FALSE(fs::exists(dir.path() / "new"));
+  // An OUTPUT that is a file; a dangling link where mav0 would go.
+  deep.output_dir = bag.string();
+  EXPECT_EQ(error_of(deep, dir.path()), "DIR/b.bag: not a folder");
+  fs::create_symlink(dir.path() / "nowhere", dir.path() / "out" / "mav0");
+  EXPECT_EQ(error_of(o, dir.path()),
+            "DIR/out/mav0: already exists: bag-to-euroc writes a new dataset (give another "
+            "--output, or remove it)");
+  fs::remove(dir.path() / "out" / "mav0");
   Writer::Bytes damaged_lz4 = bag_of(s, Writer(200000, "lz4"));
   damaged_lz4[4109 + 200] ^= 0xff;  // inside the first chunk's compressed data
   save(damaged_lz4);
