@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iomanip>
 #include <random>
 #include <string>
@@ -49,6 +50,25 @@ std::vector<NavState> transformed(const std::vector<NavState>& in, double s,
     st.q_w_b = (q * st.q_w_b).normalized();
   }
   return out;
+}
+
+/// n poses along x (1 m up, no rotation), one every dt_ns from kT0, the i-th at x(i).
+std::vector<NavState> along_x(int n, std::int64_t dt_ns, const std::function<double(int)>& x) {
+  std::vector<NavState> poses;
+  for (int i = 0; i < n; ++i) {
+    NavState s;
+    s.t_ns = kT0 + i * dt_ns;
+    s.p_w_b = Eigen::Vector3d(x(i), 0.0, 1.0);
+    poses.push_back(s);
+  }
+  return poses;
+}
+
+/// The poses with their x mapped by f.
+std::vector<NavState> mapped_x(std::vector<NavState> poses,
+                               const std::function<double(double)>& f) {
+  for (NavState& s : poses) s.p_w_b.x() = f(s.p_w_b.x());
+  return poses;
 }
 
 Eigen::Matrix3d some_rotation() { return factors::exp_so3(Eigen::Vector3d(0.3, -0.5, 1.1)); }
@@ -231,15 +251,8 @@ TEST(Evaluation, GaussianNoiseGivesExpectedRmse) {
 TEST(Evaluation, PathLengthRpeAndDriftOfAScaleError) {
   // Straight line along x, 1/64 m (exact in binary) every 10 ms; the estimate is 1 % too
   // long: 1 % translation error on every segment, drift 1 %.
-  std::vector<NavState> gt, est;
-  for (int i = 0; i < 2000; ++i) {
-    NavState s;
-    s.t_ns = kT0 + i * 10000000LL;
-    s.p_w_b = Eigen::Vector3d(i / 64.0, 0.0, 1.0);
-    gt.push_back(s);
-    s.p_w_b.x() *= 1.01;
-    est.push_back(s);
-  }
+  const auto gt = along_x(2000, 10000000LL, [](int i) { return i / 64.0; });
+  const auto est = mapped_x(gt, [](double x) { return 1.01 * x; });
   EvalOptions o = options(Alignment::kNone);
   o.rpe_lengths_m = {2.0, 5.0};
   o.rpe_deltas_s = {1.0};
@@ -264,16 +277,9 @@ TEST(Evaluation, RpeIsOverTheLengthAndDriftPoolsAllSegmentsAsKitti) {
   // at the first pose at least 0.3 m on, 0.375 m (3 steps): its error 1 % of 0.375 m is
   // 1.25 % of its length, as KITTI's devkit divides by the length (not 1 % of the distance).
   // (It ends 0.075 m past its length, over 20 % of it, but with no gap in time: it counts.)
-  std::vector<NavState> gt, est;
-  for (int i = 0; i < 400; ++i) {
-    NavState s;
-    s.t_ns = kT0 + i * 100000000LL;
-    s.p_w_b = Eigen::Vector3d(i / 8.0, 0.0, 1.0);
-    gt.push_back(s);
-    // Beyond 25 m the estimate is also 2 % too long: longer segments see more of it.
-    s.p_w_b.x() = 1.01 * s.p_w_b.x() + 0.02 * std::max(0.0, s.p_w_b.x() - 25.0);
-    est.push_back(s);
-  }
+  const auto gt = along_x(400, 100000000LL, [](int i) { return i / 8.0; });
+  // Beyond 25 m the estimate is also 2 % too long: longer segments see more of it.
+  const auto est = mapped_x(gt, [](double x) { return 1.01 * x + 0.02 * std::max(0.0, x - 25.0); });
   EvalOptions o = options(Alignment::kNone);
   o.rpe_lengths_m = {0.3, 20.0};
   o.rpe_deltas_s = {};
@@ -307,14 +313,9 @@ TEST(Evaluation, APathLengthSegmentOverAGapInTheEstimateIsLeftOut) {
   // 1.05 m segment starting at 9.0 .. 10.0 s would end after the gap, 5-6 m on (past its length
   // by more than 20 % of it, on a 5 s step): those 11 are left out (and counted); one starting
   // at 8.9 s ends at 10.0 s, 1.1 m on, and counts.
-  std::vector<NavState> gt, est;
-  for (int i = 0; i < 300; ++i) {
-    NavState s;
-    s.t_ns = kT0 + i * 100000000LL;
-    s.p_w_b = Eigen::Vector3d(0.1 * i, 0.0, 1.0);
-    gt.push_back(s);
-    if (i <= 100 || i >= 150) est.push_back(s);
-  }
+  const auto gt = along_x(300, 100000000LL, [](int i) { return 0.1 * i; });
+  std::vector<NavState> est(gt.begin(), gt.begin() + 101);
+  est.insert(est.end(), gt.begin() + 150, gt.end());
   EvalOptions o = options(Alignment::kNone);
   o.rpe_lengths_m = {1.05};
   o.rpe_deltas_s = {};
@@ -329,15 +330,8 @@ TEST(Evaluation, APathLengthSegmentOverAGapInTheEstimateIsLeftOut) {
             std::string::npos);
   // Standing still is no gap: 70 poses at rest, then 30 steps of 0.35 m (10 Hz), the estimate
   // 1 % too long. A 0.5 m segment ends 0.7 m on, 40 % past its length, yet every one counts.
-  std::vector<NavState> still_gt, still_est;
-  for (int i = 0; i < 100; ++i) {
-    NavState s;
-    s.t_ns = kT0 + i * 100000000LL;
-    s.p_w_b = Eigen::Vector3d(0.35 * std::max(0, i - 70), 0.0, 1.0);
-    still_gt.push_back(s);
-    s.p_w_b.x() *= 1.01;
-    still_est.push_back(s);
-  }
+  const auto still_gt = along_x(100, 100000000LL, [](int i) { return 0.35 * std::max(0, i - 70); });
+  const auto still_est = mapped_x(still_gt, [](double x) { return 1.01 * x; });
   o.rpe_lengths_m = {0.5};
   const EvalResult still = evaluate(still_gt, still_est, o);
   EXPECT_EQ(still.rpe[0].over_gaps, 0u);
