@@ -121,7 +121,7 @@ RpeEntry distance_rpe(const std::vector<MatchedPose>& m, const std::vector<doubl
   RpeEntry entry;
   entry.kind = RpeEntry::Kind::kDistance;
   entry.delta = length;
-  std::vector<double> trans, rot, pct, deg_per_m;
+  std::vector<double> trans, rot;
   for (std::size_t i = 0; i < m.size(); ++i) {
     const auto it = std::lower_bound(dist.begin() + static_cast<std::ptrdiff_t>(i), dist.end(),
                                      dist[i] + length);
@@ -138,13 +138,11 @@ RpeEntry distance_rpe(const std::vector<MatchedPose>& m, const std::vector<doubl
     relative_error(m[i], m[j], t_err, r_err);
     trans.push_back(t_err);
     rot.push_back(r_err);
-    pct.push_back(100.0 * t_err / length);
-    deg_per_m.push_back(r_err / length);
   }
   entry.trans_m = compute_stats(trans);
   entry.rot_deg = compute_stats(rot);
-  entry.trans_pct = compute_stats(pct).mean;
-  entry.rot_deg_per_m = compute_stats(deg_per_m).mean;
+  entry.trans_pct = 100.0 * entry.trans_m.mean / length;  // NaN without a segment
+  entry.rot_deg_per_m = entry.rot_deg.mean / length;
   return entry;
 }
 

@@ -236,13 +236,6 @@ double correlation(const std::vector<double>& a, const std::vector<double>& b) {
   return va > 0.0 && vb > 0.0 ? cov / std::sqrt(va * vb) : NAN;
 }
 
-/// Whether the observability check (when on) applies to a method: a DRT solve that holds the
-/// accelerometer bias at zero.
-bool observability_checked(const initial::InitializerOptions& o, initial::InitMethod m) {
-  return o.check_observability && (m == initial::InitMethod::kDrtLoose ||
-                                   (m == initial::InitMethod::kDrtTight && !o.estimate_acc_bias));
-}
-
 }  // namespace
 
 int init_bench_command(const std::vector<std::string>& args) {
@@ -590,7 +583,9 @@ int init_bench_command(const std::vector<std::string>& args) {
     // The methods the check applies to: DRT solves that hold the accelerometer bias at zero.
     JsonValue checked = JsonValue::array();
     for (const initial::InitMethod m : methods) {
-      if (observability_checked(base, m)) checked.push(initial::to_string(m));
+      if (base.check_observability && base.observability_check_applies(m)) {
+        checked.push(initial::to_string(m));
+      }
     }
     json.set("check_observability_applies_to", checked);
     json.set("acc_bias_bound", base.acc_bias_bound);
@@ -613,7 +608,7 @@ int init_bench_command(const std::vector<std::string>& args) {
                    "[m/s] over claimed successes on excited windows; ms = CPU time of initialize() "
                    "over all attempts\n";
       for (const initial::InitMethod m : methods) {
-        if (!base.check_observability || observability_checked(base, m)) continue;
+        if (!base.check_observability || base.observability_check_applies(m)) continue;
         std::cout << "  the observability check does not apply to " << initial::to_string(m)
                   << (m == initial::InitMethod::kSfm
                           ? " (no DRT solve)\n"

@@ -565,9 +565,7 @@ std::optional<KeyProblem> first_invalid_key(const Config& c) {
   // The check predicts the error of an accelerometer bias the DRT solve holds at zero: with
   // the bias estimated, or with sfm, it would do nothing.
   if (!problem && c.initializer.check_observability &&
-      (c.initializer.method == initial::InitMethod::kSfm ||
-       (c.initializer.method == initial::InitMethod::kDrtTight &&
-        c.initializer.estimate_acc_bias))) {
+      !c.initializer.observability_check_applies(c.initializer.method)) {
     problem = KeyProblem{"initializer.check_observability",
                          c.initializer.method == initial::InitMethod::kSfm
                              ? "has no effect with initializer.method sfm (it checks a DRT solve)"

@@ -38,13 +38,17 @@ std::string kind_name(SceneObject::Kind k) {
   return "?";
 }
 
+/// The first two lines of every sim_truth.yaml: what marks a sequence `vins sim` wrote.
+constexpr const char* kTruthHeader =
+    "# Hidden truth of a `vins sim` sequence (what an estimator must not be told).";
+constexpr const char* kTruthGenerator = "generator: vins sim";
+
 /// Whether mav0 holds a sequence `vins sim` wrote: its sim_truth.yaml starts as write() starts it.
 bool is_sim_sequence(const std::filesystem::path& mav0) {
   std::ifstream in(mav0 / "sim_truth.yaml");
   std::string first, second;
-  return std::getline(in, first) && std::getline(in, second) &&
-         first.rfind("# Hidden truth of a `vins sim` sequence", 0) == 0 &&
-         second == "generator: vins sim";
+  return std::getline(in, first) && std::getline(in, second) && first == kTruthHeader &&
+         second == kTruthGenerator;
 }
 
 }  // namespace
@@ -342,8 +346,8 @@ void Simulator::write(const std::string& output_dir,
     const std::string path = (mav0 / "sim_truth.yaml").string();
     std::ofstream out = open_output(path);
     const Eigen::AlignedBox3d room = scene_->room();
-    out << "# Hidden truth of a `vins sim` sequence (what an estimator must not be told).\n"
-        << "generator: vins sim\n"
+    out << kTruthHeader << "\n"
+        << kTruthGenerator << "\n"
         << "seed: " << o.seed << "\n"
         << "trajectory: \"" << trajectory_->name() << "\"\n"
         << "trajectory_file_start_s: " << num(o.trajectory_file_start_s) << "\n"

@@ -45,6 +45,13 @@ struct InitializerOptions {
   double max_predicted_scale_error = 0.10;  ///< larger predicted scale error: kIllConditioned [-]
   double max_predicted_gravity_deg = 3.0;   ///< larger predicted gravity error: kIllConditioned
 
+  /// Whether check_observability acts on `m`'s solves: a DRT solve that holds the accelerometer
+  /// bias at zero (drt_loose, or drt_tight without estimate_acc_bias); the prediction it checks
+  /// is of that bias.
+  bool observability_check_applies(InitMethod m) const {
+    return m == InitMethod::kDrtLoose || (m == InitMethod::kDrtTight && !estimate_acc_bias);
+  }
+
   /// Error strings (empty when valid), each naming the offending field.
   std::vector<std::string> validate() const;
 };
