@@ -3,11 +3,13 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstddef>
 #include <cstdio>
 #include <filesystem>
 #include <limits>
 #include <stdexcept>
 
+#include <Eigen/Core>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -259,6 +261,51 @@ Series make_series(const std::vector<cv::Point2d>& points, const cv::Scalar& col
   return s;
 }
 
+/// One trajectory of the position panels: times in s from the plot's start, positions in m.
+struct PositionTrack {
+  cv::Scalar color;
+  std::string label;  ///< legend text of the top-down view
+  std::vector<double> t;
+  std::vector<Eigen::Vector3d> p;
+};
+
+/// The top-down view (left; the first track's start marked) and x, y, z over time (right) of the
+/// panels below the title; the tracks are drawn in order, the legend is the top-down view's.
+void draw_position_panels(cv::Mat& img, const std::vector<PositionTrack>& tracks) {
+  Panel top;
+  top.outer = cv::Rect(0, 75, 780, 725);
+  top.title = "top-down view";
+  top.xlabel = "x [m]";
+  top.ylabel = "y [m]";
+  top.equal_aspect = true;
+  for (const PositionTrack& track : tracks) {
+    std::vector<cv::Point2d> xy;
+    for (const Eigen::Vector3d& p : track.p) xy.emplace_back(p.x(), p.y());
+    top.series.push_back(make_series(xy, track.color, track.label));
+  }
+  if (!tracks.empty() && !tracks.front().p.empty()) {
+    const Eigen::Vector3d& start = tracks.front().p.front();
+    top.series.push_back(
+        make_series({{start.x(), start.y()}}, cv::Scalar(40, 170, 40), "start", 3));
+  }
+  draw_panel(img, top);
+
+  const char* axis_names[] = {"x", "y", "z"};
+  for (int k = 0; k < 3; ++k) {
+    Panel panel;
+    panel.outer = cv::Rect(780, 75 + k * 242, 820, 242);
+    panel.title = std::string(axis_names[k]) + " over time";
+    panel.xlabel = "time [s]";
+    panel.ylabel = std::string(axis_names[k]) + " [m]";
+    for (const PositionTrack& track : tracks) {
+      std::vector<cv::Point2d> v;
+      for (std::size_t i = 0; i < track.p.size(); ++i) v.emplace_back(track.t[i], track.p[i][k]);
+      panel.series.push_back(make_series(v, track.color, ""));
+    }
+    draw_panel(img, panel);
+  }
+}
+
 }  // namespace
 
 cv::Mat render_eval_plot(const EvalResult& r, const std::string& title) {
@@ -266,42 +313,16 @@ cv::Mat render_eval_plot(const EvalResult& r, const std::string& title) {
   draw_title(img, title, format_summary_line(r));
   const double t0 = r.matches.empty() ? 0.0 : static_cast<double>(r.matches.front().t_ns) * 1e-9;
   const auto t_of = [&](const MatchedPose& m) { return static_cast<double>(m.t_ns) * 1e-9 - t0; };
-  const std::string est_label = "estimate (" + to_string(r.align) + " aligned)";
 
-  Panel top;
-  top.outer = cv::Rect(0, 75, 780, 725);
-  top.title = "top-down view";
-  top.xlabel = "x [m]";
-  top.ylabel = "y [m]";
-  top.equal_aspect = true;
-  std::vector<cv::Point2d> gt_xy, est_xy;
+  PositionTrack gt{kGroundTruthColor, "ground truth", {}, {}};
+  PositionTrack est{kEstimateColor, "estimate (" + to_string(r.align) + " aligned)", {}, {}};
   for (const auto& m : r.matches) {
-    gt_xy.emplace_back(m.p_gt.x(), m.p_gt.y());
-    est_xy.emplace_back(m.p_est.x(), m.p_est.y());
+    gt.t.push_back(t_of(m));
+    gt.p.push_back(m.p_gt);
+    est.t.push_back(t_of(m));
+    est.p.push_back(m.p_est);
   }
-  top.series.push_back(make_series(gt_xy, kGroundTruthColor, "ground truth"));
-  top.series.push_back(make_series(est_xy, kEstimateColor, est_label));
-  if (!gt_xy.empty()) {
-    top.series.push_back(make_series({gt_xy.front()}, cv::Scalar(40, 170, 40), "start", 3));
-  }
-  draw_panel(img, top);
-
-  const char* axis_names[] = {"x", "y", "z"};
-  for (int k = 0; k < 3; ++k) {
-    Panel p;
-    p.outer = cv::Rect(780, 75 + k * 242, 820, 242);
-    p.title = std::string(axis_names[k]) + " over time";
-    p.xlabel = "time [s]";
-    p.ylabel = std::string(axis_names[k]) + " [m]";
-    std::vector<cv::Point2d> g, e;
-    for (const auto& m : r.matches) {
-      g.emplace_back(t_of(m), m.p_gt[k]);
-      e.emplace_back(t_of(m), m.p_est[k]);
-    }
-    p.series.push_back(make_series(g, kGroundTruthColor, ""));  // legend: top-down view
-    p.series.push_back(make_series(e, kEstimateColor, ""));
-    draw_panel(img, p);
-  }
+  draw_position_panels(img, {gt, est});
 
   Panel pos;
   pos.outer = cv::Rect(0, 810, 800, 390);
@@ -342,31 +363,12 @@ cv::Mat render_trajectory_plot(const std::vector<factors::NavState>& states,
   }
   draw_title(img, title, subtitle);
   const double t0 = states.empty() ? 0.0 : static_cast<double>(states.front().t_ns) * 1e-9;
-  Panel top;
-  top.outer = cv::Rect(0, 75, 780, 725);
-  top.title = "top-down view";
-  top.xlabel = "x [m]";
-  top.ylabel = "y [m]";
-  top.equal_aspect = true;
-  std::vector<cv::Point2d> xy;
-  for (const auto& s : states) xy.emplace_back(s.p_w_b.x(), s.p_w_b.y());
-  top.series.push_back(make_series(xy, kEstimateColor, "estimate"));
-  if (!xy.empty())
-    top.series.push_back(make_series({xy.front()}, cv::Scalar(40, 170, 40), "start", 3));
-  draw_panel(img, top);
-  const char* axis_names[] = {"x", "y", "z"};
-  for (int k = 0; k < 3; ++k) {
-    Panel p;
-    p.outer = cv::Rect(780, 75 + k * 242, 820, 242);
-    p.title = std::string(axis_names[k]) + " over time";
-    p.xlabel = "time [s]";
-    p.ylabel = std::string(axis_names[k]) + " [m]";
-    std::vector<cv::Point2d> v;
-    for (const auto& s : states)
-      v.emplace_back(static_cast<double>(s.t_ns) * 1e-9 - t0, s.p_w_b[k]);
-    p.series.push_back(make_series(v, kEstimateColor, ""));
-    draw_panel(img, p);
+  PositionTrack est{kEstimateColor, "estimate", {}, {}};
+  for (const auto& s : states) {
+    est.t.push_back(static_cast<double>(s.t_ns) * 1e-9 - t0);
+    est.p.push_back(s.p_w_b);
   }
+  draw_position_panels(img, {est});
   return img;
 }
 
