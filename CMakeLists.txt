@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.18)
-project(vins_drt LANGUAGES CXX)
+project(vins_drt VERSION 0.1.0 LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

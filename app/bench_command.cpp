@@ -30,6 +30,7 @@
 #include "app/evaluation.h"
 #include "app/json.h"
 #include "app/run_pipeline.h"
+#include "app/version.h"
 #include "config/config.h"
 #include "datasets/input_error.h"
 #include "datasets/simulator.h"
@@ -319,6 +320,8 @@ JsonValue result_header(const std::string& suite, const std::string& date,
                         const std::string& config_path) {
   JsonValue result = JsonValue::object();
   result.set("date_utc", date);
+  result.set("vins_version", version());
+  result.set("source_commit", source_commit());
   result.set("suite", suite);
   result.set("config", config_path);
   result.set("hardware_threads", static_cast<int>(std::thread::hardware_concurrency()));

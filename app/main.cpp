@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "app/commands.h"
+#include "app/version.h"
 
 namespace {
 
@@ -21,7 +22,8 @@ constexpr const char* kUsage =
     "  import-config  convert a VINS-Mono / VINS-Fusion config or a Kalibr calibration\n"
     "  bag-to-euroc   convert a ROS 1 or ROS 2 bag of a camera and an IMU into a EuRoC/ASL folder\n"
     "\n"
-    "Run 'vins <command> --help' for the options of a command.\n";
+    "Run 'vins <command> --help' for the options of a command, 'vins --version' for the\n"
+    "version and the source commit of this build.\n";
 
 constexpr const char* kCommands =
     "commands: run, eval, sim, init-bench, track-bench, bench, import-config, bag-to-euroc";
@@ -36,6 +38,11 @@ int main(int argc, char** argv) {
   const std::string command = argv[1];
   if (command == "--help" || command == "-h" || command == "help") {
     std::cout << kUsage;
+    return 0;
+  }
+  if (command == "--version") {
+    std::cout << "vins-drt " << vins::app::version() << " (commit " << vins::app::source_commit()
+              << ")\n";
     return 0;
   }
   const std::vector<std::string> args(argv + 2, argv + argc);

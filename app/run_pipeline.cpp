@@ -17,6 +17,7 @@
 #include "app/plot.h"
 #include "app/progress.h"
 #include "app/stage_timer.h"
+#include "app/version.h"
 #include "datasets/euroc_reader.h"
 #include "datasets/input_error.h"
 #include "datasets/trajectory_io.h"
@@ -352,6 +353,7 @@ JsonValue run_pipeline(const RunRequest& request) {
   std::size_t processed = 0, published = 0, skipped_outside_imu = 0, features_sum = 0;
   std::size_t imu_index = 0;
   std::int64_t first_processed_t = 0, last_processed_t = 0;
+  std::int64_t first_pose_image_t = 0;  // the first pose's image stamp (its row adds td to it)
   std::vector<factors::NavState> estimate;
   frontend::FrameFeatures previous;  // the last image's tracks, for the gyro prediction
   bool have_previous = false;
@@ -414,6 +416,7 @@ JsonValue run_pipeline(const RunRequest& request) {
             t_img + static_cast<std::int64_t>(std::llround(estimator.time_offset_s() * 1e9));
         if (!estimate.empty() && state.t_ns <= estimate.back().t_ns)
           state.t_ns = estimate.back().t_ns + 1;  // a td estimate that moved back: keep order
+        if (estimate.empty()) first_pose_image_t = t_img;
         if (tum) tum->write(state.t_ns, state.p_w_b, state.q_w_b);
         if (csv) csv->write(state);
         if (imu_forward) imu_forward->set_estimate(state);
@@ -433,6 +436,8 @@ JsonValue run_pipeline(const RunRequest& request) {
       processed > 1 ? static_cast<double>(last_processed_t - first_processed_t) / kNsPerS : 0.0;
 
   JsonValue summary = JsonValue::object();
+  summary.set("vins_version", version());
+  summary.set("source_commit", source_commit());
   summary.set("dataset", request.dataset_dir);
   summary.set("config", cfg.source_file);
   summary.set("frames", static_cast<unsigned long long>(images.size()));
@@ -449,7 +454,7 @@ JsonValue run_pipeline(const RunRequest& request) {
   summary.set(
       "init_time_s",
       init && !estimate.empty()
-          ? JsonValue(static_cast<double>(estimate.front().t_ns - first_processed_t) / kNsPerS)
+          ? JsonValue(static_cast<double>(first_pose_image_t - first_processed_t) / kNsPerS)
           : JsonValue());
   summary.set("init_method", config::method_name(cfg.initializer.method));
   summary.set("init_attempts", estimator.init_attempts());

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "app/cli_test_util.h"
+#include "app/version.h"
 
 #include <cmath>
 #include <filesystem>
@@ -26,6 +27,8 @@ TEST(BenchCommand, QuickSuiteReportsConsistentFigures) {
   ASSERT_EQ(r.code, 0) << r.out;
   const std::string json = read_file(work / "bench_results.json");
   ASSERT_FALSE(json.empty());
+  EXPECT_NE(json.find("\"source_commit\": \"" + std::string(vins::app::source_commit()) + "\""),
+            std::string::npos);
   // figure8 10 s at 20 Hz: 201 frames, all processed, spanning 10 s of data.
   EXPECT_EQ(json_number(json, "frames_processed"), 201.0);
   EXPECT_DOUBLE_EQ(json_number(json, "data_span_s"), 10.0);

@@ -20,9 +20,8 @@ struct CliResult {
   std::string out;  ///< stdout and stderr together
 };
 
-/// Runs `vins ARGS` (the binary under test) and captures its output.
-inline CliResult run_vins(const std::string& args) {
-  const std::string cmd = std::string(VINS_BINARY) + " " + args + " 2>&1";
+/// Runs a shell command and captures its stdout (append 2>&1 for stderr too).
+inline CliResult run_shell(const std::string& cmd) {
   CliResult r;
   FILE* pipe = popen(cmd.c_str(), "r");
   if (!pipe) return r;
@@ -31,6 +30,11 @@ inline CliResult run_vins(const std::string& args) {
   const int status = pclose(pipe);
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return r;
+}
+
+/// Runs `vins ARGS` (the binary under test) and captures its output.
+inline CliResult run_vins(const std::string& args) {
+  return run_shell(std::string(VINS_BINARY) + " " + args + " 2>&1");
 }
 
 /// Whole content of a file ("" if it cannot be read).

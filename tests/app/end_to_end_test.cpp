@@ -113,13 +113,19 @@ TEST_F(EndToEnd, PosesAreStampedImageTimePlusTheTimeOffset) {
   }
   std::istringstream traj(read_file(dir_ / "td4" / "trajectory.csv"));
   int rows = 0;
+  long long first_row = 0;
   for (std::string line; std::getline(traj, line);) {
     if (line.empty() || line[0] == '#') continue;
     const long long t = std::stoll(line.substr(0, line.find(',')));
     EXPECT_EQ(images.count(t - 4'000'000), 1u) << t;
-    ++rows;
+    if (rows++ == 0) first_row = t;
   }
   EXPECT_GT(rows, 150);
+  // init_time_s is on one clock: from the first image to the first pose's image.
+  const std::string summary = read_file(dir_ / "td4" / "summary.json");
+  EXPECT_NEAR(json_number(summary, "init_time_s"),
+              static_cast<double>(first_row - 4'000'000 - *images.begin()) * 1e-9, 1e-9)
+      << summary;
 }
 
 }  // namespace

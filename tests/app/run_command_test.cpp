@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "app/cli_test_util.h"
+#include "app/version.h"
 
 #include <sys/wait.h>
 
@@ -56,6 +57,24 @@ TEST(VinsCommand, HelpExits0) {
   }
 }
 
+TEST(VinsCommand, VersionNamesTheReleaseAndTheSourceCommit) {
+  const Result r = run("--version");
+  EXPECT_EQ(r.code, 0);
+  const std::string commit = vins::app::source_commit();
+  EXPECT_EQ(r.out, "vins-drt " + std::string(vins::app::version()) + " (commit " + commit + ")\n");
+  // A checkout's stamp is its HEAD, 12 hex digits, "-modified" if a tracked file differed.
+  const Result head = vins::test::run_shell("git -C '" + std::string(VINS_SOURCE_DIR) +
+                                            "' rev-parse --short=12 HEAD 2>/dev/null");
+  if (head.code == 0) {
+    EXPECT_EQ(commit.substr(0, 12) + "\n", head.out);
+    EXPECT_TRUE(commit.size() == 12 || commit.substr(12) == "-modified" ||
+                commit.substr(12) == "-unknown-state")
+        << commit;
+  } else {
+    EXPECT_EQ(commit, "unknown");
+  }
+}
+
 TEST(VinsRun, MissingRequiredOptionExits2) {
   const Result r = run("run --dataset " + kClip);
   EXPECT_EQ(r.code, 2);
@@ -95,6 +114,10 @@ TEST(VinsRun, WriteCalibrationOfARunThatNeverInitializedExits4) {
             std::string::npos)
       << summary;
   EXPECT_NE(summary.find("\"initialized\": false"), std::string::npos);
+  EXPECT_NE(summary.find("\"vins_version\": \"" + std::string(vins::app::version()) + "\""),
+            std::string::npos);
+  EXPECT_NE(summary.find("\"source_commit\": \"" + std::string(vins::app::source_commit()) + "\""),
+            std::string::npos);
 }
 
 TEST(VinsRun, WriteCalibrationIntoAMissingFolderExits10BeforeTheRun) {
