@@ -2,6 +2,7 @@
 
 #include "app/command_runner.h"
 #include "app/commands.h"
+#include "app/interrupt.h"
 #include "app/run_pipeline.h"
 #include "config/config.h"
 
@@ -43,16 +44,25 @@ int run_command(const std::vector<std::string>& args) {
     request.save_track_images = parser.has("save-track-images");
     request.evaluate = !parser.has("no-eval");
     request.write_calibration = parser.get("write-calibration", "");
+    const InterruptRequest interrupt;
+    request.stop_requested = [&interrupt]() { return interrupt.signal_number() != 0; };
     const JsonValue summary = run_pipeline(request);
     if (!quiet) {
       std::cout << format_run_summary(summary) << "outputs in " << request.output_dir << '\n';
     }
-    if (const JsonValue* why = summary.find("calibration_not_written")) {
+    const JsonValue* why = summary.find("calibration_not_written");
+    if (why) {
       std::cerr << "vins run: error: --write-calibration " << request.write_calibration
                 << ": not written, " << why->text() << '\n';
-      return kNothingCalibratedExitCode;
     }
-    return 0;
+    if (summary.find("interrupted")->boolean()) {
+      std::cerr << "vins run: stopped by " << interrupt.signal_name() << " after "
+                << summary.find("frames_processed")->number() << " of "
+                << summary.find("frames")->number()
+                << " frames; the outputs cover the frames processed\n";
+      return interrupt.exit_code();
+    }
+    return why ? kNothingCalibratedExitCode : 0;
   });
 }
 

@@ -357,10 +357,15 @@ JsonValue run_pipeline(const RunRequest& request) {
   std::vector<factors::NavState> estimate;
   frontend::FrameFeatures previous;  // the last image's tracks, for the gyro prediction
   bool have_previous = false;
+  bool interrupted = false;
 
   for (std::size_t i = 0; i < images.size(); ++i) {
     const std::int64_t t_img = images[i].t_ns;
     if (!in_range(images[i])) continue;
+    if (request.stop_requested && request.stop_requested()) {
+      interrupted = true;
+      break;
+    }
     const std::int64_t t_imu = t_img + td_ns;
     if (imu.empty() || t_imu < imu.front().t_ns || t_imu > imu.back().t_ns) {
       ++skipped_outside_imu;
@@ -443,6 +448,7 @@ JsonValue run_pipeline(const RunRequest& request) {
   summary.set("frames", static_cast<unsigned long long>(images.size()));
   summary.set("frames_processed", static_cast<unsigned long long>(processed));
   summary.set("frames_published", static_cast<unsigned long long>(published));
+  summary.set("interrupted", interrupted);
   summary.set("mean_features",
               published ? static_cast<double>(features_sum) / static_cast<double>(published) : 0.0);
   summary.set("poses_written", static_cast<unsigned long long>(estimate.size()));
@@ -451,11 +457,10 @@ JsonValue run_pipeline(const RunRequest& request) {
   summary.set("keyframes", estimator.keyframes());
   const auto init = estimator.init_event();
   summary.set("initialized", init.has_value());
-  summary.set(
-      "init_time_s",
-      init && !estimate.empty()
-          ? JsonValue(static_cast<double>(first_pose_image_t - first_processed_t) / kNsPerS)
-          : JsonValue());
+  summary.set("init_time_s",
+              init && !estimate.empty()
+                  ? JsonValue(static_cast<double>(first_pose_image_t - first_processed_t) / kNsPerS)
+                  : JsonValue());
   summary.set("init_method", config::method_name(cfg.initializer.method));
   summary.set("init_attempts", estimator.init_attempts());
   if (!init && !estimator.last_init_failure().empty()) {
@@ -671,8 +676,10 @@ std::string format_run_summary(const JsonValue& s) {
   };
   out.setf(std::ios::fixed);
   out.precision(1);
+  const JsonValue* interrupted = s.find("interrupted");
   out << "frames        " << static_cast<long long>(num("frames_processed")) << " of "
-      << static_cast<long long>(num("frames")) << " processed, "
+      << static_cast<long long>(num("frames")) << " processed"
+      << (interrupted && interrupted->boolean() ? " (interrupted)" : "") << ", "
       << static_cast<long long>(num("frames_published")) << " published, " << num("mean_features")
       << " features on average\n";
   const JsonValue* init = s.find("initialized");

@@ -35,6 +35,9 @@ struct RunRequest {
   /// If set: what the estimator sees instead of each published frame's tracks (the benchmark's
   /// exact tracks, datasets::SimExactTracks). The tracker keeps its own.
   std::function<frontend::FrameFeatures(const frontend::FrameFeatures&)> replace_observations;
+  /// If set: asked before each frame; true stops the run there, and every output is written for
+  /// the frames processed (summary.json "interrupted": true).
+  std::function<bool()> stop_requested;
 };
 
 /// Runs the pipeline, writing every output file into request.output_dir as it goes.

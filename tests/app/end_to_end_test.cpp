@@ -16,6 +16,8 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace {
 
@@ -126,6 +128,38 @@ TEST_F(EndToEnd, PosesAreStampedImageTimePlusTheTimeOffset) {
   EXPECT_NEAR(json_number(summary, "init_time_s"),
               static_cast<double>(first_row - 4'000'000 - *images.begin()) * 1e-9, 1e-9)
       << summary;
+}
+
+// Ctrl-C or SIGTERM mid-run: the run stops after the frame at hand, writes its outputs for the
+// frames processed and exits 128 + the signal. The signal is sent once the first poses are on
+// disk, which is long before the 12 s sequence ends.
+TEST_F(EndToEnd, ASignalStopsTheRunWithItsOutputsWritten) {
+  const std::vector<std::pair<std::string, int>> signals = {{"INT", 2}, {"TERM", 15}};
+  for (const auto& [name, number] : signals) {
+    const fs::path out = dir_ / ("signal_" + name);
+    const std::string tum = (out / "trajectory.tum").string();
+    // bash -m: a background job of a shell without job control would ignore SIGINT.
+    const std::string script =
+        "set -m; " + std::string(VINS_BINARY) + " run --quiet --config " +
+        std::string(VINS_SOURCE_DIR) + "/config/sim/sim_mono_imu.yaml --dataset " +
+        (dir_ / "seq").string() + " --output " + out.string() + " 2>" + out.string() +
+        ".err & pid=$!; until [ -f " + tum + " ] && [ $(wc -l < " + tum +
+        ") -ge 3 ]; do kill -0 $pid 2>/dev/null || break; sleep 0.02; done; kill -" + name +
+        " $pid; wait $pid; echo $?";
+    const Result r = vins::test::run_shell("bash -c '" + script + "'");
+    EXPECT_EQ(r.out, std::to_string(128 + number) + "\n") << name;
+    const std::string summary = read_file(out / "summary.json");
+    EXPECT_NE(summary.find("\"interrupted\": true"), std::string::npos) << summary;
+    const double processed = json_number(summary, "frames_processed");
+    EXPECT_LT(processed, 200.0) << name;  // of 241
+    const std::string rows = read_file(tum);
+    EXPECT_EQ(json_number(summary, "poses_written"),
+              static_cast<double>(std::count(rows.begin(), rows.end(), '\n')) - 1.0);
+    EXPECT_EQ(read_file(out.string() + ".err"),
+              "vins run: stopped by SIG" + name + " after " +
+                  std::to_string(static_cast<int>(processed)) +
+                  " of 241 frames; the outputs cover the frames processed\n");
+  }
 }
 
 }  // namespace

@@ -387,6 +387,33 @@ TEST(RunPipeline, InitTimeCountsFromTheFirstProcessedFrame) {
   fs::remove_all(dir);
 }
 
+TEST(RunPipeline, AStopRequestEndsTheRunWithEveryOutputWritten) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("vins_run_pipeline_stop_" + std::to_string(getpid()));
+  RunRequest request = simulated_request(dir, "figure8", 3, 6.0);
+  request.output_dir = (dir / "run").string();
+  request.evaluate = true;
+  int asked = 0;
+  request.stop_requested = [&asked]() { return ++asked > 60; };
+  const JsonValue summary = run_pipeline(request);
+  EXPECT_EQ(asked, 61);
+  EXPECT_TRUE(summary.find("interrupted")->boolean());
+  EXPECT_EQ(number(summary, "frames"), 121.0);
+  EXPECT_EQ(number(summary, "frames_processed"), 60.0);
+  EXPECT_DOUBLE_EQ(number(summary, "processed_span_s"), 2.95);  // frames 0-59 at 20 Hz
+  const std::vector<factors::NavState> poses =
+      datasets::read_tum((dir / "run" / "trajectory.tum").string()).states;
+  ASSERT_GE(poses.size(), 20u);
+  EXPECT_EQ(number(summary, "poses_written"), static_cast<double>(poses.size()));
+  const JsonValue* evaluation = summary.find("evaluation");
+  ASSERT_NE(evaluation, nullptr);
+  EXPECT_EQ(number(*evaluation, "matched"), static_cast<double>(poses.size()));
+  EXPECT_NE(format_run_summary(summary).find("frames        60 of 121 processed (interrupted), "),
+            std::string::npos)
+      << format_run_summary(summary);
+  fs::remove_all(dir);
+}
+
 /// The summary.json fields format_run_summary reads for a run with estimated calibration.
 JsonValue calibrated_summary(bool initialized) {
   JsonValue s = JsonValue::object();
