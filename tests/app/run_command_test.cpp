@@ -66,7 +66,8 @@ TEST(VinsCommand, VersionNamesTheReleaseAndTheSourceCommit) {
   const Result head = vins::test::run_shell("git -C '" + std::string(VINS_SOURCE_DIR) +
                                             "' rev-parse --short=12 HEAD 2>/dev/null");
   if (head.code == 0) {
-    EXPECT_EQ(commit.substr(0, 12) + "\n", head.out);
+    EXPECT_EQ(commit.substr(0, 12) + "\n", head.out)
+        << "the binary was built at another commit than the checkout's HEAD: build again";
     EXPECT_TRUE(commit.size() == 12 || commit.substr(12) == "-modified" ||
                 commit.substr(12) == "-unknown-state")
         << commit;
