@@ -55,12 +55,14 @@ int run_command(const std::vector<std::string>& args) {
       std::cerr << "vins run: error: --write-calibration " << request.write_calibration
                 << ": not written, " << why->text() << '\n';
     }
-    if (summary.find("interrupted")->boolean()) {
+    if (interrupt.signal_number() != 0) {
       std::cerr << "vins run: stopped by " << interrupt.signal_name() << " after "
-                << summary.find("frames_processed")->number() << " of "
-                << summary.find("frames")->number()
+                << static_cast<long long>(summary.find("frames_processed")->number()) << " of "
+                << static_cast<long long>(summary.find("frames")->number())
                 << " frames; the outputs cover the frames processed\n";
-      return interrupt.exit_code();
+      std::cout.flush();
+      std::cerr.flush();
+      interrupt.end_by_signal();
     }
     return why ? kNothingCalibratedExitCode : 0;
   });

@@ -495,6 +495,8 @@ JsonValue run_pipeline(const RunRequest& request) {
   std::string not_written;
   if (!init && estimator::estimates_calibration(calib_options)) {
     not_written = "nothing was estimated: the run never initialized";
+  } else if (interrupted && estimator::estimates_calibration(calib_options)) {
+    not_written = "the run was interrupted before the end of its data";
   } else if (init && td_at_bound) {
     not_written =
         "the time offset ended at its bound (calibration.time_offset_s +- "
@@ -513,27 +515,25 @@ JsonValue run_pipeline(const RunRequest& request) {
   }
   summary.set("timing_ms", timing);
 
-  const fs::path plot_path = out_dir / "trajectory.png";
-  bool plotted = false;
+  std::optional<EvalResult> evaluated;
   if (request.evaluate && data.reference_poses() && estimate.size() >= 2) {
     try {
-      const EvalResult result = evaluate(*data.reference_poses(), estimate, EvalOptions{});
-      JsonValue evaluation = to_json(result);
+      evaluated = evaluate(*data.reference_poses(), estimate, EvalOptions{});
+      JsonValue evaluation = to_json(*evaluated);
       evaluation.set("groundtruth", data.reference_path());
       summary.set("evaluation", evaluation);
-      if (cfg.output.write_plot) {
-        write_png(render_eval_plot(result, "vins run: " + request.dataset_dir), plot_path.string());
-        plotted = true;
-      }
     } catch (const EvalError& e) {
       summary.set("evaluation_error", e.what());
     }
   }
-  if (cfg.output.write_plot && !plotted && estimate.size() >= 2) {
-    write_png(render_trajectory_plot(estimate, "vins run: " + request.dataset_dir),
-              plot_path.string());
-  }
+  // The summary before the plot: a second Ctrl-C while the plot is drawn ends the process.
   write_text(out_dir / "summary.json", summary.dump(2) + "\n");
+  if (cfg.output.write_plot && estimate.size() >= 2) {
+    const std::string title = "vins run: " + request.dataset_dir;
+    write_png(
+        evaluated ? render_eval_plot(*evaluated, title) : render_trajectory_plot(estimate, title),
+        (out_dir / "trajectory.png").string());
+  }
   if (write_calibration) {
     write_text(request.write_calibration,
                calibrated_config_yaml(cfg, calib, estimator.T_b_c(), estimator.time_offset_s()));

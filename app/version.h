@@ -1,5 +1,5 @@
-#pragma once
 // Which vins-drt produced an output: the release version and the source commit of the build.
+#pragma once
 
 namespace vins::app {
 
@@ -7,7 +7,8 @@ namespace vins::app {
 const char* version();
 
 /// The git commit the binary was built from (12 hex digits), with "-modified" when tracked
-/// files differed from it at build time; "unknown" when the source is not a git checkout.
+/// files differed from it at build time (untracked files do not count) and "-unknown-state"
+/// when git could not say; "unknown" when the source folder is not the top of a git checkout.
 const char* source_commit();
 
 }  // namespace vins::app

@@ -1,21 +1,30 @@
 # Writes OUTPUT, the C++ source of vins::app::version() and source_commit(), and rewrites it only
 # when its text changes, so that a build recompiles one file when the checkout's commit moves.
 # Run on every build: cmake -DSOURCE_DIR=... -DOUTPUT=... -DVERSION=... -P version_stamp.cmake
+# The commit is "unknown" unless SOURCE_DIR is the top of a git checkout (a tarball unpacked
+# inside another repository is not); safe.directory lets root stamp a clone another user owns
+# (for these read-only commands only).
 set(commit "unknown")
 find_package(Git QUIET)
 if(GIT_FOUND)
-  execute_process(COMMAND "${GIT_EXECUTABLE}" -C "${SOURCE_DIR}" rev-parse --short=12 HEAD
-                  RESULT_VARIABLE rev_result OUTPUT_VARIABLE rev OUTPUT_STRIP_TRAILING_WHITESPACE
-                  ERROR_QUIET)
-  if(rev_result EQUAL 0 AND rev MATCHES "^[0-9a-f]+$")
-    set(commit "${rev}")
-    execute_process(COMMAND "${GIT_EXECUTABLE}" -C "${SOURCE_DIR}" status --porcelain
-                            --untracked-files=no
-                    RESULT_VARIABLE status_result OUTPUT_VARIABLE status ERROR_QUIET)
-    if(NOT status_result EQUAL 0)
-      set(commit "${commit}-unknown-state")
-    elseif(NOT status STREQUAL "")
-      set(commit "${commit}-modified")
+  set(git "${GIT_EXECUTABLE}" -c "safe.directory=*" -C "${SOURCE_DIR}")
+  execute_process(COMMAND ${git} rev-parse --show-toplevel RESULT_VARIABLE top_result
+                  OUTPUT_VARIABLE top OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+  get_filename_component(top_real "${top}" REALPATH)
+  get_filename_component(source_real "${SOURCE_DIR}" REALPATH)
+  if(top_result EQUAL 0 AND top_real STREQUAL source_real)
+    execute_process(COMMAND ${git} rev-parse --short=12 HEAD RESULT_VARIABLE rev_result
+                    OUTPUT_VARIABLE rev OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+    if(rev_result EQUAL 0 AND rev MATCHES "^[0-9a-f]+$")
+      set(commit "${rev}")
+      # Tracked files only (untracked ones do not count); no index refresh, so no lock taken.
+      execute_process(COMMAND ${git} --no-optional-locks status --porcelain --untracked-files=no
+                      RESULT_VARIABLE status_result OUTPUT_VARIABLE status ERROR_QUIET)
+      if(NOT status_result EQUAL 0)
+        set(commit "${commit}-unknown-state")
+      elseif(NOT status STREQUAL "")
+        set(commit "${commit}-modified")
+      endif()
     endif()
   endif()
 endif()

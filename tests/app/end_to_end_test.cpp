@@ -4,20 +4,20 @@
 
 #include "app/cli_test_util.h"
 
+#include <fcntl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
 #include <string>
-#include <utility>
-#include <vector>
 
 namespace {
 
@@ -131,23 +131,42 @@ TEST_F(EndToEnd, PosesAreStampedImageTimePlusTheTimeOffset) {
 }
 
 // Ctrl-C or SIGTERM mid-run: the run stops after the frame at hand, writes its outputs for the
-// frames processed and exits 128 + the signal. The signal is sent once the first poses are on
-// disk, which is long before the 12 s sequence ends.
+// frames processed and then ends by the signal (so that a shell loop stops too). The signal is
+// sent once the first poses are on disk, long before the 12 s sequence ends.
 TEST_F(EndToEnd, ASignalStopsTheRunWithItsOutputsWritten) {
-  const std::vector<std::pair<std::string, int>> signals = {{"INT", 2}, {"TERM", 15}};
-  for (const auto& [name, number] : signals) {
+  for (const int signal : {SIGINT, SIGTERM}) {
+    const std::string name = signal == SIGINT ? "SIGINT" : "SIGTERM";
     const fs::path out = dir_ / ("signal_" + name);
-    const std::string tum = (out / "trajectory.tum").string();
-    // bash -m: a background job of a shell without job control would ignore SIGINT.
-    const std::string script =
-        "set -m; " + std::string(VINS_BINARY) + " run --quiet --config " +
-        std::string(VINS_SOURCE_DIR) + "/config/sim/sim_mono_imu.yaml --dataset " +
-        (dir_ / "seq").string() + " --output " + out.string() + " 2>" + out.string() +
-        ".err & pid=$!; until [ -f " + tum + " ] && [ $(wc -l < " + tum +
-        ") -ge 3 ]; do kill -0 $pid 2>/dev/null || break; sleep 0.02; done; kill -" + name +
-        " $pid; wait $pid; echo $?";
-    const Result r = vins::test::run_shell("bash -c '" + script + "'");
-    EXPECT_EQ(r.out, std::to_string(128 + number) + "\n") << name;
+    const fs::path tum = out / "trajectory.tum";
+    const std::string err = out.string() + ".err";
+    const std::string config = std::string(VINS_SOURCE_DIR) + "/config/sim/sim_mono_imu.yaml";
+    const std::string dataset = (dir_ / "seq").string();
+    const std::string out_dir = out.string();
+    const pid_t pid = fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+      // The child: default signal actions (a test run in the background inherits SIGINT
+      // ignored, and vins keeps an inherited ignore), stderr into a file.
+      std::signal(SIGINT, SIG_DFL);
+      std::signal(SIGTERM, SIG_DFL);
+      const int fd = open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      if (fd < 0 || dup2(fd, 2) < 0) _exit(100);
+      execl(VINS_BINARY, VINS_BINARY, "run", "--quiet", "--config", config.c_str(), "--dataset",
+            dataset.c_str(), "--output", out_dir.c_str(), static_cast<char*>(nullptr));
+      _exit(101);
+    }
+    int status = 0;
+    bool exited = false;
+    for (int i = 0; i < 6000 && !exited; ++i) {  // at most 2 minutes
+      const std::string rows = read_file(tum);
+      if (std::count(rows.begin(), rows.end(), '\n') >= 3) break;
+      exited = waitpid(pid, &status, WNOHANG) == pid;
+      if (!exited) usleep(20000);
+    }
+    ASSERT_FALSE(exited) << name << ": the run ended before the signal, status " << status;
+    ASSERT_EQ(kill(pid, signal), 0);
+    ASSERT_EQ(waitpid(pid, &status, 0), pid);
+    EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == signal) << name << " " << status;
     const std::string summary = read_file(out / "summary.json");
     EXPECT_NE(summary.find("\"interrupted\": true"), std::string::npos) << summary;
     const double processed = json_number(summary, "frames_processed");
@@ -155,10 +174,9 @@ TEST_F(EndToEnd, ASignalStopsTheRunWithItsOutputsWritten) {
     const std::string rows = read_file(tum);
     EXPECT_EQ(json_number(summary, "poses_written"),
               static_cast<double>(std::count(rows.begin(), rows.end(), '\n')) - 1.0);
-    EXPECT_EQ(read_file(out.string() + ".err"),
-              "vins run: stopped by SIG" + name + " after " +
-                  std::to_string(static_cast<int>(processed)) +
-                  " of 241 frames; the outputs cover the frames processed\n");
+    EXPECT_EQ(read_file(err), "vins run: stopped by " + name + " after " +
+                                  std::to_string(static_cast<int>(processed)) +
+                                  " of 241 frames; the outputs cover the frames processed\n");
   }
 }
 

@@ -62,12 +62,16 @@ TEST(VinsCommand, VersionNamesTheReleaseAndTheSourceCommit) {
   EXPECT_EQ(r.code, 0);
   const std::string commit = vins::app::source_commit();
   EXPECT_EQ(r.out, "vins-drt " + std::string(vins::app::version()) + " (commit " + commit + ")\n");
-  // A checkout's stamp is its HEAD, 12 hex digits, "-modified" if a tracked file differed.
-  const Result head = vins::test::run_shell("git -C '" + std::string(VINS_SOURCE_DIR) +
-                                            "' rev-parse --short=12 HEAD 2>/dev/null");
-  if (head.code == 0) {
-    EXPECT_EQ(commit.substr(0, 12) + "\n", head.out)
-        << "the binary was built at another commit than the checkout's HEAD: build again";
+  // A checkout's stamp is one of its commits (HEAD when built, so HEAD or an ancestor of it),
+  // 12 hex digits, "-modified" if a tracked file differed; "unknown" outside a checkout.
+  const std::string git = "git -c 'safe.directory=*' -C '" + std::string(VINS_SOURCE_DIR) + "' ";
+  const Result top = vins::test::run_shell(git + "rev-parse --show-toplevel 2>/dev/null");
+  if (top.code == 0 && fs::equivalent(top.out.substr(0, top.out.size() - 1), VINS_SOURCE_DIR)) {
+    ASSERT_GE(commit.size(), 12u) << commit;
+    const std::string hash = commit.substr(0, 12);
+    EXPECT_EQ(hash.find_first_not_of("0123456789abcdef"), std::string::npos) << commit;
+    EXPECT_EQ(vins::test::run_shell(git + "merge-base --is-ancestor " + hash + " HEAD").code, 0)
+        << commit << " is not HEAD or an ancestor of it";
     EXPECT_TRUE(commit.size() == 12 || commit.substr(12) == "-modified" ||
                 commit.substr(12) == "-unknown-state")
         << commit;

@@ -393,10 +393,16 @@ TEST(RunPipeline, AStopRequestEndsTheRunWithEveryOutputWritten) {
   RunRequest request = simulated_request(dir, "figure8", 3, 6.0);
   request.output_dir = (dir / "run").string();
   request.evaluate = true;
+  request.config.estimator.calibration.time_offset = estimator::TimeOffsetMode::kEstimate;
+  request.write_calibration = (dir / "calibrated.yaml").string();
   int asked = 0;
   request.stop_requested = [&asked]() { return ++asked > 60; };
   const JsonValue summary = run_pipeline(request);
   EXPECT_EQ(asked, 61);
+  // The values of a run cut short would pass for calibrated ones: not written.
+  EXPECT_EQ(summary.find("calibration_not_written")->text(),
+            "the run was interrupted before the end of its data");
+  EXPECT_FALSE(fs::exists(dir / "calibrated.yaml"));
   EXPECT_TRUE(summary.find("interrupted")->boolean());
   EXPECT_EQ(number(summary, "frames"), 121.0);
   EXPECT_EQ(number(summary, "frames_processed"), 60.0);
