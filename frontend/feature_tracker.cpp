@@ -52,7 +52,7 @@ const TrackerOptions& checked(const TrackerOptions& options, const CameraModel* 
 }  // namespace
 
 FeatureTracker::FeatureTracker(const TrackerOptions& options,
-                               std::shared_ptr<const CameraModel> camera)
+                               std::shared_ptr<const CameraModel> camera, const cv::Mat& usable)
     : options_(checked(options, camera.get())),
       camera_(std::move(camera)),
       lk_(LkParameters{
@@ -68,6 +68,17 @@ FeatureTracker::FeatureTracker(const TrackerOptions& options,
     clahe_.emplace(options_.clahe_clip_limit, options_.clahe_tiles);
   }
   const CameraCalibration& calib = camera_->calibration();
+  if (!usable.empty()) {
+    if (usable.type() != CV_8UC1 || usable.cols != calib.width || usable.rows != calib.height) {
+      std::ostringstream msg;
+      msg << "feature tracker: the mask of usable pixels must be 8-bit single-channel and "
+          << calib.width << "x" << calib.height << " px (got " << usable.channels()
+          << " channel(s) of depth code " << usable.depth() << ", " << usable.cols << "x"
+          << usable.rows << " px)";
+      throw std::invalid_argument(msg.str());
+    }
+    usable_ = usable.clone();
+  }
   if (calib.projection != ProjectionModel::kPinhole ||
       calib.distortion_model != DistortionModel::kRadialTangential) {
     seeing_ = cv::Mat(calib.height, calib.width, CV_8UC1, cv::Scalar(0));
@@ -174,6 +185,10 @@ FrameFeatures FeatureTracker::track(std::int64_t t_ns, const cv::Mat& gray) {
       } else if (!camera_->in_image(Eigen::Vector2d(cur_pts[i].x, cur_pts[i].y),
                                     options_.border_px)) {
         ++stats_.lost_border;
+      } else if (!usable_.empty() &&
+                 usable_.at<uchar>(static_cast<int>(std::lround(cur_pts[i].y)),
+                                   static_cast<int>(std::lround(cur_pts[i].x))) == 0) {
+        ++stats_.lost_mask;
       } else {
         keep[i] = true;
       }
@@ -333,7 +348,8 @@ std::shared_ptr<const AffineReference> FeatureTracker::make_reference(const cv::
 }
 
 void FeatureTracker::detect_new(const cv::Mat& img) {
-  // Allowed region: inside the border; each kept track blocks a disc of min_distance_px.
+  // Allowed region: inside the border and the usable pixels; each kept track blocks a disc of
+  // min_distance_px.
   mask_.create(img.size(), CV_8UC1);
   mask_.setTo(0);
   const int b = static_cast<int>(std::ceil(options_.border_px));
@@ -343,6 +359,7 @@ void FeatureTracker::detect_new(const cv::Mat& img) {
   // Fisheye and omni cameras: no corners where the lift to the normalized plane fails (rays
   // 90 deg or more off the axis, outside an omni image circle).
   if (!seeing_.empty()) mask_ &= seeing_;
+  if (!usable_.empty()) mask_ &= usable_;
   std::vector<std::size_t> order(tracks_.size());
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [this](std::size_t a, std::size_t c) {

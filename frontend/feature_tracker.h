@@ -2,10 +2,10 @@
 //
 // Per image: optional CLAHE -> pyramidal Lucas-Kanade from the previous image (PyramidalLk,
 // seeded by predictions if set; coarse levels with coarse_window_px, the base level with
-// window_px, the pyramid of the previous image reused) -> drop points outside the image border or
-// failing the forward-backward check -> fundamental-matrix RANSAC on undistorted points (threshold
-// in pixels of a pinhole with the camera's focal length) -> keep tracks at least min_distance_px
-// apart, longest first
+// window_px, the pyramid of the previous image reused) -> drop points outside the image border,
+// in pixels the caller's mask excludes, or failing the forward-backward check -> fundamental-matrix
+// RANSAC on undistorted points (threshold in pixels of a pinhole with the camera's focal length) ->
+// keep tracks at least min_distance_px apart, longest first
 // -> top up to max_features with Shi-Tomasi corners -> undistort, velocities. With
 // affine_refinement, every position that passed the checks is then refined against its track's
 // reference patch (AffineReference, on the raw image), which does not drift; a refinement that
@@ -45,6 +45,7 @@ struct TrackerStats {
   int previous = 0;        ///< features of the previous image
   int lost_flow = 0;       ///< LK did not converge
   int lost_border = 0;     ///< tracked outside the image border
+  int lost_mask = 0;       ///< tracked into pixels the tracker mask excludes
   int lost_fb = 0;         ///< failed the forward-backward check
   int lost_ransac = 0;     ///< fundamental-matrix outliers
   int lost_crowded = 0;    ///< closer than min_distance_px to a longer track
@@ -71,8 +72,12 @@ struct TrackerStats {
 /// Tracks Shi-Tomasi corners from image to image with pyramidal LK.
 class FeatureTracker {
  public:
-  /// Throws std::invalid_argument if options are invalid or camera is null.
-  FeatureTracker(const TrackerOptions& options, std::shared_ptr<const CameraModel> camera);
+  /// usable: empty, or an 8-bit single-channel image of the camera's size that is non-zero
+  /// where features may be (a fisheye rim or the vehicle's own parts in view are 0): no corner
+  /// is detected where it is 0, and a track moving there ends. Throws std::invalid_argument if
+  /// options are invalid, camera is null or usable has the wrong type or size.
+  FeatureTracker(const TrackerOptions& options, std::shared_ptr<const CameraModel> camera,
+                 const cv::Mat& usable = cv::Mat());
 
   /// Tracks into the 8-bit single-channel image gray taken at t_ns; returns its features
   /// sorted by id. Throws std::invalid_argument on a wrong size/type or non-increasing time.
@@ -129,6 +134,8 @@ class FeatureTracker {
   /// Pixels whose lift to the normalized plane is finite (fisheye / omni cameras; empty for
   /// a pinhole radial-tangential camera, which lifts everywhere).
   cv::Mat seeing_;
+  /// The caller's mask of usable pixels (empty: all).
+  cv::Mat usable_;
   CornerDetector detector_;
   std::vector<cv::Point2f> corners_;
 };

@@ -434,5 +434,46 @@ TEST(FeatureTracker, PublishRateHalvesTheOutput) {
   EXPECT_EQ(published, 20);
 }
 
+TEST(FeatureTracker, TheMaskKeepsFeaturesOffItsPixels) {
+  // The right part of the image (u >= 500) is excluded; the scene moves right by 6 px per
+  // image, so tracks cross into it and must end there, and none starts there.
+  constexpr int kEdge = 500;
+  cv::Mat usable(480, 752, CV_8UC1, cv::Scalar(255));
+  usable.colRange(kEdge, 752).setTo(0);
+  TrackerOptions o;
+  o.equalize = false;
+  FeatureTracker tracker(o, pinhole_camera(), usable);
+  FeatureTracker unmasked(o, pinhole_camera());
+  const cv::Mat a = static_clip()[0].gray;
+  int lost_mask = 0, unmasked_right = 0;
+  for (int k = 0; k < 8; ++k) {
+    const cv::Mat image = shift_right(a, 6 * k);
+    const FrameFeatures f = tracker.track(1 + k, image);
+    ASSERT_GE(f.features.size(), 30u) << "image " << k;
+    for (const FeatureObservation& obs : f.features) {
+      EXPECT_LT(std::lround(obs.uv.x()), kEdge) << "feature " << obs.id << " in image " << k;
+    }
+    lost_mask += tracker.last_stats().lost_mask;
+    for (const FeatureObservation& obs : unmasked.track(1 + k, image).features) {
+      if (std::lround(obs.uv.x()) >= kEdge) ++unmasked_right;
+    }
+    EXPECT_EQ(unmasked.last_stats().lost_mask, 0);
+  }
+  // Features crossing the edge at 6 px per image: several per image after the first.
+  EXPECT_GE(lost_mask, 7);
+  EXPECT_GT(unmasked_right, 150);  // without the mask the right third holds features
+
+  try {
+    FeatureTracker t(o, pinhole_camera(), cv::Mat(480, 640, CV_8UC1, cv::Scalar(255)));
+    FAIL() << "expected std::invalid_argument";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(),
+                 "feature tracker: the mask of usable pixels must be 8-bit single-channel and "
+                 "752x480 px (got 1 channel(s) of depth code 0, 640x480 px)");
+  }
+  EXPECT_THROW(FeatureTracker(o, pinhole_camera(), cv::Mat(480, 752, CV_8UC3)),
+               std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace vins::frontend
