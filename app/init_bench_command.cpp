@@ -323,7 +323,8 @@ int init_bench_command(const std::vector<std::string>& args) {
 
     // Track the whole sequence once; keep the published frames.
     cv::setNumThreads(1);
-    frontend::FeatureTracker tracker(cfg.tracker, camera);
+    frontend::FeatureTracker tracker(cfg.tracker, camera,
+                                     config::tracker_usable_pixels(cfg, calib.width, calib.height));
     std::vector<frontend::FrameFeatures> frames;
     for (std::size_t i = 0; i < data.images().size(); ++i) {
       const std::int64_t t = data.images()[i].t_ns;

@@ -287,6 +287,7 @@ JsonValue run_pipeline(const RunRequest& request) {
   Eigen::Isometry3d T_b_c;
   resolve_camera(cfg, data, &calib, &T_b_c);
   const std::shared_ptr<const frontend::CameraModel> camera = frontend::make_camera(calib);
+  const cv::Mat usable_pixels = config::tracker_usable_pixels(cfg, calib.width, calib.height);
 
   // A calibration file that cannot be written is found before the run, not after it.
   if (const fs::path folder = fs::path(request.write_calibration).parent_path();
@@ -318,7 +319,7 @@ JsonValue run_pipeline(const RunRequest& request) {
   }
   std::size_t imu_rate_poses = 0;
 
-  frontend::FeatureTracker tracker(cfg.tracker, camera);
+  frontend::FeatureTracker tracker(cfg.tracker, camera, usable_pixels);
   std::optional<frontend::TrackWriter> track_writer;
   if (request.save_tracks || request.save_track_images) {
     track_writer.emplace((out_dir / "tracks.csv").string(),

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <iostream>
 #include <map>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -45,8 +46,10 @@ int track_bench_command(const std::vector<std::string>& args) {
   parser.add_flag("json", "print only the JSON");
   return run_guarded("track-bench", parser, args, [&parser]() {
     frontend::TrackerOptions options;
+    std::optional<config::Config> cfg;
     if (parser.has("config")) {
-      options = config::load_config(parser.get("config"), parser.get_all("set")).tracker;
+      cfg = config::load_config(parser.get("config"), parser.get_all("set"));
+      options = cfg->tracker;
     } else if (parser.has("set")) {
       throw UsageError("option '--set' needs --config");
     }
@@ -66,8 +69,10 @@ int track_bench_command(const std::vector<std::string>& args) {
     cv::setNumThreads(static_cast<int>(threads));
 
     const datasets::EurocDataset data = datasets::EurocDataset::open(parser.get("dataset"));
-    const std::shared_ptr<const frontend::CameraModel> camera =
-        frontend::make_camera(data.camera().calib);
+    const frontend::CameraCalibration& calib = data.camera().calib;
+    const std::shared_ptr<const frontend::CameraModel> camera = frontend::make_camera(calib);
+    const cv::Mat usable_pixels =
+        cfg ? config::tracker_usable_pixels(*cfg, calib.width, calib.height) : cv::Mat();
     std::size_t n = data.images().size();
     if (frames_limit > 0 && static_cast<std::size_t>(frames_limit) < n) {
       n = static_cast<std::size_t>(frames_limit);
@@ -78,13 +83,13 @@ int track_bench_command(const std::vector<std::string>& args) {
     const std::vector<std::string> stage_names = {"equalize", "pyramid", "flow",   "check",
                                                   "refine",   "ransac",  "detect", "output"};
     std::vector<std::vector<double>> stage_ms(stage_names.size());
-    double features = 0.0, detected = 0.0, lost_flow = 0.0, lost_border = 0.0, lost_fb = 0.0,
-           lost_ransac = 0.0, lost_crowded = 0.0, age_sum = 0.0, refined = 0.0, reanchored = 0.0,
-           lost_refine = 0.0;
+    double features = 0.0, detected = 0.0, lost_flow = 0.0, lost_border = 0.0, lost_mask = 0.0,
+           lost_fb = 0.0, lost_ransac = 0.0, lost_crowded = 0.0, age_sum = 0.0, refined = 0.0,
+           reanchored = 0.0, lost_refine = 0.0;
     std::map<std::uint64_t, int> observations_per_id;  // over all repeats (ids restart)
     double tracks = 0.0, track_observations = 0.0;
     for (long long r = 0; r < repeat; ++r) {
-      frontend::FeatureTracker tracker(options, camera);
+      frontend::FeatureTracker tracker(options, camera, usable_pixels);
       observations_per_id.clear();
       for (std::size_t i = 0; i < n; ++i) {
         const cv::Mat gray = data.load_image(i);
@@ -106,6 +111,7 @@ int track_bench_command(const std::vector<std::string>& args) {
         detected += s.detected;
         lost_flow += s.lost_flow;
         lost_border += s.lost_border;
+        lost_mask += s.lost_mask;
         lost_fb += s.lost_fb;
         lost_ransac += s.lost_ransac;
         lost_crowded += s.lost_crowded;
@@ -142,6 +148,7 @@ int track_bench_command(const std::vector<std::string>& args) {
     per_image.set("detected", detected / count);
     per_image.set("lost_flow", lost_flow / count);
     per_image.set("lost_border", lost_border / count);
+    per_image.set("lost_mask", lost_mask / count);
     per_image.set("lost_forward_backward", lost_fb / count);
     per_image.set("lost_ransac", lost_ransac / count);
     per_image.set("lost_crowded", lost_crowded / count);
@@ -172,13 +179,14 @@ int track_bench_command(const std::vector<std::string>& args) {
         std::cout << buf;
       }
       std::cout << '\n';
-      std::snprintf(buf, sizeof(buf),
-                    "  per image: %.1f features, %.1f new; lost %.1f flow, %.1f border, %.1f "
-                    "forward-backward, %.1f ransac, %.1f crowded; refined %.1f, re-anchored %.1f, "
-                    "lost in refinement %.1f\n",
-                    features / count, detected / count, lost_flow / count, lost_border / count,
-                    lost_fb / count, lost_ransac / count, lost_crowded / count, refined / count,
-                    reanchored / count, lost_refine / count);
+      std::snprintf(
+          buf, sizeof(buf),
+          "  per image: %.1f features, %.1f new; lost %.1f flow, %.1f border, %.1f mask, "
+          "%.1f forward-backward, %.1f ransac, %.1f crowded; refined %.1f, re-anchored %.1f, "
+          "lost in refinement %.1f\n",
+          features / count, detected / count, lost_flow / count, lost_border / count,
+          lost_mask / count, lost_fb / count, lost_ransac / count, lost_crowded / count,
+          refined / count, reanchored / count, lost_refine / count);
       std::cout << buf;
       std::snprintf(buf, sizeof(buf),
                     "  mean track length %.2f images (over ids), mean feature age %.2f images\n\n",

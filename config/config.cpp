@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <map>
 #include <optional>
 #include <set>
@@ -16,6 +17,8 @@
 namespace vins::config {
 
 namespace {
+
+namespace fs = std::filesystem;
 
 constexpr const char* kFromDataset = "from_dataset";
 
@@ -32,6 +35,9 @@ class KeyVisitor {
   virtual void pose(const std::string& key, Eigen::Isometry3d& value) = 0;
   virtual void string_list(const std::string& key, std::vector<std::string>& value,
                            const std::vector<std::string>& allowed) = 0;
+  /// A file: read relative to the config file's folder (a --set value: to the working
+  /// folder), kept absolute; empty: none.
+  virtual void file(const std::string& key, std::string& value) = 0;
 };
 
 template <class Enum>
@@ -90,6 +96,8 @@ void visit_modules(KeyVisitor& v, Config& c) {
   v.boolean("tracker.refine_drop_failed", t.refine_drop_failed);
   v.number("tracker.ransac_confidence", t.ransac_confidence);
   v.boolean("tracker.gyro_prediction", t.gyro_prediction);
+  v.file("tracker.mask", c.tracker_mask.file);
+  enum_choice(v, "tracker.mask_ignores", c.tracker_mask.ignores, {"unset", "black", "white"});
 
   auto& e = c.estimator;
   v.integer("window.window_size", e.window.window_size);
@@ -255,6 +263,21 @@ class Reader : public KeyVisitor {
       value.push_back(s);
     }
   }
+  void file(const std::string& key, std::string& value) override {
+    const Leaf* leaf = take(key);
+    if (!leaf) return;
+    const std::string s = scalar(*leaf, key);
+    if (s.empty()) {
+      value.clear();
+      return;
+    }
+    std::error_code ec;
+    fs::path p(s);
+    if (p.is_relative() && leaf->origin != "--set") p = fs::path(leaf->origin).parent_path() / p;
+    p = fs::absolute(p, ec).lexically_normal();
+    if (ec || !fs::is_regular_file(p, ec)) fail(*leaf, key, "no such file: " + p.string());
+    value = p.string();
+  }
 
  private:
   const Leaf* take(const std::string& key) {
@@ -352,6 +375,15 @@ class Writer : public KeyVisitor {
     for (std::size_t i = 0; i < value.size(); ++i) s += (i ? ", " : "") + value[i];
     emit(key, s + "]");
   }
+  void file(const std::string& key, std::string& value) override {
+    // Double-quoted, so that any file name reads back as the same string.
+    std::string s = "\"";
+    for (const char ch : value) {
+      if (ch == '"' || ch == '\\') s += '\\';
+      s += ch;
+    }
+    emit(key, s + "\"");
+  }
   void raw(const std::string& line) { out_ << line << '\n'; }
   std::string text() const { return out_.str(); }
 
@@ -394,6 +426,7 @@ class KeyLister : public KeyVisitor {
                    const std::vector<std::string>&) override {
     keys.push_back(k);
   }
+  void file(const std::string& k, std::string&) override { keys.push_back(k); }
   std::vector<std::string> keys;
 };
 
@@ -547,6 +580,12 @@ Config load_config(const std::string& path, const std::vector<std::string>& over
     throw ConfigError(leaf.origin, describe(leaf, key), "unknown key" + hint);
   }
 
+  if (const auto mask = given.find("tracker.mask"); mask != given.end()) {
+    c.tracker_mask.origin = mask->second.origin;
+    c.tracker_mask.line = mask->second.line;
+  } else {
+    c.tracker_mask.origin = path;
+  }
   if (const std::optional<KeyProblem> problem = first_invalid_key(c)) {
     throw value_error(path, given, problem->key, problem->message);
   }
@@ -561,6 +600,15 @@ std::optional<KeyProblem> first_invalid_key(const Config& c) {
   if (!problem && !(c.imu_max_gap_s >= 0.0 && c.imu_max_gap_s <= 10.0))
     problem = KeyProblem{"imu.max_gap_s", "must be in [0, 10] s (0: no limit)"};
   if (!problem) problem = module_problem("tracker", c.tracker.validate());
+  if (!problem && !c.tracker_mask.file.empty() && c.tracker_mask.ignores == MaskIgnores::kUnset) {
+    problem = KeyProblem{"tracker.mask_ignores",
+                         "is required with tracker.mask: black (VINS-Mono's fisheye mask: black "
+                         "pixels are ignored) or white (OpenVINS's masks: white pixels are "
+                         "ignored)"};
+  }
+  if (!problem && c.tracker_mask.file.empty() && c.tracker_mask.ignores != MaskIgnores::kUnset) {
+    problem = KeyProblem{"tracker.mask_ignores", "has no effect without tracker.mask"};
+  }
   if (!problem) problem = module_problem("initializer", c.initializer.validate());
   // The check predicts the error of an accelerometer bias the DRT solve holds at zero: with
   // the bias estimated, or with sfm, it would do nothing.

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include <Eigen/Geometry>
+#include <opencv2/core.hpp>
 
 #include "estimator/estimator_options.h"
 #include "factors/imu_options.h"
@@ -32,6 +33,22 @@ struct OutputOptions {
   bool write_imu_rate = false;
 };
 
+/// Which pixels of a tracker mask image are ignored: VINS-Mono's fisheye mask ignores black,
+/// OpenVINS's masks ignore white, so a config must say.
+enum class MaskIgnores {
+  kUnset,  ///< no mask (or not said: an error with a mask)
+  kBlack,  ///< gray levels below 128 are ignored (VINS-Mono)
+  kWhite,  ///< gray levels 128 and above are ignored (OpenVINS)
+};
+
+/// `tracker.mask`: an image of the pixels where no feature is tracked.
+struct TrackerMask {
+  std::string file;  ///< absolute path; empty: no mask
+  MaskIgnores ignores = MaskIgnores::kUnset;
+  std::string origin;  ///< where tracker.mask was given: the config file or "--set"
+  int line = 0;        ///< its line in that file (0: --set, or not given)
+};
+
 /// Everything a run needs, each module's options in its own struct.
 struct Config {
   std::string source_file;  ///< the file it was loaded from
@@ -41,6 +58,7 @@ struct Config {
   factors::ImuNoiseOptions imu;
   double imu_max_gap_s = 0.05;  ///< imu.max_gap_s: longest IMU gap a dataset may have (0: any)
   frontend::TrackerOptions tracker;
+  TrackerMask tracker_mask;
   initial::InitializerOptions initializer;
   estimator::EstimatorOptions estimator;
   OutputOptions output;
@@ -59,6 +77,12 @@ struct KeyProblem {
 /// The first key of `config` (in module order) whose value its module rejects; what
 /// load_config() reports for a file. nullopt when every value is valid.
 std::optional<KeyProblem> first_invalid_key(const Config& config);
+
+/// The usable pixels of config.tracker_mask for a camera of width x height px (255 usable, 0
+/// ignored), or an empty image without a mask: what FeatureTracker takes. Throws ConfigError
+/// naming where tracker.mask was given, the key and the file: unreadable, not 8-bit, colour,
+/// another size, or no usable pixel.
+cv::Mat tracker_usable_pixels(const Config& config, int width, int height);
 
 /// The effective configuration as YAML text that load_config() reads back to the same Config.
 std::string to_yaml(const Config& config);

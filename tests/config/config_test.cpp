@@ -4,6 +4,9 @@
 #include <fstream>
 #include <string>
 
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
 #include "config/config.h"
 #include "config/config_error.h"
 
@@ -327,6 +330,115 @@ TEST(ConfigMissingFile, AFolderIsNamedAsOne) {
   } catch (const ConfigError& e) {
     EXPECT_EQ(std::string(e.what()), folder + ": is a folder, not a config file");
   }
+}
+
+TEST_F(ConfigFileTest, TrackerMaskIsAFileBesideTheConfig) {
+  const cv::Mat image(480, 752, CV_8UC1, cv::Scalar(255));
+  ASSERT_TRUE(cv::imwrite((dir_ / "mask.png").string(), image));
+  const std::string text = kM + "tracker:\n  mask: mask.png\n  mask_ignores: white\n";
+  const std::string path = write(text);
+  const Config c = load_config(path);
+  EXPECT_EQ(c.tracker_mask.file, (dir_ / "mask.png").string());
+  EXPECT_EQ(c.tracker_mask.ignores, vins::config::MaskIgnores::kWhite);
+  EXPECT_EQ(c.tracker_mask.origin, path);
+  EXPECT_EQ(c.tracker_mask.line, 8);
+
+  // The effective config names the file absolutely: it loads the same mask from anywhere.
+  const std::string yaml = vins::config::to_yaml(c);
+  EXPECT_NE(yaml.find("  mask: \"" + (dir_ / "mask.png").string() + "\"\n"), std::string::npos);
+  fs::create_directories(dir_ / "elsewhere");
+  const std::string copy = (dir_ / "elsewhere" / "effective.yaml").string();
+  std::ofstream(copy) << yaml;
+  const Config d = load_config(copy);
+  EXPECT_EQ(d.tracker_mask.file, c.tracker_mask.file);
+  EXPECT_EQ(vins::config::to_yaml(d), yaml);
+
+  // A --set value is relative to the working folder.
+  const fs::path cwd = fs::current_path();
+  fs::current_path(dir_);
+  const Config e =
+      load_config(write(kMinimal), {"tracker.mask=mask.png", "tracker.mask_ignores=black"});
+  fs::current_path(cwd);
+  EXPECT_EQ(e.tracker_mask.file, (dir_ / "mask.png").string());
+  EXPECT_EQ(e.tracker_mask.origin, "--set");
+  EXPECT_EQ(e.tracker_mask.line, 0);
+
+  // No mask: none written back, and an empty value is none.
+  const Config none = load_config(write(kMinimal));
+  EXPECT_TRUE(none.tracker_mask.file.empty());
+  EXPECT_NE(vins::config::to_yaml(none).find("  mask: \"\"\n  mask_ignores: unset\n"),
+            std::string::npos);
+  EXPECT_TRUE(load_config(write(kM + "tracker:\n  mask: \"\"\n")).tracker_mask.file.empty());
+
+  EXPECT_EQ(error_of(kM + "tracker:\n  mask: nothing.png\n  mask_ignores: black\n"),
+            "FILE: tracker.mask (line 8): no such file: " + (dir_ / "nothing.png").string());
+  EXPECT_EQ(error_of(kM + "tracker:\n  mask: mask.png\n"),
+            "FILE: tracker.mask_ignores: is required with tracker.mask: black (VINS-Mono's "
+            "fisheye mask: black pixels are ignored) or white (OpenVINS's masks: white pixels "
+            "are ignored)");
+  EXPECT_EQ(error_of(kM, {"tracker.mask_ignores=black"}),
+            "--set: tracker.mask_ignores: has no effect without tracker.mask");
+  EXPECT_EQ(error_of(kM + "tracker:\n  mask: mask.png\n  mask_ignores: grey\n"),
+            "FILE: tracker.mask_ignores (line 9): expected one of unset, black, white, got "
+            "'grey'");
+}
+
+TEST_F(ConfigFileTest, TrackerMaskPixels) {
+  // Gray levels 128 and above are white.
+  cv::Mat image(480, 752, CV_8UC1, cv::Scalar(0));
+  image.colRange(376, 752).setTo(255);
+  image.at<std::uint8_t>(0, 0) = 128;
+  image.at<std::uint8_t>(0, 751) = 127;
+  const std::string file = (dir_ / "mask.png").string();
+  ASSERT_TRUE(cv::imwrite(file, image));
+  const std::string config = write(kM + "tracker:\n  mask: mask.png\n  mask_ignores: black\n");
+  Config c = load_config(config);
+  cv::Mat usable = vins::config::tracker_usable_pixels(c, 752, 480);
+  ASSERT_EQ(usable.type(), CV_8UC1);
+  EXPECT_EQ(usable.at<std::uint8_t>(0, 0), 255);
+  EXPECT_EQ(usable.at<std::uint8_t>(0, 751), 0);
+  EXPECT_EQ(usable.at<std::uint8_t>(100, 100), 0);
+  EXPECT_EQ(usable.at<std::uint8_t>(100, 600), 255);
+  EXPECT_EQ(cv::countNonZero(usable), 376 * 480);  // one pixel gained and one lost
+  c.tracker_mask.ignores = vins::config::MaskIgnores::kWhite;
+  usable = vins::config::tracker_usable_pixels(c, 752, 480);
+  EXPECT_EQ(usable.at<std::uint8_t>(0, 0), 0);
+  EXPECT_EQ(usable.at<std::uint8_t>(0, 751), 255);
+  EXPECT_EQ(usable.at<std::uint8_t>(100, 100), 255);
+  EXPECT_EQ(usable.at<std::uint8_t>(100, 600), 0);
+
+  // A gray mask saved as RGB is read as gray.
+  cv::Mat rgb;
+  cv::merge(std::vector<cv::Mat>{image, image, image}, rgb);
+  ASSERT_TRUE(cv::imwrite(file, rgb));
+  EXPECT_EQ(cv::countNonZero(vins::config::tracker_usable_pixels(c, 752, 480)), 376 * 480);
+
+  Config no_mask = load_config(write(kMinimal));
+  EXPECT_TRUE(vins::config::tracker_usable_pixels(no_mask, 752, 480).empty());
+
+  const std::string where = config + ": tracker.mask (line 8): " + file + ": ";
+  const auto error_for = [&](const cv::Mat& written, int width, int height) -> std::string {
+    if (!written.empty()) EXPECT_TRUE(cv::imwrite(file, written));
+    try {
+      vins::config::tracker_usable_pixels(c, width, height);
+    } catch (const ConfigError& e) {
+      const std::string msg = e.what();
+      return msg.rfind(where, 0) == 0 ? msg.substr(where.size()) : msg;
+    }
+    return "";
+  };
+  EXPECT_EQ(error_for(image, 640, 480), "is 752x480 px but the camera is 640x480 px");
+  rgb.at<cv::Vec3b>(5, 5) = cv::Vec3b(0, 0, 255);
+  EXPECT_EQ(error_for(rgb, 752, 480), "is in colour: expected a black and white image");
+  cv::Mat rgba(480, 752, CV_8UC4, cv::Scalar(255, 255, 255, 255));
+  EXPECT_EQ(error_for(rgba, 752, 480), "has an alpha channel: save the mask as a gray image");
+  cv::Mat deep(480, 752, CV_16UC1, cv::Scalar(1000));
+  EXPECT_EQ(error_for(deep, 752, 480), "is a 16-bit image: expected 8-bit");
+  c.tracker_mask.ignores = vins::config::MaskIgnores::kBlack;
+  EXPECT_EQ(error_for(cv::Mat(480, 752, CV_8UC1, cv::Scalar(127)), 752, 480),
+            "leaves no pixel to track: every pixel is black and tracker.mask_ignores is black");
+  std::ofstream(file) << "not an image\n";
+  EXPECT_EQ(error_for(cv::Mat(), 752, 480), "not an image OpenCV can read (PNG, JPEG, BMP, ...)");
 }
 
 }  // namespace
