@@ -306,13 +306,33 @@ class Importer {
                        shortest_text(t.forward_backward_px) + " px"
                  : "0: no forward-backward check");
     }
-    if (main_.has("fisheye")) {
-      note(main_, "fisheye",
-           main_.flag("fisheye")
-               ? "fisheye = 1: not converted (vins-drt loads no fisheye mask; features in the "
-                 "image's dark corners are not masked out)"
-               : "fisheye = 0: no mask, as in vins-drt");
+    if (main_.has("fisheye")) convert_fisheye_mask();
+  }
+
+  /// fisheye = 1: VINS-Mono masks the image with its package's config/fisheye_mask.jpg (black
+  /// pixels ignored), which sits beside the dataset's config folder or in it.
+  void convert_fisheye_mask() {
+    if (!main_.flag("fisheye")) {
+      note(main_, "fisheye", "fisheye = 0: no mask, as the vins-drt default");
+      return;
     }
+    namespace fs = std::filesystem;
+    const fs::path folder = fs::absolute(fs::path(main_.path())).parent_path();
+    for (const fs::path& candidate :
+         {folder / "fisheye_mask.jpg", folder.parent_path() / "fisheye_mask.jpg"}) {
+      std::error_code ec;
+      if (!fs::is_regular_file(candidate, ec)) continue;
+      TrackerMask& mask = out_.config().tracker_mask;
+      mask.file = candidate.lexically_normal().string();
+      mask.ignores = MaskIgnores::kBlack;
+      convert(main_, "fisheye", "tracker.mask", "1", "VINS-Mono's mask " + mask.file);
+      out_.write_key("tracker.mask_ignores", "fisheye = 1: VINS-Mono's masks ignore black");
+      return;
+    }
+    note(main_, "fisheye",
+         "fisheye = 1: not converted: VINS-Mono's mask config/fisheye_mask.jpg is neither beside "
+         "this file nor in its parent folder; set tracker.mask to it with tracker.mask_ignores: "
+         "black");
   }
 
   void convert_solver() {

@@ -1,6 +1,8 @@
 // Importing VINS-Mono and VINS-Fusion configs: every key converted or reported, the written
 // config loads back to the same settings, and each problem is one line naming file, key, line.
 #include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include <string>
 #include <vector>
@@ -335,6 +337,35 @@ TEST_F(VinsImportTest, RollingShutterReadoutIsTakenWhenTheShutterRolls) {
   EXPECT_EQ(imported.config.estimator.calibration.rolling_shutter_readout_s, 0.033);
   EXPECT_TRUE(
       reports(imported, "rolling_shutter_tr = 0.033 -> calibration.rolling_shutter_readout_s"));
+}
+
+TEST_F(VinsImportTest, TheFisheyeMaskOfTheVinsPackageBecomesTheTrackerMask) {
+  // VINS-Mono keeps config/<dataset>/<file>.yaml and config/fisheye_mask.jpg.
+  std::filesystem::create_directories(dir_ / "config" / "euroc");
+  const std::string file = (dir_ / "config" / "euroc" / "v.yaml").string();
+  std::ofstream(file) << edited(kVinsMono, "fisheye: 0", "fisheye: 1");
+  ImportedConfig imported = import_vins_config(file);
+  EXPECT_TRUE(imported.config.tracker_mask.file.empty());
+  EXPECT_TRUE(reports(imported,
+                      "fisheye = 1: not converted: VINS-Mono's mask config/fisheye_mask.jpg is "
+                      "neither beside this file nor in its parent folder; set tracker.mask to it "
+                      "with tracker.mask_ignores: black"));
+
+  const std::string mask = (dir_ / "config" / "fisheye_mask.jpg").string();
+  ASSERT_TRUE(cv::imwrite(mask, cv::Mat(480, 752, CV_8UC1, cv::Scalar(255))));
+  imported = import_vins_config(file);
+  EXPECT_EQ(imported.config.tracker_mask.file, mask);
+  EXPECT_EQ(imported.config.tracker_mask.ignores, vins::config::MaskIgnores::kBlack);
+  EXPECT_TRUE(reports(imported, "fisheye = 1 -> tracker.mask (VINS-Mono's mask " + mask + ")"));
+  const std::string text = vins::config::to_yaml(imported.config, imported.yaml);
+  EXPECT_NE(text.find("  mask: \"" + mask +
+                      "\"  # fisheye\n  mask_ignores: black  # fisheye = 1: "
+                      "VINS-Mono's masks ignore black\n"),
+            std::string::npos)
+      << text;
+  const vins::config::Config loaded = vins::config::load_config(write("ours.yaml", text));
+  EXPECT_EQ(loaded.tracker_mask.file, mask);
+  EXPECT_EQ(loaded.tracker_mask.ignores, vins::config::MaskIgnores::kBlack);
 }
 
 TEST_F(VinsImportTest, EachProblemIsOneLineNamingFileKeyAndLine) {
