@@ -91,6 +91,9 @@ int sim_command(const std::vector<std::string>& args) {
                    "rolling shutter: readout time from the first to the last row (default 0 = "
                    "global shutter)");
   parser.add_value("supersample", "N", "N x N rays per pixel (default 1)");
+  parser.add_value("occluder-rows", "N",
+                   "a part of the vehicle in view: the bottom N rows show the same textured "
+                   "panel in every image (default 0 = none)");
   parser.add_value("low-texture", "F",
                    "fraction of surfaces with a faint texture only (default 0)");
   parser.add_value("texture-contrast", "C", "texture contrast factor (default 1)");
@@ -143,6 +146,7 @@ int sim_command(const std::vector<std::string>& args) {
     o.blur_samples = static_cast<int>(parser.get_int("blur-samples", o.blur_samples));
     o.rolling_shutter_readout_s = parser.get_double("rolling-shutter-ms", 0.0) * 1e-3;
     o.supersample = static_cast<int>(parser.get_int("supersample", o.supersample));
+    o.occluder_rows = static_cast<int>(parser.get_int("occluder-rows", o.occluder_rows));
     o.low_texture_fraction = parser.get_double("low-texture", o.low_texture_fraction);
     o.texture_contrast = parser.get_double("texture-contrast", o.texture_contrast);
     o.num_boxes = static_cast<int>(parser.get_int("boxes", o.num_boxes));

@@ -70,6 +70,10 @@ struct SimOptions {
   int supersample = 1;       ///< rays per pixel along each axis (1: one ray at the pixel centre)
   bool write_images = true;  ///< false: no PNGs (cam0/data.csv still lists every frame)
   int png_compression = 0;   ///< cv::imwrite PNG compression level [0, 9]; 0 = stored like EuRoC
+  /// A part of the vehicle fixed in view (a landing gear, a propeller guard): the bottom
+  /// occluder_rows rows of every image show the same textured panel instead of the room [px];
+  /// 0 = none. A tracker mask (`tracker.mask`) keeps features off it.
+  int occluder_rows = 0;
 
   /// Error strings (empty when valid), each naming the offending field.
   std::vector<std::string> validate() const;

@@ -65,6 +65,7 @@ enum SimStream : std::uint64_t {
   kStreamPixelNoise = 5,
   kStreamImuLead = 6,
   kStreamTrackNoise = 7,
+  kStreamOccluder = 8,
 };
 
 }  // namespace vins::datasets

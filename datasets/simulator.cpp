@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "datasets/euroc_writer.h"
 #include "datasets/input_error.h"
@@ -183,6 +184,24 @@ Simulator::Simulator(const SimOptions& options) : options_(options) {
     min_surface_distance_ = std::min(min_surface_distance_, scene_->distance_to_surfaces(p));
   }
   renderer_ = std::make_unique<SimRenderer>(*scene_, *camera_, options_.supersample);
+  if (options_.occluder_rows > 0) {
+    // Blocks of random gray, slightly smoothed: corners a tracker would take, standing still
+    // in the image whatever the motion.
+    constexpr int kBlockPx = 12;
+    SimRandom random(options_.seed, kStreamOccluder);
+    cv::Mat panel(options_.occluder_rows, renderer_->width(), CV_32F);
+    const int block_rows = (panel.rows + kBlockPx - 1) / kBlockPx;
+    const int block_cols = (panel.cols + kBlockPx - 1) / kBlockPx;
+    std::vector<float> level(static_cast<std::size_t>(block_rows) * block_cols);
+    for (float& l : level) l = static_cast<float>(random.uniform(40.0, 200.0));
+    for (int v = 0; v < panel.rows; ++v) {
+      for (int u = 0; u < panel.cols; ++u) {
+        panel.at<float>(v, u) =
+            level[static_cast<std::size_t>(v / kBlockPx) * block_cols + u / kBlockPx];
+      }
+    }
+    cv::GaussianBlur(panel, occluder_, cv::Size(5, 5), 1.0, 1.0, cv::BORDER_REPLICATE);
+  }
 }
 
 Simulator::~Simulator() = default;
@@ -254,24 +273,45 @@ cv::Mat Simulator::render_frame(std::size_t index) const {
   const std::uint64_t noise_seed =
       sim_mix64(sim_stream_seed(options_.seed, kStreamPixelNoise) + capture);
   const double gain = brightness_gain(f.capture_ns);
+  cv::Mat image;
   if (!(options_.rolling_shutter_readout_s > 0.0)) {
     std::vector<Eigen::Isometry3d> poses;
     for (const std::int64_t dt : offsets) poses.push_back(T_w_c(f.capture_ns + dt));
-    return renderer_->render(poses, gain, sigma, noise_seed);
+    image = renderer_->render(poses, gain, sigma, noise_seed);
+  } else {
+    const int width = renderer_->width(), height = renderer_->height();
+    std::vector<float> acc(static_cast<std::size_t>(width) * height, 0.0f);
+    const float w = 1.0f / static_cast<float>(offsets.size());
+    for (int y = 0; y < height; ++y) {
+      const std::int64_t t = row_capture_ns(index, y);
+      for (const std::int64_t dt : offsets)
+        renderer_->accumulate(T_w_c(t + dt), w, acc.data(), y, y + 1);
+    }
+    image = renderer_->to_image(acc, gain, sigma, noise_seed);
   }
-  const int width = renderer_->width(), height = renderer_->height();
-  std::vector<float> acc(static_cast<std::size_t>(width) * height, 0.0f);
-  const float w = 1.0f / static_cast<float>(offsets.size());
-  for (int y = 0; y < height; ++y) {
-    const std::int64_t t = row_capture_ns(index, y);
-    for (const std::int64_t dt : offsets)
-      renderer_->accumulate(T_w_c(t + dt), w, acc.data(), y, y + 1);
+  if (!occluder_.empty()) {
+    // The panel moves with the camera: the same pixels in every frame, under the frame's gain
+    // and its own pixel noise.
+    SimRandom noise(noise_seed, kStreamOccluder);
+    const int top = image.rows - occluder_.rows;
+    for (int v = 0; v < occluder_.rows; ++v) {
+      for (int u = 0; u < occluder_.cols; ++u) {
+        const double value = gain * occluder_.at<float>(v, u) + sigma * noise.normal();
+        image.at<std::uint8_t>(top + v, u) =
+            static_cast<std::uint8_t>(std::clamp(std::lround(value), 0L, 255L));
+      }
+    }
   }
-  return renderer_->to_image(acc, gain, sigma, noise_seed);
+  return image;
+}
+
+bool Simulator::occluded(const Eigen::Vector2d& uv) const {
+  return uv.y() >= renderer_->height() - options_.occluder_rows - 0.5;
 }
 
 std::optional<Eigen::Vector3d> Simulator::landmark_at_pixel(std::size_t index,
                                                             const Eigen::Vector2d& uv) const {
+  if (occluded(uv)) return std::nullopt;
   const Eigen::Isometry3d T = T_w_c(row_capture_ns(index, uv.y()));
   const Eigen::Vector3d ray = T.linear() * camera_->lift_bearing(uv);
   const auto hit = scene_->intersect(T.translation(), ray);
@@ -292,7 +332,7 @@ std::optional<Eigen::Vector2d> Simulator::project_visible(std::size_t index,
     if (p_c.z() < 0.05) return std::nullopt;
     uv = camera_->project(p_c);
   }
-  if (!camera_->in_image(uv)) return std::nullopt;
+  if (!camera_->in_image(uv) || occluded(uv)) return std::nullopt;
   const Eigen::Vector3d ray = p_w - T.translation();
   const auto hit = scene_->intersect(T.translation(), ray);
   if (!hit || hit->distance < ray.norm() - 1e-5) return std::nullopt;
@@ -378,6 +418,7 @@ void Simulator::write(const std::string& output_dir,
         << "blur_samples: " << o.blur_samples << "\n"
         << "rolling_shutter_readout_s: " << num(o.rolling_shutter_readout_s) << "\n"
         << "supersample: " << o.supersample << "\n"
+        << "occluder_rows: " << o.occluder_rows << "\n"
         << "texel_size_m: " << num(o.texel_size_m) << "\n"
         << "texture_contrast: " << num(o.texture_contrast) << "\n"
         << "low_texture_fraction: " << num(o.low_texture_fraction) << "\n"

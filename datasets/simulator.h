@@ -114,16 +114,19 @@ class Simulator {
   cv::Mat render_frame(std::size_t index) const;
 
   /// World point seen at pixel uv of frame `index` (the scene surface along the pixel's ray at
-  /// capture time): the true landmark of a feature detected there.
+  /// capture time): the true landmark of a feature detected there; nullopt on the occluder.
   std::optional<Eigen::Vector3d> landmark_at_pixel(std::size_t index,
                                                    const Eigen::Vector2d& uv) const;
   /// Pixel of world point p_w in frame `index` if it is in front, inside the image and not
-  /// occluded (p_w should lie on a scene surface).
+  /// occluded by the scene or the occluder panel (p_w should lie on a scene surface).
   std::optional<Eigen::Vector2d> project_visible(std::size_t index,
                                                  const Eigen::Vector3d& p_w) const;
 
   /// Smallest distance from the camera or body to any surface over [start_ns, end_ns] [m].
   double min_surface_distance_m() const { return min_surface_distance_; }
+
+  /// Whether pixel uv lies on the occluder panel (the bottom occluder_rows rows).
+  bool occluded(const Eigen::Vector2d& uv) const;
 
   /// Writes the EuRoC/ASL folder (see datasets/SIMULATOR.md) under output_dir, creating it.
   /// progress(done, total) is called after each image. Throws InputError kMissingPath if a
@@ -148,6 +151,8 @@ class Simulator {
   std::vector<factors::NavState> truth_;
   std::vector<SimFrame> frames_;
   double min_surface_distance_ = 0.0;
+  /// The occluder panel (occluder_rows x width, before gain and noise); empty without one.
+  cv::Mat occluder_;
 };
 
 /// Generates the sequence of `options` and writes it under output_dir (Simulator::write).

@@ -267,5 +267,53 @@ TEST(SimRender, OptionsChangeTheImagesAsAdvertised) {
   EXPECT_LT(sdf[0], 20.0);  // only the light differs between faces
 }
 
+TEST(SimRender, TheOccluderStaysInTheBottomRowsAndHidesTheRoom) {
+  SimOptions base;
+  base.duration_s = 1.0;
+  base.add_noise = false;
+  base.num_boxes = 2;
+  base.num_pillars = 0;
+  const Simulator plain(base);
+  SimOptions with = base;
+  with.occluder_rows = 60;
+  const Simulator occluded(with);
+  const cv::Rect panel(0, 420, 752, 60), room(0, 0, 752, 420);
+  const cv::Mat a = occluded.render_frame(2), b = occluded.render_frame(18);
+  // Above it the room as without it; the panel the same in every frame (no noise, no gain),
+  // and textured, unlike what the room shows there.
+  EXPECT_EQ(cv::norm(a(room), plain.render_frame(2)(room), cv::NORM_INF), 0.0);
+  EXPECT_EQ(cv::norm(a(panel), b(panel), cv::NORM_INF), 0.0);
+  EXPECT_GT(cv::norm(a(panel), plain.render_frame(2)(panel), cv::NORM_INF), 50.0);
+  std::vector<cv::Point2f> corners;
+  cv::goodFeaturesToTrack(a(panel), corners, 100, 0.01, 10);
+  EXPECT_GE(corners.size(), 40u);
+
+  // With noise, the panel gets its own pixel noise in each frame.
+  SimOptions noisy = with;
+  noisy.add_noise = true;
+  noisy.pixel_noise_sigma = 3.0;
+  const Simulator sn(noisy);
+  cv::Mat diff;
+  cv::subtract(sn.render_frame(2)(panel), a(panel), diff, cv::noArray(), CV_32F);
+  cv::Scalar m, sd;
+  cv::meanStdDev(diff, m, sd);
+  EXPECT_NEAR(sd[0], 3.0, 0.3);
+
+  // The truth knows it: no landmark on the panel, no projection into it.
+  EXPECT_TRUE(occluded.occluded(Eigen::Vector2d(100.0, 419.5)));
+  EXPECT_FALSE(occluded.occluded(Eigen::Vector2d(100.0, 419.4)));
+  EXPECT_FALSE(occluded.landmark_at_pixel(2, Eigen::Vector2d(300.0, 450.0)).has_value());
+  const auto p = plain.landmark_at_pixel(2, Eigen::Vector2d(300.0, 450.0));
+  ASSERT_TRUE(p.has_value());
+  ASSERT_TRUE(plain.project_visible(2, *p).has_value());
+  EXPECT_FALSE(occluded.project_visible(2, *p).has_value());
+  EXPECT_TRUE(occluded.landmark_at_pixel(2, Eigen::Vector2d(300.0, 400.0)).has_value());
+
+  SimOptions bad = base;
+  bad.occluder_rows = 241;
+  ASSERT_EQ(bad.validate().size(), 1u);
+  EXPECT_EQ(bad.validate()[0], "occluder_rows must be in [0, half the image height]");
+}
+
 }  // namespace
 }  // namespace vins::datasets
