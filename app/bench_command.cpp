@@ -22,6 +22,7 @@
 #include <vector>
 
 #include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "app/bench_common.h"
 #include "app/calibration_bench.h"
@@ -49,6 +50,8 @@ struct SequenceSpec {
   datasets::SimOptions options;  ///< what to simulate
   /// calibration.rolling_shutter_readout_s of the run (the configuration's when not set).
   std::optional<double> readout_s;
+  /// The run's tracker mask ignores the image rows from this one down (none when not set).
+  std::optional<int> mask_from_row;
 };
 
 datasets::SimOptions builtin(const std::string& trajectory, double duration_s, std::uint64_t seed) {
@@ -88,9 +91,31 @@ std::vector<SequenceSpec> rolling_shutter_suite(const std::string& shared_data) 
   for (const auto& [name, options] : motions) {
     datasets::SimOptions rolling = options;
     rolling.rolling_shutter_readout_s = kReadoutS;
-    specs.push_back({name + "_gs", options, 0.0});
-    specs.push_back({name + "_rs0", rolling, 0.0});
-    specs.push_back({name + "_rs", rolling, kReadoutS});
+    specs.push_back({name + "_gs", options, 0.0, std::nullopt});
+    specs.push_back({name + "_rs0", rolling, 0.0, std::nullopt});
+    specs.push_back({name + "_rs", rolling, kReadoutS, std::nullopt});
+  }
+  return specs;
+}
+
+/// The occluder suite: each motion in the clear, with a part of the vehicle in the bottom 80
+/// rows (`vins sim --occluder-rows 80`), and with that occluder masked with a 10 px margin.
+std::vector<SequenceSpec> occluder_suite(const std::string& shared_data) {
+  constexpr int kOccluderRows = 80;
+  constexpr int kMarginPx = 10;
+  const std::vector<std::pair<std::string, datasets::SimOptions>> motions{
+      {"figure8", builtin("figure8", 30.0, 1)},
+      {"fastrot", builtin("fast_rotation", 30.0, 2)},
+      {"random_long", builtin("random_long", 60.0, 4)},
+      {"v101", recorded(shared_data, "V1_01_easy_body_tum_20hz.txt", 60.0, 5)}};
+  std::vector<SequenceSpec> specs;
+  for (const auto& [name, options] : motions) {
+    datasets::SimOptions occluded = options;
+    occluded.occluder_rows = kOccluderRows;
+    const int mask_from = options.camera.height - kOccluderRows - kMarginPx;
+    specs.push_back({name + "_clear", options, std::nullopt, std::nullopt});
+    specs.push_back({name + "_occ", occluded, std::nullopt, std::nullopt});
+    specs.push_back({name + "_mask", occluded, std::nullopt, mask_from});
   }
   return specs;
 }
@@ -99,18 +124,19 @@ std::vector<SequenceSpec> rolling_shutter_suite(const std::string& shared_data) 
 std::vector<SequenceSpec> make_suite(const std::string& suite, const std::string& shared_data) {
   std::vector<SequenceSpec> specs;
   if (suite == "quick") {
-    specs.push_back({"figure8_10s", builtin("figure8", 10.0, 1), std::nullopt});
+    specs.push_back({"figure8_10s", builtin("figure8", 10.0, 1), std::nullopt, std::nullopt});
     return specs;
   }
   if (suite == "rolling_shutter") return rolling_shutter_suite(shared_data);
-  specs.push_back({"figure8", builtin("figure8", 30.0, 1), std::nullopt});
-  specs.push_back({"fast_rotation", builtin("fast_rotation", 30.0, 2), std::nullopt});
+  if (suite == "occluder") return occluder_suite(shared_data);
+  specs.push_back({"figure8", builtin("figure8", 30.0, 1), std::nullopt, std::nullopt});
+  specs.push_back({"fast_rotation", builtin("fast_rotation", 30.0, 2), std::nullopt, std::nullopt});
   datasets::SimOptions still = builtin("static_start", 30.0, 3);
   still.static_duration_s = 5.0;
-  specs.push_back({"static_start", still, std::nullopt});
-  specs.push_back({"random_long", builtin("random_long", 180.0, 4), std::nullopt});
-  specs.push_back(
-      {"v101_traj", recorded(shared_data, "V1_01_easy_body_tum_20hz.txt", 0.0, 5), std::nullopt});
+  specs.push_back({"static_start", still, std::nullopt, std::nullopt});
+  specs.push_back({"random_long", builtin("random_long", 180.0, 4), std::nullopt, std::nullopt});
+  specs.push_back({"v101_traj", recorded(shared_data, "V1_01_easy_body_tum_20hz.txt", 0.0, 5),
+                   std::nullopt, std::nullopt});
   return specs;
 }
 
@@ -172,6 +198,21 @@ BenchRow bench_one(const SequenceSpec& spec, const config::Config& cfg, const fs
   if (spec.readout_s) run_cfg.estimator.calibration.rolling_shutter_readout_s = *spec.readout_s;
   row.set("sim_rolling_shutter_readout_s", spec.options.rolling_shutter_readout_s);
   row.set("run_rolling_shutter_readout_s", run_cfg.estimator.calibration.rolling_shutter_readout_s);
+  row.set("occluder_rows", spec.options.occluder_rows);
+  if (spec.mask_from_row) {
+    // Black from the row down: VINS-Mono's polarity.
+    const fs::path mask_file = fs::absolute(work / spec.name / "mask.png");
+    fs::create_directories(mask_file.parent_path(), ec);
+    cv::Mat mask(spec.options.camera.height, spec.options.camera.width, CV_8UC1, cv::Scalar(255));
+    mask.rowRange(*spec.mask_from_row, mask.rows).setTo(0);
+    if (ec || !cv::imwrite(mask_file.string(), mask)) {
+      throw datasets::InputError(datasets::InputErrorKind::kMissingPath, mask_file.string(), 0,
+                                 "cannot write file");
+    }
+    run_cfg.tracker_mask =
+        config::TrackerMask{mask_file.string(), config::MaskIgnores::kBlack, "vins bench", 0};
+    row.set("mask_from_row", *spec.mask_from_row);
+  }
 
   const Stopwatch sim_clock;
   const datasets::Simulator sim(spec.options);
@@ -431,8 +472,12 @@ int bench_command(const std::vector<std::string>& args) {
       "calibration fixed; the targets met over the seeds.\n"
       "rolling_shutter: figure8 and fast_rotation 20 s, V1_01 60 s and MH_04 40 s flown, each\n"
       "with a global shutter (_gs), and with a 30 ms readout run as a global shutter (_rs0) and\n"
-      "with calibration.rolling_shutter_readout_s = 0.03 (_rs).");
-  parser.add_value("suite", "NAME", "full, quick, calibration or rolling_shutter (default full)");
+      "with calibration.rolling_shutter_readout_s = 0.03 (_rs).\n"
+      "occluder: figure8 and fast_rotation 30 s, random_long 60 s and V1_01 60 s flown, each in\n"
+      "the clear (_clear), with a part of the vehicle in the bottom 80 rows (_occ), and with it\n"
+      "masked by tracker.mask from row 390 (_mask).");
+  parser.add_value("suite", "NAME",
+                   "full, quick, calibration, rolling_shutter or occluder (default full)");
   parser.add_value("seed", "N", "calibration suite: a seed of its sequences (default 1)", false,
                    true);
   parser.add_value("trajectory", "NAME",
@@ -455,9 +500,10 @@ int bench_command(const std::vector<std::string>& args) {
   return run_guarded("bench", parser, args, [&parser]() {
     const std::string suite = parser.get("suite", "full");
     if (suite != "full" && suite != "quick" && suite != "calibration" &&
-        suite != "rolling_shutter") {
+        suite != "rolling_shutter" && suite != "occluder") {
       throw UsageError(
-          "option '--suite' must be 'full', 'quick', 'calibration' or 'rolling_shutter', got '" +
+          "option '--suite' must be 'full', 'quick', 'calibration', 'rolling_shutter' or "
+          "'occluder', got '" +
           suite + "'");
     }
     if (suite != "calibration") {
