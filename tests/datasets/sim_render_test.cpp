@@ -223,12 +223,18 @@ TEST(SimRender, RollingShutterImagesShowTheRollingProjection) {
       med, med_global, used, used_global);
 }
 
+/// A 1 s figure8 without noise in a room with two boxes: quick to render.
+SimOptions small_noise_free_room() {
+  SimOptions o;
+  o.duration_s = 1.0;
+  o.add_noise = false;
+  o.num_boxes = 2;
+  o.num_pillars = 0;
+  return o;
+}
+
 TEST(SimRender, OptionsChangeTheImagesAsAdvertised) {
-  SimOptions base;
-  base.duration_s = 1.0;
-  base.add_noise = false;
-  base.num_boxes = 2;
-  base.num_pillars = 0;
+  const SimOptions base = small_noise_free_room();
   const Simulator plain(base);
   const cv::Mat ref = plain.render_frame(10);
 
@@ -268,11 +274,7 @@ TEST(SimRender, OptionsChangeTheImagesAsAdvertised) {
 }
 
 TEST(SimRender, TheOccluderStaysInTheBottomRowsAndHidesTheRoom) {
-  SimOptions base;
-  base.duration_s = 1.0;
-  base.add_noise = false;
-  base.num_boxes = 2;
-  base.num_pillars = 0;
+  const SimOptions base = small_noise_free_room();
   const Simulator plain(base);
   SimOptions with = base;
   with.occluder_rows = 60;
