@@ -323,7 +323,8 @@ JsonValue run_pipeline(const RunRequest& request) {
   std::optional<frontend::TrackWriter> track_writer;
   if (request.save_tracks || request.save_track_images) {
     track_writer.emplace((out_dir / "tracks.csv").string(),
-                         request.save_track_images ? (out_dir / "tracks").string() : "");
+                         request.save_track_images ? (out_dir / "tracks").string() : "",
+                         usable_pixels);
   }
   estimator::Estimator estimator(cfg.estimator, cfg.initializer, cfg.imu, T_b_c,
                                  calib.intrinsics[0] * calib.image_scale());

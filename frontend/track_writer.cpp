@@ -18,8 +18,9 @@ constexpr double kLongTrackImages = 20.0;  // track length drawn fully red
 
 }  // namespace
 
-TrackWriter::TrackWriter(const std::string& csv_path, const std::string& overlay_dir)
-    : csv_path_(csv_path), overlay_dir_(overlay_dir) {
+TrackWriter::TrackWriter(const std::string& csv_path, const std::string& overlay_dir,
+                         const cv::Mat& usable)
+    : csv_path_(csv_path), overlay_dir_(overlay_dir), usable_(usable.clone()) {
   csv_.open(csv_path, std::ios::out | std::ios::trunc);
   if (!csv_) throw std::runtime_error(csv_path + ": cannot create the tracks csv");
   csv_ << "t_ns,id,u,v,x_norm,y_norm\n";
@@ -61,7 +62,7 @@ void TrackWriter::write(const FrameFeatures& frame, const cv::Mat& image) {
     }
     const std::string path =
         (std::filesystem::path(overlay_dir_) / (std::to_string(frame.t_ns) + ".png")).string();
-    if (!cv::imwrite(path, draw_tracks(image, frame, tails_))) {
+    if (!cv::imwrite(path, draw_tracks(image, frame, tails_, false, usable_))) {
       throw std::runtime_error(path + ": cannot write the overlay image");
     }
   }
@@ -69,12 +70,19 @@ void TrackWriter::write(const FrameFeatures& frame, const cv::Mat& image) {
 }
 
 cv::Mat draw_tracks(const cv::Mat& gray, const FrameFeatures& frame,
-                    const std::map<std::uint64_t, std::deque<cv::Point2f>>& tails, bool label_ids) {
+                    const std::map<std::uint64_t, std::deque<cv::Point2f>>& tails, bool label_ids,
+                    const cv::Mat& usable) {
   cv::Mat bgr;
   if (gray.channels() == 1) {
     cv::cvtColor(gray, bgr, cv::COLOR_GRAY2BGR);
   } else {
     bgr = gray.clone();
+  }
+  if (!usable.empty() && usable.size() == bgr.size() && usable.type() == CV_8UC1) {
+    const cv::Scalar purple(160, 0, 160);  // BGR, half-blended over the masked pixels
+    cv::Mat tinted;
+    cv::addWeighted(bgr, 0.5, cv::Mat(bgr.size(), CV_8UC3, purple), 0.5, 0.0, tinted);
+    tinted.copyTo(bgr, usable == 0);
   }
   for (const FeatureObservation& f : frame.features) {
     const double a = std::min(1.0, (f.track_length - 1) / kLongTrackImages);

@@ -19,8 +19,10 @@ namespace vins::frontend {
 class TrackWriter {
  public:
   /// Creates (truncates) csv_path and writes the header; creates overlay_dir if non-empty.
-  /// Throws std::runtime_error naming the path if either cannot be created.
-  explicit TrackWriter(const std::string& csv_path, const std::string& overlay_dir = "");
+  /// usable: the tracker's mask of usable pixels (empty: none), shaded in the overlays where it
+  /// is 0. Throws std::runtime_error naming the path if either cannot be created.
+  explicit TrackWriter(const std::string& csv_path, const std::string& overlay_dir = "",
+                       const cv::Mat& usable = cv::Mat());
 
   /// Appends one image's features; image (8-bit gray or BGR) is needed only for overlays.
   /// Throws std::runtime_error naming the file on a write failure.
@@ -32,6 +34,7 @@ class TrackWriter {
  private:
   std::string csv_path_;
   std::string overlay_dir_;
+  cv::Mat usable_;
   std::ofstream csv_;
   std::map<std::uint64_t, std::deque<cv::Point2f>> tails_;  // recent positions per id
   std::size_t frames_ = 0;
@@ -39,8 +42,10 @@ class TrackWriter {
 
 /// BGR image of gray with each feature drawn as a dot colored by track length (blue = new,
 /// red = 20 images or more), a tail through its last positions and, if label_ids, its id.
+/// Pixels where `usable` (empty, or the image's size) is 0 are tinted purple: what a tracker
+/// mask hides.
 cv::Mat draw_tracks(const cv::Mat& gray, const FrameFeatures& frame,
                     const std::map<std::uint64_t, std::deque<cv::Point2f>>& tails = {},
-                    bool label_ids = false);
+                    bool label_ids = false, const cv::Mat& usable = cv::Mat());
 
 }  // namespace vins::frontend

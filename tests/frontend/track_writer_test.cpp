@@ -90,6 +90,20 @@ TEST(TrackWriter, OverlayImagesPerFrame) {
   fs::remove_all(dir);
 }
 
+TEST(TrackWriter, OverlaysShadeWhatTheMaskHides) {
+  const fs::path dir = temp_dir("mask");
+  cv::Mat usable(480, 752, CV_8UC1, cv::Scalar(255));
+  usable.rowRange(400, 480).setTo(0);
+  TrackWriter writer((dir / "tracks.csv").string(), (dir / "tracks").string(), usable);
+  writer.write(make_frame(5, 2, 1), cv::Mat(480, 752, CV_8UC1, cv::Scalar(90)));
+  const cv::Mat img = cv::imread((dir / "tracks" / "5.png").string());
+  ASSERT_FALSE(img.empty());
+  EXPECT_EQ(img.at<cv::Vec3b>(399, 10), cv::Vec3b(90, 90, 90));
+  EXPECT_EQ(img.at<cv::Vec3b>(400, 10), cv::Vec3b(125, 45, 125));  // (90 + 160) / 2, 90 / 2
+  EXPECT_EQ(img.at<cv::Vec3b>(479, 751), cv::Vec3b(125, 45, 125));
+  fs::remove_all(dir);
+}
+
 TEST(TrackWriter, UnwritablePathsAreClearErrors) {
   const fs::path dir = temp_dir("errors");
   try {
