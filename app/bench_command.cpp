@@ -520,6 +520,11 @@ int bench_command(const std::vector<std::string>& args) {
     const std::string config_path = parser.get("config", "config/sim/sim_mono_imu.yaml");
     const config::Config cfg = config::load_config(config_path, parser.get_all("set"));
     if (calibration) return calibration_suite(parser, *calibration, cfg, config_path);
+    if (suite == "occluder" && !cfg.tracker_mask.file.empty()) {
+      throw UsageError(
+          "the occluder suite sets tracker.mask itself (its _mask rows); run it with a config "
+          "without one");
+    }
     std::vector<SequenceSpec> specs =
         make_suite(suite, parser.get("shared-data", "../shared/data"));
     const std::vector<std::string> only = parser.get_all("only");

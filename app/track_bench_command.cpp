@@ -133,6 +133,9 @@ int track_bench_command(const std::vector<std::string>& args) {
     json.set("threads", threads);
     json.set("max_features", options.max_features);
     json.set("equalize", options.equalize);
+    json.set("tracker_mask", cfg && !cfg->tracker_mask.file.empty()
+                                 ? JsonValue(cfg->tracker_mask.file)
+                                 : JsonValue());
     json.set("track_wall_ms", timing_json(t));
     json.set("track_cpu_ms", timing_json(c));
     JsonValue stages_json = JsonValue::object();

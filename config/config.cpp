@@ -275,6 +275,7 @@ class Reader : public KeyVisitor {
     fs::path p(s);
     if (p.is_relative() && leaf->origin != "--set") p = fs::path(leaf->origin).parent_path() / p;
     p = fs::absolute(p, ec).lexically_normal();
+    if (!ec && fs::is_directory(p, ec)) fail(*leaf, key, p.string() + " is a folder, not a file");
     if (ec || !fs::is_regular_file(p, ec)) fail(*leaf, key, "no such file: " + p.string());
     value = p.string();
   }
@@ -379,8 +380,18 @@ class Writer : public KeyVisitor {
     // Double-quoted, so that any file name reads back as the same string.
     std::string s = "\"";
     for (const char ch : value) {
-      if (ch == '"' || ch == '\\') s += '\\';
-      s += ch;
+      const auto byte = static_cast<unsigned char>(ch);
+      if (ch == '"' || ch == '\\') {
+        s += '\\';
+        s += ch;
+      } else if (byte < 0x20 || byte == 0x7f) {
+        static const char kHex[] = "0123456789abcdef";
+        s += "\\x";
+        s += kHex[byte >> 4];
+        s += kHex[byte & 0xf];
+      } else {
+        s += ch;
+      }
     }
     emit(key, s + "\"");
   }
@@ -426,8 +437,12 @@ class KeyLister : public KeyVisitor {
                    const std::vector<std::string>&) override {
     keys.push_back(k);
   }
-  void file(const std::string& k, std::string&) override { keys.push_back(k); }
+  void file(const std::string& k, std::string&) override {
+    keys.push_back(k);
+    file_keys.insert(k);
+  }
   std::vector<std::string> keys;
+  std::set<std::string> file_keys;  ///< the keys that name a file
 };
 
 /// Levenshtein distance, for "did you mean" hints on unknown keys.
@@ -460,6 +475,17 @@ std::optional<KeyProblem> module_problem(const std::string& section,
   const std::string& msg = errors.front();
   const std::string field = msg.substr(0, msg.find(' '));
   return KeyProblem{section.empty() ? field : section + "." + field, msg.substr(msg.find(' ') + 1)};
+}
+
+/// The keys whose value is a file name.
+const std::set<std::string>& file_keys() {
+  static const std::set<std::string> keys = [] {
+    Config c;
+    KeyLister lister;
+    visit_modules(lister, c);
+    return lister.file_keys;
+  }();
+  return keys;
 }
 
 }  // namespace
@@ -502,11 +528,19 @@ Config load_config(const std::string& path, const std::vector<std::string>& over
       throw ConfigError("--set", item, "expected KEY=VALUE");
     }
     const std::string key = item.substr(0, eq);
+    const std::string text = item.substr(eq + 1);
     YAML::Node value;
-    try {
-      value = YAML::Load(item.substr(eq + 1));
-    } catch (const YAML::Exception& e) {
-      throw ConfigError("--set", key, "malformed value: " + e.msg);
+    // A file name is taken as typed ('#', ':', a leading '*' ... are not YAML syntax in it),
+    // unless it is quoted.
+    const bool quoted = !text.empty() && (text.front() == '"' || text.front() == '\'');
+    if (file_keys().count(key) && !quoted) {
+      value = YAML::Node(text);
+    } else {
+      try {
+        value = YAML::Load(text);
+      } catch (const YAML::Exception& e) {
+        throw ConfigError("--set", key, "malformed value: " + e.msg);
+      }
     }
     // An override replaces the whole subtree at that key.
     for (auto it = leaves.begin(); it != leaves.end();) {
@@ -583,10 +617,17 @@ Config load_config(const std::string& path, const std::vector<std::string>& over
   if (const auto mask = given.find("tracker.mask"); mask != given.end()) {
     c.tracker_mask.origin = mask->second.origin;
     c.tracker_mask.line = mask->second.line;
+    // An empty mask given is no mask, whatever mask_ignores says: `--set tracker.mask=` turns
+    // a config's mask off.
+    if (c.tracker_mask.file.empty()) c.tracker_mask.ignores = MaskIgnores::kUnset;
   } else {
     c.tracker_mask.origin = path;
   }
   if (const std::optional<KeyProblem> problem = first_invalid_key(c)) {
+    // A missing mask_ignores is the fault of where the mask was given.
+    if (problem->key == "tracker.mask_ignores" && given.count(problem->key) == 0) {
+      throw ConfigError(c.tracker_mask.origin, problem->key, problem->message);
+    }
     throw value_error(path, given, problem->key, problem->message);
   }
   return c;

@@ -78,10 +78,14 @@ cv::Mat tracker_usable_pixels(const Config& config, int width, int height) {
   const bool ignore_white = mask.ignores == MaskIgnores::kWhite;
   cv::threshold(image, usable, kWhiteLevel - 1, 255,
                 ignore_white ? cv::THRESH_BINARY_INV : cv::THRESH_BINARY);
-  if (cv::countNonZero(usable) == 0) {
-    fail(std::string("leaves no pixel to track: every pixel is ") +
-         (ignore_white ? "white" : "black") + " and tracker.mask_ignores is " +
-         (ignore_white ? "white" : "black"));
+  // All ignored or none: most likely the other polarity, or a mask of 0 and 1.
+  const int used = cv::countNonZero(usable);
+  if (used == 0 || used == static_cast<int>(usable.total())) {
+    const bool all_white = (used == 0) == ignore_white;
+    fail(std::string(used == 0 ? "leaves no pixel to track" : "hides no pixel") +
+         ": every pixel is " + (all_white ? "white (128 or above)" : "black (below 128)") +
+         " and tracker.mask_ignores is " + (ignore_white ? "white" : "black") +
+         (all_white ? "" : "; a mask of 0 and 1 must be scaled to 0 and 255"));
   }
   return usable;
 }

@@ -99,7 +99,8 @@ std::vector<std::string> SimOptions::validate() const {
           "rolling_shutter_readout_s must be in [0, 0.1] s");
   require(supersample >= 1 && supersample <= 4, "supersample must be in [1, 4]");
   require(occluder_rows >= 0 && occluder_rows <= camera.height / 2,
-          "occluder_rows must be in [0, half the image height]");
+          "occluder_rows must be in [0, " + std::to_string(camera.height / 2) +
+              "] px (half the image height)");
   require(png_compression >= 0 && png_compression <= 9, "png_compression must be in [0, 9]");
   return errors;
 }

@@ -306,7 +306,7 @@ cv::Mat Simulator::render_frame(std::size_t index) const {
 }
 
 bool Simulator::occluded(const Eigen::Vector2d& uv) const {
-  return uv.y() >= renderer_->height() - options_.occluder_rows - 0.5;
+  return options_.occluder_rows > 0 && uv.y() >= renderer_->height() - options_.occluder_rows - 0.5;
 }
 
 std::optional<Eigen::Vector3d> Simulator::landmark_at_pixel(std::size_t index,

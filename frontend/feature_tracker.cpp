@@ -90,6 +90,11 @@ FeatureTracker::FeatureTracker(const TrackerOptions& options,
   }
 }
 
+bool FeatureTracker::usable_at(const cv::Point2f& uv) const {
+  const int u = static_cast<int>(std::lround(uv.x)), v = static_cast<int>(std::lround(uv.y));
+  return u >= 0 && v >= 0 && u < usable_.cols && v < usable_.rows && usable_.at<uchar>(v, u) != 0;
+}
+
 void FeatureTracker::set_predictions(const std::map<std::uint64_t, Eigen::Vector2d>& predicted_uv) {
   predictions_ = predicted_uv;
 }
@@ -185,9 +190,7 @@ FrameFeatures FeatureTracker::track(std::int64_t t_ns, const cv::Mat& gray) {
       } else if (!camera_->in_image(Eigen::Vector2d(cur_pts[i].x, cur_pts[i].y),
                                     options_.border_px)) {
         ++stats_.lost_border;
-      } else if (!usable_.empty() &&
-                 usable_.at<uchar>(static_cast<int>(std::lround(cur_pts[i].y)),
-                                   static_cast<int>(std::lround(cur_pts[i].x))) == 0) {
+      } else if (!usable_.empty() && !usable_at(cur_pts[i])) {
         ++stats_.lost_mask;
       } else {
         keep[i] = true;
@@ -240,6 +243,10 @@ FrameFeatures FeatureTracker::track(std::int64_t t_ns, const cv::Mat& gray) {
           t.reference = make_reference(gray, cur_pts[i]);
           t.warp = Eigen::Matrix2d::Identity();
           ++stats_.reanchored;
+        }
+        if (keep[i] && !usable_.empty() && !usable_at(cur_pts[i])) {
+          keep[i] = false;  // refined onto pixels the mask excludes
+          ++stats_.lost_mask;
         }
       }
     }

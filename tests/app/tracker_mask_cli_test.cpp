@@ -35,6 +35,8 @@ class TrackerMaskCli : public ::testing::Test {
         "sim --trajectory figure8 --duration 10 --seed 3 --quiet --occluder-rows " +
         std::to_string(kOccluderRows) + " --output " + (dir_ / "seq").string());
     ASSERT_EQ(sim.code, 0) << sim.out;
+    EXPECT_NE(read_file(dir_ / "seq" / "mav0" / "sim_truth.yaml").find("\noccluder_rows: 80\n"),
+              std::string::npos);
     // VINS-Mono's polarity (black ignored) and OpenVINS's (white ignored), the same pixels.
     cv::Mat black(480, 752, CV_8UC1, cv::Scalar(255));
     black.rowRange(kMaskedFromRow, 480).setTo(0);
@@ -96,6 +98,14 @@ TEST_F(TrackerMaskCli, NoFeatureIsTrackedOnTheMaskedVehiclePart) {
           .find("  mask: \"" + (dir_ / "mask_black.png").string() + "\"\n  mask_ignores: black\n"),
       std::string::npos);
 
+  // The run's config.yaml reruns it the same, mask included.
+  const Result rerun = vins::test::run_vins(
+      "run --quiet --no-eval --config " + (dir_ / "black" / "config.yaml").string() +
+      " --dataset " + (dir_ / "seq").string() + " --output " + (dir_ / "rerun").string());
+  ASSERT_EQ(rerun.code, 0) << rerun.out;
+  EXPECT_EQ(read_file(dir_ / "rerun" / "trajectory.tum"),
+            read_file(dir_ / "black" / "trajectory.tum"));
+
   // OpenVINS's polarity with the inverted image is the same mask: the same trajectory.
   const Result white = run("white", mask_args("mask_white.png", "white"));
   ASSERT_EQ(white.code, 0) << white.out;
@@ -109,6 +119,9 @@ TEST_F(TrackerMaskCli, NoFeatureIsTrackedOnTheMaskedVehiclePart) {
                            "/config/sim/sim_mono_imu.yaml " + mask_args("mask_black.png", "black"));
   ASSERT_EQ(bench.code, 0) << bench.out;
   EXPECT_GT(json_number(bench.out, "lost_mask"), 0.0) << bench.out;
+  EXPECT_NE(bench.out.find("\"tracker_mask\": \"" + (dir_ / "mask_black.png").string() + "\""),
+            std::string::npos)
+      << bench.out;
 }
 
 TEST_F(TrackerMaskCli, AMaskThatDoesNotFitStopsTheRunBeforeItStarts) {
@@ -121,9 +134,27 @@ TEST_F(TrackerMaskCli, AMaskThatDoesNotFitStopsTheRunBeforeItStarts) {
 
   const Result unset = run("unset", "--set tracker.mask=" + small);
   EXPECT_EQ(unset.code, 3) << unset.out;
-  EXPECT_NE(unset.out.find("tracker.mask_ignores: is required with tracker.mask"),
-            std::string::npos)
-      << unset.out;
+  EXPECT_EQ(unset.out,
+            "vins run: error: --set: tracker.mask_ignores: is required with tracker.mask: black "
+            "(VINS-Mono's fisheye mask: black pixels are ignored) or white (OpenVINS's masks: "
+            "white pixels are ignored)\n");
+
+  // init-bench and bench take the mask too.
+  const Result init =
+      vins::test::run_vins("init-bench --config " + std::string(VINS_SOURCE_DIR) +
+                           "/config/sim/sim_mono_imu.yaml --dataset " + (dir_ / "seq").string() +
+                           " " + mask_args("mask_small.png", "black"));
+  EXPECT_EQ(init.code, 3) << init.out;
+  EXPECT_EQ(init.out, "vins init-bench: error: --set: tracker.mask: " + small +
+                          ": is 640x480 px but the camera is 752x480 px\n");
+  const Result bench =
+      vins::test::run_vins("bench --suite occluder --config " + std::string(VINS_SOURCE_DIR) +
+                           "/config/sim/sim_mono_imu.yaml --work " + (dir_ / "bench").string() +
+                           " " + mask_args("mask_black.png", "black"));
+  EXPECT_EQ(bench.code, 2) << bench.out;
+  EXPECT_EQ(bench.out,
+            "vins bench: the occluder suite sets tracker.mask itself (its _mask rows); run it "
+            "with a config without one (see 'vins bench --help')\n");
 }
 
 }  // namespace

@@ -378,6 +378,19 @@ TEST_F(ConfigFileTest, TrackerMaskIsAFileBesideTheConfig) {
             "are ignored)");
   EXPECT_EQ(error_of(kM, {"tracker.mask_ignores=black"}),
             "--set: tracker.mask_ignores: has no effect without tracker.mask");
+  // Without mask_ignores, the error names where the mask was given.
+  EXPECT_EQ(error_of(kM, {"tracker.mask=" + (dir_ / "mask.png").string()}),
+            "--set: tracker.mask_ignores: is required with tracker.mask: black (VINS-Mono's "
+            "fisheye mask: black pixels are ignored) or white (OpenVINS's masks: white pixels "
+            "are ignored)");
+  fs::create_directories(dir_ / "folder.png");
+  EXPECT_EQ(error_of(kM + "tracker:\n  mask: folder.png\n  mask_ignores: black\n"),
+            "FILE: tracker.mask (line 8): " + (dir_ / "folder.png").string() +
+                " is a folder, not a file");
+  // An empty mask turns a config's mask off, mask_ignores with it.
+  const Config off = load_config(write(text), {"tracker.mask="});
+  EXPECT_TRUE(off.tracker_mask.file.empty());
+  EXPECT_EQ(off.tracker_mask.ignores, vins::config::MaskIgnores::kUnset);
   EXPECT_EQ(error_of(kM + "tracker:\n  mask: mask.png\n  mask_ignores: grey\n"),
             "FILE: tracker.mask_ignores (line 9): expected one of unset, black, white, got "
             "'grey'");
@@ -418,7 +431,9 @@ TEST_F(ConfigFileTest, TrackerMaskPixels) {
 
   const std::string where = config + ": tracker.mask (line 8): " + file + ": ";
   const auto error_for = [&](const cv::Mat& written, int width, int height) -> std::string {
-    if (!written.empty()) EXPECT_TRUE(cv::imwrite(file, written));
+    if (!written.empty()) {
+      EXPECT_TRUE(cv::imwrite(file, written));
+    }
     try {
       vins::config::tracker_usable_pixels(c, width, height);
     } catch (const ConfigError& e) {
@@ -436,9 +451,48 @@ TEST_F(ConfigFileTest, TrackerMaskPixels) {
   EXPECT_EQ(error_for(deep, 752, 480), "is a 16-bit image: expected 8-bit");
   c.tracker_mask.ignores = vins::config::MaskIgnores::kBlack;
   EXPECT_EQ(error_for(cv::Mat(480, 752, CV_8UC1, cv::Scalar(127)), 752, 480),
-            "leaves no pixel to track: every pixel is black and tracker.mask_ignores is black");
+            "leaves no pixel to track: every pixel is black (below 128) and tracker.mask_ignores "
+            "is black; a mask of 0 and 1 must be scaled to 0 and 255");
+  EXPECT_EQ(error_for(cv::Mat(480, 752, CV_8UC1, cv::Scalar(128)), 752, 480),
+            "hides no pixel: every pixel is white (128 or above) and tracker.mask_ignores is "
+            "black");
+  c.tracker_mask.ignores = vins::config::MaskIgnores::kWhite;
+  cv::Mat zero_one(480, 752, CV_8UC1, cv::Scalar(0));
+  zero_one.rowRange(400, 480).setTo(1);  // a boolean mask saved as it is
+  EXPECT_EQ(error_for(zero_one, 752, 480),
+            "hides no pixel: every pixel is black (below 128) and tracker.mask_ignores is white; "
+            "a mask of 0 and 1 must be scaled to 0 and 255");
+  EXPECT_EQ(error_for(cv::Mat(480, 752, CV_8UC1, cv::Scalar(255)), 752, 480),
+            "leaves no pixel to track: every pixel is white (128 or above) and "
+            "tracker.mask_ignores is white");
   std::ofstream(file) << "not an image\n";
   EXPECT_EQ(error_for(cv::Mat(), 752, 480), "not an image OpenCV can read (PNG, JPEG, BMP, ...)");
+}
+
+TEST_F(ConfigFileTest, TrackerMaskFileNamesAreTakenAsTypedAndWrittenBackExactly) {
+  const cv::Mat image(480, 752, CV_8UC1, cv::Scalar(255));
+  for (const std::string name :
+       {"hash #1.png", "colon: x.png", "*star.png", " lead.png", "quote\"s.png", "back\\slash.png",
+        "new\nline.png", "tab\t.png", "null", "~", "caf\xc3\xa9.png"}) {
+    const std::string file = (dir_ / name).string();
+    ASSERT_TRUE(cv::imwrite(file + ".png", image)) << name;
+    fs::rename(file + ".png", file);
+    // --set takes the name as typed.
+    const Config c =
+        load_config(write(kMinimal), {"tracker.mask=" + file, "tracker.mask_ignores=black"});
+    EXPECT_EQ(c.tracker_mask.file, file) << name;
+    // The effective config reads back to the same name.
+    const std::string yaml = vins::config::to_yaml(c);
+    const std::string copy = (dir_ / "effective.yaml").string();
+    std::ofstream(copy) << yaml;
+    EXPECT_EQ(load_config(copy).tracker_mask.file, file) << name << "\n" << yaml;
+  }
+  // Quoted, a --set value is read as YAML.
+  const std::string hash = (dir_ / "hash #1.png").string();
+  EXPECT_EQ(
+      load_config(write(kMinimal), {"tracker.mask=\"" + hash + "\"", "tracker.mask_ignores=black"})
+          .tracker_mask.file,
+      hash);
 }
 
 }  // namespace

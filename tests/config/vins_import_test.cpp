@@ -343,8 +343,11 @@ TEST_F(VinsImportTest, TheFisheyeMaskOfTheVinsPackageBecomesTheTrackerMask) {
   // VINS-Mono keeps config/<dataset>/<file>.yaml and config/fisheye_mask.jpg.
   std::filesystem::create_directories(dir_ / "config" / "euroc");
   const std::string file = (dir_ / "config" / "euroc" / "v.yaml").string();
-  std::ofstream(file) << edited(kVinsMono, "fisheye: 0", "fisheye: 1");
+  std::ofstream(file) << kVinsMono;
   ImportedConfig imported = import_vins_config(file);
+  EXPECT_TRUE(reports(imported, "fisheye = 0: no mask, as the vins-drt default"));
+  std::ofstream(file) << edited(kVinsMono, "fisheye: 0", "fisheye: 1");
+  imported = import_vins_config(file);
   EXPECT_TRUE(imported.config.tracker_mask.file.empty());
   EXPECT_TRUE(reports(imported,
                       "fisheye = 1: not converted: VINS-Mono's mask config/fisheye_mask.jpg is "

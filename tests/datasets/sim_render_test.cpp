@@ -314,7 +314,7 @@ TEST(SimRender, TheOccluderStaysInTheBottomRowsAndHidesTheRoom) {
   SimOptions bad = base;
   bad.occluder_rows = 241;
   ASSERT_EQ(bad.validate().size(), 1u);
-  EXPECT_EQ(bad.validate()[0], "occluder_rows must be in [0, half the image height]");
+  EXPECT_EQ(bad.validate()[0], "occluder_rows must be in [0, 240] px (half the image height)");
 }
 
 }  // namespace
