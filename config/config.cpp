@@ -13,6 +13,7 @@
 
 #include "config/config_error.h"
 #include "config/yaml_source.h"
+#include "datasets/input_error.h"
 
 namespace vins::config {
 
@@ -378,22 +379,12 @@ class Writer : public KeyVisitor {
   }
   void file(const std::string& key, std::string& value) override {
     // Double-quoted, so that any file name reads back as the same string.
-    std::string s = "\"";
+    std::string s;
     for (const char ch : value) {
-      const auto byte = static_cast<unsigned char>(ch);
-      if (ch == '"' || ch == '\\') {
-        s += '\\';
-        s += ch;
-      } else if (byte < 0x20 || byte == 0x7f) {
-        static const char kHex[] = "0123456789abcdef";
-        s += "\\x";
-        s += kHex[byte >> 4];
-        s += kHex[byte & 0xf];
-      } else {
-        s += ch;
-      }
+      if (ch == '"' || ch == '\\') s += '\\';
+      s += ch;
     }
-    emit(key, s + "\"");
+    emit(key, "\"" + datasets::printable(s) + "\"");
   }
   void raw(const std::string& line) { out_ << line << '\n'; }
   std::string text() const { return out_.str(); }

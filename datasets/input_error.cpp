@@ -2,10 +2,6 @@
 
 namespace vins::datasets {
 
-namespace {
-
-/// Control bytes (a NUL or a line break inside a field, ...) as \xNN: the message stays one
-/// printable line however the input is damaged.
 std::string printable(const std::string& text) {
   std::string out;
   out.reserve(text.size());
@@ -22,6 +18,8 @@ std::string printable(const std::string& text) {
   }
   return out;
 }
+
+namespace {
 
 std::string format_location(const std::string& file, int line, const std::string& message) {
   if (line > 0) {

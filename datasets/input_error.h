@@ -31,4 +31,9 @@ class InputError : public std::runtime_error {
   InputErrorKind kind_;
 };
 
+/// text with its control bytes (a NUL or a line break inside a field, ...) as \xNN and every
+/// other byte as it is: one printable line however the input is damaged (and a valid escape
+/// inside a YAML double-quoted string).
+std::string printable(const std::string& text);
+
 }  // namespace vins::datasets
