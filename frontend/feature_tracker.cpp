@@ -91,6 +91,7 @@ FeatureTracker::FeatureTracker(const TrackerOptions& options,
 }
 
 bool FeatureTracker::usable_at(const cv::Point2f& uv) const {
+  if (usable_.empty()) return true;
   const int u = static_cast<int>(std::lround(uv.x)), v = static_cast<int>(std::lround(uv.y));
   return u >= 0 && v >= 0 && u < usable_.cols && v < usable_.rows && usable_.at<uchar>(v, u) != 0;
 }
@@ -190,7 +191,7 @@ FrameFeatures FeatureTracker::track(std::int64_t t_ns, const cv::Mat& gray) {
       } else if (!camera_->in_image(Eigen::Vector2d(cur_pts[i].x, cur_pts[i].y),
                                     options_.border_px)) {
         ++stats_.lost_border;
-      } else if (!usable_.empty() && !usable_at(cur_pts[i])) {
+      } else if (!usable_at(cur_pts[i])) {
         ++stats_.lost_mask;
       } else {
         keep[i] = true;
@@ -244,7 +245,7 @@ FrameFeatures FeatureTracker::track(std::int64_t t_ns, const cv::Mat& gray) {
           t.warp = Eigen::Matrix2d::Identity();
           ++stats_.reanchored;
         }
-        if (keep[i] && !usable_.empty() && !usable_at(cur_pts[i])) {
+        if (keep[i] && !usable_at(cur_pts[i])) {
           keep[i] = false;  // refined onto pixels the mask excludes
           ++stats_.lost_mask;
         }

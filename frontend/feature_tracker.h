@@ -110,8 +110,8 @@ class FeatureTracker {
                                                         const cv::Point2f& uv) const;
 
   void detect_new(const cv::Mat& img);
-  /// Whether the pixel nearest uv is usable (inside the image and non-zero in usable_, which
-  /// must not be empty).
+  /// Whether the pixel nearest uv is usable: always without a mask, else inside the image and
+  /// non-zero in usable_.
   bool usable_at(const cv::Point2f& uv) const;
   bool decide_publish(std::int64_t t_ns);
 
