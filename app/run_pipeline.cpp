@@ -228,6 +228,43 @@ class CalibrationCsvWriter {
   std::size_t written_ = 0;
 };
 
+/// landmarks.csv: the map points, one row per triangulated track as it leaves the window (and
+/// the window's own at the end), in the frame of trajectory.tum; flushed per frame.
+class LandmarkCsvWriter {
+ public:
+  explicit LandmarkCsvWriter(fs::path path) : path_(std::move(path)), out_(path_) {
+    if (!out_) {
+      throw datasets::InputError(datasets::InputErrorKind::kMissingPath, path_.string(), 0,
+                                 "cannot write file");
+    }
+    out_ << "# id, x y z [m] (the world frame of trajectory.tum), frames (that observed it), "
+            "first_t_ns, last_t_ns (image stamps of its first and last observation)\n";
+    out_ << std::fixed;
+  }
+
+  void write(const std::vector<estimator::Landmark>& landmarks) {
+    if (landmarks.empty()) return;
+    for (const estimator::Landmark& l : landmarks) {
+      out_.precision(6);
+      out_ << l.id << ',' << l.p.x() << ',' << l.p.y() << ',' << l.p.z() << ',' << l.frames << ','
+           << l.first_t_ns << ',' << l.last_t_ns << '\n';
+    }
+    out_ << std::flush;
+    if (!out_) {
+      throw datasets::InputError(datasets::InputErrorKind::kMissingPath, path_.string(), 0,
+                                 "write failed");
+    }
+    written_ += landmarks.size();
+  }
+
+  std::size_t written() const { return written_; }
+
+ private:
+  fs::path path_;
+  std::ofstream out_;
+  std::size_t written_ = 0;
+};
+
 /// Predicted pixels of the previous image's tracks at image time t_ns: each bearing turned by
 /// the camera rotation the gyro measured in between (the tracker's search seeds). Empty when
 /// the IMU does not cover the interval; tracks that would leave the image or turn behind the
@@ -318,6 +355,8 @@ JsonValue run_pipeline(const RunRequest& request) {
     imu_forward.emplace(cfg.imu, cfg.imu.g_norm);
   }
   std::size_t imu_rate_poses = 0;
+  std::optional<LandmarkCsvWriter> landmarks_csv;
+  if (cfg.output.write_landmarks) landmarks_csv.emplace(out_dir / "landmarks.csv");
 
   frontend::FeatureTracker tracker(cfg.tracker, camera, usable_pixels);
   std::optional<frontend::TrackWriter> track_writer;
@@ -431,11 +470,13 @@ JsonValue run_pipeline(const RunRequest& request) {
       } else if (imu_forward && !estimator.initialized()) {
         imu_forward->clear_estimate();  // reset: nothing to carry forward until the next pose
       }
+      if (landmarks_csv) landmarks_csv->write(result.landmarks);
       calibration_csv.append(estimator.calibration_history());
     }
     progress.update(processed, estimator.initialized() ? "tracking" : "initializing");
   }
   progress.finish();
+  if (landmarks_csv) landmarks_csv->write(estimator.window_landmarks());
 
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
@@ -456,6 +497,8 @@ JsonValue run_pipeline(const RunRequest& request) {
   summary.set("poses_written", static_cast<unsigned long long>(estimate.size()));
   if (cfg.output.write_imu_rate)
     summary.set("imu_rate_poses_written", static_cast<unsigned long long>(imu_rate_poses));
+  if (landmarks_csv)
+    summary.set("landmarks_written", static_cast<unsigned long long>(landmarks_csv->written()));
   summary.set("keyframes", estimator.keyframes());
   const auto init = estimator.init_event();
   summary.set("initialized", init.has_value());
@@ -694,7 +737,10 @@ std::string format_run_summary(const JsonValue& s) {
   } else {
     out << "no (no pose written)\n";
   }
-  out << "poses         " << static_cast<long long>(num("poses_written")) << " written\n";
+  out << "poses         " << static_cast<long long>(num("poses_written")) << " written";
+  if (s.find("landmarks_written") != nullptr)
+    out << ", " << static_cast<long long>(num("landmarks_written")) << " landmarks";
+  out << '\n';
   const JsonValue* resets = s.find("resets");
   out << "resets        " << (resets ? resets->size() : 0);
   if (resets && resets->size() > 0) {

@@ -182,6 +182,7 @@ void visit_modules(KeyVisitor& v, Config& c) {
   c.output.write_csv = std::find(formats.begin(), formats.end(), "csv") != formats.end();
   v.boolean("output.write_plot", c.output.write_plot);
   v.boolean("output.write_imu_rate", c.output.write_imu_rate);
+  v.boolean("output.write_landmarks", c.output.write_landmarks);
 }
 
 /// Keys that must be present in every config file (no default fits every rig).

@@ -31,6 +31,8 @@ struct OutputOptions {
   bool write_plot = false;  ///< trajectory.png (needs ground truth)
   /// trajectory_imu.tum: the newest estimate propagated to every IMU sample
   bool write_imu_rate = false;
+  /// landmarks.csv: the triangulated point of every track as it leaves the window
+  bool write_landmarks = false;
 };
 
 /// Which pixels of a tracker mask image are ignored: VINS-Mono's fisheye mask ignores black,

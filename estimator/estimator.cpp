@@ -107,6 +107,23 @@ factors::NavState Estimator::to_output(const factors::NavState& world) const {
   return s;
 }
 
+Eigen::Vector3d Estimator::to_output(const Eigen::Vector3d& p_w) const {
+  return aligned_ ? Eigen::Vector3d(R_out_w_ * p_w + t_out_w_) : p_w;
+}
+
+std::vector<Landmark> Estimator::window_landmarks() const {
+  std::vector<Landmark> out;
+  if (!initialized_) return out;
+  const CameraPoses poses = window_.camera_poses(calib_.T_b_c);
+  for (const auto& [id, track] : features_.tracks()) {
+    if (std::optional<Landmark> l = features_.landmark(track, poses)) {
+      l->p = to_output(l->p);
+      out.push_back(*l);
+    }
+  }
+  return out;
+}
+
 factors::NavState Estimator::publish(const factors::NavState& world) {
   if (bridging_) {
     bridging_ = false;
@@ -599,8 +616,9 @@ FrameResult Estimator::add_frame_tracking(const frontend::FrameFeatures& frame,
 
   const auto start = Clock::now();
   const SlideAction action = slide_action(decision, window_.size(), options_.window);
+  std::vector<Landmark> retired;
   try {
-    slide(action);
+    slide(action, &retired);
   } catch (const std::exception& e) {
     reset(frame.t_ns, std::string("marginalization breakdown: ") + e.what());
     return result;
@@ -622,20 +640,23 @@ FrameResult Estimator::add_frame_tracking(const frontend::FrameFeatures& frame,
 
   result.is_keyframe = decision.is_keyframe;
   result.state = publish(window_.newest().state);
+  // After publish: the first pose of a new initialization sets the output frame.
+  for (Landmark& l : retired) l.p = to_output(l.p);
+  result.landmarks = std::move(retired);
   return result;
 }
 
-void Estimator::slide(SlideAction action) {
+void Estimator::slide(SlideAction action, std::vector<Landmark>* retired) {
   const int n = window_.size();
   if (action == SlideAction::kMarginalizeOldest) {
     marginalizer_.marginalize_oldest(window_, features_, calib_);
     const CameraPoses poses = window_.camera_poses(calib_.T_b_c);
-    features_.remove_frame(window_.remove_oldest(), poses);
+    features_.remove_frame(window_.remove_oldest(), poses, retired);
   } else if (action == SlideAction::kDropSecondNewest && n >= 3) {
     const FrameId dropped = window_.at(n - 2).id;
     marginalizer_.drop_frame(dropped, window_, features_, calib_);
     const CameraPoses poses = window_.camera_poses(calib_.T_b_c);
-    features_.remove_frame(window_.drop_second_newest(), poses);
+    features_.remove_frame(window_.drop_second_newest(), poses, retired);
   }
 }
 

@@ -45,6 +45,9 @@ struct FrameResult {
   bool initialized_now = false;            ///< this frame completed the initialization
   bool is_keyframe = false;                ///< the frame was kept as (init or window) keyframe
   std::optional<factors::NavState> state;  ///< body state at this frame once initialized
+  /// Triangulated tracks whose last observing frame left the window at this frame, with their
+  /// points in the output frame (a reset's window is dropped, its tracks are not given).
+  std::vector<Landmark> landmarks;
 };
 
 /// A reset of the estimator after a detected failure.
@@ -98,6 +101,9 @@ class Estimator {
   bool initialized() const { return initialized_; }
   /// Body state at the newest frame while tracking (in the output frame, as add_frame gives it).
   std::optional<factors::NavState> latest_state() const;
+  /// The triangulated tracks of the window, points in the output frame (empty while not
+  /// tracking): at the end of a run, the landmarks that did not leave the window.
+  std::vector<Landmark> window_landmarks() const;
   /// Resets so far.
   const std::vector<ResetEvent>& resets() const { return resets_; }
   /// The first successful initialization, if any.
@@ -208,11 +214,13 @@ class Estimator {
   /// The state in the output frame: the world frame of the first initialization, into which
   /// later initializations are turned (yaw) and moved (failure.continue_after_reset).
   factors::NavState to_output(const factors::NavState& world) const;
+  Eigen::Vector3d to_output(const Eigen::Vector3d& p_w) const;
   /// Publishes a window state: aligns a new initialization's frame to the bridged pose when
   /// one is pending, converts it to the output frame and takes it as the bridge's estimate.
   factors::NavState publish(const factors::NavState& world);
   SolveReport solve_and_clean();
-  void slide(SlideAction action);
+  /// Slides the window; the tracks it ends are appended to retired (world frame).
+  void slide(SlideAction action, std::vector<Landmark>* retired);
   factors::ImuPreintegration preintegrate(std::int64_t t0_ns, std::int64_t t1_ns,
                                           const Eigen::Vector3d& ba, const Eigen::Vector3d& bg);
   void trim_imu(std::int64_t keep_from_ns);

@@ -25,10 +25,13 @@ int FeatureManager::add_frame(FrameId frame, const frontend::FrameFeatures& feat
     if (it == tracks_.end()) {
       Track track;
       track.id = f.id;
+      track.first_t_ns = features.t_ns;
       it = tracks_.emplace(f.id, std::move(track)).first;
     } else {
       ++tracked;
     }
+    ++it->second.frames_seen;
+    it->second.last_t_ns = features.t_ns;
     it->second.observations[frame] =
         TrackObservation{f.xy, Eigen::Vector2d::Zero(), f.capture_delay_s, Eigen::Vector2d::Zero()};
   }
@@ -83,7 +86,8 @@ ParallaxStats FeatureManager::parallax(FrameId a, FrameId b, const Eigen::Matrix
   return stats;
 }
 
-void FeatureManager::remove_frame(FrameId frame, const CameraPoses& T_w_c) {
+void FeatureManager::remove_frame(FrameId frame, const CameraPoses& T_w_c,
+                                  std::vector<Landmark>* retired) {
   for (auto it = tracks_.begin(); it != tracks_.end();) {
     Track& track = it->second;
     auto obs = track.observations.find(frame);
@@ -100,6 +104,10 @@ void FeatureManager::remove_frame(FrameId frame, const CameraPoses& T_w_c) {
     }
     track.observations.erase(obs);
     if (track.observations.empty()) {
+      if (have_point && retired != nullptr) {
+        retired->push_back(
+            Landmark{track.id, p_w, track.frames_seen, track.first_t_ns, track.last_t_ns});
+      }
       it = tracks_.erase(it);
       continue;
     }
@@ -118,6 +126,14 @@ void FeatureManager::remove_frame(FrameId frame, const CameraPoses& T_w_c) {
     }
     ++it;
   }
+}
+
+std::optional<Landmark> FeatureManager::landmark(const Track& track,
+                                                 const CameraPoses& T_w_c) const {
+  if (track.status != TrackStatus::kTriangulated || T_w_c.count(track.anchor()) == 0)
+    return std::nullopt;
+  return Landmark{track.id, world_point(track, T_w_c), track.frames_seen, track.first_t_ns,
+                  track.last_t_ns};
 }
 
 bool triangulate_point(const std::vector<Eigen::Vector2d>& xy,

@@ -9,6 +9,7 @@
 
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <vector>
 
 #include <Eigen/Core>
@@ -50,9 +51,21 @@ struct Track {
   std::map<FrameId, TrackObservation> observations;  ///< by frame id (ordered = time order)
   double inv_depth = 0.0;                            ///< inverse depth in the anchor frame [1/m]
   TrackStatus status = TrackStatus::kUninitialized;
+  int frames_seen = 0;          ///< frames that observed it, those already gone included
+  std::int64_t first_t_ns = 0;  ///< image stamp of its first observation [ns]
+  std::int64_t last_t_ns = 0;   ///< image stamp of its newest observation [ns]
 
   /// Anchor frame: the oldest observing frame.
   FrameId anchor() const { return observations.begin()->first; }
+};
+
+/// The point of a triangulated track, as a map point (`landmarks.csv`).
+struct Landmark {
+  std::uint64_t id = 0;                         ///< frontend feature id
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();  ///< world point [m]
+  int frames = 0;                               ///< frames that observed it
+  std::int64_t first_t_ns = 0;                  ///< image stamp of its first observation [ns]
+  std::int64_t last_t_ns = 0;                   ///< image stamp of its last observation [ns]
 };
 
 /// Motion of the camera at a frame's time, in that camera's axes.
@@ -87,8 +100,13 @@ class FeatureManager {
   ParallaxStats parallax(FrameId a, FrameId b, const Eigen::Matrix3d& R_ca_cb) const;
 
   /// Removes a frame's observations; re-anchors tracks whose anchor it was (poses may miss it:
-  /// then re-anchored tracks lose their depth). Tracks left without observations are erased.
-  void remove_frame(FrameId frame, const CameraPoses& T_w_c);
+  /// then re-anchored tracks lose their depth). Tracks left without observations are erased;
+  /// those with a depth are appended to `retired` (when given) with their world point.
+  void remove_frame(FrameId frame, const CameraPoses& T_w_c,
+                    std::vector<Landmark>* retired = nullptr);
+
+  /// The landmark of a triangulated track whose anchor pose is in T_w_c, else nullopt.
+  std::optional<Landmark> landmark(const Track& track, const CameraPoses& T_w_c) const;
 
   /// Triangulates every uninitialized track with enough observations in the given frames.
   /// Returns the number of newly triangulated tracks.

@@ -257,6 +257,58 @@ TEST(FeatureManager, RemovingMiddleFrameKeepsAnchorAndDepth) {
   EXPECT_EQ(fm.tracks().at(2).inv_depth, d);
 }
 
+TEST(FeatureManager, TracksLeavingTheWindowAreRetiredWithTheirPoint) {
+  // Points 0-3 are seen in frames 0-2 (0 and 1 triangulated), 4-5 only in frame 0, 6-7 in 0-3.
+  const auto pts = random_points(8, 6);
+  CameraPoses poses;
+  FeatureManager fm;
+  for (int k = 0; k < 4; ++k) {
+    poses[k] = pose({0.3 * k, 0.0, 0.0}, Eigen::Vector3d(0.0, 0.02 * k, 0.0));
+    const std::vector<std::uint64_t> ids = k == 0
+                                               ? std::vector<std::uint64_t>{0, 1, 2, 3, 4, 5, 6, 7}
+                                           : k <= 2 ? std::vector<std::uint64_t>{0, 1, 2, 3, 6, 7}
+                                                    : std::vector<std::uint64_t>{6, 7};
+    frontend::FrameFeatures f;
+    f.t_ns = 1000 * k;
+    for (const std::uint64_t id : ids) {
+      frontend::FeatureObservation o;
+      o.id = id;
+      o.xy = project(poses[k], pts[id]);
+      f.features.push_back(o);
+    }
+    fm.add_frame(k, f);
+  }
+  ASSERT_EQ(fm.triangulate(poses, TriangulationOptions{}), 6);  // 0-3 and 6-7
+  fm.reset_depth(2);
+  fm.reset_depth(3);
+
+  std::vector<Landmark> retired;
+  fm.remove_frame(0, poses, &retired);
+  EXPECT_TRUE(retired.empty());  // 4-5 left untriangulated, the others are still observed
+  fm.remove_frame(1, poses, &retired);
+  EXPECT_TRUE(retired.empty());
+  fm.remove_frame(2, poses, &retired);
+  ASSERT_EQ(retired.size(), 2u);  // 0 and 1; 2 and 3 had no depth
+  for (const Landmark& l : retired) {
+    EXPECT_LT((l.p - pts[l.id]).norm(), 1e-8) << l.id;
+    EXPECT_EQ(l.frames, 3) << l.id;
+    EXPECT_EQ(l.first_t_ns, 0) << l.id;
+    EXPECT_EQ(l.last_t_ns, 2000) << l.id;
+  }
+  EXPECT_EQ(retired[0].id, 0u);
+  EXPECT_EQ(retired[1].id, 1u);
+
+  // 6 and 7 are still in the window, with their frame 3 observation.
+  ASSERT_EQ(fm.tracks().size(), 2u);
+  const std::optional<Landmark> l6 = fm.landmark(fm.tracks().at(6), poses);
+  ASSERT_TRUE(l6.has_value());
+  EXPECT_LT((l6->p - pts[6]).norm(), 1e-8);
+  EXPECT_EQ(l6->frames, 4);
+  EXPECT_EQ(l6->last_t_ns, 3000);
+  fm.reset_depth(7);
+  EXPECT_FALSE(fm.landmark(fm.tracks().at(7), poses).has_value());
+}
+
 TEST(FeatureManager, OutlierRemovalDropsOnlyBadTracks) {
   const auto pts = random_points(20, 6);
   CameraPoses poses;
