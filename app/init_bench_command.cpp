@@ -576,6 +576,8 @@ int init_bench_command(const std::vector<std::string>& args) {
     JsonValue json = JsonValue::object();
     json.set("dataset", parser.get("dataset"));
     json.set("config", parser.get("config"));
+    json.set("tracker_mask",
+             cfg.tracker_mask.file.empty() ? JsonValue() : JsonValue(cfg.tracker_mask.file));
     json.set("window_step_s", step_s);
     json.set("window_keyframes", nkf);
     json.set("keyframe_interval_s", base.keyframe_interval_s);

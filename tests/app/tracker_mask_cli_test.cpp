@@ -147,6 +147,14 @@ TEST_F(TrackerMaskCli, AMaskThatDoesNotFitStopsTheRunBeforeItStarts) {
   EXPECT_EQ(init.code, 3) << init.out;
   EXPECT_EQ(init.out, "vins init-bench: error: --set: tracker.mask: " + small +
                           ": is 640x480 px but the camera is 752x480 px\n");
+  const Result init_json = vins::test::run_vins(
+      "init-bench --json --method drt_tight --step 5 --config " + std::string(VINS_SOURCE_DIR) +
+      "/config/sim/sim_mono_imu.yaml --dataset " + (dir_ / "seq").string() + " " +
+      mask_args("mask_black.png", "black"));
+  EXPECT_EQ(init_json.code, 0) << init_json.out;
+  EXPECT_NE(init_json.out.find("\"tracker_mask\": \"" + (dir_ / "mask_black.png").string() + "\""),
+            std::string::npos)
+      << init_json.out;
   const Result bench =
       vins::test::run_vins("bench --suite occluder --config " + std::string(VINS_SOURCE_DIR) +
                            "/config/sim/sim_mono_imu.yaml --work " + (dir_ / "bench").string() +
