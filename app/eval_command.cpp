@@ -79,6 +79,13 @@ int eval_command(const std::vector<std::string>& args) {
                    "se3 | sim3 (reports scale) | posyaw (4-DoF: position + yaw, default; right "
                    "for VIO) | none");
   parser.add_value("max-dt", "S", "association tolerance in seconds (default 0.01)");
+  parser.add_value("t-offset", "S",
+                   "add S seconds to every estimate stamp before the association (a ground "
+                   "truth on another clock; default 0)");
+  parser.add_value("align-first", "S",
+                   "fit the alignment to the matched poses of the first S seconds only; the "
+                   "errors are still over all poses, so they show the drift from the start "
+                   "(default: fit to all)");
   parser.add_value("rpe", "M,M,...",
                    "RPE segment lengths in m (default 10,20,30,40,50 % of the path length)");
   parser.add_value("rpe-dt", "S,S,...", "RPE time deltas in s (default 1)");
@@ -95,6 +102,11 @@ int eval_command(const std::vector<std::string>& args) {
     options.max_dt_s = parser.get_double("max-dt", options.max_dt_s);
     if (!(options.max_dt_s > 0.0)) {
       throw UsageError("option '--max-dt' must be > 0 s");
+    }
+    options.t_offset_s = parser.get_double("t-offset", 0.0);
+    options.align_first_s = parser.get_double("align-first", 0.0);
+    if (parser.has("align-first") && !(options.align_first_s > 0.0)) {
+      throw UsageError("option '--align-first' must be > 0 s");
     }
     if (parser.has("rpe")) options.rpe_lengths_m = parse_positive_list("rpe", parser.get("rpe"));
     if (parser.has("rpe-dt")) {

@@ -211,6 +211,10 @@ std::vector<std::string> EvalOptions::validate() const {
   for (const double d : rpe_deltas_s) {
     if (!(d > 0.0) || !std::isfinite(d)) errors.push_back("rpe time deltas must be > 0 s");
   }
+  if (!std::isfinite(t_offset_s)) errors.push_back("t_offset_s must be finite");
+  if (!(align_first_s >= 0.0) || !std::isfinite(align_first_s)) {
+    errors.push_back("align_first_s must be >= 0 s");
+  }
   if (min_matches < 3) errors.push_back("min_matches must be >= 3");
   if (!(min_match_fraction >= 0.0 && min_match_fraction <= 1.0)) {
     errors.push_back("min_match_fraction must be in [0, 1]");
@@ -365,16 +369,26 @@ ErrorStats compute_stats(std::vector<double> values) {
 }
 
 EvalResult evaluate(const std::vector<factors::NavState>& gt,
-                    const std::vector<factors::NavState>& est, const EvalOptions& options) {
+                    const std::vector<factors::NavState>& est_stamped, const EvalOptions& options) {
   const auto errors = options.validate();
   if (!errors.empty()) throw std::invalid_argument("evaluation options: " + errors.front());
   if (gt.empty())
     throw EvalError("the ground truth has no poses", EvalError::Subject::kGroundTruth);
-  if (est.empty()) throw EvalError("the estimate has no poses", EvalError::Subject::kEstimate);
+  if (est_stamped.empty())
+    throw EvalError("the estimate has no poses", EvalError::Subject::kEstimate);
+  std::vector<factors::NavState> shifted;
+  if (options.t_offset_s != 0.0) {
+    const auto offset_ns = static_cast<std::int64_t>(std::llround(options.t_offset_s * 1e9));
+    shifted = est_stamped;
+    for (factors::NavState& s : shifted) s.t_ns += offset_ns;
+  }
+  const std::vector<factors::NavState>& est = shifted.empty() ? est_stamped : shifted;
 
   EvalResult r;
   r.align = options.align;
   r.max_dt_s = options.max_dt_s;
+  r.t_offset_s = options.t_offset_s;
+  r.align_first_s = options.align_first_s;
   r.gt_poses = gt.size();
   r.est_poses = est.size();
   const Association assoc = associate(gt, est, options.max_dt_s);
@@ -415,13 +429,38 @@ EvalResult evaluate(const std::vector<factors::NavState>& gt,
   }
   double spread = 0.0;
   for (const auto& p : src) spread = std::max(spread, (p - src.front()).norm());
-  if (options.align == Alignment::kSim3 && !(spread > 0.0)) {
+  r.aligned_on = r.matched;
+  if (options.align_first_s > 0.0) {
+    const std::int64_t end_ns =
+        gt[assoc.gt_index.front()].t_ns +
+        static_cast<std::int64_t>(std::llround(options.align_first_s * 1e9));
+    r.aligned_on = 0;
+    while (r.aligned_on < r.matched && gt[assoc.gt_index[r.aligned_on]].t_ns <= end_ns)
+      ++r.aligned_on;
+    const std::size_t needed_to_align = options.align == Alignment::kNone     ? 0
+                                        : options.align == Alignment::kPosYaw ? 2
+                                                                              : 3;
+    if (r.aligned_on < needed_to_align) {
+      std::ostringstream msg;
+      msg << "only " << r.aligned_on << " matched pose(s) in the first " << options.align_first_s
+          << " s to align on (" << to_string(options.align) << " needs " << needed_to_align
+          << "): lengthen --align-first";
+      throw EvalError(msg.str());
+    }
+  }
+  const std::vector<Eigen::Vector3d> src_align(
+      src.begin(), src.begin() + static_cast<std::ptrdiff_t>(r.aligned_on));
+  const std::vector<Eigen::Vector3d> dst_align(
+      dst.begin(), dst.begin() + static_cast<std::ptrdiff_t>(r.aligned_on));
+  double align_spread = 0.0;
+  for (const auto& p : src_align) align_spread = std::max(align_spread, (p - src.front()).norm());
+  if (options.align == Alignment::kSim3 && !(align_spread > 0.0)) {
     throw EvalError(
         "sim3 alignment needs a moving estimate (all matched estimate positions "
         "coincide); use se3, posyaw or none",
         EvalError::Subject::kEstimate);
   }
-  r.transform = align_points(src, dst, options.align);
+  r.transform = align_points(src_align, dst_align, options.align);
   r.sim3_scale = spread > 0.0 ? umeyama_alignment(src, dst, true).scale : kNaN;
 
   const Eigen::Quaterniond q_align(r.transform.R);
@@ -498,7 +537,9 @@ std::string format_report(const EvalResult& r) {
   const double angle = Eigen::AngleAxisd(r.transform.R).angle() * factors::kRadToDeg;
   out << "association  " << r.matched << " of " << r.est_poses << " estimate poses matched to "
       << r.gt_poses << " ground-truth poses within " << fmt("%.4g", r.max_dt_s)
-      << " s (largest |dt| " << fmt("%.4f", r.max_abs_dt_s) << " s)\n";
+      << " s (largest |dt| " << fmt("%.4f", r.max_abs_dt_s) << " s"
+      << (r.t_offset_s != 0.0 ? ", estimate stamps + " + fmt("%.6g", r.t_offset_s) + " s" : "")
+      << ")\n";
   out << "coverage     " << fmt("%.1f", 100.0 * r.coverage) << " % of the ground-truth span ("
       << fmt("%.2f", r.matched_span_s) << " of " << fmt("%.2f", r.gt_span_s) << " s), path "
       << fmt("%.2f", r.path_length_m) << " m\n";
@@ -519,8 +560,12 @@ std::string format_report(const EvalResult& r) {
       break;
   }
   out << ", t = [" << fmt("%.3f", r.transform.t.x()) << ", " << fmt("%.3f", r.transform.t.y())
-      << ", " << fmt("%.3f", r.transform.t.z()) << "] m); Sim3 scale " << fmt("%.5f", r.sim3_scale)
-      << "\n\n";
+      << ", " << fmt("%.3f", r.transform.t.z()) << "] m";
+  if (r.align_first_s > 0.0) {
+    out << ", fitted to the " << r.aligned_on << " poses of the first "
+        << fmt("%.4g", r.align_first_s) << " s";
+  }
+  out << "); Sim3 scale " << fmt("%.5f", r.sim3_scale) << "\n\n";
 
   char line[256];
   std::snprintf(line, sizeof(line), "%-22s %10s %10s %10s %10s %10s\n", "ATE", "rmse", "mean",
@@ -586,6 +631,9 @@ JsonValue to_json(const EvalResult& r) {
   JsonValue j = JsonValue::object();
   j.set("align", to_string(r.align));
   j.set("max_dt_s", r.max_dt_s);
+  j.set("t_offset_s", r.t_offset_s);
+  j.set("align_first_s", r.align_first_s > 0.0 ? JsonValue(r.align_first_s) : JsonValue());
+  j.set("aligned_on", r.aligned_on);
   j.set("gt_poses", r.gt_poses);
   j.set("est_poses", r.est_poses);
   j.set("matched", r.matched);

@@ -41,6 +41,13 @@ struct EvalOptions {
   /// if their times differ by at most this. 10 ms: well below the 50 ms camera period and
   /// above the 2.5 ms half period of 200 Hz ground truth.
   double max_dt_s = 0.01;
+  /// Added to every estimate stamp before the association [s]: estimate stamp + t_offset_s is
+  /// ground-truth time (a ground truth recorded on another clock, or with a known lag).
+  double t_offset_s = 0.0;
+  /// > 0: align on the matched poses of the first align_first_s seconds only [s] (the errors
+  /// are still over every matched pose: they then grow with the drift from the start); 0: on
+  /// all of them.
+  double align_first_s = 0.0;
   /// RPE segment lengths [m] along the ground-truth path; empty: 10,20,30,40,50 % of the
   /// matched ground-truth path length (rounded to 2 significant digits).
   std::vector<double> rpe_lengths_m;
@@ -128,6 +135,9 @@ struct MatchedPose {
 struct EvalResult {
   Alignment align = Alignment::kPosYaw;  ///< alignment that was applied
   double max_dt_s = 0.0;                 ///< association tolerance used [s]
+  double t_offset_s = 0.0;               ///< added to the estimate's stamps [s]
+  double align_first_s = 0.0;            ///< aligned on the first seconds only (0: on all) [s]
+  std::size_t aligned_on = 0;            ///< matched pairs the alignment was fitted to
   std::size_t gt_poses = 0;              ///< poses in the ground truth
   std::size_t est_poses = 0;             ///< poses in the estimate
   std::size_t matched = 0;               ///< associated pairs

@@ -204,6 +204,34 @@ TEST_F(EvalCliTest, MismatchedTimeBasesRefusedWithHint) {
   EXPECT_NE(r.err.find("estimate: TUM, 8 columns, time in seconds, 2895 poses"), std::string::npos);
 }
 
+// The estimate on a clock 2.5 s behind: --t-offset 2.5 matches every pose again, the table
+// says so, and --align-first fits the alignment to the first seconds.
+TEST_F(EvalCliTest, TimeOffsetAndAlignFirst) {
+  const auto gt = datasets::read_euroc_state_csv(kGroundTruth);
+  const std::string path = (dir_ / "late.tum").string();
+  {
+    std::ofstream out(path);
+    out.precision(12);
+    for (std::size_t i = 0; i < gt.size(); i += 10) {
+      const Eigen::Vector3d& p = gt[i].p_w_b;
+      const Eigen::Quaterniond& q = gt[i].q_w_b;
+      out << gt[i].t_ns - 2500000000LL << ' ' << p.x() << ' ' << p.y() << ' ' << p.z() << ' '
+          << q.x() << ' ' << q.y() << ' ' << q.z() << ' ' << q.w() << '\n';
+    }
+  }
+  const RunResult shifted =
+      run("--groundtruth '" + kGroundTruth + "' --estimate '" + path + "' --t-offset 2.5");
+  EXPECT_EQ(shifted.exit_code, 0) << shifted.err;
+  EXPECT_NE(shifted.out.find("(largest |dt| 0.0000 s, estimate stamps + 2.5 s)"), std::string::npos)
+      << shifted.out;
+  const RunResult first = run("--groundtruth '" + kGroundTruth + "' --estimate '" + path +
+                              "' --t-offset 2.5 --align-first 10 --json");
+  EXPECT_EQ(first.exit_code, 0) << first.err;
+  EXPECT_NE(first.out.find("\"t_offset_s\": 2.5,"), std::string::npos) << first.out;
+  EXPECT_NE(first.out.find("\"align_first_s\": 10,"), std::string::npos) << first.out;
+  EXPECT_NE(first.out.find("\"ate_rmse_m\": 0,"), std::string::npos) << first.out;
+}
+
 TEST_F(EvalCliTest, BadInputsAndUsageExitCodes) {
   EXPECT_EQ(run("--help").exit_code, 0);
   EXPECT_EQ(run("--groundtruth '" + kGroundTruth + "'").exit_code, 2);  // --estimate missing
@@ -214,6 +242,9 @@ TEST_F(EvalCliTest, BadInputsAndUsageExitCodes) {
             "vins eval: option '--rpe' expects comma-separated positive numbers, got '1,' (a "
             "trailing comma) (see 'vins eval --help')\n");
   EXPECT_EQ(run("--groundtruth a --estimate b --bogus").exit_code, 2);
+  EXPECT_EQ(run("--groundtruth a --estimate b --align-first 0").err,
+            "vins eval: option '--align-first' must be > 0 s (see 'vins eval --help')\n");
+  EXPECT_EQ(run("--groundtruth a --estimate b --t-offset 1s").exit_code, 2);
   const RunResult missing =
       run("--groundtruth '" + (dir_ / "nope.csv").string() + "' --estimate '" + kGroundTruth + "'");
   EXPECT_EQ(missing.exit_code, 10);

@@ -407,6 +407,69 @@ TEST(Evaluation, ShiftedTimeBaseGivesClearError) {
   }
 }
 
+// An estimate on a clock 0.1234 s behind the ground truth's: --t-offset puts it back.
+TEST(Evaluation, TimeOffsetShiftsTheEstimateBeforeTheAssociation) {
+  const auto gt = make_trajectory(20.0, 200.0);
+  auto est = make_trajectory(20.0, 20.0);
+  for (NavState& s : est) s.t_ns -= 123400000;
+  const EvalResult off = evaluate(gt, est, EvalOptions{});
+  EXPECT_GT(off.ate_m.rmse, 0.05);
+  EvalOptions o;
+  o.t_offset_s = 0.1234;
+  const EvalResult on = evaluate(gt, est, o);
+  EXPECT_EQ(on.matched, 400u);
+  EXPECT_LT(on.ate_m.rmse, 1e-9);
+  EXPECT_LT(on.max_abs_dt_s, 1e-9);
+  EXPECT_EQ(on.t_offset_s, 0.1234);
+  EXPECT_EQ(on.matches.front().t_ns, est.front().t_ns + 123400000);  // ground-truth time
+  o.t_offset_s = std::nan("");
+  ASSERT_EQ(o.validate().size(), 1u);
+  EXPECT_EQ(o.validate()[0], "t_offset_s must be finite");
+}
+
+// An estimate exact for 2 s that then drifts sideways at 5 cm/s: aligned on its first 2 s, the
+// error is the drift itself; aligned on everything, the fit spreads it.
+TEST(Evaluation, AligningOnTheFirstSecondsShowsTheDriftFromTheStart) {
+  const auto gt = along_x(200, 50000000, [](int i) { return 0.05 * i; });  // 1 m/s, 10 s
+  auto est = gt;
+  for (std::size_t i = 0; i < est.size(); ++i) {
+    const double t = 0.05 * static_cast<double>(i);
+    if (t > 2.0) est[i].p_w_b.y() += 0.05 * (t - 2.0);
+  }
+  EvalOptions first;
+  first.align_first_s = 2.0;
+  const EvalResult r = evaluate(gt, est, first);
+  EXPECT_EQ(r.aligned_on, 41u);  // 0 to 2 s
+  EXPECT_EQ(r.align_first_s, 2.0);
+  EXPECT_LT(r.transform.t.norm(), 1e-9);
+  EXPECT_NEAR(r.ate_m.max, 0.05 * 7.95, 1e-9);
+  double sum = 0.0;
+  for (int i = 41; i < 200; ++i) sum += std::pow(0.05 * (0.05 * i - 2.0), 2);
+  EXPECT_NEAR(r.ate_m.rmse, std::sqrt(sum / 200.0), 1e-9);
+  const EvalResult all = evaluate(gt, est, EvalOptions{});
+  EXPECT_EQ(all.aligned_on, 200u);
+  EXPECT_LT(all.ate_m.max, 0.6 * r.ate_m.max);
+
+  // Too short a span to fit the alignment: one pose for posyaw, two for se3.
+  first.align_first_s = 0.01;
+  try {
+    evaluate(gt, est, first);
+    FAIL() << "expected EvalError";
+  } catch (const EvalError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "only 1 matched pose(s) in the first 0.01 s to align on (posyaw needs 2): lengthen "
+              "--align-first");
+  }
+  first.align_first_s = 0.06;
+  first.align = Alignment::kSe3;
+  EXPECT_THROW(evaluate(gt, est, first), EvalError);
+  first.align = Alignment::kNone;
+  EXPECT_NO_THROW(evaluate(gt, est, first));
+  first.align_first_s = -1.0;
+  ASSERT_EQ(first.validate().size(), 1u);
+  EXPECT_EQ(first.validate()[0], "align_first_s must be >= 0 s");
+}
+
 TEST(Evaluation, SecondsReadAsNanosecondsGivesUnitHint) {
   const auto gt = make_trajectory(20.0, 20.0);
   auto est = gt;
