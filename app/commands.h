@@ -22,5 +22,6 @@ int track_bench_command(const std::vector<std::string>& args);
 int bench_command(const std::vector<std::string>& args);
 int import_config_command(const std::vector<std::string>& args);
 int bag_command(const std::vector<std::string>& args);
+int info_command(const std::vector<std::string>& args);
 
 }  // namespace vins::app

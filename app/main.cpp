@@ -21,12 +21,13 @@ constexpr const char* kUsage =
     "  bench          end-to-end benchmark: simulated suite, run, evaluate, results table\n"
     "  import-config  convert a VINS-Mono / VINS-Fusion config or a Kalibr calibration\n"
     "  bag-to-euroc   convert a ROS 1 or ROS 2 bag of a camera and an IMU into a EuRoC/ASL folder\n"
+    "  info           what a EuRoC/ASL folder holds: calibration, rates, gaps, ground truth\n"
     "\n"
     "Run 'vins <command> --help' for the options of a command, 'vins --version' for the\n"
     "version and the source commit of this build.\n";
 
 constexpr const char* kCommands =
-    "commands: run, eval, sim, init-bench, track-bench, bench, import-config, bag-to-euroc";
+    "commands: run, eval, sim, init-bench, track-bench, bench, import-config, bag-to-euroc, info";
 
 }  // namespace
 
@@ -55,6 +56,7 @@ int main(int argc, char** argv) {
     if (command == "bench") return vins::app::bench_command(args);
     if (command == "import-config") return vins::app::import_config_command(args);
     if (command == "bag-to-euroc") return vins::app::bag_command(args);
+    if (command == "info") return vins::app::info_command(args);
   } catch (const std::exception& e) {
     std::cerr << "vins " << command << ": internal error: " << e.what() << '\n';
     return 1;

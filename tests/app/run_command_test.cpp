@@ -37,7 +37,7 @@ TEST(VinsCommand, NoArgumentsIsOneLineAndExits2) {
   EXPECT_EQ(r.code, 2);
   EXPECT_EQ(r.out,
             "vins: no command given (commands: run, eval, sim, init-bench, track-bench, bench, "
-            "import-config, bag-to-euroc; see 'vins --help')\n");
+            "import-config, bag-to-euroc, info; see 'vins --help')\n");
 }
 
 TEST(VinsCommand, UnknownCommandExits2) {
@@ -45,7 +45,7 @@ TEST(VinsCommand, UnknownCommandExits2) {
   EXPECT_EQ(r.code, 2);
   EXPECT_EQ(r.out,
             "vins: unknown command 'fly' (commands: run, eval, sim, init-bench, track-bench, "
-            "bench, import-config, bag-to-euroc; see 'vins --help')\n");
+            "bench, import-config, bag-to-euroc, info; see 'vins --help')\n");
 }
 
 TEST(VinsCommand, HelpExits0) {

@@ -1,0 +1,234 @@
+// `vins info`: what a EuRoC/ASL folder holds, checked as `vins run` would read it, without
+// running anything: the camera and IMU calibration, the measured rates against the nominal
+// ones, gaps, the overlap of images and IMU, the ground truth; with --check-images every image
+// decoded. For a dataset just converted or recorded: its problems show before a long run.
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "app/command_runner.h"
+#include "app/commands.h"
+#include "app/json.h"
+#include "datasets/euroc_reader.h"
+#include "factors/rotation.h"
+#include "frontend/camera_model.h"
+
+namespace vins::app {
+namespace {
+
+constexpr double kNsPerS = 1e9;
+
+double seconds(std::int64_t ns) { return static_cast<double>(ns) / kNsPerS; }
+
+/// Median spacing of strictly increasing stamps [s]; 0 with fewer than two.
+template <typename T, typename Stamp>
+double median_spacing_s(const std::vector<T>& items, Stamp stamp) {
+  if (items.size() < 2) return 0.0;
+  std::vector<std::int64_t> d;
+  d.reserve(items.size() - 1);
+  for (std::size_t i = 1; i < items.size(); ++i) d.push_back(stamp(items[i]) - stamp(items[i - 1]));
+  std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
+  return seconds(d[d.size() / 2]);
+}
+
+std::string fmt(const char* format, double value) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), format, value);
+  return buf;
+}
+
+JsonValue numbers(const Eigen::VectorXd& v) {
+  JsonValue a = JsonValue::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) a.push(v[i]);
+  return a;
+}
+
+/// Everything `info` reports, as JSON (the text form is printed from it).
+JsonValue describe(const datasets::EurocDataset& data, bool images_checked) {
+  const auto& images = data.images();
+  const auto& imu = data.imu();
+  const datasets::CameraSensor& cam = data.camera();
+  const frontend::CameraCalibration& c = cam.calib;
+  const datasets::DatasetReport& report = data.report();
+  const auto image_t = [](const datasets::ImageEntry& e) { return e.t_ns; };
+  const auto imu_t = [](const factors::ImuSample& s) { return s.t_ns; };
+
+  JsonValue j = JsonValue::object();
+  j.set("dataset", data.root());
+  JsonValue camera = JsonValue::object();
+  camera.set("width", c.width);
+  camera.set("height", c.height);
+  camera.set("projection", frontend::to_string(c.projection));
+  if (c.projection == frontend::ProjectionModel::kOmni) camera.set("xi", c.xi);
+  camera.set("distortion_model", frontend::to_string(c.distortion_model));
+  camera.set("intrinsics", numbers(c.intrinsics));
+  camera.set("distortion", numbers(c.distortion));
+  camera.set("rate_hz", cam.rate_hz);
+  camera.set("T_b_c_translation_m", numbers(cam.T_b_c.translation()));
+  camera.set("T_b_c_rotation_deg",
+             Eigen::AngleAxisd(cam.T_b_c.linear()).angle() * factors::kRadToDeg);
+  j.set("camera", camera);
+
+  JsonValue im = JsonValue::object();
+  im.set("count", static_cast<unsigned long long>(images.size()));
+  im.set("first_t_s", seconds(images.front().t_ns));
+  im.set("span_s", seconds(images.back().t_ns - images.front().t_ns));
+  const double image_dt = median_spacing_s(images, image_t);
+  im.set("measured_rate_hz", image_dt > 0.0 ? JsonValue(1.0 / image_dt) : JsonValue());
+  im.set("gaps", report.camera_gaps);
+  im.set("longest_gap_s", report.longest_camera_gap_s);
+  if (report.camera_gaps > 0) im.set("longest_gap_line", report.longest_camera_gap_line);
+  im.set("before_imu", report.images_before_imu);
+  im.set("after_imu", report.images_after_imu);
+  im.set("checked", images_checked);
+  j.set("images", im);
+
+  JsonValue m = JsonValue::object();
+  m.set("samples", static_cast<unsigned long long>(imu.size()));
+  m.set("first_t_s", seconds(imu.front().t_ns));
+  m.set("span_s", seconds(imu.back().t_ns - imu.front().t_ns));
+  const double imu_dt = median_spacing_s(imu, imu_t);
+  m.set("measured_rate_hz", imu_dt > 0.0 ? JsonValue(1.0 / imu_dt) : JsonValue());
+  m.set("rate_hz", data.imu_sensor().rate_hz);
+  const factors::ImuNoiseOptions& n = data.imu_sensor().noise;
+  m.set("gyroscope_noise_density", n.gyr_n);
+  m.set("gyroscope_random_walk", n.gyr_w);
+  m.set("accelerometer_noise_density", n.acc_n);
+  m.set("accelerometer_random_walk", n.acc_w);
+  m.set("gaps", report.imu_gaps);
+  m.set("longest_gap_s", report.longest_imu_gap_s);
+  if (report.imu_gaps > 0) m.set("longest_gap_line", report.longest_imu_gap_line);
+  j.set("imu", m);
+
+  JsonValue gt = JsonValue::object();
+  if (const auto& poses = data.reference_poses()) {
+    const auto pose_t = [](const factors::NavState& s) { return s.t_ns; };
+    gt.set("file", data.reference_path());
+    gt.set("poses", static_cast<unsigned long long>(poses->size()));
+    const double dt = median_spacing_s(*poses, pose_t);
+    gt.set("measured_rate_hz", dt > 0.0 ? JsonValue(1.0 / dt) : JsonValue());
+    const std::int64_t from = std::max(poses->front().t_ns, images.front().t_ns);
+    const std::int64_t to = std::min(poses->back().t_ns, images.back().t_ns);
+    const std::int64_t image_span = images.back().t_ns - images.front().t_ns;
+    gt.set("covers_images_pct",
+           image_span > 0 ? 100.0 * static_cast<double>(std::max<std::int64_t>(0, to - from)) /
+                                static_cast<double>(image_span)
+                          : 0.0);
+    j.set("groundtruth", gt);
+  } else {
+    j.set("groundtruth", JsonValue());
+  }
+  return j;
+}
+
+double num(const JsonValue& o, const char* key) {
+  const JsonValue* v = o.find(key);
+  return v != nullptr && v->kind() == JsonValue::Kind::kNumber ? v->number() : std::nan("");
+}
+
+std::string format(const JsonValue& j) {
+  std::ostringstream out;
+  const JsonValue& cam = *j.find("camera");
+  const JsonValue& im = *j.find("images");
+  const JsonValue& imu = *j.find("imu");
+  const auto list = [](const JsonValue& a, const char* f) {
+    std::string s;
+    for (std::size_t i = 0; i < a.size(); ++i) s += (i ? ", " : "") + fmt(f, a.at(i).number());
+    return s;
+  };
+  out << "dataset      " << j.find("dataset")->text() << '\n';
+  out << "camera       " << static_cast<int>(num(cam, "width")) << "x"
+      << static_cast<int>(num(cam, "height")) << " " << cam.find("projection")->text() << " "
+      << cam.find("distortion_model")->text();
+  if (cam.find("xi") != nullptr) out << " (xi " << fmt("%.6g", num(cam, "xi")) << ")";
+  out << ", fu fv cu cv " << list(*cam.find("intrinsics"), "%.3f") << ", distortion "
+      << list(*cam.find("distortion"), "%.6g") << "\n             T_b_c: rotation "
+      << fmt("%.3f", num(cam, "T_b_c_rotation_deg")) << " deg, translation ("
+      << list(*cam.find("T_b_c_translation_m"), "%.4f") << ") m\n";
+  out << "images       " << static_cast<long long>(num(im, "count")) << " over "
+      << fmt("%.2f", num(im, "span_s")) << " s from " << fmt("%.3f", num(im, "first_t_s")) << " s, "
+      << fmt("%.2f", num(im, "measured_rate_hz")) << " Hz measured (median), "
+      << fmt("%.4g", num(cam, "rate_hz")) << " Hz in cam0/sensor.yaml\n";
+  out << "             " << static_cast<long long>(num(im, "gaps"))
+      << " gap(s) over 2.5 frame periods, longest interval "
+      << fmt("%.3f", num(im, "longest_gap_s")) << " s";
+  if (im.find("longest_gap_line") != nullptr)
+    out << " (cam0/data.csv line " << static_cast<long long>(num(im, "longest_gap_line")) << ")";
+  out << '\n';
+  out << "imu          " << static_cast<long long>(num(imu, "samples")) << " samples over "
+      << fmt("%.2f", num(imu, "span_s")) << " s from " << fmt("%.3f", num(imu, "first_t_s"))
+      << " s, " << fmt("%.2f", num(imu, "measured_rate_hz")) << " Hz measured (median), "
+      << fmt("%.4g", num(imu, "rate_hz")) << " Hz in imu0/sensor.yaml\n";
+  out << "             noise: gyroscope " << fmt("%.3g", num(imu, "gyroscope_noise_density"))
+      << " rad/s/sqrt(Hz), random walk " << fmt("%.3g", num(imu, "gyroscope_random_walk"))
+      << "; accelerometer " << fmt("%.3g", num(imu, "accelerometer_noise_density"))
+      << " m/s^2/sqrt(Hz), random walk " << fmt("%.3g", num(imu, "accelerometer_random_walk"))
+      << '\n';
+  out << "             " << static_cast<long long>(num(imu, "gaps"))
+      << " gap(s) over 2.5 sample periods, longest interval "
+      << fmt("%.4f", num(imu, "longest_gap_s")) << " s";
+  if (imu.find("longest_gap_line") != nullptr)
+    out << " (imu0/data.csv line " << static_cast<long long>(num(imu, "longest_gap_line")) << ")";
+  out << '\n';
+  const long long before = static_cast<long long>(num(im, "before_imu"));
+  const long long after = static_cast<long long>(num(im, "after_imu"));
+  out << "overlap      ";
+  if (before + after == 0) {
+    out << "every image inside the IMU span\n";
+  } else {
+    out << before << " image(s) before the first IMU sample, " << after
+        << " after the last (vins run skips them)\n";
+  }
+  const JsonValue* gt = j.find("groundtruth");
+  out << "groundtruth  ";
+  if (gt == nullptr || gt->kind() == JsonValue::Kind::kNull) {
+    out << "none (vins run will not evaluate)\n";
+  } else {
+    out << gt->find("file")->text() << ": " << static_cast<long long>(num(*gt, "poses"))
+        << " poses, " << fmt("%.1f", num(*gt, "measured_rate_hz")) << " Hz, covering "
+        << fmt("%.1f", num(*gt, "covers_images_pct")) << " % of the images' span\n";
+  }
+  if (im.find("checked")->boolean()) {
+    out << "check        all " << static_cast<long long>(num(im, "count")) << " images decoded, "
+        << static_cast<int>(num(cam, "width")) << "x" << static_cast<int>(num(cam, "height"))
+        << '\n';
+  }
+  return out.str();
+}
+
+}  // namespace
+
+int info_command(const std::vector<std::string>& args) {
+  ArgParser parser("info",
+                   "Reads a EuRoC/ASL folder as 'vins run' would, without running, and reports\n"
+                   "what it holds: the camera and IMU calibration, the image and IMU rates\n"
+                   "measured against the sensor.yaml ones, gaps, images outside the IMU span and\n"
+                   "the ground truth. Bad data is the same one-line error and exit code as for\n"
+                   "'vins run'. --check-images also decodes every image (size and format).");
+  parser.add_value("dataset", "DIR", "EuRoC/ASL folder (containing mav0/)", true);
+  parser.add_flag("check-images", "decode every listed image");
+  parser.add_flag("json", "print one JSON object instead of the text");
+  return run_guarded("info", parser, args, [&parser]() {
+    const datasets::EurocDataset data = datasets::EurocDataset::open(parser.get("dataset"));
+    const bool check = parser.has("check-images");
+    if (check) {
+      for (std::size_t i = 0; i < data.images().size(); ++i) data.load_image(i);
+    }
+    const JsonValue j = describe(data, check);
+    if (parser.has("json")) {
+      std::cout << j.dump(2) << '\n';
+    } else {
+      std::cout << format(j);
+    }
+    return 0;
+  });
+}
+
+}  // namespace vins::app
