@@ -284,6 +284,16 @@ TEST(GrayPng, TheDatasetReadsDeclinedFilesWithOpenCv) {
   // The others are the fixture's grey ramps, through the fast path.
   const cv::Mat second = ds.load_image(1);
   EXPECT_EQ(second.at<uchar>(10, 20), (10 + 20 + 16) % 256);
+
+  // A 16-bit grey image (TUM-VI's PNGs are) loads as its high byte.
+  cv::Mat deep(480, 752, CV_16UC1, cv::Scalar(0x1234));
+  deep(cv::Rect(300, 200, 50, 40)).setTo(cv::Scalar(0xfe01));
+  ASSERT_TRUE(cv::imwrite(png.string(), deep));
+  ASSERT_FALSE(decoder.decode(png.string(), &fast));
+  const cv::Mat high = EurocDataset::open(dir.path().string()).load_image(0);
+  ASSERT_EQ(high.type(), CV_8UC1);
+  EXPECT_EQ(high.at<uchar>(10, 10), 0x12);
+  EXPECT_EQ(high.at<uchar>(210, 310), 0xfe);
 }
 
 }  // namespace
