@@ -16,6 +16,7 @@
 #include "app/command_runner.h"
 #include "app/commands.h"
 #include "app/json.h"
+#include "config/config.h"
 #include "datasets/euroc_reader.h"
 #include "factors/rotation.h"
 #include "frontend/camera_model.h"
@@ -51,7 +52,7 @@ JsonValue numbers(const Eigen::VectorXd& v) {
 }
 
 /// Everything `info` reports, as JSON (the text form is printed from it).
-JsonValue describe(const datasets::EurocDataset& data, bool images_checked) {
+JsonValue describe(const datasets::EurocDataset& data, bool images_checked, double max_gap_s) {
   const auto& images = data.images();
   const auto& imu = data.imu();
   const datasets::CameraSensor& cam = data.camera();
@@ -78,7 +79,7 @@ JsonValue describe(const datasets::EurocDataset& data, bool images_checked) {
 
   JsonValue im = JsonValue::object();
   im.set("count", static_cast<unsigned long long>(images.size()));
-  im.set("first_t_s", seconds(images.front().t_ns));
+  im.set("first_t_ns", static_cast<long long>(images.front().t_ns));
   im.set("span_s", seconds(images.back().t_ns - images.front().t_ns));
   const double image_dt = median_spacing_s(images, image_t);
   im.set("measured_rate_hz", image_dt > 0.0 ? JsonValue(1.0 / image_dt) : JsonValue());
@@ -92,7 +93,7 @@ JsonValue describe(const datasets::EurocDataset& data, bool images_checked) {
 
   JsonValue m = JsonValue::object();
   m.set("samples", static_cast<unsigned long long>(imu.size()));
-  m.set("first_t_s", seconds(imu.front().t_ns));
+  m.set("first_t_ns", static_cast<long long>(imu.front().t_ns));
   m.set("span_s", seconds(imu.back().t_ns - imu.front().t_ns));
   const double imu_dt = median_spacing_s(imu, imu_t);
   m.set("measured_rate_hz", imu_dt > 0.0 ? JsonValue(1.0 / imu_dt) : JsonValue());
@@ -105,6 +106,7 @@ JsonValue describe(const datasets::EurocDataset& data, bool images_checked) {
   m.set("gaps", report.imu_gaps);
   m.set("longest_gap_s", report.longest_imu_gap_s);
   if (report.imu_gaps > 0) m.set("longest_gap_line", report.longest_imu_gap_line);
+  m.set("max_gap_s", max_gap_s);
   j.set("imu", m);
 
   JsonValue gt = JsonValue::object();
@@ -114,9 +116,18 @@ JsonValue describe(const datasets::EurocDataset& data, bool images_checked) {
     gt.set("poses", static_cast<unsigned long long>(poses->size()));
     const double dt = median_spacing_s(*poses, pose_t);
     gt.set("measured_rate_hz", dt > 0.0 ? JsonValue(1.0 / dt) : JsonValue());
-    const std::int64_t from = std::max(poses->front().t_ns, images.front().t_ns);
-    const std::int64_t to = std::min(poses->back().t_ns, images.back().t_ns);
-    const std::int64_t image_span = images.back().t_ns - images.front().t_ns;
+    // Over the images vins run uses: those inside the IMU span.
+    std::int64_t first_used = 0, last_used = 0;
+    bool any_used = false;
+    for (const datasets::ImageEntry& e : images) {
+      if (e.t_ns < imu.front().t_ns || e.t_ns > imu.back().t_ns) continue;
+      if (!any_used) first_used = e.t_ns;
+      last_used = e.t_ns;
+      any_used = true;
+    }
+    const std::int64_t from = std::max(poses->front().t_ns, first_used);
+    const std::int64_t to = std::min(poses->back().t_ns, last_used);
+    const std::int64_t image_span = last_used - first_used;
     gt.set("covers_images_pct",
            image_span > 0 ? 100.0 * static_cast<double>(std::max<std::int64_t>(0, to - from)) /
                                 static_cast<double>(image_span)
@@ -131,6 +142,13 @@ JsonValue describe(const datasets::EurocDataset& data, bool images_checked) {
 double num(const JsonValue& o, const char* key) {
   const JsonValue* v = o.find(key);
   return v != nullptr && v->kind() == JsonValue::Kind::kNumber ? v->number() : std::nan("");
+}
+
+/// A rate, or "n/a" where it could not be measured.
+std::string rate(const JsonValue& o, const char* key, const char* format_spec) {
+  const JsonValue* v = o.find(key);
+  return v != nullptr && v->kind() == JsonValue::Kind::kNumber ? fmt(format_spec, v->number())
+                                                               : std::string("n/a");
 }
 
 std::string format(const JsonValue& j) {
@@ -153,8 +171,9 @@ std::string format(const JsonValue& j) {
       << fmt("%.3f", num(cam, "T_b_c_rotation_deg")) << " deg, translation ("
       << list(*cam.find("T_b_c_translation_m"), "%.4f") << ") m\n";
   out << "images       " << static_cast<long long>(num(im, "count")) << " over "
-      << fmt("%.2f", num(im, "span_s")) << " s from " << fmt("%.3f", num(im, "first_t_s")) << " s, "
-      << fmt("%.2f", num(im, "measured_rate_hz")) << " Hz measured (median), "
+      << fmt("%.2f", num(im, "span_s")) << " s from "
+      << fmt("%.3f", num(im, "first_t_ns") / kNsPerS) << " s, "
+      << rate(im, "measured_rate_hz", "%.2f") << " Hz measured (median), "
       << fmt("%.4g", num(cam, "rate_hz")) << " Hz in cam0/sensor.yaml\n";
   out << "             " << static_cast<long long>(num(im, "gaps"))
       << " gap(s) over 2.5 frame periods, longest interval "
@@ -163,8 +182,9 @@ std::string format(const JsonValue& j) {
     out << " (cam0/data.csv line " << static_cast<long long>(num(im, "longest_gap_line")) << ")";
   out << '\n';
   out << "imu          " << static_cast<long long>(num(imu, "samples")) << " samples over "
-      << fmt("%.2f", num(imu, "span_s")) << " s from " << fmt("%.3f", num(imu, "first_t_s"))
-      << " s, " << fmt("%.2f", num(imu, "measured_rate_hz")) << " Hz measured (median), "
+      << fmt("%.2f", num(imu, "span_s")) << " s from "
+      << fmt("%.3f", num(imu, "first_t_ns") / kNsPerS) << " s, "
+      << rate(imu, "measured_rate_hz", "%.2f") << " Hz measured (median), "
       << fmt("%.4g", num(imu, "rate_hz")) << " Hz in imu0/sensor.yaml\n";
   out << "             noise: gyroscope " << fmt("%.3g", num(imu, "gyroscope_noise_density"))
       << " rad/s/sqrt(Hz), random walk " << fmt("%.3g", num(imu, "gyroscope_random_walk"))
@@ -176,7 +196,11 @@ std::string format(const JsonValue& j) {
       << fmt("%.4f", num(imu, "longest_gap_s")) << " s";
   if (imu.find("longest_gap_line") != nullptr)
     out << " (imu0/data.csv line " << static_cast<long long>(num(imu, "longest_gap_line")) << ")";
-  out << '\n';
+  if (num(imu, "max_gap_s") > 0.0) {
+    out << ", within imu.max_gap_s " << fmt("%.4g", num(imu, "max_gap_s")) << " s\n";
+  } else {
+    out << " (imu.max_gap_s 0: any gap accepted)\n";
+  }
   const long long before = static_cast<long long>(num(im, "before_imu"));
   const long long after = static_cast<long long>(num(im, "after_imu"));
   out << "overlap      ";
@@ -192,8 +216,9 @@ std::string format(const JsonValue& j) {
     out << "none (vins run will not evaluate)\n";
   } else {
     out << gt->find("file")->text() << ": " << static_cast<long long>(num(*gt, "poses"))
-        << " poses, " << fmt("%.1f", num(*gt, "measured_rate_hz")) << " Hz, covering "
-        << fmt("%.1f", num(*gt, "covers_images_pct")) << " % of the images' span\n";
+        << " poses, " << rate(*gt, "measured_rate_hz", "%.1f") << " Hz, covering "
+        << fmt("%.1f", num(*gt, "covers_images_pct"))
+        << " % of the span of the images inside the IMU's\n";
   }
   if (im.find("checked")->boolean()) {
     out << "check        all " << static_cast<long long>(num(im, "count")) << " images decoded, "
@@ -206,22 +231,33 @@ std::string format(const JsonValue& j) {
 }  // namespace
 
 int info_command(const std::vector<std::string>& args) {
-  ArgParser parser("info",
-                   "Reads a EuRoC/ASL folder as 'vins run' would, without running, and reports\n"
-                   "what it holds: the camera and IMU calibration, the image and IMU rates\n"
-                   "measured against the sensor.yaml ones, gaps, images outside the IMU span and\n"
-                   "the ground truth. Bad data is the same one-line error and exit code as for\n"
-                   "'vins run'. --check-images also decodes every image (size and format).");
+  ArgParser parser(
+      "info",
+      "Reads a EuRoC/ASL folder as 'vins run' would, without running, and reports\n"
+      "what it holds: the camera and IMU calibration, the image and IMU rates\n"
+      "measured against the sensor.yaml ones, gaps, images outside the IMU span and\n"
+      "the ground truth. Bad data is the same one-line error and exit code as for\n"
+      "'vins run'. --check-images also decodes every image (size and format). The IMU\n"
+      "gaps are checked against imu.max_gap_s: the default's, or a config's.");
   parser.add_value("dataset", "DIR", "EuRoC/ASL folder (containing mav0/)", true);
+  parser.add_value("config", "FILE", "take imu.max_gap_s from this config (default 0.05 s)");
+  parser.add_value("set", "KEY=VALUE", "override a config key (needs --config)", false, true);
   parser.add_flag("check-images", "decode every listed image");
   parser.add_flag("json", "print one JSON object instead of the text");
   return run_guarded("info", parser, args, [&parser]() {
+    config::Config cfg;
+    if (parser.has("config")) {
+      cfg = config::load_config(parser.get("config"), parser.get_all("set"));
+    } else if (parser.has("set")) {
+      throw UsageError("option '--set' needs --config");
+    }
     const datasets::EurocDataset data = datasets::EurocDataset::open(parser.get("dataset"));
+    data.check_imu_gaps(cfg.imu_max_gap_s);
     const bool check = parser.has("check-images");
     if (check) {
       for (std::size_t i = 0; i < data.images().size(); ++i) data.load_image(i);
     }
-    const JsonValue j = describe(data, check);
+    const JsonValue j = describe(data, check, cfg.imu_max_gap_s);
     if (parser.has("json")) {
       std::cout << j.dump(2) << '\n';
     } else {

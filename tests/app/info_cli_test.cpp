@@ -38,7 +38,8 @@ TEST(InfoCli, TheRealClipIsDescribedAsRunReadsIt) {
                 "measured (median), 200 Hz in imu0/sensor.yaml\n"
                 "             noise: gyroscope 0.00017 rad/s/sqrt(Hz), random walk 1.94e-05; "
                 "accelerometer 0.002 m/s^2/sqrt(Hz), random walk 0.003\n"
-                "             0 gap(s) over 2.5 sample periods, longest interval 0.0050 s\n"
+                "             0 gap(s) over 2.5 sample periods, longest interval 0.0050 s, within "
+                "imu.max_gap_s 0.05 s\n"
                 "overlap      every image inside the IMU span\n"
                 "groundtruth  none (vins run will not evaluate)\n"
                 "check        all 95 images decoded, 752x480\n");
@@ -88,7 +89,7 @@ TEST_F(InfoSimCli, GroundTruthGapsAndJson) {
       << r.out;
   EXPECT_NE(r.out.find("groundtruth  " + (dir_ / "seq").string() +
                        "/mav0/state_groundtruth_estimate0/data.csv: 401 poses, 200.0 Hz, "
-                       "covering 100.0 % of the images' span\n"),
+                       "covering 100.0 % of the span of the images inside the IMU's\n"),
             std::string::npos)
       << r.out;
   EXPECT_EQ(r.out.find("check "), std::string::npos);
@@ -97,9 +98,41 @@ TEST_F(InfoSimCli, GroundTruthGapsAndJson) {
   ASSERT_EQ(j.code, 0) << j.out;
   for (const char* key : {"\"camera\": {", "\"images\": {", "\"imu\": {", "\"groundtruth\": {",
                           "\"measured_rate_hz\": 20,", "\"gaps\": 1,", "\"longest_gap_line\": 11,",
-                          "\"checked\": false", "\"samples\": 401,"}) {
+                          "\"checked\": false", "\"samples\": 401,",
+                          "\"first_t_ns\": 1400000000000000000,", "\"max_gap_s\": 0.05"}) {
     EXPECT_NE(j.out.find(key), std::string::npos) << key << "\n" << j.out;
   }
+}
+
+// An IMU gap over imu.max_gap_s is run's error (exit 18); a config that accepts it passes.
+TEST_F(InfoSimCli, AnImuGapIsCheckedAgainstTheConfigsLimit) {
+  const fs::path csv = dir_ / "seq" / "mav0" / "imu0" / "data.csv";
+  std::ifstream in(csv);
+  std::vector<std::string> lines;
+  std::string line;
+  while (std::getline(in, line)) lines.push_back(line);
+  in.close();
+  std::ofstream out(csv);
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    if (i >= 101 && i < 119) continue;  // 18 samples: a 0.095 s gap before line 102
+    out << lines[i] << '\n';
+  }
+  out.close();
+  const auto r = run_vins("info --dataset " + (dir_ / "seq").string());
+  EXPECT_EQ(r.code, 18) << r.out;
+  EXPECT_EQ(r.out, "vins info: error: " + csv.string() +
+                       ":102: IMU gap of 0.095 s before this sample (imu.max_gap_s is 0.05 s; 1 "
+                       "gap(s) longer than 2.5 sample periods in the file)\n");
+  const auto relaxed = run_vins("info --config " + std::string(VINS_SOURCE_DIR) +
+                                "/config/sim/sim_mono_imu.yaml --set imu.max_gap_s=0.1 --dataset " +
+                                (dir_ / "seq").string());
+  EXPECT_EQ(relaxed.code, 0) << relaxed.out;
+  EXPECT_NE(relaxed.out.find("1 gap(s) over 2.5 sample periods, longest interval 0.0950 s "
+                             "(imu0/data.csv line 102), within imu.max_gap_s 0.1 s\n"),
+            std::string::npos)
+      << relaxed.out;
+  EXPECT_EQ(run_vins("info --set imu.max_gap_s=0.1 --dataset " + (dir_ / "seq").string()).out,
+            "vins info: option '--set' needs --config (see 'vins info --help')\n");
 }
 
 TEST_F(InfoSimCli, BadImagesAreTheErrorsOfRun) {
