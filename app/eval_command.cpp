@@ -104,6 +104,9 @@ int eval_command(const std::vector<std::string>& args) {
       throw UsageError("option '--max-dt' must be > 0 s");
     }
     options.t_offset_s = parser.get_double("t-offset", 0.0);
+    if (!(std::abs(options.t_offset_s) <= kMaxTimeOffsetS)) {
+      throw UsageError("option '--t-offset' must be within +-4e9 s");
+    }
     options.align_first_s = parser.get_double("align-first", 0.0);
     if (parser.has("align-first") && !(options.align_first_s > 0.0)) {
       throw UsageError("option '--align-first' must be > 0 s");

@@ -7,6 +7,7 @@
 #include <numeric>
 #include <sstream>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 
 #include "factors/rotation.h"
@@ -88,6 +89,25 @@ std::string mismatch_hint(const std::vector<factors::NavState>& gt,
        << fmt("%.4f", nearest_dt[nearest_dt.size() / 2]) << " s away (median); raise max-dt (now "
        << fmt("%.4g", max_dt_s) << " s) or check the time offset between the files";
   return hint.str();
+}
+
+/// How far positions move for an alignment's rotation [m]: posyaw, the largest horizontal
+/// distance from the first; se3 and sim3, the RMS distance from their principal line.
+double alignment_extent(const std::vector<Eigen::Vector3d>& p, Alignment align) {
+  if (align == Alignment::kPosYaw) {
+    double extent = 0.0;
+    for (const auto& x : p) extent = std::max(extent, (x - p.front()).head<2>().norm());
+    return extent;
+  }
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& x : p) mean += x;
+  mean /= static_cast<double>(p.size());
+  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  for (const auto& x : p) scatter += (x - mean) * (x - mean).transpose();
+  const Eigen::Vector3d eigenvalues =
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(scatter / static_cast<double>(p.size()))
+          .eigenvalues();  // ascending
+  return std::sqrt(std::max(0.0, eigenvalues(0) + eigenvalues(1)));
 }
 
 void relative_pose(const Eigen::Vector3d& p_i, const Eigen::Quaterniond& q_i,
@@ -211,7 +231,9 @@ std::vector<std::string> EvalOptions::validate() const {
   for (const double d : rpe_deltas_s) {
     if (!(d > 0.0) || !std::isfinite(d)) errors.push_back("rpe time deltas must be > 0 s");
   }
-  if (!std::isfinite(t_offset_s)) errors.push_back("t_offset_s must be finite");
+  if (!(std::abs(t_offset_s) <= kMaxTimeOffsetS)) {
+    errors.push_back("t_offset_s must be within +-4e9 s");
+  }
   if (!(align_first_s >= 0.0) || !std::isfinite(align_first_s)) {
     errors.push_back("align_first_s must be >= 0 s");
   }
@@ -413,8 +435,10 @@ EvalResult evaluate(const std::vector<factors::NavState>& gt,
   if (r.matched < needed) {
     std::ostringstream msg;
     msg << "only " << r.matched << " of " << est.size()
-        << " estimate poses match a ground-truth pose within " << options.max_dt_s << " s (need "
-        << needed << "): " << mismatch_hint(gt, est, options.max_dt_s);
+        << " estimate poses match a ground-truth pose within " << options.max_dt_s << " s";
+    if (options.t_offset_s != 0.0)
+      msg << " after adding " << options.t_offset_s << " s to their stamps";
+    msg << " (need " << needed << "): " << mismatch_hint(gt, est, options.max_dt_s);
     throw EvalError(msg.str());
   }
 
@@ -429,23 +453,40 @@ EvalResult evaluate(const std::vector<factors::NavState>& gt,
   }
   double spread = 0.0;
   for (const auto& p : src) spread = std::max(spread, (p - src.front()).norm());
-  r.aligned_on = r.matched;
-  if (options.align_first_s > 0.0) {
+  r.aligned_on = options.align == Alignment::kNone ? 0 : r.matched;
+  if (options.align_first_s > 0.0 && options.align != Alignment::kNone) {
+    const std::int64_t start_ns = gt[assoc.gt_index.front()].t_ns;
+    const double span_ns = options.align_first_s * 1e9;
+    // A span past every stamp takes every pose (and keeps the sum in range).
     const std::int64_t end_ns =
-        gt[assoc.gt_index.front()].t_ns +
-        static_cast<std::int64_t>(std::llround(options.align_first_s * 1e9));
+        span_ns >= static_cast<double>(std::numeric_limits<std::int64_t>::max() - start_ns)
+            ? std::numeric_limits<std::int64_t>::max()
+            : start_ns + static_cast<std::int64_t>(std::llround(span_ns));
     r.aligned_on = 0;
     while (r.aligned_on < r.matched && gt[assoc.gt_index[r.aligned_on]].t_ns <= end_ns)
       ++r.aligned_on;
-    const std::size_t needed_to_align = options.align == Alignment::kNone     ? 0
-                                        : options.align == Alignment::kPosYaw ? 2
-                                                                              : 3;
+    const std::size_t needed_to_align = options.align == Alignment::kPosYaw ? 2 : 3;
     if (r.aligned_on < needed_to_align) {
       std::ostringstream msg;
       msg << "only " << r.aligned_on << " matched pose(s) in the first " << options.align_first_s
           << " s to align on (" << to_string(options.align) << " needs " << needed_to_align
           << "): lengthen --align-first";
       throw EvalError(msg.str());
+    }
+    // Positions that barely move leave the alignment's rotation to their noise: the yaw needs
+    // a horizontal displacement, a 3D rotation positions off one line (a static start).
+    const std::vector<Eigen::Vector3d> first(
+        src.begin(), src.begin() + static_cast<std::ptrdiff_t>(r.aligned_on));
+    const double extent = alignment_extent(first, options.align);
+    if (extent < kMinAlignExtentM) {
+      std::ostringstream msg;
+      msg << "the " << r.aligned_on << " poses of the first " << options.align_first_s
+          << " s barely move (" << fmt("%.3f", extent)
+          << (options.align == Alignment::kPosYaw
+                  ? " m horizontally; posyaw needs "
+                  : " m off their main line; " + to_string(options.align) + " needs ")
+          << kMinAlignExtentM << " m to fit its rotation): lengthen --align-first";
+      throw EvalError(msg.str(), EvalError::Subject::kEstimate);
     }
   }
   const std::vector<Eigen::Vector3d> src_align(
@@ -538,7 +579,10 @@ std::string format_report(const EvalResult& r) {
   out << "association  " << r.matched << " of " << r.est_poses << " estimate poses matched to "
       << r.gt_poses << " ground-truth poses within " << fmt("%.4g", r.max_dt_s)
       << " s (largest |dt| " << fmt("%.4f", r.max_abs_dt_s) << " s"
-      << (r.t_offset_s != 0.0 ? ", estimate stamps + " + fmt("%.6g", r.t_offset_s) + " s" : "")
+      << (r.t_offset_s != 0.0
+              ? std::string(", estimate stamps ") + (r.t_offset_s > 0.0 ? "+ " : "- ") +
+                    fmt("%.6g", std::abs(r.t_offset_s)) + " s"
+              : "")
       << ")\n";
   out << "coverage     " << fmt("%.1f", 100.0 * r.coverage) << " % of the ground-truth span ("
       << fmt("%.2f", r.matched_span_s) << " of " << fmt("%.2f", r.gt_span_s) << " s), path "
@@ -561,7 +605,7 @@ std::string format_report(const EvalResult& r) {
   }
   out << ", t = [" << fmt("%.3f", r.transform.t.x()) << ", " << fmt("%.3f", r.transform.t.y())
       << ", " << fmt("%.3f", r.transform.t.z()) << "] m";
-  if (r.align_first_s > 0.0) {
+  if (r.align_first_s > 0.0 && r.align != Alignment::kNone) {
     out << ", fitted to the " << r.aligned_on << " poses of the first "
         << fmt("%.4g", r.align_first_s) << " s";
   }

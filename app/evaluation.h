@@ -35,6 +35,13 @@ std::string to_string(Alignment align);
 Alignment parse_alignment(const std::string& text);
 
 /// Settings of evaluate().
+/// Largest |EvalOptions::t_offset_s| [s]: shifted stamps stay within int64 nanoseconds.
+constexpr double kMaxTimeOffsetS = 4e9;
+/// The least motion of the poses an align_first_s alignment is fitted to [m]: the largest
+/// horizontal displacement for posyaw, the RMS distance from their principal line for se3 and
+/// sim3 (a static start leaves the rotation to the noise).
+constexpr double kMinAlignExtentM = 0.05;
+
 struct EvalOptions {
   Alignment align = Alignment::kPosYaw;  ///< alignment applied before ATE/RPE
   /// Association tolerance [s]: an estimate pose is matched to the nearest ground-truth pose
@@ -46,7 +53,7 @@ struct EvalOptions {
   double t_offset_s = 0.0;
   /// > 0: align on the matched poses of the first align_first_s seconds only [s] (the errors
   /// are still over every matched pose: they then grow with the drift from the start); 0: on
-  /// all of them.
+  /// all of them. Those poses must move kMinAlignExtentM; ignored with Alignment::kNone.
   double align_first_s = 0.0;
   /// RPE segment lengths [m] along the ground-truth path; empty: 10,20,30,40,50 % of the
   /// matched ground-truth path length (rounded to 2 significant digits).
@@ -137,7 +144,7 @@ struct EvalResult {
   double max_dt_s = 0.0;                 ///< association tolerance used [s]
   double t_offset_s = 0.0;               ///< added to the estimate's stamps [s]
   double align_first_s = 0.0;            ///< aligned on the first seconds only (0: on all) [s]
-  std::size_t aligned_on = 0;            ///< matched pairs the alignment was fitted to
+  std::size_t aligned_on = 0;            ///< matched pairs the alignment was fitted to (0: none)
   std::size_t gt_poses = 0;              ///< poses in the ground truth
   std::size_t est_poses = 0;             ///< poses in the estimate
   std::size_t matched = 0;               ///< associated pairs

@@ -230,6 +230,11 @@ TEST_F(EvalCliTest, TimeOffsetAndAlignFirst) {
   EXPECT_NE(first.out.find("\"t_offset_s\": 2.5,"), std::string::npos) << first.out;
   EXPECT_NE(first.out.find("\"align_first_s\": 10,"), std::string::npos) << first.out;
   EXPECT_NE(first.out.find("\"ate_rmse_m\": 0,"), std::string::npos) << first.out;
+  const RunResult early =
+      run("--groundtruth '" + kGroundTruth + "' --estimate '" + path + "' --t-offset -1000");
+  EXPECT_EQ(early.exit_code, 17) << early.err;
+  EXPECT_NE(early.err.find(" after adding -1000 s to their stamps "), std::string::npos)
+      << early.err;
 }
 
 TEST_F(EvalCliTest, BadInputsAndUsageExitCodes) {
@@ -245,6 +250,8 @@ TEST_F(EvalCliTest, BadInputsAndUsageExitCodes) {
   EXPECT_EQ(run("--groundtruth a --estimate b --align-first 0").err,
             "vins eval: option '--align-first' must be > 0 s (see 'vins eval --help')\n");
   EXPECT_EQ(run("--groundtruth a --estimate b --t-offset 1s").exit_code, 2);
+  EXPECT_EQ(run("--groundtruth a --estimate b --t-offset 1e300").err,
+            "vins eval: option '--t-offset' must be within +-4e9 s (see 'vins eval --help')\n");
   const RunResult missing =
       run("--groundtruth '" + (dir_ / "nope.csv").string() + "' --estimate '" + kGroundTruth + "'");
   EXPECT_EQ(missing.exit_code, 10);

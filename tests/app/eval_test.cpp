@@ -422,9 +422,24 @@ TEST(Evaluation, TimeOffsetShiftsTheEstimateBeforeTheAssociation) {
   EXPECT_LT(on.max_abs_dt_s, 1e-9);
   EXPECT_EQ(on.t_offset_s, 0.1234);
   EXPECT_EQ(on.matches.front().t_ns, est.front().t_ns + 123400000);  // ground-truth time
-  o.t_offset_s = std::nan("");
-  ASSERT_EQ(o.validate().size(), 1u);
-  EXPECT_EQ(o.validate()[0], "t_offset_s must be finite");
+  for (const double bad : {std::nan(""), 4.1e9, -1e300}) {
+    o.t_offset_s = bad;
+    ASSERT_EQ(o.validate().size(), 1u);
+    EXPECT_EQ(o.validate()[0], "t_offset_s must be within +-4e9 s");
+  }
+  // Too few matches: the message says the stamps were shifted.
+  o.t_offset_s = 100.0;
+  try {
+    evaluate(gt, est, o);
+    FAIL() << "expected EvalError";
+  } catch (const EvalError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("only 0 of 400 estimate poses match a ground-truth pose "
+                                          "within 0.01 s after adding 100 s to their stamps (need "
+                                          "40): time bases differ by 99.877 s",
+                                          0),
+              0u)
+        << e.what();
+  }
 }
 
 // An estimate exact for 2 s that then drifts sideways at 5 cm/s: aligned on its first 2 s, the
@@ -464,10 +479,48 @@ TEST(Evaluation, AligningOnTheFirstSecondsShowsTheDriftFromTheStart) {
   first.align = Alignment::kSe3;
   EXPECT_THROW(evaluate(gt, est, first), EvalError);
   first.align = Alignment::kNone;
-  EXPECT_NO_THROW(evaluate(gt, est, first));
+  EXPECT_EQ(evaluate(gt, est, first).aligned_on, 0u);  // nothing is fitted
+  // A span past the end takes every pose, as no --align-first does.
+  first.align = Alignment::kPosYaw;
+  first.align_first_s = 1e300;
+  const EvalResult everything = evaluate(gt, est, first);
+  EXPECT_EQ(everything.aligned_on, 200u);
+  EXPECT_EQ(everything.ate_m.rmse, all.ate_m.rmse);
   first.align_first_s = -1.0;
   ASSERT_EQ(first.validate().size(), 1u);
   EXPECT_EQ(first.validate()[0], "align_first_s must be >= 0 s");
+}
+
+// A static start fixes no rotation: aligning on it alone is refused, not left to the noise.
+TEST(Evaluation, AligningOnAStaticStartIsRefused) {
+  auto gt = make_trajectory(10.0, 20.0);
+  for (std::size_t i = 0; i < 20; ++i) gt[i].p_w_b = gt[20].p_w_b;  // still for the first 1 s
+  const Eigen::Matrix3d yaw = Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const auto est = transformed(gt, 1.0, yaw, Eigen::Vector3d(1.0, 2.0, 0.0));
+  EvalOptions o;
+  o.align_first_s = 0.5;
+  try {
+    evaluate(gt, est, o);
+    FAIL() << "expected EvalError";
+  } catch (const EvalError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "the 11 poses of the first 0.5 s barely move (0.000 m horizontally; posyaw needs "
+              "0.05 m to fit its rotation): lengthen --align-first");
+    EXPECT_EQ(e.subject(), EvalError::Subject::kEstimate);
+  }
+  o.align = Alignment::kSe3;
+  try {
+    evaluate(gt, est, o);
+    FAIL() << "expected EvalError";
+  } catch (const EvalError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "the 11 poses of the first 0.5 s barely move (0.000 m off their main line; se3 "
+              "needs 0.05 m to fit its rotation): lengthen --align-first");
+  }
+  o.align_first_s = 3.0;
+  const EvalResult moving = evaluate(gt, est, o);
+  EXPECT_LT(moving.ate_m.rmse, 1e-9);
+  EXPECT_NEAR(factors::yaw_of(moving.transform.R), -0.5, 1e-9);
 }
 
 TEST(Evaluation, SecondsReadAsNanosecondsGivesUnitHint) {
