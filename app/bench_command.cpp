@@ -99,23 +99,30 @@ std::vector<SequenceSpec> rolling_shutter_suite(const std::string& shared_data) 
 }
 
 /// The occluder suite: each motion in the clear, with a part of the vehicle in the bottom 80
-/// rows (`vins sim --occluder-rows 80`), and with that occluder masked with a 10 px margin.
+/// rows (`vins sim --occluder-rows 80`), with that occluder masked with a 10 px margin, and the
+/// same two with the part swinging sideways (`--occluder-swing 40`, 0.5 Hz).
 std::vector<SequenceSpec> occluder_suite(const std::string& shared_data) {
   constexpr int kOccluderRows = 80;
   constexpr int kMarginPx = 10;
+  constexpr double kSwingPx = 40.0;
   const std::vector<std::pair<std::string, datasets::SimOptions>> motions{
       {"figure8", builtin("figure8", 30.0, 1)},
       {"fastrot", builtin("fast_rotation", 30.0, 2)},
       {"random_long", builtin("random_long", 60.0, 4)},
-      {"v101", recorded(shared_data, "V1_01_easy_body_tum_20hz.txt", 60.0, 5)}};
+      {"v101", recorded(shared_data, "V1_01_easy_body_tum_20hz.txt", 60.0, 5)},
+      {"mh04", recorded(shared_data, "MH_04_difficult_body_tum_200hz.txt", 40.0, 3)}};
   std::vector<SequenceSpec> specs;
   for (const auto& [name, options] : motions) {
     datasets::SimOptions occluded = options;
     occluded.occluder_rows = kOccluderRows;
+    datasets::SimOptions swinging = occluded;
+    swinging.occluder_swing_px = kSwingPx;
     const int mask_from = options.camera.height - kOccluderRows - kMarginPx;
     specs.push_back({name + "_clear", options, std::nullopt, std::nullopt});
     specs.push_back({name + "_occ", occluded, std::nullopt, std::nullopt});
     specs.push_back({name + "_mask", occluded, std::nullopt, mask_from});
+    specs.push_back({name + "_swing", swinging, std::nullopt, std::nullopt});
+    specs.push_back({name + "_swing_mask", swinging, std::nullopt, mask_from});
   }
   return specs;
 }
@@ -199,6 +206,7 @@ BenchRow bench_one(const SequenceSpec& spec, const config::Config& cfg, const fs
   row.set("sim_rolling_shutter_readout_s", spec.options.rolling_shutter_readout_s);
   row.set("run_rolling_shutter_readout_s", run_cfg.estimator.calibration.rolling_shutter_readout_s);
   row.set("occluder_rows", spec.options.occluder_rows);
+  row.set("occluder_swing_px", spec.options.occluder_swing_px);
   if (spec.mask_from_row) {
     // Black from the row down: VINS-Mono's polarity.
     const fs::path mask_file = fs::absolute(work / spec.name / "mask.png");
@@ -473,9 +481,10 @@ int bench_command(const std::vector<std::string>& args) {
       "rolling_shutter: figure8 and fast_rotation 20 s, V1_01 60 s and MH_04 40 s flown, each\n"
       "with a global shutter (_gs), and with a 30 ms readout run as a global shutter (_rs0) and\n"
       "with calibration.rolling_shutter_readout_s = 0.03 (_rs).\n"
-      "occluder: figure8 and fast_rotation 30 s, random_long 60 s and V1_01 60 s flown, each in\n"
-      "the clear (_clear), with a part of the vehicle in the bottom 80 rows (_occ), and with it\n"
-      "masked by tracker.mask from row 390 (_mask).");
+      "occluder: figure8 and fast_rotation 30 s, random_long 60 s, V1_01 60 s and MH_04 40 s\n"
+      "flown, each in the clear (_clear), with a part of the vehicle in the bottom 80 rows\n"
+      "(_occ), with it masked by tracker.mask from row 390 (_mask), and the same two with the\n"
+      "part swinging sideways by 40 px at 0.5 Hz (_swing, _swing_mask).");
   parser.add_value("suite", "NAME",
                    "full, quick, calibration, rolling_shutter or occluder (default full)");
   parser.add_value("seed", "N", "calibration suite: a seed of its sequences (default 1)", false,

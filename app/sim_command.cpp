@@ -94,6 +94,10 @@ int sim_command(const std::vector<std::string>& args) {
   parser.add_value("occluder-rows", "N",
                    "a part of the vehicle in view: the bottom N rows show the same textured "
                    "panel in every image (default 0 = none)");
+  parser.add_value("occluder-swing", "PX",
+                   "the occluder swings sideways by up to PX pixels: a leg or an arm moving in "
+                   "view (default 0 = fixed; needs --occluder-rows)");
+  parser.add_value("occluder-swing-hz", "HZ", "frequency of the occluder's swing (default 0.5)");
   parser.add_value("low-texture", "F",
                    "fraction of surfaces with a faint texture only (default 0)");
   parser.add_value("texture-contrast", "C", "texture contrast factor (default 1)");
@@ -147,6 +151,8 @@ int sim_command(const std::vector<std::string>& args) {
     o.rolling_shutter_readout_s = parser.get_double("rolling-shutter-ms", 0.0) * 1e-3;
     o.supersample = static_cast<int>(parser.get_int("supersample", o.supersample));
     o.occluder_rows = static_cast<int>(parser.get_int("occluder-rows", o.occluder_rows));
+    o.occluder_swing_px = parser.get_double("occluder-swing", o.occluder_swing_px);
+    o.occluder_swing_hz = parser.get_double("occluder-swing-hz", o.occluder_swing_hz);
     o.low_texture_fraction = parser.get_double("low-texture", o.low_texture_fraction);
     o.texture_contrast = parser.get_double("texture-contrast", o.texture_contrast);
     o.num_boxes = static_cast<int>(parser.get_int("boxes", o.num_boxes));

@@ -101,6 +101,14 @@ std::vector<std::string> SimOptions::validate() const {
   require(occluder_rows >= 0 && occluder_rows <= camera.height / 2,
           "occluder_rows must be in [0, " + std::to_string(camera.height / 2) +
               "] px (half the image height)");
+  require(finite(occluder_swing_px) && occluder_swing_px >= 0.0 &&
+              occluder_swing_px <= camera.width / 2,
+          "occluder_swing_px must be in [0, " + std::to_string(camera.width / 2) +
+              "] px (half the image width)");
+  require(occluder_swing_px == 0.0 || occluder_rows > 0,
+          "occluder_swing_px needs an occluder (occluder_rows > 0)");
+  require(finite(occluder_swing_hz) && occluder_swing_hz > 0.0 && occluder_swing_hz <= 10.0,
+          "occluder_swing_hz must be in (0, 10] Hz");
   require(png_compression >= 0 && png_compression <= 9, "png_compression must be in [0, 9]");
   return errors;
 }

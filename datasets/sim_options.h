@@ -74,6 +74,11 @@ struct SimOptions {
   /// occluder_rows rows of every image show the same textured panel instead of the room [px];
   /// 0 = none. A tracker mask (`tracker.mask`) keeps features off it.
   int occluder_rows = 0;
+  /// The panel swings sideways: its texture is shifted by occluder_swing_px * sin(2 pi
+  /// occluder_swing_hz t) pixels (wrapping around), t the frame's time since the start: a leg
+  /// or an arm that moves in view, whose corners move unlike the scene's [px]; 0 = fixed.
+  double occluder_swing_px = 0.0;
+  double occluder_swing_hz = 0.5;  ///< [Hz]
 
   /// Error strings (empty when valid), each naming the offending field.
   std::vector<std::string> validate() const;

@@ -290,19 +290,35 @@ cv::Mat Simulator::render_frame(std::size_t index) const {
     image = renderer_->to_image(acc, gain, sigma, noise_seed);
   }
   if (!occluder_.empty()) {
-    // The panel moves with the camera: the same pixels in every frame, under the frame's gain
-    // and its own pixel noise.
+    // The panel moves with the camera: the same pixels in every frame (or, swinging, shifted
+    // sideways by the frame's swing, interpolated), under the frame's gain and its own noise.
     SimRandom noise(noise_seed, kStreamOccluder);
     const int top = image.rows - occluder_.rows;
+    const int cols = occluder_.cols;
+    const double swing = occluder_swing_px(index);
+    const double shift = swing - std::floor(swing / cols) * cols;  // in [0, cols)
+    const int whole = static_cast<int>(std::floor(shift));
+    const float frac = static_cast<float>(shift - whole);
     for (int v = 0; v < occluder_.rows; ++v) {
-      for (int u = 0; u < occluder_.cols; ++u) {
-        const double value = gain * occluder_.at<float>(v, u) + sigma * noise.normal();
+      const float* row = occluder_.ptr<float>(v);
+      for (int u = 0; u < cols; ++u) {
+        // The texture at u - shift: between columns u - whole - 1 and u - whole, wrapping.
+        const int a = ((u - whole) % cols + cols) % cols;
+        const int b = (a + cols - 1) % cols;
+        const float texel = frac == 0.0f ? row[a] : (1.0f - frac) * row[a] + frac * row[b];
+        const double value = gain * texel + sigma * noise.normal();
         image.at<std::uint8_t>(top + v, u) =
             static_cast<std::uint8_t>(std::clamp(std::lround(value), 0L, 255L));
       }
     }
   }
   return image;
+}
+
+double Simulator::occluder_swing_px(std::size_t index) const {
+  if (options_.occluder_swing_px == 0.0) return 0.0;
+  const double t = seconds_since_start(frames_.at(index).capture_ns);
+  return options_.occluder_swing_px * std::sin(2.0 * M_PI * options_.occluder_swing_hz * t);
 }
 
 bool Simulator::occluded(const Eigen::Vector2d& uv) const {
@@ -419,6 +435,8 @@ void Simulator::write(const std::string& output_dir,
         << "rolling_shutter_readout_s: " << num(o.rolling_shutter_readout_s) << "\n"
         << "supersample: " << o.supersample << "\n"
         << "occluder_rows: " << o.occluder_rows << "\n"
+        << "occluder_swing_px: " << num(o.occluder_swing_px) << "\n"
+        << "occluder_swing_hz: " << num(o.occluder_swing_hz) << "\n"
         << "texel_size_m: " << num(o.texel_size_m) << "\n"
         << "texture_contrast: " << num(o.texture_contrast) << "\n"
         << "low_texture_fraction: " << num(o.low_texture_fraction) << "\n"

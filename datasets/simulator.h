@@ -127,6 +127,9 @@ class Simulator {
 
   /// Whether pixel uv lies on the occluder panel (the bottom occluder_rows rows).
   bool occluded(const Eigen::Vector2d& uv) const;
+  /// How far the occluder panel's texture is shifted right in frame `index` [px] (0 unless it
+  /// swings).
+  double occluder_swing_px(std::size_t index) const;
 
   /// Writes the EuRoC/ASL folder (see datasets/SIMULATOR.md) under output_dir, creating it.
   /// progress(done, total) is called after each image. Throws InputError kMissingPath if a

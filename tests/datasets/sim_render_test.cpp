@@ -317,5 +317,52 @@ TEST(SimRender, TheOccluderStaysInTheBottomRowsAndHidesTheRoom) {
   EXPECT_EQ(bad.validate()[0], "occluder_rows must be in [0, 240] px (half the image height)");
 }
 
+// A swinging occluder: frame k's panel is frame 0's shifted right by A sin(2 pi f t_k), the
+// same pixels wrapping around; above it the room as with a fixed panel.
+TEST(SimRender, ASwingingOccluderShiftsItsPanelSideways) {
+  SimOptions fixed = small_noise_free_room();
+  fixed.occluder_rows = 60;
+  SimOptions swinging = fixed;
+  swinging.occluder_swing_px = 30.0;
+  swinging.occluder_swing_hz = 1.0;
+  const Simulator still(fixed), moving(swinging);
+  const cv::Rect panel(0, 420, 752, 60), room(0, 0, 752, 420);
+  // 20 Hz frames: frame 2 is at 0.1 s (30 sin(0.2 pi) px), 5 at 0.25 s (30 px), 15 at 0.75 s
+  // (-30 px).
+  EXPECT_EQ(moving.occluder_swing_px(0), 0.0);
+  EXPECT_NEAR(moving.occluder_swing_px(2), 30.0 * std::sin(0.2 * M_PI), 1e-9);
+  EXPECT_NEAR(moving.occluder_swing_px(5), 30.0, 1e-9);
+  EXPECT_NEAR(moving.occluder_swing_px(15), -30.0, 1e-9);
+  EXPECT_EQ(still.occluder_swing_px(10), 0.0);
+  const cv::Mat first = moving.render_frame(0);
+  EXPECT_EQ(cv::norm(first(panel), still.render_frame(0)(panel), cv::NORM_INF), 0.0);
+  cv::Mat reference;
+  first(panel).convertTo(reference, CV_32F);
+  for (const std::size_t k : {std::size_t{2}, std::size_t{5}, std::size_t{15}}) {
+    const cv::Mat frame = moving.render_frame(k);
+    EXPECT_EQ(cv::norm(frame(room), still.render_frame(k)(room), cv::NORM_INF), 0.0) << k;
+    cv::Mat shifted;
+    frame(panel).convertTo(shifted, CV_32F);
+    const cv::Point2d shift = cv::phaseCorrelate(reference, shifted);
+    EXPECT_NEAR(shift.x, moving.occluder_swing_px(k), 0.15) << k;
+    EXPECT_NEAR(shift.y, 0.0, 0.05) << k;
+  }
+  // Still the same rows for the truth.
+  EXPECT_FALSE(moving.landmark_at_pixel(10, Eigen::Vector2d(300.0, 450.0)).has_value());
+
+  SimOptions bad = fixed;
+  bad.occluder_swing_px = 377.0;
+  ASSERT_EQ(bad.validate().size(), 1u);
+  EXPECT_EQ(bad.validate()[0], "occluder_swing_px must be in [0, 376] px (half the image width)");
+  bad = small_noise_free_room();
+  bad.occluder_swing_px = 10.0;
+  ASSERT_EQ(bad.validate().size(), 1u);
+  EXPECT_EQ(bad.validate()[0], "occluder_swing_px needs an occluder (occluder_rows > 0)");
+  bad = fixed;
+  bad.occluder_swing_hz = 0.0;
+  ASSERT_EQ(bad.validate().size(), 1u);
+  EXPECT_EQ(bad.validate()[0], "occluder_swing_hz must be in (0, 10] Hz");
+}
+
 }  // namespace
 }  // namespace vins::datasets
