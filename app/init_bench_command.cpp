@@ -578,6 +578,10 @@ int init_bench_command(const std::vector<std::string>& args) {
     json.set("config", parser.get("config"));
     json.set("tracker_mask",
              cfg.tracker_mask.file.empty() ? JsonValue() : JsonValue(cfg.tracker_mask.file));
+    json.set("tracker_mask_ignores",
+             cfg.tracker_mask.file.empty()
+                 ? JsonValue()
+                 : JsonValue(config::mask_ignores_name(cfg.tracker_mask.ignores)));
     json.set("window_step_s", step_s);
     json.set("window_keyframes", nkf);
     json.set("keyframe_interval_s", base.keyframe_interval_s);

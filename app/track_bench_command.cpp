@@ -136,6 +136,10 @@ int track_bench_command(const std::vector<std::string>& args) {
     json.set("tracker_mask", cfg && !cfg->tracker_mask.file.empty()
                                  ? JsonValue(cfg->tracker_mask.file)
                                  : JsonValue());
+    json.set("tracker_mask_ignores",
+             cfg && !cfg->tracker_mask.file.empty()
+                 ? JsonValue(config::mask_ignores_name(cfg->tracker_mask.ignores))
+                 : JsonValue());
     json.set("track_wall_ms", timing_json(t));
     json.set("track_cpu_ms", timing_json(c));
     JsonValue stages_json = JsonValue::object();

@@ -494,6 +494,18 @@ std::string method_name(initial::InitMethod method) {
   return "unknown";
 }
 
+std::string mask_ignores_name(MaskIgnores ignores) {
+  switch (ignores) {
+    case MaskIgnores::kUnset:
+      return "unset";
+    case MaskIgnores::kBlack:
+      return "black";
+    case MaskIgnores::kWhite:
+      return "white";
+  }
+  return "unknown";
+}
+
 std::vector<std::string> known_keys() {
   Config c;
   KeyLister lister;

@@ -105,4 +105,7 @@ std::vector<std::string> known_keys();
 /// Name of an initializer method as written in the config (drt_tight, drt_loose, sfm).
 std::string method_name(initial::InitMethod method);
 
+/// Name of a tracker.mask_ignores value as written in the config (unset, black, white).
+std::string mask_ignores_name(MaskIgnores ignores);
+
 }  // namespace vins::config

@@ -119,7 +119,8 @@ TEST_F(TrackerMaskCli, NoFeatureIsTrackedOnTheMaskedVehiclePart) {
                            "/config/sim/sim_mono_imu.yaml " + mask_args("mask_black.png", "black"));
   ASSERT_EQ(bench.code, 0) << bench.out;
   EXPECT_GT(json_number(bench.out, "lost_mask"), 0.0) << bench.out;
-  EXPECT_NE(bench.out.find("\"tracker_mask\": \"" + (dir_ / "mask_black.png").string() + "\""),
+  EXPECT_NE(bench.out.find("\"tracker_mask\": \"" + (dir_ / "mask_black.png").string() +
+                           "\",\n  \"tracker_mask_ignores\": \"black\""),
             std::string::npos)
       << bench.out;
 }
@@ -152,7 +153,8 @@ TEST_F(TrackerMaskCli, AMaskThatDoesNotFitStopsTheRunBeforeItStarts) {
       "/config/sim/sim_mono_imu.yaml --dataset " + (dir_ / "seq").string() + " " +
       mask_args("mask_black.png", "black"));
   EXPECT_EQ(init_json.code, 0) << init_json.out;
-  EXPECT_NE(init_json.out.find("\"tracker_mask\": \"" + (dir_ / "mask_black.png").string() + "\""),
+  EXPECT_NE(init_json.out.find("\"tracker_mask\": \"" + (dir_ / "mask_black.png").string() +
+                               "\",\n  \"tracker_mask_ignores\": \"black\""),
             std::string::npos)
       << init_json.out;
   const Result bench =
