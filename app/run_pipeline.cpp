@@ -780,10 +780,21 @@ std::string format_run_summary(const JsonValue& s) {
     out.precision(4);
     const JsonValue* source = eval->find("groundtruth");
     // A bag's reference poses are of the tracked body, not of the IMU: said where they are used.
+    // TUM VI's motion capture often covers the start and the end only: how much is said too.
     const bool body_poses = source != nullptr && fs::path(source->text()).extension() == ".tum";
+    const bool mocap =
+        source != nullptr && fs::path(source->text()).parent_path().filename() == "mocap0";
     out << "ATE           " << (ate ? ate->number() : 0.0) << " m RMSE ("
         << (align ? align->text() : "") << " alignment"
-        << (body_poses ? ", against the poses of " + source->text() : std::string()) << ")\n";
+        << (body_poses ? ", against the poses of " + source->text() : std::string());
+    if (mocap) {
+      const JsonValue* matched = eval->find("matched");
+      const JsonValue* poses = eval->find("est_poses");
+      out << ", against " << source->text() << ": "
+          << static_cast<long long>(matched ? matched->number() : 0.0) << " of "
+          << static_cast<long long>(poses ? poses->number() : 0.0) << " poses matched";
+    }
+    out << ")\n";
   } else if (const JsonValue* err = s.find("evaluation_error")) {
     out << "evaluation    " << err->text() << '\n';
   }

@@ -223,6 +223,10 @@ EurocDataset EurocDataset::open(const std::string& dir) {
   if (fs::exists(gt, ec)) {
     ds.ground_truth_ = read_groundtruth_csv(gt.string());
     ds.reference_path_ = gt.string();
+  } else if (const fs::path mocap = mav0 / "mocap0" / "data.csv"; fs::exists(mocap, ec)) {
+    // TUM VI's ground truth: the IMU's poses from its motion capture (ns, p, q w x y z).
+    ds.reference_poses_ = read_euroc_state_csv_file(mocap.string()).states;
+    ds.reference_path_ = mocap.string();
   } else if (const fs::path tum = fs::path(ds.root_) / "groundtruth.tum"; fs::exists(tum, ec)) {
     TrajectoryFile file = read_tum(tum.string());
     ds.reference_poses_ = std::move(file.states);

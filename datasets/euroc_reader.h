@@ -59,8 +59,10 @@ class EurocDataset {
     return ground_truth_;
   }
   /// Reference poses to evaluate a run against: the ground truth's, or, when the dataset has
-  /// none, those of a TUM file groundtruth.tum beside mav0/ (what `vins bag-to-euroc
-  /// --groundtruth-topic` writes: poses only, no velocities or biases). nullopt without either.
+  /// none, TUM VI's mav0/mocap0/data.csv (the IMU's poses from its motion capture, often at the
+  /// start and end only), or else a TUM file groundtruth.tum beside mav0/ (what `vins
+  /// bag-to-euroc --groundtruth-topic` writes). Poses only, no velocities or biases; nullopt
+  /// without any.
   const std::optional<std::vector<factors::NavState>>& reference_poses() const {
     return ground_truth_ ? ground_truth_ : reference_poses_;
   }
