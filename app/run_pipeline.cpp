@@ -365,7 +365,9 @@ JsonValue run_pipeline(const RunRequest& request) {
                          request.save_track_images ? (out_dir / "tracks").string() : "",
                          usable_pixels);
   }
-  estimator::Estimator estimator(cfg.estimator, cfg.initializer, cfg.imu, T_b_c,
+  estimator::EstimatorOptions estimator_options = cfg.estimator;
+  estimator_options.window.angular_parallax = calib.pixels_follow_angle();
+  estimator::Estimator estimator(estimator_options, cfg.initializer, cfg.imu, T_b_c,
                                  calib.intrinsics[0] * calib.image_scale());
 
   const auto& images = data.images();

@@ -595,7 +595,8 @@ FrameResult Estimator::add_frame_tracking(const frontend::FrameFeatures& frame,
     const Eigen::Matrix3d R_w_ca = window_.at(n - 3).state.q_w_b.toRotationMatrix() * R_b_c;
     const Eigen::Matrix3d R_w_cb = window_.at(n - 2).state.q_w_b.toRotationMatrix() * R_b_c;
     decision = decide_keyframe(
-        features_.parallax(window_.at(n - 3).id, window_.at(n - 2).id, R_w_ca.transpose() * R_w_cb),
+        features_.parallax(window_.at(n - 3).id, window_.at(n - 2).id, R_w_ca.transpose() * R_w_cb,
+                           options_.window.angular_parallax),
         options_.window, focal_length_px_);
   }
 

@@ -69,7 +69,8 @@ void FeatureManager::predict_velocities(const CameraPoses& T_w_c,
   }
 }
 
-ParallaxStats FeatureManager::parallax(FrameId a, FrameId b, const Eigen::Matrix3d& R_ca_cb) const {
+ParallaxStats FeatureManager::parallax(FrameId a, FrameId b, const Eigen::Matrix3d& R_ca_cb,
+                                       bool angular) const {
   ParallaxStats stats;
   double sum = 0.0;
   for (const auto& [id, track] : tracks_) {
@@ -78,8 +79,13 @@ ParallaxStats FeatureManager::parallax(FrameId a, FrameId b, const Eigen::Matrix
     auto ib = track.observations.find(b);
     if (ib == track.observations.end()) continue;
     const Eigen::Vector3d f = R_ca_cb * homogeneous(ib->second.xy);
-    if (f.z() <= 1e-9) continue;
-    sum += (ia->second.xy - f.head<2>() / f.z()).norm();
+    if (angular) {
+      const Eigen::Vector3d ray = homogeneous(ia->second.xy);
+      sum += std::atan2(ray.cross(f).norm(), ray.dot(f));
+    } else {
+      if (f.z() <= 1e-9) continue;
+      sum += (ia->second.xy - f.head<2>() / f.z()).norm();
+    }
     ++stats.common;
   }
   if (stats.common > 0) stats.mean_parallax = sum / stats.common;

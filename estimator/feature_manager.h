@@ -81,7 +81,7 @@ struct CameraRates {
 /// Parallax statistics between two frames over their common tracks.
 struct ParallaxStats {
   int common = 0;              ///< tracks seen in both frames
-  double mean_parallax = 0.0;  ///< mean rotation-compensated parallax [normalized units]
+  double mean_parallax = 0.0;  ///< mean rotation-compensated parallax [normalized units or rad]
 };
 
 /// Owner of all feature tracks in the window.
@@ -97,7 +97,10 @@ class FeatureManager {
   void predict_velocities(const CameraPoses& T_w_c, const std::map<FrameId, CameraRates>& rates);
 
   /// Rotation-compensated parallax between frames a and b; R_ca_cb rotates b's rays into a.
-  ParallaxStats parallax(FrameId a, FrameId b, const Eigen::Matrix3d& R_ca_cb) const;
+  /// On the normalized plane (a pinhole's pixels), or with `angular` as the angle between the
+  /// rays [rad] (a fisheye's pixels, which follow the angle).
+  ParallaxStats parallax(FrameId a, FrameId b, const Eigen::Matrix3d& R_ca_cb,
+                         bool angular = false) const;
 
   /// Removes a frame's observations; re-anchors tracks whose anchor it was (poses may miss it:
   /// then re-anchored tracks lose their depth). Tracks left without observations are erased;

@@ -54,6 +54,14 @@ struct CameraCalibration {
   ProjectionModel projection = ProjectionModel::kPinhole;
   double xi = 0.0;  ///< omni: the mirror parameter, in [0, 10]; 0 for the pinhole
 
+  /// Whether pixel distances follow the angle between rays (an equidistant fisheye: r = f theta,
+  /// to first order; an omni camera) rather than the normalized plane (a pinhole: r = f tan
+  /// theta). The window's parallax is measured the way the image shows it.
+  bool pixels_follow_angle() const {
+    return projection == ProjectionModel::kOmni ||
+           distortion_model == DistortionModel::kEquidistant;
+  }
+
   /// Pixels per unit of the normalized plane at the image centre: 1 for a pinhole, 1 / (1 + xi)
   /// for omni (whose fu, fv count on the plane of the sphere's projection), times fu or fv.
   double image_scale() const {

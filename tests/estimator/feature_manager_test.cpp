@@ -85,6 +85,31 @@ TEST(FeatureManager, ParallaxOfSidewaysTranslationMatchesDepth) {
   EXPECT_NEAR(fm.parallax(0, 1, Eigen::Matrix3d::Identity()).mean_parallax, 0.02, 1e-12);
 }
 
+// A fisheye's pixels follow the angle: 80 deg off the axis, the plane's parallax is 1 / cos (5.8)
+// times the angle the ray turned for a motion across it (1 / cos^2, 33, in the radial
+// direction), and the angular measure is that angle; on the axis both agree.
+TEST(FeatureManager, AngularParallaxIsTheAngleBetweenTheRays) {
+  const double off = 80.0 * M_PI / 180.0;
+  const std::vector<Eigen::Vector3d> pts{{5.0 * std::sin(off), 0.0, 5.0 * std::cos(off)},
+                                         {0.0, 0.0, 5.0}};
+  FeatureManager fm;
+  const Eigen::Isometry3d b = pose({0.0, 0.1, 0.0}, Eigen::Vector3d::Zero());  // across both rays
+  fm.add_frame(0, frame_of(0, Eigen::Isometry3d::Identity(), {pts[0]}));
+  fm.add_frame(1, frame_of(1, b, {pts[0]}));
+  fm.add_frame(2, frame_of(2, Eigen::Isometry3d::Identity(), {pts[1]}, 1));
+  fm.add_frame(3, frame_of(3, b, {pts[1]}, 1));
+  const Eigen::Vector3d ray_b = pts[0] - b.translation();
+  const double angle = std::acos(pts[0].normalized().dot(ray_b.normalized()));
+  const ParallaxStats angular = fm.parallax(0, 1, Eigen::Matrix3d::Identity(), true);
+  EXPECT_EQ(angular.common, 1);
+  EXPECT_NEAR(angular.mean_parallax, angle, 1e-12);
+  const double plane = fm.parallax(0, 1, Eigen::Matrix3d::Identity()).mean_parallax;
+  EXPECT_NEAR(plane / angle, 1.0 / std::cos(off), 0.01);  // across the ray: 1 / cos
+  // Along the axis: 0.1 / 5 both ways, to first order.
+  EXPECT_NEAR(fm.parallax(2, 3, Eigen::Matrix3d::Identity(), true).mean_parallax, 0.02, 1e-5);
+  EXPECT_NEAR(fm.parallax(2, 3, Eigen::Matrix3d::Identity()).mean_parallax, 0.02, 1e-12);
+}
+
 TEST(FeatureManager, TriangulatesExactObservations) {
   const auto pts = random_points(40, 3);
   CameraPoses poses;
