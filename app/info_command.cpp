@@ -39,6 +39,18 @@ double median_spacing_s(const std::vector<T>& items, Stamp stamp) {
   return seconds(d[d.size() / 2]);
 }
 
+/// A stream's count (under count_key), first stamp, span and measured rate (null below two).
+template <typename T, typename Stamp>
+JsonValue stream_json(const char* count_key, const std::vector<T>& items, Stamp stamp) {
+  JsonValue j = JsonValue::object();
+  j.set(count_key, static_cast<unsigned long long>(items.size()));
+  j.set("first_t_ns", static_cast<long long>(stamp(items.front())));
+  j.set("span_s", seconds(stamp(items.back()) - stamp(items.front())));
+  const double dt = median_spacing_s(items, stamp);
+  j.set("measured_rate_hz", dt > 0.0 ? JsonValue(1.0 / dt) : JsonValue());
+  return j;
+}
+
 std::string fmt(const char* format, double value) {
   char buf[64];
   std::snprintf(buf, sizeof(buf), format, value);
@@ -77,12 +89,7 @@ JsonValue describe(const datasets::EurocDataset& data, bool images_checked, doub
              Eigen::AngleAxisd(cam.T_b_c.linear()).angle() * factors::kRadToDeg);
   j.set("camera", camera);
 
-  JsonValue im = JsonValue::object();
-  im.set("count", static_cast<unsigned long long>(images.size()));
-  im.set("first_t_ns", static_cast<long long>(images.front().t_ns));
-  im.set("span_s", seconds(images.back().t_ns - images.front().t_ns));
-  const double image_dt = median_spacing_s(images, image_t);
-  im.set("measured_rate_hz", image_dt > 0.0 ? JsonValue(1.0 / image_dt) : JsonValue());
+  JsonValue im = stream_json("count", images, image_t);
   im.set("gaps", report.camera_gaps);
   im.set("longest_gap_s", report.longest_camera_gap_s);
   if (report.camera_gaps > 0) im.set("longest_gap_line", report.longest_camera_gap_line);
@@ -91,12 +98,7 @@ JsonValue describe(const datasets::EurocDataset& data, bool images_checked, doub
   im.set("checked", images_checked);
   j.set("images", im);
 
-  JsonValue m = JsonValue::object();
-  m.set("samples", static_cast<unsigned long long>(imu.size()));
-  m.set("first_t_ns", static_cast<long long>(imu.front().t_ns));
-  m.set("span_s", seconds(imu.back().t_ns - imu.front().t_ns));
-  const double imu_dt = median_spacing_s(imu, imu_t);
-  m.set("measured_rate_hz", imu_dt > 0.0 ? JsonValue(1.0 / imu_dt) : JsonValue());
+  JsonValue m = stream_json("samples", imu, imu_t);
   m.set("rate_hz", data.imu_sensor().rate_hz);
   const factors::ImuNoiseOptions& n = data.imu_sensor().noise;
   m.set("gyroscope_noise_density", n.gyr_n);

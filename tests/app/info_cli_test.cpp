@@ -56,14 +56,18 @@ class InfoSimCli : public ::testing::Test {
   }
   void TearDown() override { fs::remove_all(dir_); }
 
-  /// Rewrites cam0/data.csv without the rows listed (1-based data rows).
-  void drop_image_rows(const std::vector<int>& rows) {
-    const fs::path csv = dir_ / "seq" / "mav0" / "cam0" / "data.csv";
-    std::ifstream in(csv);
+  static std::vector<std::string> lines_of(const fs::path& file) {
+    std::ifstream in(file);
     std::vector<std::string> lines;
     std::string line;
     while (std::getline(in, line)) lines.push_back(line);
-    in.close();
+    return lines;
+  }
+
+  /// Rewrites cam0/data.csv without the rows listed (1-based data rows).
+  void drop_image_rows(const std::vector<int>& rows) {
+    const fs::path csv = dir_ / "seq" / "mav0" / "cam0" / "data.csv";
+    const std::vector<std::string> lines = lines_of(csv);
     std::ofstream out(csv);
     int data_row = 0;
     for (const std::string& l : lines) {
@@ -107,11 +111,7 @@ TEST_F(InfoSimCli, GroundTruthGapsAndJson) {
 // An IMU gap over imu.max_gap_s is run's error (exit 18); a config that accepts it passes.
 TEST_F(InfoSimCli, AnImuGapIsCheckedAgainstTheConfigsLimit) {
   const fs::path csv = dir_ / "seq" / "mav0" / "imu0" / "data.csv";
-  std::ifstream in(csv);
-  std::vector<std::string> lines;
-  std::string line;
-  while (std::getline(in, line)) lines.push_back(line);
-  in.close();
+  const std::vector<std::string> lines = lines_of(csv);
   std::ofstream out(csv);
   for (std::size_t i = 0; i < lines.size(); ++i) {
     if (i >= 101 && i < 119) continue;  // 18 samples: a 0.095 s gap before line 102

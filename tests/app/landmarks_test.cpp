@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "app/evaluation.h"
+#include "app/pipeline_test_util.h"
 #include "app/run_pipeline.h"
 #include "config/config.h"
 #include "datasets/simulator.h"
@@ -156,14 +157,24 @@ LandmarkErrors landmark_errors(const datasets::Simulator& sim, const fs::path& r
   return out;
 }
 
+/// figure8, seed 1, of the given length.
+datasets::SimOptions figure8(double duration_s) {
+  datasets::SimOptions o;
+  o.trajectory = "figure8";
+  o.duration_s = duration_s;
+  o.seed = 1;
+  return o;
+}
+
+/// Writes the sequence into a fresh dir/data.
+void write_fresh(const datasets::Simulator& sim, const fs::path& dir) {
+  fs::remove_all(dir);
+  sim.write((dir / "data").string());
+}
+
 RunRequest landmark_request(const fs::path& dir) {
-  RunRequest request;
-  request.config =
-      config::load_config(std::string(VINS_SOURCE_DIR) + "/config/sim/sim_mono_imu.yaml");
+  RunRequest request = vins::test::sim_config_request((dir / "data").string());
   request.config.output.write_landmarks = true;
-  request.dataset_dir = (dir / "data").string();
-  request.show_progress = false;
-  request.evaluate = false;
   request.save_tracks = true;
   return request;
 }
@@ -171,13 +182,8 @@ RunRequest landmark_request(const fs::path& dir) {
 TEST(Landmarks, PointsLieOnTheSimulatedSurfaces) {
   const fs::path dir =
       fs::temp_directory_path() / ("vins_landmarks_test_" + std::to_string(getpid()));
-  fs::remove_all(dir);
-  datasets::SimOptions o;
-  o.trajectory = "figure8";
-  o.duration_s = 10.0;
-  o.seed = 1;
-  const datasets::Simulator sim(o);
-  sim.write((dir / "data").string());
+  const datasets::Simulator sim(figure8(10.0));
+  write_fresh(sim, dir);
   RunRequest request = landmark_request(dir);
   request.output_dir = (dir / "run").string();
   const JsonValue summary = run_pipeline(request);
@@ -210,27 +216,11 @@ TEST(Landmarks, PointsLieOnTheSimulatedSurfaces) {
 TEST(Landmarks, AfterAResetThePointsStayInTheOutputFrame) {
   const fs::path dir =
       fs::temp_directory_path() / ("vins_landmarks_reset_" + std::to_string(getpid()));
-  fs::remove_all(dir);
-  datasets::SimOptions o;
-  o.trajectory = "figure8";
-  o.duration_s = 16.0;
-  o.seed = 1;
-  const datasets::Simulator sim(o);
-  sim.write((dir / "data").string());
-  RunRequest request = landmark_request(dir);
-  const std::int64_t t0 = sim.frames().front().stamp_ns;
-  request.replace_observations = [t0](const frontend::FrameFeatures& f) {
-    const double t = static_cast<double>(f.t_ns - t0) * 1e-9;
-    if (t < 8.0 || t >= 9.6) return f;
-    frontend::FrameFeatures blind;
-    blind.t_ns = f.t_ns;
-    return blind;
-  };
-  request.output_dir = (dir / "continued").string();
-  const JsonValue continued = run_pipeline(request);
-  request.config.estimator.failure.continue_after_reset = false;
-  request.output_dir = (dir / "restarted").string();
-  const JsonValue restarted = run_pipeline(request);
+  const datasets::Simulator sim(figure8(16.0));
+  write_fresh(sim, dir);
+  const vins::test::BlindResetRuns runs =
+      vins::test::run_blind_reset(landmark_request(dir), sim.frames().front().stamp_ns, dir);
+  const JsonValue& continued = runs.continued;
   ASSERT_EQ(continued.find("resets")->size(), 1u);
   ASSERT_TRUE(continued.find("resets")->at(0).find("continued")->boolean());
 

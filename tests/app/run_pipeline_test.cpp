@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "app/evaluation.h"
+#include "app/pipeline_test_util.h"
 #include "app/run_pipeline.h"
 #include "config/config.h"
 #include "datasets/csv.h"
@@ -44,13 +45,7 @@ RunRequest simulated_request(const fs::path& dir, const std::string& trajectory,
   o.seed = seed;
   o.rolling_shutter_readout_s = rolling_shutter_readout_s;
   datasets::Simulator(o).write((dir / "data").string());
-  RunRequest request;
-  request.config =
-      config::load_config(std::string(VINS_SOURCE_DIR) + "/config/sim/sim_mono_imu.yaml");
-  request.dataset_dir = (dir / "data").string();
-  request.show_progress = false;
-  request.evaluate = false;
-  return request;
+  return vins::test::sim_config_request((dir / "data").string());
 }
 
 TEST(RunPipeline, ReplacedObservationsAreWhatTheEstimatorSees) {
@@ -234,18 +229,10 @@ TEST(RunPipeline, TheTrajectoryContinuesAcrossAReset) {
   RunRequest request = simulated_request(dir, "figure8", 1, 16.0);
   request.evaluate = true;
   const std::int64_t t0 = datasets::EurocDataset::open(request.dataset_dir).images().front().t_ns;
-  request.replace_observations = [t0](const frontend::FrameFeatures& f) {
-    const double t = static_cast<double>(f.t_ns - t0) * 1e-9;
-    if (t < 8.0 || t >= 9.6) return f;
-    frontend::FrameFeatures blind;
-    blind.t_ns = f.t_ns;
-    return blind;
-  };
-  request.output_dir = (dir / "continued").string();
-  const JsonValue continued = run_pipeline(request);
-  request.config.estimator.failure.continue_after_reset = false;
-  request.output_dir = (dir / "restarted").string();
-  const JsonValue restarted = run_pipeline(request);
+  const vins::test::BlindResetRuns runs = vins::test::run_blind_reset(request, t0, dir);
+  request.replace_observations = vins::test::blind_between(t0, 8.0, 9.6);  // the runs below
+  const JsonValue& continued = runs.continued;
+  const JsonValue& restarted = runs.restarted;
 
   ASSERT_EQ(continued.find("resets")->size(), 1u);
   const JsonValue& reset = continued.find("resets")->at(0);
