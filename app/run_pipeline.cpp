@@ -366,7 +366,7 @@ JsonValue run_pipeline(const RunRequest& request) {
                          usable_pixels);
   }
   estimator::EstimatorOptions estimator_options = cfg.estimator;
-  estimator_options.window.angular_parallax = calib.pixels_follow_angle();
+  estimator_options.pixels_follow_angle = calib.pixels_follow_angle();
   estimator::Estimator estimator(estimator_options, cfg.initializer, cfg.imu, T_b_c,
                                  calib.intrinsics[0] * calib.image_scale());
 

@@ -596,7 +596,7 @@ FrameResult Estimator::add_frame_tracking(const frontend::FrameFeatures& frame,
     const Eigen::Matrix3d R_w_cb = window_.at(n - 2).state.q_w_b.toRotationMatrix() * R_b_c;
     decision = decide_keyframe(
         features_.parallax(window_.at(n - 3).id, window_.at(n - 2).id, R_w_ca.transpose() * R_w_cb,
-                           options_.window.angular_parallax),
+                           options_.pixels_follow_angle),
         options_.window, focal_length_px_);
   }
 
@@ -930,7 +930,7 @@ SolveReport Estimator::solve_and_clean() {
                               options_.solver.repropagate_gyr_bias_change);
   features_.remove_outliers(window_.camera_poses(calib_.T_b_c),
                             options_.solver.outlier_reprojection_px / focal_length_px_,
-                            tri.min_depth_m);
+                            tri.min_depth_m, options_.pixels_follow_angle);
   return report;
 }
 

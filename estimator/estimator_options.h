@@ -15,10 +15,6 @@ struct WindowOptions {
   int window_size = 10;                ///< keyframes in the window
   double keyframe_parallax_px = 10.0;  ///< mean parallax that makes a keyframe [px]
   int min_tracked_for_keyframe = 50;   ///< fewer tracked features than this makes a keyframe
-  /// Measure the parallax as the angle between the rays, not on the normalized plane. Not a
-  /// config key: set from the camera (frontend::CameraCalibration::pixels_follow_angle), since
-  /// on a fisheye the plane's distances grow without bound towards 90 deg off the axis.
-  bool angular_parallax = false;
 };
 
 struct SolverOptions {
@@ -108,6 +104,12 @@ struct EstimatorOptions {
   FailureOptions failure;
   CalibrationOptions calibration;
   TriangulationOptions triangulation;
+  /// The camera's pixels follow the angle off the axis (a fisheye, an omni camera), not the
+  /// normalized plane (a pinhole): the keyframe parallax, the reprojection residuals' weights
+  /// and the outlier test then measure angles (angular_metric), since the plane's distances grow
+  /// without bound towards 90 deg. Not a config key: set from the camera
+  /// (frontend::CameraCalibration::pixels_follow_angle).
+  bool pixels_follow_angle = false;
 
   /// Error strings (empty when valid), each naming the offending field.
   std::vector<std::string> validate() const;

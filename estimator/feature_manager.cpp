@@ -142,6 +142,14 @@ std::optional<Landmark> FeatureManager::landmark(const Track& track,
                   track.last_t_ns};
 }
 
+Eigen::Matrix2d angular_metric(const Eigen::Vector2d& xy) {
+  const double rho = xy.norm();
+  if (rho < 1e-9) return Eigen::Matrix2d::Identity();
+  const Eigen::Vector2d radial = xy / rho;
+  const Eigen::Matrix2d along = radial * radial.transpose();
+  return along / (1.0 + rho * rho) + (std::atan(rho) / rho) * (Eigen::Matrix2d::Identity() - along);
+}
+
 bool triangulate_point(const std::vector<Eigen::Vector2d>& xy,
                        const std::vector<Eigen::Isometry3d>& T_w_c, Eigen::Vector3d* p_w) {
   if (xy.size() < 2 || xy.size() != T_w_c.size()) return false;
@@ -219,7 +227,8 @@ Eigen::Vector3d FeatureManager::world_point(const Track& track, const CameraPose
   return T_w_c.at(track.anchor()) * p_c;
 }
 
-double FeatureManager::reprojection_error(const Track& track, const CameraPoses& T_w_c) const {
+double FeatureManager::reprojection_error(const Track& track, const CameraPoses& T_w_c,
+                                          bool angular) const {
   const Eigen::Vector3d p_w = world_point(track, T_w_c);
   double sum = 0.0;
   int n = 0;
@@ -228,14 +237,16 @@ double FeatureManager::reprojection_error(const Track& track, const CameraPoses&
     if (pose == T_w_c.end()) continue;
     const Eigen::Vector3d p_c = pose->second.inverse() * p_w;
     if (p_c.z() <= 1e-9) return std::numeric_limits<double>::infinity();
-    sum += (p_c.head<2>() / p_c.z() - obs.at_frame()).norm();
+    const Eigen::Vector2d error = p_c.head<2>() / p_c.z() - obs.at_frame();
+    sum += angular ? (angular_metric(obs.at_frame()) * error).norm() : error.norm();
     ++n;
   }
   return n > 0 ? sum / n : 0.0;
 }
 
 std::vector<std::uint64_t> FeatureManager::remove_outliers(const CameraPoses& T_w_c,
-                                                           double max_error, double min_depth_m) {
+                                                           double max_error, double min_depth_m,
+                                                           bool angular) {
   std::vector<std::uint64_t> removed;
   for (auto it = tracks_.begin(); it != tracks_.end();) {
     const Track& track = it->second;
@@ -244,7 +255,7 @@ std::vector<std::uint64_t> FeatureManager::remove_outliers(const CameraPoses& T_
       continue;
     }
     const bool bad_depth = !(track.inv_depth > 0.0) || 1.0 / track.inv_depth < min_depth_m;
-    if (bad_depth || reprojection_error(track, T_w_c) > max_error) {
+    if (bad_depth || reprojection_error(track, T_w_c, angular) > max_error) {
       removed.push_back(it->first);
       it = tracks_.erase(it);
     } else {

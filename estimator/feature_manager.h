@@ -123,12 +123,14 @@ class FeatureManager {
   Eigen::Vector3d world_point(const Track& track, const CameraPoses& T_w_c) const;
 
   /// Erases triangulated tracks whose mean reprojection error exceeds max_error (normalized
-  /// units) or whose depth became non-positive; returns the erased ids.
+  /// units, or rad with `angular`) or whose depth became non-positive; returns the erased ids.
   std::vector<std::uint64_t> remove_outliers(const CameraPoses& T_w_c, double max_error,
-                                             double min_depth_m);
+                                             double min_depth_m, bool angular = false);
 
-  /// Mean reprojection error of a triangulated track over its observations [normalized units].
-  double reprojection_error(const Track& track, const CameraPoses& T_w_c) const;
+  /// Mean reprojection error of a triangulated track over its observations [normalized units;
+  /// with `angular`, each error through angular_metric at its observation, rad].
+  double reprojection_error(const Track& track, const CameraPoses& T_w_c,
+                            bool angular = false) const;
 
   /// Sets the inverse depth of a track (used to write back the solver result).
   void set_inverse_depth(std::uint64_t id, double inv_depth);
@@ -154,6 +156,13 @@ class FeatureManager {
  private:
   std::map<std::uint64_t, Track> tracks_;
 };
+
+/// The derivative of a ray's angle off the axis, as a vector in the image's radial and
+/// tangential directions, with respect to its normalized-plane point xy: 1 / (1 + rho^2)
+/// radially and atan(rho) / rho tangentially (rho = |xy|). Times the focal length it turns a
+/// small normalized-plane error into the pixels of an ideal equidistant fisheye (r = f theta),
+/// as the focal length alone does for a pinhole; the identity on the axis.
+Eigen::Matrix2d angular_metric(const Eigen::Vector2d& xy);
 
 /// Triangulates a point from normalized observations and camera poses T_w_c (DLT via SVD).
 /// Returns false if fewer than two views are given.

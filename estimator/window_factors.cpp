@@ -107,10 +107,15 @@ std::vector<VisualTerm> WindowFactors::visual(const Track& track,
     const auto it = blocks.td_cut_s.find(id);
     return it == blocks.td_cut_s.end() ? td0_s_ : it->second;
   };
-  const Eigen::Matrix2d sqrt_info =
-      (focal_length_px_ / options_.solver.pixel_sigma) * Eigen::Matrix2d::Identity();
+  const double weight = focal_length_px_ / options_.solver.pixel_sigma;
   for (auto it = std::next(track.observations.begin()); it != track.observations.end(); ++it) {
     if (blocks.pose.count(it->first) == 0) continue;
+    // In pixels: the focal length times the plane's error (a pinhole), or times its angle (a
+    // fisheye, whose pixels follow the angle), at the observation.
+    const Eigen::Matrix2d sqrt_info =
+        options_.pixels_follow_angle
+            ? Eigen::Matrix2d(weight * angular_metric(it->second.at_frame()))
+            : Eigen::Matrix2d(weight * Eigen::Matrix2d::Identity());
     VisualTerm term;
     term.track_id = track.id;
     term.anchor = anchor;

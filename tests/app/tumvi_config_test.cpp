@@ -93,9 +93,10 @@ TEST(TumViConfig, RunsOnATumViLikeRecordingAndEvaluatesAgainstMocap) {
   const double ate = json_number(summary, "ate_rmse_m");
   std::printf("TUM VI rig, figure8 20 s: ATE %.2f cm against mocap0\n", 100.0 * ate);
   EXPECT_GT(ate, 0.0);
-  EXPECT_LT(ate, 0.012);
-  // The fisheye's parallax is measured as an angle: on the normalized plane the rays near 90 deg
-  // made almost every frame a keyframe (this run: ATE 1.2 cm; 546 of 601 frames on 30 s).
+  EXPECT_LT(ate, 0.008);
+  // The fisheye's parallax, residuals and outlier test measure angles: on the normalized plane the
+  // rays near 90 deg made almost every frame a keyframe (this run: ATE 1.2 cm; 546 of 601 frames
+  // on 30 s).
   const double keyframes = json_number(summary, "keyframes");
   std::printf("%.0f keyframes of 401 frames\n", keyframes);
   EXPECT_LT(keyframes, 150.0);

@@ -110,6 +110,28 @@ TEST(FeatureManager, AngularParallaxIsTheAngleBetweenTheRays) {
   EXPECT_NEAR(fm.parallax(2, 3, Eigen::Matrix3d::Identity()).mean_parallax, 0.02, 1e-12);
 }
 
+// angular_metric is the derivative of the ideal equidistant image point atan(rho) xy / rho (the
+// ray's angle, as a vector) with respect to the normalized-plane point.
+TEST(FeatureManager, AngularMetricIsTheDerivativeOfTheRaysAngle) {
+  const auto angle_point = [](const Eigen::Vector2d& xy) -> Eigen::Vector2d {
+    const double rho = xy.norm();
+    return rho < 1e-12 ? xy : Eigen::Vector2d(std::atan(rho) / rho * xy);
+  };
+  for (const Eigen::Vector2d xy : {Eigen::Vector2d(0.0, 0.0), Eigen::Vector2d(0.1, -0.05),
+                                   Eigen::Vector2d(1.2, 0.7), Eigen::Vector2d(-4.0, 5.5)}) {
+    const Eigen::Matrix2d m = angular_metric(xy);
+    const double h = 1e-6;
+    for (int k = 0; k < 2; ++k) {
+      const Eigen::Vector2d d = h * Eigen::Vector2d::Unit(k);
+      const Eigen::Vector2d numeric = (angle_point(xy + d) - angle_point(xy - d)) / (2.0 * h);
+      EXPECT_LT((m.col(k) - numeric).norm(), 1e-7) << xy.transpose() << " column " << k;
+    }
+  }
+  // 80 deg off the axis a radial error counts cos^2 (0.03) of what the plane says.
+  const Eigen::Vector2d far(std::tan(80.0 * M_PI / 180.0), 0.0);
+  EXPECT_NEAR(angular_metric(far)(0, 0), std::pow(std::cos(80.0 * M_PI / 180.0), 2), 1e-12);
+}
+
 TEST(FeatureManager, TriangulatesExactObservations) {
   const auto pts = random_points(40, 3);
   CameraPoses poses;
