@@ -110,6 +110,36 @@ double alignment_extent(const std::vector<Eigen::Vector3d>& p, Alignment align) 
   return std::sqrt(std::max(0.0, eigenvalues(0) + eigenvalues(1)));
 }
 
+/// The estimate's poses within the ground truth's covered spans (widened by the tolerance).
+std::size_t poses_within(const std::vector<CoveredSpan>& spans,
+                         const std::vector<factors::NavState>& est, std::int64_t tolerance_ns) {
+  std::size_t n = 0, s = 0;
+  for (const factors::NavState& e : est) {
+    while (s < spans.size() && spans[s].last_ns + tolerance_ns < e.t_ns) ++s;
+    if (s < spans.size() && spans[s].first_ns - tolerance_ns <= e.t_ns) ++n;
+  }
+  return n;
+}
+
+/// The longest hole of the ground truth within the estimate's time span, as a hint; empty when
+/// there is none.
+std::string hole_hint(const std::vector<CoveredSpan>& spans,
+                      const std::vector<factors::NavState>& est) {
+  double longest = 0.0;
+  std::string hint;
+  for (std::size_t k = 1; k < spans.size(); ++k) {
+    const std::int64_t from = spans[k - 1].last_ns, to = spans[k].first_ns;
+    if (to < est.front().t_ns || from > est.back().t_ns) continue;
+    if (seconds(to - from) > longest) {
+      longest = seconds(to - from);
+      hint = "the estimate's poses fall where the ground truth has none: it has a hole of " +
+             fmt("%.3f", longest) + " s from " + fmt("%.3f", seconds(from)) + " to " +
+             fmt("%.3f", seconds(to)) + " s";
+    }
+  }
+  return hint;
+}
+
 void relative_pose(const Eigen::Vector3d& p_i, const Eigen::Quaterniond& q_i,
                    const Eigen::Vector3d& p_j, const Eigen::Quaterniond& q_j, Eigen::Vector3d& p,
                    Eigen::Quaterniond& q) {
@@ -324,6 +354,28 @@ Similarity3 align_points(const std::vector<Eigen::Vector3d>& src,
   return Similarity3{};
 }
 
+std::vector<CoveredSpan> covered_spans(const std::vector<factors::NavState>& poses) {
+  std::vector<CoveredSpan> spans;
+  if (poses.empty()) return spans;
+  std::vector<std::int64_t> steps;
+  for (std::size_t i = 1; i < poses.size(); ++i) steps.push_back(poses[i].t_ns - poses[i - 1].t_ns);
+  std::int64_t hole_ns = 500000000;  // 0.5 s
+  if (!steps.empty()) {
+    std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2),
+                     steps.end());
+    hole_ns = std::max(hole_ns, 10 * steps[steps.size() / 2]);
+  }
+  spans.push_back(CoveredSpan{poses.front().t_ns, poses.front().t_ns});
+  for (std::size_t i = 1; i < poses.size(); ++i) {
+    if (poses[i].t_ns - poses[i - 1].t_ns > hole_ns) {
+      spans.push_back(CoveredSpan{poses[i].t_ns, poses[i].t_ns});
+    } else {
+      spans.back().last_ns = poses[i].t_ns;
+    }
+  }
+  return spans;
+}
+
 Association associate(const std::vector<factors::NavState>& gt,
                       const std::vector<factors::NavState>& est, double max_dt_s) {
   Association result;
@@ -416,7 +468,12 @@ EvalResult evaluate(const std::vector<factors::NavState>& gt,
   const Association assoc = associate(gt, est, options.max_dt_s);
   r.matched = assoc.gt_index.size();
   r.max_abs_dt_s = assoc.max_abs_dt_s;
-  const std::size_t smaller = std::min(gt.size(), est.size());
+  // The fraction is of the estimate's poses where the ground truth has poses: a motion capture
+  // with holes (TUM VI's) matches only those.
+  const std::vector<CoveredSpan> spans = covered_spans(gt);
+  const std::size_t comparable = poses_within(
+      spans, est, static_cast<std::int64_t>(std::llround(std::min(options.max_dt_s, 9e9) * 1e9)));
+  const std::size_t smaller = std::min(gt.size(), comparable);
   const auto needed = std::max<std::size_t>(
       options.min_matches, static_cast<std::size_t>(std::ceil(options.min_match_fraction *
                                                               static_cast<double>(smaller))));
@@ -438,7 +495,9 @@ EvalResult evaluate(const std::vector<factors::NavState>& gt,
         << " estimate poses match a ground-truth pose within " << options.max_dt_s << " s";
     if (options.t_offset_s != 0.0)
       msg << " after adding " << options.t_offset_s << " s to their stamps";
-    msg << " (need " << needed << "): " << mismatch_hint(gt, est, options.max_dt_s);
+    const std::string hole = comparable * 10 < est.size() ? hole_hint(spans, est) : std::string();
+    msg << " (need " << needed
+        << "): " << (hole.empty() ? mismatch_hint(gt, est, options.max_dt_s) : hole);
     throw EvalError(msg.str());
   }
 

@@ -86,6 +86,17 @@ Similarity3 pos_yaw_alignment(const std::vector<Eigen::Vector3d>& src,
 Similarity3 align_points(const std::vector<Eigen::Vector3d>& src,
                          const std::vector<Eigen::Vector3d>& dst, Alignment align);
 
+/// A stretch of a trajectory without a hole [ns].
+struct CoveredSpan {
+  std::int64_t first_ns = 0;
+  std::int64_t last_ns = 0;
+};
+
+/// The stretches of time-ordered poses between their holes: consecutive poses more than 10
+/// median spacings and 0.5 s apart (a motion capture that sees the body at the start and the
+/// end only, as TUM VI's in its corridors). Empty for no poses.
+std::vector<CoveredSpan> covered_spans(const std::vector<factors::NavState>& poses);
+
 /// Matched index pairs, sorted by time; each index appears at most once.
 struct Association {
   std::vector<std::size_t> gt_index;   ///< index into the ground truth

@@ -15,6 +15,7 @@
 
 #include "app/command_runner.h"
 #include "app/commands.h"
+#include "app/evaluation.h"
 #include "app/json.h"
 #include "config/config.h"
 #include "datasets/euroc_reader.h"
@@ -127,13 +128,26 @@ JsonValue describe(const datasets::EurocDataset& data, bool images_checked, doub
       last_used = e.t_ns;
       any_used = true;
     }
-    const std::int64_t from = std::max(poses->front().t_ns, first_used);
-    const std::int64_t to = std::min(poses->back().t_ns, last_used);
+    // Its covered stretches (a motion capture may see the body at the start and the end only).
+    const std::vector<CoveredSpan> spans = covered_spans(*poses);
+    std::int64_t covered = 0;
+    for (const CoveredSpan& s : spans) {
+      covered += std::max<std::int64_t>(
+          0, std::min(s.last_ns, last_used) - std::max(s.first_ns, first_used));
+    }
     const std::int64_t image_span = last_used - first_used;
     gt.set("covers_images_pct",
-           image_span > 0 ? 100.0 * static_cast<double>(std::max<std::int64_t>(0, to - from)) /
-                                static_cast<double>(image_span)
+           image_span > 0 ? 100.0 * static_cast<double>(covered) / static_cast<double>(image_span)
                           : 0.0);
+    gt.set("holes", static_cast<unsigned long long>(spans.size() - 1));
+    double longest = 0.0;
+    for (std::size_t k = 1; k < spans.size(); ++k) {
+      if (seconds(spans[k].first_ns - spans[k - 1].last_ns) > longest) {
+        longest = seconds(spans[k].first_ns - spans[k - 1].last_ns);
+        gt.set("longest_hole_s", longest);
+        gt.set("longest_hole_from_ns", static_cast<long long>(spans[k - 1].last_ns));
+      }
+    }
     j.set("groundtruth", gt);
   } else {
     j.set("groundtruth", JsonValue());
@@ -220,7 +234,14 @@ std::string format(const JsonValue& j) {
     out << gt->find("file")->text() << ": " << static_cast<long long>(num(*gt, "poses"))
         << " poses, " << rate(*gt, "measured_rate_hz", "%.1f") << " Hz, covering "
         << fmt("%.1f", num(*gt, "covers_images_pct"))
-        << " % of the span of the images inside the IMU's\n";
+        << " % of the span of the images inside the IMU's";
+    if (num(*gt, "holes") > 0) {
+      out << "; " << static_cast<long long>(num(*gt, "holes"))
+          << " hole(s) over 0.5 s and 10 pose spacings, the longest "
+          << fmt("%.2f", num(*gt, "longest_hole_s")) << " s from "
+          << fmt("%.3f", num(*gt, "longest_hole_from_ns") / kNsPerS) << " s";
+    }
+    out << '\n';
   }
   if (im.find("checked")->boolean()) {
     out << "check        all " << static_cast<long long>(num(im, "count")) << " images decoded, "

@@ -153,6 +153,8 @@ int sim_command(const std::vector<std::string>& args) {
     o.occluder_rows = static_cast<int>(parser.get_int("occluder-rows", o.occluder_rows));
     o.occluder_swing_px = parser.get_double("occluder-swing", o.occluder_swing_px);
     o.occluder_swing_hz = parser.get_double("occluder-swing-hz", o.occluder_swing_hz);
+    if (parser.has("occluder-swing-hz") && !parser.has("occluder-swing"))
+      throw UsageError("option '--occluder-swing-hz' needs --occluder-swing");
     o.low_texture_fraction = parser.get_double("low-texture", o.low_texture_fraction);
     o.texture_contrast = parser.get_double("texture-contrast", o.texture_contrast);
     o.num_boxes = static_cast<int>(parser.get_int("boxes", o.num_boxes));

@@ -197,7 +197,7 @@ TEST_F(EvalCliTest, MismatchedTimeBasesRefusedWithHint) {
   EXPECT_EQ(r.out, "");
   EXPECT_EQ(r.err.rfind("vins eval: error: " + tum +
                             ": only 0 of 2895 estimate poses match a ground-truth pose within "
-                            "0.01 s (need 290): time bases differ by -251.645 s",
+                            "0.01 s (need 10): time bases differ by -251.645 s",
                         0),
             0u)
       << r.err;

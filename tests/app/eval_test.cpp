@@ -388,7 +388,7 @@ TEST(Evaluation, ShiftedTimeBaseGivesClearError) {
     FAIL() << "expected EvalError";
   } catch (const EvalError& e) {
     EXPECT_EQ(std::string(e.what()),
-              "only 0 of 400 estimate poses match a ground-truth pose within 0.01 s (need 40): "
+              "only 0 of 400 estimate poses match a ground-truth pose within 0.01 s (need 10): "
               "time bases differ by 100.000 s (estimate starts at 1403715373.262 s, ground "
               "truth at 1403715273.262 s; the time spans do not overlap)");
   }
@@ -435,7 +435,7 @@ TEST(Evaluation, TimeOffsetShiftsTheEstimateBeforeTheAssociation) {
   } catch (const EvalError& e) {
     EXPECT_EQ(std::string(e.what()).rfind("only 0 of 400 estimate poses match a ground-truth pose "
                                           "within 0.01 s after adding 100 s to their stamps (need "
-                                          "40): time bases differ by 99.877 s",
+                                          "10): time bases differ by 99.877 s",
                                           0),
               0u)
         << e.what();
@@ -521,6 +521,45 @@ TEST(Evaluation, AligningOnAStaticStartIsRefused) {
   const EvalResult moving = evaluate(gt, est, o);
   EXPECT_LT(moving.ate_m.rmse, 1e-9);
   EXPECT_NEAR(factors::yaw_of(moving.transform.R), -0.5, 1e-9);
+}
+
+// A motion capture that sees the body at the start and the end only (TUM VI's corridors): the
+// estimate is compared where the ground truth has poses, and one that lies wholly in its hole
+// is refused with that hole named.
+TEST(Evaluation, AGroundTruthWithAHoleIsComparedWhereItHasPoses) {
+  const auto full = make_trajectory(20.0, 100.0);
+  std::vector<NavState> gt;
+  for (const NavState& s : full) {
+    const double t = static_cast<double>(s.t_ns - kT0) * 1e-9;
+    if (t < 1.5 || t >= 19.0) gt.push_back(s);
+  }
+  const std::vector<CoveredSpan> spans = covered_spans(gt);
+  ASSERT_EQ(spans.size(), 2u);
+  EXPECT_EQ(spans[0].first_ns, kT0);
+  EXPECT_EQ(spans[0].last_ns, kT0 + 1490000000);
+  EXPECT_EQ(spans[1].first_ns, kT0 + 19000000000);
+  std::vector<NavState> est;
+  for (std::size_t i = 100; i < full.size(); i += 5) est.push_back(full[i]);  // 1-20 s, 20 Hz
+  EvalOptions tight;
+  tight.max_dt_s = 0.005;  // the 1.5 s pose is 10 ms from the hole's edge
+  const EvalResult r = evaluate(gt, est, tight);  // 30 of 380 match: 8 %
+  EXPECT_EQ(r.matched, 30u);
+  EXPECT_LT(r.ate_m.rmse, 1e-9);
+
+  std::vector<NavState> inside;
+  for (const NavState& s : est) {
+    const double t = static_cast<double>(s.t_ns - kT0) * 1e-9;
+    if (t > 5.0 && t < 15.0) inside.push_back(s);
+  }
+  try {
+    evaluate(gt, inside, EvalOptions{});
+    FAIL() << "expected EvalError";
+  } catch (const EvalError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "only 0 of 199 estimate poses match a ground-truth pose within 0.01 s (need 10): "
+              "the estimate's poses fall where the ground truth has none: it has a hole of 17.510 "
+              "s from 1403715274.752 to 1403715292.262 s");
+  }
 }
 
 TEST(Evaluation, SecondsReadAsNanosecondsGivesUnitHint) {

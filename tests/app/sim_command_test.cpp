@@ -64,6 +64,8 @@ TEST(SimCommand, BadCommandLinesExit2WithOneLine) {
       {"--duration 1e-9", "option '--duration' is shorter than one camera period (1 / --cam-rate)"},
       {"--start-time-ns -1", "option '--start-time-ns' must be in [0, 4e18] ns"},
       {"--seed ''", "option '--seed' needs a non-empty value (N)"},
+      {"--occluder-rows 40 --occluder-swing-hz 2",
+       "option '--occluder-swing-hz' needs --occluder-swing"},
   };
   for (const auto& [args, message] : cases) {
     r = run_sim(args + " --output /tmp/x");

@@ -58,6 +58,15 @@ TEST(TumViConfig, RunsOnATumViLikeRecordingAndEvaluatesAgainstMocap) {
           << s.q_w_b.w() << ',' << s.q_w_b.x() << ',' << s.q_w_b.y() << ',' << s.q_w_b.z() << '\n';
     }
   }
+  // vins info names the file and its hole.
+  const auto info = run_vins("info --dataset " + (dir / "seq").string());
+  EXPECT_EQ(info.code, 0) << info.out;
+  EXPECT_NE(info.out.find("groundtruth  " + (mav0 / "mocap0" / "data.csv").string() +
+                          ": 2802 poses, 200.0 Hz, covering 70.0 % of the span of the images "
+                          "inside the IMU's; 1 hole(s) over 0.5 s and 10 pose spacings, the "
+                          "longest 6.00 s from 1400000008.000 s\n"),
+            std::string::npos)
+      << info.out;
   const auto eight_bit = run_vins("run --quiet --config " + config + " --dataset " +
                                   (dir / "seq").string() + " --output " + (dir / "run8").string());
   ASSERT_EQ(eight_bit.code, 0) << eight_bit.out;
