@@ -17,6 +17,7 @@
 #include "app/commands.h"
 #include "app/evaluation.h"
 #include "app/json.h"
+#include "app/run_pipeline.h"
 #include "config/config.h"
 #include "datasets/euroc_reader.h"
 #include "factors/rotation.h"
@@ -76,6 +77,9 @@ JsonValue describe(const datasets::EurocDataset& data, bool images_checked, doub
 
   JsonValue j = JsonValue::object();
   j.set("dataset", data.root());
+  JsonValue missing = JsonValue::array();
+  for (const std::string& file : data.substituted()) missing.push(file);
+  j.set("missing_sensor_yaml", missing);
   JsonValue camera = JsonValue::object();
   camera.set("width", c.width);
   camera.set("height", c.height);
@@ -100,12 +104,16 @@ JsonValue describe(const datasets::EurocDataset& data, bool images_checked, doub
   j.set("images", im);
 
   JsonValue m = stream_json("samples", imu, imu_t);
-  m.set("rate_hz", data.imu_sensor().rate_hz);
+  // Without imu0/sensor.yaml there is no nominal rate and no noise to show.
+  const bool imu_file =
+      std::none_of(data.substituted().begin(), data.substituted().end(),
+                   [](const std::string& f) { return f.find("imu0") != std::string::npos; });
   const factors::ImuNoiseOptions& n = data.imu_sensor().noise;
-  m.set("gyroscope_noise_density", n.gyr_n);
-  m.set("gyroscope_random_walk", n.gyr_w);
-  m.set("accelerometer_noise_density", n.acc_n);
-  m.set("accelerometer_random_walk", n.acc_w);
+  m.set("rate_hz", imu_file ? JsonValue(data.imu_sensor().rate_hz) : JsonValue());
+  m.set("gyroscope_noise_density", imu_file ? JsonValue(n.gyr_n) : JsonValue());
+  m.set("gyroscope_random_walk", imu_file ? JsonValue(n.gyr_w) : JsonValue());
+  m.set("accelerometer_noise_density", imu_file ? JsonValue(n.acc_n) : JsonValue());
+  m.set("accelerometer_random_walk", imu_file ? JsonValue(n.acc_w) : JsonValue());
   m.set("gaps", report.imu_gaps);
   m.set("longest_gap_s", report.longest_imu_gap_s);
   if (report.imu_gaps > 0) m.set("longest_gap_line", report.longest_imu_gap_line);
@@ -178,6 +186,17 @@ std::string format(const JsonValue& j) {
     return s;
   };
   out << "dataset      " << j.find("dataset")->text() << '\n';
+  const JsonValue& missing = *j.find("missing_sensor_yaml");
+  bool cam_missing = false, imu_missing = false;
+  for (std::size_t i = 0; i < missing.size(); ++i) {
+    (missing.at(i).text().find("cam0") != std::string::npos ? cam_missing : imu_missing) = true;
+  }
+  for (std::size_t i = 0; i < missing.size(); ++i) {
+    out << "missing      " << missing.at(i).text()
+        << (missing.at(i).text().find("cam0") != std::string::npos
+                ? ": the config's camera stands in, its rate measured from the image stamps\n"
+                : ": the IMU rate is measured from the sample stamps\n");
+  }
   out << "camera       " << static_cast<int>(num(cam, "width")) << "x"
       << static_cast<int>(num(cam, "height")) << " " << cam.find("projection")->text() << " "
       << cam.find("distortion_model")->text();
@@ -190,7 +209,9 @@ std::string format(const JsonValue& j) {
       << fmt("%.2f", num(im, "span_s")) << " s from "
       << fmt("%.3f", num(im, "first_t_ns") / kNsPerS) << " s, "
       << rate(im, "measured_rate_hz", "%.2f") << " Hz measured (median), "
-      << fmt("%.4g", num(cam, "rate_hz")) << " Hz in cam0/sensor.yaml\n";
+      << (cam_missing ? std::string("no cam0/sensor.yaml")
+                      : fmt("%.4g", num(cam, "rate_hz")) + " Hz in cam0/sensor.yaml")
+      << '\n';
   out << "             " << static_cast<long long>(num(im, "gaps"))
       << " gap(s) over 2.5 frame periods, longest interval "
       << fmt("%.3f", num(im, "longest_gap_s")) << " s";
@@ -201,12 +222,19 @@ std::string format(const JsonValue& j) {
       << fmt("%.2f", num(imu, "span_s")) << " s from "
       << fmt("%.3f", num(imu, "first_t_ns") / kNsPerS) << " s, "
       << rate(imu, "measured_rate_hz", "%.2f") << " Hz measured (median), "
-      << fmt("%.4g", num(imu, "rate_hz")) << " Hz in imu0/sensor.yaml\n";
-  out << "             noise: gyroscope " << fmt("%.3g", num(imu, "gyroscope_noise_density"))
-      << " rad/s/sqrt(Hz), random walk " << fmt("%.3g", num(imu, "gyroscope_random_walk"))
-      << "; accelerometer " << fmt("%.3g", num(imu, "accelerometer_noise_density"))
-      << " m/s^2/sqrt(Hz), random walk " << fmt("%.3g", num(imu, "accelerometer_random_walk"))
+      << (imu_missing ? std::string("no imu0/sensor.yaml")
+                      : fmt("%.4g", num(imu, "rate_hz")) + " Hz in imu0/sensor.yaml")
       << '\n';
+  if (imu_missing) {
+    out << "             noise: none without imu0/sensor.yaml (vins run takes the config's imu "
+           "section)\n";
+  } else {
+    out << "             noise: gyroscope " << fmt("%.3g", num(imu, "gyroscope_noise_density"))
+        << " rad/s/sqrt(Hz), random walk " << fmt("%.3g", num(imu, "gyroscope_random_walk"))
+        << "; accelerometer " << fmt("%.3g", num(imu, "accelerometer_noise_density"))
+        << " m/s^2/sqrt(Hz), random walk " << fmt("%.3g", num(imu, "accelerometer_random_walk"))
+        << '\n';
+  }
   out << "             " << static_cast<long long>(num(imu, "gaps"))
       << " gap(s) over 2.5 sample periods, longest interval "
       << fmt("%.4f", num(imu, "longest_gap_s")) << " s";
@@ -263,7 +291,9 @@ int info_command(const std::vector<std::string>& args) {
       "'vins run'. --check-images also decodes every image (size and format). The IMU\n"
       "gaps are checked against imu.max_gap_s: the default's, or a config's.");
   parser.add_value("dataset", "DIR", "EuRoC/ASL folder (containing mav0/)", true);
-  parser.add_value("config", "FILE", "take imu.max_gap_s from this config (default 0.05 s)");
+  parser.add_value("config", "FILE",
+                   "take imu.max_gap_s from this config (default 0.05 s), and its camera for a "
+                   "missing sensor.yaml");
   parser.add_value("set", "KEY=VALUE", "override a config key (needs --config)", false, true);
   parser.add_flag("check-images", "decode every listed image");
   parser.add_flag("json", "print one JSON object instead of the text");
@@ -274,7 +304,8 @@ int info_command(const std::vector<std::string>& args) {
     } else if (parser.has("set")) {
       throw UsageError("option '--set' needs --config");
     }
-    const datasets::EurocDataset data = datasets::EurocDataset::open(parser.get("dataset"));
+    const datasets::EurocDataset data = datasets::EurocDataset::open(
+        parser.get("dataset"), parser.has("config") ? sensor_fallback(cfg) : std::nullopt);
     data.check_imu_gaps(cfg.imu_max_gap_s);
     const bool check = parser.has("check-images");
     if (check) {

@@ -28,6 +28,7 @@
 #include "app/commands.h"
 #include "app/evaluation.h"
 #include "app/json.h"
+#include "app/run_pipeline.h"
 #include "config/config.h"
 #include "datasets/euroc_reader.h"
 #include "datasets/input_error.h"
@@ -306,7 +307,8 @@ int init_bench_command(const std::vector<std::string>& args) {
     cfg.initializer.keyframe_interval_s = interval_s;
     const bool json_only = parser.has("json");
 
-    const datasets::EurocDataset data = datasets::EurocDataset::open(parser.get("dataset"));
+    const datasets::EurocDataset data =
+        datasets::EurocDataset::open(parser.get("dataset"), sensor_fallback(cfg));
     data.check_imu_gaps(cfg.imu_max_gap_s);
     if (!data.ground_truth() || data.ground_truth()->size() < 2) {
       throw datasets::InputError(datasets::InputErrorKind::kMissingPath, data.mav0_dir(), 0,

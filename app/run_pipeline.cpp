@@ -306,10 +306,16 @@ std::string calibrated_config_yaml(const config::Config& cfg,
          config::to_yaml(c);
 }
 
+std::optional<datasets::SensorFallback> sensor_fallback(const config::Config& cfg) {
+  if (cfg.camera_source == config::CameraSource::kDataset) return std::nullopt;
+  return datasets::SensorFallback{cfg.camera, cfg.T_b_c, cfg.source_file};
+}
+
 JsonValue run_pipeline(const RunRequest& request) {
   const auto wall_start = std::chrono::steady_clock::now();
   const config::Config& cfg = request.config;
-  const datasets::EurocDataset data = datasets::EurocDataset::open(request.dataset_dir);
+  const datasets::EurocDataset data =
+      datasets::EurocDataset::open(request.dataset_dir, sensor_fallback(cfg));
   data.check_imu_gaps(cfg.imu_max_gap_s);
   const std::vector<datasets::ImageEntry>& listed = data.images();
   const double span_s = static_cast<double>(listed.back().t_ns - listed.front().t_ns) * 1e-9;
@@ -532,6 +538,9 @@ JsonValue run_pipeline(const RunRequest& request) {
   report.set("camera_gaps", data.report().camera_gaps);
   report.set("longest_camera_gap_s", data.report().longest_camera_gap_s);
   report.set("images_outside_imu", static_cast<unsigned long long>(skipped_outside_imu));
+  JsonValue substituted = JsonValue::array();
+  for (const std::string& file : data.substituted()) substituted.push(file);
+  report.set("missing_sensor_yaml", substituted);
   summary.set("dataset_report", report);
   summary.set("calibration", calibration_json(cfg, estimator, T_b_c, first_t));
   // The start values would pass for calibrated ones (after `calibrate`, a rotation as given);
@@ -705,6 +714,16 @@ void format_dataset_report(const JsonValue& report, std::ostream& out) {
   }
   if (const long long n = count("images_outside_imu"); n > 0) {
     part << n << " image" << (n == 1 ? "" : "s") << " outside the IMU span (skipped)";
+    parts.push_back(part.str());
+    part.str("");
+  }
+  if (const JsonValue* missing = report.find("missing_sensor_yaml");
+      missing != nullptr && missing->size() > 0) {
+    part << "no";
+    for (std::size_t i = 0; i < missing->size(); ++i)
+      part << (i > 0 ? " or " : " ")
+           << fs::path(missing->at(i).text()).parent_path().filename().string() << "/sensor.yaml";
+    part << " (the config's camera, the rates measured from the stamps)";
     parts.push_back(part.str());
   }
   if (parts.empty()) return;

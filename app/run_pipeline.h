@@ -12,6 +12,7 @@
 
 #include "app/json.h"
 #include "config/config.h"
+#include "datasets/euroc_reader.h"
 #include "frontend/camera_model.h"
 #include "frontend/frame_features.h"
 
@@ -39,6 +40,10 @@ struct RunRequest {
   /// the frames processed (summary.json "interrupted": true).
   std::function<bool()> stop_requested;
 };
+
+/// With a camera in the config (not `camera: from_dataset`), what stands in for a dataset's
+/// missing sensor.yaml files (datasets::EurocDataset::open); nullopt otherwise.
+std::optional<datasets::SensorFallback> sensor_fallback(const config::Config& cfg);
 
 /// Runs the pipeline, writing every output file into request.output_dir as it goes.
 /// Returns summary.json's content. Throws InputError / ConfigError on bad input.

@@ -16,6 +16,7 @@
 #include "app/command_runner.h"
 #include "app/commands.h"
 #include "app/json.h"
+#include "app/run_pipeline.h"
 #include "app/stage_timer.h"
 #include "config/config.h"
 #include "datasets/euroc_reader.h"
@@ -68,7 +69,8 @@ int track_bench_command(const std::vector<std::string>& args) {
     if (!errors.empty()) throw UsageError("tracker options: " + errors.front());
     cv::setNumThreads(static_cast<int>(threads));
 
-    const datasets::EurocDataset data = datasets::EurocDataset::open(parser.get("dataset"));
+    const datasets::EurocDataset data = datasets::EurocDataset::open(
+        parser.get("dataset"), cfg ? sensor_fallback(*cfg) : std::nullopt);
     const frontend::CameraCalibration& calib = data.camera().calib;
     const std::shared_ptr<const frontend::CameraModel> camera = frontend::make_camera(calib);
     const cv::Mat usable_pixels =

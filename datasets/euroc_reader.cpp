@@ -113,7 +113,8 @@ std::string size_text(int w, int h) { return std::to_string(w) + "x" + std::to_s
 
 }  // namespace
 
-EurocDataset EurocDataset::open(const std::string& dir) {
+EurocDataset EurocDataset::open(const std::string& dir,
+                                const std::optional<SensorFallback>& fallback) {
   // Trailing separators only are removed: ".." is left alone (it may follow a symlink).
   std::string trimmed = dir;
   while (trimmed.size() > 1 && trimmed.back() == '/') trimmed.pop_back();
@@ -150,18 +151,45 @@ EurocDataset EurocDataset::open(const std::string& dir) {
   const fs::path cam0 = mav0 / "cam0";
   const fs::path imu0 = mav0 / "imu0";
 
-  ds.imu_sensor_ = read_imu_sensor((imu0 / "sensor.yaml").string());
+  const fs::path imu_yaml = imu0 / "sensor.yaml";
+  const bool imu_substituted = fallback && !fs::exists(imu_yaml, ec);
+  if (!imu_substituted) ds.imu_sensor_ = read_imu_sensor(imu_yaml.string());
   ds.cam_yaml_ = (cam0 / "sensor.yaml").string();
-  ds.camera_ = read_camera_sensor(ds.cam_yaml_);
-  // Camera in the IMU frame: T_s_c = T_b_s^-1 T_b_c (the identity change for EuRoC).
-  ds.camera_.T_b_c = ds.imu_sensor_.T_b_s.inverse() * ds.camera_.T_b_c;
+  const bool camera_substituted = fallback && !fs::exists(ds.cam_yaml_, ec);
+  if (camera_substituted) {
+    ds.camera_.calib = fallback->calib;
+    ds.camera_.T_b_c = fallback->T_b_c;
+    ds.camera_size_source_ = fallback->source + " camera.width/height are";
+    ds.substituted_.push_back(ds.cam_yaml_);
+  } else {
+    ds.camera_ = read_camera_sensor(ds.cam_yaml_);
+    // Camera in the IMU frame: T_s_c = T_b_s^-1 T_b_c (the identity change for EuRoC).
+    ds.camera_.T_b_c = ds.imu_sensor_.T_b_s.inverse() * ds.camera_.T_b_c;
+    ds.camera_size_source_ = ds.cam_yaml_ + " resolution is";
+  }
 
   ds.imu_csv_ = (imu0 / "data.csv").string();
   read_imu_csv(ds.imu_csv_, &ds.imu_, &ds.imu_lines_);
-  const double period_ns = 1e9 / ds.imu_sensor_.rate_hz;
   std::vector<std::int64_t> dt(ds.imu_.size() - 1);  // read_nonempty: at least one sample
-  for (std::size_t i = 1; i < ds.imu_.size(); ++i) {
+  for (std::size_t i = 1; i < ds.imu_.size(); ++i)
     dt[i - 1] = ds.imu_[i].t_ns - ds.imu_[i - 1].t_ns;
+  if (imu_substituted) {
+    // Without a nominal rate the samples' own median spacing is it.
+    std::vector<std::int64_t> sorted = dt;
+    if (sorted.empty()) sorted.push_back(0);
+    std::nth_element(sorted.begin(),
+                     sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
+    const std::int64_t median = sorted[sorted.size() / 2];
+    if (median <= 0) {
+      throw InputError(
+          InputErrorKind::kNoData, ds.imu_csv_, 0,
+          "too few samples to measure the IMU rate (" + imu_yaml.string() + " is missing)");
+    }
+    ds.imu_sensor_.rate_hz = 1e9 / static_cast<double>(median);
+    ds.substituted_.push_back(imu_yaml.string());
+  }
+  const double period_ns = 1e9 / ds.imu_sensor_.rate_hz;
+  for (std::size_t i = 1; i < ds.imu_.size(); ++i) {
     const double dt_ns = static_cast<double>(dt[i - 1]);
     if (dt_ns > kGapFactor * period_ns) ++ds.report_.imu_gaps;
     if (dt_ns * 1e-9 > ds.report_.longest_imu_gap_s) {
@@ -206,17 +234,30 @@ EurocDataset EurocDataset::open(const std::string& dir) {
           InputErrorKind::kImageUnreadable, cam_table.path, row.line,
           "listed image " + entry.path + (exists ? " is not a regular file" : " does not exist"));
     }
-    if (!ds.images_.empty()) {
-      const double dt_ns = static_cast<double>(entry.t_ns - ds.images_.back().t_ns);
-      if (dt_ns > kGapFactor * 1e9 / ds.camera_.rate_hz) ++ds.report_.camera_gaps;
-      if (dt_ns * 1e-9 > ds.report_.longest_camera_gap_s) {
-        ds.report_.longest_camera_gap_s = dt_ns * 1e-9;
-        ds.report_.longest_camera_gap_line = row.line;
-      }
-    }
     prev_line = row.line;
     ds.images_.push_back(std::move(entry));
     ds.image_lines_.push_back(row.line);
+  }
+  if (camera_substituted) {
+    // Without a nominal rate the images' own median spacing is it.
+    std::vector<std::int64_t> spacing;
+    for (std::size_t i = 1; i < ds.images_.size(); ++i)
+      spacing.push_back(ds.images_[i].t_ns - ds.images_[i - 1].t_ns);
+    ds.camera_.rate_hz = 20.0;  // one image: no gap to find
+    if (!spacing.empty()) {
+      std::nth_element(spacing.begin(),
+                       spacing.begin() + static_cast<std::ptrdiff_t>(spacing.size() / 2),
+                       spacing.end());
+      ds.camera_.rate_hz = 1e9 / static_cast<double>(spacing[spacing.size() / 2]);
+    }
+  }
+  for (std::size_t i = 1; i < ds.images_.size(); ++i) {
+    const double dt_ns = static_cast<double>(ds.images_[i].t_ns - ds.images_[i - 1].t_ns);
+    if (dt_ns > kGapFactor * 1e9 / ds.camera_.rate_hz) ++ds.report_.camera_gaps;
+    if (dt_ns * 1e-9 > ds.report_.longest_camera_gap_s) {
+      ds.report_.longest_camera_gap_s = dt_ns * 1e-9;
+      ds.report_.longest_camera_gap_line = ds.image_lines_[i];
+    }
   }
 
   const fs::path gt = mav0 / "state_groundtruth_estimate0" / "data.csv";
@@ -289,8 +330,8 @@ cv::Mat EurocDataset::load_image(std::size_t index) const {
   const frontend::CameraCalibration& calib = camera_.calib;
   if (image.cols != calib.width || image.rows != calib.height) {
     throw InputError(InputErrorKind::kImageSize, path, 0,
-                     "image is " + size_text(image.cols, image.rows) + " but " + cam_yaml_ +
-                         " resolution is " + size_text(calib.width, calib.height));
+                     "image is " + size_text(image.cols, image.rows) + " but " +
+                         camera_size_source_ + " " + size_text(calib.width, calib.height));
   }
   return image;
 }

@@ -39,11 +39,28 @@ struct DatasetReport {
   int images_after_imu = 0;           ///< images later than the last IMU sample (skipped)
 };
 
+/// What stands in for missing sensor.yaml files: the camera a run's config gives. A folder
+/// written without them (a recording's own script; perhaps TUM VI's exports) then opens, with
+/// the rates measured from the stamps.
+struct SensorFallback {
+  frontend::CameraCalibration calib;                        ///< the config's camera
+  Eigen::Isometry3d T_b_c = Eigen::Isometry3d::Identity();  ///< the config's extrinsic
+  std::string source;  ///< where they come from (the config file), for messages
+};
+
 /// An opened EuRoC/ASL dataset. Cheap to move; holds no decoded image.
 class EurocDataset {
  public:
-  /// Opens `dir`, the folder containing mav0/ or mav0/ itself. Throws InputError.
-  static EurocDataset open(const std::string& dir);
+  /// Opens `dir`, the folder containing mav0/ or mav0/ itself. Throws InputError. Without
+  /// `fallback`, mav0/cam0/sensor.yaml and mav0/imu0/sensor.yaml are required; with it, a
+  /// missing one is replaced: the camera by the fallback's (its rate the images' median
+  /// spacing), the IMU by its samples' median rate (noise densities come from the config
+  /// anyway). substituted() names what was replaced.
+  static EurocDataset open(const std::string& dir,
+                           const std::optional<SensorFallback>& fallback = std::nullopt);
+
+  /// The sensor.yaml files open() replaced by the fallback (empty when none).
+  const std::vector<std::string>& substituted() const { return substituted_; }
 
   /// The dataset folder (the one containing mav0/).
   const std::string& root() const { return root_; }
@@ -95,6 +112,8 @@ class EurocDataset {
   std::string reference_path_;
   std::string cam_csv_;
   std::string cam_yaml_;
+  std::string camera_size_source_;  ///< "FILE resolution" or the fallback's, for size errors
+  std::vector<std::string> substituted_;
   std::vector<ImageEntry> images_;
   std::vector<int> image_lines_;  ///< cam0/data.csv line of each image
   std::string imu_csv_;

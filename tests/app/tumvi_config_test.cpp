@@ -1,6 +1,7 @@
 // config/tumvi/tumvi_mono_imu.yaml on a TUM VI-like recording: figure8 rendered through its
-// 512x512 equidistant fisheye and extrinsic, with the images as 16-bit PNGs and the ground truth
-// as TUM VI ships it (mav0/mocap0/data.csv, poses only, at the start and the end).
+// 512x512 equidistant fisheye and extrinsic, with the images as 16-bit PNGs, the ground truth
+// as TUM VI ships it (mav0/mocap0/data.csv, poses only, at the start and the end), and no
+// sensor.yaml files.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -85,10 +86,33 @@ TEST(TumViConfig, RunsOnATumViLikeRecordingAndEvaluatesAgainstMocap) {
                  cv::IMREAD_UNCHANGED)
           .type(),
       CV_16UC1);
+  // Nor need the folder carry sensor.yaml files: the config's camera stands in, the rates are
+  // measured from the stamps, and the run says so.
+  fs::remove(mav0 / "cam0" / "sensor.yaml");
+  fs::remove(mav0 / "imu0" / "sensor.yaml");
+  const auto bare = run_vins("info --dataset " + (dir / "seq").string());
+  EXPECT_EQ(bare.code, 10) << bare.out;
+  EXPECT_EQ(bare.out, "vins info: error: " + (mav0 / "imu0" / "sensor.yaml").string() +
+                          ": file does not exist\n");
+  const auto with_config =
+      run_vins("info --config " + config + " --dataset " + (dir / "seq").string());
+  EXPECT_EQ(with_config.code, 0) << with_config.out;
+  EXPECT_NE(with_config.out.find("missing      " + (mav0 / "cam0" / "sensor.yaml").string() +
+                                 ": the config's camera stands in, its rate measured from the "
+                                 "image stamps\n"),
+            std::string::npos)
+      << with_config.out;
+  EXPECT_NE(with_config.out.find("20.00 Hz measured (median), no cam0/sensor.yaml\n"),
+            std::string::npos)
+      << with_config.out;
   const auto run = run_vins("run --config " + config + " --dataset " + (dir / "seq").string() +
                             " --output " + (dir / "run").string());
   ASSERT_EQ(run.code, 0) << run.out;
   EXPECT_EQ(read_file(dir / "run" / "trajectory.tum"), read_file(dir / "run8" / "trajectory.tum"));
+  EXPECT_NE(run.out.find("data          no cam0/sensor.yaml or imu0/sensor.yaml (the config's "
+                         "camera, the rates measured from the stamps)\n"),
+            std::string::npos)
+      << run.out;
 
   // The evaluation takes mocap0 by itself and names it; the gap in it shows in the coverage.
   const std::string summary = read_file(dir / "run" / "summary.json");
