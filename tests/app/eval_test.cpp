@@ -541,7 +541,7 @@ TEST(Evaluation, AGroundTruthWithAHoleIsComparedWhereItHasPoses) {
   std::vector<NavState> est;
   for (std::size_t i = 100; i < full.size(); i += 5) est.push_back(full[i]);  // 1-20 s, 20 Hz
   EvalOptions tight;
-  tight.max_dt_s = 0.005;  // the 1.5 s pose is 10 ms from the hole's edge
+  tight.max_dt_s = 0.005;                         // the 1.5 s pose is 10 ms from the hole's edge
   const EvalResult r = evaluate(gt, est, tight);  // 30 of 380 match: 8 %
   EXPECT_EQ(r.matched, 30u);
   EXPECT_LT(r.ate_m.rmse, 1e-9);
