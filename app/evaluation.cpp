@@ -503,7 +503,23 @@ EvalResult evaluate(const std::vector<factors::NavState>& gt,
 
   r.gt_span_s = seconds(gt.back().t_ns - gt.front().t_ns);
   r.matched_span_s = seconds(gt[assoc.gt_index.back()].t_ns - gt[assoc.gt_index.front()].t_ns);
-  r.coverage = r.gt_span_s > 0.0 ? r.matched_span_s / r.gt_span_s : 1.0;
+  // Over the ground truth's covered stretches: a hole is neither matched nor missed (without
+  // one, matched_span_s / gt_span_s).
+  const auto span_of = [&spans](std::int64_t t_ns) {
+    return static_cast<std::size_t>(
+        std::upper_bound(spans.begin(), spans.end(), t_ns,
+                         [](std::int64_t t, const CoveredSpan& s) { return t < s.first_ns; }) -
+        spans.begin() - 1);
+  };
+  std::vector<std::size_t> match_span(r.matched);
+  for (std::size_t k = 0; k < r.matched; ++k) match_span[k] = span_of(gt[assoc.gt_index[k]].t_ns);
+  std::int64_t covered_ns = 0, matched_covered_ns = 0;
+  for (const CoveredSpan& s : spans) covered_ns += s.last_ns - s.first_ns;
+  for (std::size_t k = 1; k < r.matched; ++k) {
+    if (match_span[k] == match_span[k - 1])
+      matched_covered_ns += gt[assoc.gt_index[k]].t_ns - gt[assoc.gt_index[k - 1]].t_ns;
+  }
+  r.coverage = covered_ns > 0 ? seconds(matched_covered_ns) / seconds(covered_ns) : 1.0;
 
   std::vector<Eigen::Vector3d> src, dst;
   for (std::size_t k = 0; k < r.matched; ++k) {
@@ -587,7 +603,12 @@ EvalResult evaluate(const std::vector<factors::NavState>& gt,
   for (std::size_t k = 1; k < r.matched; ++k) {
     dist[k] = dist[k - 1] + (r.matches[k].p_gt - r.matches[k - 1].p_gt).norm();
   }
+  // The path length leaves out the chord across a hole of the ground truth (dist keeps it: the
+  // RPE's gap test needs the jump).
   r.path_length_m = dist.back();
+  for (std::size_t k = 1; k < r.matched; ++k) {
+    if (match_span[k] != match_span[k - 1]) r.path_length_m -= dist[k] - dist[k - 1];
+  }
   std::vector<std::int64_t> spacing;
   for (std::size_t k = 1; k < r.matched; ++k) {
     spacing.push_back(r.matches[k].t_ns - r.matches[k - 1].t_ns);

@@ -162,12 +162,15 @@ struct EvalResult {
   double max_abs_dt_s = 0.0;             ///< largest time difference of a pair [s]
   double gt_span_s = 0.0;                ///< ground-truth time span [s]
   double matched_span_s = 0.0;           ///< time span of the matched poses [s]
-  double coverage = 0.0;                 ///< matched_span_s / gt_span_s [0..1]
-  Similarity3 transform;                 ///< applied alignment: p_gt ~= transform(p_est)
-  double sim3_scale = 1.0;               ///< Sim3 scale, always computed
-  ErrorStats ate_m;                      ///< absolute position error [m]
-  ErrorStats rot_deg;                    ///< absolute rotation error [deg]
-  double path_length_m = 0.0;            ///< ground-truth path length over the matched poses [m]
+  /// Matched time over the ground truth's covered stretches (covered_spans) [0..1]; without a
+  /// hole, matched_span_s / gt_span_s.
+  double coverage = 0.0;
+  Similarity3 transform;    ///< applied alignment: p_gt ~= transform(p_est)
+  double sim3_scale = 1.0;  ///< Sim3 scale, always computed
+  ErrorStats ate_m;         ///< absolute position error [m]
+  ErrorStats rot_deg;       ///< absolute rotation error [deg]
+  /// Ground-truth path length over the matched poses, the chord across a hole left out [m].
+  double path_length_m = 0.0;
   /// Drift [% of distance travelled]: KITTI's average translational error, the translation
   /// error / length averaged over the segments of all path-length RPE entries together; NaN if
   /// the path is too short for any segment.

@@ -545,6 +545,15 @@ TEST(Evaluation, AGroundTruthWithAHoleIsComparedWhereItHasPoses) {
   const EvalResult r = evaluate(gt, est, tight);  // 30 of 380 match: 8 %
   EXPECT_EQ(r.matched, 30u);
   EXPECT_LT(r.ate_m.rmse, 1e-9);
+  // Coverage and path length over the covered stretches: 1.0-1.45 s of 0-1.49 s and 19.0-19.95 s
+  // of 19.0-19.99 s, the chord across the hole left out.
+  EXPECT_NEAR(r.coverage, (0.45 + 0.95) / (1.49 + 0.99), 1e-12);
+  double path = 0.0;
+  for (std::size_t i = 100; i + 5 < full.size(); i += 5) {
+    const double t = static_cast<double>(full[i].t_ns - kT0) * 1e-9;
+    if (t < 1.44 || t > 18.99) path += (full[i + 5].p_w_b - full[i].p_w_b).norm();
+  }
+  EXPECT_NEAR(r.path_length_m, path, 1e-9);
 
   std::vector<NavState> inside;
   for (const NavState& s : est) {
