@@ -10,6 +10,7 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 
+#include "datasets/trajectory_io.h"
 #include "factors/rotation.h"
 
 namespace vins::app {
@@ -357,14 +358,7 @@ Similarity3 align_points(const std::vector<Eigen::Vector3d>& src,
 std::vector<CoveredSpan> covered_spans(const std::vector<factors::NavState>& poses) {
   std::vector<CoveredSpan> spans;
   if (poses.empty()) return spans;
-  std::vector<std::int64_t> steps;
-  for (std::size_t i = 1; i < poses.size(); ++i) steps.push_back(poses[i].t_ns - poses[i - 1].t_ns);
-  std::int64_t hole_ns = 500000000;  // 0.5 s
-  if (!steps.empty()) {
-    std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2),
-                     steps.end());
-    hole_ns = std::max(hole_ns, 10 * steps[steps.size() / 2]);
-  }
+  const std::int64_t hole_ns = datasets::hole_threshold_ns(datasets::median_spacing_ns(poses));
   spans.push_back(CoveredSpan{poses.front().t_ns, poses.front().t_ns});
   for (std::size_t i = 1; i < poses.size(); ++i) {
     if (poses[i].t_ns - poses[i - 1].t_ns > hole_ns) {

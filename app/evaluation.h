@@ -92,9 +92,9 @@ struct CoveredSpan {
   std::int64_t last_ns = 0;
 };
 
-/// The stretches of time-ordered poses between their holes: consecutive poses more than 10
-/// median spacings and 0.5 s apart (a motion capture that sees the body at the start and the
-/// end only, as TUM VI's in its corridors). Empty for no poses.
+/// The stretches of time-ordered poses between their holes (spacings over
+/// datasets::hole_threshold_ns: a motion capture that sees the body at the start and the end
+/// only, as TUM VI's in its corridors). Empty for no poses.
 std::vector<CoveredSpan> covered_spans(const std::vector<factors::NavState>& poses);
 
 /// Matched index pairs, sorted by time; each index appears at most once.

@@ -363,25 +363,22 @@ std::unique_ptr<SimTrajectory> fit_recorded_trajectory(const std::string& name,
 
 namespace {
 
-// A recorded trajectory to fly: gaps and jumps the fit would fill with made-up motion.
-constexpr double kMaxRecordedGapSteps = 10.0;  ///< a gap: this many median spacings ...
-constexpr double kMinRecordedGapS = 0.5;       ///< ... and at least this long
+// A recorded trajectory to fly: holes (datasets::hole_threshold_ns) and jumps the fit would
+// fill with made-up motion.
 constexpr double kMaxRecordedSpeedMS = 300.0;  ///< between two poses: faster is an outlier
 
 /// Throws InputError kMalformedRow naming the line of the first pose after a gap or a jump.
 void check_recorded_motion(const TrajectoryFile& file) {
   const std::vector<factors::NavState>& poses = file.states;
   if (poses.size() < 3) return;  // fit_recorded_trajectory names too short a file
-  std::vector<std::int64_t> steps;
-  for (std::size_t i = 1; i < poses.size(); ++i) steps.push_back(poses[i].t_ns - poses[i - 1].t_ns);
-  std::vector<std::int64_t> sorted = steps;
-  std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2),
-                   sorted.end());
-  const double median_s = static_cast<double>(sorted[sorted.size() / 2]) * 1e-9;
+  const std::int64_t median_ns = median_spacing_ns(poses);
+  const double median_s = static_cast<double>(median_ns) * 1e-9;
+  const std::int64_t hole_ns = hole_threshold_ns(median_ns);
   for (std::size_t i = 1; i < poses.size(); ++i) {
-    const double dt_s = static_cast<double>(steps[i - 1]) * 1e-9;
+    const std::int64_t step_ns = poses[i].t_ns - poses[i - 1].t_ns;
+    const double dt_s = static_cast<double>(step_ns) * 1e-9;
     const double jump_m = (poses[i].p_w_b - poses[i - 1].p_w_b).norm();
-    const bool gap = dt_s > std::max(kMaxRecordedGapSteps * median_s, kMinRecordedGapS);
+    const bool gap = step_ns > hole_ns;
     if (!gap && !(jump_m / dt_s > kMaxRecordedSpeedMS)) continue;
     std::ostringstream text;
     if (gap) {

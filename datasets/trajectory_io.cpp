@@ -295,6 +295,22 @@ std::ofstream open_for_writing(const std::string& path) {
 
 }  // namespace
 
+std::int64_t median_spacing_ns(const std::vector<factors::NavState>& poses) {
+  if (poses.size() < 2) return 0;
+  std::vector<std::int64_t> steps;
+  steps.reserve(poses.size() - 1);
+  for (std::size_t i = 1; i < poses.size(); ++i) steps.push_back(poses[i].t_ns - poses[i - 1].t_ns);
+  std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2),
+                   steps.end());
+  return steps[steps.size() / 2];
+}
+
+std::int64_t hole_threshold_ns(std::int64_t median_spacing_ns) {
+  constexpr std::int64_t kHoleSpacings = 10;
+  constexpr std::int64_t kMinHoleNs = 500000000;  // 0.5 s
+  return std::max(kHoleSpacings * median_spacing_ns, kMinHoleNs);
+}
+
 std::string format_ns_as_seconds(std::int64_t t_ns) {
   const bool negative = t_ns < 0;
   const unsigned long long magnitude = negative ? 0ULL - static_cast<unsigned long long>(t_ns)

@@ -93,6 +93,14 @@ TrajectoryFile read_euroc_state_csv_file(const std::string& path);
 /// whitespace separated, 8 columns: TUM) and reads the file.
 TrajectoryFile read_trajectory(const std::string& path);
 
+/// Median spacing of time-ordered poses [ns]; 0 below two poses.
+std::int64_t median_spacing_ns(const std::vector<factors::NavState>& poses);
+
+/// Spacings of a recorded trajectory over this are holes [ns]: 10 median spacings and at least
+/// 0.5 s (a motion capture that lost the body, a recording paused). The simulator refuses to
+/// fly across one; evaluation compares only where there is no hole.
+std::int64_t hole_threshold_ns(std::int64_t median_spacing_ns);
+
 /// Formats nanoseconds as exact decimal seconds, e.g. 1403715273262142976 ->
 /// "1403715273.262142976".
 std::string format_ns_as_seconds(std::int64_t t_ns);

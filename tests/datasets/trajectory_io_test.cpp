@@ -5,6 +5,7 @@
 #include <fstream>
 #include <random>
 #include <string>
+#include <vector>
 
 #include <unistd.h>
 
@@ -324,6 +325,18 @@ TEST_F(TrajectoryIoTest, WriterErrorOnUnwritablePath) {
                      bad + ": cannot create trajectory file");
   expect_input_error([&] { EurocStateWriter w(bad); }, InputErrorKind::kMissingPath,
                      bad + ": cannot create trajectory file");
+}
+
+// The hole rule shared by the simulator and the evaluation: 10 median spacings, at least 0.5 s.
+TEST(TrajectoryIo, HolesAreTenMedianSpacingsAndAtLeastHalfASecond) {
+  std::vector<factors::NavState> poses(5);
+  const std::int64_t stamps[] = {0, 10, 20, 35, 1000};
+  for (int i = 0; i < 5; ++i) poses[static_cast<std::size_t>(i)].t_ns = stamps[i];
+  EXPECT_EQ(median_spacing_ns(poses), 15);  // spacings 10, 10, 15, 965
+  EXPECT_EQ(median_spacing_ns({}), 0);
+  EXPECT_EQ(median_spacing_ns(std::vector<factors::NavState>(1)), 0);
+  EXPECT_EQ(hole_threshold_ns(15), 500000000);          // 0.5 s dominates at 200 Hz
+  EXPECT_EQ(hole_threshold_ns(100000000), 1000000000);  // 10 spacings of 0.1 s
 }
 
 }  // namespace
