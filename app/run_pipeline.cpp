@@ -240,12 +240,12 @@ class LandmarkCsvWriter {
     out_ << "# id, x y z [m] (the world frame of trajectory.tum), frames (that observed it), "
             "first_t_ns, last_t_ns (image stamps of its first and last observation)\n";
     out_ << std::fixed;
+    out_.precision(6);
   }
 
   void write(const std::vector<estimator::Landmark>& landmarks) {
     if (landmarks.empty()) return;
     for (const estimator::Landmark& l : landmarks) {
-      out_.precision(6);
       out_ << l.id << ',' << l.p.x() << ',' << l.p.y() << ',' << l.p.z() << ',' << l.frames << ','
            << l.first_t_ns << ',' << l.last_t_ns << '\n';
     }

@@ -110,10 +110,7 @@ void FeatureManager::remove_frame(FrameId frame, const CameraPoses& T_w_c,
     }
     track.observations.erase(obs);
     if (track.observations.empty()) {
-      if (have_point && retired != nullptr) {
-        retired->push_back(
-            Landmark{track.id, p_w, track.frames_seen, track.first_t_ns, track.last_t_ns});
-      }
+      if (have_point && retired != nullptr) retired->push_back(landmark_at(track, p_w));
       it = tracks_.erase(it);
       continue;
     }
@@ -138,8 +135,11 @@ std::optional<Landmark> FeatureManager::landmark(const Track& track,
                                                  const CameraPoses& T_w_c) const {
   if (track.status != TrackStatus::kTriangulated || T_w_c.count(track.anchor()) == 0)
     return std::nullopt;
-  return Landmark{track.id, world_point(track, T_w_c), track.frames_seen, track.first_t_ns,
-                  track.last_t_ns};
+  return landmark_at(track, world_point(track, T_w_c));
+}
+
+Landmark FeatureManager::landmark_at(const Track& track, const Eigen::Vector3d& p_w) {
+  return Landmark{track.id, p_w, track.frames_seen, track.first_t_ns, track.last_t_ns};
 }
 
 Eigen::Matrix2d angular_metric(const Eigen::Vector2d& xy) {

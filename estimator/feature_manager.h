@@ -154,6 +154,9 @@ class FeatureManager {
   int num_triangulated_in(FrameId frame) const;
 
  private:
+  /// A track's landmark with its world point p_w.
+  static Landmark landmark_at(const Track& track, const Eigen::Vector3d& p_w);
+
   std::map<std::uint64_t, Track> tracks_;
 };
 
