@@ -249,6 +249,7 @@ BenchRow bench_one(const SequenceSpec& spec, const config::Config& cfg, const fs
   RunRequest request;
   request.config = run_cfg;
   request.config.output.write_plot = false;
+  request.config.output.write_smoothed = true;
   request.dataset_dir = data_dir.string();
   request.output_dir = run_dir.string();
   request.show_progress = tty;
@@ -294,6 +295,11 @@ BenchRow bench_one(const SequenceSpec& spec, const config::Config& cfg, const fs
       (data_dir / "mav0" / "state_groundtruth_estimate0" / "data.csv").string());
   row.set("eval_se3", eval_json(gt, estimate, Alignment::kSe3));
   row.set("eval_posyaw", eval_json(gt, estimate, Alignment::kPosYaw));
+  // The fixed-lag smoothed poses, recorded beside (the targets are on trajectory.tum).
+  std::vector<factors::NavState> smoothed;
+  const fs::path tum = run_dir / "trajectory_smoothed.tum";
+  if (fs::is_regular_file(tum)) smoothed = datasets::read_tum(tum.string()).states;
+  row.set("eval_smoothed_posyaw", eval_json(gt, smoothed, Alignment::kPosYaw));
   std::vector<Check> checks = checks_for(spec.name, row);
   row.set("targets", checks_json(checks));
   if (!keep) fs::remove_all(data_dir, ec);
@@ -303,33 +309,35 @@ BenchRow bench_one(const SequenceSpec& spec, const config::Config& cfg, const fs
 std::string format_table(const std::vector<BenchRow>& rows) {
   std::ostringstream out;
   char buf[512];
-  const char* layout = "%-14s %6s %6s %7s %6s %6s %6s %8s %8s %7s %7s %7s %7s %7s %6s %6s\n";
+  const char* layout = "%-14s %6s %6s %7s %6s %6s %6s %8s %8s %8s %7s %7s %7s %7s %7s %6s %6s\n";
   std::snprintf(buf, sizeof(buf), layout, "sequence", "span", "frames", "sim fps", "init", "+mot",
-                "resets", "ATE se3", "ATE 4d", "ATE%d", "drift%", "path", "ms cpu", "ms wall",
-                "RTFcpu", "RTFwal");
+                "resets", "ATE se3", "ATE 4d", "smoothed", "ATE%d", "drift%", "path", "ms cpu",
+                "ms wall", "RTFcpu", "RTFwal");
   out << buf;
   std::snprintf(buf, sizeof(buf), layout, "", "[s]", "", "[cpu]", "[s]", "[s]", "", "[m]", "[m]",
-                "[4d]", "[4d]", "[m]", "/frame", "/frame", "", "");
+                "[m, 4d]", "[4d]", "[4d]", "[m]", "/frame", "/frame", "", "");
   out << buf;
   for (const BenchRow& r : rows) {
     const JsonValue& sim = *r.json.find("sim");
     const JsonValue& run = *r.json.find("run");
     const JsonValue& se3 = *r.json.find("eval_se3");
     const JsonValue& py = *r.json.find("eval_posyaw");
+    const JsonValue& sm = *r.json.find("eval_smoothed_posyaw");
     std::snprintf(
         buf, sizeof(buf), layout, r.json.find("name")->text().c_str(),
         fmt(num(run, "data_span_s"), 1).c_str(), fmt(num(run, "frames_processed"), 0).c_str(),
         fmt(num(sim, "fps_cpu"), 1).c_str(), fmt(num(run, "init_time_s"), 2).c_str(),
         fmt(num(run, "init_after_motion_s"), 2).c_str(), fmt(num(run, "resets"), 0).c_str(),
         fmt(num(se3, "ate_rmse_m"), 4).c_str(), fmt(num(py, "ate_rmse_m"), 4).c_str(),
-        fmt(num(py, "ate_pct_of_distance"), 3).c_str(), fmt(num(py, "drift_pct"), 2).c_str(),
-        fmt(num(py, "path_length_m"), 1).c_str(), fmt(num(run, "ms_per_frame_cpu"), 2).c_str(),
-        fmt(num(run, "ms_per_frame_wall"), 2).c_str(), fmt(num(run, "rtf_cpu"), 2).c_str(),
-        fmt(num(run, "rtf_wall"), 2).c_str());
+        fmt(num(sm, "ate_rmse_m"), 4).c_str(), fmt(num(py, "ate_pct_of_distance"), 3).c_str(),
+        fmt(num(py, "drift_pct"), 2).c_str(), fmt(num(py, "path_length_m"), 1).c_str(),
+        fmt(num(run, "ms_per_frame_cpu"), 2).c_str(), fmt(num(run, "ms_per_frame_wall"), 2).c_str(),
+        fmt(num(run, "rtf_cpu"), 2).c_str(), fmt(num(run, "rtf_wall"), 2).c_str());
     out << buf;
   }
   out << "\n(init: s after the first frame to the first pose; +mot: relative to the start of "
-         "motion;\n ATE%d / drift%: posyaw alignment, % of the distance travelled; ms and RTF: "
+         "motion;\n smoothed: trajectory_smoothed.tum, each pose when the window is done with it;"
+         "\n ATE%d / drift%: posyaw alignment, % of the distance travelled; ms and RTF: "
          "whole run_pipeline\n on one thread, PNG decode included; sim fps: render + PNG write "
          "per CPU second)\n\ntargets:\n";
   for (const BenchRow& r : rows) {

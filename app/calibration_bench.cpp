@@ -116,6 +116,7 @@ config::Config case_config(const config::Config& base, const std::string& name,
                            const Sequence& seq) {
   config::Config c = base;
   c.output.write_plot = false;
+  c.output.write_smoothed = true;
   estimator::CalibrationOptions& cal = c.estimator.calibration;
   cal.extrinsic = estimator::ExtrinsicMode::kFixed;
   cal.time_offset = estimator::TimeOffsetMode::kFixed;
@@ -139,9 +140,15 @@ config::Config case_config(const config::Config& base, const std::string& name,
   return c;
 }
 
-/// Runs one case and measures it; `reference_ate_m` is NaN for the reference itself.
+/// The reference run's ATE of trajectory.tum and of trajectory_smoothed.tum (NaN before it).
+struct ReferenceAte {
+  double realtime_m = kNan;
+  double smoothed_m = kNan;
+};
+
+/// Runs one case and measures it; `reference` is NaN for the reference itself.
 JsonValue run_case(const config::Config& base, const std::string& name, const Sequence& seq,
-                   const fs::path& run_dir, double reference_ate_m,
+                   const fs::path& run_dir, const ReferenceAte& reference,
                    const CalibrationBenchOptions& options) {
   const bool progress = options.show_progress;
   if (progress) std::fprintf(stderr, "vins bench: %s: running\n", run_dir.string().c_str());
@@ -172,7 +179,15 @@ JsonValue run_case(const config::Config& base, const std::string& name, const Se
   const JsonValue eval = eval_json(seq.gt, estimate, Alignment::kPosYaw);
   const double ate = num(eval, "ate_rmse_m");
   row.set("ate_posyaw_m", ate);
-  row.set("ate_ratio", std::isfinite(reference_ate_m) ? ate / reference_ate_m : 1.0);
+  row.set("ate_ratio", std::isfinite(reference.realtime_m) ? ate / reference.realtime_m : 1.0);
+  // The fixed-lag smoothed poses (each written when the window is done with it).
+  std::vector<factors::NavState> smoothed;
+  const fs::path tum = run_dir / "trajectory_smoothed.tum";
+  if (fs::is_regular_file(tum)) smoothed = datasets::read_tum(tum.string()).states;
+  const double ate_smoothed = num(eval_json(seq.gt, smoothed, Alignment::kPosYaw), "ate_rmse_m");
+  row.set("ate_smoothed_posyaw_m", ate_smoothed);
+  row.set("ate_smoothed_ratio",
+          std::isfinite(reference.smoothed_m) ? ate_smoothed / reference.smoothed_m : 1.0);
 
   const JsonValue& cal = *summary.find("calibration");
   if (estimates_td(name)) {
@@ -245,26 +260,87 @@ std::vector<Check> case_checks(const JsonValue& row) {
   return checks;
 }
 
+/// The issue's ATE ratios on the smoothed trajectories (recorded beside the targets, which are
+/// on trajectory.tum).
+std::vector<Check> smoothed_checks(const JsonValue& row) {
+  const std::string name = row.find("case")->text();
+  std::vector<Check> checks;
+  if (name == "td +5ms" || name == "td -10ms")
+    checks.push_back(
+        {"smoothed ATE / reference", num(row, "ate_smoothed_ratio"), "<=", kTdAteRatio});
+  if (name == "refine") {
+    checks.push_back(
+        {"smoothed ATE / reference", num(row, "ate_smoothed_ratio"), "<=", kRefineAteRatio});
+  }
+  return checks;
+}
+
+/// Met counts and worst values of checks over the seeds, in the order they first came.
+class CheckTally {
+ public:
+  void add(const std::string& case_name, const std::vector<Check>& checks) {
+    for (const Check& c : checks) {
+      const std::string key = case_name + ": " + c.name;
+      if (!met_of_.count(key)) order_.push_back(key);
+      auto& [met, total] = met_of_[key];
+      met += passes(c) ? 1 : 0;
+      ++total;
+      const double v = std::isfinite(c.value) ? c.value : std::numeric_limits<double>::infinity();
+      const auto it = worst_.find(key);
+      worst_[key] = it == worst_.end() ? v : std::max(it->second, v);
+    }
+  }
+
+  /// Appends one line per check to table and one object per check to json; true when every
+  /// check was met on every seed.
+  bool report(std::ostream& table, JsonValue* json) const {
+    bool all_met = true;
+    for (const std::string& key : order_) {
+      const auto [met, total] = met_of_.at(key);
+      all_met = all_met && met == total;
+      char buf[256];
+      std::snprintf(buf, sizeof(buf), "  [%s] %-50s met on %d of %d, worst %s\n",
+                    met == total ? "  met  " : "NOT met", key.c_str(), met, total,
+                    fmt(worst_.at(key), 3).c_str());
+      table << buf;
+      JsonValue t = JsonValue::object();
+      t.set("target", key);
+      t.set("met", met);
+      t.set("seeds", total);
+      t.set("worst", worst_.at(key));
+      json->push(t);
+    }
+    return all_met;
+  }
+
+ private:
+  std::map<std::string, std::pair<int, int>> met_of_;  // "case: target" -> (met, total)
+  std::map<std::string, double> worst_;
+  std::vector<std::string> order_;
+};
+
 std::string format_rows(const std::vector<JsonValue>& rows) {
   std::ostringstream out;
   char buf[256];
-  const char* layout = "%-5s %-10s %8s %6s %6s %9s %9s %9s %9s %9s %6s\n";
-  std::snprintf(buf, sizeof(buf), layout, "seed", "case", "ATE", "ratio", "init", "td", "td err",
-                "R err", "t err", "t sigma", "resets");
+  const char* layout = "%-5s %-10s %8s %6s %8s %6s %6s %9s %9s %9s %9s %9s %6s\n";
+  std::snprintf(buf, sizeof(buf), layout, "seed", "case", "ATE", "ratio", "smoothed", "ratio",
+                "init", "td", "td err", "R err", "t err", "t sigma", "resets");
   out << buf;
-  std::snprintf(buf, sizeof(buf), layout, "", "", "[cm]", "", "[s]", "[ms]", "[ms]", "[deg]",
-                "[cm]", "[cm]", "");
+  std::snprintf(buf, sizeof(buf), layout, "", "", "[cm]", "", "[cm]", "", "[s]", "[ms]", "[ms]",
+                "[deg]", "[cm]", "[cm]", "");
   out << buf;
   for (const JsonValue& r : rows) {
-    std::snprintf(buf, sizeof(buf), layout, fmt(num(r, "seed"), 0).c_str(),
-                  r.find("case")->text().c_str(), fmt(100.0 * num(r, "ate_posyaw_m"), 3).c_str(),
-                  fmt(num(r, "ate_ratio"), 3).c_str(), fmt(num(r, "init_time_s"), 2).c_str(),
-                  fmt(1e3 * num(r, "time_offset_s"), 3).c_str(),
-                  fmt(num(r, "time_offset_error_ms"), 3).c_str(),
-                  fmt(num(r, "rotation_error_deg"), 3).c_str(),
-                  fmt(100.0 * num(r, "translation_error_m"), 2).c_str(),
-                  fmt(100.0 * num(r, "translation_sigma_norm_m"), 2).c_str(),
-                  fmt(num(r, "resets"), 0).c_str());
+    std::snprintf(
+        buf, sizeof(buf), layout, fmt(num(r, "seed"), 0).c_str(), r.find("case")->text().c_str(),
+        fmt(100.0 * num(r, "ate_posyaw_m"), 3).c_str(), fmt(num(r, "ate_ratio"), 3).c_str(),
+        fmt(100.0 * num(r, "ate_smoothed_posyaw_m"), 3).c_str(),
+        fmt(num(r, "ate_smoothed_ratio"), 3).c_str(), fmt(num(r, "init_time_s"), 2).c_str(),
+        fmt(1e3 * num(r, "time_offset_s"), 3).c_str(),
+        fmt(num(r, "time_offset_error_ms"), 3).c_str(),
+        fmt(num(r, "rotation_error_deg"), 3).c_str(),
+        fmt(100.0 * num(r, "translation_error_m"), 2).c_str(),
+        fmt(100.0 * num(r, "translation_sigma_norm_m"), 2).c_str(),
+        fmt(num(r, "resets"), 0).c_str());
     out << buf;
   }
   return out.str();
@@ -280,10 +356,8 @@ CalibrationBenchResult run_calibration_bench(const config::Config& cfg,
       {"reference", "td0"}, {"td 0", "td0"},      {"td +5ms", "td+5ms"},   {"td -10ms", "td-10ms"},
       {"refine", "td0"},    {"calibrate", "td0"}, {"refine+td", "td-10ms"}};
   std::vector<JsonValue> rows;
-  JsonValue targets = JsonValue::array();
-  std::map<std::string, std::pair<int, int>> met_of;  // "case: target" -> (met, total)
-  std::map<std::string, double> worst;
-  std::vector<std::string> order;
+  CheckTally tally;
+  CheckTally smoothed_tally;
   std::error_code ec;
   for (const std::uint64_t seed : options.seeds) {
     const fs::path seed_dir = options.work / ("seed" + std::to_string(seed));
@@ -296,26 +370,21 @@ CalibrationBenchResult run_calibration_bench(const config::Config& cfg,
       }
       sequences[label] = simulate(seed_dir / label / "data", options, seed, td);
     }
-    double reference_ate = kNan;
+    ReferenceAte reference_ate;
     for (const auto& [name, label] : cases) {
       std::string folder = name;
       std::replace(folder.begin(), folder.end(), ' ', '_');
       JsonValue row = run_case(cfg, name, sequences.at(label), seed_dir / "runs" / folder,
                                reference_ate, options);
       row.set("seed", static_cast<unsigned long long>(seed));
-      if (name == "reference") reference_ate = num(row, "ate_posyaw_m");
+      if (name == "reference")
+        reference_ate = {num(row, "ate_posyaw_m"), num(row, "ate_smoothed_posyaw_m")};
       const std::vector<Check> checks = case_checks(row);
       row.set("targets", checks_json(checks));
-      for (const Check& c : checks) {
-        const std::string key = name + ": " + c.name;
-        if (!met_of.count(key)) order.push_back(key);
-        auto& [met, total] = met_of[key];
-        met += passes(c) ? 1 : 0;
-        ++total;
-        const double v = std::isfinite(c.value) ? c.value : std::numeric_limits<double>::infinity();
-        const auto it = worst.find(key);
-        worst[key] = it == worst.end() ? v : std::max(it->second, v);
-      }
+      tally.add(name, checks);
+      const std::vector<Check> smoothed = smoothed_checks(row);
+      row.set("smoothed_targets", checks_json(smoothed));
+      smoothed_tally.add(name, smoothed);
       rows.push_back(row);
     }
     if (!options.keep) {
@@ -324,7 +393,6 @@ CalibrationBenchResult run_calibration_bench(const config::Config& cfg,
   }
 
   CalibrationBenchResult result;
-  result.all_met = true;
   std::ostringstream table;
   table << format_rows(rows) << "\ntargets (issue 9), over " << options.seeds.size()
         << " seed(s) of " << sequence_name(options) << " " << fmt(options.duration_s, 0) << " s"
@@ -332,21 +400,12 @@ CalibrationBenchResult run_calibration_bench(const config::Config& cfg,
         << (options.track_noise_px > 0.0 ? " with " + fmt(options.track_noise_px, 2) + " px noise"
                                          : std::string())
         << ":\n";
-  for (const std::string& key : order) {
-    const auto [met, total] = met_of.at(key);
-    result.all_met = result.all_met && met == total;
-    char buf[256];
-    std::snprintf(buf, sizeof(buf), "  [%s] %-50s met on %d of %d, worst %s\n",
-                  met == total ? "  met  " : "NOT met", key.c_str(), met, total,
-                  fmt(worst.at(key), 3).c_str());
-    table << buf;
-    JsonValue t = JsonValue::object();
-    t.set("target", key);
-    t.set("met", met);
-    t.set("seeds", total);
-    t.set("worst", worst.at(key));
-    targets.push(t);
-  }
+  JsonValue targets = JsonValue::array();
+  result.all_met = tally.report(table, &targets);
+  table << "recorded beside them: the same ratios on trajectory_smoothed.tum (each pose when the "
+           "window is done with it):\n";
+  JsonValue smoothed_targets = JsonValue::array();
+  smoothed_tally.report(table, &smoothed_targets);
   JsonValue case_array = JsonValue::array();
   for (JsonValue& r : rows) case_array.push(std::move(r));
   JsonValue seeds = JsonValue::array();
@@ -359,6 +418,7 @@ CalibrationBenchResult run_calibration_bench(const config::Config& cfg,
   result.json.set("seeds", seeds);
   result.json.set("cases", case_array);
   result.json.set("targets", targets);
+  result.json.set("smoothed_targets", smoothed_targets);
   result.json.set("all_targets_met", result.all_met);
   result.table = table.str();
   return result;

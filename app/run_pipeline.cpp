@@ -265,6 +265,45 @@ class LandmarkCsvWriter {
   std::size_t written_ = 0;
 };
 
+/// trajectory_smoothed.tum: each published pose once the window is done with it, stamped as
+/// trajectory.tum stamps (a td estimate that moved back keeps the rows in order), flushed per
+/// row; keeps the poses for the evaluation and how long each waited.
+class SmoothedWriter {
+ public:
+  explicit SmoothedWriter(const fs::path& path) : tum_(path.string()) {}
+
+  /// Writes the final poses given at the frame with image stamp now_ns.
+  void write(const std::vector<estimator::FinalPose>& poses, std::int64_t now_ns) {
+    for (const estimator::FinalPose& p : poses) {
+      factors::NavState state = p.state;
+      if (!poses_.empty() && state.t_ns <= poses_.back().t_ns) state.t_ns = poses_.back().t_ns + 1;
+      tum_.write(state);
+      poses_.push_back(state);
+      const double lag_s = static_cast<double>(now_ns - p.image_t_ns) / kNsPerS;
+      lag_sum_s_ += lag_s;
+      lag_max_s_ = std::max(lag_max_s_, lag_s);
+    }
+  }
+
+  const std::vector<factors::NavState>& poses() const { return poses_; }
+
+  /// summary.json's `smoothed`: poses written and their lag (image stamp to writing).
+  JsonValue json() const {
+    JsonValue out = JsonValue::object();
+    out.set("poses_written", static_cast<unsigned long long>(poses_.size()));
+    const double n = static_cast<double>(poses_.size());
+    out.set("lag_mean_s", poses_.empty() ? JsonValue() : JsonValue(lag_sum_s_ / n));
+    out.set("lag_max_s", poses_.empty() ? JsonValue() : JsonValue(lag_max_s_));
+    return out;
+  }
+
+ private:
+  datasets::TumWriter tum_;
+  std::vector<factors::NavState> poses_;
+  double lag_sum_s_ = 0.0;
+  double lag_max_s_ = 0.0;
+};
+
 /// Predicted pixels of the previous image's tracks at image time t_ns: each bearing turned by
 /// the camera rotation the gyro measured in between (the tracker's search seeds). Empty when
 /// the IMU does not cover the interval; tracks that would leave the image or turn behind the
@@ -363,6 +402,8 @@ JsonValue run_pipeline(const RunRequest& request) {
   std::size_t imu_rate_poses = 0;
   std::optional<LandmarkCsvWriter> landmarks_csv;
   if (cfg.output.write_landmarks) landmarks_csv.emplace(out_dir / "landmarks.csv");
+  std::optional<SmoothedWriter> smoothed;
+  if (cfg.output.write_smoothed) smoothed.emplace(out_dir / "trajectory_smoothed.tum");
 
   frontend::FeatureTracker tracker(cfg.tracker, camera, usable_pixels);
   std::optional<frontend::TrackWriter> track_writer;
@@ -479,12 +520,14 @@ JsonValue run_pipeline(const RunRequest& request) {
         imu_forward->clear_estimate();  // reset: nothing to carry forward until the next pose
       }
       if (landmarks_csv) landmarks_csv->write(result.landmarks);
+      if (smoothed) smoothed->write(result.final_poses, t_img);
       calibration_csv.append(estimator.calibration_history());
     }
     progress.update(processed, estimator.initialized() ? "tracking" : "initializing");
   }
   progress.finish();
   if (landmarks_csv) landmarks_csv->write(estimator.window_landmarks());
+  if (smoothed) smoothed->write(estimator.window_final_poses(), last_processed_t);
 
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
@@ -581,6 +624,20 @@ JsonValue run_pipeline(const RunRequest& request) {
     } catch (const EvalError& e) {
       summary.set("evaluation_error", e.what());
     }
+  }
+  if (smoothed) {
+    JsonValue smoothed_json = smoothed->json();
+    if (request.evaluate && data.reference_poses() && smoothed->poses().size() >= 2) {
+      try {
+        JsonValue evaluation =
+            to_json(evaluate(*data.reference_poses(), smoothed->poses(), EvalOptions{}));
+        evaluation.set("groundtruth", data.reference_path());
+        smoothed_json.set("evaluation", evaluation);
+      } catch (const EvalError& e) {
+        smoothed_json.set("evaluation_error", e.what());
+      }
+    }
+    summary.set("smoothed", smoothed_json);
   }
   // The summary before the plot: a second Ctrl-C while the plot is drawn ends the process.
   write_text(out_dir / "summary.json", summary.dump(2) + "\n");
@@ -732,6 +789,27 @@ void format_dataset_report(const JsonValue& report, std::ostream& out) {
   out << '\n';
 }
 
+/// The smoothed trajectory's line: poses, their lag and, with ground truth, their ATE.
+void format_smoothed(const JsonValue& smoothed, std::ostream& out) {
+  const JsonValue* written = smoothed.find("poses_written");
+  const JsonValue* lag = smoothed.find("lag_mean_s");
+  const JsonValue* lag_max = smoothed.find("lag_max_s");
+  out << "smoothed      " << static_cast<long long>(written ? written->number() : 0.0)
+      << " poses in trajectory_smoothed.tum";
+  if (lag != nullptr && lag->kind() != JsonValue::Kind::kNull) {
+    out.precision(2);
+    out << ", written " << lag->number() << " s after their frame on average (at most "
+        << lag_max->number() << " s)";
+  }
+  if (const JsonValue* eval = smoothed.find("evaluation")) {
+    out.precision(4);
+    out << ", ATE " << eval->find("ate_rmse_m")->number() << " m RMSE";
+  } else if (const JsonValue* err = smoothed.find("evaluation_error")) {
+    out << "; evaluation: " << err->text();
+  }
+  out << '\n';
+}
+
 }  // namespace
 
 std::string format_run_summary(const JsonValue& s) {
@@ -819,6 +897,7 @@ std::string format_run_summary(const JsonValue& s) {
   } else if (const JsonValue* err = s.find("evaluation_error")) {
     out << "evaluation    " << err->text() << '\n';
   }
+  if (const JsonValue* smoothed = s.find("smoothed")) format_smoothed(*smoothed, out);
   if (const JsonValue* calibration = s.find("calibration"))
     format_calibration(*calibration, initialized, out);
   return out.str();

@@ -33,6 +33,8 @@ struct OutputOptions {
   bool write_imu_rate = false;
   /// landmarks.csv: the triangulated point of every track as it leaves the window
   bool write_landmarks = false;
+  /// trajectory_smoothed.tum: every pose once the window is done with it (fixed lag)
+  bool write_smoothed = false;
 };
 
 /// Which pixels of a tracker mask image are ignored: VINS-Mono's fisheye mask ignores black,

@@ -111,6 +111,28 @@ Eigen::Vector3d Estimator::to_output(const Eigen::Vector3d& p_w) const {
   return aligned_ ? Eigen::Vector3d(R_out_w_ * p_w + t_out_w_) : p_w;
 }
 
+std::vector<FinalPose> Estimator::window_final_poses() const {
+  if (!initialized_) return {};
+  std::map<FrameId, factors::NavState> states;
+  for (const WindowFrame& f : window_.frames()) states[f.id] = f.state;
+  return to_output(final_poses_.peek(states));
+}
+
+std::vector<FinalPose> Estimator::to_output(std::vector<FinalPose> poses) const {
+  const std::int64_t td_ns = static_cast<std::int64_t>(std::llround(calib_.td_s * 1e9));
+  for (FinalPose& p : poses) {
+    p.state = to_output(p.state);
+    p.state.t_ns = p.image_t_ns + td_ns;
+  }
+  return poses;
+}
+
+factors::NavState Estimator::publish_newest(std::int64_t image_t_ns) {
+  const factors::NavState out = publish(window_.newest().state);
+  final_poses_.published(window_.newest().id, image_t_ns, window_.newest().state);
+  return out;
+}
+
 std::vector<Landmark> Estimator::window_landmarks() const {
   std::vector<Landmark> out;
   if (!initialized_) return out;
@@ -237,12 +259,16 @@ FrameResult Estimator::add_frame(const frontend::FrameFeatures& frame) {
   ++frames_;
   const std::int64_t t_imu_ns = frame.t_ns + cut_offset_ns();
   if (imu_.empty()) return FrameResult{};
+  FrameResult result;
   if (estimating_td() && initialized_ && t_imu_ns <= newest_imu_ns_) {
     reset(frame.t_ns, "time offset moved the frame before the previous one");
-    return FrameResult{};
+  } else {
+    result = initialized_ ? add_frame_tracking(frame, t_imu_ns)
+                          : add_frame_initializing(frame, t_imu_ns);
   }
-  return initialized_ ? add_frame_tracking(frame, t_imu_ns)
-                      : add_frame_initializing(frame, t_imu_ns);
+  result.final_poses = std::move(finalized_);
+  finalized_.clear();
+  return result;
 }
 
 FrameResult Estimator::add_frame_initializing(const frontend::FrameFeatures& frame,
@@ -304,7 +330,7 @@ FrameResult Estimator::add_frame_initializing(const frontend::FrameFeatures& fra
       if (!initialized_) return result;
     }
     record_calibration(frame.t_ns);
-    result.state = publish(window_.newest().state);
+    result.state = publish_newest(frame.t_ns);
     return result;
   }
   return result;
@@ -640,7 +666,7 @@ FrameResult Estimator::add_frame_tracking(const frontend::FrameFeatures& frame,
   record_calibration(frame.t_ns);
 
   result.is_keyframe = decision.is_keyframe;
-  result.state = publish(window_.newest().state);
+  result.state = publish_newest(frame.t_ns);
   // After publish: the first pose of a new initialization sets the output frame.
   for (Landmark& l : retired) l.p = to_output(l.p);
   result.landmarks = std::move(retired);
@@ -650,11 +676,16 @@ FrameResult Estimator::add_frame_tracking(const frontend::FrameFeatures& frame,
 void Estimator::slide(SlideAction action, std::vector<Landmark>* retired) {
   const int n = window_.size();
   if (action == SlideAction::kMarginalizeOldest) {
+    const std::vector<FinalPose> final =
+        to_output(final_poses_.finalize(window_.at(0).id, window_.at(0).state));
+    finalized_.insert(finalized_.end(), final.begin(), final.end());
     marginalizer_.marginalize_oldest(window_, features_, calib_);
     const CameraPoses poses = window_.camera_poses(calib_.T_b_c);
     features_.remove_frame(window_.remove_oldest(), poses, retired);
   } else if (action == SlideAction::kDropSecondNewest && n >= 3) {
     const FrameId dropped = window_.at(n - 2).id;
+    final_poses_.dropped(dropped, window_.at(n - 2).state, window_.at(n - 3).id,
+                         window_.at(n - 3).state);
     marginalizer_.drop_frame(dropped, window_, features_, calib_);
     const CameraPoses poses = window_.camera_poses(calib_.T_b_c);
     features_.remove_frame(window_.drop_second_newest(), poses, retired);
@@ -678,6 +709,8 @@ void Estimator::reset(std::int64_t t_ns, const std::string& reason) {
     bridging_ = true;
     bridge_first_reset_ = resets_.size() - 1;
   }
+  const std::vector<FinalPose> final = to_output(final_poses_.discard());
+  finalized_.insert(finalized_.end(), final.begin(), final.end());
   initialized_ = false;
   starved_since_ns_.reset();
   window_.clear();

@@ -22,6 +22,7 @@
 #include "estimator/calibration_uncertainty.h"
 #include "estimator/estimator_options.h"
 #include "estimator/feature_manager.h"
+#include "estimator/final_poses.h"
 #include "estimator/imu_forward.h"
 #include "estimator/keyframe_policy.h"
 #include "estimator/marginalizer.h"
@@ -48,6 +49,10 @@ struct FrameResult {
   /// Triangulated tracks whose last observing frame left the window at this frame, with their
   /// points in the output frame (a reset's window is dropped, its tracks are not given).
   std::vector<Landmark> landmarks;
+  /// Published frames whose pose the window is done with at this frame (a keyframe
+  /// marginalized, with the frames dropped after it; at a reset the window's as published), in
+  /// the output frame, t_ns = image stamp + the current time offset; in time order.
+  std::vector<FinalPose> final_poses;
 };
 
 /// A reset of the estimator after a detected failure.
@@ -104,6 +109,9 @@ class Estimator {
   /// The triangulated tracks of the window, points in the output frame (empty while not
   /// tracking): at the end of a run, the landmarks that did not leave the window.
   std::vector<Landmark> window_landmarks() const;
+  /// The final poses of the frames still waiting for them, from the window as it is (as
+  /// FrameResult::final_poses): at the end of a run (empty while not tracking).
+  std::vector<FinalPose> window_final_poses() const;
   /// Resets so far.
   const std::vector<ResetEvent>& resets() const { return resets_; }
   /// The first successful initialization, if any.
@@ -218,6 +226,10 @@ class Estimator {
   /// Publishes a window state: aligns a new initialization's frame to the bridged pose when
   /// one is pending, converts it to the output frame and takes it as the bridge's estimate.
   factors::NavState publish(const factors::NavState& world);
+  /// publish for the newest frame (image stamp image_t_ns), which then waits for its final pose.
+  factors::NavState publish_newest(std::int64_t image_t_ns);
+  /// Final poses into the output frame, stamped image stamp + the current time offset.
+  std::vector<FinalPose> to_output(std::vector<FinalPose> poses) const;
   SolveReport solve_and_clean();
   /// Slides the window; the tracks it ends are appended to retired (world frame).
   void slide(SlideAction action, std::vector<Landmark>* retired);
@@ -318,6 +330,8 @@ class Estimator {
   WindowOptimizer optimizer_;
   Marginalizer marginalizer_;
   CalibrationUncertainty uncertainty_;
+  FinalPoses final_poses_;
+  std::vector<FinalPose> finalized_;  ///< final poses of the current add_frame, output frame
 
   /// The last published pose, carried by the IMU (continue_after_reset).
   std::optional<ImuForward> bridge_;

@@ -37,6 +37,13 @@ TEST(BenchCommand, QuickSuiteReportsConsistentFigures) {
   EXPECT_NEAR(json_number(json, "rtf_cpu"), 10.0 / cpu_s, 1e-6);
   EXPECT_NEAR(json_number(json, "ms_per_frame_cpu"), 1000.0 * cpu_s / 201.0, 1e-6);
   EXPECT_EQ(json_number(json, "resets"), 0.0);
+  // The smoothed trajectory is evaluated beside trajectory.tum (first ATE: SE3, then posyaw).
+  const auto smoothed = json.find("\"eval_smoothed_posyaw\"");
+  ASSERT_NE(smoothed, std::string::npos) << json;
+  const double ate_smoothed = json_number(json.substr(smoothed), "ate_rmse_m");
+  const double ate_posyaw = json_number(json.substr(json.find("\"eval_posyaw\"")), "ate_rmse_m");
+  EXPECT_GT(ate_smoothed, 0.0);
+  EXPECT_LT(ate_smoothed, ate_posyaw);
   fs::remove_all(work);
 }
 
@@ -72,6 +79,16 @@ TEST(BenchCommand, CalibrationSuiteMeasuresEachCaseAgainstTheReference) {
   // (the JSON has 10 significant digits)
   EXPECT_NEAR(json_number(minus10, "ate_ratio"), json_number(minus10, "ate_posyaw_m") / ate_ref,
               1e-8);
+  // The same ratio on the smoothed trajectories, recorded beside the targets.
+  const double smoothed_ref = json_number(reference, "ate_smoothed_posyaw_m");
+  EXPECT_GT(smoothed_ref, 0.0);
+  EXPECT_LT(smoothed_ref, ate_ref);
+  EXPECT_NEAR(json_number(minus10, "ate_smoothed_ratio"),
+              json_number(minus10, "ate_smoothed_posyaw_m") / smoothed_ref, 1e-8);
+  EXPECT_NE(r.out.find("recorded beside them: the same ratios on trajectory_smoothed.tum"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(json.find("\"smoothed_targets\""), std::string::npos);
   const double td5 = json_number(case_json(json, "td +5ms"), "time_offset_s");
   EXPECT_GT(td5, 0.0025);
   EXPECT_LT(td5, 0.0075);

@@ -1,0 +1,133 @@
+// FinalPoses: which published frames get a final pose, when, and how a dropped frame follows
+// its anchor keyframe.
+#include "estimator/final_poses.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdint>
+#include <map>
+#include <vector>
+
+namespace vins::estimator {
+namespace {
+
+factors::NavState state(std::int64_t t_ns, const Eigen::Vector3d& p, double yaw_rad,
+                        const Eigen::Vector3d& v) {
+  factors::NavState s;
+  s.t_ns = t_ns;
+  s.p_w_b = p;
+  s.q_w_b = Eigen::Quaterniond(Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ()) *
+                               Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitX()));
+  s.v_w_b = v;
+  s.ba = Eigen::Vector3d(0.01, -0.02, 0.03);
+  s.bg = Eigen::Vector3d(1e-3, 2e-3, -1e-3);
+  return s;
+}
+
+Eigen::Isometry3d pose(const factors::NavState& s) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = s.q_w_b.toRotationMatrix();
+  T.translation() = s.p_w_b;
+  return T;
+}
+
+TEST(FinalPoses, AKeyframeIsFinalWhenItLeavesWithTheStateItLeavesWith) {
+  FinalPoses f;
+  const factors::NavState published = state(1000, {1, 2, 3}, 0.1, {0.5, 0, 0});
+  f.published(7, 900, published);
+  factors::NavState final_state = published;
+  final_state.p_w_b += Eigen::Vector3d(0.01, 0.02, -0.03);
+  const std::vector<FinalPose> out = f.finalize(7, final_state);
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(out[0].image_t_ns, 900);
+  EXPECT_EQ(out[0].state.p_w_b, final_state.p_w_b);
+  // Given once.
+  EXPECT_TRUE(f.finalize(7, final_state).empty());
+}
+
+TEST(FinalPoses, FramesNeverPublishedGetNone) {
+  FinalPoses f;
+  const factors::NavState s = state(1000, {0, 0, 0}, 0.0, {0, 0, 0});
+  EXPECT_TRUE(f.finalize(3, s).empty());  // an initialization keyframe before the first pose
+  f.dropped(4, s, 3, s);
+  EXPECT_TRUE(f.finalize(3, s).empty());
+  EXPECT_TRUE(f.discard().empty());
+}
+
+TEST(FinalPoses, ADroppedFrameMovesRigidlyWithItsAnchor) {
+  FinalPoses f;
+  const factors::NavState anchor_drop = state(1000, {1, 2, 3}, 0.3, {0.4, -0.2, 0.1});
+  const factors::NavState dropped = state(1050, {1.02, 2.01, 3.0}, 0.35, {0.5, -0.1, 0.1});
+  f.published(10, 900, anchor_drop);
+  f.published(11, 950, dropped);
+  f.dropped(11, dropped, 10, anchor_drop);
+
+  // The anchor's correction: turned by 2 deg of yaw and a tilt, moved 5 cm, faster, new biases.
+  factors::NavState anchor_final = anchor_drop;
+  const Eigen::Quaterniond dq(Eigen::AngleAxisd(0.035, Eigen::Vector3d(0.2, 0.1, 1).normalized()));
+  anchor_final.q_w_b = dq * anchor_drop.q_w_b;
+  anchor_final.p_w_b += Eigen::Vector3d(0.05, -0.01, 0.02);
+  anchor_final.v_w_b = dq * anchor_drop.v_w_b + Eigen::Vector3d(0.03, 0, 0);
+  anchor_final.ba += Eigen::Vector3d(0.1, 0, 0);
+  anchor_final.bg += Eigen::Vector3d(0, 1e-3, 0);
+
+  const std::vector<FinalPose> out = f.finalize(10, anchor_final);
+  ASSERT_EQ(out.size(), 2u);
+  EXPECT_EQ(out[0].image_t_ns, 900);
+  EXPECT_EQ(out[1].image_t_ns, 950);
+  EXPECT_EQ(out[1].state.t_ns, dropped.t_ns);
+  // The pose relative to the anchor is kept.
+  const Eigen::Isometry3d rel_before = pose(anchor_drop).inverse() * pose(dropped);
+  const Eigen::Isometry3d rel_after = pose(anchor_final).inverse() * pose(out[1].state);
+  EXPECT_LT((rel_before.matrix() - rel_after.matrix()).norm(), 1e-12);
+  // The velocity difference turns with the anchor; the biases take its change.
+  const Eigen::Vector3d v_expected = anchor_final.v_w_b + dq * (dropped.v_w_b - anchor_drop.v_w_b);
+  EXPECT_LT((out[1].state.v_w_b - v_expected).norm(), 1e-12);
+  EXPECT_LT((out[1].state.ba - (dropped.ba + Eigen::Vector3d(0.1, 0, 0))).norm(), 1e-15);
+  EXPECT_LT((out[1].state.bg - (dropped.bg + Eigen::Vector3d(0, 1e-3, 0))).norm(), 1e-15);
+}
+
+TEST(FinalPoses, ADiscardedWindowGivesThePublishedPosesInTimeOrder) {
+  FinalPoses f;
+  const factors::NavState a = state(1000, {1, 0, 0}, 0.0, {1, 0, 0});
+  const factors::NavState b = state(1050, {1.05, 0, 0}, 0.0, {1, 0, 0});
+  const factors::NavState c = state(1100, {1.1, 0, 0}, 0.0, {1, 0, 0});
+  f.published(1, 900, a);
+  f.published(2, 950, b);
+  factors::NavState b_at_drop = b;
+  b_at_drop.p_w_b.x() = 1.06;  // one solve newer than its publication
+  f.dropped(2, b_at_drop, 1, a);
+  f.published(3, 1000, c);
+  const std::vector<FinalPose> out = f.discard();
+  ASSERT_EQ(out.size(), 3u);
+  EXPECT_EQ(out[0].image_t_ns, 900);
+  EXPECT_EQ(out[1].image_t_ns, 950);
+  EXPECT_EQ(out[2].image_t_ns, 1000);
+  EXPECT_EQ(out[0].state.p_w_b, a.p_w_b);
+  EXPECT_EQ(out[1].state.p_w_b, b_at_drop.p_w_b);
+  EXPECT_EQ(out[2].state.p_w_b, c.p_w_b);
+  EXPECT_TRUE(f.discard().empty());
+}
+
+TEST(FinalPoses, PeekGivesTheWindowsPosesAndForgetsNothing) {
+  FinalPoses f;
+  const factors::NavState a = state(1000, {1, 0, 0}, 0.0, {1, 0, 0});
+  const factors::NavState b = state(1050, {1.05, 0, 0}, 0.0, {1, 0, 0});
+  const factors::NavState c = state(1100, {1.1, 0, 0}, 0.0, {1, 0, 0});
+  f.published(1, 900, a);
+  f.published(2, 950, b);
+  f.dropped(2, b, 1, a);
+  f.published(3, 1000, c);
+  factors::NavState a_now = a;
+  a_now.p_w_b.y() = 0.1;
+  const std::map<FrameId, factors::NavState> window = {{1, a_now}, {3, c}};
+  const std::vector<FinalPose> peeked = f.peek(window);
+  ASSERT_EQ(peeked.size(), 3u);
+  EXPECT_EQ(peeked[0].state.p_w_b, a_now.p_w_b);
+  EXPECT_NEAR(peeked[1].state.p_w_b.y(), 0.1, 1e-15);  // b follows a
+  EXPECT_EQ(peeked[2].image_t_ns, 1000);
+  EXPECT_EQ(f.peek(window).size(), 3u);
+}
+
+}  // namespace
+}  // namespace vins::estimator
