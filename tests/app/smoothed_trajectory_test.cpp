@@ -57,17 +57,27 @@ double smoothed_ate(const JsonValue& summary) {
   return e ? e->find("ate_rmse_m")->number() : NAN;
 }
 
+/// trajectory.tum and trajectory_smoothed.tum of a run folder, with as many rows, over 150.
+struct Trajectories {
+  std::vector<factors::NavState> realtime;
+  std::vector<factors::NavState> smoothed;
+};
+Trajectories read_both(const fs::path& run_dir) {
+  Trajectories t;
+  t.realtime = datasets::read_tum((run_dir / "trajectory.tum").string()).states;
+  t.smoothed = datasets::read_tum((run_dir / "trajectory_smoothed.tum").string()).states;
+  EXPECT_GT(t.realtime.size(), 150u);
+  EXPECT_EQ(t.smoothed.size(), t.realtime.size());
+  return t;
+}
+
 TEST(SmoothedTrajectory, HasEveryPoseAndIsCloserToTheTruth) {
   const fs::path dir = fresh_dir("vins_smoothed_test");
   datasets::Simulator(figure8(10.0)).write((dir / "data").string());
   RunRequest request = smoothed_request(dir / "data", dir / "run");
   const JsonValue summary = run_pipeline(request);
 
-  const std::vector<factors::NavState> realtime =
-      datasets::read_tum((dir / "run" / "trajectory.tum").string()).states;
-  const std::vector<factors::NavState> smoothed =
-      datasets::read_tum((dir / "run" / "trajectory_smoothed.tum").string()).states;
-  ASSERT_GT(realtime.size(), 150u);
+  const auto [realtime, smoothed] = read_both(dir / "run");
   ASSERT_EQ(smoothed.size(), realtime.size());
   for (std::size_t i = 0; i < realtime.size(); ++i)
     ASSERT_EQ(smoothed[i].t_ns, realtime[i].t_ns) << i;  // the time offset is fixed
@@ -112,12 +122,8 @@ TEST(SmoothedTrajectory, EarlyPosesCarryTheReleasedTimeOffset) {
   request.config.estimator.calibration.time_offset = estimator::TimeOffsetMode::kEstimate;
   const JsonValue summary = run_pipeline(request);
 
-  const std::vector<factors::NavState> realtime =
-      datasets::read_tum((dir / "run" / "trajectory.tum").string()).states;
-  const std::vector<factors::NavState> smoothed =
-      datasets::read_tum((dir / "run" / "trajectory_smoothed.tum").string()).states;
-  ASSERT_GT(realtime.size(), 150u);
-  ASSERT_EQ(smoothed.size(), realtime.size());
+  const auto [realtime, smoothed] = read_both(dir / "run");
+  ASSERT_FALSE(smoothed.empty());
   const double shift_ms = static_cast<double>(smoothed.front().t_ns - realtime.front().t_ns) * 1e-6;
   std::cout << "first pose stamped " << shift_ms << " ms from trajectory.tum's; ATE "
             << 100.0 * ate(summary) << " cm, smoothed " << 100.0 * smoothed_ate(summary) << " cm\n";
@@ -138,10 +144,7 @@ TEST(SmoothedTrajectory, AResetKeepsEveryPose) {
       vins::test::run_blind_reset(request, sim.frames().front().stamp_ns, dir);
   ASSERT_EQ(runs.continued.find("resets")->size(), 1u);
   ASSERT_TRUE(runs.continued.find("resets")->at(0).find("continued")->boolean());
-  const std::vector<factors::NavState> realtime =
-      datasets::read_tum((dir / "continued" / "trajectory.tum").string()).states;
-  const std::vector<factors::NavState> smoothed =
-      datasets::read_tum((dir / "continued" / "trajectory_smoothed.tum").string()).states;
+  const auto [realtime, smoothed] = read_both(dir / "continued");
   ASSERT_EQ(smoothed.size(), realtime.size());
   for (std::size_t i = 0; i < realtime.size(); ++i) ASSERT_EQ(smoothed[i].t_ns, realtime[i].t_ns);
   std::cout << "across the reset: ATE " << 100.0 * ate(runs.continued) << " cm, smoothed "

@@ -87,17 +87,29 @@ TEST(FinalPoses, ADroppedFrameMovesRigidlyWithItsAnchor) {
   EXPECT_LT((out[1].state.bg - (dropped.bg + Eigen::Vector3d(0, 1e-3, 0))).norm(), 1e-15);
 }
 
-TEST(FinalPoses, ADiscardedWindowGivesThePublishedPosesInTimeOrder) {
+/// Three frames published at images 900 / 950 / 1000, the middle one dropped (its state at the
+/// drop: b_at_drop) with the first as anchor.
+struct ThreeFrames {
+  factors::NavState a = state(1000, {1, 0, 0}, 0.0, {1, 0, 0});
+  factors::NavState b = state(1050, {1.05, 0, 0}, 0.0, {1, 0, 0});
+  factors::NavState c = state(1100, {1.1, 0, 0}, 0.0, {1, 0, 0});
+  factors::NavState b_at_drop;
   FinalPoses f;
-  const factors::NavState a = state(1000, {1, 0, 0}, 0.0, {1, 0, 0});
-  const factors::NavState b = state(1050, {1.05, 0, 0}, 0.0, {1, 0, 0});
-  const factors::NavState c = state(1100, {1.1, 0, 0}, 0.0, {1, 0, 0});
-  f.published(1, 900, a);
-  f.published(2, 950, b);
-  factors::NavState b_at_drop = b;
-  b_at_drop.p_w_b.x() = 1.06;  // one solve newer than its publication
-  f.dropped(2, b_at_drop, 1, a);
-  f.published(3, 1000, c);
+
+  explicit ThreeFrames(double b_drop_x) {
+    b_at_drop = b;
+    b_at_drop.p_w_b.x() = b_drop_x;
+    f.published(1, 900, a);
+    f.published(2, 950, b);
+    f.dropped(2, b_at_drop, 1, a);
+    f.published(3, 1000, c);
+  }
+};
+
+TEST(FinalPoses, ADiscardedWindowGivesThePublishedPosesInTimeOrder) {
+  ThreeFrames t(1.06);  // b one solve newer at its drop than at its publication
+  const factors::NavState &a = t.a, &b_at_drop = t.b_at_drop, &c = t.c;
+  FinalPoses& f = t.f;
   const std::vector<FinalPose> out = f.discard();
   ASSERT_EQ(out.size(), 3u);
   EXPECT_EQ(out[0].image_t_ns, 900);
@@ -110,14 +122,9 @@ TEST(FinalPoses, ADiscardedWindowGivesThePublishedPosesInTimeOrder) {
 }
 
 TEST(FinalPoses, PeekGivesTheWindowsPosesAndForgetsNothing) {
-  FinalPoses f;
-  const factors::NavState a = state(1000, {1, 0, 0}, 0.0, {1, 0, 0});
-  const factors::NavState b = state(1050, {1.05, 0, 0}, 0.0, {1, 0, 0});
-  const factors::NavState c = state(1100, {1.1, 0, 0}, 0.0, {1, 0, 0});
-  f.published(1, 900, a);
-  f.published(2, 950, b);
-  f.dropped(2, b, 1, a);
-  f.published(3, 1000, c);
+  ThreeFrames t(1.05);
+  const factors::NavState &a = t.a, &c = t.c;
+  const FinalPoses& f = t.f;
   factors::NavState a_now = a;
   a_now.p_w_b.y() = 0.1;
   const std::map<FrameId, factors::NavState> window = {{1, a_now}, {3, c}};
