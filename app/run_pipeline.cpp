@@ -448,86 +448,100 @@ JsonValue run_pipeline(const RunRequest& request) {
   frontend::FrameFeatures previous;  // the last image's tracks, for the gyro prediction
   bool have_previous = false;
   bool interrupted = false;
+  // What the window still holds: the landmarks and final poses not yet written. At the end of
+  // the data, at an interruption and when a frame's input is bad (the error goes on).
+  const auto write_window = [&]() {
+    if (landmarks_csv) landmarks_csv->write(estimator.window_landmarks());
+    if (smoothed) smoothed->write(estimator.window_final_poses(), last_processed_t);
+  };
 
-  for (std::size_t i = 0; i < images.size(); ++i) {
-    const std::int64_t t_img = images[i].t_ns;
-    if (!in_range(images[i])) continue;
-    if (request.stop_requested && request.stop_requested()) {
-      interrupted = true;
-      break;
-    }
-    const std::int64_t t_imu = t_img + td_ns;
-    if (imu.empty() || t_imu < imu.front().t_ns || t_imu > imu.back().t_ns) {
-      ++skipped_outside_imu;
-      continue;
-    }
-    const ScopedStageTime frame_time(app_timings, "frame");
-    // IMU up to and including the first sample at or after the frame time.
-    while (imu_index < imu.size() &&
-           (imu_index == 0 || imu[imu_index - 1].t_ns < t_imu + imu_ahead_ns)) {
-      estimator.add_imu(imu[imu_index]);
-      if (imu_forward) {
-        if (const auto state = imu_forward->add(imu[imu_index])) {
-          imu_rate_tum->write(state->t_ns, state->p_w_b, state->q_w_b);
-          ++imu_rate_poses;
+  try {
+    for (std::size_t i = 0; i < images.size(); ++i) {
+      const std::int64_t t_img = images[i].t_ns;
+      if (!in_range(images[i])) continue;
+      if (request.stop_requested && request.stop_requested()) {
+        interrupted = true;
+        break;
+      }
+      const std::int64_t t_imu = t_img + td_ns;
+      if (imu.empty() || t_imu < imu.front().t_ns || t_imu > imu.back().t_ns) {
+        ++skipped_outside_imu;
+        continue;
+      }
+      const ScopedStageTime frame_time(app_timings, "frame");
+      // IMU up to and including the first sample at or after the frame time.
+      while (imu_index < imu.size() &&
+             (imu_index == 0 || imu[imu_index - 1].t_ns < t_imu + imu_ahead_ns)) {
+        estimator.add_imu(imu[imu_index]);
+        if (imu_forward) {
+          if (const auto state = imu_forward->add(imu[imu_index])) {
+            imu_rate_tum->write(state->t_ns, state->p_w_b, state->q_w_b);
+            ++imu_rate_poses;
+          }
         }
+        ++imu_index;
       }
-      ++imu_index;
-    }
-    cv::Mat gray;
-    {
-      const ScopedStageTime t(app_timings, "decode");
-      gray = data.load_image(i);
-    }
-    frontend::FrameFeatures features;
-    {
-      const ScopedStageTime t(app_timings, "tracking");
-      if (cfg.tracker.gyro_prediction && have_previous)
-        tracker.set_predictions(rotated_tracks(previous, *camera, estimator, t_img));
-      features = tracker.track(t_img, gray);
-    }
-    if (cfg.tracker.gyro_prediction) {
-      previous = features;
-      have_previous = true;
-    }
-    if (track_writer) track_writer->write(features, gray);
-    if (processed++ == 0) first_processed_t = t_img;
-    last_processed_t = t_img;
-    if (tracker.last_published()) {
-      ++published;
-      if (request.replace_observations) features = request.replace_observations(features);
-      if (calib_options.rolling_shutter_readout_s > 0.0) {
-        // Row v of a rolling shutter is captured readout * v / height after row 0.
-        for (frontend::FeatureObservation& f : features.features)
-          f.capture_delay_s = calib_options.rolling_shutter_readout_s * f.uv.y() / calib.height;
+      cv::Mat gray;
+      {
+        const ScopedStageTime t(app_timings, "decode");
+        gray = data.load_image(i);
       }
-      features_sum += features.features.size();
-      const estimator::FrameResult result = estimator.add_frame(features);
-      if (result.state) {
-        // Each pose is the body's at the capture of the image, stamped on the IMU clock (the
-        // ground truth's): image stamp + the time offset (its current estimate when estimated).
-        factors::NavState state = *result.state;
-        state.t_ns =
-            t_img + static_cast<std::int64_t>(std::llround(estimator.time_offset_s() * 1e9));
-        if (!estimate.empty() && state.t_ns <= estimate.back().t_ns)
-          state.t_ns = estimate.back().t_ns + 1;  // a td estimate that moved back: keep order
-        if (estimate.empty()) first_pose_image_t = t_img;
-        if (tum) tum->write(state.t_ns, state.p_w_b, state.q_w_b);
-        if (csv) csv->write(state);
-        if (imu_forward) imu_forward->set_estimate(state);
-        estimate.push_back(state);
-      } else if (imu_forward && !estimator.initialized()) {
-        imu_forward->clear_estimate();  // reset: nothing to carry forward until the next pose
+      frontend::FrameFeatures features;
+      {
+        const ScopedStageTime t(app_timings, "tracking");
+        if (cfg.tracker.gyro_prediction && have_previous)
+          tracker.set_predictions(rotated_tracks(previous, *camera, estimator, t_img));
+        features = tracker.track(t_img, gray);
       }
-      if (landmarks_csv) landmarks_csv->write(result.landmarks);
-      if (smoothed) smoothed->write(result.final_poses, t_img);
-      calibration_csv.append(estimator.calibration_history());
+      if (cfg.tracker.gyro_prediction) {
+        previous = features;
+        have_previous = true;
+      }
+      if (track_writer) track_writer->write(features, gray);
+      if (processed++ == 0) first_processed_t = t_img;
+      last_processed_t = t_img;
+      if (tracker.last_published()) {
+        ++published;
+        if (request.replace_observations) features = request.replace_observations(features);
+        if (calib_options.rolling_shutter_readout_s > 0.0) {
+          // Row v of a rolling shutter is captured readout * v / height after row 0.
+          for (frontend::FeatureObservation& f : features.features)
+            f.capture_delay_s = calib_options.rolling_shutter_readout_s * f.uv.y() / calib.height;
+        }
+        features_sum += features.features.size();
+        const estimator::FrameResult result = estimator.add_frame(features);
+        if (result.state) {
+          // Each pose is the body's at the capture of the image, stamped on the IMU clock (the
+          // ground truth's): image stamp + the time offset (its current estimate when estimated).
+          factors::NavState state = *result.state;
+          state.t_ns =
+              t_img + static_cast<std::int64_t>(std::llround(estimator.time_offset_s() * 1e9));
+          if (!estimate.empty() && state.t_ns <= estimate.back().t_ns)
+            state.t_ns = estimate.back().t_ns + 1;  // a td estimate that moved back: keep order
+          if (estimate.empty()) first_pose_image_t = t_img;
+          if (tum) tum->write(state.t_ns, state.p_w_b, state.q_w_b);
+          if (csv) csv->write(state);
+          if (imu_forward) imu_forward->set_estimate(state);
+          estimate.push_back(state);
+        } else if (imu_forward && !estimator.initialized()) {
+          imu_forward->clear_estimate();  // reset: nothing to carry forward until the next pose
+        }
+        if (landmarks_csv) landmarks_csv->write(result.landmarks);
+        if (smoothed) smoothed->write(result.final_poses, t_img);
+        calibration_csv.append(estimator.calibration_history());
+      }
+      progress.update(processed, estimator.initialized() ? "tracking" : "initializing");
     }
-    progress.update(processed, estimator.initialized() ? "tracking" : "initializing");
+  } catch (...) {
+    progress.finish();
+    try {
+      write_window();
+    } catch (...) {  // the first error is the one to report
+    }
+    throw;
   }
   progress.finish();
-  if (landmarks_csv) landmarks_csv->write(estimator.window_landmarks());
-  if (smoothed) smoothed->write(estimator.window_final_poses(), last_processed_t);
+  write_window();
 
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();

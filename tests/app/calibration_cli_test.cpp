@@ -301,6 +301,7 @@ TEST(CalibrationCli, ATimeOffsetStoppedByItsBoundIsNotWritten) {
 
 // A run that dies on bad input keeps the calibration it estimated: calibration.csv is appended
 // and flushed per frame, like the trajectory (it used to be written at the end, so nothing).
+// The smoothed trajectory gets the window's poses before the error goes on.
 TEST(CalibrationCli, ARunThatDiesKeepsItsCalibrationHistory) {
   const fs::path dir = fresh_dir("vins_calibration_dies_test_");
   const fs::path data = dir / "sim";
@@ -319,7 +320,8 @@ TEST(CalibrationCli, ARunThatDiesKeepsItsCalibrationHistory) {
   const fs::path out = dir / "run";
   const auto r =
       run_vins("run --quiet --no-eval --config " + kSimConfig + " --dataset " + data.string() +
-               " --output " + out.string() + " --set calibration.time_offset=estimate");
+               " --output " + out.string() +
+               " --set calibration.time_offset=estimate --set output.write_smoothed=true");
   EXPECT_EQ(r.code, 14) << r.out;
   const std::string csv = read_file(out / "calibration.csv");
   const std::string tum = read_file(out / "trajectory.tum");
@@ -329,6 +331,7 @@ TEST(CalibrationCli, ARunThatDiesKeepsItsCalibrationHistory) {
   // One row per tracked frame in both, up to the frame before the broken image.
   EXPECT_GT(lines(csv), 40) << csv;
   EXPECT_EQ(lines(csv), lines(tum));
+  EXPECT_EQ(lines(read_file(out / "trajectory_smoothed.tum")), lines(tum));
   const std::string last = csv.substr(csv.rfind('\n', csv.size() - 2) + 1);
   EXPECT_NEAR(std::stod(last.substr(0, last.find(','))), 4.90, 1e-9) << last;
   fs::remove_all(dir);
