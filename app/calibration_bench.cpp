@@ -146,7 +146,8 @@ struct ReferenceAte {
   double smoothed_m = kNan;
 };
 
-/// Runs one case and measures it; `reference` is NaN for the reference itself.
+/// Runs one case and measures it; `reference` is NaN while the reference itself runs (its
+/// ratios are 1; a reference that could not be evaluated makes the others' NaN, not met).
 JsonValue run_case(const config::Config& base, const std::string& name, const Sequence& seq,
                    const fs::path& run_dir, const ReferenceAte& reference,
                    const CalibrationBenchOptions& options) {
@@ -179,15 +180,15 @@ JsonValue run_case(const config::Config& base, const std::string& name, const Se
   const JsonValue eval = eval_json(seq.gt, estimate, Alignment::kPosYaw);
   const double ate = num(eval, "ate_rmse_m");
   row.set("ate_posyaw_m", ate);
-  row.set("ate_ratio", std::isfinite(reference.realtime_m) ? ate / reference.realtime_m : 1.0);
+  const bool is_reference = name == "reference";  // a reference that failed makes ratios NaN
+  row.set("ate_ratio", is_reference ? 1.0 : ate / reference.realtime_m);
   // The fixed-lag smoothed poses (each written when the window is done with it).
   std::vector<factors::NavState> smoothed;
   const fs::path tum = run_dir / "trajectory_smoothed.tum";
   if (fs::is_regular_file(tum)) smoothed = datasets::read_tum(tum.string()).states;
   const double ate_smoothed = num(eval_json(seq.gt, smoothed, Alignment::kPosYaw), "ate_rmse_m");
   row.set("ate_smoothed_posyaw_m", ate_smoothed);
-  row.set("ate_smoothed_ratio",
-          std::isfinite(reference.smoothed_m) ? ate_smoothed / reference.smoothed_m : 1.0);
+  row.set("ate_smoothed_ratio", is_reference ? 1.0 : ate_smoothed / reference.smoothed_m);
 
   const JsonValue& cal = *summary.find("calibration");
   if (estimates_td(name)) {
@@ -265,9 +266,10 @@ std::vector<Check> case_checks(const JsonValue& row) {
 std::vector<Check> smoothed_checks(const JsonValue& row) {
   const std::string name = row.find("case")->text();
   std::vector<Check> checks;
-  if (name == "td +5ms" || name == "td -10ms")
+  if (name == "td +5ms" || name == "td -10ms") {
     checks.push_back(
         {"smoothed ATE / reference", num(row, "ate_smoothed_ratio"), "<=", kTdAteRatio});
+  }
   if (name == "refine") {
     checks.push_back(
         {"smoothed ATE / reference", num(row, "ate_smoothed_ratio"), "<=", kRefineAteRatio});

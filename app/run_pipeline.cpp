@@ -265,9 +265,9 @@ class LandmarkCsvWriter {
   std::size_t written_ = 0;
 };
 
-/// trajectory_smoothed.tum: each published pose once the window is done with it, stamped as
-/// trajectory.tum stamps (a td estimate that moved back keeps the rows in order), flushed per
-/// row; keeps the poses for the evaluation and how long each waited.
+/// trajectory_smoothed.tum: each published pose once the window is done with it, stamped image
+/// stamp + the time offset when it is written (a td estimate that moved back keeps the rows in
+/// order), flushed per row; keeps the poses for the evaluation and how long each waited.
 class SmoothedWriter {
  public:
   explicit SmoothedWriter(const fs::path& path) : tum_(path.string()) {}
@@ -810,14 +810,15 @@ void format_smoothed(const JsonValue& smoothed, std::ostream& out) {
   const JsonValue* lag_max = smoothed.find("lag_max_s");
   out << "smoothed      " << static_cast<long long>(written ? written->number() : 0.0)
       << " poses in trajectory_smoothed.tum";
-  if (lag != nullptr && lag->kind() != JsonValue::Kind::kNull) {
+  if (lag != nullptr && lag->kind() != JsonValue::Kind::kNull && lag_max != nullptr) {
     out.precision(2);
     out << ", written " << lag->number() << " s after their frame on average (at most "
         << lag_max->number() << " s)";
   }
-  if (const JsonValue* eval = smoothed.find("evaluation")) {
+  const JsonValue* eval = smoothed.find("evaluation");
+  if (const JsonValue* ate = eval ? eval->find("ate_rmse_m") : nullptr) {
     out.precision(4);
-    out << ", ATE " << eval->find("ate_rmse_m")->number() << " m RMSE";
+    out << ", ATE " << ate->number() << " m RMSE";
   } else if (const JsonValue* err = smoothed.find("evaluation_error")) {
     out << "; evaluation: " << err->text();
   }

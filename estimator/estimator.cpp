@@ -112,10 +112,14 @@ Eigen::Vector3d Estimator::to_output(const Eigen::Vector3d& p_w) const {
 }
 
 std::vector<FinalPose> Estimator::window_final_poses() const {
-  if (!initialized_) return {};
+  // Poses a throwing add_frame finalized but did not hand over come first.
+  std::vector<FinalPose> out = finalized_;
+  if (!initialized_) return out;
   std::map<FrameId, factors::NavState> states;
   for (const WindowFrame& f : window_.frames()) states[f.id] = f.state;
-  return to_output(final_poses_.peek(states));
+  const std::vector<FinalPose> window = to_output(final_poses_.peek(states));
+  out.insert(out.end(), window.begin(), window.end());
+  return out;
 }
 
 std::vector<FinalPose> Estimator::to_output(std::vector<FinalPose> poses) const {
@@ -129,7 +133,9 @@ std::vector<FinalPose> Estimator::to_output(std::vector<FinalPose> poses) const 
 
 factors::NavState Estimator::publish_newest(std::int64_t image_t_ns) {
   const factors::NavState out = publish(window_.newest().state);
-  final_poses_.published(window_.newest().id, image_t_ns, window_.newest().state);
+  const std::int64_t stamp_ns =
+      image_t_ns + static_cast<std::int64_t>(std::llround(calib_.td_s * 1e9));
+  final_poses_.published(window_.newest().id, image_t_ns, stamp_ns, window_.newest().state);
   return out;
 }
 
@@ -676,10 +682,13 @@ FrameResult Estimator::add_frame_tracking(const frontend::FrameFeatures& frame,
 void Estimator::slide(SlideAction action, std::vector<Landmark>* retired) {
   const int n = window_.size();
   if (action == SlideAction::kMarginalizeOldest) {
-    const std::vector<FinalPose> final =
-        to_output(final_poses_.finalize(window_.at(0).id, window_.at(0).state));
-    finalized_.insert(finalized_.end(), final.begin(), final.end());
+    // Final once marginalized: a marginalization that throws resets, and the reset gives the
+    // window's frames, this one included, their published poses.
+    const FrameId oldest = window_.at(0).id;
+    const factors::NavState final_state = window_.at(0).state;
     marginalizer_.marginalize_oldest(window_, features_, calib_);
+    const std::vector<FinalPose> final = to_output(final_poses_.finalize(oldest, final_state));
+    finalized_.insert(finalized_.end(), final.begin(), final.end());
     const CameraPoses poses = window_.camera_poses(calib_.T_b_c);
     features_.remove_frame(window_.remove_oldest(), poses, retired);
   } else if (action == SlideAction::kDropSecondNewest && n >= 3) {
@@ -709,7 +718,12 @@ void Estimator::reset(std::int64_t t_ns, const std::string& reason) {
     bridging_ = true;
     bridge_first_reset_ = resets_.size() - 1;
   }
-  const std::vector<FinalPose> final = to_output(final_poses_.discard());
+  std::vector<FinalPose> final = final_poses_.discard();  // stamped as published
+  for (FinalPose& p : final) {
+    const std::int64_t stamp_ns = p.state.t_ns;
+    p.state = to_output(p.state);
+    p.state.t_ns = stamp_ns;
+  }
   finalized_.insert(finalized_.end(), final.begin(), final.end());
   initialized_ = false;
   starved_since_ns_.reset();

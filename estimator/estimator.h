@@ -50,8 +50,8 @@ struct FrameResult {
   /// points in the output frame (a reset's window is dropped, its tracks are not given).
   std::vector<Landmark> landmarks;
   /// Published frames whose pose the window is done with at this frame (a keyframe
-  /// marginalized, with the frames dropped after it; at a reset the window's as published), in
-  /// the output frame, t_ns = image stamp + the current time offset; in time order.
+  /// marginalized, with the frames dropped after it), in the output frame, t_ns = image stamp +
+  /// the current time offset; at a reset the window's as published (and stamped); in time order.
   std::vector<FinalPose> final_poses;
 };
 
@@ -110,7 +110,8 @@ class Estimator {
   /// tracking): at the end of a run, the landmarks that did not leave the window.
   std::vector<Landmark> window_landmarks() const;
   /// The final poses of the frames still waiting for them, from the window as it is (as
-  /// FrameResult::final_poses): at the end of a run (empty while not tracking).
+  /// FrameResult::final_poses; none from the window while not tracking), after those an
+  /// add_frame that threw had made and not handed over: at the end of a run, or when it stops.
   std::vector<FinalPose> window_final_poses() const;
   /// Resets so far.
   const std::vector<ResetEvent>& resets() const { return resets_; }

@@ -4,8 +4,9 @@
 
 namespace vins::estimator {
 
-void FinalPoses::published(FrameId id, std::int64_t image_t_ns, const factors::NavState& state) {
-  waiting_[id] = Waiting{image_t_ns, state};
+void FinalPoses::published(FrameId id, std::int64_t image_t_ns, std::int64_t stamp_ns,
+                           const factors::NavState& state) {
+  waiting_[id] = Waiting{image_t_ns, stamp_ns, state};
 }
 
 void FinalPoses::dropped(FrameId id, const factors::NavState& state, FrameId anchor,
@@ -14,7 +15,8 @@ void FinalPoses::dropped(FrameId id, const factors::NavState& state, FrameId anc
   if (it == waiting_.end()) return;
   // Anchors are keyframes (every window frame but the newest is one), so a dropped frame has
   // no dependents of its own.
-  dependents_[anchor].push_back(Dependent{id, it->second.image_t_ns, state, anchor_state});
+  dependents_[anchor].push_back(
+      Dependent{id, it->second.image_t_ns, it->second.stamp_ns, state, anchor_state});
   waiting_.erase(it);
 }
 
@@ -49,12 +51,16 @@ std::vector<FinalPose> FinalPoses::finalize(FrameId id, const factors::NavState&
 
 std::vector<FinalPose> FinalPoses::discard() {
   std::vector<FinalPose> out;
-  for (const auto& [id, w] : waiting_) out.push_back(FinalPose{w.image_t_ns, w.published});
+  for (const auto& [id, w] : waiting_) {
+    out.push_back(FinalPose{w.image_t_ns, w.published});
+    out.back().state.t_ns = w.stamp_ns;
+  }
   for (const auto& [anchor, deps] : dependents_) {
     for (const Dependent& d : deps) {
       // Its published state was taken when it was the newest frame; the drop's is one solve
       // newer and in the same world frame.
       out.push_back(FinalPose{d.image_t_ns, d.state});
+      out.back().state.t_ns = d.stamp_ns;
     }
   }
   std::sort(out.begin(), out.end(),

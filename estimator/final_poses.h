@@ -23,8 +23,10 @@ struct FinalPose {
 /// Which published frames still wait for their final pose, and how to make it.
 class FinalPoses {
  public:
-  /// The frame id (image stamp image_t_ns) was published: it gets a final pose.
-  void published(FrameId id, std::int64_t image_t_ns, const factors::NavState& state);
+  /// The frame id (image stamp image_t_ns) was published with state, its row stamped
+  /// stamp_ns: it gets a final pose.
+  void published(FrameId id, std::int64_t image_t_ns, std::int64_t stamp_ns,
+                 const factors::NavState& state);
 
   /// Frame id (state at its drop) leaves the window as a non-keyframe; anchor is the keyframe
   /// before it, anchor_state that keyframe's state now. Unpublished frames are ignored.
@@ -35,8 +37,9 @@ class FinalPoses {
   /// of the frames dropped with it as anchor, in time order.
   std::vector<FinalPose> finalize(FrameId id, const factors::NavState& state);
 
-  /// The window is discarded (a reset): every waiting frame's pose as it was published (the
-  /// states, like the window, are those of that initialization's world frame), in time order.
+  /// The window is discarded (a reset): every waiting frame's pose as it was published (a
+  /// dropped frame's at its drop, one solve newer), with state.t_ns the stamp it was published
+  /// with; in time order. The states, like the window's, are in that initialization's world frame.
   std::vector<FinalPose> discard();
 
   /// The poses the window would give now (states of the window's frames by id), in time order,
@@ -46,11 +49,13 @@ class FinalPoses {
  private:
   struct Waiting {
     std::int64_t image_t_ns = 0;
+    std::int64_t stamp_ns = 0;    ///< its row's stamp when published
     factors::NavState published;  ///< the state when the frame was the newest
   };
   struct Dependent {
     FrameId id = 0;
     std::int64_t image_t_ns = 0;
+    std::int64_t stamp_ns = 0;
     factors::NavState state;   ///< at its drop
     factors::NavState anchor;  ///< the anchor's state at the drop
   };

@@ -147,11 +147,25 @@ TEST(SmoothedTrajectory, AResetKeepsEveryPose) {
   const auto [realtime, smoothed] = read_both(dir / "continued");
   ASSERT_EQ(smoothed.size(), realtime.size());
   for (std::size_t i = 0; i < realtime.size(); ++i) ASSERT_EQ(smoothed[i].t_ns, realtime[i].t_ns);
+  // The frames the reset discards keep their published poses; those that left the window
+  // before it have their final ones.
+  const std::int64_t reset_ns =
+      sim.frames().front().stamp_ns +
+      static_cast<std::int64_t>(
+          std::llround(runs.continued.find("resets")->at(0).find("t_s")->number() * 1e9));
+  std::size_t last = 0;
+  while (last + 1 < realtime.size() && realtime[last + 1].t_ns < reset_ns) ++last;
+  EXPECT_EQ(smoothed[last].p_w_b, realtime[last].p_w_b);
+  EXPECT_TRUE(smoothed[last].q_w_b.coeffs() == realtime[last].q_w_b.coeffs());
+  ASSERT_GT(last, 60u);
+  EXPECT_NE(smoothed[last - 60].p_w_b, realtime[last - 60].p_w_b);  // 3 s before the reset
   std::cout << "across the reset: ATE " << 100.0 * ate(runs.continued) << " cm, smoothed "
             << 100.0 * smoothed_ate(runs.continued)
             << " cm; restarted: " << 100.0 * ate(runs.restarted) << " / "
             << 100.0 * smoothed_ate(runs.restarted) << " cm\n";
   EXPECT_LT(smoothed_ate(runs.continued), ate(runs.continued));
+  // Without the continuation the smoothed poses after the reset are in a frame of their own, as
+  // trajectory.tum's.
   EXPECT_GT(smoothed_ate(runs.restarted), 10.0 * smoothed_ate(runs.continued));
   fs::remove_all(dir);
 }

@@ -34,7 +34,7 @@ Eigen::Isometry3d pose(const factors::NavState& s) {
 TEST(FinalPoses, AKeyframeIsFinalWhenItLeavesWithTheStateItLeavesWith) {
   FinalPoses f;
   const factors::NavState published = state(1000, {1, 2, 3}, 0.1, {0.5, 0, 0});
-  f.published(7, 900, published);
+  f.published(7, 900, 905, published);
   factors::NavState final_state = published;
   final_state.p_w_b += Eigen::Vector3d(0.01, 0.02, -0.03);
   const std::vector<FinalPose> out = f.finalize(7, final_state);
@@ -58,8 +58,8 @@ TEST(FinalPoses, ADroppedFrameMovesRigidlyWithItsAnchor) {
   FinalPoses f;
   const factors::NavState anchor_drop = state(1000, {1, 2, 3}, 0.3, {0.4, -0.2, 0.1});
   const factors::NavState dropped = state(1050, {1.02, 2.01, 3.0}, 0.35, {0.5, -0.1, 0.1});
-  f.published(10, 900, anchor_drop);
-  f.published(11, 950, dropped);
+  f.published(10, 900, 905, anchor_drop);
+  f.published(11, 950, 955, dropped);
   f.dropped(11, dropped, 10, anchor_drop);
 
   // The anchor's correction: turned by 2 deg of yaw and a tilt, moved 5 cm, faster, new biases.
@@ -99,10 +99,10 @@ struct ThreeFrames {
   explicit ThreeFrames(double b_drop_x) {
     b_at_drop = b;
     b_at_drop.p_w_b.x() = b_drop_x;
-    f.published(1, 900, a);
-    f.published(2, 950, b);
+    f.published(1, 900, 905, a);
+    f.published(2, 950, 955, b);
     f.dropped(2, b_at_drop, 1, a);
-    f.published(3, 1000, c);
+    f.published(3, 1000, 1005, c);
   }
 };
 
@@ -118,6 +118,37 @@ TEST(FinalPoses, ADiscardedWindowGivesThePublishedPosesInTimeOrder) {
   EXPECT_EQ(out[0].state.p_w_b, a.p_w_b);
   EXPECT_EQ(out[1].state.p_w_b, b_at_drop.p_w_b);
   EXPECT_EQ(out[2].state.p_w_b, c.p_w_b);
+  // Stamped as they were published (image + a td of 5 ns here), not at the reset's td.
+  EXPECT_EQ(out[0].state.t_ns, 905);
+  EXPECT_EQ(out[1].state.t_ns, 955);
+  EXPECT_EQ(out[2].state.t_ns, 1005);
+  EXPECT_TRUE(f.discard().empty());
+}
+
+TEST(FinalPoses, AFinalizedKeyframeAndItsDependentsAreNotGivenAgain) {
+  ThreeFrames t(1.05);
+  EXPECT_EQ(t.f.finalize(1, t.a).size(), 2u);  // a and b, which followed it
+  const std::vector<FinalPose> rest = t.f.discard();
+  ASSERT_EQ(rest.size(), 1u);
+  EXPECT_EQ(rest[0].image_t_ns, 1000);
+  EXPECT_TRUE(t.f.finalize(1, t.a).empty());
+}
+
+TEST(FinalPoses, ADependentOfAnUnpublishedKeyframeIsGivenWithIt) {
+  // Frame 1 is an initialization keyframe before the first pose; 2 is published, then dropped
+  // with 1 as its anchor.
+  FinalPoses f;
+  const factors::NavState anchor = state(1000, {0, 0, 0}, 0.0, {1, 0, 0});
+  const factors::NavState dropped = state(1050, {0.05, 0, 0}, 0.0, {1, 0, 0});
+  f.published(2, 950, 955, dropped);
+  f.dropped(2, dropped, 1, anchor);
+  factors::NavState anchor_final = anchor;
+  anchor_final.p_w_b.z() = 0.01;
+  const std::vector<FinalPose> out = f.finalize(1, anchor_final);
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(out[0].image_t_ns, 950);
+  EXPECT_NEAR(out[0].state.p_w_b.z(), 0.01, 1e-15);
+  EXPECT_NEAR(out[0].state.p_w_b.x(), 0.05, 1e-15);
   EXPECT_TRUE(f.discard().empty());
 }
 
