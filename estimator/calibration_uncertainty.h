@@ -3,7 +3,7 @@
 //
 // The window problem (WindowFactors::window_terms: the same IMU, visual, prior and extrinsic
 // prior terms as the solve) is linearized at the current estimate, and every block except the
-// extrinsic and the time offset is Schur-complemented out (factors::MarginalizationInfo). The
+// extrinsic and the time offset is Schur-complemented out (WindowCovariance). The
 // marginalization prior carries what the frames that left the window said, so the result is the
 // information of everything seen since the initialization. The extrinsic is treated as unknown
 // only while the solve frees it (otherwise it is conditioned on: its rows are left out of the
@@ -21,8 +21,7 @@
 #include "estimator/estimator_options.h"
 #include "estimator/feature_manager.h"
 #include "estimator/sliding_window.h"
-#include "estimator/window_blocks.h"
-#include "estimator/window_factors.h"
+#include "estimator/window_covariance.h"
 #include "factors/imu_options.h"
 #include "factors/marginalization.h"
 
@@ -43,7 +42,7 @@ class CalibrationUncertainty {
       bool estimate_extrinsic) const;
 
  private:
-  WindowFactors factors_;
+  WindowCovariance covariance_;
 };
 
 }  // namespace vins::estimator

@@ -50,7 +50,8 @@ Estimator::Estimator(const EstimatorOptions& options,
       T_b_c_prior0_(T_b_c),
       optimizer_(options, noise, focal_length_px),
       marginalizer_(options, noise, focal_length_px),
-      uncertainty_(options, noise, focal_length_px) {
+      uncertainty_(options, noise, focal_length_px),
+      covariance_(options, noise, focal_length_px) {
   std::vector<std::string> errors = options.validate();
   for (const std::string& e : init_options.validate()) errors.push_back(e);
   for (const std::string& e : noise.validate()) errors.push_back(e);
@@ -392,6 +393,23 @@ void Estimator::record_calibration(std::int64_t t_ns) {
                        pinned->sigma->rotation_rad->maxCoeff() * 180.0 / M_PI < t.rotation_deg;
     if (small && history_.settled_for(window_ns, t)) calib_.hold_extrinsic = true;
   }
+}
+
+std::optional<Eigen::Matrix<double, 6, 6>> Estimator::newest_pose_covariance() const {
+  if (!initialized_ || window_.empty()) return std::nullopt;
+  std::optional<Eigen::MatrixXd> c;
+  try {
+    c = covariance_.compute(window_, features_, marginalizer_.prior(), calib_,
+                            extrinsic_free(options_.calibration, calib_),
+                            {WindowBlocks::pose_key(window_.newest().id)});
+  } catch (const std::exception&) {
+    return std::nullopt;  // a failing linearization leaves the pose without a covariance
+  }
+  if (!c) return std::nullopt;
+  // Into the output frame: the position turns with its yaw, the body-frame rotation does not.
+  Eigen::Matrix<double, 6, 6> R = Eigen::Matrix<double, 6, 6>::Identity();
+  if (aligned_) R.topLeftCorner<3, 3>() = R_out_w_;
+  return R * (*c) * R.transpose();
 }
 
 std::optional<CalibrationSigma> Estimator::calibration_sigma() const {

@@ -29,6 +29,7 @@
 #include "estimator/sliding_window.h"
 #include "estimator/stage_timings.h"
 #include "estimator/window_blocks.h"
+#include "estimator/window_covariance.h"
 #include "estimator/window_optimizer.h"
 #include "factors/imu_options.h"
 #include "factors/imu_preintegration.h"
@@ -113,6 +114,10 @@ class Estimator {
   /// FrameResult::final_poses; none from the window while not tracking), after those an
   /// add_frame that threw had made and not handed over: at the end of a run, or when it stops.
   std::vector<FinalPose> window_final_poses() const;
+  /// Marginal covariance of the newest frame's pose given everything the window and its prior
+  /// hold (about one window solve): tangent [dp (output frame) [m], dtheta (body, right
+  /// increment) [rad]]; nullopt while not tracking or when it cannot be computed.
+  std::optional<Eigen::Matrix<double, 6, 6>> newest_pose_covariance() const;
   /// Resets so far.
   const std::vector<ResetEvent>& resets() const { return resets_; }
   /// The first successful initialization, if any.
@@ -331,6 +336,7 @@ class Estimator {
   WindowOptimizer optimizer_;
   Marginalizer marginalizer_;
   CalibrationUncertainty uncertainty_;
+  WindowCovariance covariance_;
   FinalPoses final_poses_;
   std::vector<FinalPose> finalized_;  ///< final poses of the current add_frame, output frame
 
