@@ -2,6 +2,7 @@
 #include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 #include <sstream>
 
 #include "app/command_runner.h"
@@ -89,6 +90,10 @@ int eval_command(const std::vector<std::string>& args) {
   parser.add_value("rpe", "M,M,...",
                    "RPE segment lengths in m (default 10,20,30,40,50 % of the path length)");
   parser.add_value("rpe-dt", "S,S,...", "RPE time deltas in s (default 1)");
+  parser.add_value("covariance", "FILE",
+                   "the estimate's pose covariances (vins run's pose_covariance.csv, "
+                   "output.write_covariance): also report their NEES, the consistency of the "
+                   "covariances with the errors (3 when consistent)");
   parser.add_value("plot", "PNG", "write a figure: top-down, x/y/z over time, error over time");
   parser.add_flag("json", "print one JSON object instead of the table");
   return run_guarded("eval", parser, args, [&]() {
@@ -118,6 +123,9 @@ int eval_command(const std::vector<std::string>& args) {
     if (parser.has("plot")) check_png_path(parser.get("plot"));
     const auto gt = datasets::read_trajectory(parser.get("groundtruth"));
     const auto est = datasets::read_trajectory(parser.get("estimate"));
+    const std::vector<datasets::PoseCovariance> covariances =
+        parser.has("covariance") ? datasets::read_pose_covariance(parser.get("covariance"))
+                                 : std::vector<datasets::PoseCovariance>{};
     EvalResult result;
     try {
       result = evaluate(gt.states, est.states, options);
@@ -128,6 +136,15 @@ int eval_command(const std::vector<std::string>& args) {
                                  std::string(e.what()) + " [ground truth: " + gt.describe() +
                                      "; estimate: " + est.describe() + "]");
     }
+    std::optional<NeesResult> consistency;
+    if (parser.has("covariance")) {
+      try {
+        consistency = nees(result, est.states, covariances);
+      } catch (const EvalError& e) {
+        throw datasets::InputError(datasets::InputErrorKind::kNoData, parser.get("covariance"), 0,
+                                   std::string(e.what()) + " [estimate: " + est.describe() + "]");
+      }
+    }
     if (parser.has("plot")) {
       write_png(render_eval_plot(result, file_name(est.path) + " vs " + file_name(gt.path)),
                 parser.get("plot"));
@@ -136,6 +153,7 @@ int eval_command(const std::vector<std::string>& args) {
       JsonValue j = to_json(result);
       j.set("groundtruth", file_json(gt));
       j.set("estimate", file_json(est));
+      if (consistency) j.set("nees", to_json(*consistency));
       if (parser.has("plot")) j.set("plot", parser.get("plot"));
       std::cout << j.dump(2) << '\n';
       return 0;
@@ -143,6 +161,7 @@ int eval_command(const std::vector<std::string>& args) {
     std::cout << "ground truth " << gt.path << "\n             " << gt.describe() << '\n'
               << "estimate     " << est.path << "\n             " << est.describe() << "\n"
               << format_report(result);
+    if (consistency) std::cout << format_nees_line(*consistency) << '\n';
     if (parser.has("plot")) std::cout << "plot         " << parser.get("plot") << '\n';
     return 0;
   });

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <map>
 #include <numeric>
 #include <sstream>
 
@@ -586,6 +587,7 @@ EvalResult evaluate(const std::vector<factors::NavState>& gt,
     m.q_est = (q_align * e.q_w_b).normalized();
     m.pos_err_m = (m.p_gt - m.p_est).norm();
     m.rot_err_deg = factors::rotation_angle_deg(m.q_gt, m.q_est);
+    m.est_index = assoc.est_index[k];
     pos_err.push_back(m.pos_err_m);
     rot_err.push_back(m.rot_err_deg);
     r.matches.push_back(m);
@@ -808,6 +810,86 @@ JsonValue to_json(const EvalResult& r) {
   }
   j.set("rpe", rpe);
   return j;
+}
+
+NeesResult nees(const EvalResult& result, const std::vector<factors::NavState>& est,
+                const std::vector<datasets::PoseCovariance>& covariances) {
+  std::map<std::int64_t, const Eigen::Matrix<double, 6, 6>*> by_stamp;
+  for (const datasets::PoseCovariance& c : covariances) by_stamp[c.t_ns] = &c.covariance;
+  const Eigen::Matrix3d A = result.transform.scale * result.transform.R;  // p_gt ~ A p_est + t
+  NeesResult out;
+  double position_var = 0.0, rotation_var = 0.0;
+  std::size_t position_in = 0, rotation_in = 0;
+  for (const MatchedPose& m : result.matches) {
+    const auto it = by_stamp.find(est.at(m.est_index).t_ns);
+    if (it == by_stamp.end()) continue;
+    const Eigen::Matrix<double, 6, 6>& c = *it->second;
+    const Eigen::Matrix3d cp = A * c.topLeftCorner<3, 3>() * A.transpose();
+    const Eigen::Matrix3d cr = c.bottomRightCorner<3, 3>();
+    const Eigen::Vector3d ep = m.p_est - m.p_gt;
+    const Eigen::Vector3d er = factors::log_so3((m.q_est.conjugate() * m.q_gt).toRotationMatrix());
+    const double np = ep.dot(cp.ldlt().solve(ep));
+    const double nr = er.dot(cr.ldlt().solve(er));
+    out.position_mean += np;
+    out.rotation_mean += nr;
+    position_in += np < kChiSquare3Dof95 ? 1 : 0;
+    rotation_in += nr < kChiSquare3Dof95 ? 1 : 0;
+    position_var += cp.trace();
+    rotation_var += cr.trace();
+    ++out.poses;
+  }
+  if (out.poses == 0) {
+    throw EvalError("no matched pose of the estimate has a covariance (their stamps differ)",
+                    EvalError::Subject::kEstimate);
+  }
+  const double n = static_cast<double>(out.poses);
+  out.position_mean /= n;
+  out.rotation_mean /= n;
+  out.position_within_95 = static_cast<double>(position_in) / n;
+  out.rotation_within_95 = static_cast<double>(rotation_in) / n;
+  out.position_sigma_m = std::sqrt(position_var / n);
+  out.rotation_sigma_deg = std::sqrt(rotation_var / n) * 180.0 / M_PI;
+  return out;
+}
+
+JsonValue to_json(const NeesResult& r) {
+  JsonValue j = JsonValue::object();
+  j.set("poses", static_cast<unsigned long long>(r.poses));
+  j.set("position_mean", r.position_mean);
+  j.set("rotation_mean", r.rotation_mean);
+  j.set("position_within_95", r.position_within_95);
+  j.set("rotation_within_95", r.rotation_within_95);
+  j.set("position_sigma_m", r.position_sigma_m);
+  j.set("rotation_sigma_deg", r.rotation_sigma_deg);
+  return j;
+}
+
+NeesResult nees_from_json(const JsonValue& j) {
+  const auto number = [&j](const char* key) {
+    const JsonValue* v = j.find(key);
+    return v != nullptr && v->kind() == JsonValue::Kind::kNumber ? v->number() : std::nan("");
+  };
+  NeesResult r;
+  const double poses = number("poses");
+  r.poses = std::isfinite(poses) && poses > 0.0 ? static_cast<std::size_t>(poses) : 0;
+  r.position_mean = number("position_mean");
+  r.rotation_mean = number("rotation_mean");
+  r.position_within_95 = number("position_within_95");
+  r.rotation_within_95 = number("rotation_within_95");
+  r.position_sigma_m = number("position_sigma_m");
+  r.rotation_sigma_deg = number("rotation_sigma_deg");
+  return r;
+}
+
+std::string format_nees_line(const NeesResult& r) {
+  std::ostringstream out;
+  out << "NEES position " << fmt("%.2f", r.position_mean) << ", rotation "
+      << fmt("%.2f", r.rotation_mean) << " (3 when consistent; "
+      << fmt("%.0f", 100.0 * r.position_within_95) << " % / "
+      << fmt("%.0f", 100.0 * r.rotation_within_95) << " % of " << r.poses
+      << " poses within the 95 % bound), sigma " << fmt("%.2f", 100.0 * r.position_sigma_m)
+      << " cm / " << fmt("%.3f", r.rotation_sigma_deg) << " deg";
+  return out.str();
 }
 
 }  // namespace vins::app

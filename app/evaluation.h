@@ -17,6 +17,7 @@
 #include <Eigen/Geometry>
 
 #include "app/json.h"
+#include "datasets/trajectory_io.h"
 #include "factors/nav_state.h"
 
 namespace vins::app {
@@ -147,6 +148,7 @@ struct MatchedPose {
   Eigen::Quaterniond q_est = Eigen::Quaterniond::Identity();  ///< aligned estimate rotation
   double pos_err_m = 0.0;                                     ///< |p_gt - p_est| [m]
   double rot_err_deg = 0.0;                                   ///< angle of q_gt^-1 q_est [deg]
+  std::size_t est_index = 0;  ///< index of the estimate pose in the estimate given to evaluate()
 };
 
 /// Everything evaluate() computes.
@@ -199,6 +201,41 @@ class EvalError : public std::runtime_error {
 /// differ by N s"; std::invalid_argument for invalid options.
 EvalResult evaluate(const std::vector<factors::NavState>& gt,
                     const std::vector<factors::NavState>& est, const EvalOptions& options);
+
+/// Consistency of an estimate's pose covariances with its errors: the normalized estimation
+/// error squared (NEES) of position and rotation over the matched poses that have a covariance
+/// (by the estimate's stamp). The position error is the aligned one, its covariance turned and
+/// scaled by the alignment; the rotation error is the body-frame dtheta with
+/// R_gt = R_est Exp(dtheta), against the covariance's rotation block. A consistent estimator
+/// has a mean of 3 and 95 % of the poses below the chi-square 95 % bound of 3 dof (7.815); a
+/// smaller mean means covariances larger than the errors, a larger one overconfidence.
+struct NeesResult {
+  std::size_t poses = 0;            ///< matched poses with a covariance
+  double position_mean = 0.0;       ///< mean position NEES
+  double rotation_mean = 0.0;       ///< mean rotation NEES
+  double position_within_95 = 0.0;  ///< fraction of poses with position NEES < 7.815
+  double rotation_within_95 = 0.0;  ///< the same for rotation
+  double position_sigma_m = 0.0;    ///< RMS over the poses of sqrt(trace of the position block)
+  double rotation_sigma_deg = 0.0;  ///< the same for the rotation block [deg]
+};
+
+/// The chi-square 95 % bound of 3 degrees of freedom.
+inline constexpr double kChiSquare3Dof95 = 7.815;
+
+/// NEES of `result` (computed from `est`) with the covariances of est's poses. Throws EvalError
+/// (Subject::kEstimate) when no matched pose has a covariance.
+NeesResult nees(const EvalResult& result, const std::vector<factors::NavState>& est,
+                const std::vector<datasets::PoseCovariance>& covariances);
+
+/// {poses, position_mean, rotation_mean, position_within_95, rotation_within_95,
+/// position_sigma_m, rotation_sigma_deg}.
+JsonValue to_json(const NeesResult& nees);
+/// The NeesResult of to_json's object (a member missing or not a number reads as NaN, poses 0).
+NeesResult nees_from_json(const JsonValue& j);
+
+/// One line: "NEES position 1.47, rotation 3.07 (3 when consistent; 96 % / 94 % of 574 poses
+/// within the 95 % bound), sigma 0.61 cm / 0.09 deg".
+std::string format_nees_line(const NeesResult& nees);
 
 /// Human-readable multi-line table of a result.
 std::string format_report(const EvalResult& result);

@@ -402,6 +402,12 @@ JsonValue run_pipeline(const RunRequest& request) {
   std::size_t imu_rate_poses = 0;
   std::optional<LandmarkCsvWriter> landmarks_csv;
   if (cfg.output.write_landmarks) landmarks_csv.emplace(out_dir / "landmarks.csv");
+  // pose_covariance.csv: per row of trajectory.tum (same stamp) the pose's marginal covariance;
+  // a pose whose covariance cannot be computed gets no row.
+  std::optional<datasets::PoseCovarianceWriter> covariance_csv;
+  std::vector<datasets::PoseCovariance> covariances;
+  if (cfg.output.write_covariance)
+    covariance_csv.emplace((out_dir / "pose_covariance.csv").string());
   std::optional<SmoothedWriter> smoothed;
   if (cfg.output.write_smoothed) smoothed.emplace(out_dir / "trajectory_smoothed.tum");
 
@@ -520,6 +526,12 @@ JsonValue run_pipeline(const RunRequest& request) {
             state.t_ns = estimate.back().t_ns + 1;  // a td estimate that moved back: keep order
           if (estimate.empty()) first_pose_image_t = t_img;
           if (tum) tum->write(state.t_ns, state.p_w_b, state.q_w_b);
+          if (covariance_csv) {
+            if (const auto c = estimator.newest_pose_covariance()) {
+              covariance_csv->write(state.t_ns, *c);
+              covariances.push_back({state.t_ns, *c});
+            }
+          }
           if (csv) csv->write(state);
           if (imu_forward) imu_forward->set_estimate(state);
           estimate.push_back(state);
@@ -564,6 +576,8 @@ JsonValue run_pipeline(const RunRequest& request) {
     summary.set("imu_rate_poses_written", static_cast<unsigned long long>(imu_rate_poses));
   if (landmarks_csv)
     summary.set("landmarks_written", static_cast<unsigned long long>(landmarks_csv->written()));
+  if (covariance_csv)
+    summary.set("covariances_written", static_cast<unsigned long long>(covariances.size()));
   summary.set("keyframes", estimator.keyframes());
   const auto init = estimator.init_event();
   summary.set("initialized", init.has_value());
@@ -634,6 +648,8 @@ JsonValue run_pipeline(const RunRequest& request) {
       evaluated = evaluate(*data.reference_poses(), estimate, EvalOptions{});
       JsonValue evaluation = to_json(*evaluated);
       evaluation.set("groundtruth", data.reference_path());
+      if (!covariances.empty())
+        evaluation.set("nees", to_json(nees(*evaluated, estimate, covariances)));
       summary.set("evaluation", evaluation);
     } catch (const EvalError& e) {
       summary.set("evaluation_error", e.what());
@@ -909,6 +925,8 @@ std::string format_run_summary(const JsonValue& s) {
           << static_cast<long long>(poses ? poses->number() : 0.0) << " poses matched";
     }
     out << ")\n";
+    if (const JsonValue* n = eval->find("nees"))
+      out << "              " << format_nees_line(nees_from_json(*n)) << '\n';
   } else if (const JsonValue* err = s.find("evaluation_error")) {
     out << "evaluation    " << err->text() << '\n';
   }

@@ -184,6 +184,7 @@ void visit_modules(KeyVisitor& v, Config& c) {
   v.boolean("output.write_imu_rate", c.output.write_imu_rate);
   v.boolean("output.write_landmarks", c.output.write_landmarks);
   v.boolean("output.write_smoothed", c.output.write_smoothed);
+  v.boolean("output.write_covariance", c.output.write_covariance);
 }
 
 /// Keys that must be present in every config file (no default fits every rig).

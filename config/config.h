@@ -35,6 +35,8 @@ struct OutputOptions {
   bool write_landmarks = false;
   /// trajectory_smoothed.tum: every pose once the window is done with it (fixed lag)
   bool write_smoothed = false;
+  /// pose_covariance.csv: the marginal covariance of every written pose
+  bool write_covariance = false;
 };
 
 /// Which pixels of a tracker mask image are ignored: VINS-Mono's fisheye mask ignores black,

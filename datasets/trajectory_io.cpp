@@ -9,6 +9,8 @@
 #include <optional>
 #include <sstream>
 
+#include <Eigen/Cholesky>
+
 #include "datasets/csv.h"
 #include "datasets/input_error.h"
 
@@ -341,6 +343,24 @@ void TumWriter::write(const factors::NavState& state) {
   write(state.t_ns, state.p_w_b, state.q_w_b);
 }
 
+PoseCovarianceWriter::PoseCovarianceWriter(const std::string& path)
+    : path_(path), out_(open_for_writing(path)) {
+  out_ << "# t_ns (the stamp of the pose in trajectory.tum), covariance of [px py pz (world) [m], "
+          "rx ry rz (body, right increment) [rad]]: upper triangle row by row (c_px_px, c_px_py, "
+          "..., c_rz_rz)\n"
+       << std::flush;
+  out_.precision(10);
+  check_written(out_, path_);
+}
+
+void PoseCovarianceWriter::write(std::int64_t t_ns, const Eigen::Matrix<double, 6, 6>& c) {
+  out_ << t_ns;
+  for (int i = 0; i < 6; ++i)
+    for (int j = i; j < 6; ++j) out_ << ',' << c(i, j);
+  out_ << '\n' << std::flush;
+  check_written(out_, path_);
+}
+
 EurocStateWriter::EurocStateWriter(const std::string& path)
     : path_(path), out_(open_for_writing(path)) {
   out_ << "#timestamp [ns], p_RS_R_x [m], p_RS_R_y [m], p_RS_R_z [m], q_RS_w [], q_RS_x [], "
@@ -384,6 +404,41 @@ std::string TrajectoryFile::describe() const {
 
 TrajectoryFile read_tum(const std::string& path) {
   return parse_tum(read_table(path, CsvDelimiter::kWhitespace));
+}
+
+std::vector<PoseCovariance> read_pose_covariance(const std::string& path) {
+  const CsvTable table = read_table(path, CsvDelimiter::kComma);
+  if (table.rows.empty())
+    throw InputError(InputErrorKind::kNoData, table.path, 0, "no covariance rows");
+  std::vector<PoseCovariance> out;
+  for (const CsvRow& row : table.rows) {
+    expect_columns(table, row, kPoseCovarianceColumns);
+    PoseCovariance p;
+    p.t_ns = parse_int64(table, row, 0);
+    std::size_t col = 1;
+    for (int i = 0; i < 6; ++i) {
+      for (int j = i; j < 6; ++j) {
+        p.covariance(i, j) = parse_double(table, row, col++);
+        p.covariance(j, i) = p.covariance(i, j);
+      }
+    }
+    if (!out.empty() && p.t_ns <= out.back().t_ns) {
+      throw InputError(InputErrorKind::kTimestampOrder, table.path, row.line,
+                       "timestamp " + row.fields[0] +
+                           (p.t_ns == out.back().t_ns ? " duplicates" : " is before") +
+                           " the previous row's");
+    }
+    for (int block = 0; block < 2; ++block) {
+      const Eigen::Matrix3d c = p.covariance.block<3, 3>(3 * block, 3 * block);
+      if (Eigen::LLT<Eigen::Matrix3d>(c).info() != Eigen::Success) {
+        throw InputError(InputErrorKind::kMalformedRow, table.path, row.line,
+                         std::string("the ") + (block == 0 ? "position" : "rotation") +
+                             " covariance is not positive definite");
+      }
+    }
+    out.push_back(p);
+  }
+  return out;
 }
 
 TrajectoryFile read_euroc_state_csv_file(const std::string& path) {

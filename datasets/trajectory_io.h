@@ -93,6 +93,34 @@ TrajectoryFile read_euroc_state_csv_file(const std::string& path);
 /// whitespace separated, 8 columns: TUM) and reads the file.
 TrajectoryFile read_trajectory(const std::string& path);
 
+/// The covariance of one estimated pose (`vins run`'s pose_covariance.csv): tangent
+/// [dp (world) [m], dtheta (body, right increment) [rad]].
+struct PoseCovariance {
+  std::int64_t t_ns = 0;  ///< the pose's stamp (as in its trajectory file) [ns]
+  Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();
+};
+
+/// Columns of pose_covariance.csv: t_ns, then the 21 upper-triangle entries row by row.
+inline constexpr std::size_t kPoseCovarianceColumns = 22;
+
+/// Writes pose_covariance.csv: a '#' header naming the columns, then one row per pose, flushed.
+class PoseCovarianceWriter {
+ public:
+  /// Creates/truncates `path`; throws InputError kMissingPath.
+  explicit PoseCovarianceWriter(const std::string& path);
+  /// Appends one row (10 significant digits); throws InputError kMissingPath ("write failed").
+  void write(std::int64_t t_ns, const Eigen::Matrix<double, 6, 6>& covariance);
+
+ private:
+  std::string path_;
+  std::ofstream out_;
+};
+
+/// Reads pose_covariance.csv. InputError (file:line) on a wrong column count, a field that is
+/// not a finite number, stamps that do not strictly increase, or a position or rotation block
+/// that is not positive definite; kNoData without rows.
+std::vector<PoseCovariance> read_pose_covariance(const std::string& path);
+
 /// Median spacing of time-ordered poses [ns]; 0 below two poses.
 std::int64_t median_spacing_ns(const std::vector<factors::NavState>& poses);
 

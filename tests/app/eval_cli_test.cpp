@@ -130,6 +130,54 @@ TEST_F(EvalCliTest, TransformedNanosecondTumIsDetectedAndAlignedByDefault) {
   EXPECT_GT(json_number(none.out, "ate_rmse_m"), 3.0);
 }
 
+// --covariance: an estimate 1 cm off the truth along x, one way then the other, with 1 cm
+// sigmas: every position NEES is 1, every rotation NEES 0.
+TEST_F(EvalCliTest, CovarianceGivesTheNees) {
+  const auto gt = datasets::read_euroc_state_csv(kGroundTruth);
+  const std::string est = (dir_ / "est.csv").string();
+  const std::string cov = (dir_ / "cov.csv").string();
+  {
+    datasets::EurocStateWriter est_out(est);
+    datasets::PoseCovarianceWriter cov_out(cov);
+    Eigen::Matrix<double, 6, 6> c = Eigen::Matrix<double, 6, 6>::Identity() * 1e-4;
+    c.bottomRightCorner<3, 3>() *= 1e-2;  // 0.1 rad^2 * 1e-3: 0.57 deg
+    for (std::size_t i = 0; i < gt.size(); i += 10) {
+      factors::NavState s = gt[i];
+      s.p_w_b.x() += (i / 10) % 2 == 0 ? 0.01 : -0.01;
+      est_out.write(s);
+      cov_out.write(s.t_ns, c);
+    }
+  }
+  const std::string args =
+      "--groundtruth '" + kGroundTruth + "' --estimate '" + est + "' --align none --covariance '";
+  const RunResult r = run(args + cov + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("NEES position 1.00, rotation 0.00 (3 when consistent; 100 % / 100 % of "
+                       "1671 poses within the 95 % bound), sigma 1.73 cm / 0.099 deg\n"),
+            std::string::npos)
+      << r.out;
+  const RunResult j = run(args + cov + "' --json");
+  ASSERT_EQ(j.exit_code, 0) << j.err;
+  const std::string nees = j.out.substr(j.out.find("\"nees\""));
+  EXPECT_NEAR(json_number(nees, "position_mean"), 1.0, 1e-9) << j.out;
+  EXPECT_EQ(json_number(nees, "poses"), 1671.0);
+
+  // Covariances of other stamps: nothing to compare, exit 17.
+  const std::string other = (dir_ / "other.csv").string();
+  {
+    datasets::PoseCovarianceWriter out(other);
+    out.write(1, Eigen::Matrix<double, 6, 6>::Identity());
+  }
+  const RunResult none = run(args + other + "'");
+  EXPECT_EQ(none.exit_code, 17);
+  EXPECT_EQ(none.err, "vins eval: error: " + other +
+                          ": no matched pose of the estimate has a covariance (their stamps "
+                          "differ) [estimate: EuRoC csv, 17 columns, time in nanoseconds, 1671 "
+                          "poses, 1403715524.907143168 s to 1403715608.407143168 s]\n");
+  const RunResult missing = run(args + (dir_ / "nope.csv").string() + "'");
+  EXPECT_EQ(missing.exit_code, 10) << missing.err;
+}
+
 TEST_F(EvalCliTest, PlotIsWritten) {
   const std::string est = write_transformed_estimate();
   const std::string png = (dir_ / "eval.png").string();

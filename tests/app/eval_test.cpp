@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 #include <unistd.h>
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
 #include "datasets/trajectory_io.h"
@@ -695,6 +696,96 @@ TEST(Evaluation, JsonHasTheDocumentedKeys) {
   EXPECT_EQ(j.find("rpe")->size(), 6u);
   const std::string text = j.dump(0);
   EXPECT_EQ(text.rfind("{\"align\":\"posyaw\",\"max_dt_s\":0.01,", 0), 0u) << text;
+}
+
+/// An estimate of `gt` with errors drawn from `c` (position in the world, rotation as a right
+/// increment), and c as every pose's covariance.
+struct NoisyEstimate {
+  std::vector<NavState> est;
+  std::vector<datasets::PoseCovariance> covariances;
+};
+NoisyEstimate noisy_estimate(const std::vector<NavState>& gt,
+                             const Eigen::Matrix<double, 6, 6>& c) {
+  std::mt19937 rng(11);
+  std::normal_distribution<double> unit(0.0, 1.0);
+  const Eigen::Matrix<double, 6, 6> L = c.llt().matrixL();
+  NoisyEstimate out;
+  for (const NavState& g : gt) {
+    Eigen::Matrix<double, 6, 1> z;
+    for (int i = 0; i < 6; ++i) z(i) = unit(rng);
+    const Eigen::Matrix<double, 6, 1> e = L * z;
+    NavState s = g;
+    s.p_w_b += e.head<3>();
+    // R_gt = R_est Exp(dtheta): the estimate is the truth turned back by dtheta.
+    s.q_w_b = (g.q_w_b * factors::exp_quat(-e.tail<3>())).normalized();
+    out.est.push_back(s);
+    out.covariances.push_back({s.t_ns, c});
+  }
+  return out;
+}
+
+TEST(Evaluation, NeesIsThreeForErrorsDrawnFromTheCovariance) {
+  const std::vector<NavState> gt = make_trajectory(200.0, 20.0);
+  Eigen::Matrix<double, 6, 6> c = Eigen::Matrix<double, 6, 6>::Zero();
+  c.topLeftCorner<3, 3>() << 4e-4, 1e-4, 0, 1e-4, 2e-4, 0, 0, 0, 9e-4;
+  c.bottomRightCorner<3, 3>() << 1e-5, 0, 2e-6, 0, 4e-5, 0, 2e-6, 0, 2e-5;
+  const NoisyEstimate noisy = noisy_estimate(gt, c);
+  EvalOptions options;
+  options.align = Alignment::kNone;
+  const EvalResult r = evaluate(gt, noisy.est, options);
+  const NeesResult n = nees(r, noisy.est, noisy.covariances);
+  EXPECT_EQ(n.poses, gt.size());
+  EXPECT_NEAR(n.position_mean, 3.0, 0.15);
+  EXPECT_NEAR(n.rotation_mean, 3.0, 0.15);
+  EXPECT_NEAR(n.position_within_95, 0.95, 0.015);
+  EXPECT_NEAR(n.rotation_within_95, 0.95, 0.015);
+  EXPECT_NEAR(n.position_sigma_m, std::sqrt(15e-4), 1e-12);
+  EXPECT_NEAR(n.rotation_sigma_deg, std::sqrt(7e-5) * 180.0 / M_PI, 1e-12);
+
+  // Covariances four times too large: a quarter of the NEES.
+  std::vector<datasets::PoseCovariance> large = noisy.covariances;
+  for (datasets::PoseCovariance& p : large) p.covariance *= 4.0;
+  const NeesResult conservative = nees(r, noisy.est, large);
+  EXPECT_NEAR(conservative.position_mean, n.position_mean / 4.0, 1e-9);
+  EXPECT_NEAR(conservative.rotation_mean, n.rotation_mean / 4.0, 1e-9);
+
+  // The alignment turns the position covariance with the estimate: the same NEES after a yaw
+  // and a shift of the whole estimate, aligned back by posyaw.
+  const Eigen::Quaterniond yaw(Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitZ()));
+  NoisyEstimate moved = noisy;
+  for (NavState& s : moved.est) {
+    s.p_w_b = yaw * s.p_w_b + Eigen::Vector3d(5, -2, 1);
+    s.q_w_b = yaw * s.q_w_b;
+  }
+  for (datasets::PoseCovariance& p : moved.covariances) {
+    const Eigen::Matrix3d R = yaw.toRotationMatrix();
+    p.covariance.topLeftCorner<3, 3>() = R * p.covariance.topLeftCorner<3, 3>() * R.transpose();
+  }
+  options.align = Alignment::kPosYaw;
+  const NeesResult aligned = nees(evaluate(gt, moved.est, options), moved.est, moved.covariances);
+  EXPECT_NEAR(aligned.position_mean, n.position_mean, 0.05);
+  EXPECT_NEAR(aligned.rotation_mean, n.rotation_mean, 1e-3);
+}
+
+TEST(Evaluation, NeesNeedsACovarianceAtAMatchedStamp) {
+  const std::vector<NavState> gt = make_trajectory(20.0, 20.0);
+  const NoisyEstimate noisy = noisy_estimate(gt, 1e-4 * Eigen::Matrix<double, 6, 6>::Identity());
+  const EvalResult r = evaluate(gt, noisy.est, EvalOptions{});
+  std::vector<datasets::PoseCovariance> elsewhere = noisy.covariances;
+  for (datasets::PoseCovariance& p : elsewhere) p.t_ns += 1;
+  try {
+    nees(r, noisy.est, elsewhere);
+    ADD_FAILURE() << "no EvalError";
+  } catch (const EvalError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "no matched pose of the estimate has a covariance (their stamps differ)");
+    EXPECT_EQ(e.subject(), EvalError::Subject::kEstimate);
+  }
+  // Covariances for half the poses: NEES over those.
+  std::vector<datasets::PoseCovariance> half;
+  for (std::size_t i = 0; i < noisy.covariances.size(); i += 2)
+    half.push_back(noisy.covariances[i]);
+  EXPECT_EQ(nees(r, noisy.est, half).poses, half.size());
 }
 
 }  // namespace

@@ -72,6 +72,59 @@ double quat_distance(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
   return std::min((a.coeffs() - b.coeffs()).norm(), (a.coeffs() + b.coeffs()).norm());
 }
 
+/// A covariance row: stamp, then the upper triangle of diag(1..6) * 1e-4 with 1e-6 off the
+/// diagonal.
+std::string covariance_row(const std::string& stamp) {
+  std::string row = stamp;
+  for (int i = 0; i < 6; ++i)
+    for (int j = i; j < 6; ++j) row += i == j ? "," + std::to_string((i + 1) * 1e-4) : ",1e-6";
+  return row + "\n";
+}
+
+TEST_F(TrajectoryIoTest, PoseCovarianceRoundTrip) {
+  Eigen::Matrix<double, 6, 6> c = Eigen::Matrix<double, 6, 6>::Identity() * 2e-4;
+  c(0, 1) = c(1, 0) = 3.25e-5;
+  c(2, 5) = c(5, 2) = -1.5e-6;
+  {
+    PoseCovarianceWriter writer(path("cov.csv"));
+    writer.write(1403715273262142976LL, c);
+    writer.write(1403715273312142976LL, 2.0 * c);
+  }
+  const std::vector<PoseCovariance> read = read_pose_covariance(path("cov.csv"));
+  ASSERT_EQ(read.size(), 2u);
+  EXPECT_EQ(read[0].t_ns, 1403715273262142976LL);
+  EXPECT_EQ(read[1].t_ns, 1403715273312142976LL);
+  EXPECT_LT((read[0].covariance - c).norm(), 1e-15);
+  EXPECT_LT((read[1].covariance - 2.0 * c).norm(), 1e-15);
+}
+
+TEST_F(TrajectoryIoTest, PoseCovarianceErrorsNameFileAndLine) {
+  const std::string head = "# t_ns, covariance\n";
+  const std::string ok = covariance_row("100");
+  const std::string columns = write_file("columns.csv", head + ok + "200,1,2,3\n");
+  expect_input_error([&] { read_pose_covariance(columns); }, InputErrorKind::kMalformedRow,
+                     columns + ":3: expected 22 columns, found 4");
+  std::string with_nan = covariance_row("200");
+  with_nan.replace(with_nan.find(",1e-6"), 5, ",nan");
+  const std::string nan = write_file("nan.csv", head + ok + with_nan);
+  expect_input_error([&] { read_pose_covariance(nan); }, InputErrorKind::kNonFinite,
+                     nan + ":3: column 3: 'nan' is not finite");
+  const std::string order = write_file("order.csv", head + ok + covariance_row("50"));
+  expect_input_error([&] { read_pose_covariance(order); }, InputErrorKind::kTimestampOrder,
+                     order + ":3: timestamp 50 is before the previous row's");
+  const std::string twice = write_file("twice.csv", head + ok + covariance_row("100"));
+  expect_input_error([&] { read_pose_covariance(twice); }, InputErrorKind::kTimestampOrder,
+                     twice + ":3: timestamp 100 duplicates the previous row's");
+  std::string negative = covariance_row("200");
+  negative.replace(negative.find(",0.0004"), 7, ",-0.0004");  // c_rx_rx... of row 4: rotation
+  const std::string indefinite = write_file("indefinite.csv", head + ok + negative);
+  expect_input_error([&] { read_pose_covariance(indefinite); }, InputErrorKind::kMalformedRow,
+                     indefinite + ":3: the rotation covariance is not positive definite");
+  const std::string empty = write_file("empty.csv", head);
+  expect_input_error([&] { read_pose_covariance(empty); }, InputErrorKind::kNoData,
+                     empty + ": no covariance rows");
+}
+
 TEST(TrajectoryIoFormat, NanosecondsAsExactSeconds) {
   EXPECT_EQ(format_ns_as_seconds(1403715273262142976LL), "1403715273.262142976");
   EXPECT_EQ(format_ns_as_seconds(0), "0.000000000");
