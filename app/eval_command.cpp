@@ -17,8 +17,10 @@ namespace vins::app {
 
 namespace {
 
-/// Parses "a,b,c" into positive numbers; throws UsageError naming the option.
-std::vector<double> parse_positive_list(const std::string& option, const std::string& text) {
+/// Parses "a,b,c" into positive numbers within [min, max] (`range` says so in words); throws
+/// UsageError naming the option.
+std::vector<double> parse_positive_list(const std::string& option, const std::string& text,
+                                        double min, double max, const std::string& range) {
   std::vector<double> values;
   if (!text.empty() && text.back() == ',') {
     throw UsageError("option '--" + option + "' expects comma-separated positive numbers, got '" +
@@ -31,6 +33,9 @@ std::vector<double> parse_positive_list(const std::string& option, const std::st
       std::size_t used = 0;
       const double v = std::stod(item, &used);
       if (used == item.size() && v > 0.0 && std::isfinite(v)) {
+        if (!(v >= min && v <= max)) {
+          throw UsageError("option '--" + option + "': " + item + " is outside " + range);
+        }
         values.push_back(v);
         continue;
       }
@@ -108,6 +113,11 @@ int eval_command(const std::vector<std::string>& args) {
     if (!(options.max_dt_s > 0.0)) {
       throw UsageError("option '--max-dt' must be > 0 s");
     }
+    if (!(options.max_dt_s <= kMaxAssociationS)) {
+      throw UsageError(
+          "option '--max-dt' must be at most 10 s (poses further apart in time are "
+          "not the same pose)");
+    }
     options.t_offset_s = parser.get_double("t-offset", 0.0);
     if (!(std::abs(options.t_offset_s) <= kMaxTimeOffsetS)) {
       throw UsageError("option '--t-offset' must be within +-4e9 s");
@@ -116,9 +126,13 @@ int eval_command(const std::vector<std::string>& args) {
     if (parser.has("align-first") && !(options.align_first_s > 0.0)) {
       throw UsageError("option '--align-first' must be > 0 s");
     }
-    if (parser.has("rpe")) options.rpe_lengths_m = parse_positive_list("rpe", parser.get("rpe"));
+    if (parser.has("rpe")) {
+      options.rpe_lengths_m = parse_positive_list("rpe", parser.get("rpe"), kMinRpeLengthM,
+                                                  kMaxRpeLengthM, "0.001 .. 1e8 m");
+    }
     if (parser.has("rpe-dt")) {
-      options.rpe_deltas_s = parse_positive_list("rpe-dt", parser.get("rpe-dt"));
+      options.rpe_deltas_s = parse_positive_list("rpe-dt", parser.get("rpe-dt"), kMinRpeDeltaS,
+                                                 kMaxRpeDeltaS, "0.001 .. 1e6 s");
     }
     if (parser.has("plot")) check_png_path(parser.get("plot"));
     const auto gt = datasets::read_trajectory(parser.get("groundtruth"));

@@ -254,14 +254,16 @@ Alignment parse_alignment(const std::string& text) {
 
 std::vector<std::string> EvalOptions::validate() const {
   std::vector<std::string> errors;
-  if (!(max_dt_s > 0.0) || !std::isfinite(max_dt_s)) {
-    errors.push_back("max_dt_s must be > 0 s");
+  if (!(max_dt_s > 0.0 && max_dt_s <= kMaxAssociationS)) {
+    errors.push_back("max_dt_s must be > 0 s and at most 10 s");
   }
   for (const double l : rpe_lengths_m) {
-    if (!(l > 0.0) || !std::isfinite(l)) errors.push_back("rpe lengths must be > 0 m");
+    if (!(l >= kMinRpeLengthM && l <= kMaxRpeLengthM))
+      errors.push_back("rpe lengths must be within 0.001 .. 1e8 m");
   }
   for (const double d : rpe_deltas_s) {
-    if (!(d > 0.0) || !std::isfinite(d)) errors.push_back("rpe time deltas must be > 0 s");
+    if (!(d >= kMinRpeDeltaS && d <= kMaxRpeDeltaS))
+      errors.push_back("rpe time deltas must be within 0.001 .. 1e6 s");
   }
   if (!(std::abs(t_offset_s) <= kMaxTimeOffsetS)) {
     errors.push_back("t_offset_s must be within +-4e9 s");

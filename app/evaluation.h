@@ -43,6 +43,15 @@ constexpr double kMaxTimeOffsetS = 4e9;
 /// sim3 (a static start leaves the rotation to the noise).
 constexpr double kMinAlignExtentM = 0.05;
 
+/// Bounds of the evaluation's lengths and times: beyond them a value is a typo, and the
+/// nanosecond arithmetic would round to 0 or overflow (an RPE delta of 1e-10 s paired each pose
+/// with itself).
+inline constexpr double kMaxAssociationS = 10.0;  ///< max_dt_s at most [s]
+inline constexpr double kMinRpeLengthM = 1e-3;    ///< RPE segment lengths from [m]
+inline constexpr double kMaxRpeLengthM = 1e8;     ///< to [m]
+inline constexpr double kMinRpeDeltaS = 1e-3;     ///< RPE time deltas from [s]
+inline constexpr double kMaxRpeDeltaS = 1e6;      ///< to [s]
+
 struct EvalOptions {
   Alignment align = Alignment::kPosYaw;  ///< alignment applied before ATE/RPE
   /// Association tolerance [s]: an estimate pose is matched to the nearest ground-truth pose

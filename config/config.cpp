@@ -280,6 +280,8 @@ class Reader : public KeyVisitor {
     if (p.is_relative() && leaf->origin != "--set") p = fs::path(leaf->origin).parent_path() / p;
     p = fs::absolute(p, ec).lexically_normal();
     if (!ec && fs::is_directory(p, ec)) fail(*leaf, key, p.string() + " is a folder, not a file");
+    if (!ec && fs::exists(p, ec) && !fs::is_regular_file(p, ec))
+      fail(*leaf, key, p.string() + " is not a regular file");
     if (ec || !fs::is_regular_file(p, ec)) fail(*leaf, key, "no such file: " + p.string());
     value = p.string();
   }

@@ -10,6 +10,7 @@
 
 #include "config/config_error.h"
 #include "datasets/euroc_writer.h"
+#include "datasets/sensor_yaml.h"
 
 namespace vins::config {
 
@@ -20,6 +21,9 @@ std::string read_text(const std::string& path) {
   if (std::filesystem::is_directory(path, ec)) {
     throw ConfigError(path, "", "is a folder, not a config file");
   }
+  if (std::filesystem::exists(path, ec) && !std::filesystem::is_regular_file(path, ec)) {
+    throw ConfigError(path, "", "is not a regular file (a device or a pipe), not a config file");
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) {
     throw ConfigError(path, "", "cannot open the config file");
@@ -27,6 +31,11 @@ std::string read_text(const std::string& path) {
   std::ostringstream ss;
   ss << in.rdbuf();
   std::string text = ss.str();
+  if (const int line = datasets::yaml_nesting_overflow_line(text)) {
+    throw ConfigError(path, "line " + std::to_string(line),
+                      "malformed YAML: nested deeper than " +
+                          std::to_string(datasets::kMaxYamlNesting) + " levels");
+  }
   // OpenCV-style "%YAML:1.0" first lines (as in VINS-Mono configs) are not YAML 1.2: blank it.
   if (text.rfind("%YAML:", 0) == 0) {
     text.replace(0, text.find('\n'), "");

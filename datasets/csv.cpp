@@ -1,5 +1,6 @@
 #include "datasets/csv.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <filesystem>
@@ -115,9 +116,28 @@ CsvTable read_table(const std::string& path, CsvDelimiter delimiter) {
   CsvTable table;
   table.path = path;
   bool seen_plain_header = false;
+  std::string raw;
   std::string line;
   int line_number = 0;
-  while (std::getline(in, line)) {
+  // Lines end in LF, CRLF or a lone CR (old Mac files): a CR inside an LF line splits it.
+  std::vector<std::string> pending;
+  const auto next_line = [&]() {
+    if (pending.empty()) {
+      if (!std::getline(in, raw)) return false;
+      if (!raw.empty() && raw.back() == '\r') raw.pop_back();
+      std::size_t start = 0;
+      for (std::size_t cr = raw.find('\r'); cr != std::string::npos; cr = raw.find('\r', start)) {
+        pending.push_back(raw.substr(start, cr - start));
+        start = cr + 1;
+      }
+      pending.push_back(raw.substr(start));
+      std::reverse(pending.begin(), pending.end());
+    }
+    line = std::move(pending.back());
+    pending.pop_back();
+    return true;
+  };
+  while (next_line()) {
     ++line_number;
     if (line_number == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);
     const std::string content = trim(line);
@@ -217,6 +237,11 @@ double parse_pose_field(const CsvTable& table, const CsvRow& row, std::size_t co
     return parse_bounded(table, row, col, kMaxPositionM, "m", "any trajectory's extent");
   if (col >= 8 && col <= 10)
     return parse_bounded(table, row, col, kMaxSpeedMS, "m/s", "any vehicle's speed");
+  if (col >= 11 && col <= 13)
+    return parse_bounded(table, row, col, kMaxGyroBiasRadS, "rad/s", "any gyroscope's bias");
+  if (col >= 14 && col <= 16) {
+    return parse_bounded(table, row, col, kMaxAccelBiasMS2, "m/s^2", "any accelerometer's bias");
+  }
   return parse_double(table, row, col);
 }
 

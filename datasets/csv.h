@@ -64,10 +64,14 @@ double parse_bounded(const CsvTable& table, const CsvRow& row, std::size_t col, 
 /// ECEF coordinates included), speeds below 1e4 m/s.
 inline constexpr double kMaxPositionM = 1e8;
 inline constexpr double kMaxSpeedMS = 1e4;
+/// And IMU biases below 10 rad/s (573 deg/s) and 100 m/s^2 (10 g).
+inline constexpr double kMaxGyroBiasRadS = 10.0;
+inline constexpr double kMaxAccelBiasMS2 = 100.0;
 
-/// Column `col` (>= 1) of a pose row whose columns 1-3 are a position and 8-10 a velocity (the
-/// EuRoC state layout; TUM rows share the position columns): parse_bounded by kMaxPositionM and
-/// kMaxSpeedMS there, parse_double elsewhere.
+/// Column `col` (>= 1) of a pose row whose columns 1-3 are a position, 8-10 a velocity, 11-13 a
+/// gyroscope bias and 14-16 an accelerometer bias (the EuRoC state layout; TUM rows share the
+/// position columns): parse_bounded by kMaxPositionM, kMaxSpeedMS, kMaxGyroBiasRadS and
+/// kMaxAccelBiasMS2 there, parse_double elsewhere.
 double parse_pose_field(const CsvTable& table, const CsvRow& row, std::size_t col);
 
 /// True when `text` is entirely a decimal number (as parse_double accepts, NaN/Inf included).

@@ -23,7 +23,26 @@ constexpr double kGapFactor = 2.5;  ///< a gap is longer than this many nominal 
 // about 200 g). A value past these is a corrupted row; integrated, it would only produce NaN.
 constexpr double kMaxGyroRadS = 100.0;
 constexpr double kMaxAccMS2 = 2000.0;
-constexpr double kRateMismatch = 1.5;  ///< median IMU period vs 1 / rate_hz: allowed factor
+constexpr double kRateMismatch = 1.5;  ///< median period vs 1 / rate_hz: allowed factor
+
+/// Throws kCalibration at sensor_yaml unless the median of spacing [ns] (at least two) is within
+/// kRateMismatch of 1 / rate_hz: the gap counts measure against the nominal rate, so it must be
+/// the data's. `data` names them ("the samples in FILE").
+void check_nominal_rate(std::vector<std::int64_t> spacing, double rate_hz, const std::string& data,
+                        const std::string& sensor_yaml) {
+  if (spacing.size() < 2) return;
+  std::nth_element(spacing.begin(),
+                   spacing.begin() + static_cast<std::ptrdiff_t>(spacing.size() / 2),
+                   spacing.end());
+  const double median_ns = static_cast<double>(spacing[spacing.size() / 2]);
+  const double period_ns = 1e9 / rate_hz;
+  if (median_ns > kRateMismatch * period_ns || median_ns < period_ns / kRateMismatch) {
+    std::ostringstream text;
+    text << "key 'rate_hz': " << rate_hz << " Hz, but " << data << " are a median "
+         << median_ns * 1e-6 << " ms apart (" << 1e9 / median_ns << " Hz)";
+    throw InputError(InputErrorKind::kCalibration, sensor_yaml, 0, text.str());
+  }
+}
 
 /// Throws kTimestampOrder unless t is after the previous timestamp (prev_line > 0 if any).
 void check_order(const CsvTable& table, const CsvRow& row, std::int64_t t, std::int64_t prev_t,
@@ -197,19 +216,8 @@ EurocDataset EurocDataset::open(const std::string& dir,
       ds.report_.longest_imu_gap_line = ds.imu_lines_[i];
     }
   }
-  if (dt.size() >= 2) {
-    // The gap test measures against the nominal rate, so it must be the samples' rate.
-    std::nth_element(dt.begin(), dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2), dt.end());
-    const double median_ns = static_cast<double>(dt[dt.size() / 2]);
-    if (median_ns > kRateMismatch * period_ns || median_ns < period_ns / kRateMismatch) {
-      std::ostringstream text;
-      text << "key 'rate_hz': " << ds.imu_sensor_.rate_hz << " Hz, but the samples in "
-           << ds.imu_csv_ << " are a median " << median_ns * 1e-6 << " ms apart ("
-           << 1e9 / median_ns << " Hz)";
-      throw InputError(InputErrorKind::kCalibration, (imu0 / "sensor.yaml").string(), 0,
-                       text.str());
-    }
-  }
+  check_nominal_rate(dt, ds.imu_sensor_.rate_hz, "the samples in " + ds.imu_csv_,
+                     (imu0 / "sensor.yaml").string());
 
   ds.cam_csv_ = (cam0 / "data.csv").string();
   const CsvTable cam_table = read_nonempty(ds.cam_csv_);
@@ -250,6 +258,12 @@ EurocDataset EurocDataset::open(const std::string& dir,
                        spacing.end());
       ds.camera_.rate_hz = 1e9 / static_cast<double>(spacing[spacing.size() / 2]);
     }
+  } else {
+    std::vector<std::int64_t> spacing;
+    for (std::size_t i = 1; i < ds.images_.size(); ++i)
+      spacing.push_back(ds.images_[i].t_ns - ds.images_[i - 1].t_ns);
+    check_nominal_rate(spacing, ds.camera_.rate_hz, "the images in " + ds.cam_csv_,
+                       (cam0 / "sensor.yaml").string());
   }
   for (std::size_t i = 1; i < ds.images_.size(); ++i) {
     const double dt_ns = static_cast<double>(ds.images_[i].t_ns - ds.images_[i - 1].t_ns);

@@ -15,6 +15,47 @@
 
 namespace vins::datasets {
 
+int yaml_nesting_overflow_line(const std::string& text) {
+  int line = 1;
+  int flow = 0;  // open '[' and '{'
+  std::size_t i = 0;
+  while (i < text.size()) {
+    // Start of a line: its indentation and compact "- " items are its block depth.
+    int block = 0;
+    while (i < text.size() && (text[i] == ' ' || text[i] == '\t')) {
+      ++block;
+      ++i;
+    }
+    while (i + 1 < text.size() && text[i] == '-' && (text[i + 1] == ' ' || text[i + 1] == '\t')) {
+      block += 2;
+      i += 2;
+    }
+    // One indentation step is at least one column: a level per column bounds it from above.
+    if (block > 2 * kMaxYamlNesting) return line;
+    char quote = 0;
+    for (; i < text.size() && text[i] != '\n'; ++i) {
+      const char c = text[i];
+      if (quote != 0) {
+        if (c == quote) quote = 0;
+        continue;
+      }
+      if (c == '"' || c == '\'') {
+        quote = c;
+      } else if (c == '#') {
+        while (i < text.size() && text[i] != '\n') ++i;
+        break;
+      } else if (c == '[' || c == '{') {
+        if (++flow > kMaxYamlNesting) return line;
+      } else if ((c == ']' || c == '}') && flow > 0) {
+        --flow;
+      }
+    }
+    if (i < text.size()) ++i;  // the newline
+    ++line;
+  }
+  return 0;
+}
+
 namespace {
 
 constexpr double kRotationTolerance = 1e-4;    ///< max |R^T R - I| entry accepted as a rotation
@@ -38,8 +79,26 @@ class SensorFile {
     if (std::filesystem::file_size(path, ec) == 0) {
       throw InputError(InputErrorKind::kCalibration, path, 0, "empty file");
     }
+    std::string text;
+    {
+      std::ifstream in(path, std::ios::binary);
+      std::ostringstream content;
+      content << in.rdbuf();
+      text = content.str();
+    }
+    if (const int line = yaml_nesting_overflow_line(text)) {
+      throw InputError(
+          InputErrorKind::kCalibration, path, line,
+          "malformed YAML: nested deeper than " + std::to_string(kMaxYamlNesting) + " levels");
+    }
+    // OpenCV's reader does not skip a UTF-8 byte-order mark: it is given the text after it.
+    const bool bom = text.rfind("\xEF\xBB\xBF", 0) == 0;
     try {
-      fs_.open(path, cv::FileStorage::READ);
+      if (bom) {
+        fs_.open(text.substr(3), cv::FileStorage::READ | cv::FileStorage::MEMORY);
+      } else {
+        fs_.open(path, cv::FileStorage::READ);
+      }
     } catch (const cv::Exception& e) {
       throw_parse_error(e);
     }

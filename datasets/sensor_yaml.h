@@ -13,6 +13,15 @@
 
 namespace vins::datasets {
 
+/// YAML parsers recurse per nesting level, and a few thousand levels overflow the stack. The
+/// deepest real config or sensor file nests a handful. A nesting over kMaxYamlNesting levels
+/// (flow brackets, block indentation and compact '- ' items counted together) is refused.
+inline constexpr int kMaxYamlNesting = 64;
+
+/// The 1-based line where `text` first nests deeper than kMaxYamlNesting, or 0 (a fast scan
+/// that skips quoted strings and comments, for the check before a YAML parser sees the text).
+int yaml_nesting_overflow_line(const std::string& text);
+
 /// A camera as described by cam0/sensor.yaml.
 struct CameraSensor {
   frontend::CameraCalibration calib;  ///< resolution, intrinsics, distortion model and coefficients

@@ -229,12 +229,33 @@ TEST_F(EvalCliTest, TooFewPosesAreNamedAsSuch) {
       << gt.err;
 }
 
-TEST_F(EvalCliTest, HugeMaxDtDoesNotOverflow) {
+// Lengths and times beyond what a trajectory has are refused: they would round to 0 ns or
+// overflow (an RPE delta of 1e-10 s paired every pose with itself and printed zeros).
+TEST_F(EvalCliTest, HugeOrTinyLengthsAndTimesAreRefused) {
   const std::string est = (dir_ / "huge_dt.csv").string();
   std::filesystem::copy_file(kGroundTruth, est, std::filesystem::copy_options::overwrite_existing);
-  const RunResult r =
-      run("--groundtruth '" + kGroundTruth + "' --estimate '" + est + "' --max-dt 1e12");
-  EXPECT_EQ(r.exit_code, 0) << r.err;
+  const std::string args = "--groundtruth '" + kGroundTruth + "' --estimate '" + est + "' ";
+  EXPECT_EQ(run(args + "--max-dt 10").exit_code, 0);
+  const RunResult huge = run(args + "--max-dt 1e12");
+  EXPECT_EQ(huge.exit_code, 2);
+  EXPECT_EQ(huge.err,
+            "vins eval: option '--max-dt' must be at most 10 s (poses further apart in time are "
+            "not the same pose) (see 'vins eval --help')\n");
+  const RunResult tiny_dt = run(args + "--rpe-dt 1,1e-10");
+  EXPECT_EQ(tiny_dt.exit_code, 2);
+  EXPECT_EQ(
+      tiny_dt.err,
+      "vins eval: option '--rpe-dt': 1e-10 is outside 0.001 .. 1e6 s (see 'vins eval --help')\n");
+  const RunResult huge_dt = run(args + "--rpe-dt 9.2e9");
+  EXPECT_EQ(huge_dt.exit_code, 2);
+  EXPECT_EQ(
+      huge_dt.err,
+      "vins eval: option '--rpe-dt': 9.2e9 is outside 0.001 .. 1e6 s (see 'vins eval --help')\n");
+  const RunResult tiny_length = run(args + "--rpe 1e-300");
+  EXPECT_EQ(tiny_length.exit_code, 2);
+  EXPECT_EQ(
+      tiny_length.err,
+      "vins eval: option '--rpe': 1e-300 is outside 0.001 .. 1e8 m (see 'vins eval --help')\n");
 }
 
 TEST_F(EvalCliTest, MismatchedTimeBasesRefusedWithHint) {

@@ -1,4 +1,5 @@
 #include <gtest/gtest.h>
+#include <algorithm>
 
 #include <filesystem>
 #include <fstream>
@@ -332,6 +333,31 @@ TEST(ConfigMissingFile, AFolderIsNamedAsOne) {
   }
 }
 
+// A device or a pipe given as the config would be read forever (/dev/zero grew to gigabytes).
+TEST(ConfigMissingFile, ADeviceIsNoConfigFile) {
+  try {
+    load_config("/dev/zero");
+    FAIL() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "/dev/zero: is not a regular file (a device or a pipe), not a config file");
+  }
+}
+
+// A value nested thousands of levels deep overflowed the parser's stack; more than 64 levels is
+// refused before parsing, at the line where it starts.
+TEST_F(ConfigFileTest, DeepNestingIsRefused) {
+  const std::string minimal = kMinimal;  // six lines: the value is on line 7
+  EXPECT_EQ(error_of(minimal + "deep: " + std::string(50000, '[') + std::string(50000, ']') + "\n"),
+            "FILE: line 7: malformed YAML: nested deeper than 64 levels");
+  // 64 levels, and brackets inside quotes or after a comment, pass the check.
+  EXPECT_EQ(error_of(minimal + "deep: " + std::string(64, '[') + std::string(64, ']') + "\n")
+                .find("nested deeper"),
+            std::string::npos);
+  const std::string quoted = "note: \"" + std::string(100, '[') + "\"  # " + std::string(100, '{');
+  EXPECT_EQ(error_of(minimal + quoted + "\n").find("nested deeper"), std::string::npos);
+}
+
 TEST_F(ConfigFileTest, TrackerMaskIsAFileBesideTheConfig) {
   const cv::Mat image(480, 752, CV_8UC1, cv::Scalar(255));
   ASSERT_TRUE(cv::imwrite((dir_ / "mask.png").string(), image));
@@ -372,6 +398,8 @@ TEST_F(ConfigFileTest, TrackerMaskIsAFileBesideTheConfig) {
 
   EXPECT_EQ(error_of(kM + "tracker:\n  mask: nothing.png\n  mask_ignores: black\n"),
             "FILE: tracker.mask (line 8): no such file: " + (dir_ / "nothing.png").string());
+  EXPECT_EQ(error_of(kM + "tracker:\n  mask: /dev/null\n  mask_ignores: black\n"),
+            "FILE: tracker.mask (line 8): /dev/null is not a regular file");
   EXPECT_EQ(error_of(kM + "tracker:\n  mask: mask.png\n"),
             "FILE: tracker.mask_ignores: is required with tracker.mask: black (VINS-Mono's "
             "fisheye mask: black pixels are ignored) or white (OpenVINS's masks: white pixels "

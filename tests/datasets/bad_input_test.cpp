@@ -401,6 +401,26 @@ std::vector<BadCase> bad_cases() {
        [](const fs::path& m) { set_field(m / kGtCsv, 6, 9, "-1e5"); }, K::kNonFinite,
        "{M}/state_groundtruth_estimate0/data.csv:6: column 10 (v_RS_R_y [m s^-1]): -1e5 is beyond "
        "any vehicle's speed (at most 10000 m/s)"},
+      {"GroundTruthGyroBiasBeyondRange", "ground-truth gyroscope bias of 1e300 rad/s",
+       [](const fs::path& m) { set_field(m / kGtCsv, 6, 11, "1e300"); }, K::kNonFinite,
+       "{M}/state_groundtruth_estimate0/data.csv:6: column 12 (b_w_RS_S_x [rad s^-1]): 1e300 is "
+       "beyond any gyroscope's bias (at most 10 rad/s)"},
+      {"GroundTruthAccelBiasBeyondRange", "ground-truth accelerometer bias of 500 m/s^2",
+       [](const fs::path& m) { set_field(m / kGtCsv, 7, 16, "500"); }, K::kNonFinite,
+       "{M}/state_groundtruth_estimate0/data.csv:7: column 17 (b_a_RS_S_z [m s^-2]): 500 is beyond "
+       "any accelerometer's bias (at most 100 m/s^2)"},
+      {"CamYamlRateMismatch", "cam0/sensor.yaml rate_hz 200 for 20 Hz images",
+       [](const fs::path& m) { replace_text(m / kCamYaml, "rate_hz: 20", "rate_hz: 200"); },
+       K::kCalibration,
+       "{M}/cam0/sensor.yaml: key 'rate_hz': 200 Hz, but the images in {M}/cam0/data.csv are a "
+       "median 50 ms apart (20 Hz)"},
+      {"CamYamlNestedTooDeep",
+       "cam0/sensor.yaml with a value nested 50000 levels (a stack overflow)",
+       [](const fs::path& m) {
+         std::ofstream(m / kCamYaml, std::ios::app)
+             << "deep: " << std::string(50000, '[') << std::string(50000, ']') << "\n";
+       },
+       K::kCalibration, "{M}/cam0/sensor.yaml:23: malformed YAML: nested deeper than 64 levels"},
       {"GroundTruthZeroQuaternion", "ground-truth quaternion (0, 0, 0, 0)",
        [](const fs::path& m) {
          edit_fields(m / kGtCsv, 5, [](auto& f) { f[4] = f[5] = f[6] = f[7] = "0"; });
@@ -468,6 +488,24 @@ TEST(BadInputBase, ImuGapBeyondTheLimitNamesTheLineAfterIt) {
     EXPECT_EQ(e.kind(), InputErrorKind::kImuGap);
     EXPECT_EQ(e.exit_code(), 18);
   }
+}
+
+// Not bad: a sensor.yaml after a UTF-8 byte-order mark, and csv files whose lines end in a lone
+// CR (old Mac editors) read as the originals.
+TEST(BadInputBase, ByteOrderMarkAndCarriageReturnLinesAreRead) {
+  TempDir tmp("bom_cr");
+  const fs::path root = tmp.path() / "ds";
+  fs::copy(base_dataset(), root, fs::copy_options::recursive);
+  const fs::path mav0 = root / "mav0";
+  const EurocDataset original = EurocDataset::open(base_dataset().string());
+  write_text(mav0 / kCamYaml, "\xEF\xBB\xBF" + read_text(mav0 / kCamYaml));
+  write_text(mav0 / kImuCsv, replace_all(read_text(mav0 / kImuCsv), "\n", "\r"));
+  const EurocDataset ds = EurocDataset::open(root.string());
+  EXPECT_EQ(ds.camera().calib.intrinsics, original.camera().calib.intrinsics);
+  EXPECT_EQ(ds.camera().T_b_c.matrix(), original.camera().T_b_c.matrix());
+  ASSERT_EQ(ds.imu().size(), original.imu().size());
+  EXPECT_EQ(ds.imu().back().t_ns, original.imu().back().t_ns);
+  EXPECT_EQ(ds.imu().back().acc, original.imu().back().acc);
 }
 
 TEST(BadInputBase, AtLeastTwentyDistinctCases) {
