@@ -33,9 +33,6 @@ std::vector<double> parse_positive_list(const std::string& option, const std::st
       std::size_t used = 0;
       const double v = std::stod(item, &used);
       if (used == item.size() && v > 0.0 && std::isfinite(v)) {
-        if (!(v >= min && v <= max)) {
-          throw UsageError("option '--" + option + "': " + item + " is outside " + range);
-        }
         values.push_back(v);
         continue;
       }
@@ -46,6 +43,12 @@ std::vector<double> parse_positive_list(const std::string& option, const std::st
   }
   if (values.empty()) {
     throw UsageError("option '--" + option + "' expects comma-separated positive numbers");
+  }
+  std::stringstream again(text);
+  for (const double v : values) {
+    std::getline(again, item, ',');
+    if (!(v >= min && v <= max))
+      throw UsageError("option '--" + option + "': " + item + " is outside " + range);
   }
   return values;
 }

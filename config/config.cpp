@@ -307,13 +307,9 @@ class Reader : public KeyVisitor {
     return leaf.node.Scalar();
   }
   double parse_number(const Leaf& leaf, const std::string& key, const std::string& s) const {
-    try {
-      std::size_t used = 0;
-      const double d = std::stod(s, &used);
-      if (used == s.size() && std::isfinite(d)) return d;
-    } catch (const std::exception&) {
-    }
-    fail(leaf, key, "expected a finite number, got '" + s + "'");
+    std::string why;
+    if (const std::optional<double> d = parse_finite_number(s, &why)) return *d;
+    fail(leaf, key, why);
   }
   double as_number(const Leaf& leaf, const std::string& key) const {
     return parse_number(leaf, key, unquoted(leaf, key, "a number"));

@@ -235,7 +235,12 @@ class Importer {
       m.topLeftCorner<3, 3>() = main_.opencv_matrix("extrinsicRotation", 3, 3);
       m.topRightCorner<3, 1>() = main_.opencv_matrix("extrinsicTranslation", 3, 1);
     }
-    if (const std::string problem = pose_problem(m); !problem.empty()) main_.fail(key, problem);
+    if (const std::string problem = pose_problem(m); !problem.empty()) {
+      // VINS-Mono's two keys: the one holding the part that is wrong.
+      const bool translation = problem.rfind("the translation", 0) == 0;
+      main_.fail(format_ == VinsFormat::kVinsMono && translation ? "extrinsicTranslation" : key,
+                 problem);
+    }
     out_.config().T_b_c = pose_from_matrix(m);
     if (format_ == VinsFormat::kVinsFusion) {
       convert(main_, key, "camera.T_b_c", "4x4", "camera pose in the body frame");

@@ -1,6 +1,7 @@
 #include "config/yaml_source.h"
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <exception>
 #include <filesystem>
@@ -262,14 +263,27 @@ const Leaf& YamlFile::leaf(const std::string& key) const {
   return it->second;
 }
 
-double YamlFile::parse_number(const std::string& key, const std::string& s) const {
-  try {
-    std::size_t used = 0;
-    const double d = std::stod(s, &used);
-    if (used == s.size() && std::isfinite(d)) return d;
-  } catch (const std::exception&) {
+std::optional<double> parse_finite_number(const std::string& text, std::string* why) {
+  errno = 0;
+  char* end = nullptr;
+  const double d = std::strtod(text.c_str(), &end);
+  if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(d)) {
+    *why = "expected a finite number, got '" + text + "'";
+    return std::nullopt;
   }
-  fail(key, "expected a finite number, got '" + s + "'");
+  if (errno == ERANGE && std::abs(d) < 1.0) {
+    *why = "'" + text +
+           "' is too close to 0 to be held exactly (a double's smallest normal "
+           "magnitude is 2.2e-308)";
+    return std::nullopt;
+  }
+  return d;
+}
+
+double YamlFile::parse_number(const std::string& key, const std::string& s) const {
+  std::string why;
+  if (const std::optional<double> d = parse_finite_number(s, &why)) return *d;
+  fail(key, why);
 }
 
 }  // namespace vins::config

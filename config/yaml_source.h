@@ -6,6 +6,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -50,6 +51,10 @@ Eigen::Isometry3d pose_from_matrix(const Eigen::Matrix4d& m);
 
 /// One YAML file of another tool (VINS, Kalibr): its flattened keys, read with strict types;
 /// every error names the file, the key and its line.
+/// A whole text as a finite number (strtod's syntax); nullopt with the reason in *why for
+/// anything else, and for a magnitude below a double's normal range (1e-320).
+std::optional<double> parse_finite_number(const std::string& text, std::string* why);
+
 class YamlFile {
  public:
   /// Reads `path` (a map at the top level); throws ConfigError.

@@ -24,13 +24,17 @@ constexpr double kGapFactor = 2.5;  ///< a gap is longer than this many nominal 
 constexpr double kMaxGyroRadS = 100.0;
 constexpr double kMaxAccMS2 = 2000.0;
 constexpr double kRateMismatch = 1.5;  ///< median period vs 1 / rate_hz: allowed factor
+/// The camera's rate is checked from this many image intervals on (the IMU's from 2: its files
+/// have thousands of samples, and tests' a few dozen).
+constexpr std::size_t kMinCameraRateIntervals = 10;
 
-/// Throws kCalibration at sensor_yaml unless the median of spacing [ns] (at least two) is within
-/// kRateMismatch of 1 / rate_hz: the gap counts measure against the nominal rate, so it must be
-/// the data's. `data` names them ("the samples in FILE").
+/// Throws kCalibration at sensor_yaml unless the median of spacing [ns] is within kRateMismatch
+/// of 1 / rate_hz: the gap counts measure against the nominal rate, so it must be the data's.
+/// Fewer than min_intervals spacings are not checked (a few frames with one dropped have a
+/// median of two periods). `data` names them ("the samples in FILE").
 void check_nominal_rate(std::vector<std::int64_t> spacing, double rate_hz, const std::string& data,
-                        const std::string& sensor_yaml) {
-  if (spacing.size() < 2) return;
+                        const std::string& sensor_yaml, std::size_t min_intervals) {
+  if (spacing.size() < min_intervals) return;
   std::nth_element(spacing.begin(),
                    spacing.begin() + static_cast<std::ptrdiff_t>(spacing.size() / 2),
                    spacing.end());
@@ -217,7 +221,7 @@ EurocDataset EurocDataset::open(const std::string& dir,
     }
   }
   check_nominal_rate(dt, ds.imu_sensor_.rate_hz, "the samples in " + ds.imu_csv_,
-                     (imu0 / "sensor.yaml").string());
+                     (imu0 / "sensor.yaml").string(), 2);
 
   ds.cam_csv_ = (cam0 / "data.csv").string();
   const CsvTable cam_table = read_nonempty(ds.cam_csv_);
@@ -263,7 +267,7 @@ EurocDataset EurocDataset::open(const std::string& dir,
     for (std::size_t i = 1; i < ds.images_.size(); ++i)
       spacing.push_back(ds.images_[i].t_ns - ds.images_[i - 1].t_ns);
     check_nominal_rate(spacing, ds.camera_.rate_hz, "the images in " + ds.cam_csv_,
-                       (cam0 / "sensor.yaml").string());
+                       (cam0 / "sensor.yaml").string(), kMinCameraRateIntervals);
   }
   for (std::size_t i = 1; i < ds.images_.size(); ++i) {
     const double dt_ns = static_cast<double>(ds.images_[i].t_ns - ds.images_[i - 1].t_ns);

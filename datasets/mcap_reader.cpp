@@ -2,6 +2,7 @@
 
 #include <zlib.h>
 
+#include <cstdio>
 #include <cstring>
 
 #include "datasets/decompress.h"
@@ -71,18 +72,21 @@ class Fields {
   std::size_t at_ = 0;
 };
 
-const char* record_name(std::uint8_t op) {
+std::string record_name(std::uint8_t op) {
   switch (op) {
     case kOpSchema:
-      return "Schema";
+      return "Schema record";
     case kOpChannel:
-      return "Channel";
+      return "Channel record";
     case kOpMessage:
-      return "Message";
+      return "Message record";
     case kOpChunk:
-      return "Chunk";
-    default:
-      return "record";
+      return "Chunk record";
+    default: {
+      char text[32];
+      std::snprintf(text, sizeof(text), "record of op 0x%02x", op);
+      return text;
+    }
   }
 }
 
@@ -150,8 +154,8 @@ bool McapReader::next(Record* record) {
   record->op = prefix[0];
   const auto length = le<std::uint64_t>(prefix + 1);
   if (length > end - offset - kRecordPrefix) {
-    return cut("its " + std::string(record_name(record->op)) + " record (" +
-               std::to_string(length) + " bytes) runs past the end of the file");
+    return cut("its " + record_name(record->op) + " (" + std::to_string(length) +
+               " bytes) runs past the end of the file");
   }
   // Only the records the reader uses are read; others (attachments, indexes, metadata) are
   // skipped.
@@ -163,9 +167,8 @@ bool McapReader::next(Record* record) {
     return true;
   }
   if (length > kMaxRecordBytes) {
-    fail(offset, "a " + std::string(record_name(record->op)) + " record of " +
-                     std::to_string(length) + " bytes (at most " + std::to_string(kMaxRecordBytes) +
-                     ")");
+    fail(offset, "a " + record_name(record->op) + " of " + std::to_string(length) +
+                     " bytes (at most " + std::to_string(kMaxRecordBytes) + ")");
   }
   record->content.resize(length);
   in_.read(reinterpret_cast<char*>(record->content.data()), static_cast<std::streamsize>(length));
@@ -175,9 +178,8 @@ bool McapReader::next(Record* record) {
 
 void McapReader::handle(std::uint8_t op, const std::uint8_t* p, std::size_t n, std::uint64_t offset,
                         const std::function<void(const RosMessage&)>* visit) {
-  Fields f(p, n, [&](const std::string& why) {
-    fail(offset, std::string("a ") + record_name(op) + " record: " + why);
-  });
+  Fields f(p, n,
+           [&](const std::string& why) { fail(offset, "a " + record_name(op) + ": " + why); });
   if (op == kOpSchema) {
     const auto id = f.get<std::uint16_t>("id");
     const std::string name = f.string("name");
@@ -272,7 +274,7 @@ void McapReader::parse_chunk(const Record& chunk,
     const std::uint8_t op = records[at];
     const auto length = le<std::uint64_t>(records + at + 1);
     if (length > size - at - kRecordPrefix) {
-      fail(offset, std::string("a ") + record_name(op) + " record runs past its chunk");
+      fail(offset, "a " + record_name(op) + " runs past its chunk");
     }
     handle(op, records + at + kRecordPrefix, length, offset, visit);
     at += kRecordPrefix + length;

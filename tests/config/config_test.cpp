@@ -346,6 +346,17 @@ TEST(ConfigMissingFile, ADeviceIsNoConfigFile) {
 
 // A value nested thousands of levels deep overflowed the parser's stack; more than 64 levels is
 // refused before parsing, at the line where it starts.
+TEST_F(ConfigFileTest, ANumberBelowADoublesRangeIsNamedAsSuch) {
+  const std::string text =
+      "camera: from_dataset\nimu:\n  acc_n: 1e-320\n  gyr_n: 0.001\n"
+      "  acc_w: 0.001\n  gyr_w: 1.0e-5\n";
+  EXPECT_EQ(error_of(text),
+            "FILE: imu.acc_n (line 3): '1e-320' is too close to 0 to be held exactly (a double's "
+            "smallest normal magnitude is 2.2e-308)");
+  EXPECT_EQ(error_of(kMinimal, {"imu.acc_n=1e999"}),
+            "--set: imu.acc_n: expected a finite number, got '1e999'");
+}
+
 TEST_F(ConfigFileTest, DeepNestingIsRefused) {
   const std::string minimal = kMinimal;  // six lines: the value is on line 7
   EXPECT_EQ(error_of(minimal + "deep: " + std::string(50000, '[') + std::string(50000, ']') + "\n"),

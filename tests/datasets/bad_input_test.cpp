@@ -409,11 +409,6 @@ std::vector<BadCase> bad_cases() {
        [](const fs::path& m) { set_field(m / kGtCsv, 7, 16, "500"); }, K::kNonFinite,
        "{M}/state_groundtruth_estimate0/data.csv:7: column 17 (b_a_RS_S_z [m s^-2]): 500 is beyond "
        "any accelerometer's bias (at most 100 m/s^2)"},
-      {"CamYamlRateMismatch", "cam0/sensor.yaml rate_hz 200 for 20 Hz images",
-       [](const fs::path& m) { replace_text(m / kCamYaml, "rate_hz: 20", "rate_hz: 200"); },
-       K::kCalibration,
-       "{M}/cam0/sensor.yaml: key 'rate_hz': 200 Hz, but the images in {M}/cam0/data.csv are a "
-       "median 50 ms apart (20 Hz)"},
       {"CamYamlNestedTooDeep",
        "cam0/sensor.yaml with a value nested 50000 levels (a stack overflow)",
        [](const fs::path& m) {

@@ -288,6 +288,35 @@ TEST(EurocReader, CameraGapIsCountedAndDoesNotThrow) {
   EXPECT_NEAR(ds2.report().longest_camera_gap_s, 0.1, 1e-12);
 }
 
+// The camera's nominal rate is checked like the IMU's, from 10 image intervals on: rate_hz 200
+// for 20 Hz images made every interval a gap.
+TEST(EurocReader, CameraRateMustBeTheImagesRate) {
+  TempDir tmp("camrate");
+  testing::write_small_dataset(tmp.path());
+  const fs::path mav0 = tmp.path() / "mav0";
+  std::vector<std::string> lines = read_lines(mav0 / "cam0/data.csv");
+  const std::string first = lines[1].substr(lines[1].find(',') + 1);
+  for (int k = testing::SmallDataset::kImages; k < 12; ++k) {
+    const std::int64_t t = testing::SmallDataset::kT0 + k * testing::SmallDataset::kImagePeriod;
+    fs::copy_file(mav0 / "cam0/data" / first, mav0 / "cam0/data" / (std::to_string(t) + ".png"));
+    lines.push_back(std::to_string(t) + "," + std::to_string(t) + ".png");
+  }
+  write_lines(mav0 / "cam0/data.csv", lines);
+  EXPECT_EQ(EurocDataset::open(tmp.path().string()).images().size(), 12u);
+  const std::string yaml = read_text(mav0 / "cam0/sensor.yaml");
+  write_text(mav0 / "cam0/sensor.yaml", yaml.substr(0, yaml.find("rate_hz: 20")) + "rate_hz: 200" +
+                                            yaml.substr(yaml.find("rate_hz: 20") + 11));
+  try {
+    EurocDataset::open(tmp.path().string());
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              (mav0 / "cam0/sensor.yaml").string() + ": key 'rate_hz': 200 Hz, but the images in " +
+                  (mav0 / "cam0/data.csv").string() + " are a median 50 ms apart (20 Hz)");
+    EXPECT_EQ(e.kind(), InputErrorKind::kCalibration);
+  }
+}
+
 TEST(EurocReader, ImagesOutsideImuSpanAreCounted) {
   TempDir tmp("span");
   testing::write_small_dataset(tmp.path());
