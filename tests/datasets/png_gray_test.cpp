@@ -2,8 +2,6 @@
 // real EuRoC images and on `vins sim`-style files, and a decline (false) for everything else.
 #include "datasets/png_gray.h"
 
-#include <zlib.h>
-
 #include <cstdint>
 #include <cstdlib>
 #include <filesystem>
@@ -17,40 +15,19 @@
 
 #include "datasets/euroc_fixture.h"
 #include "datasets/euroc_reader.h"
+#include "datasets/png_test_writer.h"
 
 namespace vins::datasets {
 namespace {
 
 namespace fs = std::filesystem;
+using testing::chunk;
+using testing::deflate;
+using testing::ihdr;
+using testing::kPngSignature;
 using testing::real_clip;
 using testing::TempDir;
 using testing::write_text;
-
-void put32(std::string* s, std::uint32_t v) {
-  for (int shift = 24; shift >= 0; shift -= 8) s->push_back(static_cast<char>((v >> shift) & 0xff));
-}
-
-std::string chunk(const std::string& type, const std::string& data) {
-  std::string c;
-  put32(&c, static_cast<std::uint32_t>(data.size()));
-  const std::string body = type + data;
-  c += body;
-  put32(&c, static_cast<std::uint32_t>(
-                crc32(0L, reinterpret_cast<const Bytef*>(body.data()), body.size())));
-  return c;
-}
-
-std::string ihdr(int width, int height, int depth = 8, int colour = 0, int interlace = 0) {
-  std::string d;
-  put32(&d, static_cast<std::uint32_t>(width));
-  put32(&d, static_cast<std::uint32_t>(height));
-  d += static_cast<char>(depth);
-  d += static_cast<char>(colour);
-  d += '\0';  // deflate
-  d += '\0';  // adaptive filtering
-  d += static_cast<char>(interlace);
-  return chunk("IHDR", d);
-}
 
 int paeth_reference(int a, int b, int c) {
   const int p = a + b - c;
@@ -82,24 +59,12 @@ std::string filtered(const cv::Mat& img, const std::vector<int>& filters) {
   return raw;
 }
 
-std::string deflate(const std::string& raw, int level) {
-  uLongf size = compressBound(raw.size());
-  std::string out(size, '\0');
-  EXPECT_EQ(compress2(reinterpret_cast<Bytef*>(out.data()), &size,
-                      reinterpret_cast<const Bytef*>(raw.data()), raw.size(), level),
-            Z_OK);
-  out.resize(size);
-  return out;
-}
-
-const std::string kSignature("\x89PNG\r\n\x1a\n", 8);
-
 /// A grayscale PNG of img with the given row filters, its zlib stream split into idat_parts
 /// IDAT chunks, and `extra` chunks before the first IDAT.
 std::string gray_png(const cv::Mat& img, const std::vector<int>& filters, int level = 6,
                      int idat_parts = 1, const std::string& extra = "") {
   const std::string z = deflate(filtered(img, filters), level);
-  std::string png = kSignature + ihdr(img.cols, img.rows) + extra;
+  std::string png = kPngSignature + ihdr(img.cols, img.rows) + extra;
   const std::size_t part = z.size() / static_cast<std::size_t>(idat_parts) + 1;
   for (std::size_t pos = 0; pos < z.size(); pos += part) png += chunk("IDAT", z.substr(pos, part));
   return png + chunk("IEND", "");
@@ -202,35 +167,35 @@ TEST(GrayPng, DeclinesEveryOtherFileLeavingTheOutputUntouched) {
   std::vector<std::pair<std::string, std::string>> cases;
   cases.emplace_back("not a png", "hello, world\n");
   cases.emplace_back("empty file", "");
-  cases.emplace_back("signature only", kSignature);
+  cases.emplace_back("signature only", kPngSignature);
   cases.emplace_back("truncated", good.substr(0, good.size() - 20));
   cases.emplace_back("no IEND", good.substr(0, good.size() - 12));
   std::string bad_crc = good;
-  bad_crc[kSignature.size() + 20] ^= 0x01;  // inside the IHDR's CRC
+  bad_crc[kPngSignature.size() + 20] ^= 0x01;  // inside the IHDR's CRC
   cases.emplace_back("bad IHDR crc", bad_crc);
   std::string bad_data = good;
   bad_data[good.size() - 20] ^= 0x40;  // inside the IDAT payload: its CRC no longer matches
   cases.emplace_back("bad IDAT crc", bad_data);
-  cases.emplace_back("16-bit", kSignature + ihdr(20, 6, 16, 0) + tail);
-  cases.emplace_back("rgb", kSignature + ihdr(20, 6, 8, 2) + tail);
-  cases.emplace_back("grey + alpha", kSignature + ihdr(20, 6, 8, 4) + tail);
-  cases.emplace_back("palette", kSignature + ihdr(20, 6, 8, 3) + tail);
-  cases.emplace_back("interlaced", kSignature + ihdr(20, 6, 8, 0, 1) + tail);
+  cases.emplace_back("16-bit", kPngSignature + ihdr(20, 6, 16, 0) + tail);
+  cases.emplace_back("rgb", kPngSignature + ihdr(20, 6, 8, 2) + tail);
+  cases.emplace_back("grey + alpha", kPngSignature + ihdr(20, 6, 8, 4) + tail);
+  cases.emplace_back("palette", kPngSignature + ihdr(20, 6, 8, 3) + tail);
+  cases.emplace_back("interlaced", kPngSignature + ihdr(20, 6, 8, 0, 1) + tail);
   cases.emplace_back("transparency chunk",
-                     kSignature + ihdr(20, 6) + chunk("tRNS", std::string("\0\7", 2)) + tail);
+                     kPngSignature + ihdr(20, 6) + chunk("tRNS", std::string("\0\7", 2)) + tail);
   cases.emplace_back("gamma chunk",
-                     kSignature + ihdr(20, 6) + chunk("gAMA", "\0\0\xb1\x8f") + tail);
-  cases.emplace_back("IDAT before IHDR", kSignature + tail);
-  cases.emplace_back("too few rows", kSignature + ihdr(20, 7) + tail);
-  cases.emplace_back("too many rows", kSignature + ihdr(20, 5) + tail);
-  cases.emplace_back("zero width", kSignature + ihdr(0, 6) + tail);
-  cases.emplace_back("65536 x 65536 header", kSignature + ihdr(65536, 65536) + tail);
+                     kPngSignature + ihdr(20, 6) + chunk("gAMA", "\0\0\xb1\x8f") + tail);
+  cases.emplace_back("IDAT before IHDR", kPngSignature + tail);
+  cases.emplace_back("too few rows", kPngSignature + ihdr(20, 7) + tail);
+  cases.emplace_back("too many rows", kPngSignature + ihdr(20, 5) + tail);
+  cases.emplace_back("zero width", kPngSignature + ihdr(0, 6) + tail);
+  cases.emplace_back("65536 x 65536 header", kPngSignature + ihdr(65536, 65536) + tail);
   std::string raw = filtered(img, {4});
   raw[0] = 5;  // no such filter type
-  cases.emplace_back("filter type 5",
-                     kSignature + ihdr(20, 6) + chunk("IDAT", deflate(raw, 6)) + chunk("IEND", ""));
-  cases.emplace_back("not zlib", kSignature + ihdr(20, 6) + chunk("IDAT", std::string(200, 'x')) +
-                                     chunk("IEND", ""));
+  cases.emplace_back("filter type 5", kPngSignature + ihdr(20, 6) + chunk("IDAT", deflate(raw, 6)) +
+                                          chunk("IEND", ""));
+  cases.emplace_back("not zlib", kPngSignature + ihdr(20, 6) +
+                                     chunk("IDAT", std::string(200, 'x')) + chunk("IEND", ""));
 
   // Damaged files are reported by the decoder (libpng would print its own error line); sound
   // PNGs of other kinds, and files that are no PNG at all, are left to OpenCV.
