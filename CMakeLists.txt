@@ -15,6 +15,9 @@ find_package(Ceres 2.1 REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs video calib3d features2d)
 find_package(yaml-cpp REQUIRED)
 find_package(ZLIB REQUIRED)
+# libpng and libjpeg (OpenCV decodes with them): image files are checked with them first.
+find_package(PNG REQUIRED)
+find_package(JPEG REQUIRED)
 find_package(BZip2 REQUIRED)
 find_package(SQLite3 REQUIRED)
 # zstd and lz4 (ROS 2 bags' compressions): plain library and header lookups, no pkg-config.

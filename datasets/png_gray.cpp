@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cerrno>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -13,6 +14,8 @@
 #include <utility>
 #include <vector>
 
+#include "datasets/image_check.h"
+
 namespace vins::datasets {
 namespace {
 
@@ -20,15 +23,13 @@ using Bytes = std::vector<unsigned char>;
 
 constexpr std::array<unsigned char, 8> kSignature = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
 constexpr int kGroup = 4;  // rows inflated and (if all Paeth) unfiltered together
-constexpr std::uint32_t kMaxSide = 1U << 16;      // larger images go to OpenCV
-constexpr std::uint64_t kMaxPixels = 1ULL << 26;  // (and so do huge ones, before any allocation)
 
 std::uint32_t be32(const unsigned char* p) {
   return (static_cast<std::uint32_t>(p[0]) << 24) | (static_cast<std::uint32_t>(p[1]) << 16) |
          (static_cast<std::uint32_t>(p[2]) << 8) | static_cast<std::uint32_t>(p[3]);
 }
 
-/// Reads the whole file into *bytes (its capacity is reused).
+/// Reads the whole file into *bytes (its capacity is reused); errno tells why it could not.
 bool read_file(const std::string& path, Bytes* bytes) {
   const std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(path.c_str(), "rb"),
                                                           &std::fclose);
@@ -38,76 +39,6 @@ bool read_file(const std::string& path, Bytes* bytes) {
   if (size < 0 || std::fseek(f.get(), 0, SEEK_SET) != 0) return false;
   bytes->resize(static_cast<std::size_t>(size));
   return std::fread(bytes->data(), 1, bytes->size(), f.get()) == bytes->size();
-}
-
-/// Why a PNG file's chunk structure is broken (lengths, CRCs, IEND), or "" when it is sound.
-/// Found here, the damage need not go to libpng, which prints its own error lines to stderr.
-std::string structure_damage(const Bytes& bytes) {
-  const std::size_t n = bytes.size();
-  char text[160];
-  for (std::size_t pos = kSignature.size();;) {
-    if (n - pos < 12) {
-      std::snprintf(text, sizeof(text),
-                    "truncated PNG: %zu bytes, the file ends inside a chunk header at byte %zu", n,
-                    pos);
-      return text;
-    }
-    const std::uint32_t length = be32(&bytes[pos]);
-    const unsigned char* type = &bytes[pos + 4];
-    if (length > n - pos - 12) {
-      std::snprintf(text, sizeof(text),
-                    "truncated PNG: %zu bytes, chunk at byte %zu claims %u bytes of data", n, pos,
-                    length);
-      return text;
-    }
-    const uLong crc = crc32(crc32(0L, Z_NULL, 0), type, length + 4);
-    if (crc != be32(type + 4 + length)) {
-      std::snprintf(text, sizeof(text), "damaged PNG: the chunk at byte %zu fails its CRC", pos);
-      return text;
-    }
-    if (pos == kSignature.size() && std::memcmp(type, "IHDR", 4) != 0) {
-      std::snprintf(text, sizeof(text), "damaged PNG: the first chunk is %.4s, not IHDR",
-                    reinterpret_cast<const char*>(type));
-      return text;
-    }
-    if (std::memcmp(type, "IEND", 4) == 0) return "";
-    pos += 12 + static_cast<std::size_t>(length);
-  }
-}
-
-/// For a JPEG file (starting with its SOI marker, FF D8) that is cut short: its marker segments
-/// end inside one, or the entropy-coded data after the first start of scan (SOS) has no end
-/// marker (EOI, FF D9; it cannot occur inside that data). libjpeg decodes such a file without a
-/// word, grey from the cut down. The segments before the scan are walked by their lengths, so an
-/// EOI inside one (an EXIF thumbnail's) does not count; bytes after the end marker (padding) are
-/// ignored, as libjpeg ignores them. "" otherwise, and for a stream that does not parse as
-/// marker segments (left to OpenCV).
-std::string jpeg_damage(const Bytes& bytes) {
-  const std::size_t n = bytes.size();
-  const std::string cut = "truncated JPEG: " + std::to_string(n) + " bytes, ";
-  std::size_t pos = 2;
-  while (true) {
-    if (pos >= n) return cut + "ending before its image data";
-    if (bytes[pos] != 0xFF) return "";
-    while (pos + 1 < n && bytes[pos + 1] == 0xFF) ++pos;  // fill bytes
-    if (pos + 1 >= n) return cut + "ending before its image data";
-    const unsigned char marker = bytes[pos + 1];
-    if (marker == 0xD9) return "";
-    if (marker == 0x01 || (marker >= 0xD0 && marker <= 0xD7)) {  // no length field
-      pos += 2;
-      continue;
-    }
-    if (pos + 4 > n) return cut + "ending inside a marker segment";
-    const std::size_t length = (static_cast<std::size_t>(bytes[pos + 2]) << 8) | bytes[pos + 3];
-    if (length < 2) return "";
-    if (pos + 2 + length > n) return cut + "ending inside a marker segment";
-    pos += 2 + length;
-    if (marker == 0xDA) break;
-  }
-  for (std::size_t i = pos; i + 1 < n; ++i) {
-    if (bytes[i] == 0xFF && bytes[i + 1] == 0xD9) return "";
-  }
-  return cut + "without the end marker (FF D9)";
 }
 
 /// Ancillary chunks that do not change the pixels cv::imread(IMREAD_GRAYSCALE) returns.
@@ -245,12 +176,19 @@ class IdatStream {
 
 bool GrayPngDecoder::decode(const std::string& path, cv::Mat* image) {
   damage_.clear();
-  if (!read_file(path, &file_)) return false;
+  format_ = ImageFormat::kOther;
+  errno = 0;
+  if (!read_file(path, &file_)) {
+    damage_ = std::string("the file cannot be read (") +
+              (errno != 0 ? std::strerror(errno) : "a short read") + ")";
+    return false;
+  }
   return decode_file(image);
 }
 
 bool GrayPngDecoder::decode(const unsigned char* data, std::size_t size, cv::Mat* image) {
   damage_.clear();
+  format_ = ImageFormat::kOther;
   file_.assign(data, data + size);
   return decode_file(image);
 }
@@ -258,14 +196,14 @@ bool GrayPngDecoder::decode(const unsigned char* data, std::size_t size, cv::Mat
 bool GrayPngDecoder::decode_file(cv::Mat* image) {
   const std::size_t n = file_.size();
   if (n >= 2 && file_[0] == 0xFF && file_[1] == 0xD8) {
-    damage_ = jpeg_damage(file_);
+    format_ = ImageFormat::kJpeg;
+    damage_ = jpeg_damage(file_.data(), n);
     return false;
   }
   if (n < kSignature.size() || std::memcmp(file_.data(), kSignature.data(), 8) != 0) return false;
-  bad_data_.clear();
+  format_ = ImageFormat::kPng;
   if (decode_png(image)) return true;
-  damage_ = structure_damage(file_);
-  if (damage_.empty()) damage_ = bad_data_;
+  damage_ = png_damage(file_.data(), n);
   return false;
 }
 
@@ -292,8 +230,8 @@ bool GrayPngDecoder::decode_png(cv::Mat* image) {
       // bit depth 8, colour type 0 (grey), deflate, adaptive filtering, no interlace
       if (data[8] != 8 || data[9] != 0 || data[10] != 0 || data[11] != 0 || data[12] != 0)
         return false;
-      if (width == 0 || height == 0 || width > kMaxSide || height > kMaxSide ||
-          static_cast<std::uint64_t>(width) * height > kMaxPixels)
+      if (width == 0 || height == 0 || width > kMaxImageSide || height > kMaxImageSide ||
+          static_cast<std::uint64_t>(width) * height > kMaxImagePixels)
         return false;
     } else if (first) {
       return false;
@@ -306,17 +244,7 @@ bool GrayPngDecoder::decode_png(cv::Mat* image) {
     }
     pos += 12 + static_cast<std::size_t>(length);
   }
-  // From here the file is an 8-bit gray PNG with known chunks only, which this decoder reads
-  // as libpng does: data that does not decode is damage, not a kind of PNG to leave to OpenCV.
-  char text[160];
-  std::snprintf(text, sizeof(text),
-                "damaged PNG: its image data does not decode to the %ux%u gray pixels of its "
-                "header",
-                width, height);
-  if (idat.empty()) {
-    bad_data_ = "damaged PNG: no image data (IDAT) before its end (IEND)";
-    return false;
-  }
+  if (idat.empty()) return false;
 
   const auto w = static_cast<int>(width);
   const std::size_t stride = static_cast<std::size_t>(width) + 1;  // filter byte + pixels
@@ -326,10 +254,7 @@ bool GrayPngDecoder::decode_png(cv::Mat* image) {
   cv::Mat out(static_cast<int>(height), w, CV_8UC1);
   for (int y0 = 0; y0 < out.rows; y0 += kGroup) {
     const int count = std::min(kGroup, out.rows - y0);
-    if (!stream.read(rows_.data(), stride * static_cast<std::size_t>(count))) {
-      bad_data_ = text;
-      return false;
-    }
+    if (!stream.read(rows_.data(), stride * static_cast<std::size_t>(count))) return false;
     const auto raw = [&](int r) { return rows_.data() + stride * static_cast<std::size_t>(r); };
     for (int r = 0; r < count;) {
       const int y = y0 + r;
@@ -349,10 +274,7 @@ bool GrayPngDecoder::decode_png(cv::Mat* image) {
           continue;
         }
       }
-      if (!unfilter_row(raw(r)[0], raw(r) + 1, prev, w, out.ptr<unsigned char>(y))) {
-        bad_data_ = text;
-        return false;
-      }
+      if (!unfilter_row(raw(r)[0], raw(r) + 1, prev, w, out.ptr<unsigned char>(y))) return false;
       ++r;
     }
   }

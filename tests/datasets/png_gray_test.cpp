@@ -183,8 +183,8 @@ TEST(GrayPng, DeclinesEveryOtherFileLeavingTheOutputUntouched) {
   cases.emplace_back("interlaced", kPngSignature + ihdr(20, 6, 8, 0, 1) + tail);
   cases.emplace_back("transparency chunk",
                      kPngSignature + ihdr(20, 6) + chunk("tRNS", std::string("\0\7", 2)) + tail);
-  cases.emplace_back("gamma chunk",
-                     kPngSignature + ihdr(20, 6) + chunk("gAMA", "\0\0\xb1\x8f") + tail);
+  cases.emplace_back("gamma chunk", kPngSignature + ihdr(20, 6) +
+                                        chunk("gAMA", std::string("\0\0\xb1\x8f", 4)) + tail);
   cases.emplace_back("IDAT before IHDR", kPngSignature + tail);
   cases.emplace_back("too few rows", kPngSignature + ihdr(20, 7) + tail);
   cases.emplace_back("too many rows", kPngSignature + ihdr(20, 5) + tail);
@@ -197,18 +197,41 @@ TEST(GrayPng, DeclinesEveryOtherFileLeavingTheOutputUntouched) {
   cases.emplace_back("not zlib", kPngSignature + ihdr(20, 6) +
                                      chunk("IDAT", std::string(200, 'x')) + chunk("IEND", ""));
 
-  // Damaged files are reported by the decoder (libpng would print its own error line); sound
-  // PNGs of other kinds, and files that are no PNG at all, are left to OpenCV.
+  // Damaged files, and PNGs of other kinds whose image data does not fit their header, are
+  // reported by the decoder (libpng would print lines of its own, or take in the damage with
+  // only a warning); sound PNGs of other kinds, and files that are no PNG at all, are left to
+  // the caller.
+  const std::string rows = "damaged PNG: its image data does not decode to the ";
   const std::map<std::string, std::string> damaged = {
-      {"signature only", "truncated PNG"},
-      {"truncated", "truncated PNG"},
-      {"no IEND", "truncated PNG"},
+      {"signature only", "truncated PNG: 8 bytes, the file ends inside a chunk header at byte 8"},
+      {"truncated", "truncated PNG: 129 bytes, chunk at byte 33 claims 92 bytes of data"},
+      {"no IEND", "truncated PNG: 137 bytes, the file ends inside a chunk header at byte 137"},
       {"bad IHDR crc", "damaged PNG: the chunk at byte 8 fails its CRC"},
       {"bad IDAT crc", "damaged PNG: the chunk at byte 33 fails its CRC"},
+      {"16-bit",
+       rows +
+           "20x6 16-bit gray pixels of its header: row 1 has the filter type 212 (PNG has 0 to 4)"},
+      {"rgb",
+       rows + "20x6 RGB pixels of its header: row 1 has the filter type 182 (PNG has 0 to 4)"},
+      {"grey + alpha",
+       rows +
+           "20x6 gray+alpha pixels of its header: row 1 has the filter type 212 (PNG has 0 to 4)"},
+      {"palette",
+       "damaged PNG: a palette image without a palette (PLTE) before its image data (IDAT)"},
+      {"interlaced", rows + "20x6 interlaced gray pixels of its header: row 0 of interlace pass 4 "
+                            "has the filter type 196 (PNG has 0 to 4)"},
       {"IDAT before IHDR", "damaged PNG: the first chunk is IDAT, not IHDR"},
-      {"too few rows", "damaged PNG: its image data does not decode to the 20x7 gray pixels"},
-      {"filter type 5", "damaged PNG: its image data does not decode to the 20x6 gray pixels"},
-      {"not zlib", "damaged PNG: its image data does not decode to the 20x6 gray pixels"},
+      {"too few rows",
+       rows + "20x7 gray pixels of its header: it inflates to 126 bytes, not the 147 of its rows"},
+      {"too many rows",
+       rows + "20x5 gray pixels of its header: it inflates to more than the 105 bytes of its rows"},
+      {"zero width", "damaged PNG: its header (IHDR) gives a width of 0"},
+      {"65536 x 65536 header",
+       "PNG of 65536x65536 pixels, larger than vins reads (at most 65536 on a side and 67108864 in "
+       "all)"},
+      {"filter type 5",
+       rows + "20x6 gray pixels of its header: row 0 has the filter type 5 (PNG has 0 to 4)"},
+      {"not zlib", rows + "20x6 gray pixels of its header: zlib reports 'incorrect header check'"},
   };
   for (const auto& [name, bytes] : cases) {
     cv::Mat out(2, 2, CV_8UC1, cv::Scalar(42));
@@ -217,16 +240,14 @@ TEST(GrayPng, DeclinesEveryOtherFileLeavingTheOutputUntouched) {
     EXPECT_EQ(out.size(), cv::Size(2, 2)) << name;
     EXPECT_EQ(out.at<uchar>(0, 0), 42) << name;
     const auto it = damaged.find(name);
-    if (it == damaged.end()) {
-      EXPECT_EQ(damage, "") << name;
-    } else {
-      EXPECT_EQ(damage.rfind(it->second, 0), 0u) << name << ": " << damage;
-    }
+    EXPECT_EQ(damage, it == damaged.end() ? "" : it->second) << name;
   }
   cv::Mat out;
   GrayPngDecoder decoder;
   EXPECT_FALSE(decoder.decode("/nonexistent/vins/image.png", &out));
   EXPECT_TRUE(out.empty());
+  EXPECT_EQ(decoder.damage(), "the file cannot be read (No such file or directory)");
+  EXPECT_EQ(decoder.format(), ImageFormat::kOther);
   cv::Mat good_out;
   EXPECT_TRUE(decode_bytes(good, &good_out));  // the unmodified file does decode
   expect_same(good_out, img);
