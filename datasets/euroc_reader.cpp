@@ -336,6 +336,12 @@ cv::Mat EurocDataset::load_image(std::size_t index) const {
         throw InputError(InputErrorKind::kImageUnreadable, path, 0,
                          "cannot decode image: " + png_.damage() + listed);
       }
+      // Only checked PNG and JPEG files reach OpenCV: its other decoders print lines of their
+      // own on damaged files, or take in damaged data (a PFM file of NaN pixels).
+      if (png_.format() == ImageFormat::kOther) {
+        throw InputError(InputErrorKind::kImageUnreadable, path, 0,
+                         "cannot decode image: not a PNG or JPEG image" + listed);
+      }
       image = cv::imread(path, cv::IMREAD_GRAYSCALE);
     }
   } catch (const cv::Exception& e) {

@@ -100,7 +100,8 @@ class EurocDataset {
   /// undecodable png) or kImageSize (size differs from the calibration); std::out_of_range
   /// for a bad index. 8-bit grayscale PNGs (EuRoC's and `vins sim`'s) take a fast decoder whose
   /// buffers are reused between calls (so one dataset object is not for concurrent loads);
-  /// every other image goes to cv::imread.
+  /// other PNG and JPEG files go to cv::imread once checked (image_check.h), and files of
+  /// other formats are kImageUnreadable.
   cv::Mat load_image(std::size_t index) const;
 
  private:

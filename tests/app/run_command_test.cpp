@@ -3,6 +3,7 @@
 
 #include "app/cli_test_util.h"
 #include "app/version.h"
+#include "datasets/png_test_writer.h"
 
 #include <sys/wait.h>
 
@@ -24,6 +25,7 @@ Result run(const std::string& args) { return vins::test::run_vins(args); }
 
 const std::string kClip = std::string(VINS_SHARED_DATA_DIR) + "/euroc_v101_static_clip";
 const std::string kEurocConfig = std::string(VINS_SOURCE_DIR) + "/config/euroc/euroc_mono_imu.yaml";
+const std::string kSimConfig = std::string(VINS_SOURCE_DIR) + "/config/sim/sim_mono_imu.yaml";
 
 fs::path temp_dir(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("vins_run_test_" + name);
@@ -188,6 +190,46 @@ TEST(VinsRun, StaticClipRunsToTheEndAndNeverInitializes) {
   EXPECT_LE(rows, 95 * 100);
   // The effective config records the override.
   EXPECT_NE(read_file(out / "config.yaml").find("max_features: 100"), std::string::npos);
+}
+
+// Damaged images found by fuzzing: OpenCV's libpng and libjpeg printed lines of their own before
+// the error, and took a gray PNG with twice its image data with only a warning (the run went on,
+// exit 0). Each now stops the run with one line on stderr, naming the file and what is wrong.
+TEST(VinsRun, ADamagedImageIsOneLineOnStderrAndExits14) {
+  namespace png = vins::datasets::testing;
+  const fs::path dir = temp_dir("damaged_image");
+  const fs::path data = dir / "sim";
+  ASSERT_EQ(
+      run("sim --trajectory figure8 --duration 3 --seed 1 --quiet --output " + data.string()).code,
+      0);
+  const fs::path image = data / "mav0/cam0/data/1400000000200000000.png";  // line 6
+  std::string rows;
+  for (int y = 0; y < 480; ++y) rows += '\0' + std::string(752, static_cast<char>(y));
+  const std::string prefix = "vins run: error: " + image.string() + ": cannot decode image: ";
+  const std::string listed = " (listed at " + (data / "mav0/cam0/data.csv").string() + ":6)\n";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {png::kPngSignature + png::ihdr(752, 480) + png::chunk("IDAT", png::deflate(rows + rows)) +
+           png::chunk("IEND", ""),
+       "damaged PNG: its image data does not decode to the 752x480 gray pixels of its header: it "
+       "inflates to more than the 361440 bytes of its rows"},
+      {png::kPngSignature + png::ihdr(752, 480, 8, 3) + png::chunk("IDAT", png::deflate(rows)) +
+           png::chunk("IEND", ""),
+       "damaged PNG: a palette image without a palette (PLTE) before its image data (IDAT)"},
+      {"\xff\xd8\xff" + std::string(97, '\0') + "\xff\xd9",
+       "damaged JPEG: FF 00 at byte 2, which is no marker"},
+      {"P5\n752 480\n255\n" + std::string(1000, '\0'), "not a PNG or JPEG image"},
+  };
+  for (const auto& [bytes, message] : cases) {
+    std::ofstream(image, std::ios::binary) << bytes;
+    const fs::path err = dir / "stderr.txt";
+    const Result r =
+        vins::test::run_shell(std::string(VINS_BINARY) + " run --quiet --config " + kSimConfig +
+                              " --dataset " + data.string() + " --output " +
+                              (dir / "run").string() + " 2> " + err.string() + " > /dev/null");
+    EXPECT_EQ(r.code, 14) << message;
+    EXPECT_EQ(read_file(err), prefix + message + listed);
+  }
+  fs::remove_all(dir);
 }
 
 }  // namespace

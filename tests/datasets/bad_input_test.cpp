@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <ostream>
 #include <random>
 #include <stdexcept>
@@ -24,6 +25,7 @@
 #include "datasets/euroc_fixture.h"
 #include "datasets/euroc_reader.h"
 #include "datasets/input_error.h"
+#include "datasets/png_test_writer.h"
 
 namespace vins::datasets {
 namespace {
@@ -82,6 +84,17 @@ void edit_fields(const fs::path& p, int line,
 
 void set_field(const fs::path& p, int line, std::size_t col, const std::string& value) {
   edit_fields(p, line, [&](std::vector<std::string>& f) { f.at(col) = value; });
+}
+
+/// The rows of the 8-bit gray png at p, unfiltered (filter byte 0 each).
+std::string gray_rows(const fs::path& p) {
+  const cv::Mat img = cv::imread(p.string(), cv::IMREAD_GRAYSCALE);
+  std::string rows;
+  for (int y = 0; y < img.rows; ++y) {
+    rows += '\0';
+    rows.append(reinterpret_cast<const char*>(img.ptr(y)), static_cast<std::size_t>(img.cols));
+  }
+  return rows;
 }
 
 void swap_lines(const fs::path& p, int a, int b) {
@@ -248,8 +261,74 @@ std::vector<BadCase> bad_cases() {
       {"NotAPng", "a text file named .png (checked when loaded)",
        [](const fs::path& m) { write_text(m / "cam0/data" / (image_t(0) + ".png"), "hello\n"); },
        K::kImageUnreadable,
-       "{M}/cam0/data/" + image_t(0) + ".png: cannot decode image (listed at {M}/cam0/data.csv:2)",
+       "{M}/cam0/data/" + image_t(0) +
+           ".png: cannot decode image: not a PNG or JPEG image (listed at {M}/cam0/data.csv:2)",
        0},
+      {"PfmNamedPng",
+       "a PFM image of NaN pixels named .png (OpenCV would decode it; other formats print lines "
+       "of their own)",
+       [png2](const fs::path& m) {
+         std::string pfm = "Pf\n752 480\n-1.0\n";
+         const float nan = std::numeric_limits<float>::quiet_NaN();
+         for (int i = 0; i < 752 * 480; ++i) pfm.append(reinterpret_cast<const char*>(&nan), 4);
+         write_text(m / "cam0/data" / png2, pfm);
+       },
+       K::kImageUnreadable,
+       "{M}/cam0/data/" + png2 +
+           ": cannot decode image: not a PNG or JPEG image (listed at {M}/cam0/data.csv:4)",
+       2},
+      {"PngTwiceItsData", "an 8-bit gray png with twice its image data (libpng warns and uses it)",
+       [png1](const fs::path& m) {
+         const std::string rows = gray_rows(m / "cam0/data" / png1);
+         write_text(m / "cam0/data" / png1,
+                    testing::kPngSignature + testing::ihdr(752, 480) +
+                        testing::chunk("IDAT", testing::deflate(rows + rows)) +
+                        testing::chunk("IEND", ""));
+       },
+       K::kImageUnreadable,
+       "{M}/cam0/data/" + png1 +
+           ": cannot decode image: damaged PNG: its image data does not decode to the 752x480 "
+           "gray pixels of its header: it inflates to more than the 361440 bytes of its rows "
+           "(listed at {M}/cam0/data.csv:3)",
+       1},
+      {"PaletteWithoutPalette", "a palette png without its palette (PLTE chunk)",
+       [png1](const fs::path& m) {
+         const std::string rows = gray_rows(m / "cam0/data" / png1);
+         write_text(m / "cam0/data" / png1, testing::kPngSignature + testing::ihdr(752, 480, 8, 3) +
+                                                testing::chunk("IDAT", testing::deflate(rows)) +
+                                                testing::chunk("IEND", ""));
+       },
+       K::kImageUnreadable,
+       "{M}/cam0/data/" + png1 +
+           ": cannot decode image: damaged PNG: a palette image without a palette (PLTE) before "
+           "its image data (IDAT) (listed at {M}/cam0/data.csv:3)",
+       1},
+      {"PngHeaderHuge", "a png whose header claims 100000x100000 pixels",
+       [png1](const fs::path& m) {
+         const std::string rows = gray_rows(m / "cam0/data" / png1);
+         write_text(m / "cam0/data" / png1, testing::kPngSignature + testing::ihdr(100000, 100000) +
+                                                testing::chunk("IDAT", testing::deflate(rows)) +
+                                                testing::chunk("IEND", ""));
+       },
+       K::kImageUnreadable,
+       "{M}/cam0/data/" + png1 +
+           ": cannot decode image: PNG of 100000x100000 pixels, larger than vins reads (at most "
+           "65536 on a side and 67108864 in all) (listed at {M}/cam0/data.csv:3)",
+       1},
+      {"JpegScanCut", "a JPEG whose image data stops early, then ends (libjpeg warns)",
+       [png1](const fs::path& m) {
+         const fs::path file = m / "cam0/data" / png1;
+         std::vector<unsigned char> jpeg;
+         cv::imencode(".jpg", cv::imread(file.string(), cv::IMREAD_GRAYSCALE), jpeg);
+         std::string bytes(jpeg.begin(), jpeg.end());
+         bytes = bytes.substr(0, bytes.find("\xff\xda") + 200) + "\xff\xd9";
+         write_text(file, bytes);
+       },
+       K::kImageUnreadable,
+       "{M}/cam0/data/" + png1 +
+           ": cannot decode image: JPEG that libjpeg reads only with a warning (libjpeg: Corrupt "
+           "JPEG data: premature end of data segment) (listed at {M}/cam0/data.csv:3)",
+       1},
       {"WrongImageSize", "a 640x480 image where the calibration says 752x480",
        [png2](const fs::path& m) {
          cv::imwrite((m / "cam0/data" / png2).string(), cv::Mat(480, 640, CV_8UC1, cv::Scalar(9)));
