@@ -1,5 +1,7 @@
 // tracker.mask: the image file of the pixels where no feature is tracked, checked against the
 // camera and turned into the tracker's usable pixels.
+#include <fstream>
+#include <iterator>
 #include <string>
 
 #include <opencv2/core.hpp>
@@ -8,6 +10,7 @@
 
 #include "config/config.h"
 #include "config/config_error.h"
+#include "datasets/image_check.h"
 
 namespace vins::config {
 namespace {
@@ -45,6 +48,18 @@ cv::Mat tracker_usable_pixels(const Config& config, int width, int height) {
   const auto fail = [&mask, &key](const std::string& message) {
     throw ConfigError(mask.origin, key, mask.file + ": " + message);
   };
+  // A damaged PNG or JPEG is named before OpenCV's decoders print lines of their own on it.
+  {
+    std::ifstream in(mask.file, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const auto* data = reinterpret_cast<const unsigned char*>(bytes.data());
+    const bool png = bytes.rfind("\x89PNG", 0) == 0;
+    const bool jpeg = bytes.rfind("\xFF\xD8", 0) == 0;
+    const std::string damage = png    ? datasets::png_damage(data, bytes.size())
+                               : jpeg ? datasets::jpeg_damage(data, bytes.size())
+                                      : std::string();
+    if (!damage.empty()) fail("cannot be read: " + damage);
+  }
   cv::Mat image;
   try {
     image = cv::imread(mask.file, cv::IMREAD_UNCHANGED);

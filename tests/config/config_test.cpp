@@ -506,6 +506,12 @@ TEST_F(ConfigFileTest, TrackerMaskPixels) {
             "tracker.mask_ignores is white");
   std::ofstream(file) << "not an image\n";
   EXPECT_EQ(error_for(cv::Mat(), 752, 480), "not an image OpenCV can read (PNG, JPEG, BMP, ...)");
+  // A PNG cut short is named by the image checks, before libpng prints its own lines.
+  ASSERT_TRUE(cv::imwrite(file, cv::Mat(480, 752, CV_8UC3, cv::Scalar(255, 255, 255))));
+  fs::resize_file(file, fs::file_size(file) / 2);
+  const std::string cut = error_for(cv::Mat(), 752, 480);
+  EXPECT_EQ(cut.rfind("cannot be read: truncated PNG: ", 0), 0u) << cut;
+  EXPECT_EQ(cut.find('\n'), std::string::npos);
 }
 
 TEST_F(ConfigFileTest, TrackerMaskFileNamesAreTakenAsTypedAndWrittenBackExactly) {
