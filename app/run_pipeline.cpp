@@ -520,8 +520,7 @@ JsonValue run_pipeline(const RunRequest& request) {
           // Each pose is the body's at the capture of the image, stamped on the IMU clock (the
           // ground truth's): image stamp + the time offset (its current estimate when estimated).
           factors::NavState state = *result.state;
-          state.t_ns =
-              t_img + static_cast<std::int64_t>(std::llround(estimator.time_offset_s() * 1e9));
+          state.t_ns = estimator.output_stamp_ns(t_img);
           if (!estimate.empty() && state.t_ns <= estimate.back().t_ns)
             state.t_ns = estimate.back().t_ns + 1;  // a td estimate that moved back: keep order
           if (estimate.empty()) first_pose_image_t = t_img;

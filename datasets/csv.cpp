@@ -125,6 +125,10 @@ CsvTable read_table(const std::string& path, CsvDelimiter delimiter) {
     if (pending.empty()) {
       if (!std::getline(in, raw)) return false;
       if (!raw.empty() && raw.back() == '\r') raw.pop_back();
+      if (raw.find('\r') == std::string::npos) {
+        line = std::move(raw);
+        return true;
+      }
       std::size_t start = 0;
       for (std::size_t cr = raw.find('\r'); cr != std::string::npos; cr = raw.find('\r', start)) {
         pending.push_back(raw.substr(start, cr - start));

@@ -124,19 +124,21 @@ std::vector<FinalPose> Estimator::window_final_poses() const {
 }
 
 std::vector<FinalPose> Estimator::to_output(std::vector<FinalPose> poses) const {
-  const std::int64_t td_ns = static_cast<std::int64_t>(std::llround(calib_.td_s * 1e9));
   for (FinalPose& p : poses) {
     p.state = to_output(p.state);
-    p.state.t_ns = p.image_t_ns + td_ns;
+    p.state.t_ns = output_stamp_ns(p.image_t_ns);
   }
   return poses;
 }
 
+std::int64_t Estimator::output_stamp_ns(std::int64_t image_t_ns) const {
+  return image_t_ns + static_cast<std::int64_t>(std::llround(calib_.td_s * 1e9));
+}
+
 factors::NavState Estimator::publish_newest(std::int64_t image_t_ns) {
   const factors::NavState out = publish(window_.newest().state);
-  const std::int64_t stamp_ns =
-      image_t_ns + static_cast<std::int64_t>(std::llround(calib_.td_s * 1e9));
-  final_poses_.published(window_.newest().id, image_t_ns, stamp_ns, window_.newest().state);
+  final_poses_.published(window_.newest().id, image_t_ns, output_stamp_ns(image_t_ns),
+                         window_.newest().state);
   return out;
 }
 

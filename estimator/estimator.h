@@ -132,6 +132,9 @@ class Estimator {
   Eigen::Isometry3d T_b_c() const { return calib_.T_b_c; }
   /// Current time offset: image stamp + td = IMU time [s].
   double time_offset_s() const { return calib_.td_s; }
+  /// The stamp of a pose on the IMU clock (the ground truth's): image stamp + the current time
+  /// offset, rounded to the ns; what trajectory.tum and trajectory_smoothed.tum rows carry.
+  std::int64_t output_stamp_ns(std::int64_t image_t_ns) const;
   /// True once the refined extrinsic converged (settled): it is held constant from then on.
   bool extrinsic_converged() const { return calib_.hold_extrinsic; }
   /// Calibration estimates after every tracked frame (empty when nothing is estimated).
