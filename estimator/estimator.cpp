@@ -707,9 +707,11 @@ void Estimator::slide(SlideAction action, std::vector<Landmark>* retired) {
     const FrameId oldest = window_.at(0).id;
     const factors::NavState final_state = window_.at(0).state;
     marginalizer_.marginalize_oldest(window_, features_, calib_);
-    const std::vector<FinalPose> final = to_output(final_poses_.finalize(oldest, final_state));
-    finalized_.insert(finalized_.end(), final.begin(), final.end());
+    std::vector<FinalPose> final = to_output(final_poses_.finalize(oldest, final_state));
     const CameraPoses poses = window_.camera_poses(calib_.T_b_c);
+    if (!final.empty() && final.front().keyframe)
+      final.front().points = keyframe_points(oldest, poses);
+    finalized_.insert(finalized_.end(), final.begin(), final.end());
     features_.remove_frame(window_.remove_oldest(), poses, retired);
   } else if (action == SlideAction::kDropSecondNewest && n >= 3) {
     const FrameId dropped = window_.at(n - 2).id;
@@ -719,6 +721,17 @@ void Estimator::slide(SlideAction action, std::vector<Landmark>* retired) {
     const CameraPoses poses = window_.camera_poses(calib_.T_b_c);
     features_.remove_frame(window_.drop_second_newest(), poses, retired);
   }
+}
+
+std::vector<KeyframePoint> Estimator::keyframe_points(FrameId id, const CameraPoses& poses) const {
+  std::vector<KeyframePoint> points;
+  for (const auto& [track_id, track] : features_.tracks()) {
+    if (track.status != TrackStatus::kTriangulated || track.observations.count(id) == 0 ||
+        poses.count(track.anchor()) == 0)
+      continue;
+    points.push_back({track_id, to_output(features_.world_point(track, poses))});
+  }
+  return points;
 }
 
 double Estimator::starvation_s(int num_tracked, std::int64_t t_ns) {

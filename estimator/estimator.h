@@ -242,6 +242,8 @@ class Estimator {
   SolveReport solve_and_clean();
   /// Slides the window; the tracks it ends are appended to retired (world frame).
   void slide(SlideAction action, std::vector<Landmark>* retired);
+  /// The triangulated tracks frame id observes, with their points in the output frame.
+  std::vector<KeyframePoint> keyframe_points(FrameId id, const CameraPoses& poses) const;
   factors::ImuPreintegration preintegrate(std::int64_t t0_ns, std::int64_t t1_ns,
                                           const Eigen::Vector3d& ba, const Eigen::Vector3d& bg);
   void trim_imu(std::int64_t keep_from_ns);

@@ -44,6 +44,7 @@ void FinalPoses::append_final(FrameId id, const factors::NavState& state,
 std::vector<FinalPose> FinalPoses::finalize(FrameId id, const factors::NavState& state) {
   std::vector<FinalPose> out;
   append_final(id, state, &out);
+  if (waiting_.count(id) != 0) out.front().keyframe = true;
   waiting_.erase(id);
   dependents_.erase(id);
   return out;

@@ -13,11 +13,21 @@
 
 namespace vins::estimator {
 
+/// A triangulated track of a keyframe, with its point (world frame of the pose it comes with).
+struct KeyframePoint {
+  std::uint64_t id = 0;                         ///< frontend feature id
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();  ///< world point [m]
+};
+
 /// A final pose: the frame's image stamp and its body state (world frame of its
 /// initialization; t_ns as the window has it).
 struct FinalPose {
   std::int64_t image_t_ns = 0;
   factors::NavState state;
+  /// A keyframe marginalized: final with the window's estimate of its points (loop closure).
+  bool keyframe = false;
+  /// With keyframe: the triangulated tracks it observed, their points as the window had them.
+  std::vector<KeyframePoint> points;
 };
 
 /// Which published frames still wait for their final pose, and how to make it.
@@ -33,8 +43,8 @@ class FinalPoses {
   void dropped(FrameId id, const factors::NavState& state, FrameId anchor,
                const factors::NavState& anchor_state);
 
-  /// Keyframe id leaves the window with its final state: its pose (when published) and those
-  /// of the frames dropped with it as anchor, in time order.
+  /// Keyframe id leaves the window with its final state: its pose (when published, first and
+  /// marked keyframe) and those of the frames dropped with it as anchor, in time order.
   std::vector<FinalPose> finalize(FrameId id, const factors::NavState& state);
 
   /// The window is discarded (a reset): every waiting frame's pose as it was published (a

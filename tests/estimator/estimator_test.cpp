@@ -1,6 +1,9 @@
 #include "estimator/estimator.h"
 
+#include <algorithm>
 #include <cstring>
+#include <map>
+#include <set>
 
 #include <gtest/gtest.h>
 
@@ -87,6 +90,59 @@ TEST(Estimator, SyntheticFigureEightIsAccurateAndDeterministic) {
     ASSERT_EQ(0, std::memcmp(x.ba.data(), y.ba.data(), sizeof(double) * 3));
     ASSERT_EQ(0, std::memcmp(x.bg.data(), y.bg.data(), sizeof(double) * 3));
   }
+}
+
+// Loop closure's input: each marginalized keyframe's final pose comes marked, with the
+// triangulated points it observed. In the keyframe's body frame (which no choice of world frame
+// moves) they are the true landmarks within about 1 % of their distance (the scene's points are
+// 6-10 m away, seen with 0.5 px of noise).
+TEST(Estimator, MarginalizedKeyframesCarryTheirTriangulatedPoints) {
+  testing::SceneOptions scene_options;
+  scene_options.duration_s = 8.0;
+  const testing::Scene scene = testing::make_scene(scene_options);
+  EstimatorOptions options;
+  initial::InitializerOptions init_options;
+  init_options.window_keyframes = 8;
+  init_options.keyframe_interval_s = 0.2;
+  Estimator estimator(options, init_options, scene.noise, scene.T_b_c, 460.0);
+  std::map<std::int64_t, std::size_t> frame_of;
+  for (std::size_t f = 0; f < scene.frames.size(); ++f) frame_of[scene.frames[f].t_ns] = f;
+  std::size_t next_imu = 0, keyframes = 0, dependents = 0;
+  std::vector<double> errors;
+  for (const frontend::FrameFeatures& frame : scene.frames) {
+    while (next_imu < scene.imu.size() && scene.imu[next_imu].t_ns <= frame.t_ns)
+      estimator.add_imu(scene.imu[next_imu++]);
+    if (next_imu < scene.imu.size()) estimator.add_imu(scene.imu[next_imu++]);
+    for (const FinalPose& p : estimator.add_frame(frame).final_poses) {
+      if (!p.keyframe) {
+        EXPECT_TRUE(p.points.empty());
+        ++dependents;
+        continue;
+      }
+      ++keyframes;
+      const std::size_t f = frame_of.at(p.image_t_ns);
+      std::set<std::uint64_t> observed;
+      for (const frontend::FeatureObservation& o : scene.frames[f].features) observed.insert(o.id);
+      EXPECT_GE(p.points.size(), 20u);
+      Eigen::Isometry3d T_est = Eigen::Isometry3d::Identity(), T_true = T_est;
+      T_est.linear() = p.state.q_w_b.toRotationMatrix();
+      T_est.translation() = p.state.p_w_b;
+      T_true.linear() = scene.truth[f].q_w_b.toRotationMatrix();
+      T_true.translation() = scene.truth[f].p_w_b;
+      for (const KeyframePoint& k : p.points) {
+        EXPECT_EQ(observed.count(k.id), 1u) << k.id;
+        const Eigen::Vector3d truth = T_true.inverse() * scene.landmarks.at(k.id / 1000);
+        errors.push_back((T_est.inverse() * k.p - truth).norm() / truth.norm());
+      }
+    }
+  }
+  EXPECT_GT(keyframes, 10u);
+  EXPECT_GT(dependents, 0u);
+  ASSERT_FALSE(errors.empty());
+  std::sort(errors.begin(), errors.end());
+  // Measured: median 0.75 %, 90th percentile 2.7 % of the distance.
+  EXPECT_LT(errors[errors.size() / 2], 0.015);
+  EXPECT_LT(errors[errors.size() * 9 / 10], 0.05);
 }
 
 // The camera rotation between two images from the buffered gyro: the true one up to the

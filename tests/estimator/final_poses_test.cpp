@@ -45,6 +45,32 @@ TEST(FinalPoses, AKeyframeIsFinalWhenItLeavesWithTheStateItLeavesWith) {
   EXPECT_TRUE(f.finalize(7, final_state).empty());
 }
 
+// Loop closure takes the marginalized keyframes: the keyframe's own pose is marked, the frames
+// dropped with it as anchor are not, nor is a dependent whose anchor was never published.
+TEST(FinalPoses, OnlyTheMarginalizedKeyframeItselfIsMarkedKeyframe) {
+  FinalPoses f;
+  const factors::NavState a = state(1000, {1, 2, 3}, 0.1, {0.5, 0, 0});
+  const factors::NavState b = state(1050, {1.1, 2, 3}, 0.1, {0.5, 0, 0});
+  f.published(7, 1000, 1000, a);
+  f.published(8, 1050, 1050, b);
+  f.dropped(8, b, 7, a);
+  const std::vector<FinalPose> out = f.finalize(7, a);
+  ASSERT_EQ(out.size(), 2u);
+  EXPECT_TRUE(out[0].keyframe);
+  EXPECT_EQ(out[0].image_t_ns, 1000);
+  EXPECT_FALSE(out[1].keyframe);
+
+  FinalPoses g;
+  g.published(9, 1100, 1100, b);
+  g.dropped(9, b, 3, a);  // anchor 3 was an initialization keyframe, never published
+  const std::vector<FinalPose> dependents = g.finalize(3, a);
+  ASSERT_EQ(dependents.size(), 1u);
+  EXPECT_FALSE(dependents[0].keyframe);
+  // Neither a reset's window nor the window at the end are marked.
+  g.published(10, 1150, 1150, b);
+  for (const FinalPose& p : g.discard()) EXPECT_FALSE(p.keyframe);
+}
+
 TEST(FinalPoses, FramesNeverPublishedGetNone) {
   FinalPoses f;
   const factors::NavState s = state(1000, {0, 0, 0}, 0.0, {0, 0, 0});

@@ -103,6 +103,8 @@ struct Scene {
   std::vector<factors::ImuSample> imu;
   std::vector<frontend::FrameFeatures> frames;
   std::vector<factors::NavState> truth;  ///< per frame
+  /// The world points; feature id = 1000 * index + the visit (a point seen again is a new id).
+  std::vector<Eigen::Vector3d> landmarks;
   Eigen::Isometry3d T_b_c = Eigen::Isometry3d::Identity();
   factors::ImuNoiseOptions noise;  ///< the estimator's noise model matching the samples
 };
@@ -149,6 +151,7 @@ inline Scene make_scene(const SceneOptions& o) {
                            r * std::sin(el));
   }
 
+  scene.landmarks = landmarks;
   std::vector<int> visit(landmarks.size(), 0);
   std::vector<bool> visible(landmarks.size(), false);
   std::vector<int> length(landmarks.size(), 0);
