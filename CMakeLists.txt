@@ -48,12 +48,13 @@ function(vins_module name)
 endfunction()
 
 # Floors (a folder only links folders on a lower floor):
-#   1 factors   2 frontend   3 datasets, initial   4 estimator   5 config   6 app
+#   1 factors   2 frontend   3 datasets, initial   4 estimator, loop   5 config   6 app
 add_subdirectory(factors)
 add_subdirectory(frontend)
 add_subdirectory(datasets)
 add_subdirectory(initial)
 add_subdirectory(estimator)
+add_subdirectory(loop)
 add_subdirectory(config)
 add_subdirectory(app)
 

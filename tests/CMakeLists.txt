@@ -1,6 +1,6 @@
 # One test executable per module folder: tests/<module>/*_test.cpp -> test_<module>.
 include(GoogleTest)
-set(VINS_TEST_MODULES factors frontend datasets initial estimator config app)
+set(VINS_TEST_MODULES factors frontend datasets initial estimator loop config app)
 foreach(module ${VINS_TEST_MODULES})
   file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*_test.cpp)
   if(sources)

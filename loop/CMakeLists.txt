@@ -1,0 +1,1 @@
+vins_module(vins_loop vins_frontend Ceres::ceres ${OpenCV_LIBS})

@@ -1,0 +1,331 @@
+#include "loop/loop_closer.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+
+namespace vins::loop {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+/// Points and corners this close to the camera plane (normalized-plane z) are not used: their
+/// normalized coordinates blow up (a fisheye's rim).
+constexpr double kMinRayZ = 0.1;
+/// ORB's patch: descriptors are computed upright (angle 0), as BRIEF's, on both sides of a
+/// match, so a revisit's image must not be rolled much against the first visit's; a VIO's
+/// roll and pitch come from gravity, so revisits at the same height and heading are not.
+constexpr float kPatchSize = 31.0f;
+
+double angle_deg(const Eigen::Matrix3d& R) { return Eigen::AngleAxisd(R).angle() * 180.0 / kPi; }
+
+Eigen::Vector3d optical_axis(const Eigen::Isometry3d& T_w_b, const Eigen::Isometry3d& T_b_c) {
+  return T_w_b.rotation() * T_b_c.rotation() * Eigen::Vector3d::UnitZ();
+}
+
+}  // namespace
+
+LoopCloser::LoopCloser(const LoopOptions& options,
+                       std::shared_ptr<const frontend::CameraModel> camera)
+    : options_(options), camera_(std::move(camera)), graph_(options.graph) {
+  if (const std::vector<std::string> e = options_.validate(); !e.empty())
+    throw std::invalid_argument("loop." + e.front());
+  if (!camera_) throw std::invalid_argument("LoopCloser: no camera");
+  // One pyramid level: corners and descriptors at the image's own scale (revisits at about the
+  // same distance), Harris-ranked FAST corners.
+  orb_ = cv::ORB::create(options_.orb_features, 1.2f, 1, static_cast<int>(kPatchSize), 0, 2,
+                         cv::ORB::HARRIS_SCORE, static_cast<int>(kPatchSize), 20);
+}
+
+void LoopCloser::add_image(std::int64_t image_t_ns, const cv::Mat& gray,
+                           const frontend::FrameFeatures& features) {
+  Image& image = images_[image_t_ns];
+  image.gray = gray.clone();
+  image.uv.clear();
+  for (const frontend::FeatureObservation& f : features.features) image.uv[f.id] = f.uv;
+  while (images_.size() > kMaxImages) images_.erase(images_.begin());
+}
+
+void LoopCloser::forget_image(std::int64_t image_t_ns) { images_.erase(image_t_ns); }
+
+void LoopCloser::describe_corners(const Image& image, Keyframe* kf) const {
+  // Its tracked points (sub-pixel, where a revisit's tracker finds the same corners) and the
+  // strongest ORB corners, all described upright.
+  std::vector<cv::KeyPoint> corners;
+  for (const auto& [id, uv] : image.uv)
+    corners.emplace_back(static_cast<float>(uv.x()), static_cast<float>(uv.y()), kPatchSize, 0.0f);
+  std::vector<cv::KeyPoint> detected;
+  orb_->detect(image.gray, detected);
+  for (cv::KeyPoint& k : detected) {
+    k.angle = 0.0f;
+    corners.push_back(k);
+  }
+  cv::Mat descriptors;
+  orb_->compute(image.gray, corners, descriptors);
+  kf->xy.clear();
+  cv::Mat kept;
+  for (std::size_t i = 0; i < corners.size(); ++i) {
+    const Eigen::Vector3d ray =
+        camera_->lift_bearing(Eigen::Vector2d(corners[i].pt.x, corners[i].pt.y));
+    if (!ray.allFinite() || ray.z() < kMinRayZ * ray.norm()) continue;
+    kf->xy.emplace_back(ray.x() / ray.z(), ray.y() / ray.z());
+    kept.push_back(descriptors.row(static_cast<int>(i)));
+  }
+  kf->descriptors = kept;
+}
+
+std::vector<int> LoopCloser::candidates(const Keyframe& query,
+                                        const std::vector<Eigen::Vector3d>& p_c) const {
+  const Eigen::Isometry3d C_q = graph_.corrected(query.node);
+  const Eigen::Vector3d axis_q = optical_axis(C_q, query.T_b_c);
+  const double cos_max = std::cos(options_.max_view_angle_deg * kPi / 180.0);
+  const auto gap_ns = static_cast<std::int64_t>(std::llround(options_.min_gap_s * 1e9));
+  // The nearest first among those that see at least half of the query's points (under the
+  // graph's poses): nearby keyframes looking elsewhere share no corners, and the farther apart
+  // two keyframes are, the more their loop errs (figure8: 0.2-0.5 cm at under 0.1 m, 0.6-1.5
+  // cm at 0.2-0.8 m, 6 cm at 1.8 m).
+  std::vector<std::pair<double, int>> ranked;  // (distance, keyframe)
+  for (std::size_t k = 0; k < keyframes_in_segment_.size(); ++k) {
+    const Keyframe& kf = keyframes_in_segment_[k];
+    if (kf.t_ns > query.t_ns - gap_ns || kf.descriptors.empty()) continue;
+    const Eigen::Isometry3d C_k = graph_.corrected(kf.node);
+    const double d = (C_k.translation() - C_q.translation()).norm();
+    if (d > options_.search_radius_m) continue;
+    if (optical_axis(C_k, kf.T_b_c).dot(axis_q) < cos_max) continue;
+    const Eigen::Isometry3d T_ck_cq = (C_k * kf.T_b_c).inverse() * C_q * query.T_b_c;
+    int in_view = 0;
+    for (const Eigen::Vector3d& p : p_c) {
+      const Eigen::Vector3d p_k = T_ck_cq * p;
+      if (p_k.z() < kMinRayZ * p_k.norm()) continue;
+      if (camera_->in_image(camera_->project(p_k))) ++in_view;
+    }
+    if (in_view < options_.min_inliers || 2 * in_view < static_cast<int>(p_c.size())) continue;
+    ranked.emplace_back(d, static_cast<int>(k));
+  }
+  std::sort(ranked.begin(), ranked.end());
+  std::vector<int> out;
+  for (const auto& r : ranked) {
+    if (static_cast<int>(out.size()) == options_.max_candidates) break;
+    out.push_back(r.second);
+  }
+  return out;
+}
+
+std::vector<std::pair<int, int>> LoopCloser::guided_matches(const std::vector<Eigen::Vector3d>& p_c,
+                                                            const cv::Mat& query_descriptors,
+                                                            const Keyframe& old,
+                                                            const Eigen::Isometry3d& T_cold_cnew,
+                                                            double radius, bool ratio) const {
+  // The best query point per old corner: a corner matched twice keeps its closer match.
+  std::map<int, std::pair<int, int>> by_corner;  // corner -> (distance, point)
+  const double r2 = radius * radius;
+  for (std::size_t i = 0; i < p_c.size(); ++i) {
+    const Eigen::Vector3d p = T_cold_cnew * p_c[i];
+    if (p.z() < kMinRayZ * p.norm()) continue;
+    const Eigen::Vector2d xy = p.head<2>() / p.z();
+    int best = -1, best_d = 257, second_d = 257;
+    for (std::size_t c = 0; c < old.xy.size(); ++c) {
+      if ((old.xy[c] - xy).squaredNorm() > r2) continue;
+      const int d =
+          static_cast<int>(cv::norm(query_descriptors.row(static_cast<int>(i)),
+                                    old.descriptors.row(static_cast<int>(c)), cv::NORM_HAMMING));
+      if (d < best_d) {
+        second_d = best_d;
+        best_d = d;
+        best = static_cast<int>(c);
+      } else if (d < second_d) {
+        second_d = d;
+      }
+    }
+    if (best < 0 || best_d > options_.max_hamming) continue;
+    if (ratio && second_d <= 256 && best_d >= options_.ratio_test * second_d) continue;
+    const auto it = by_corner.find(best);
+    if (it == by_corner.end() || best_d < it->second.first)
+      by_corner[best] = {best_d, static_cast<int>(i)};
+  }
+  std::vector<std::pair<int, int>> out;  // (point, corner)
+  for (const auto& [corner, m] : by_corner) out.emplace_back(m.second, corner);
+  return out;
+}
+
+std::optional<LoopCloser::Match> LoopCloser::match(const Keyframe& query,
+                                                   const std::vector<Eigen::Vector3d>& p_c,
+                                                   const cv::Mat& query_descriptors,
+                                                   int candidate) const {
+  const Keyframe& old = keyframes_in_segment_[static_cast<std::size_t>(candidate)];
+  const double f = camera_->focal_length();
+  // Where the graph has the two cameras now: the prior of the search.
+  const Eigen::Isometry3d T_cold_cnew_prior = (graph_.corrected(old.node) * old.T_b_c).inverse() *
+                                              graph_.corrected(query.node) * query.T_b_c;
+  const std::vector<std::pair<int, int>> first = guided_matches(
+      p_c, query_descriptors, old, T_cold_cnew_prior, options_.match_radius_px / f, true);
+  if (static_cast<int>(first.size()) < options_.min_inliers) return std::nullopt;
+
+  const auto solve = [&](const std::vector<std::pair<int, int>>& pairs, bool ransac,
+                         Eigen::Isometry3d* T, int* inliers) {
+    std::vector<cv::Point3d> object;
+    std::vector<cv::Point2d> image;
+    for (const auto& [point, corner] : pairs) {
+      const Eigen::Vector3d& p = p_c[static_cast<std::size_t>(point)];
+      object.emplace_back(p.x(), p.y(), p.z());
+      const Eigen::Vector2d& xy = old.xy[static_cast<std::size_t>(corner)];
+      image.emplace_back(xy.x(), xy.y());
+    }
+    const cv::Mat K = cv::Mat::eye(3, 3, CV_64F);
+    const double threshold = options_.ransac_threshold_px / f;
+    cv::Mat rvec, tvec;
+    std::vector<int> in;
+    if (ransac) {
+      if (!cv::solvePnPRansac(object, image, K, cv::noArray(), rvec, tvec, false, 200, threshold,
+                              0.99, in, cv::SOLVEPNP_EPNP))
+        return false;
+    } else {
+      // Start at the RANSAC pose; keep the pairs it reprojects within the threshold.
+      const Eigen::Matrix3d R0 = T->linear();
+      const cv::Mat R0_cv = (cv::Mat_<double>(3, 3) << R0(0, 0), R0(0, 1), R0(0, 2), R0(1, 0),
+                             R0(1, 1), R0(1, 2), R0(2, 0), R0(2, 1), R0(2, 2));
+      cv::Rodrigues(R0_cv, rvec);
+      tvec = (cv::Mat_<double>(3, 1) << T->translation().x(), T->translation().y(),
+              T->translation().z());
+      for (std::size_t i = 0; i < object.size(); ++i) {
+        const Eigen::Vector3d p = *T * Eigen::Vector3d(object[i].x, object[i].y, object[i].z);
+        if (p.z() <= 0.0) continue;
+        if ((p.head<2>() / p.z() - Eigen::Vector2d(image[i].x, image[i].y)).norm() < threshold)
+          in.push_back(static_cast<int>(i));
+      }
+    }
+    if (static_cast<int>(in.size()) < options_.min_inliers) {
+      return false;
+    }
+    std::vector<cv::Point3d> object_in;
+    std::vector<cv::Point2d> image_in;
+    for (const int i : in) {
+      object_in.push_back(object[static_cast<std::size_t>(i)]);
+      image_in.push_back(image[static_cast<std::size_t>(i)]);
+    }
+    cv::solvePnPRefineLM(object_in, image_in, K, cv::noArray(), rvec, tvec);
+    cv::Mat R_cv;
+    cv::Rodrigues(rvec, R_cv);
+    Eigen::Matrix3d R;
+    Eigen::Vector3d t;
+    cv::cv2eigen(R_cv, R);
+    cv::cv2eigen(tvec, t);
+    if (!R.allFinite() || !t.allFinite()) return false;
+    T->linear() = R;
+    T->translation() = t;
+    *inliers = static_cast<int>(in.size());
+    return true;
+  };
+  Eigen::Isometry3d T_cold_cnew = Eigen::Isometry3d::Identity();
+  int inliers = 0;
+  if (!solve(first, true, &T_cold_cnew, &inliers)) return std::nullopt;
+  // Matched again around the PnP pose's projections: the corners the prior's radius confused.
+  const std::vector<std::pair<int, int>> second = guided_matches(
+      p_c, query_descriptors, old, T_cold_cnew, 2.0 * options_.ransac_threshold_px / f, false);
+  if (!solve(second, false, &T_cold_cnew, &inliers)) return std::nullopt;
+  Match out;
+  out.keyframe = candidate;
+  out.matches = static_cast<int>(second.size());
+  out.inliers = inliers;
+  out.T_old_new = old.T_b_c * T_cold_cnew * query.T_b_c.inverse();
+  return out;
+}
+
+std::optional<LoopEvent> LoopCloser::add_keyframe(std::int64_t image_t_ns, std::int64_t t_ns,
+                                                  const Eigen::Isometry3d& T_w_b,
+                                                  const std::vector<LoopPoint>& points,
+                                                  const Eigen::Isometry3d& T_b_c) {
+  ++keyframes_;
+  Keyframe kf;
+  kf.t_ns = t_ns;
+  kf.node = graph_.add_node(T_w_b, bridge_next_ && graph_.size() > 0);
+  bridge_next_ = false;
+  kf.T_b_c = T_b_c;
+
+  std::optional<Match> best;
+  const auto image = images_.find(image_t_ns);
+  if (image != images_.end()) {
+    // The query: the keyframe's triangulated points in its camera, described at their pixels.
+    const Eigen::Isometry3d T_c_w = (T_w_b * T_b_c).inverse();
+    std::vector<cv::KeyPoint> keypoints;
+    std::vector<Eigen::Vector3d> p_c_all;
+    for (const LoopPoint& p : points) {
+      const auto uv = image->second.uv.find(p.id);
+      if (uv == image->second.uv.end()) continue;
+      const Eigen::Vector3d p_c = T_c_w * p.p_w;
+      if (!p_c.allFinite() || p_c.z() < kMinRayZ * p_c.norm()) continue;
+      cv::KeyPoint k(static_cast<float>(uv->second.x()), static_cast<float>(uv->second.y()),
+                     kPatchSize, 0.0f);
+      k.class_id = static_cast<int>(p_c_all.size());
+      keypoints.push_back(k);
+      p_c_all.push_back(p_c);
+    }
+    cv::Mat query_descriptors;
+    if (!keypoints.empty()) orb_->compute(image->second.gray, keypoints, query_descriptors);
+    // compute() drops points too near the border: class_id says which point each row is.
+    std::vector<Eigen::Vector3d> p_c;
+    for (const cv::KeyPoint& k : keypoints)
+      p_c.push_back(p_c_all[static_cast<std::size_t>(k.class_id)]);
+
+    const bool resting = !loops_.empty() && static_cast<double>(t_ns - loops_.back().t_ns) * 1e-9 <
+                                                options_.min_interval_s;
+    if (!resting && static_cast<int>(p_c.size()) >= options_.min_inliers) {
+      for (const int c : candidates(kf, p_c)) {
+        ++candidates_matched_;
+        const std::optional<Match> m = match(kf, p_c, query_descriptors, c);
+        if (m && (!best || m->inliers > best->inliers)) best = m;
+      }
+    }
+    describe_corners(image->second, &kf);
+    images_.erase(images_.begin(), std::next(image));
+  }
+  keyframes_in_segment_.push_back(std::move(kf));
+  if (!best) return std::nullopt;
+
+  const Keyframe& query = keyframes_in_segment_.back();
+  const Keyframe& old = keyframes_in_segment_[static_cast<std::size_t>(best->keyframe)];
+  // How far the loop would move the keyframe from where the graph has it now.
+  const Eigen::Isometry3d C_q = graph_.corrected(query.node);
+  const Eigen::Isometry3d C_loop = graph_.corrected(old.node) * best->T_old_new;
+  LoopEvent event;
+  event.t_ns = query.t_ns;
+  event.old_t_ns = old.t_ns;
+  event.matches = best->matches;
+  event.inliers = best->inliers;
+  event.correction_m = (C_loop.translation() - C_q.translation()).norm();
+  event.correction_deg = angle_deg(C_loop.rotation().transpose() * C_q.rotation());
+  event.T_old_new = best->T_old_new;
+  // A match that would move the keyframe beyond the search region is a wrong place.
+  if (event.correction_m > options_.search_radius_m ||
+      event.correction_deg > options_.max_view_angle_deg)
+    return std::nullopt;
+  graph_.add_loop(old.node, query.node, best->T_old_new);
+  graph_.optimize();
+  loops_.push_back(event);
+  return event;
+}
+
+Eigen::Isometry3d LoopCloser::correct(const Eigen::Isometry3d& T_w_b) const {
+  if (graph_.num_loops() == 0) return T_w_b;
+  return graph_.drift(graph_.size() - 1) * T_w_b;
+}
+
+void LoopCloser::new_segment() {
+  for (const Keyframe& kf : keyframes_in_segment_)
+    earlier_segments_.push_back({kf.t_ns, graph_.corrected(kf.node)});
+  keyframes_in_segment_.clear();
+  graph_ = PoseGraph(options_.graph);
+  bridge_next_ = false;
+}
+
+std::vector<CorrectedKeyframe> LoopCloser::corrected_keyframes() const {
+  std::vector<CorrectedKeyframe> out = earlier_segments_;
+  for (const Keyframe& kf : keyframes_in_segment_)
+    out.push_back({kf.t_ns, graph_.corrected(kf.node)});
+  return out;
+}
+
+}  // namespace vins::loop
