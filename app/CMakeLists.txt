@@ -11,7 +11,7 @@ add_custom_target(vins_version_stamp
 add_library(vins_app ${VINS_APP_SOURCES} ${VINS_VERSION_STAMP})
 add_dependencies(vins_app vins_version_stamp)
 target_include_directories(vins_app PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(vins_app PUBLIC vins_config vins_estimator vins_datasets vins_frontend vins_initial vins_factors)
+target_link_libraries(vins_app PUBLIC vins_config vins_estimator vins_loop vins_datasets vins_frontend vins_initial vins_factors)
 add_executable(vins main.cpp)
 target_link_libraries(vins PRIVATE vins_app)
 set_target_properties(vins PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

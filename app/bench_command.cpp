@@ -14,6 +14,7 @@
 #include <fstream>
 #include <iostream>
 #include <limits>
+#include <map>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -52,6 +53,8 @@ struct SequenceSpec {
   std::optional<double> readout_s;
   /// The run's tracker mask ignores the image rows from this one down (none when not set).
   std::optional<int> mask_from_row;
+  bool loop = false;                ///< the run closes loops (loop.enable)
+  std::optional<int> max_features;  ///< tracker.max_features of the run (the config's if not set)
 };
 
 datasets::SimOptions builtin(const std::string& trajectory, double duration_s, std::uint64_t seed) {
@@ -127,6 +130,21 @@ std::vector<SequenceSpec> occluder_suite(const std::string& shared_data) {
   return specs;
 }
 
+/// The loop suite: motions that revisit their places, each with loop closure on, as the
+/// configuration tracks (150 features) and with 50 features (an odometry that drifts more).
+std::vector<SequenceSpec> loop_suite(const std::string& shared_data) {
+  const std::vector<std::pair<std::string, datasets::SimOptions>> motions{
+      {"figure8", builtin("figure8", 30.0, 1)},
+      {"random_long", builtin("random_long", 180.0, 4)},
+      {"v101", recorded(shared_data, "V1_01_easy_body_tum_20hz.txt", 0.0, 5)}};
+  std::vector<SequenceSpec> specs;
+  for (const auto& [name, options] : motions) {
+    specs.push_back({name, options, std::nullopt, std::nullopt, true, std::nullopt});
+    specs.push_back({name + "_f50", options, std::nullopt, std::nullopt, true, 50});
+  }
+  return specs;
+}
+
 /// The sequences of a suite. The real trajectories need `shared_data`.
 std::vector<SequenceSpec> make_suite(const std::string& suite, const std::string& shared_data) {
   std::vector<SequenceSpec> specs;
@@ -136,6 +154,7 @@ std::vector<SequenceSpec> make_suite(const std::string& suite, const std::string
   }
   if (suite == "rolling_shutter") return rolling_shutter_suite(shared_data);
   if (suite == "occluder") return occluder_suite(shared_data);
+  if (suite == "loop") return loop_suite(shared_data);
   specs.push_back({"figure8", builtin("figure8", 30.0, 1), std::nullopt, std::nullopt});
   specs.push_back({"fast_rotation", builtin("fast_rotation", 30.0, 2), std::nullopt, std::nullopt});
   datasets::SimOptions still = builtin("static_start", 30.0, 3);
@@ -203,6 +222,9 @@ BenchRow bench_one(const SequenceSpec& spec, const config::Config& cfg, const fs
   row.set("seed", static_cast<unsigned long long>(spec.options.seed));
   config::Config run_cfg = cfg;
   if (spec.readout_s) run_cfg.estimator.calibration.rolling_shutter_readout_s = *spec.readout_s;
+  if (spec.loop) run_cfg.loop.enable = true;
+  if (spec.max_features) run_cfg.tracker.max_features = *spec.max_features;
+  row.set("max_features", run_cfg.tracker.max_features);
   row.set("sim_rolling_shutter_readout_s", spec.options.rolling_shutter_readout_s);
   row.set("run_rolling_shutter_readout_s", run_cfg.estimator.calibration.rolling_shutter_readout_s);
   row.set("occluder_rows", spec.options.occluder_rows);
@@ -300,6 +322,33 @@ BenchRow bench_one(const SequenceSpec& spec, const config::Config& cfg, const fs
   const fs::path tum = run_dir / "trajectory_smoothed.tum";
   if (fs::is_regular_file(tum)) smoothed = datasets::read_tum(tum.string()).states;
   row.set("eval_smoothed_posyaw", eval_json(gt, smoothed, Alignment::kPosYaw));
+  if (run_cfg.loop.enable) {
+    // trajectory_loop.tum, keyframes_loop.tum, and the same keyframes as the odometry finalized
+    // them (the smoothed rows at their stamps): what the graph changed.
+    JsonValue loop = JsonValue::object();
+    const JsonValue* loop_summary = summary.find("loop");
+    loop.set("keyframes", loop_summary ? num(*loop_summary, "keyframes") : kNan);
+    loop.set("loops_accepted", loop_summary ? num(*loop_summary, "loops_accepted") : kNan);
+    const auto read = [&](const char* file) {
+      const fs::path path = run_dir / file;
+      return fs::is_regular_file(path) ? datasets::read_tum(path.string()).states
+                                       : std::vector<factors::NavState>{};
+    };
+    const std::vector<factors::NavState> keyframes = read("keyframes_loop.tum");
+    std::map<std::int64_t, factors::NavState> by_stamp;
+    for (const factors::NavState& p : smoothed) by_stamp[p.t_ns] = p;
+    std::vector<factors::NavState> odometry_keyframes;
+    for (const factors::NavState& k : keyframes) {
+      if (const auto it = by_stamp.find(k.t_ns); it != by_stamp.end())
+        odometry_keyframes.push_back(it->second);
+    }
+    loop.set("eval_trajectory_loop_posyaw",
+             eval_json(gt, read("trajectory_loop.tum"), Alignment::kPosYaw));
+    loop.set("eval_keyframes_loop_posyaw", eval_json(gt, keyframes, Alignment::kPosYaw));
+    loop.set("eval_keyframes_odometry_posyaw",
+             eval_json(gt, odometry_keyframes, Alignment::kPosYaw));
+    row.set("loop", loop);
+  }
   std::vector<Check> checks = checks_for(spec.name, row);
   row.set("targets", checks_json(checks));
   if (!keep) fs::remove_all(data_dir, ec);
@@ -349,6 +398,44 @@ std::string format_table(const std::vector<BenchRow>& rows) {
       out << buf;
     }
   }
+  return out.str();
+}
+
+/// The loop suite's table: the odometry's trajectories and the graph's, each ATE posyaw.
+std::string format_loop_table(const std::vector<BenchRow>& rows) {
+  std::ostringstream out;
+  char buf[512];
+  const char* layout = "%-16s %6s %5s %6s %6s %8s %8s %8s %8s %8s %7s %7s\n";
+  std::snprintf(buf, sizeof(buf), layout, "sequence", "span", "feat", "kfs", "loops", "traj",
+                "smoothed", "traj_loop", "kf odom", "kf loop", "ms cpu", "resets");
+  out << buf;
+  std::snprintf(buf, sizeof(buf), layout, "", "[s]", "", "", "", "[m]", "[m]", "[m]", "[m]", "[m]",
+                "/frame", "");
+  out << buf;
+  for (const BenchRow& r : rows) {
+    const JsonValue& run = *r.json.find("run");
+    const JsonValue* loop = r.json.find("loop");
+    const auto ate = [&](const char* key) {
+      const JsonValue* e = loop ? loop->find(key) : nullptr;
+      return fmt(e ? num(*e, "ate_rmse_m") : kNan, 4);
+    };
+    std::snprintf(
+        buf, sizeof(buf), layout, r.json.find("name")->text().c_str(),
+        fmt(num(run, "data_span_s"), 1).c_str(), fmt(num(r.json, "max_features"), 0).c_str(),
+        fmt(loop ? num(*loop, "keyframes") : kNan, 0).c_str(),
+        fmt(loop ? num(*loop, "loops_accepted") : kNan, 0).c_str(),
+        fmt(num(*r.json.find("eval_posyaw"), "ate_rmse_m"), 4).c_str(),
+        fmt(num(*r.json.find("eval_smoothed_posyaw"), "ate_rmse_m"), 4).c_str(),
+        ate("eval_trajectory_loop_posyaw").c_str(), ate("eval_keyframes_odometry_posyaw").c_str(),
+        ate("eval_keyframes_loop_posyaw").c_str(), fmt(num(run, "ms_per_frame_cpu"), 2).c_str(),
+        fmt(num(run, "resets"), 0).c_str());
+    out << buf;
+  }
+  out << "\n(ATE posyaw of: traj trajectory.tum; smoothed trajectory_smoothed.tum; traj_loop "
+         "trajectory_loop.tum,\n each pose corrected as written; kf odom the keyframes as the "
+         "odometry finalized them (the smoothed\n rows at their stamps); kf loop "
+         "keyframes_loop.tum, the keyframes after the last graph solve;\n feat: "
+         "tracker.max_features; ms: whole run_pipeline on one thread, loop closure included)\n";
   return out.str();
 }
 
@@ -494,7 +581,7 @@ int bench_command(const std::vector<std::string>& args) {
       "(_occ), with it masked by tracker.mask from row 390 (_mask), and the same two with the\n"
       "part swinging sideways by 40 px at 0.5 Hz (_swing, _swing_mask).");
   parser.add_value("suite", "NAME",
-                   "full, quick, calibration, rolling_shutter or occluder (default full)");
+                   "full, quick, calibration, rolling_shutter, occluder or loop (default full)");
   parser.add_value("seed", "N", "calibration suite: a seed of its sequences (default 1)", false,
                    true);
   parser.add_value("trajectory", "NAME",
@@ -517,10 +604,10 @@ int bench_command(const std::vector<std::string>& args) {
   return run_guarded("bench", parser, args, [&parser]() {
     const std::string suite = parser.get("suite", "full");
     if (suite != "full" && suite != "quick" && suite != "calibration" &&
-        suite != "rolling_shutter" && suite != "occluder") {
+        suite != "rolling_shutter" && suite != "occluder" && suite != "loop") {
       throw UsageError(
-          "option '--suite' must be 'full', 'quick', 'calibration', 'rolling_shutter' or "
-          "'occluder', got '" +
+          "option '--suite' must be 'full', 'quick', 'calibration', 'rolling_shutter', "
+          "'occluder' or 'loop', got '" +
           suite + "'");
     }
     if (suite != "calibration") {
@@ -588,8 +675,8 @@ int bench_command(const std::vector<std::string>& args) {
     } else {
       std::cout << "vins bench (" << suite << " suite, " << date << ", config " << config_path
                 << ")\n\n"
-                << format_table(rows) << "\nJSON: " << (work / "bench_results.json").string()
-                << '\n';
+                << (suite == "loop" ? format_loop_table(rows) : format_table(rows))
+                << "\nJSON: " << (work / "bench_results.json").string() << '\n';
     }
     return 0;
   });

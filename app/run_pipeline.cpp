@@ -10,10 +10,12 @@
 #include <optional>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "app/args.h"
 #include "app/evaluation.h"
+#include "app/loop_output.h"
 #include "app/plot.h"
 #include "app/progress.h"
 #include "app/stage_timer.h"
@@ -411,6 +413,9 @@ JsonValue run_pipeline(const RunRequest& request) {
   std::optional<SmoothedWriter> smoothed;
   if (cfg.output.write_smoothed) smoothed.emplace(out_dir / "trajectory_smoothed.tum");
 
+  std::optional<LoopOutput> loop_output;
+  if (cfg.loop.enable) loop_output.emplace(cfg.loop, camera, out_dir);
+
   frontend::FeatureTracker tracker(cfg.tracker, camera, usable_pixels);
   std::optional<frontend::TrackWriter> track_writer;
   if (request.save_tracks || request.save_track_images) {
@@ -459,7 +464,9 @@ JsonValue run_pipeline(const RunRequest& request) {
   const auto write_window = [&]() {
     if (landmarks_csv) landmarks_csv->write(estimator.window_landmarks());
     if (smoothed) smoothed->write(estimator.window_final_poses(), last_processed_t);
+    if (loop_output) loop_output->finish();
   };
+  std::size_t resets_seen = 0;  // resets before the newest initialization
 
   try {
     for (std::size_t i = 0; i < images.size(); ++i) {
@@ -515,7 +522,20 @@ JsonValue run_pipeline(const RunRequest& request) {
             f.capture_delay_s = calib_options.rolling_shutter_readout_s * f.uv.y() / calib.height;
         }
         features_sum += features.features.size();
+        if (loop_output) {
+          const ScopedStageTime t(app_timings, "loop_image");
+          loop_output->add_image(t_img, gray, features);
+        }
         const estimator::FrameResult result = estimator.add_frame(features);
+        if (loop_output) {
+          // The keyframes are in the output frame of the poses they were published with.
+          const ScopedStageTime t(app_timings, "loop");
+          loop_output->add_final_poses(result.final_poses, estimator.T_b_c());
+          if (result.initialized_now && estimator.resets().size() > resets_seen) {
+            loop_output->reset(estimator.resets().back().continued);
+            resets_seen = estimator.resets().size();
+          }
+        }
         if (result.state) {
           // Each pose is the body's at the capture of the image, stamped on the IMU clock (the
           // ground truth's): image stamp + the time offset (its current estimate when estimated).
@@ -532,6 +552,7 @@ JsonValue run_pipeline(const RunRequest& request) {
             }
           }
           if (csv) csv->write(state);
+          if (loop_output) loop_output->write_pose(state);
           if (imu_forward) imu_forward->set_estimate(state);
           estimate.push_back(state);
         } else if (imu_forward && !estimator.initialized()) {
@@ -653,6 +674,22 @@ JsonValue run_pipeline(const RunRequest& request) {
     } catch (const EvalError& e) {
       summary.set("evaluation_error", e.what());
     }
+  }
+  if (loop_output) {
+    JsonValue loop_json = loop_output->json();
+    if (request.evaluate && data.reference_poses()) {
+      const auto evaluate_into = [&](const char* key, const std::vector<factors::NavState>& poses) {
+        if (poses.size() < 2) return;
+        try {
+          loop_json.set(key, to_json(evaluate(*data.reference_poses(), poses, EvalOptions{})));
+        } catch (const EvalError& e) {
+          loop_json.set(std::string(key) + "_error", e.what());
+        }
+      };
+      evaluate_into("evaluation", loop_output->poses());
+      evaluate_into("evaluation_keyframes", loop_output->keyframe_poses());
+    }
+    summary.set("loop", loop_json);
   }
   if (smoothed) {
     JsonValue smoothed_json = smoothed->json();
@@ -840,6 +877,28 @@ void format_smoothed(const JsonValue& smoothed, std::ostream& out) {
   out << '\n';
 }
 
+/// The loop closure's line: keyframes, loops and, with ground truth, the ATE of its two files.
+void format_loop(const JsonValue& loop, std::ostream& out) {
+  const auto count = [&loop](const char* key) {
+    const JsonValue* v = loop.find(key);
+    return static_cast<long long>(v ? v->number() : 0.0);
+  };
+  out << "loop closure  " << count("keyframes") << " keyframes, " << count("loops_accepted")
+      << " loops";
+  out.precision(4);
+  for (const auto& [key, file] :
+       {std::pair<const char*, const char*>{"evaluation_keyframes", "keyframes_loop.tum"},
+        {"evaluation", "trajectory_loop.tum"}}) {
+    const JsonValue* eval = loop.find(key);
+    if (const JsonValue* ate = eval ? eval->find("ate_rmse_m") : nullptr) {
+      out << ", " << file << " ATE " << ate->number() << " m RMSE";
+    } else if (const JsonValue* err = loop.find(std::string(key) + "_error")) {
+      out << "; " << file << " evaluation: " << err->text();
+    }
+  }
+  out << '\n';
+}
+
 }  // namespace
 
 std::string format_run_summary(const JsonValue& s) {
@@ -930,6 +989,7 @@ std::string format_run_summary(const JsonValue& s) {
     out << "evaluation    " << err->text() << '\n';
   }
   if (const JsonValue* smoothed = s.find("smoothed")) format_smoothed(*smoothed, out);
+  if (const JsonValue* loop = s.find("loop")) format_loop(*loop, out);
   if (const JsonValue* calibration = s.find("calibration"))
     format_calibration(*calibration, initialized, out);
   return out.str();

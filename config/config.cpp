@@ -174,6 +174,30 @@ void visit_modules(KeyVisitor& v, Config& c) {
   v.number("initializer.max_predicted_scale_error", i.max_predicted_scale_error);
   v.number("initializer.max_predicted_gravity_deg", i.max_predicted_gravity_deg);
 
+  auto& l = c.loop;
+  v.boolean("loop.enable", l.enable);
+  v.number("loop.min_gap_s", l.min_gap_s);
+  v.number("loop.search_radius_m", l.search_radius_m);
+  v.number("loop.max_view_angle_deg", l.max_view_angle_deg);
+  v.integer("loop.max_candidates", l.max_candidates);
+  v.integer("loop.orb_features", l.orb_features);
+  v.number("loop.match_radius_px", l.match_radius_px);
+  v.integer("loop.max_hamming", l.max_hamming);
+  v.number("loop.ratio_test", l.ratio_test);
+  v.integer("loop.min_inliers", l.min_inliers);
+  v.number("loop.ransac_threshold_px", l.ransac_threshold_px);
+  v.number("loop.min_interval_s", l.min_interval_s);
+  v.integer("loop.odometry_neighbors", l.graph.odometry_neighbors);
+  v.number("loop.odometry_sigma_m", l.graph.odometry_sigma_m);
+  v.number("loop.odometry_sigma_rad", l.graph.odometry_sigma_rad);
+  v.number("loop.loop_sigma_m", l.graph.loop_sigma_m);
+  v.number("loop.loop_sigma_rad", l.graph.loop_sigma_rad);
+  v.number("loop.loop_sigma_per_m", l.graph.loop_sigma_per_m);
+  v.number("loop.loop_huber", l.graph.loop_huber);
+  v.number("loop.gap_sigma_m", l.graph.gap_sigma_m);
+  v.number("loop.gap_sigma_rad", l.graph.gap_sigma_rad);
+  v.integer("loop.max_iterations", l.graph.max_iterations);
+
   std::vector<std::string> formats;
   if (c.output.write_tum) formats.push_back("tum");
   if (c.output.write_csv) formats.push_back("csv");
@@ -667,6 +691,7 @@ std::optional<KeyProblem> first_invalid_key(const Config& c) {
                                "a bias held at zero; set estimate_acc_bias: false with it"};
   }
   if (!problem) problem = module_problem("", c.estimator.validate());
+  if (!problem) problem = module_problem("loop", c.loop.validate());
   if (!problem && !c.output.write_tum && !c.output.write_csv)
     problem = KeyProblem{"output.formats", "must name at least one of tum, csv"};
   return problem;

@@ -15,6 +15,7 @@
 #include "frontend/camera_model.h"
 #include "frontend/tracker_options.h"
 #include "initial/initializer_options.h"
+#include "loop/loop_options.h"
 
 namespace vins::config {
 
@@ -67,6 +68,7 @@ struct Config {
   TrackerMask tracker_mask;
   initial::InitializerOptions initializer;
   estimator::EstimatorOptions estimator;
+  loop::LoopOptions loop;
   OutputOptions output;
 };
 

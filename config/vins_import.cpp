@@ -25,7 +25,7 @@ constexpr double kVinsFocalLength = 460.0;
 /// Keys of VINS files that vins-drt has no use for, with the reason.
 const std::map<std::string, std::string>& dropped_keys() {
   static const std::string topic = "a ROS topic; vins run reads the EuRoC/ASL folder";
-  static const std::string loop = "vins-drt is odometry, without loop closure";
+  static const std::string loop = "vins-drt keeps no pose graph between runs";
   static const std::string rviz = "no ROS visualization";
   static const std::string second = "a second camera; vins-drt is monocular";
   static const std::map<std::string, std::string> keys = {
@@ -38,11 +38,10 @@ const std::map<std::string, std::string>& dropped_keys() {
       {"output_path", "vins run --output DIR"},
       {"camera_name", "a name only"},
       {"show_track", "no display; vins run --save-track-images writes the track overlays"},
-      {"loop_closure", loop},
       {"load_previous_pose_graph", loop},
       {"fast_relocalization", loop},
       {"pose_graph_save_path", loop},
-      {"save_image", loop},
+      {"save_image", "vins-drt keeps no keyframe images between runs"},
       {"visualize_camera_pose", rviz},
       {"multiple_thread", "vins-drt runs one thread, so that runs are bit-identical"},
       {"max_solver_time",
@@ -377,6 +376,13 @@ class Importer {
   }
 
   void convert_output() {
+    if (main_.has("loop_closure")) {
+      auto& loop = out_.config().loop;
+      loop.enable = main_.flag("loop_closure");
+      convert(main_, "loop_closure", "loop.enable", loop.enable ? "1" : "0",
+              loop.enable ? "trajectory_loop.tum and keyframes_loop.tum: the pose graph's poses"
+                          : "odometry only");
+    }
     if (!main_.has("visualize_imu_forward")) return;
     auto& output = out_.config().output;
     output.write_imu_rate = main_.flag("visualize_imu_forward");

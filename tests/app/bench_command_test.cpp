@@ -169,8 +169,8 @@ TEST(BenchCommand, CalibrationOptionsAreChecked) {
       {"--suite calibration --tracks exact --track-noise 6", 2,
        "vins bench: option '--track-noise' must be in [0, 5] px, got '6'"},
       {"--suite long", 2,
-       "vins bench: option '--suite' must be 'full', 'quick', 'calibration', 'rolling_shutter' or "
-       "'occluder', got 'long'"},
+       "vins bench: option '--suite' must be 'full', 'quick', 'calibration', 'rolling_shutter', "
+       "'occluder' or 'loop', got 'long'"},
   };
   for (const Case& c : cases) {
     const auto r = run_vins("bench " + c.args);

@@ -205,7 +205,12 @@ TEST_F(VinsImportTest, VinsMonoEurocConfigIsConvertedKeyByKey) {
                       "(fx, fy, cx, cy)"));
   EXPECT_TRUE(reports(imported, "estimate_extrinsic = 0 -> calibration.extrinsic (fixed)"));
   EXPECT_TRUE(reports(imported,
-                      "loop_closure: not converted (vins-drt is odometry, without loop closure)"));
+                      "loop_closure = 1 -> loop.enable (trajectory_loop.tum and "
+                      "keyframes_loop.tum: the pose graph's poses)"));
+  EXPECT_TRUE(imported.config.loop.enable);
+  EXPECT_TRUE(reports(imported,
+                      "load_previous_pose_graph: not converted (vins-drt keeps no pose "
+                      "graph between runs)"));
   EXPECT_TRUE(reports(imported,
                       "max_solver_time: not converted (vins-drt bounds each solve by "
                       "solver.max_iterations, so that runs are bit-identical; --set "
