@@ -19,6 +19,8 @@ constexpr double kMinRayZ = 0.1;
 /// match, so a revisit's image must not be rolled much against the first visit's; a VIO's
 /// roll and pitch come from gravity, so revisits at the same height and heading are not.
 constexpr float kPatchSize = 31.0f;
+/// Points projected into a candidate to tell how much of the query it sees.
+constexpr std::size_t kOverlapSamples = 32;
 
 double angle_deg(const Eigen::Matrix3d& R) { return Eigen::AngleAxisd(R).angle() * 180.0 / kPi; }
 
@@ -95,14 +97,21 @@ std::vector<int> LoopCloser::candidates(const Keyframe& query,
     const double d = (C_k.translation() - C_q.translation()).norm();
     if (d > options_.search_radius_m) continue;
     if (optical_axis(C_k, kf.T_b_c).dot(axis_q) < cos_max) continue;
+    // The share in view from at most kOverlapSamples of the points, evenly spread: a room
+    // revisited for an hour holds thousands of keyframes within the radius.
     const Eigen::Isometry3d T_ck_cq = (C_k * kf.T_b_c).inverse() * C_q * query.T_b_c;
-    int in_view = 0;
-    for (const Eigen::Vector3d& p : p_c) {
-      const Eigen::Vector3d p_k = T_ck_cq * p;
+    const std::size_t step = (p_c.size() + kOverlapSamples - 1) / kOverlapSamples;
+    int sampled = 0, in_view = 0;
+    for (std::size_t i = 0; i < p_c.size(); i += step) {
+      ++sampled;
+      const Eigen::Vector3d p_k = T_ck_cq * p_c[i];
       if (p_k.z() < kMinRayZ * p_k.norm()) continue;
       if (camera_->in_image(camera_->project(p_k))) ++in_view;
     }
-    if (in_view < options_.min_inliers || 2 * in_view < static_cast<int>(p_c.size())) continue;
+    if (2 * in_view < sampled ||
+        static_cast<double>(in_view) / sampled * static_cast<double>(p_c.size()) <
+            options_.min_inliers)
+      continue;
     ranked.emplace_back(d, static_cast<int>(k));
   }
   std::sort(ranked.begin(), ranked.end());
