@@ -57,6 +57,17 @@ struct SequenceSpec {
   std::optional<int> max_features;  ///< tracker.max_features of the run (the config's if not set)
 };
 
+/// A sequence of a suite (loop closure off, the configuration's features).
+SequenceSpec sequence(const std::string& name, const datasets::SimOptions& options,
+                      std::optional<double> readout_s, std::optional<int> mask_from_row) {
+  SequenceSpec spec;
+  spec.name = name;
+  spec.options = options;
+  spec.readout_s = readout_s;
+  spec.mask_from_row = mask_from_row;
+  return spec;
+}
+
 datasets::SimOptions builtin(const std::string& trajectory, double duration_s, std::uint64_t seed) {
   datasets::SimOptions o;
   o.trajectory = trajectory;
@@ -94,9 +105,9 @@ std::vector<SequenceSpec> rolling_shutter_suite(const std::string& shared_data) 
   for (const auto& [name, options] : motions) {
     datasets::SimOptions rolling = options;
     rolling.rolling_shutter_readout_s = kReadoutS;
-    specs.push_back({name + "_gs", options, 0.0, std::nullopt});
-    specs.push_back({name + "_rs0", rolling, 0.0, std::nullopt});
-    specs.push_back({name + "_rs", rolling, kReadoutS, std::nullopt});
+    specs.push_back(sequence(name + "_gs", options, 0.0, std::nullopt));
+    specs.push_back(sequence(name + "_rs0", rolling, 0.0, std::nullopt));
+    specs.push_back(sequence(name + "_rs", rolling, kReadoutS, std::nullopt));
   }
   return specs;
 }
@@ -121,11 +132,11 @@ std::vector<SequenceSpec> occluder_suite(const std::string& shared_data) {
     datasets::SimOptions swinging = occluded;
     swinging.occluder_swing_px = kSwingPx;
     const int mask_from = options.camera.height - kOccluderRows - kMarginPx;
-    specs.push_back({name + "_clear", options, std::nullopt, std::nullopt});
-    specs.push_back({name + "_occ", occluded, std::nullopt, std::nullopt});
-    specs.push_back({name + "_mask", occluded, std::nullopt, mask_from});
-    specs.push_back({name + "_swing", swinging, std::nullopt, std::nullopt});
-    specs.push_back({name + "_swing_mask", swinging, std::nullopt, mask_from});
+    specs.push_back(sequence(name + "_clear", options, std::nullopt, std::nullopt));
+    specs.push_back(sequence(name + "_occ", occluded, std::nullopt, std::nullopt));
+    specs.push_back(sequence(name + "_mask", occluded, std::nullopt, mask_from));
+    specs.push_back(sequence(name + "_swing", swinging, std::nullopt, std::nullopt));
+    specs.push_back(sequence(name + "_swing_mask", swinging, std::nullopt, mask_from));
   }
   return specs;
 }
@@ -139,8 +150,12 @@ std::vector<SequenceSpec> loop_suite(const std::string& shared_data) {
       {"v101", recorded(shared_data, "V1_01_easy_body_tum_20hz.txt", 0.0, 5)}};
   std::vector<SequenceSpec> specs;
   for (const auto& [name, options] : motions) {
-    specs.push_back({name, options, std::nullopt, std::nullopt, true, std::nullopt});
-    specs.push_back({name + "_f50", options, std::nullopt, std::nullopt, true, 50});
+    SequenceSpec spec = sequence(name, options, std::nullopt, std::nullopt);
+    spec.loop = true;
+    specs.push_back(spec);
+    spec.name = name + "_f50";
+    spec.max_features = 50;
+    specs.push_back(spec);
   }
   return specs;
 }
@@ -149,20 +164,24 @@ std::vector<SequenceSpec> loop_suite(const std::string& shared_data) {
 std::vector<SequenceSpec> make_suite(const std::string& suite, const std::string& shared_data) {
   std::vector<SequenceSpec> specs;
   if (suite == "quick") {
-    specs.push_back({"figure8_10s", builtin("figure8", 10.0, 1), std::nullopt, std::nullopt});
+    specs.push_back(
+        sequence("figure8_10s", builtin("figure8", 10.0, 1), std::nullopt, std::nullopt));
     return specs;
   }
   if (suite == "rolling_shutter") return rolling_shutter_suite(shared_data);
   if (suite == "occluder") return occluder_suite(shared_data);
   if (suite == "loop") return loop_suite(shared_data);
-  specs.push_back({"figure8", builtin("figure8", 30.0, 1), std::nullopt, std::nullopt});
-  specs.push_back({"fast_rotation", builtin("fast_rotation", 30.0, 2), std::nullopt, std::nullopt});
+  specs.push_back(sequence("figure8", builtin("figure8", 30.0, 1), std::nullopt, std::nullopt));
+  specs.push_back(
+      sequence("fast_rotation", builtin("fast_rotation", 30.0, 2), std::nullopt, std::nullopt));
   datasets::SimOptions still = builtin("static_start", 30.0, 3);
   still.static_duration_s = 5.0;
-  specs.push_back({"static_start", still, std::nullopt, std::nullopt});
-  specs.push_back({"random_long", builtin("random_long", 180.0, 4), std::nullopt, std::nullopt});
-  specs.push_back({"v101_traj", recorded(shared_data, "V1_01_easy_body_tum_20hz.txt", 0.0, 5),
-                   std::nullopt, std::nullopt});
+  specs.push_back(sequence("static_start", still, std::nullopt, std::nullopt));
+  specs.push_back(
+      sequence("random_long", builtin("random_long", 180.0, 4), std::nullopt, std::nullopt));
+  specs.push_back(sequence("v101_traj",
+                           recorded(shared_data, "V1_01_easy_body_tum_20hz.txt", 0.0, 5),
+                           std::nullopt, std::nullopt));
   return specs;
 }
 
@@ -405,7 +424,7 @@ std::string format_table(const std::vector<BenchRow>& rows) {
 std::string format_loop_table(const std::vector<BenchRow>& rows) {
   std::ostringstream out;
   char buf[512];
-  const char* layout = "%-16s %6s %5s %6s %6s %8s %8s %8s %8s %8s %7s %7s\n";
+  const char* layout = "%-16s %6s %5s %6s %6s %8s %8s %9s %8s %8s %7s %7s\n";
   std::snprintf(buf, sizeof(buf), layout, "sequence", "span", "feat", "kfs", "loops", "traj",
                 "smoothed", "traj_loop", "kf odom", "kf loop", "ms cpu", "resets");
   out << buf;

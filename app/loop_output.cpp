@@ -33,7 +33,8 @@ void LoopOutput::add_final_poses(const std::vector<estimator::FinalPose>& poses,
 
 void LoopOutput::write_pose(const factors::NavState& state) {
   factors::NavState out = state;
-  if (!closer_.loops().empty()) {
+  // Passed through untouched while the graph (since a reset that started it anew) has no loop.
+  if (closer_.corrects()) {
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
     T.linear() = state.q_w_b.normalized().toRotationMatrix();
     T.translation() = state.p_w_b;

@@ -425,6 +425,7 @@ JsonValue run_pipeline(const RunRequest& request) {
   }
   estimator::EstimatorOptions estimator_options = cfg.estimator;
   estimator_options.pixels_follow_angle = calib.pixels_follow_angle();
+  estimator_options.keyframe_points = cfg.loop.enable;
   estimator::Estimator estimator(estimator_options, cfg.initializer, cfg.imu, T_b_c,
                                  calib.intrinsics[0] * calib.image_scale());
 
@@ -464,7 +465,11 @@ JsonValue run_pipeline(const RunRequest& request) {
   const auto write_window = [&]() {
     if (landmarks_csv) landmarks_csv->write(estimator.window_landmarks());
     if (smoothed) smoothed->write(estimator.window_final_poses(), last_processed_t);
-    if (loop_output) loop_output->finish();
+    if (loop_output) {
+      // Keyframes a throwing add_frame finalized but did not hand over come first in it.
+      loop_output->add_final_poses(estimator.window_final_poses(), estimator.T_b_c());
+      loop_output->finish();
+    }
   };
   std::size_t resets_seen = 0;  // resets before the newest initialization
 
@@ -531,7 +536,8 @@ JsonValue run_pipeline(const RunRequest& request) {
           // The keyframes are in the output frame of the poses they were published with.
           const ScopedStageTime t(app_timings, "loop");
           loop_output->add_final_poses(result.final_poses, estimator.T_b_c());
-          if (result.initialized_now && estimator.resets().size() > resets_seen) {
+          // At the first pose after resets: whether it continues the old ones is known then.
+          if (result.state && estimator.resets().size() > resets_seen) {
             loop_output->reset(estimator.resets().back().continued);
             resets_seen = estimator.resets().size();
           }

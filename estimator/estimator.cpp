@@ -709,7 +709,7 @@ void Estimator::slide(SlideAction action, std::vector<Landmark>* retired) {
     marginalizer_.marginalize_oldest(window_, features_, calib_);
     std::vector<FinalPose> final = to_output(final_poses_.finalize(oldest, final_state));
     const CameraPoses poses = window_.camera_poses(calib_.T_b_c);
-    if (!final.empty() && final.front().keyframe)
+    if (options_.keyframe_points && !final.empty() && final.front().keyframe)
       final.front().points = keyframe_points(oldest, poses);
     finalized_.insert(finalized_.end(), final.begin(), final.end());
     features_.remove_frame(window_.remove_oldest(), poses, retired);

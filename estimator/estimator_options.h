@@ -109,6 +109,9 @@ struct EstimatorOptions {
   /// and the outlier test then measure angles (angular_metric), since the plane's distances grow
   /// without bound towards 90 deg. Not a config key: set from the camera
   /// (frontend::CameraCalibration::pixels_follow_angle).
+  /// A marginalized keyframe's final pose carries its triangulated points (FinalPose::points),
+  /// for loop closure. Not a config key: the pipeline sets it with loop.enable.
+  bool keyframe_points = false;
   bool pixels_follow_angle = false;
 
   /// Error strings (empty when valid), each naming the offending field.

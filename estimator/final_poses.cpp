@@ -23,7 +23,7 @@ void FinalPoses::dropped(FrameId id, const factors::NavState& state, FrameId anc
 FinalPose FinalPoses::carry(const Dependent& d, const factors::NavState& anchor_final) {
   // The anchor's correction as a rigid motion of the world: dT = T_final * T_drop^-1.
   const Eigen::Quaterniond dq = (anchor_final.q_w_b * d.anchor.q_w_b.conjugate()).normalized();
-  FinalPose out{d.image_t_ns, d.state};
+  FinalPose out{d.image_t_ns, d.state, false, {}};
   out.state.q_w_b = (dq * d.state.q_w_b).normalized();
   out.state.p_w_b = anchor_final.p_w_b + dq * (d.state.p_w_b - d.anchor.p_w_b);
   out.state.v_w_b = anchor_final.v_w_b + dq * (d.state.v_w_b - d.anchor.v_w_b);
@@ -35,7 +35,7 @@ FinalPose FinalPoses::carry(const Dependent& d, const factors::NavState& anchor_
 void FinalPoses::append_final(FrameId id, const factors::NavState& state,
                               std::vector<FinalPose>* out) const {
   if (const auto w = waiting_.find(id); w != waiting_.end())
-    out->push_back(FinalPose{w->second.image_t_ns, state});
+    out->push_back(FinalPose{w->second.image_t_ns, state, false, {}});
   if (const auto d = dependents_.find(id); d != dependents_.end()) {
     for (const Dependent& dep : d->second) out->push_back(carry(dep, state));
   }
@@ -53,14 +53,14 @@ std::vector<FinalPose> FinalPoses::finalize(FrameId id, const factors::NavState&
 std::vector<FinalPose> FinalPoses::discard() {
   std::vector<FinalPose> out;
   for (const auto& [id, w] : waiting_) {
-    out.push_back(FinalPose{w.image_t_ns, w.published});
+    out.push_back(FinalPose{w.image_t_ns, w.published, false, {}});
     out.back().state.t_ns = w.stamp_ns;
   }
   for (const auto& [anchor, deps] : dependents_) {
     for (const Dependent& d : deps) {
       // Its published state was taken when it was the newest frame; the drop's is one solve
       // newer and in the same world frame.
-      out.push_back(FinalPose{d.image_t_ns, d.state});
+      out.push_back(FinalPose{d.image_t_ns, d.state, false, {}});
       out.back().state.t_ns = d.stamp_ns;
     }
   }

@@ -26,7 +26,8 @@ struct FinalPose {
   factors::NavState state;
   /// A keyframe marginalized: final with the window's estimate of its points (loop closure).
   bool keyframe = false;
-  /// With keyframe: the triangulated tracks it observed, their points as the window had them.
+  /// With keyframe (and EstimatorOptions::keyframe_points): the triangulated tracks it observed,
+  /// their points as the window had them.
   std::vector<KeyframePoint> points;
 };
 

@@ -1,5 +1,6 @@
 #include "factors/rotation.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -110,6 +111,19 @@ Eigen::Quaterniond positive_w(const Eigen::Quaterniond& q) {
 }
 
 double yaw_of(const Eigen::Matrix3d& R_w_b) { return std::atan2(R_w_b(1, 0), R_w_b(0, 0)); }
+
+Eigen::Matrix3d yaw_pitch_roll(double yaw, double pitch, double roll) {
+  return (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
+          Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
+          Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
+      .toRotationMatrix();
+}
+
+void pitch_roll_of(const Eigen::Matrix3d& R, double* pitch, double* roll) {
+  // The clamp keeps asin defined when rounding pushes |R(2,0)| a hair past 1 at +-90 deg.
+  *pitch = std::asin(std::clamp(-R(2, 0), -1.0, 1.0));
+  *roll = std::atan2(R(2, 1), R(2, 2));
+}
 
 double rotation_angle(const Eigen::Quaterniond& q) { return log_quat(q).norm(); }
 

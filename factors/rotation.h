@@ -49,6 +49,12 @@ Eigen::Quaterniond positive_w(const Eigen::Quaterniond& q);
 /// Yaw angle [rad] (rotation about world z) of a body rotation R_w_b, ZYX convention.
 double yaw_of(const Eigen::Matrix3d& R_w_b);
 
+/// R = Rz(yaw) Ry(pitch) Rx(roll) [rad], the ZYX convention of yaw_of.
+Eigen::Matrix3d yaw_pitch_roll(double yaw, double pitch, double roll);
+
+/// Pitch and roll [rad] of R = Rz(yaw) Ry(pitch) Rx(roll) (pitch in [-pi/2, pi/2]).
+void pitch_roll_of(const Eigen::Matrix3d& R, double* pitch, double* roll);
+
 /// Angle of the rotation q [rad], in [0, pi] (the norm of log_quat(q)).
 double rotation_angle(const Eigen::Quaterniond& q);
 

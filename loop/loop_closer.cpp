@@ -8,10 +8,11 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 
+#include "factors/rotation.h"
+
 namespace vins::loop {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 /// Points and corners this close to the camera plane (normalized-plane z) are not used: their
 /// normalized coordinates blow up (a fisheye's rim).
 constexpr double kMinRayZ = 0.1;
@@ -21,8 +22,6 @@ constexpr double kMinRayZ = 0.1;
 constexpr float kPatchSize = 31.0f;
 /// Points projected into a candidate to tell how much of the query it sees.
 constexpr std::size_t kOverlapSamples = 32;
-
-double angle_deg(const Eigen::Matrix3d& R) { return Eigen::AngleAxisd(R).angle() * 180.0 / kPi; }
 
 Eigen::Vector3d optical_axis(const Eigen::Isometry3d& T_w_b, const Eigen::Isometry3d& T_b_c) {
   return T_w_b.rotation() * T_b_c.rotation() * Eigen::Vector3d::UnitZ();
@@ -83,7 +82,7 @@ std::vector<int> LoopCloser::candidates(const Keyframe& query,
                                         const std::vector<Eigen::Vector3d>& p_c) const {
   const Eigen::Isometry3d C_q = graph_.corrected(query.node);
   const Eigen::Vector3d axis_q = optical_axis(C_q, query.T_b_c);
-  const double cos_max = std::cos(options_.max_view_angle_deg * kPi / 180.0);
+  const double cos_max = std::cos(options_.max_view_angle_deg * factors::kDegToRad);
   const auto gap_ns = static_cast<std::int64_t>(std::llround(options_.min_gap_s * 1e9));
   // The nearest first among those that see at least half of the query's points (under the
   // graph's poses): nearby keyframes looking elsewhere share no corners, and the farther apart
@@ -305,7 +304,7 @@ std::optional<LoopEvent> LoopCloser::add_keyframe(std::int64_t image_t_ns, std::
   event.matches = best->matches;
   event.inliers = best->inliers;
   event.correction_m = (C_loop.translation() - C_q.translation()).norm();
-  event.correction_deg = angle_deg(C_loop.rotation().transpose() * C_q.rotation());
+  event.correction_deg = factors::rotation_angle_deg(C_loop.rotation(), C_q.rotation());
   event.T_old_new = best->T_old_new;
   // A match that would move the keyframe beyond the search region is a wrong place.
   if (event.correction_m > options_.search_radius_m ||
@@ -318,7 +317,7 @@ std::optional<LoopEvent> LoopCloser::add_keyframe(std::int64_t image_t_ns, std::
 }
 
 Eigen::Isometry3d LoopCloser::correct(const Eigen::Isometry3d& T_w_b) const {
-  if (graph_.num_loops() == 0) return T_w_b;
+  if (!corrects()) return T_w_b;
   return graph_.drift(graph_.size() - 1) * T_w_b;
 }
 

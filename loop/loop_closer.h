@@ -71,8 +71,11 @@ class LoopCloser {
                                         const Eigen::Isometry3d& T_b_c);
 
   /// An odometry pose newer than the newest keyframe, corrected by the graph (unchanged, bit
-  /// for bit, before the first loop).
+  /// for bit, while corrects() is false).
   Eigen::Isometry3d correct(const Eigen::Isometry3d& T_w_b) const;
+
+  /// The graph holds a loop: correct() moves poses.
+  bool corrects() const { return graph_.num_loops() > 0; }
 
   /// The odometry carried the pose across a gap (a reset whose poses continue the old ones):
   /// the next keyframe is tied to the one before by the graph's gap sigmas only.

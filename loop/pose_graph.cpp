@@ -13,12 +13,13 @@
 #include <ceres/problem.h>
 #include <ceres/solver.h>
 
+#include "factors/rotation.h"
+
 namespace vins::loop {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kTwoPi = 2.0 * kPi;
+constexpr double kTwoPi = 2.0 * M_PI;
 
 /// The value of a scalar without its derivatives, so that a branch or a rounding decision can be
 /// made on it without breaking autodiff.
@@ -33,23 +34,8 @@ double value_of(const ceres::Jet<T, N>& x) {
 /// = 1), which atan2(sin, cos) would also give but at the cost of two trig calls per Jet.
 template <typename T>
 T wrap_angle(const T& a) {
-  const double turns = std::floor((kPi - value_of(a)) / kTwoPi);
+  const double turns = std::floor((M_PI - value_of(a)) / kTwoPi);
   return a + T(turns * kTwoPi);
-}
-
-Eigen::Matrix3d rot_y(double a) {
-  return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitY()).toRotationMatrix();
-}
-
-Eigen::Matrix3d rot_x(double a) {
-  return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitX()).toRotationMatrix();
-}
-
-/// Roll and pitch of R = Rz(yaw) Ry(pitch) Rx(roll). The clamp keeps asin defined when rounding
-/// pushes |R(2,0)| a hair past 1 at pitch +-90 deg.
-void roll_pitch_of(const Eigen::Matrix3d& R, double* roll, double* pitch) {
-  *pitch = std::asin(std::clamp(-R(2, 0), -1.0, 1.0));
-  *roll = std::atan2(R(2, 1), R(2, 2));
 }
 
 /// The whitened 4-DOF residual of an edge (i, j) of the header's top comment, over the blocks
@@ -60,7 +46,7 @@ struct EdgeResidual {
                double sigma_t, double sigma_yaw)
       : t_ij_(t_ij),
         yaw_ij_(yaw_ij),
-        tilt_i_transposed_((rot_y(pitch_i) * rot_x(roll_i)).transpose()),
+        tilt_i_transposed_(factors::yaw_pitch_roll(0.0, pitch_i, roll_i).transpose()),
         inv_sigma_t_(1.0 / sigma_t),
         inv_sigma_yaw_(1.0 / sigma_yaw) {}
 
@@ -96,12 +82,6 @@ bool all_finite(const std::vector<Edge>& edges) {
 
 }  // namespace
 
-double yaw_of(const Eigen::Matrix3d& R) { return std::atan2(R(1, 0), R(0, 0)); }
-
-Eigen::Matrix3d rot_z(double yaw) {
-  return Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-}
-
 PoseGraph::PoseGraph(const PoseGraphOptions& options) : options_(options) {}
 
 int PoseGraph::add_node(const Eigen::Isometry3d& T_w_b_odometry, bool after_gap) {
@@ -112,9 +92,9 @@ int PoseGraph::add_node(const Eigen::Isometry3d& T_w_b_odometry, bool after_gap)
 
   Node node;
   node.odometry = T_w_b_odometry;
-  roll_pitch_of(T_w_b_odometry.linear(), &node.roll, &node.pitch);
+  factors::pitch_roll_of(T_w_b_odometry.linear(), &node.pitch, &node.roll);
   for (int a = 0; a < 3; ++a) node.p[a] = start.translation()[a];
-  node.yaw = yaw_of(start.linear());
+  node.yaw = factors::yaw_of(start.linear());
   nodes_.push_back(node);
 
   const Eigen::Matrix3d R_j = T_w_b_odometry.linear();
@@ -126,7 +106,7 @@ int PoseGraph::add_node(const Eigen::Isometry3d& T_w_b_odometry, bool after_gap)
     edge.i = i;
     edge.j = k;
     edge.t_ij = T_i.linear().transpose() * (T_w_b_odometry.translation() - T_i.translation());
-    edge.yaw_ij = wrap_angle(yaw_of(R_j) - yaw_of(T_i.linear()));
+    edge.yaw_ij = wrap_angle(factors::yaw_of(R_j) - factors::yaw_of(T_i.linear()));
     edge.gap = after_gap;
     odometry_edges_.push_back(edge);
   }
@@ -144,7 +124,7 @@ void PoseGraph::add_loop(int i, int j, const Eigen::Isometry3d& T_i_j) {
   edge.i = i;
   edge.j = j;
   edge.t_ij = T_i_j.translation();
-  edge.yaw_ij = wrap_angle(yaw_of(R_i * T_i_j.linear()) - yaw_of(R_i));
+  edge.yaw_ij = wrap_angle(factors::yaw_of(R_i * T_i_j.linear()) - factors::yaw_of(R_i));
   loops_.push_back(edge);
 }
 
@@ -209,7 +189,7 @@ const Eigen::Isometry3d& PoseGraph::odometry(int k) const { return nodes_.at(k).
 Eigen::Isometry3d PoseGraph::corrected(int k) const {
   const Node& n = nodes_.at(k);
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = rot_z(n.yaw) * rot_y(n.pitch) * rot_x(n.roll);
+  T.linear() = factors::yaw_pitch_roll(n.yaw, n.pitch, n.roll);
   T.translation() = Eigen::Vector3d(n.p[0], n.p[1], n.p[2]);
   return T;
 }
@@ -219,7 +199,7 @@ Eigen::Isometry3d PoseGraph::drift(int k) const {
   // Built as an exact rotation about z (rather than as corrected * odometry^-1 in floating
   // point) so that applying it to a newer odometry pose cannot tilt that pose.
   Eigen::Isometry3d D = Eigen::Isometry3d::Identity();
-  D.linear() = rot_z(n.yaw - yaw_of(n.odometry.linear()));
+  D.linear() = factors::yaw_pitch_roll(n.yaw - factors::yaw_of(n.odometry.linear()), 0.0, 0.0);
   D.translation() = Eigen::Vector3d(n.p[0], n.p[1], n.p[2]) - D.linear() * n.odometry.translation();
   return D;
 }

@@ -1,5 +1,6 @@
 // The 4-DOF pose graph of loop closure: keyframe positions and yaws, roll and pitch held at the
-// odometry's (gravity makes them observable to the VIO, so they do not drift).
+// odometry's (gravity makes them observable to the VIO, so they do not drift). Angles in the
+// ZYX convention of factors/rotation.h (yaw_of, yaw_pitch_roll, pitch_roll_of).
 //
 // Node k: position p_k (world) and yaw psi_k; its rotation R_k = Rz(psi_k) * Ry(theta_k) *
 // Rx(phi_k), theta_k and phi_k the pitch and roll of its odometry pose. An edge (i, j) measures
@@ -34,12 +35,6 @@ struct PoseGraphOptions {
   double gap_sigma_rad = 0.05;
   int max_iterations = 50;  ///< solver iterations per optimize()
 };
-
-/// Yaw of a rotation, R = Rz(yaw) Ry(pitch) Rx(roll): atan2(R(1,0), R(0,0)).
-double yaw_of(const Eigen::Matrix3d& R);
-
-/// Rotation about the world z axis.
-Eigen::Matrix3d rot_z(double yaw);
 
 /// Keyframe poses (body in world) linked by odometry and loop edges.
 class PoseGraph {

@@ -1,9 +1,8 @@
 // Loop closure (loop.enable): keyframes matched against the old ones they revisit, loop edges in
 // a 4-DOF pose graph, trajectory_loop.tum (each pose corrected as written) and keyframes_loop.tum
-// (every keyframe after the last graph solve). On a figure8 flown with a 1 deg / 2 cm-off
-// extrinsic the odometry drifts; the loops, measured against the simulator's truth, are within
-// a centimetre, and the keyframes after the graph solve are closer to the truth than the
-// odometry's own final poses.
+// (every keyframe after the last graph solve). On figure8 the loops, measured against the
+// simulator's truth, are within their sigma model; across a reset the IMU bridged they tie the
+// poses after it to those before, and across one it did not, the graph starts anew.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -13,6 +12,7 @@
 #include <filesystem>
 #include <iostream>
 #include <map>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -37,13 +37,12 @@ fs::path fresh_dir(const std::string& name) {
 }
 
 /// figure8 of duration_s (seed 1) and a request on it with loop closure on (revisits after 5
-/// s) and the smoothed trajectory; the extrinsic off by 1 deg about (1, 1, 1) and 2 cm along it
-/// when off_extrinsic.
+/// s) and the smoothed trajectory.
 struct LoopRun {
   fs::path data;
   RunRequest request;
 };
-LoopRun loop_run(const fs::path& dir, double duration_s, bool off_extrinsic) {
+LoopRun loop_run(const fs::path& dir, double duration_s) {
   LoopRun run;
   run.data = dir / "data";
   datasets::SimOptions sim;
@@ -58,16 +57,27 @@ LoopRun loop_run(const fs::path& dir, double duration_s, bool off_extrinsic) {
   c.output.write_plot = false;
   c.loop.enable = true;
   c.loop.min_gap_s = 5.0;
-  if (off_extrinsic) {
-    const datasets::EurocDataset dataset = datasets::EurocDataset::open(run.data.string());
-    c.camera_source = config::CameraSource::kConfig;
-    c.camera = dataset.camera().calib;
-    const Eigen::Vector3d axis = Eigen::Vector3d::Ones().normalized();
-    c.T_b_c = dataset.camera().T_b_c;
-    c.T_b_c.linear() = c.T_b_c.linear() * Eigen::AngleAxisd(M_PI / 180.0, axis).toRotationMatrix();
-    c.T_b_c.translation() += 0.02 * axis;
-  }
   return run;
+}
+
+/// The data lines of a TUM file (its header dropped).
+std::vector<std::string> tum_rows(const fs::path& file) {
+  std::vector<std::string> rows;
+  std::istringstream in(vins::test::read_file(file));
+  for (std::string line; std::getline(in, line);)
+    if (!line.empty() && line[0] != '#') rows.push_back(line);
+  return rows;
+}
+
+/// The rows of trajectory_loop.tum and trajectory.tum that are the same text, from row `from`:
+/// those before the graph's first correction.
+std::size_t identical_rows(const fs::path& run_dir, std::size_t from = 0) {
+  const std::vector<std::string> a = tum_rows(run_dir / "trajectory.tum");
+  const std::vector<std::string> b = tum_rows(run_dir / "trajectory_loop.tum");
+  EXPECT_EQ(a.size(), b.size());
+  std::size_t n = from;
+  while (n < a.size() && n < b.size() && a[n] == b[n]) ++n;
+  return n - from;
 }
 
 double ate_of(const JsonValue* section, const char* key = "evaluation") {
@@ -143,7 +153,7 @@ LoopErrors loop_errors(const JsonValue& summary, const fs::path& data, double ga
 // finalized them (the loops err by 0.2-0.6 cm, more than this odometry drifts in 20 s).
 TEST(LoopClosure, RevisitsAreLoopsWithinTheirSigmaAndTheEstimatorIsUntouched) {
   const fs::path dir = fresh_dir("vins_loop_closure_test");
-  LoopRun run = loop_run(dir, 20.0, false);
+  LoopRun run = loop_run(dir, 20.0);
   run.request.output_dir = (dir / "run").string();
   const JsonValue summary = run_pipeline(run.request);
   const JsonValue* loop = summary.find("loop");
@@ -183,6 +193,17 @@ TEST(LoopClosure, RevisitsAreLoopsWithinTheirSigmaAndTheEstimatorIsUntouched) {
   const auto loop_rows = datasets::read_tum((dir / "run" / "trajectory_loop.tum").string()).states;
   ASSERT_EQ(loop_rows.size(), rows.size());
   for (std::size_t i = 0; i < rows.size(); ++i) ASSERT_EQ(loop_rows[i].t_ns, rows[i].t_ns);
+  // Byte for byte until the first loop (at 11.5 s), moved after it.
+  const std::size_t same = identical_rows(dir / "run");
+  ASSERT_LT(same, rows.size());
+  const double first_loop_t =
+      static_cast<double>(
+          static_cast<std::int64_t>(loop->find("loops")->at(0).find("t_ns")->number()) -
+          rows.front().t_ns) *
+      1e-9;
+  const double first_moved_t = static_cast<double>(rows[same].t_ns - rows.front().t_ns) * 1e-9;
+  EXPECT_GT(same, 150u);
+  EXPECT_GT(first_moved_t, first_loop_t);
 
   // Without loop closure: the same trajectory.tum, byte for byte, and no loop files.
   run.request.config.loop.enable = false;
@@ -196,31 +217,51 @@ TEST(LoopClosure, RevisitsAreLoopsWithinTheirSigmaAndTheEstimatorIsUntouched) {
   fs::remove_all(dir);
 }
 
-// The camera blind from 8 to 9.6 s: the estimator resets and the IMU carries the pose across
-// (failure.continue_after_reset). The graph ties the keyframes across the gap by its loose gap
-// sigmas only, and the revisits after it are loops to keyframes before it. Measured: 5 loops,
-// all across the gap; keyframes 0.95 cm against trajectory.tum's 2.53 cm (its poses after the
-// re-initialization) and the smoothed trajectory's 0.56 cm.
-TEST(LoopClosure, RevisitsAfterAResetBridgedByTheImuAreLoopsAcrossTheGap) {
+// The camera blind from 8 to 9.6 s resets the estimator. Continued (the IMU carries the pose
+// across, failure.continue_after_reset): the graph ties the keyframes across the gap by its
+// loose gap sigmas only, and the revisits after it are loops to keyframes before it. Restarted
+// in a frame of its own: a new graph, no loop across the gap, and trajectory_loop.tum repeats
+// trajectory.tum after the reset until that graph's first loop. Measured, continued: 5 loops,
+// all across the gap, keyframes 0.95 cm against trajectory.tum's 2.53 cm (its poses after the
+// re-initialization); restarted: 1 loop, none across.
+TEST(LoopClosure, AResetIsBridgedInTheGraphOrStartsANewOne) {
   const fs::path dir = fresh_dir("vins_loop_closure_reset_test");
-  LoopRun run = loop_run(dir, 20.0, false);
+  LoopRun run = loop_run(dir, 20.0);
   const datasets::EurocDataset dataset = datasets::EurocDataset::open(run.data.string());
-  run.request.replace_observations =
-      vins::test::blind_between(dataset.images().front().t_ns, 8.0, 9.6);
-  run.request.output_dir = (dir / "run").string();
-  const JsonValue summary = run_pipeline(run.request);
-  ASSERT_EQ(summary.find("resets")->size(), 1u);
-  EXPECT_TRUE(summary.find("resets")->at(0).find("continued")->boolean());
-  const JsonValue* loop = summary.find("loop");
-  ASSERT_NE(loop, nullptr);
-  const LoopErrors errors = loop_errors(summary, run.data, 8.0);
-  std::cout << "loops " << errors.loops << " across the gap " << errors.across_gap
-            << " worst translation ratio " << errors.worst_translation_ratio << "; smoothed "
-            << ate_of(summary.find("smoothed")) << " keyframes "
-            << ate_of(loop, "evaluation_keyframes") << " trajectory " << ate_of(&summary) << "\n";
-  EXPECT_GE(errors.across_gap, 3u);
-  EXPECT_LT(errors.worst_translation_ratio, 1.0);
-  EXPECT_LT(ate_of(loop, "evaluation_keyframes"), 0.5 * ate_of(&summary));
+  const vins::test::BlindResetRuns runs =
+      vins::test::run_blind_reset(run.request, dataset.images().front().t_ns, dir);
+
+  ASSERT_EQ(runs.continued.find("resets")->size(), 1u);
+  EXPECT_TRUE(runs.continued.find("resets")->at(0).find("continued")->boolean());
+  const LoopErrors continued = loop_errors(runs.continued, run.data, 8.0);
+  const JsonValue* loop = runs.continued.find("loop");
+  std::cout << "continued: loops " << continued.loops << " across the gap " << continued.across_gap
+            << " worst translation ratio " << continued.worst_translation_ratio << "; keyframes "
+            << ate_of(loop, "evaluation_keyframes") << " trajectory " << ate_of(&runs.continued)
+            << "\n";
+  EXPECT_GE(continued.across_gap, 3u);
+  EXPECT_LT(continued.worst_translation_ratio, 1.0);
+  EXPECT_LT(ate_of(loop, "evaluation_keyframes"), 0.5 * ate_of(&runs.continued));
+
+  ASSERT_EQ(runs.restarted.find("resets")->size(), 1u);
+  EXPECT_FALSE(runs.restarted.find("resets")->at(0).find("continued")->boolean());
+  const LoopErrors restarted = loop_errors(runs.restarted, run.data, 8.0);
+  std::cout << "restarted: loops " << restarted.loops << " across the gap " << restarted.across_gap
+            << "\n";
+  EXPECT_EQ(restarted.across_gap, 0u);
+  EXPECT_LT(restarted.worst_translation_ratio, 1.0);
+  const JsonValue* restarted_loop = runs.restarted.find("loop");
+  const auto keyframe_rows =
+      datasets::read_tum((dir / "restarted" / "keyframes_loop.tum").string()).states;
+  EXPECT_EQ(keyframe_rows.size(),
+            static_cast<std::size_t>(restarted_loop->find("keyframes")->number()));
+  // The rows after the reset: the first ones as trajectory.tum's (the new graph has no loop).
+  const auto rows = datasets::read_tum((dir / "restarted" / "trajectory.tum").string()).states;
+  std::size_t after_reset = 0;
+  const std::int64_t reset_ns = dataset.images().front().t_ns + 8'000'000'000LL;
+  while (after_reset < rows.size() && rows[after_reset].t_ns < reset_ns) ++after_reset;
+  ASSERT_LT(after_reset, rows.size());
+  EXPECT_GT(identical_rows(dir / "restarted", after_reset), 20u);
   fs::remove_all(dir);
 }
 

@@ -101,6 +101,7 @@ TEST(Estimator, MarginalizedKeyframesCarryTheirTriangulatedPoints) {
   scene_options.duration_s = 8.0;
   const testing::Scene scene = testing::make_scene(scene_options);
   EstimatorOptions options;
+  options.keyframe_points = true;
   initial::InitializerOptions init_options;
   init_options.window_keyframes = 8;
   init_options.keyframe_interval_s = 0.2;

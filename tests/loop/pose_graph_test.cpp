@@ -1,5 +1,6 @@
-// The 4-DOF pose graph of loop/pose_graph.h: the yaw helpers, the graph's bookkeeping (drift,
-// new nodes, bad indices), and the solve on a simulated drifting loop around a circle.
+// The 4-DOF pose graph of loop/pose_graph.h: the ZYX helpers it takes from factors/rotation.h,
+// the graph's bookkeeping (drift, new nodes, bad indices), and the solve on a simulated drifting
+// loop around a circle.
 #include "loop/pose_graph.h"
 
 #include <algorithm>
@@ -11,11 +12,19 @@
 
 #include <gtest/gtest.h>
 
+#include "factors/rotation.h"
+
 namespace vins::loop {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kDeg = kPi / 180.0;
+
+using factors::yaw_of;
+
+Eigen::Matrix3d rot_z(double a) {
+  return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+}
 
 Eigen::Matrix3d rot_y(double a) {
   return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitY()).toRotationMatrix();
@@ -118,6 +127,12 @@ TEST(YawOf, RoundTripsThroughRotZ) {
         // The yaw taken out of R, put back: R = rot_z(yaw_of(R)) * (the tilt alone).
         const Eigen::Matrix3d tilt = rot_z(-yaw_of(R)) * R;
         EXPECT_NEAR((tilt - rot_y(pitch) * rot_x(roll)).cwiseAbs().maxCoeff(), 0.0, 1e-12);
+        EXPECT_NEAR((factors::yaw_pitch_roll(yaw, pitch, roll) - R).cwiseAbs().maxCoeff(), 0.0,
+                    1e-12);
+        double p = 0.0, r = 0.0;
+        factors::pitch_roll_of(R, &p, &r);
+        EXPECT_NEAR(p, pitch, 1e-12);
+        EXPECT_NEAR(angle_diff(r, roll), 0.0, 1e-12);
       }
     }
     const Eigen::Matrix3d Rz = rot_z(yaw);
@@ -331,6 +346,7 @@ TEST(PoseGraph, IdenticalGraphsGiveBitIdenticalPoses) {
     for (int e = 0; e < 16; ++e) EXPECT_EQ(A(e), B(e)) << "node " << k << " entry " << e;
   }
 }
+
 // A gap: the true circle's odometry without drift, except that from node 30 on every pose is
 // 0.3 m and 2 deg off (what an IMU-carried reset leaves). Tied across the gap by tight odometry
 // edges the offset would stay; with the gap edge a loop from the last node to the first pulls
