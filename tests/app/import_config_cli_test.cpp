@@ -149,8 +149,8 @@ TEST_F(ImportConfigCli, VinsAndKalibrConfigsRunLikeTheShippedOne) {
   ASSERT_EQ(imported.code, 0) << imported.out;
   EXPECT_EQ(imported.out.rfind("VINS-Mono: " + vins_ + "\n", 0), 0u) << imported.out;
   EXPECT_NE(imported.out.find("\n  max_cnt = 150 -> tracker.max_features\n"), std::string::npos);
-  EXPECT_NE(imported.out.find("\n  loop_closure: not converted (vins-drt is odometry, without "
-                              "loop closure)\n"),
+  EXPECT_NE(imported.out.find("\n  loop_closure = 1 -> loop.enable (trajectory_loop.tum and "
+                              "keyframes_loop.tum: the pose graph's poses)\n"),
             std::string::npos);
   EXPECT_NE(imported.out.find("\nwrote " + from_vins + " (run it with: vins run --config " +
                               from_vins + " --dataset DIR)\n"),
