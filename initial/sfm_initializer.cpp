@@ -11,6 +11,8 @@
 #include <opencv2/core.hpp>
 #include <opencv2/core/eigen.hpp>
 
+#include "frontend/cv_pose.h"
+
 namespace vins::initial {
 
 namespace {
@@ -67,22 +69,16 @@ bool pnp(int k, const FrameObs& obs, const std::map<std::uint64_t, Eigen::Vector
     image.emplace_back(x.x(), x.y());
   }
   if (object.size() < 10) return false;
-  cv::Mat R_cv;
   cv::Mat rvec;
   cv::Mat tvec;
-  cv::eigen2cv(Eigen::Matrix3d(guess.q.toRotationMatrix()), R_cv);
-  cv::Rodrigues(R_cv, rvec);
-  cv::eigen2cv(guess.t, tvec);
+  frontend::rvec_tvec_from_pose(guess.q.toRotationMatrix(), guess.t, &rvec, &tvec);
   const cv::Mat K = cv::Mat::eye(3, 3, CV_64F);
   if (!cv::solvePnP(object, image, K, cv::Mat(), rvec, tvec, true, cv::SOLVEPNP_ITERATIVE)) {
     return false;
   }
-  cv::Rodrigues(rvec, R_cv);
   Eigen::Matrix3d R;
   Eigen::Vector3d t;
-  cv::cv2eigen(R_cv, R);
-  cv::cv2eigen(tvec, t);
-  if (!R.allFinite() || !t.allFinite()) return false;
+  if (!frontend::pose_from_rvec_tvec(rvec, tvec, &R, &t)) return false;
   out->q = Eigen::Quaterniond(R).normalized();
   out->t = t;
   out->valid = true;

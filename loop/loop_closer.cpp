@@ -6,9 +6,9 @@
 #include <string>
 
 #include <opencv2/calib3d.hpp>
-#include <opencv2/core/eigen.hpp>
 
 #include "factors/rotation.h"
+#include "frontend/cv_pose.h"
 
 namespace vins::loop {
 namespace {
@@ -192,12 +192,7 @@ std::optional<LoopCloser::Match> LoopCloser::match(const Keyframe& query,
         return false;
     } else {
       // Start at the RANSAC pose; keep the pairs it reprojects within the threshold.
-      const Eigen::Matrix3d R0 = T->linear();
-      const cv::Mat R0_cv = (cv::Mat_<double>(3, 3) << R0(0, 0), R0(0, 1), R0(0, 2), R0(1, 0),
-                             R0(1, 1), R0(1, 2), R0(2, 0), R0(2, 1), R0(2, 2));
-      cv::Rodrigues(R0_cv, rvec);
-      tvec = (cv::Mat_<double>(3, 1) << T->translation().x(), T->translation().y(),
-              T->translation().z());
+      frontend::rvec_tvec_from_pose(T->linear(), T->translation(), &rvec, &tvec);
       for (std::size_t i = 0; i < object.size(); ++i) {
         const Eigen::Vector3d p = *T * Eigen::Vector3d(object[i].x, object[i].y, object[i].z);
         if (p.z() <= 0.0) continue;
@@ -215,13 +210,9 @@ std::optional<LoopCloser::Match> LoopCloser::match(const Keyframe& query,
       image_in.push_back(image[static_cast<std::size_t>(i)]);
     }
     cv::solvePnPRefineLM(object_in, image_in, K, cv::noArray(), rvec, tvec);
-    cv::Mat R_cv;
-    cv::Rodrigues(rvec, R_cv);
     Eigen::Matrix3d R;
     Eigen::Vector3d t;
-    cv::cv2eigen(R_cv, R);
-    cv::cv2eigen(tvec, t);
-    if (!R.allFinite() || !t.allFinite()) return false;
+    if (!frontend::pose_from_rvec_tvec(rvec, tvec, &R, &t)) return false;
     T->linear() = R;
     T->translation() = t;
     *inliers = static_cast<int>(in.size());
