@@ -1,5 +1,7 @@
 #include "app/loop_output.h"
 
+#include "estimator/sliding_window.h"
+
 namespace vins::app {
 
 LoopOutput::LoopOutput(const loop::LoopOptions& options,
@@ -21,9 +23,7 @@ void LoopOutput::add_final_poses(const std::vector<estimator::FinalPose>& poses,
       closer_.forget_image(p.image_t_ns);
       continue;
     }
-    Eigen::Isometry3d T_w_b = Eigen::Isometry3d::Identity();
-    T_w_b.linear() = p.state.q_w_b.normalized().toRotationMatrix();
-    T_w_b.translation() = p.state.p_w_b;
+    const Eigen::Isometry3d T_w_b = estimator::body_pose(p.state);
     std::vector<loop::LoopPoint> points;
     points.reserve(p.points.size());
     for (const estimator::KeyframePoint& k : p.points) points.push_back({k.id, k.p});
@@ -35,10 +35,7 @@ void LoopOutput::write_pose(const factors::NavState& state) {
   factors::NavState out = state;
   // Passed through untouched while the graph (since a reset that started it anew) has no loop.
   if (closer_.corrects()) {
-    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    T.linear() = state.q_w_b.normalized().toRotationMatrix();
-    T.translation() = state.p_w_b;
-    const Eigen::Isometry3d C = closer_.correct(T);
+    const Eigen::Isometry3d C = closer_.correct(estimator::body_pose(state));
     out.p_w_b = C.translation();
     out.q_w_b = Eigen::Quaterniond(C.rotation()).normalized();
   }

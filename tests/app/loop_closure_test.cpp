@@ -24,6 +24,7 @@
 #include "datasets/euroc_reader.h"
 #include "datasets/simulator.h"
 #include "datasets/trajectory_io.h"
+#include "estimator/sliding_window.h"
 
 namespace vins::app {
 namespace {
@@ -92,11 +93,8 @@ Eigen::Isometry3d truth_at(const std::map<std::int64_t, factors::NavState>& trut
                            std::int64_t t_ns) {
   const auto it = truth.lower_bound(t_ns - 1'000'000);
   EXPECT_TRUE(it != truth.end() && std::abs(it->first - t_ns) < 1'000'000) << t_ns;
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  if (it == truth.end()) return T;
-  T.linear() = it->second.q_w_b.toRotationMatrix();
-  T.translation() = it->second.p_w_b;
-  return T;
+  if (it == truth.end()) return Eigen::Isometry3d::Identity();
+  return estimator::body_pose(it->second);
 }
 
 /// Each loop of a summary against the truth: the largest translation error over 1 cm + 2.5 %

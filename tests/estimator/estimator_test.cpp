@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include "estimator/sliding_window.h"
 #include "factors/rotation.h"
 
 #include "synthetic_scene.h"
@@ -125,11 +126,8 @@ TEST(Estimator, MarginalizedKeyframesCarryTheirTriangulatedPoints) {
       std::set<std::uint64_t> observed;
       for (const frontend::FeatureObservation& o : scene.frames[f].features) observed.insert(o.id);
       EXPECT_GE(p.points.size(), 20u);
-      Eigen::Isometry3d T_est = Eigen::Isometry3d::Identity(), T_true = T_est;
-      T_est.linear() = p.state.q_w_b.toRotationMatrix();
-      T_est.translation() = p.state.p_w_b;
-      T_true.linear() = scene.truth[f].q_w_b.toRotationMatrix();
-      T_true.translation() = scene.truth[f].p_w_b;
+      const Eigen::Isometry3d T_est = body_pose(p.state);
+      const Eigen::Isometry3d T_true = body_pose(scene.truth[f]);
       for (const KeyframePoint& k : p.points) {
         EXPECT_EQ(observed.count(k.id), 1u) << k.id;
         const Eigen::Vector3d truth = T_true.inverse() * scene.landmarks.at(k.id / 1000);
