@@ -66,6 +66,10 @@ JsonValue LoopOutput::json() const {
   out.set("keyframes", static_cast<unsigned long long>(closer_.keyframes()));
   out.set("candidates_matched", static_cast<unsigned long long>(closer_.candidates_matched()));
   out.set("loops_accepted", static_cast<unsigned long long>(closer_.loops().size()));
+  out.set("vocabulary_words", static_cast<unsigned long long>(closer_.vocabulary_words()));
+  std::size_t joining = 0;
+  for (const loop::LoopEvent& e : closer_.loops()) joining += e.joins_segments ? 1 : 0;
+  out.set("loops_joining_segments", static_cast<unsigned long long>(joining));
   JsonValue loops = JsonValue::array();
   for (const loop::LoopEvent& e : closer_.loops()) {
     JsonValue l = JsonValue::object();
@@ -75,6 +79,7 @@ JsonValue LoopOutput::json() const {
     l.set("inliers", static_cast<unsigned long long>(e.inliers));
     l.set("correction_m", e.correction_m);
     l.set("correction_deg", e.correction_deg);
+    l.set("joins_segments", e.joins_segments);
     // [x, y, z, qx, qy, qz, qw], TUM's order.
     const Eigen::Quaterniond q(e.T_old_new.rotation());
     JsonValue pose = JsonValue::array();

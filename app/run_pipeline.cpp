@@ -891,6 +891,8 @@ void format_loop(const JsonValue& loop, std::ostream& out) {
   };
   out << "loop closure  " << count("keyframes") << " keyframes, " << count("loops_accepted")
       << " loops";
+  if (count("loops_joining_segments") > 0)
+    out << " (" << count("loops_joining_segments") << " joining segments a reset had split)";
   out.precision(4);
   for (const auto& [key, file] :
        {std::pair<const char*, const char*>{"evaluation_keyframes", "keyframes_loop.tum"},

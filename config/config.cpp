@@ -187,6 +187,9 @@ void visit_modules(KeyVisitor& v, Config& c) {
   v.integer("loop.min_inliers", l.min_inliers);
   v.number("loop.ransac_threshold_px", l.ransac_threshold_px);
   v.number("loop.min_interval_s", l.min_interval_s);
+  v.integer("loop.vocabulary_keyframes", l.vocabulary_keyframes);
+  v.number("loop.min_appearance_score", l.min_appearance_score);
+  v.integer("loop.merge_loops", l.merge_loops);
   v.integer("loop.odometry_neighbors", l.graph.odometry_neighbors);
   v.number("loop.odometry_sigma_m", l.graph.odometry_sigma_m);
   v.number("loop.odometry_sigma_rad", l.graph.odometry_sigma_rad);

@@ -22,6 +22,22 @@ constexpr double kMinRayZ = 0.1;
 constexpr float kPatchSize = 31.0f;
 /// Points projected into a candidate to tell how much of the query it sees.
 constexpr std::size_t kOverlapSamples = 32;
+/// Two gravity-aligned frames differ by a yaw and a translation: a loop to another segment
+/// that tilts one frame against the other by more than this is a wrong match [deg] (the VIO's
+/// roll and pitch are within a fraction of a degree).
+constexpr double kMaxMergeTiltDeg = 3.0;
+/// Loops to another segment agree on where it lies when they put the newer keyframe within
+/// these of each other [m], [deg].
+constexpr double kMergeAgreementM = 0.1;
+constexpr double kMergeAgreementDeg = 2.0;
+/// The vocabulary is trained at vocabulary_keyframes keyframes with descriptors and again each
+/// time that count doubles, up to this many (its words then cover the places seen since), on
+/// at most kTrainingDescriptors of their descriptors spread evenly over the run (a training
+/// takes about 60 ms).
+constexpr int kLastTrainingKeyframes = 6400;
+constexpr int kTrainingDescriptors = 20000;
+/// Merge hypotheses kept while they wait for agreeing loops (the oldest go first).
+constexpr std::size_t kMaxHypotheses = 20;
 
 Eigen::Vector3d optical_axis(const Eigen::Isometry3d& T_w_b, const Eigen::Isometry3d& T_b_c) {
   return T_w_b.rotation() * T_b_c.rotation() * Eigen::Vector3d::UnitZ();
@@ -89,9 +105,10 @@ std::vector<int> LoopCloser::candidates(const Keyframe& query,
   // two keyframes are, the more their loop errs (figure8: 0.2-0.5 cm at under 0.1 m, 0.6-1.5
   // cm at 0.2-0.8 m, 6 cm at 1.8 m).
   std::vector<std::pair<double, int>> ranked;  // (distance, keyframe)
-  for (std::size_t k = 0; k < keyframes_in_segment_.size(); ++k) {
-    const Keyframe& kf = keyframes_in_segment_[k];
+  for (std::size_t k = 0; k < keyframes_.size(); ++k) {
+    const Keyframe& kf = keyframes_[k];
     if (kf.t_ns > query.t_ns - gap_ns || kf.descriptors.empty()) continue;
+    if (!graph_.connected(kf.node, query.node)) continue;
     const Eigen::Isometry3d C_k = graph_.corrected(kf.node);
     const double d = (C_k.translation() - C_q.translation()).norm();
     if (d > options_.search_radius_m) continue;
@@ -125,21 +142,23 @@ std::vector<int> LoopCloser::candidates(const Keyframe& query,
 std::vector<std::pair<int, int>> LoopCloser::guided_matches(const std::vector<Eigen::Vector3d>& p_c,
                                                             const cv::Mat& query_descriptors,
                                                             const Keyframe& old,
-                                                            const Eigen::Isometry3d& T_cold_cnew,
+                                                            const Eigen::Isometry3d* T_cold_cnew,
                                                             double radius, bool ratio) const {
   // The best query point per old corner: a corner matched twice keeps its closer match.
   std::map<int, std::pair<int, int>> by_corner;  // corner -> (distance, point)
   const double r2 = radius * radius;
   for (std::size_t i = 0; i < p_c.size(); ++i) {
-    const Eigen::Vector3d p = T_cold_cnew * p_c[i];
-    if (p.z() < kMinRayZ * p.norm()) continue;
-    const Eigen::Vector2d xy = p.head<2>() / p.z();
+    Eigen::Vector2d xy = Eigen::Vector2d::Zero();
+    if (T_cold_cnew) {
+      const Eigen::Vector3d p = *T_cold_cnew * p_c[i];
+      if (p.z() < kMinRayZ * p.norm()) continue;
+      xy = p.head<2>() / p.z();
+    }
+    const unsigned char* q = query_descriptors.ptr<unsigned char>(static_cast<int>(i));
     int best = -1, best_d = 257, second_d = 257;
     for (std::size_t c = 0; c < old.xy.size(); ++c) {
-      if ((old.xy[c] - xy).squaredNorm() > r2) continue;
-      const int d =
-          static_cast<int>(cv::norm(query_descriptors.row(static_cast<int>(i)),
-                                    old.descriptors.row(static_cast<int>(c)), cv::NORM_HAMMING));
+      if (T_cold_cnew && (old.xy[c] - xy).squaredNorm() > r2) continue;
+      const int d = hamming256(q, old.descriptors.ptr<unsigned char>(static_cast<int>(c)));
       if (d < best_d) {
         second_d = best_d;
         best_d = d;
@@ -161,15 +180,17 @@ std::vector<std::pair<int, int>> LoopCloser::guided_matches(const std::vector<Ei
 
 std::optional<LoopCloser::Match> LoopCloser::match(const Keyframe& query,
                                                    const std::vector<Eigen::Vector3d>& p_c,
-                                                   const cv::Mat& query_descriptors,
-                                                   int candidate) const {
-  const Keyframe& old = keyframes_in_segment_[static_cast<std::size_t>(candidate)];
+                                                   const cv::Mat& query_descriptors, int candidate,
+                                                   bool guided) const {
+  const Keyframe& old = keyframes_[static_cast<std::size_t>(candidate)];
   const double f = camera_->focal_length();
-  // Where the graph has the two cameras now: the prior of the search.
+  // Where the graph has the two cameras now: the prior of the search (none for another
+  // component, whose frame is not the query's).
   const Eigen::Isometry3d T_cold_cnew_prior = (graph_.corrected(old.node) * old.T_b_c).inverse() *
                                               graph_.corrected(query.node) * query.T_b_c;
-  const std::vector<std::pair<int, int>> first = guided_matches(
-      p_c, query_descriptors, old, T_cold_cnew_prior, options_.match_radius_px / f, true);
+  const std::vector<std::pair<int, int>> first =
+      guided_matches(p_c, query_descriptors, old, guided ? &T_cold_cnew_prior : nullptr,
+                     options_.match_radius_px / f, true);
   if (static_cast<int>(first.size()) < options_.min_inliers) return std::nullopt;
 
   const auto solve = [&](const std::vector<std::pair<int, int>>& pairs, bool ransac,
@@ -223,7 +244,7 @@ std::optional<LoopCloser::Match> LoopCloser::match(const Keyframe& query,
   if (!solve(first, true, &T_cold_cnew, &inliers)) return std::nullopt;
   // Matched again around the PnP pose's projections: the corners the prior's radius confused.
   const std::vector<std::pair<int, int>> second = guided_matches(
-      p_c, query_descriptors, old, T_cold_cnew, 2.0 * options_.ransac_threshold_px / f, false);
+      p_c, query_descriptors, old, &T_cold_cnew, 2.0 * options_.ransac_threshold_px / f, false);
   if (!solve(second, false, &T_cold_cnew, &inliers)) return std::nullopt;
   Match out;
   out.keyframe = candidate;
@@ -233,18 +254,144 @@ std::optional<LoopCloser::Match> LoopCloser::match(const Keyframe& query,
   return out;
 }
 
-std::optional<LoopEvent> LoopCloser::add_keyframe(std::int64_t image_t_ns, std::int64_t t_ns,
-                                                  const Eigen::Isometry3d& T_w_b,
-                                                  const std::vector<LoopPoint>& points,
-                                                  const Eigen::Isometry3d& T_b_c) {
-  ++keyframes_;
+std::vector<int> LoopCloser::appearance_candidates(const Keyframe& query) const {
+  if (query.bow_entry < 0 || keyframes_.size() < 2) return {};
+  const BowVector& q = bow_.entry(query.bow_entry);
+  // DBoW2's normalization: against the score of the keyframe just before, which saw nearly
+  // the same place (a texture-poor image scores low against everything).
+  const Keyframe& previous = keyframes_[keyframes_.size() - 2];
+  if (previous.bow_entry < 0 || !graph_.connected(previous.node, query.node)) return {};
+  const double reference = Vocabulary::score(q, bow_.entry(previous.bow_entry));
+  if (reference <= 0.0) return {};
+  // No time gap here: the odometry does not tie another component's keyframes to the query.
+  std::vector<std::pair<double, int>> ranked;  // (-score, keyframe)
+  for (const auto& [entry, score] : bow_.scores(q)) {
+    const int k = bow_keyframe_[static_cast<std::size_t>(entry)];
+    const Keyframe& kf = keyframes_[static_cast<std::size_t>(k)];
+    if (graph_.connected(kf.node, query.node)) continue;
+    if (score < options_.min_appearance_score * reference) continue;
+    ranked.emplace_back(-score, k);
+  }
+  std::sort(ranked.begin(), ranked.end());
+  std::vector<int> out;
+  for (const auto& r : ranked) {
+    if (static_cast<int>(out.size()) == options_.max_candidates) break;
+    out.push_back(r.second);
+  }
+  return out;
+}
+
+void LoopCloser::index_appearance() {
+  Keyframe& kf = keyframes_.back();
+  if (kf.descriptors.empty() || options_.vocabulary_keyframes == 0) return;
+  ++described_;
+  const bool retrain = described_ == options_.vocabulary_keyframes ||
+                       (vocabulary_ && described_ <= kLastTrainingKeyframes &&
+                        described_ % options_.vocabulary_keyframes == 0 &&
+                        ((described_ / options_.vocabulary_keyframes) &
+                         (described_ / options_.vocabulary_keyframes - 1)) == 0);
+  if (!retrain) {
+    if (vocabulary_) {
+      kf.bow_entry = bow_.add(vocabulary_->transform(kf.descriptors));
+      bow_keyframe_.push_back(static_cast<int>(keyframes_.size()) - 1);
+    }
+    return;
+  }
+  // Trained on every step-th descriptor of every keyframe so far, then every keyframe's vector
+  // again in the new words.
+  std::vector<std::size_t> described;
+  int total = 0;
+  for (std::size_t k = 0; k < keyframes_.size(); ++k) {
+    if (keyframes_[k].descriptors.empty()) continue;
+    described.push_back(k);
+    total += keyframes_[k].descriptors.rows;
+  }
+  const int step = (total + kTrainingDescriptors - 1) / kTrainingDescriptors;
+  std::vector<cv::Mat> training;
+  for (const std::size_t k : described) {
+    cv::Mat rows;
+    for (int r = 0; r < keyframes_[k].descriptors.rows; r += step)
+      rows.push_back(keyframes_[k].descriptors.row(r));
+    training.push_back(rows);
+  }
+  vocabulary_ = Vocabulary::train(training, VocabularyOptions{});
+  bow_ = BowDatabase();
+  bow_keyframe_.clear();
+  for (const std::size_t k : described) {
+    keyframes_[k].bow_entry = bow_.add(vocabulary_->transform(keyframes_[k].descriptors));
+    bow_keyframe_.push_back(static_cast<int>(k));
+  }
+}
+
+std::vector<LoopEvent> LoopCloser::propose_merge(const Match& m, LoopEvent event) {
+  const Keyframe& query = keyframes_.back();
+  const Keyframe& old = keyframes_[static_cast<std::size_t>(m.keyframe)];
+  const Eigen::Isometry3d C_q = graph_.corrected(query.node);
+  const Eigen::Isometry3d T_wold_wnew = graph_.corrected(old.node) * m.T_old_new * C_q.inverse();
+  // Both frames are gravity-aligned: their offset must be a yaw.
+  const double tilt_deg =
+      std::acos(std::clamp(T_wold_wnew.linear()(2, 2), -1.0, 1.0)) * factors::kRadToDeg;
+  if (tilt_deg > kMaxMergeTiltDeg) return {};
+
+  MergeHypothesis h;
+  h.old_node = old.node;
+  h.new_node = query.node;
+  h.T_old_new = m.T_old_new;
+  h.T_wold_wnew = T_wold_wnew;
+  h.event = event;
+  // The earlier hypotheses between the same two components that place this keyframe where
+  // this loop does.
+  std::vector<std::size_t> agreeing;
+  for (std::size_t k = 0; k < hypotheses_.size(); ++k) {
+    const MergeHypothesis& other = hypotheses_[k];
+    if (!graph_.connected(other.old_node, old.node) ||
+        !graph_.connected(other.new_node, query.node))
+      continue;
+    const Eigen::Isometry3d a = other.T_wold_wnew * C_q;
+    const Eigen::Isometry3d b = T_wold_wnew * C_q;
+    if ((a.translation() - b.translation()).norm() > kMergeAgreementM ||
+        factors::rotation_angle_deg(a.rotation(), b.rotation()) > kMergeAgreementDeg)
+      continue;
+    agreeing.push_back(k);
+  }
+  if (static_cast<int>(agreeing.size()) + 1 < options_.merge_loops) {
+    hypotheses_.push_back(h);
+    if (hypotheses_.size() > kMaxHypotheses) hypotheses_.erase(hypotheses_.begin());
+    return {};
+  }
+  std::vector<LoopEvent> added;
+  for (const std::size_t k : agreeing) {
+    graph_.add_loop(hypotheses_[k].old_node, hypotheses_[k].new_node, hypotheses_[k].T_old_new);
+    added.push_back(hypotheses_[k].event);
+  }
+  graph_.add_loop(h.old_node, h.new_node, h.T_old_new);
+  added.push_back(h.event);
+  // The hypotheses between the two components now joined are spent.
+  hypotheses_.erase(std::remove_if(hypotheses_.begin(), hypotheses_.end(),
+                                   [&](const MergeHypothesis& other) {
+                                     return graph_.connected(other.old_node, other.new_node);
+                                   }),
+                    hypotheses_.end());
+  return added;
+}
+
+std::vector<LoopEvent> LoopCloser::add_keyframe(std::int64_t image_t_ns, std::int64_t t_ns,
+                                                const Eigen::Isometry3d& T_w_b,
+                                                const std::vector<LoopPoint>& points,
+                                                const Eigen::Isometry3d& T_b_c) {
   Keyframe kf;
   kf.t_ns = t_ns;
-  kf.node = graph_.add_node(T_w_b, bridge_next_ && graph_.size() > 0);
+  const NodeLink link = segment_next_  ? NodeLink::kNewSegment
+                        : bridge_next_ ? NodeLink::kGap
+                                       : NodeLink::kOdometry;
+  kf.node = graph_.add_node(T_w_b, link);
   bridge_next_ = false;
+  segment_next_ = false;
   kf.T_b_c = T_b_c;
+  keyframes_.push_back(std::move(kf));
+  Keyframe& query = keyframes_.back();
 
-  std::optional<Match> best;
+  std::optional<Match> best, best_other;
   const auto image = images_.find(image_t_ns);
   if (image != images_.end()) {
     // The query: the keyframe's triangulated points in its camera, described at their pixels.
@@ -268,43 +415,62 @@ std::optional<LoopEvent> LoopCloser::add_keyframe(std::int64_t image_t_ns, std::
     std::vector<Eigen::Vector3d> p_c;
     for (const cv::KeyPoint& k : keypoints)
       p_c.push_back(p_c_all[static_cast<std::size_t>(k.class_id)]);
+    describe_corners(image->second, &query);
+    index_appearance();
+    images_.erase(images_.begin(), std::next(image));
 
     const bool resting = !loops_.empty() && static_cast<double>(t_ns - loops_.back().t_ns) * 1e-9 <
                                                 options_.min_interval_s;
     if (!resting && static_cast<int>(p_c.size()) >= options_.min_inliers) {
-      for (const int c : candidates(kf, p_c)) {
+      for (const int c : candidates(query, p_c)) {
         ++candidates_matched_;
-        const std::optional<Match> m = match(kf, p_c, query_descriptors, c);
+        const std::optional<Match> m = match(query, p_c, query_descriptors, c, true);
         if (m && (!best || m->inliers > best->inliers)) best = m;
       }
+      for (const int c : appearance_candidates(query)) {
+        ++candidates_matched_;
+        const std::optional<Match> m = match(query, p_c, query_descriptors, c, false);
+        if (m && (!best_other || m->inliers > best_other->inliers)) best_other = m;
+      }
     }
-    describe_corners(image->second, &kf);
-    images_.erase(images_.begin(), std::next(image));
   }
-  keyframes_in_segment_.push_back(std::move(kf));
-  if (!best) return std::nullopt;
+  if (!best && !best_other) return {};
 
-  const Keyframe& query = keyframes_in_segment_.back();
-  const Keyframe& old = keyframes_in_segment_[static_cast<std::size_t>(best->keyframe)];
-  // How far the loop would move the keyframe from where the graph has it now.
-  const Eigen::Isometry3d C_q = graph_.corrected(query.node);
-  const Eigen::Isometry3d C_loop = graph_.corrected(old.node) * best->T_old_new;
-  LoopEvent event;
-  event.t_ns = query.t_ns;
-  event.old_t_ns = old.t_ns;
-  event.matches = best->matches;
-  event.inliers = best->inliers;
-  event.correction_m = (C_loop.translation() - C_q.translation()).norm();
-  event.correction_deg = factors::rotation_angle_deg(C_loop.rotation(), C_q.rotation());
-  event.T_old_new = best->T_old_new;
-  // A match that would move the keyframe beyond the search region is a wrong place.
-  if (event.correction_m > options_.search_radius_m ||
-      event.correction_deg > options_.max_view_angle_deg)
-    return std::nullopt;
-  graph_.add_loop(old.node, query.node, best->T_old_new);
+  const auto event_of = [&](const Match& m) {
+    const Keyframe& old = keyframes_[static_cast<std::size_t>(m.keyframe)];
+    // How far the loop would move the keyframe from where the graph has it now.
+    const Eigen::Isometry3d C_q = graph_.corrected(query.node);
+    const Eigen::Isometry3d C_loop = graph_.corrected(old.node) * m.T_old_new;
+    LoopEvent event;
+    event.t_ns = query.t_ns;
+    event.old_t_ns = old.t_ns;
+    event.matches = m.matches;
+    event.inliers = m.inliers;
+    event.correction_m = (C_loop.translation() - C_q.translation()).norm();
+    event.correction_deg = factors::rotation_angle_deg(C_loop.rotation(), C_q.rotation());
+    event.T_old_new = m.T_old_new;
+    event.joins_segments = !graph_.connected(old.node, query.node);
+    return event;
+  };
+  std::vector<LoopEvent> added;
+  if (best) {
+    const LoopEvent event = event_of(*best);
+    // A match that would move the keyframe beyond the search region is a wrong place.
+    if (event.correction_m <= options_.search_radius_m &&
+        event.correction_deg <= options_.max_view_angle_deg) {
+      graph_.add_loop(keyframes_[static_cast<std::size_t>(best->keyframe)].node, query.node,
+                      best->T_old_new);
+      added.push_back(event);
+    }
+  }
+  if (best_other) {
+    const std::vector<LoopEvent> merged = propose_merge(*best_other, event_of(*best_other));
+    added.insert(added.end(), merged.begin(), merged.end());
+  }
+  if (added.empty()) return {};
   graph_.optimize();
-  loops_.push_back(event);
-  return event;
+  loops_.insert(loops_.end(), added.begin(), added.end());
+  return added;
 }
 
 Eigen::Isometry3d LoopCloser::correct(const Eigen::Isometry3d& T_w_b) const {
@@ -312,18 +478,10 @@ Eigen::Isometry3d LoopCloser::correct(const Eigen::Isometry3d& T_w_b) const {
   return graph_.drift(graph_.size() - 1) * T_w_b;
 }
 
-void LoopCloser::new_segment() {
-  for (const Keyframe& kf : keyframes_in_segment_)
-    earlier_segments_.push_back({kf.t_ns, graph_.corrected(kf.node)});
-  keyframes_in_segment_.clear();
-  graph_ = PoseGraph(options_.graph);
-  bridge_next_ = false;
-}
-
 std::vector<CorrectedKeyframe> LoopCloser::corrected_keyframes() const {
-  std::vector<CorrectedKeyframe> out = earlier_segments_;
-  for (const Keyframe& kf : keyframes_in_segment_)
-    out.push_back({kf.t_ns, graph_.corrected(kf.node)});
+  std::vector<CorrectedKeyframe> out;
+  out.reserve(keyframes_.size());
+  for (const Keyframe& kf : keyframes_) out.push_back({kf.t_ns, graph_.corrected(kf.node)});
   return out;
 }
 

@@ -1,8 +1,11 @@
 // Loop closure: keyframes the sliding window is done with are kept with their image's
 // descriptors; each new one is matched against the old keyframes near it (a geometric search
 // around its corrected position, then ORB descriptors and PnP RANSAC on its triangulated
-// points), and an accepted match becomes a loop edge of the 4-DOF pose graph. The graph's
-// correction at its newest keyframe moves every newer odometry pose (trajectory_loop.tum).
+// points), and an accepted match becomes a loop edge of the 4-DOF pose graph. The keyframes of
+// an older segment (before a reset the odometry did not bridge) are found by appearance (a bag
+// of words) and matched without a pose prior; loops that agree on where that segment lies join
+// the two. The graph's correction at its newest keyframe moves every newer odometry pose
+// (trajectory_loop.tum).
 #pragma once
 
 #include <cstdint>
@@ -20,6 +23,7 @@
 #include "frontend/frame_features.h"
 #include "loop/loop_options.h"
 #include "loop/pose_graph.h"
+#include "loop/vocabulary.h"
 
 namespace vins::loop {
 
@@ -40,6 +44,9 @@ struct LoopEvent {
   double correction_deg = 0.0;
   /// The measured pose of the newer keyframe's body in the old one's.
   Eigen::Isometry3d T_old_new = Eigen::Isometry3d::Identity();
+  /// Found by appearance in an older segment; the loop joined the two segments (correction_*
+  /// is then how far the newer segment's frame moved).
+  bool joins_segments = false;
 };
 
 /// A keyframe's corrected pose (after the latest optimization).
@@ -64,33 +71,39 @@ class LoopCloser {
   /// A keyframe the window is done with: its image stamp, row stamp, odometry pose (body in
   /// world), its points and the camera extrinsic. It becomes a node of the graph; a loop to an
   /// old keyframe is searched for it, and when accepted the graph is optimized. Returns the
-  /// loop, if one was accepted.
-  std::optional<LoopEvent> add_keyframe(std::int64_t image_t_ns, std::int64_t t_ns,
-                                        const Eigen::Isometry3d& T_w_b,
-                                        const std::vector<LoopPoint>& points,
-                                        const Eigen::Isometry3d& T_b_c);
+  /// loops accepted (one per keyframe at most, or the loops that join two segments).
+  std::vector<LoopEvent> add_keyframe(std::int64_t image_t_ns, std::int64_t t_ns,
+                                      const Eigen::Isometry3d& T_w_b,
+                                      const std::vector<LoopPoint>& points,
+                                      const Eigen::Isometry3d& T_b_c);
 
   /// An odometry pose newer than the newest keyframe, corrected by the graph (unchanged, bit
   /// for bit, while corrects() is false).
   Eigen::Isometry3d correct(const Eigen::Isometry3d& T_w_b) const;
 
-  /// The graph holds a loop: correct() moves poses.
-  bool corrects() const { return graph_.num_loops() > 0; }
+  /// The newest keyframe's part of the graph holds a loop: correct() moves poses.
+  bool corrects() const { return graph_.size() > 0 && graph_.has_loop(graph_.size() - 1); }
 
   /// The odometry carried the pose across a gap (a reset whose poses continue the old ones):
   /// the next keyframe is tied to the one before by the graph's gap sigmas only.
   void bridge() { bridge_next_ = true; }
 
-  /// The odometry's frame changed (a reset whose poses do not continue the old ones): the
-  /// keyframes so far are no longer comparable with the next ones and are forgotten (their
-  /// corrected poses stay in corrected_keyframes()).
-  void new_segment();
+  /// The odometry's frame changed (a reset whose poses do not continue the old ones): the next
+  /// keyframe starts a new segment of the graph, whose poses are not comparable with the older
+  /// ones until loops found by appearance join them.
+  void new_segment() {
+    segment_next_ = true;
+    bridge_next_ = false;
+  }
 
   const std::vector<LoopEvent>& loops() const { return loops_; }
-  int keyframes() const { return keyframes_; }
+  int keyframes() const { return static_cast<int>(keyframes_.size()); }
   int candidates_matched() const { return candidates_matched_; }
+  /// Words of the bag-of-words vocabulary (0 until it is trained).
+  int vocabulary_words() const { return vocabulary_ ? vocabulary_->words() : 0; }
 
-  /// Every keyframe's corrected pose, in time order (earlier segments as they ended).
+  /// Every keyframe's corrected pose, in time order (segments not joined to the first one in
+  /// their own frames).
   std::vector<CorrectedKeyframe> corrected_keyframes() const;
 
   static constexpr std::size_t kMaxImages = 200;
@@ -106,6 +119,7 @@ class LoopCloser {
     Eigen::Isometry3d T_b_c = Eigen::Isometry3d::Identity();
     cv::Mat descriptors;              ///< one row per corner (empty: no image was kept)
     std::vector<Eigen::Vector2d> xy;  ///< the corners on the normalized plane
+    int bow_entry = -1;               ///< its entry in bow_ (-1: none)
   };
   struct Match {
     int keyframe = -1;
@@ -114,34 +128,56 @@ class LoopCloser {
     Eigen::Isometry3d T_old_new = Eigen::Isometry3d::Identity();
   };
 
-  /// The old keyframes to match the query's points p_c (its camera) against (indices into
-  /// keyframes_in_segment_), best first.
+  /// A loop found by appearance, waiting for merge_loops - 1 more that agree with it.
+  struct MergeHypothesis {
+    int old_node = 0, new_node = 0;
+    Eigen::Isometry3d T_old_new = Eigen::Isometry3d::Identity();
+    Eigen::Isometry3d T_wold_wnew = Eigen::Isometry3d::Identity();  ///< the frames' offset
+    LoopEvent event;
+  };
+
+  /// The old keyframes of the query's component to match the query's points p_c (its camera)
+  /// against (indices into keyframes_), best first.
   std::vector<int> candidates(const Keyframe& query, const std::vector<Eigen::Vector3d>& p_c) const;
-  /// Descriptor matches and PnP of the query's points against a candidate's corners.
+  /// The keyframes of other components whose appearance is like the query's, best first.
+  std::vector<int> appearance_candidates(const Keyframe& query) const;
+  /// Descriptor matches and PnP of the query's points against a candidate's corners: guided by
+  /// the graph's poses, or among all corners (a candidate of another component).
   std::optional<Match> match(const Keyframe& query, const std::vector<Eigen::Vector3d>& p_c,
-                             const cv::Mat& query_descriptors, int candidate) const;
+                             const cv::Mat& query_descriptors, int candidate, bool guided) const;
   /// (point, corner) pairs: each query point p_c (new camera) projected by T_cold_cnew into the
   /// old keyframe, matched to the corner of least Hamming distance within radius (normalized
-  /// units), with the ratio test when asked; one point per corner.
+  /// units), or among all corners without T_cold_cnew; with the ratio test when asked; one
+  /// point per corner.
   std::vector<std::pair<int, int>> guided_matches(const std::vector<Eigen::Vector3d>& p_c,
                                                   const cv::Mat& query_descriptors,
                                                   const Keyframe& old,
-                                                  const Eigen::Isometry3d& T_cold_cnew,
+                                                  const Eigen::Isometry3d* T_cold_cnew,
                                                   double radius, bool ratio) const;
   /// Corners and descriptors of a keyframe's image (for its role as a candidate).
   void describe_corners(const Image& image, Keyframe* kf) const;
+  /// Gives the newest keyframe its bag-of-words entry, training the vocabulary first once
+  /// vocabulary_keyframes keyframes have descriptors.
+  void index_appearance();
+  /// A loop to another component: kept as a hypothesis, or (with merge_loops - 1 agreeing ones
+  /// before it) added to the graph, joining the two. Returns the loops added.
+  std::vector<LoopEvent> propose_merge(const Match& m, LoopEvent event);
 
   LoopOptions options_;
   std::shared_ptr<const frontend::CameraModel> camera_;
   cv::Ptr<cv::ORB> orb_;
   std::map<std::int64_t, Image> images_;
   PoseGraph graph_;
-  std::vector<Keyframe> keyframes_in_segment_;
-  std::vector<CorrectedKeyframe> earlier_segments_;
+  std::vector<Keyframe> keyframes_;
+  std::optional<Vocabulary> vocabulary_;
+  BowDatabase bow_;
+  std::vector<int> bow_keyframe_;  ///< per bow_ entry: its keyframe
+  std::vector<MergeHypothesis> hypotheses_;
   std::vector<LoopEvent> loops_;
-  int keyframes_ = 0;
+  int described_ = 0;  ///< keyframes with descriptors
   int candidates_matched_ = 0;
   bool bridge_next_ = false;
+  bool segment_next_ = false;
 };
 
 }  // namespace vins::loop

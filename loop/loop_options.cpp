@@ -20,6 +20,11 @@ std::vector<std::string> LoopOptions::validate() const {
     e.push_back("ransac_threshold_px must be in (0, 50] px");
   if (!(min_interval_s >= 0.0 && min_interval_s <= 3600.0))
     e.push_back("min_interval_s must be in [0, 3600] s");
+  if (vocabulary_keyframes != 0 && (vocabulary_keyframes < 5 || vocabulary_keyframes > 10000))
+    e.push_back("vocabulary_keyframes must be 0 or in [5, 10000]");
+  if (!(min_appearance_score > 0.0 && min_appearance_score <= 1.0))
+    e.push_back("min_appearance_score must be in (0, 1]");
+  if (merge_loops < 1 || merge_loops > 10) e.push_back("merge_loops must be in [1, 10]");
   if (graph.odometry_neighbors < 1 || graph.odometry_neighbors > 20)
     e.push_back("odometry_neighbors must be in [1, 20]");
   if (!(graph.odometry_sigma_m > 0.0 && graph.odometry_sigma_m <= 10.0))

@@ -32,6 +32,15 @@ struct LoopOptions {
   /// After an accepted loop, the keyframes of this much more data are not searched [s]: one
   /// loop per revisit second is enough to pull the graph, and each loop costs a graph solve.
   double min_interval_s = 1.0;
+  /// Place recognition by appearance, for keyframes the graph's poses cannot place (those of
+  /// an older segment, after a reset the odometry did not bridge): a bag of words trained on
+  /// the first this many keyframes with descriptors (0: no appearance search).
+  int vocabulary_keyframes = 50;
+  /// An old keyframe is an appearance candidate when its score against the new one is at
+  /// least this share of the new one's score against the keyframe before it.
+  double min_appearance_score = 0.3;
+  /// Loops that must agree on where an older segment lies before the two are joined.
+  int merge_loops = 2;
   PoseGraphOptions graph;
 
   /// "key must ..." per invalid value (keys relative to `loop.`).

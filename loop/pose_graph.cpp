@@ -84,22 +84,33 @@ bool all_finite(const std::vector<Edge>& edges) {
 
 PoseGraph::PoseGraph(const PoseGraphOptions& options) : options_(options) {}
 
-int PoseGraph::add_node(const Eigen::Isometry3d& T_w_b_odometry, bool after_gap) {
+int PoseGraph::add_node(const Eigen::Isometry3d& T_w_b_odometry, NodeLink link) {
   const int k = size();
-  if (after_gap) bridge_from_ = k;
+  const bool new_segment = k == 0 || link == NodeLink::kNewSegment;
+  const bool after_gap = !new_segment && link == NodeLink::kGap;
+  if (new_segment || after_gap) chain_from_ = k;
   const Eigen::Isometry3d start =
-      k == 0 ? T_w_b_odometry : Eigen::Isometry3d(drift(k - 1) * T_w_b_odometry);
+      new_segment ? T_w_b_odometry : Eigen::Isometry3d(drift(k - 1) * T_w_b_odometry);
 
   Node node;
   node.odometry = T_w_b_odometry;
   factors::pitch_roll_of(T_w_b_odometry.linear(), &node.pitch, &node.roll);
   for (int a = 0; a < 3; ++a) node.p[a] = start.translation()[a];
   node.yaw = factors::yaw_of(start.linear());
+  if (new_segment) {
+    node.segment = static_cast<int>(segment_start_.size());
+    segment_start_.push_back(k);
+    segment_parent_.push_back(node.segment);
+    component_loops_.push_back(false);
+  } else {
+    node.segment = nodes_.back().segment;
+  }
   nodes_.push_back(node);
+  if (new_segment) return k;
 
   const Eigen::Matrix3d R_j = T_w_b_odometry.linear();
   // Across a gap one loose edge; otherwise edges to the neighbours since the last gap.
-  const int first = after_gap ? k - 1 : std::max(bridge_from_, k - options_.odometry_neighbors);
+  const int first = after_gap ? k - 1 : std::max(chain_from_, k - options_.odometry_neighbors);
   for (int i = std::max(0, first); i < k; ++i) {
     const Eigen::Isometry3d& T_i = nodes_[i].odometry;
     Edge edge;
@@ -111,6 +122,28 @@ int PoseGraph::add_node(const Eigen::Isometry3d& T_w_b_odometry, bool after_gap)
     odometry_edges_.push_back(edge);
   }
   return k;
+}
+
+int PoseGraph::component(int segment) const {
+  while (segment_parent_[static_cast<std::size_t>(segment)] != segment)
+    segment = segment_parent_[static_cast<std::size_t>(segment)];
+  return segment;
+}
+
+bool PoseGraph::connected(int a, int b) const {
+  return component(segment(a)) == component(segment(b));
+}
+
+bool PoseGraph::has_loop(int k) const {
+  return component_loops_[static_cast<std::size_t>(component(segment(k)))];
+}
+
+int PoseGraph::oldest_node(int k) const {
+  const int c = component(segment(k));
+  int oldest = k;
+  for (std::size_t s = 0; s < segment_start_.size(); ++s)
+    if (component(static_cast<int>(s)) == c) oldest = std::min(oldest, segment_start_[s]);
+  return oldest;
 }
 
 void PoseGraph::add_loop(int i, int j, const Eigen::Isometry3d& T_i_j) {
@@ -126,6 +159,36 @@ void PoseGraph::add_loop(int i, int j, const Eigen::Isometry3d& T_i_j) {
   edge.t_ij = T_i_j.translation();
   edge.yaw_ij = wrap_angle(factors::yaw_of(R_i * T_i_j.linear()) - factors::yaw_of(R_i));
   loops_.push_back(edge);
+
+  const int ci = component(nodes_[i].segment);
+  const int cj = component(nodes_[j].segment);
+  if (ci != cj) {
+    // The move D (a yaw psi about z, then a translation) that puts node j where the edge has it
+    // from node i: yaw_j + psi = yaw_i + yaw_ij, p_j moved = p_i + R_i t_ij.
+    const Node& a = nodes_[i];
+    const Node& b = nodes_[j];
+    const double psi = wrap_angle(a.yaw + edge.yaw_ij - b.yaw);
+    const Eigen::Vector3d p_j_loop = corrected(i) * edge.t_ij;
+    Eigen::Matrix3d Rz = factors::yaw_pitch_roll(psi, 0.0, 0.0);
+    Eigen::Vector3d t = p_j_loop - Rz * Eigen::Vector3d(b.p[0], b.p[1], b.p[2]);
+    // The newer component moves into the older one's frame: D, or D^-1 applied to i's side.
+    int moved = cj;
+    if (oldest_node(j) < oldest_node(i)) {
+      moved = ci;
+      Rz.transposeInPlace();
+      t = -Rz * t;
+    }
+    const double moved_yaw = moved == cj ? psi : -psi;
+    for (Node& n : nodes_) {
+      if (component(n.segment) != moved) continue;
+      const Eigen::Vector3d p = Rz * Eigen::Vector3d(n.p[0], n.p[1], n.p[2]) + t;
+      for (int q = 0; q < 3; ++q) n.p[q] = p[q];
+      n.yaw = wrap_angle(n.yaw + moved_yaw);
+    }
+    const int kept = moved == cj ? ci : cj;
+    segment_parent_[static_cast<std::size_t>(moved)] = kept;
+  }
+  component_loops_[static_cast<std::size_t>(component(nodes_[i].segment))] = true;
 }
 
 bool PoseGraph::optimize() {
@@ -157,10 +220,14 @@ bool PoseGraph::optimize() {
              new ceres::HuberLoss(options_.loop_huber));
   }
   if (problem.NumResidualBlocks() == 0) return true;
-  // Node 0 is in the problem unless it has no edge at all (odometry_neighbors < 1, no loop).
-  if (problem.HasParameterBlock(nodes_[0].p)) {
-    problem.SetParameterBlockConstant(nodes_[0].p);
-    problem.SetParameterBlockConstant(&nodes_[0].yaw);
+  // The oldest node of each component holds its frame (a node without any edge, a segment of
+  // one keyframe, is not in the problem).
+  for (std::size_t s = 0; s < segment_start_.size(); ++s) {
+    if (component(static_cast<int>(s)) != static_cast<int>(s)) continue;
+    Node& held = nodes_[static_cast<std::size_t>(oldest_node(segment_start_[s]))];
+    if (!problem.HasParameterBlock(held.p)) continue;
+    problem.SetParameterBlockConstant(held.p);
+    problem.SetParameterBlockConstant(&held.yaw);
   }
 
   std::vector<Node> before = nodes_;

@@ -36,29 +36,50 @@ struct PoseGraphOptions {
   int max_iterations = 50;  ///< solver iterations per optimize()
 };
 
-/// Keyframe poses (body in world) linked by odometry and loop edges.
+/// How a new node follows the one before it.
+enum class NodeLink {
+  kOdometry,  ///< the same odometry: edges to the odometry_neighbors nodes before it
+  kGap,       ///< the odometry carried the pose across a gap (the IMU alone, over a reset)
+  /// The odometry started a new frame (a reset it did not bridge): no edge. The node starts a
+  /// new segment, a graph of its own until a loop ties it to an older segment.
+  kNewSegment,
+};
+
+/// Keyframe poses (body in world) linked by odometry and loop edges, in segments (a new one at
+/// each kNewSegment node). Segments tied by a loop form a component; each component holds its
+/// oldest node fixed.
 class PoseGraph {
  public:
   explicit PoseGraph(const PoseGraphOptions& options = {});
 
-  /// Appends a keyframe with its odometry pose T_w_b; adds odometry edges to the
-  /// options.odometry_neighbors nodes before it (not before a gap). after_gap: the odometry
-  /// carried the pose from the node before across a gap (the IMU alone, over a reset): one edge
-  /// to that node, with the gap sigmas. Its corrected pose starts as the odometry pose moved by
-  /// the newest node's drift (drift(size() - 1) before the call). Returns its index.
-  int add_node(const Eigen::Isometry3d& T_w_b_odometry, bool after_gap = false);
+  /// Appends a keyframe with its odometry pose T_w_b. kOdometry: odometry edges to the
+  /// options.odometry_neighbors nodes before it (not before a gap or a segment's start). kGap:
+  /// one edge to the node before, with the gap sigmas. kNewSegment (or the first node): none.
+  /// Its corrected pose starts as the odometry pose moved by the node before's drift (its
+  /// odometry pose in a new segment). Returns its index.
+  int add_node(const Eigen::Isometry3d& T_w_b_odometry, NodeLink link = NodeLink::kOdometry);
 
   /// Adds a loop edge: T_i_j is the measured pose of node j in the body frame of node i
-  /// (i < j, both existing). Throws std::out_of_range otherwise.
+  /// (i < j, both existing). Throws std::out_of_range otherwise. When i and j are in different
+  /// components, the two become one: the newer component (the one whose oldest node is newer)
+  /// is moved by a yaw and a translation to put node j where the loop measures it, and from
+  /// then on its nodes are in the older one's frame.
   void add_loop(int i, int j, const Eigen::Isometry3d& T_i_j);
 
-  /// Solves for every node's position and yaw with node 0 held fixed. Returns false (and keeps
-  /// the previous corrected poses) if an edge is not finite or the solver does not report a
-  /// usable solution.
+  /// Solves for every node's position and yaw with the oldest node of each component held
+  /// fixed. Returns false (and keeps the previous corrected poses) if an edge is not finite or
+  /// the solver does not report a usable solution.
   bool optimize();
 
   int size() const { return static_cast<int>(nodes_.size()); }
   int num_loops() const { return static_cast<int>(loops_.size()); }
+
+  /// Node k's segment (0 for the first node, one more at each kNewSegment node).
+  int segment(int k) const { return nodes_.at(static_cast<std::size_t>(k)).segment; }
+  /// Nodes a and b are in the same component (a chain of loops ties their segments).
+  bool connected(int a, int b) const;
+  /// Node k's component holds a loop edge (its corrected poses may differ from the odometry).
+  bool has_loop(int k) const;
 
   /// The odometry pose of node k, as given to add_node.
   const Eigen::Isometry3d& odometry(int k) const;
@@ -76,6 +97,7 @@ class PoseGraph {
     double roll = 0.0, pitch = 0.0;  ///< held at the odometry's
     double p[3] = {0.0, 0.0, 0.0};   ///< corrected position
     double yaw = 0.0;                ///< corrected yaw
+    int segment = 0;
   };
   struct Edge {
     int i = 0, j = 0;
@@ -87,7 +109,15 @@ class PoseGraph {
   std::vector<Node> nodes_;
   std::vector<Edge> odometry_edges_;
   std::vector<Edge> loops_;
-  int bridge_from_ = 0;  ///< the first node after the newest gap
+  /// Root of a segment's component (union-find over segments).
+  int component(int segment) const;
+  /// The oldest node of node k's component.
+  int oldest_node(int k) const;
+
+  int chain_from_ = 0;                 ///< the first node after the newest gap or segment start
+  std::vector<int> segment_start_;     ///< per segment: its first node
+  std::vector<int> segment_parent_;    ///< union-find parent per segment
+  std::vector<bool> component_loops_;  ///< per component root: it holds a loop edge
 };
 
 }  // namespace vins::loop

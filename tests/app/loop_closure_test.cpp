@@ -116,7 +116,10 @@ LoopErrors loop_errors(const JsonValue& summary, const fs::path& data, double ga
     const JsonValue& l = loops->at(i);
     const auto t_new = static_cast<std::int64_t>(l.find("t_ns")->number());
     const auto t_old = static_cast<std::int64_t>(l.find("old_t_ns")->number());
-    EXPECT_GE(t_new - t_old, 4'999'000'000LL) << "loop " << i;
+    // min_gap_s (5 s) within a segment; none to another segment, which no odometry ties.
+    if (!l.find("joins_segments")->boolean()) {
+      EXPECT_GE(t_new - t_old, 4'999'000'000LL) << "loop " << i;
+    }
     EXPECT_GE(l.find("inliers")->number(), 25.0) << "loop " << i;
     const JsonValue* p = l.find("T_old_new");
     EXPECT_EQ(p->size(), 7u);
@@ -244,22 +247,47 @@ TEST(LoopClosure, AResetIsBridgedInTheGraphOrStartsANewOne) {
   ASSERT_EQ(runs.restarted.find("resets")->size(), 1u);
   EXPECT_FALSE(runs.restarted.find("resets")->at(0).find("continued")->boolean());
   const LoopErrors restarted = loop_errors(runs.restarted, run.data, 8.0);
-  std::cout << "restarted: loops " << restarted.loops << " across the gap " << restarted.across_gap
-            << "\n";
-  EXPECT_EQ(restarted.across_gap, 0u);
-  EXPECT_LT(restarted.worst_translation_ratio, 1.0);
   const JsonValue* restarted_loop = runs.restarted.find("loop");
+  std::size_t joining = 0;
+  double first_join_s = 0.0;
+  const std::int64_t t0_ns = dataset.images().front().t_ns;
+  for (std::size_t k = 0; k < restarted_loop->find("loops")->size(); ++k) {
+    const JsonValue& l = restarted_loop->find("loops")->at(k);
+    if (!l.find("joins_segments")->boolean()) continue;
+    if (joining++ == 0)
+      first_join_s =
+          static_cast<double>(static_cast<std::int64_t>(l.find("t_ns")->number()) - t0_ns) * 1e-9;
+  }
+  std::cout << "restarted: loops " << restarted.loops << " across the gap " << restarted.across_gap
+            << " joining " << joining << " (first at " << first_join_s << " s); keyframes "
+            << ate_of(restarted_loop, "evaluation_keyframes") << " trajectory_loop "
+            << ate_of(restarted_loop) << " trajectory " << ate_of(&runs.restarted) << "\n";
+  // The segments are joined by the loops found by appearance (merge_loops of them agreeing),
+  // and these are as accurate as the ones the graph's poses guide.
+  EXPECT_EQ(joining, 2u);
+  EXPECT_GE(restarted.across_gap, 3u);
+  EXPECT_LT(restarted.worst_translation_ratio, 1.0);
+  EXPECT_EQ(static_cast<std::size_t>(restarted_loop->find("loops_joining_segments")->number()),
+            joining);
+  // keyframes_loop.tum is one trajectory again, in the first segment's frame: as close to the
+  // truth as the bridged run's, where trajectory.tum's second segment is in a frame of its own.
   const auto keyframe_rows =
       datasets::read_tum((dir / "restarted" / "keyframes_loop.tum").string()).states;
   EXPECT_EQ(keyframe_rows.size(),
             static_cast<std::size_t>(restarted_loop->find("keyframes")->number()));
-  // The rows after the reset: the first ones as trajectory.tum's (the new graph has no loop).
+  EXPECT_LT(ate_of(restarted_loop, "evaluation_keyframes"),
+            2.0 * ate_of(loop, "evaluation_keyframes"));
+  EXPECT_LT(ate_of(restarted_loop, "evaluation_keyframes"), 0.2 * ate_of(&runs.restarted));
+  // The rows after the reset: trajectory.tum's until the segments are joined, moved after.
   const auto rows = datasets::read_tum((dir / "restarted" / "trajectory.tum").string()).states;
   std::size_t after_reset = 0;
-  const std::int64_t reset_ns = dataset.images().front().t_ns + 8'000'000'000LL;
+  const std::int64_t reset_ns = t0_ns + 8'000'000'000LL;
   while (after_reset < rows.size() && rows[after_reset].t_ns < reset_ns) ++after_reset;
   ASSERT_LT(after_reset, rows.size());
-  EXPECT_GT(identical_rows(dir / "restarted", after_reset), 20u);
+  const std::size_t moved = after_reset + identical_rows(dir / "restarted", after_reset);
+  ASSERT_LT(moved, rows.size());
+  EXPECT_GT(moved, after_reset + 20u);
+  EXPECT_GE(static_cast<double>(rows[moved].t_ns - t0_ns) * 1e-9, first_join_s);
   fs::remove_all(dir);
 }
 

@@ -359,7 +359,8 @@ TEST(PoseGraph, ALoopPullsBackTheNodesAfterAGapAndLeavesThoseBefore) {
   o.loop_sigma_per_m = 0.0;
   const auto solve = [&](bool mark_gap) {
     PoseGraph g(o);
-    for (int k = 0; k < 60; ++k) g.add_node(c.odometry[k], mark_gap && k == 30);
+    for (int k = 0; k < 60; ++k)
+      g.add_node(c.odometry[k], mark_gap && k == 30 ? NodeLink::kGap : NodeLink::kOdometry);
     g.add_loop(0, 59, c.true_relative(0, 59));
     g.add_loop(5, 55, c.true_relative(5, 55));
     EXPECT_TRUE(g.optimize());
@@ -408,6 +409,76 @@ TEST(PoseGraph, AFarLoopWeighsLessThanANearOne) {
   const double weighted = solve(0.025);
   // Measured: 0.54 cm with equal weights, 0.21 cm with the distance term.
   EXPECT_LT(weighted, 0.7 * equal) << "equal " << equal << " weighted " << weighted;
+}
+
+/// The odometry poses of a segment started anew: the true poses seen from a frame offset by a
+/// yaw and a translation (a new initialization is gravity-aligned too).
+Eigen::Isometry3d in_frame(double yaw, const Eigen::Vector3d& t, const Eigen::Isometry3d& T) {
+  return pose(rot_z(yaw), t) * T;
+}
+
+// A reset the odometry did not bridge starts a new segment: no edge to the nodes before, its
+// own frame, held at its odometry until a loop ties it to the first segment. The loop then moves
+// the whole segment into the first one's frame, exactly (the odometry here is exact), and the
+// solve keeps it there.
+TEST(PoseGraph, ALoopJoinsANewSegmentIntoTheOlderFrame) {
+  const Circle c = make_circle(60, 0.0, 0.0, Eigen::Vector3d::Zero());
+  const Eigen::Vector3d offset(5.0, -3.0, 0.2);
+  PoseGraph g;
+  for (int k = 0; k < 60; ++k) {
+    const bool second = k >= 30;
+    g.add_node(second ? in_frame(1.0, offset, c.truth[k]) : c.truth[k],
+               k == 30 ? NodeLink::kNewSegment : NodeLink::kOdometry);
+  }
+  EXPECT_EQ(g.segment(29), 0);
+  EXPECT_EQ(g.segment(30), 1);
+  EXPECT_FALSE(g.connected(0, 30));
+  EXPECT_TRUE(g.connected(30, 59));
+  EXPECT_FALSE(g.has_loop(59));
+  // A loop inside the first segment moves nothing of the second (nothing ties them).
+  g.add_loop(0, 29, c.true_relative(0, 29));
+  ASSERT_TRUE(g.optimize());
+  EXPECT_TRUE(g.has_loop(0));
+  EXPECT_FALSE(g.has_loop(59));
+  for (int k = 30; k < 60; ++k) EXPECT_LT(max_abs_diff(g.corrected(k), g.odometry(k)), 1e-9) << k;
+  EXPECT_LT(max_abs_diff(g.drift(59), Eigen::Isometry3d::Identity()), 1e-9);
+
+  g.add_loop(5, 40, c.true_relative(5, 40));
+  EXPECT_TRUE(g.connected(0, 59));
+  EXPECT_TRUE(g.has_loop(59));
+  for (int k = 0; k < 60; ++k) EXPECT_LT(max_abs_diff(g.corrected(k), c.truth[k]), 1e-9) << k;
+  ASSERT_TRUE(g.optimize());
+  for (int k = 0; k < 60; ++k) EXPECT_LT(max_abs_diff(g.corrected(k), c.truth[k]), 1e-6) << k;
+  // The newest node's drift takes the new frame's poses into the old one's.
+  EXPECT_LT(max_abs_diff(g.drift(59) * in_frame(1.0, offset, c.truth[59]), c.truth[59]), 1e-6);
+  // A node after the join starts where its segment now is.
+  const int k =
+      g.add_node(in_frame(1.0, offset, c.truth[59] * pose(rot_z(0.1), Eigen::Vector3d(0.3, 0, 0))));
+  EXPECT_LT(
+      max_abs_diff(g.corrected(k), c.truth[59] * pose(rot_z(0.1), Eigen::Vector3d(0.3, 0, 0))),
+      1e-6);
+}
+
+// Three segments: C joins A first; then a loop from B's node i to C's node j, where it is i's
+// side that is newer (A, in C's component, holds the oldest node), so B moves into A's frame
+// and node 0 stays put.
+TEST(PoseGraph, TheComponentWithTheOlderFirstNodeKeepsItsFrame) {
+  const Circle c = make_circle(60, 0.0, 0.0, Eigen::Vector3d::Zero());
+  PoseGraph g;
+  for (int k = 0; k < 60; ++k) {
+    Eigen::Isometry3d T = c.truth[k];
+    if (k >= 20 && k < 40) T = in_frame(-2.0, Eigen::Vector3d(1.0, 2.0, -0.5), T);
+    if (k >= 40) T = in_frame(2.5, Eigen::Vector3d(-4.0, 0.5, 0.3), T);
+    g.add_node(T, k == 20 || k == 40 ? NodeLink::kNewSegment : NodeLink::kOdometry);
+  }
+  g.add_loop(3, 45, c.true_relative(3, 45));
+  EXPECT_TRUE(g.connected(0, 45));
+  EXPECT_FALSE(g.connected(0, 25));
+  for (int k = 40; k < 60; ++k) EXPECT_LT(max_abs_diff(g.corrected(k), c.truth[k]), 1e-9) << k;
+  g.add_loop(25, 50, c.true_relative(25, 50));
+  ASSERT_TRUE(g.optimize());
+  for (int k = 0; k < 60; ++k) EXPECT_LT(max_abs_diff(g.corrected(k), c.truth[k]), 1e-6) << k;
+  EXPECT_LT(max_abs_diff(g.corrected(0), c.truth[0]), 1e-12);
 }
 
 }  // namespace
