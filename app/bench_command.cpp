@@ -143,9 +143,16 @@ std::vector<SequenceSpec> occluder_suite(const std::string& shared_data) {
 
 /// The loop suite: motions that revisit their places, each with loop closure on, as the
 /// configuration tracks (150 features) and with 50 features (an odometry that drifts more).
+/// figure8_dark has the lights out from 12 to 24 s, longer than the IMU bridges a reset
+/// (failure.max_bridge_s, 10 s): the poses after it start a frame of their own, which loops
+/// found by appearance join to the first.
 std::vector<SequenceSpec> loop_suite(const std::string& shared_data) {
+  datasets::SimOptions dark = builtin("figure8", 45.0, 1);
+  dark.dark_from_s = 12.0;
+  dark.dark_duration_s = 12.0;
   const std::vector<std::pair<std::string, datasets::SimOptions>> motions{
       {"figure8", builtin("figure8", 30.0, 1)},
+      {"figure8_dark", dark},
       {"random_long", builtin("random_long", 180.0, 4)},
       {"v101", recorded(shared_data, "V1_01_easy_body_tum_20hz.txt", 0.0, 5)}};
   std::vector<SequenceSpec> specs;
@@ -248,6 +255,8 @@ BenchRow bench_one(const SequenceSpec& spec, const config::Config& cfg, const fs
   row.set("run_rolling_shutter_readout_s", run_cfg.estimator.calibration.rolling_shutter_readout_s);
   row.set("occluder_rows", spec.options.occluder_rows);
   row.set("occluder_swing_px", spec.options.occluder_swing_px);
+  row.set("dark_from_s", spec.options.dark_from_s);
+  row.set("dark_duration_s", spec.options.dark_duration_s);
   if (spec.mask_from_row) {
     // Black from the row down: VINS-Mono's polarity.
     const fs::path mask_file = fs::absolute(work / spec.name / "mask.png");
@@ -348,6 +357,8 @@ BenchRow bench_one(const SequenceSpec& spec, const config::Config& cfg, const fs
     const JsonValue* loop_summary = summary.find("loop");
     loop.set("keyframes", loop_summary ? num(*loop_summary, "keyframes") : kNan);
     loop.set("loops_accepted", loop_summary ? num(*loop_summary, "loops_accepted") : kNan);
+    loop.set("loops_joining_segments",
+             loop_summary ? num(*loop_summary, "loops_joining_segments") : kNan);
     const auto read = [&](const char* file) {
       const fs::path path = run_dir / file;
       return fs::is_regular_file(path) ? datasets::read_tum(path.string()).states
@@ -424,12 +435,12 @@ std::string format_table(const std::vector<BenchRow>& rows) {
 std::string format_loop_table(const std::vector<BenchRow>& rows) {
   std::ostringstream out;
   char buf[512];
-  const char* layout = "%-16s %6s %5s %6s %6s %8s %8s %9s %8s %8s %7s %7s\n";
-  std::snprintf(buf, sizeof(buf), layout, "sequence", "span", "feat", "kfs", "loops", "traj",
-                "smoothed", "traj_loop", "kf odom", "kf loop", "ms cpu", "resets");
+  const char* layout = "%-16s %6s %5s %6s %6s %6s %8s %8s %9s %8s %8s %7s %7s\n";
+  std::snprintf(buf, sizeof(buf), layout, "sequence", "span", "feat", "kfs", "loops", "joins",
+                "traj", "smoothed", "traj_loop", "kf odom", "kf loop", "ms cpu", "resets");
   out << buf;
-  std::snprintf(buf, sizeof(buf), layout, "", "[s]", "", "", "", "[m]", "[m]", "[m]", "[m]", "[m]",
-                "/frame", "");
+  std::snprintf(buf, sizeof(buf), layout, "", "[s]", "", "", "", "", "[m]", "[m]", "[m]", "[m]",
+                "[m]", "/frame", "");
   out << buf;
   for (const BenchRow& r : rows) {
     const JsonValue& run = *r.json.find("run");
@@ -443,6 +454,7 @@ std::string format_loop_table(const std::vector<BenchRow>& rows) {
         fmt(num(run, "data_span_s"), 1).c_str(), fmt(num(r.json, "max_features"), 0).c_str(),
         fmt(loop ? num(*loop, "keyframes") : kNan, 0).c_str(),
         fmt(loop ? num(*loop, "loops_accepted") : kNan, 0).c_str(),
+        fmt(loop ? num(*loop, "loops_joining_segments") : kNan, 0).c_str(),
         fmt(num(*r.json.find("eval_posyaw"), "ate_rmse_m"), 4).c_str(),
         fmt(num(*r.json.find("eval_smoothed_posyaw"), "ate_rmse_m"), 4).c_str(),
         ate("eval_trajectory_loop_posyaw").c_str(), ate("eval_keyframes_odometry_posyaw").c_str(),
@@ -453,7 +465,8 @@ std::string format_loop_table(const std::vector<BenchRow>& rows) {
   out << "\n(ATE posyaw of: traj trajectory.tum; smoothed trajectory_smoothed.tum; traj_loop "
          "trajectory_loop.tum,\n each pose corrected as written; kf odom the keyframes as the "
          "odometry finalized them (the smoothed\n rows at their stamps); kf loop "
-         "keyframes_loop.tum, the keyframes after the last graph solve;\n feat: "
+         "keyframes_loop.tum, the keyframes after the last graph solve;\n joins: the loops "
+         "that joined two segments (a reset the IMU did not bridge had split them);\n feat: "
          "tracker.max_features; ms: whole run_pipeline on one thread, loop closure included)\n";
   return out.str();
 }

@@ -85,6 +85,10 @@ int sim_command(const std::vector<std::string>& args) {
   parser.add_value("brightness-amplitude", "A",
                    "global gain 1 + A sin(2 pi t / period) (default 0)");
   parser.add_value("brightness-period", "S", "period of the brightness change (default 10)");
+  parser.add_value("dark-from", "S",
+                   "lights out: frames captured from S seconds on are black but for the pixel "
+                   "noise (with --dark-for)");
+  parser.add_value("dark-for", "S", "how long the lights are out (default 0 = never)");
   parser.add_value("exposure-ms", "MS", "motion blur: exposure time (default 0 = off)");
   parser.add_value("blur-samples", "N", "renders averaged over the exposure (default 5)");
   parser.add_value("rolling-shutter-ms", "MS",
@@ -146,6 +150,11 @@ int sim_command(const std::vector<std::string>& args) {
     o.pixel_noise_sigma = parser.get_double("pixel-noise", o.pixel_noise_sigma);
     o.brightness_amplitude = parser.get_double("brightness-amplitude", o.brightness_amplitude);
     o.brightness_period_s = parser.get_double("brightness-period", o.brightness_period_s);
+    o.dark_from_s = parser.get_double("dark-from", o.dark_from_s);
+    o.dark_duration_s = parser.get_double("dark-for", o.dark_duration_s);
+    if (parser.has("dark-from") != parser.has("dark-for"))
+      throw UsageError(parser.has("dark-from") ? "option '--dark-from' needs --dark-for"
+                                               : "option '--dark-for' needs --dark-from");
     o.exposure_s = parser.get_double("exposure-ms", 0.0) * 1e-3;
     o.blur_samples = static_cast<int>(parser.get_int("blur-samples", o.blur_samples));
     o.rolling_shutter_readout_s = parser.get_double("rolling-shutter-ms", 0.0) * 1e-3;

@@ -91,6 +91,9 @@ std::vector<std::string> SimOptions::validate() const {
           "brightness_amplitude must be in [0, 1)");
   require(finite(brightness_period_s) && brightness_period_s > 0.0,
           "brightness_period_s must be > 0");
+  require(finite(dark_from_s) && dark_from_s >= 0.0, "dark_from_s must be >= 0 s");
+  require(finite(dark_duration_s) && dark_duration_s >= 0.0 && dark_duration_s <= 3600.0,
+          "dark_duration_s must be in [0, 3600] s");
   require(finite(exposure_s) && exposure_s >= 0.0 && exposure_s <= 0.1,
           "exposure_s must be in [0, 0.1] s");
   require(blur_samples >= 1 && blur_samples <= 64, "blur_samples must be in [1, 64]");

@@ -62,6 +62,10 @@ struct SimOptions {
   double pixel_noise_sigma = 1.0;     ///< per-pixel Gaussian noise [gray levels]
   double brightness_amplitude = 0.0;  ///< global gain 1 + a sin(2 pi t / period) [-]
   double brightness_period_s = 10.0;  ///< period of the global brightness change [s]
+  /// Lights out: the frames captured from dark_from_s for dark_duration_s (seconds since the
+  /// start) are black but for the pixel noise, as with a covered lens; 0 s = none.
+  double dark_from_s = 0.0;
+  double dark_duration_s = 0.0;
   double exposure_s = 0.0;  ///< motion blur: exposure time centred on the capture time [s]; 0 = off
   int blur_samples = 5;     ///< renders averaged over the exposure when exposure_s > 0
   /// Rolling shutter: pixel row v is captured rolling_shutter_readout_s * v / height after row 0

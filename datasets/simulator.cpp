@@ -241,6 +241,8 @@ Eigen::Isometry3d Simulator::T_w_b(std::int64_t t_ns) const {
 Eigen::Isometry3d Simulator::T_w_c(std::int64_t t_ns) const { return T_w_b(t_ns) * T_b_c_; }
 
 double Simulator::brightness_gain(std::int64_t t_ns) const {
+  const double t = seconds_since_start(t_ns);
+  if (t >= options_.dark_from_s && t < options_.dark_from_s + options_.dark_duration_s) return 0.0;
   return 1.0 +
          options_.brightness_amplitude *
              std::sin(6.283185307179586 * seconds_since_start(t_ns) / options_.brightness_period_s);
@@ -430,6 +432,8 @@ void Simulator::write(const std::string& output_dir,
         << "pixel_noise_sigma: " << num(o.add_noise ? o.pixel_noise_sigma : 0.0) << "\n"
         << "brightness_amplitude: " << num(o.brightness_amplitude) << "\n"
         << "brightness_period_s: " << num(o.brightness_period_s) << "\n"
+        << "dark_from_s: " << num(o.dark_from_s) << "\n"
+        << "dark_duration_s: " << num(o.dark_duration_s) << "\n"
         << "exposure_s: " << num(o.exposure_s) << "\n"
         << "blur_samples: " << o.blur_samples << "\n"
         << "rolling_shutter_readout_s: " << num(o.rolling_shutter_readout_s) << "\n"

@@ -103,7 +103,7 @@ class Simulator {
   Eigen::Isometry3d T_w_b(std::int64_t t_ns) const;
   /// Camera pose in world at t (T_w_b * T_b_c).
   Eigen::Isometry3d T_w_c(std::int64_t t_ns) const;
-  /// Global brightness gain applied to the frame captured at t [-].
+  /// Global brightness gain applied to the frame captured at t [-] (0 while the lights are out).
   double brightness_gain(std::int64_t t_ns) const;
 
   /// Capture time of pixel row v of frame `index` (rolling shutter; the frame's capture_ns for

@@ -66,6 +66,8 @@ TEST(SimCommand, BadCommandLinesExit2WithOneLine) {
       {"--seed ''", "option '--seed' needs a non-empty value (N)"},
       {"--occluder-rows 40 --occluder-swing-hz 2",
        "option '--occluder-swing-hz' needs --occluder-swing"},
+      {"--dark-from 3", "option '--dark-from' needs --dark-for"},
+      {"--dark-for 3", "option '--dark-for' needs --dark-from"},
   };
   for (const auto& [args, message] : cases) {
     r = run_sim(args + " --output /tmp/x");

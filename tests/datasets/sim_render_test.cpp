@@ -244,6 +244,23 @@ TEST(SimRender, OptionsChangeTheImagesAsAdvertised) {
   const Simulator sb(bright);
   EXPECT_NEAR(cv::mean(sb.render_frame(10))[0] / cv::mean(ref)[0], 1.3, 0.03);
 
+  SimOptions dark = base;
+  dark.dark_from_s = 0.5;        // frame 10 at t = 0.5 s is the first dark one, frame 9 is lit
+  dark.dark_duration_s = 0.125;  // frames 10, 11, 12
+  const Simulator sdark(dark);
+  EXPECT_EQ(cv::countNonZero(sdark.render_frame(10)), 0);
+  EXPECT_EQ(cv::countNonZero(sdark.render_frame(12)), 0);
+  EXPECT_EQ(cv::norm(sdark.render_frame(9), plain.render_frame(9), cv::NORM_INF), 0.0);
+  EXPECT_EQ(cv::norm(sdark.render_frame(13), plain.render_frame(13), cv::NORM_INF), 0.0);
+  SimOptions bad_dark = base;
+  bad_dark.dark_duration_s = -1.0;
+  ASSERT_EQ(bad_dark.validate().size(), 1u);
+  EXPECT_EQ(bad_dark.validate()[0], "dark_duration_s must be in [0, 3600] s");
+  bad_dark = base;
+  bad_dark.dark_from_s = std::nan("");
+  ASSERT_EQ(bad_dark.validate().size(), 1u);
+  EXPECT_EQ(bad_dark.validate()[0], "dark_from_s must be >= 0 s");
+
   SimOptions noisy = base;
   noisy.add_noise = true;
   noisy.pixel_noise_sigma = 3.0;
