@@ -6,10 +6,14 @@ namespace vins::app {
 
 LoopOutput::LoopOutput(const loop::LoopOptions& options,
                        std::shared_ptr<const frontend::CameraModel> camera,
-                       const std::filesystem::path& out_dir)
+                       const std::filesystem::path& out_dir,
+                       const std::vector<loop::MapKeyframe>& map, std::string save_map)
     : closer_(options, std::move(camera)),
       keyframes_path_(out_dir / "keyframes_loop.tum"),
-      tum_((out_dir / "trajectory_loop.tum").string()) {}
+      save_map_(std::move(save_map)),
+      tum_((out_dir / "trajectory_loop.tum").string()) {
+  if (!map.empty()) closer_.load_map(map);
+}
 
 void LoopOutput::add_image(std::int64_t image_t_ns, const cv::Mat& gray,
                            const frontend::FrameFeatures& features) {
@@ -59,6 +63,10 @@ std::vector<factors::NavState> LoopOutput::keyframe_poses() const {
 void LoopOutput::finish() {
   datasets::TumWriter keyframes(keyframes_path_.string());
   for (const factors::NavState& s : keyframe_poses()) keyframes.write(s);
+  if (save_map_.empty()) return;
+  const std::vector<loop::MapKeyframe> map = closer_.map();
+  loop::write_map(save_map_, map);
+  map_keyframes_saved_ = static_cast<int>(map.size());
 }
 
 JsonValue LoopOutput::json() const {
@@ -67,6 +75,9 @@ JsonValue LoopOutput::json() const {
   out.set("candidates_matched", static_cast<unsigned long long>(closer_.candidates_matched()));
   out.set("loops_accepted", static_cast<unsigned long long>(closer_.loops().size()));
   out.set("vocabulary_words", static_cast<unsigned long long>(closer_.vocabulary_words()));
+  out.set("map_keyframes_loaded", static_cast<unsigned long long>(closer_.map_keyframes()));
+  if (map_keyframes_saved_ >= 0)
+    out.set("map_keyframes_saved", static_cast<unsigned long long>(map_keyframes_saved_));
   std::size_t joining = 0;
   for (const loop::LoopEvent& e : closer_.loops()) joining += e.joins_segments ? 1 : 0;
   out.set("loops_joining_segments", static_cast<unsigned long long>(joining));

@@ -1,7 +1,8 @@
 // What `vins run` makes of loop closure (`loop.enable`): trajectory_loop.tum, each pose as
 // written to trajectory.tum moved by the pose graph's correction at that moment (flushed per
 // row), keyframes_loop.tum, every keyframe after the last graph solve (written at the end),
-// and summary.json's `loop`.
+// and summary.json's `loop`; with --load-map / --save-map, the map it starts from and the one
+// it leaves.
 #pragma once
 
 #include <cstdint>
@@ -24,8 +25,11 @@ namespace vins::app {
 
 class LoopOutput {
  public:
+  /// map: the keyframes of a loaded map (none: start empty); save_map: where finish() writes
+  /// the map (empty: nowhere).
   LoopOutput(const loop::LoopOptions& options, std::shared_ptr<const frontend::CameraModel> camera,
-             const std::filesystem::path& out_dir);
+             const std::filesystem::path& out_dir, const std::vector<loop::MapKeyframe>& map = {},
+             std::string save_map = {});
 
   /// A frame given to the estimator: its image and tracks.
   void add_image(std::int64_t image_t_ns, const cv::Mat& gray,
@@ -38,6 +42,9 @@ class LoopOutput {
   /// A row of trajectory.tum: written corrected to trajectory_loop.tum.
   void write_pose(const factors::NavState& state);
 
+  /// Keyframes loaded from the map, and written to the saved one (at finish()).
+  int map_keyframes_loaded() const { return closer_.map_keyframes(); }
+
   /// A reset: continued (the IMU carried the pose across it), the next keyframe is tied to the
   /// ones before loosely; otherwise the odometry's frame changed and a new graph starts.
   void reset(bool continued) {
@@ -48,7 +55,8 @@ class LoopOutput {
     }
   }
 
-  /// Writes keyframes_loop.tum (at the end, an interruption, or when bad input stops the run).
+  /// Writes keyframes_loop.tum and the map to save (at the end, an interruption, or when bad
+  /// input stops the run).
   void finish();
 
   const std::vector<factors::NavState>& poses() const { return poses_; }
@@ -60,6 +68,8 @@ class LoopOutput {
  private:
   loop::LoopCloser closer_;
   std::filesystem::path keyframes_path_;
+  std::string save_map_;
+  int map_keyframes_saved_ = -1;  ///< -1: not saved
   datasets::TumWriter tum_;
   std::vector<factors::NavState> poses_;
 };

@@ -27,6 +27,13 @@ int run_command(const std::vector<std::string>& args) {
   parser.add_flag("no-eval", "do not evaluate against the dataset's ground truth");
   parser.add_value("write-calibration", "FILE",
                    "write the config with the calibrated T_b_c and time offset (for --config)");
+  parser.add_value(
+      "load-map", "FILE",
+      "with loop closure: relocalize in a map an earlier run saved (--save-map); "
+      "once joined to it, trajectory_loop.tum and keyframes_loop.tum are in its frame");
+  parser.add_value("save-map", "FILE",
+                   "with loop closure: save the keyframes of the pose graph's largest part (a "
+                   "loaded map's included) as a map for --load-map");
   return run_guarded("run", parser, args, [&parser]() {
     RunRequest request;
     request.config = config::load_config(parser.get("config"), parser.get_all("set"));
@@ -44,6 +51,12 @@ int run_command(const std::vector<std::string>& args) {
     request.save_track_images = parser.has("save-track-images");
     request.evaluate = !parser.has("no-eval");
     request.write_calibration = parser.get("write-calibration", "");
+    request.load_map = parser.get("load-map", "");
+    request.save_map = parser.get("save-map", "");
+    for (const char* option : {"load-map", "save-map"})
+      if (parser.has(option) && !request.config.loop.enable)
+        throw UsageError(std::string("option '--") + option +
+                         "' needs loop closure (loop.enable: true, or --set loop.enable=true)");
     const InterruptRequest interrupt;
     request.stop_requested = [&interrupt]() { return interrupt.signal_number() != 0; };
     const JsonValue summary = run_pipeline(request);

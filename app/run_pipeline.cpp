@@ -30,6 +30,7 @@
 #include "frontend/camera_model.h"
 #include "frontend/feature_tracker.h"
 #include "frontend/track_writer.h"
+#include "loop/loop_map.h"
 
 namespace vins::app {
 
@@ -373,12 +374,17 @@ JsonValue run_pipeline(const RunRequest& request) {
   const std::shared_ptr<const frontend::CameraModel> camera = frontend::make_camera(calib);
   const cv::Mat usable_pixels = config::tracker_usable_pixels(cfg, calib.width, calib.height);
 
-  // A calibration file that cannot be written is found before the run, not after it.
-  if (const fs::path folder = fs::path(request.write_calibration).parent_path();
-      !request.write_calibration.empty() && !folder.empty() && !fs::is_directory(folder)) {
-    throw datasets::InputError(datasets::InputErrorKind::kMissingPath, request.write_calibration, 0,
-                               "cannot write file: folder " + folder.string() + " does not exist");
+  // A calibration file or map that cannot be written is found before the run, not after it.
+  for (const std::string& file : {request.write_calibration, request.save_map}) {
+    if (const fs::path folder = fs::path(file).parent_path();
+        !file.empty() && !folder.empty() && !fs::is_directory(folder)) {
+      throw datasets::InputError(
+          datasets::InputErrorKind::kMissingPath, file, 0,
+          "cannot write file: folder " + folder.string() + " does not exist");
+    }
   }
+  std::vector<loop::MapKeyframe> map;
+  if (!request.load_map.empty()) map = loop::read_map(request.load_map);
 
   const fs::path out_dir = request.output_dir;
   std::error_code ec;
@@ -414,7 +420,7 @@ JsonValue run_pipeline(const RunRequest& request) {
   if (cfg.output.write_smoothed) smoothed.emplace(out_dir / "trajectory_smoothed.tum");
 
   std::optional<LoopOutput> loop_output;
-  if (cfg.loop.enable) loop_output.emplace(cfg.loop, camera, out_dir);
+  if (cfg.loop.enable) loop_output.emplace(cfg.loop, camera, out_dir, map, request.save_map);
 
   frontend::FeatureTracker tracker(cfg.tracker, camera, usable_pixels);
   std::optional<frontend::TrackWriter> track_writer;

@@ -33,6 +33,10 @@ struct RunRequest {
   /// a calibration but never initialized, or when the estimated td ended at its bound
   /// (summary.json "calibration_not_written" says why).
   std::string write_calibration;
+  /// With loop closure: a map (vins run --save-map) to relocalize in, and where to save this
+  /// run's map at the end (also at an interruption or when bad input stops the run).
+  std::string load_map;
+  std::string save_map;
   /// If set: what the estimator sees instead of each published frame's tracks (the benchmark's
   /// exact tracks, datasets::SimExactTracks). The tracker keeps its own.
   std::function<frontend::FrameFeatures(const frontend::FrameFeatures&)> replace_observations;

@@ -25,7 +25,9 @@ constexpr double kVinsFocalLength = 460.0;
 /// Keys of VINS files that vins-drt has no use for, with the reason.
 const std::map<std::string, std::string>& dropped_keys() {
   static const std::string topic = "a ROS topic; vins run reads the EuRoC/ASL folder";
-  static const std::string loop = "vins-drt keeps no pose graph between runs";
+  static const std::string loop =
+      "a command-line option: vins run --load-map FILE / --save-map FILE keep the loop-closure "
+      "map between runs";
   static const std::string rviz = "no ROS visualization";
   static const std::string second = "a second camera; vins-drt is monocular";
   static const std::map<std::string, std::string> keys = {
@@ -39,7 +41,8 @@ const std::map<std::string, std::string>& dropped_keys() {
       {"camera_name", "a name only"},
       {"show_track", "no display; vins run --save-track-images writes the track overlays"},
       {"load_previous_pose_graph", loop},
-      {"fast_relocalization", loop},
+      {"fast_relocalization",
+       "vins-drt's loops correct trajectory_loop.tum, not the sliding window's own estimate"},
       {"pose_graph_save_path", loop},
       {"save_image", "vins-drt keeps no keyframe images between runs"},
       {"visualize_camera_pose", rviz},

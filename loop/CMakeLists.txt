@@ -1,1 +1,1 @@
-vins_module(vins_loop vins_frontend Ceres::ceres ${OpenCV_LIBS})
+vins_module(vins_loop vins_frontend vins_datasets Ceres::ceres ${OpenCV_LIBS})

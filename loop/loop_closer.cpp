@@ -107,7 +107,7 @@ std::vector<int> LoopCloser::candidates(const Keyframe& query,
   std::vector<std::pair<double, int>> ranked;  // (distance, keyframe)
   for (std::size_t k = 0; k < keyframes_.size(); ++k) {
     const Keyframe& kf = keyframes_[k];
-    if (kf.t_ns > query.t_ns - gap_ns || kf.descriptors.empty()) continue;
+    if ((!kf.loaded && kf.t_ns > query.t_ns - gap_ns) || kf.descriptors.empty()) continue;
     if (!graph_.connected(kf.node, query.node)) continue;
     const Eigen::Isometry3d C_k = graph_.corrected(kf.node);
     const double d = (C_k.translation() - C_q.translation()).norm();
@@ -281,8 +281,8 @@ std::vector<int> LoopCloser::appearance_candidates(const Keyframe& query) const 
   return out;
 }
 
-void LoopCloser::index_appearance() {
-  Keyframe& kf = keyframes_.back();
+void LoopCloser::index_appearance(std::size_t index) {
+  Keyframe& kf = keyframes_[index];
   if (kf.descriptors.empty() || options_.vocabulary_keyframes == 0) return;
   ++described_;
   const bool retrain = described_ == options_.vocabulary_keyframes ||
@@ -293,7 +293,7 @@ void LoopCloser::index_appearance() {
   if (!retrain) {
     if (vocabulary_) {
       kf.bow_entry = bow_.add(vocabulary_->transform(kf.descriptors));
-      bow_keyframe_.push_back(static_cast<int>(keyframes_.size()) - 1);
+      bow_keyframe_.push_back(static_cast<int>(index));
     }
     return;
   }
@@ -301,7 +301,7 @@ void LoopCloser::index_appearance() {
   // again in the new words.
   std::vector<std::size_t> described;
   int total = 0;
-  for (std::size_t k = 0; k < keyframes_.size(); ++k) {
+  for (std::size_t k = 0; k <= index; ++k) {
     if (keyframes_[k].descriptors.empty()) continue;
     described.push_back(k);
     total += keyframes_[k].descriptors.rows;
@@ -416,7 +416,7 @@ std::vector<LoopEvent> LoopCloser::add_keyframe(std::int64_t image_t_ns, std::in
     for (const cv::KeyPoint& k : keypoints)
       p_c.push_back(p_c_all[static_cast<std::size_t>(k.class_id)]);
     describe_corners(image->second, &query);
-    index_appearance();
+    index_appearance(keyframes_.size() - 1);
     images_.erase(images_.begin(), std::next(image));
 
     const bool resting = !loops_.empty() && static_cast<double>(t_ns - loops_.back().t_ns) * 1e-9 <
@@ -481,7 +481,51 @@ Eigen::Isometry3d LoopCloser::correct(const Eigen::Isometry3d& T_w_b) const {
 std::vector<CorrectedKeyframe> LoopCloser::corrected_keyframes() const {
   std::vector<CorrectedKeyframe> out;
   out.reserve(keyframes_.size());
-  for (const Keyframe& kf : keyframes_) out.push_back({kf.t_ns, graph_.corrected(kf.node)});
+  for (const Keyframe& kf : keyframes_)
+    if (!kf.loaded) out.push_back({kf.t_ns, graph_.corrected(kf.node)});
+  return out;
+}
+
+void LoopCloser::load_map(const std::vector<MapKeyframe>& map) {
+  if (!keyframes_.empty()) throw std::logic_error("LoopCloser::load_map: after the first keyframe");
+  for (const MapKeyframe& m : map) {
+    Keyframe kf;
+    kf.t_ns = m.t_ns;
+    kf.node = graph_.add_node(m.T_w_b);
+    graph_.hold(kf.node);
+    kf.T_b_c = m.T_b_c;
+    kf.descriptors = m.descriptors.clone();
+    kf.xy = m.xy;
+    kf.loaded = true;
+    keyframes_.push_back(std::move(kf));
+    ++loaded_;
+    index_appearance(keyframes_.size() - 1);
+  }
+  segment_next_ = !map.empty();
+}
+
+std::vector<MapKeyframe> LoopCloser::map() const {
+  std::map<int, int> size;  // component -> keyframes with descriptors
+  for (const Keyframe& kf : keyframes_)
+    if (!kf.descriptors.empty()) ++size[graph_.component_of(kf.node)];
+  int largest = -1, most = 0;
+  for (const auto& [component, n] : size) {
+    if (n > most) {
+      most = n;
+      largest = component;
+    }
+  }
+  std::vector<MapKeyframe> out;
+  for (const Keyframe& kf : keyframes_) {
+    if (kf.descriptors.empty() || graph_.component_of(kf.node) != largest) continue;
+    MapKeyframe m;
+    m.t_ns = kf.t_ns;
+    m.T_w_b = graph_.corrected(kf.node);
+    m.T_b_c = kf.T_b_c;
+    m.descriptors = kf.descriptors;
+    m.xy = kf.xy;
+    out.push_back(std::move(m));
+  }
   return out;
 }
 

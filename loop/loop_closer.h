@@ -21,6 +21,7 @@
 
 #include "frontend/camera_model.h"
 #include "frontend/frame_features.h"
+#include "loop/loop_map.h"
 #include "loop/loop_options.h"
 #include "loop/pose_graph.h"
 #include "loop/vocabulary.h"
@@ -84,6 +85,18 @@ class LoopCloser {
   /// The newest keyframe's part of the graph holds a loop: correct() moves poses.
   bool corrects() const { return graph_.size() > 0 && graph_.has_loop(graph_.size() - 1); }
 
+  /// Starts from a saved map (before the first keyframe; throws std::logic_error after): its
+  /// keyframes become a segment of the graph held where the map has them, candidates by
+  /// appearance until loops join this run's keyframes to them, in the map's frame from then on.
+  void load_map(const std::vector<MapKeyframe>& map);
+
+  /// The map to save: the keyframes with descriptors of the graph's largest component (loaded
+  /// ones included), with their corrected poses.
+  std::vector<MapKeyframe> map() const;
+
+  /// Keyframes loaded from a map.
+  int map_keyframes() const { return loaded_; }
+
   /// The odometry carried the pose across a gap (a reset whose poses continue the old ones):
   /// the next keyframe is tied to the one before by the graph's gap sigmas only.
   void bridge() { bridge_next_ = true; }
@@ -97,13 +110,14 @@ class LoopCloser {
   }
 
   const std::vector<LoopEvent>& loops() const { return loops_; }
-  int keyframes() const { return static_cast<int>(keyframes_.size()); }
+  /// This run's keyframes (not the map's).
+  int keyframes() const { return static_cast<int>(keyframes_.size()) - loaded_; }
   int candidates_matched() const { return candidates_matched_; }
   /// Words of the bag-of-words vocabulary (0 until it is trained).
   int vocabulary_words() const { return vocabulary_ ? vocabulary_->words() : 0; }
 
-  /// Every keyframe's corrected pose, in time order (segments not joined to the first one in
-  /// their own frames).
+  /// This run's keyframes' corrected poses, in time order (segments not joined to the first one
+  /// in their own frames; in a loaded map's frame once joined to it).
   std::vector<CorrectedKeyframe> corrected_keyframes() const;
 
   static constexpr std::size_t kMaxImages = 200;
@@ -120,6 +134,7 @@ class LoopCloser {
     cv::Mat descriptors;              ///< one row per corner (empty: no image was kept)
     std::vector<Eigen::Vector2d> xy;  ///< the corners on the normalized plane
     int bow_entry = -1;               ///< its entry in bow_ (-1: none)
+    bool loaded = false;              ///< from a map (its stamp is another run's)
   };
   struct Match {
     int keyframe = -1;
@@ -156,9 +171,9 @@ class LoopCloser {
                                                   double radius, bool ratio) const;
   /// Corners and descriptors of a keyframe's image (for its role as a candidate).
   void describe_corners(const Image& image, Keyframe* kf) const;
-  /// Gives the newest keyframe its bag-of-words entry, training the vocabulary first once
-  /// vocabulary_keyframes keyframes have descriptors.
-  void index_appearance();
+  /// Gives keyframe k (the newest) its bag-of-words entry, training the vocabulary first once
+  /// vocabulary_keyframes keyframes have descriptors and each time that count doubles.
+  void index_appearance(std::size_t k);
   /// A loop to another component: kept as a hypothesis, or (with merge_loops - 1 agreeing ones
   /// before it) added to the graph, joining the two. Returns the loops added.
   std::vector<LoopEvent> propose_merge(const Match& m, LoopEvent event);
@@ -175,6 +190,7 @@ class LoopCloser {
   std::vector<MergeHypothesis> hypotheses_;
   std::vector<LoopEvent> loops_;
   int described_ = 0;  ///< keyframes with descriptors
+  int loaded_ = 0;     ///< keyframes from a map (the first ones)
   int candidates_matched_ = 0;
   bool bridge_next_ = false;
   bool segment_next_ = false;

@@ -220,12 +220,17 @@ bool PoseGraph::optimize() {
              new ceres::HuberLoss(options_.loop_huber));
   }
   if (problem.NumResidualBlocks() == 0) return true;
+  for (Node& n : nodes_) {
+    if (!n.held || !problem.HasParameterBlock(n.p)) continue;
+    problem.SetParameterBlockConstant(n.p);
+    problem.SetParameterBlockConstant(&n.yaw);
+  }
   // The oldest node of each component holds its frame (a node without any edge, a segment of
   // one keyframe, is not in the problem).
   for (std::size_t s = 0; s < segment_start_.size(); ++s) {
     if (component(static_cast<int>(s)) != static_cast<int>(s)) continue;
     Node& held = nodes_[static_cast<std::size_t>(oldest_node(segment_start_[s]))];
-    if (!problem.HasParameterBlock(held.p)) continue;
+    if (held.held || !problem.HasParameterBlock(held.p)) continue;
     problem.SetParameterBlockConstant(held.p);
     problem.SetParameterBlockConstant(&held.yaw);
   }

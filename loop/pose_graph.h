@@ -59,6 +59,9 @@ class PoseGraph {
   /// odometry pose in a new segment). Returns its index.
   int add_node(const Eigen::Isometry3d& T_w_b_odometry, NodeLink link = NodeLink::kOdometry);
 
+  /// Node k keeps its corrected pose in every solve (a keyframe of a loaded map).
+  void hold(int k) { nodes_.at(static_cast<std::size_t>(k)).held = true; }
+
   /// Adds a loop edge: T_i_j is the measured pose of node j in the body frame of node i
   /// (i < j, both existing). Throws std::out_of_range otherwise. When i and j are in different
   /// components, the two become one: the newer component (the one whose oldest node is newer)
@@ -78,6 +81,8 @@ class PoseGraph {
   int segment(int k) const { return nodes_.at(static_cast<std::size_t>(k)).segment; }
   /// Nodes a and b are in the same component (a chain of loops ties their segments).
   bool connected(int a, int b) const;
+  /// An id of node k's component (its root segment; it changes when components join).
+  int component_of(int k) const { return component(segment(k)); }
   /// Node k's component holds a loop edge (its corrected poses may differ from the odometry).
   bool has_loop(int k) const;
 
@@ -98,6 +103,7 @@ class PoseGraph {
     double p[3] = {0.0, 0.0, 0.0};   ///< corrected position
     double yaw = 0.0;                ///< corrected yaw
     int segment = 0;
+    bool held = false;
   };
   struct Edge {
     int i = 0, j = 0;

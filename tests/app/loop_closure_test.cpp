@@ -25,6 +25,7 @@
 #include "datasets/simulator.h"
 #include "datasets/trajectory_io.h"
 #include "estimator/sliding_window.h"
+#include "loop/loop_map.h"
 
 namespace vins::app {
 namespace {
@@ -288,6 +289,78 @@ TEST(LoopClosure, AResetIsBridgedInTheGraphOrStartsANewOne) {
   ASSERT_LT(moved, rows.size());
   EXPECT_GT(moved, after_reset + 20u);
   EXPECT_GE(static_cast<double>(rows[moved].t_ns - t0_ns) * 1e-9, first_join_s);
+  fs::remove_all(dir);
+}
+
+/// RMSE of the positions of poses moved by an alignment against the truth at their stamps.
+double aligned_rmse(const std::vector<factors::NavState>& poses, const Similarity3& alignment,
+                    const std::map<std::int64_t, factors::NavState>& truth) {
+  double sum = 0.0;
+  for (const factors::NavState& s : poses)
+    sum += (alignment.apply(s.p_w_b) - truth_at(truth, s.t_ns).translation()).squaredNorm();
+  return std::sqrt(sum / static_cast<double>(poses.size()));
+}
+
+// A map saved by one run (figure8 20 s, the first 9 s) relocalizes the next (from 10 s on):
+// loops found by appearance join the second run's keyframes to the map, and from then on they
+// are in the map's frame, so the first run's alignment to the truth fits them too. Without the
+// map the second run is in a frame of its own. Measured: 51 map keyframes, 2 loops joining;
+// with the first run's alignment the second run's keyframes are 1.38 cm from the truth (with
+// their own alignment 0.74 cm: the map is held as saved, and the joining loops err by a few
+// mm); without the map 3.7 m.
+TEST(LoopClosure, AMapSavedByOneRunRelocalizesTheNext) {
+  const fs::path dir = fresh_dir("vins_loop_map_test");
+  LoopRun run = loop_run(dir, 20.0);
+  const datasets::EurocDataset dataset = datasets::EurocDataset::open(run.data.string());
+  std::map<std::int64_t, factors::NavState> truth;
+  for (const factors::NavState& s : *dataset.reference_poses()) truth[s.t_ns] = s;
+  const std::string map = (dir / "map.bin").string();
+
+  RunRequest first = run.request;
+  first.end_s = 9.0;
+  first.save_map = map;
+  first.output_dir = (dir / "first").string();
+  const JsonValue a = run_pipeline(first);
+  const auto saved =
+      static_cast<std::size_t>(a.find("loop")->find("map_keyframes_saved")->number());
+  const auto a_keyframes =
+      datasets::read_tum((dir / "first" / "keyframes_loop.tum").string()).states;
+  EXPECT_EQ(saved, a_keyframes.size());
+  EXPECT_GT(saved, 50u);
+  EXPECT_EQ(loop::read_map(map).size(), saved);
+  const Similarity3 map_frame =
+      evaluate(*dataset.reference_poses(), a_keyframes, EvalOptions{}).transform;
+
+  RunRequest second = run.request;
+  second.start_s = 10.0;
+  second.load_map = map;
+  second.save_map = (dir / "grown.bin").string();
+  second.output_dir = (dir / "second").string();
+  const JsonValue b = run_pipeline(second);
+  const JsonValue* loop = b.find("loop");
+  EXPECT_EQ(static_cast<std::size_t>(loop->find("map_keyframes_loaded")->number()), saved);
+  EXPECT_EQ(loop->find("loops_joining_segments")->number(), 2.0);
+  const auto b_keyframes =
+      datasets::read_tum((dir / "second" / "keyframes_loop.tum").string()).states;
+  // Only this run's keyframes are in keyframes_loop.tum; the grown map holds both runs'.
+  EXPECT_EQ(b_keyframes.size(), static_cast<std::size_t>(loop->find("keyframes")->number()));
+  EXPECT_GT(b_keyframes.front().t_ns, dataset.images().front().t_ns + 10'000'000'000LL);
+  EXPECT_EQ(loop::read_map((dir / "grown.bin").string()).size(), saved + b_keyframes.size());
+  const double in_map_frame = aligned_rmse(b_keyframes, map_frame, truth);
+  const double own = ate_of(loop, "evaluation_keyframes");
+  std::cout << "map keyframes " << saved << "; second run in the map's frame " << in_map_frame
+            << " m, aligned on its own " << own << " m\n";
+  EXPECT_LT(in_map_frame, 0.025);
+  EXPECT_LT(in_map_frame, 3.0 * own);
+
+  RunRequest alone = run.request;
+  alone.start_s = 10.0;
+  alone.output_dir = (dir / "alone").string();
+  run_pipeline(alone);
+  const double alone_in_map_frame = aligned_rmse(
+      datasets::read_tum((dir / "alone" / "keyframes_loop.tum").string()).states, map_frame, truth);
+  std::cout << "without the map, in the first run's alignment: " << alone_in_map_frame << " m\n";
+  EXPECT_GT(alone_in_map_frame, 0.2);
   fs::remove_all(dir);
 }
 

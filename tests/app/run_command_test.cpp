@@ -139,6 +139,38 @@ TEST(VinsRun, WriteCalibrationIntoAMissingFolderExits10BeforeTheRun) {
   EXPECT_FALSE(fs::exists(out / "trajectory.tum"));  // nothing was run
 }
 
+// --load-map / --save-map: loop closure must be on; a map that is missing or is not one, or a
+// folder that does not exist, is found before the run.
+TEST(VinsRun, MapOptionsAreCheckedBeforeTheRun) {
+  const fs::path out = temp_dir("mapoptions");
+  const std::string base =
+      "run --quiet --config " + kEurocConfig + " --dataset " + kClip + " --output " + out.string();
+  Result r = run(base + " --load-map m.bin");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(r.out,
+            "vins run: option '--load-map' needs loop closure (loop.enable: true, or --set "
+            "loop.enable=true) (see 'vins run --help')\n");
+  r = run(base + " --save-map m.bin");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(r.out,
+            "vins run: option '--save-map' needs loop closure (loop.enable: true, or --set "
+            "loop.enable=true) (see 'vins run --help')\n");
+  r = run(base + " --set loop.enable=true --load-map /nonexistent/m.bin");
+  EXPECT_EQ(r.code, 10);
+  EXPECT_EQ(r.out, "vins run: error: /nonexistent/m.bin: file does not exist\n");
+  std::ofstream(out / "notamap.bin") << "hello";
+  r = run(base + " --set loop.enable=true --load-map " + (out / "notamap.bin").string());
+  EXPECT_EQ(r.code, 11);
+  EXPECT_EQ(r.out, "vins run: error: " + (out / "notamap.bin").string() +
+                       ": not a vins-drt map (vins run --save-map writes them)\n");
+  r = run(base + " --set loop.enable=true --save-map /nonexistent/folder/m.bin");
+  EXPECT_EQ(r.code, 10);
+  EXPECT_EQ(r.out,
+            "vins run: error: /nonexistent/folder/m.bin: cannot write file: folder "
+            "/nonexistent/folder does not exist\n");
+  EXPECT_FALSE(fs::exists(out / "trajectory.tum"));  // nothing was run
+}
+
 TEST(VinsRun, StartPastTheLastImageExits2BeforeTheRun) {
   const fs::path out = temp_dir("startpast");
   const Result r = run("run --quiet --config " + kEurocConfig + " --dataset " + kClip +

@@ -209,8 +209,9 @@ TEST_F(VinsImportTest, VinsMonoEurocConfigIsConvertedKeyByKey) {
                       "keyframes_loop.tum: the pose graph's poses)"));
   EXPECT_TRUE(imported.config.loop.enable);
   EXPECT_TRUE(reports(imported,
-                      "load_previous_pose_graph: not converted (vins-drt keeps no pose "
-                      "graph between runs)"));
+                      "load_previous_pose_graph: not converted (a command-line option: vins "
+                      "run --load-map FILE / --save-map FILE keep the loop-closure map between "
+                      "runs)"));
   EXPECT_TRUE(reports(imported,
                       "max_solver_time: not converted (vins-drt bounds each solve by "
                       "solver.max_iterations, so that runs are bit-identical; --set "
