@@ -364,5 +364,46 @@ TEST(LoopClosure, AMapSavedByOneRunRelocalizesTheNext) {
   fs::remove_all(dir);
 }
 
+// A map of another place (the room of seed 2, its textures and obstacles drawn anew) is tried
+// by appearance and never joined: no wrong loop survives PnP, the tilt test and the agreement
+// of two loops. Measured: 201 appearance candidates matched, no loop (none with
+// loop.merge_loops 1 either: PnP's 25 inliers reject every one).
+TEST(LoopClosure, AMapOfAnotherPlaceIsNotJoined) {
+  const fs::path dir = fresh_dir("vins_loop_other_map_test");
+  LoopRun here = loop_run(dir, 12.0);
+  const std::string map = (dir / "map.bin").string();
+  RunRequest first = here.request;
+  first.save_map = map;
+  first.output_dir = (dir / "first").string();
+  const JsonValue a = run_pipeline(first);
+
+  datasets::SimOptions sim;
+  sim.trajectory = "figure8";
+  sim.duration_s = 12.0;
+  sim.seed = 2;
+  const fs::path other = dir / "other";
+  datasets::Simulator(sim).write(other.string());
+  RunRequest second = vins::test::sim_config_request(other.string());
+  second.config = here.request.config;
+  second.load_map = map;
+  second.output_dir = (dir / "second").string();
+  const JsonValue b = run_pipeline(second);
+  const JsonValue* loop = b.find("loop");
+  // Without the map, the same run matches its own geometric candidates only.
+  RunRequest alone = second;
+  alone.load_map.clear();
+  alone.output_dir = (dir / "alone").string();
+  const double own = run_pipeline(alone).find("loop")->find("candidates_matched")->number();
+  const double tried = loop->find("candidates_matched")->number() - own;
+  std::cout << "another place: " << tried << " appearance candidates matched, "
+            << loop->find("loops_accepted")->number()
+            << " loops (the map's own run: " << a.find("loop")->find("loops_accepted")->number()
+            << ")\n";
+  EXPECT_GT(loop->find("map_keyframes_loaded")->number(), 30.0);
+  EXPECT_GT(tried, 30.0);
+  EXPECT_EQ(loop->find("loops_joining_segments")->number(), 0.0);
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace vins::app

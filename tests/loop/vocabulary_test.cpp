@@ -12,6 +12,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <iostream>
 
 namespace vins::loop {
 namespace {
@@ -157,7 +158,7 @@ TEST(Vocabulary, VectorsAreNormalizedAndTheScoreIsTheirL1Overlap) {
 // of those scores highest against an earlier image of its own place, among all 20 (measured:
 // own 0.16-0.28, the best other 0.10-0.15). The inverted index gives the same scores as the
 // direct product. (Random textures the vocabulary never saw land in words by chance: the
-// places 10-19 are recognized only about half the time. LoopCloser retrains as it goes.)
+// places 10-19 are recognized 2 times in 10. LoopCloser retrains as it goes.)
 TEST(Vocabulary, AnImageScoresHighestAgainstItsOwnPlace) {
   std::mt19937 rng(13);
   const Places places(20, 80, &rng);
@@ -171,7 +172,7 @@ TEST(Vocabulary, AnImageScoresHighestAgainstItsOwnPlace) {
     EXPECT_EQ(db.add(entries.back()), p);
   }
   EXPECT_EQ(db.size(), 20);
-  int right = 0;
+  int right = 0, unseen_right = 0;
   double worst_margin = 1.0;
   for (int p = 0; p < 20; ++p) {
     const BowVector q = v.transform(places.image(p, &rng));
@@ -185,11 +186,15 @@ TEST(Vocabulary, AnImageScoresHighestAgainstItsOwnPlace) {
         best_other = std::max(best_other, score);
       }
     }
-    if (p >= 10) continue;
+    if (p >= 10) {
+      unseen_right += own > best_other ? 1 : 0;
+      continue;
+    }
     right += own > best_other ? 1 : 0;
     worst_margin = std::min(worst_margin, own - best_other);
   }
   EXPECT_EQ(right, 10) << "worst margin " << worst_margin;
+  std::cout << "places the vocabulary never saw, recognized: " << unseen_right << " of 10\n";
   EXPECT_GT(worst_margin, 0.03);
 }
 
