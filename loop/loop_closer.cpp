@@ -30,10 +30,10 @@ constexpr double kMaxMergeTiltDeg = 3.0;
 /// these of each other [m], [deg].
 constexpr double kMergeAgreementM = 0.1;
 constexpr double kMergeAgreementDeg = 2.0;
-/// The vocabulary is trained at vocabulary_keyframes keyframes with descriptors and again each
-/// time that count doubles, up to this many (its words then cover the places seen since), on
-/// at most kTrainingDescriptors of their descriptors spread evenly over the run (a training
-/// takes about 60 ms).
+/// The vocabulary is trained when the graph first has two components (with at least
+/// vocabulary_keyframes keyframes with descriptors) and again each time that count doubles, up
+/// to this many (its words then cover the places seen since), on at most kTrainingDescriptors
+/// of their descriptors spread evenly over the run (a training takes about 40-90 ms).
 constexpr int kLastTrainingKeyframes = 6400;
 constexpr int kTrainingDescriptors = 20000;
 /// Merge hypotheses kept while they wait for agreeing loops (the oldest go first).
@@ -281,45 +281,36 @@ std::vector<int> LoopCloser::appearance_candidates(const Keyframe& query) const 
   return out;
 }
 
-void LoopCloser::index_appearance(std::size_t index) {
-  Keyframe& kf = keyframes_[index];
-  if (kf.descriptors.empty() || options_.vocabulary_keyframes == 0) return;
-  ++described_;
-  const bool retrain = described_ == options_.vocabulary_keyframes ||
-                       (vocabulary_ && described_ <= kLastTrainingKeyframes &&
-                        described_ % options_.vocabulary_keyframes == 0 &&
-                        ((described_ / options_.vocabulary_keyframes) &
-                         (described_ / options_.vocabulary_keyframes - 1)) == 0);
-  if (!retrain) {
-    if (vocabulary_) {
-      kf.bow_entry = bow_.add(vocabulary_->transform(kf.descriptors));
-      bow_keyframe_.push_back(static_cast<int>(index));
+void LoopCloser::update_appearance() {
+  if (options_.vocabulary_keyframes == 0 || described_ < options_.vocabulary_keyframes) return;
+  // Only another component's keyframes are searched by appearance: a run in one piece
+  // trains nothing and pays nothing.
+  if (graph_.components() < 2) return;
+  if (!vocabulary_ || (described_ >= next_training_ && described_ <= kLastTrainingKeyframes)) {
+    // Trained on every step-th descriptor of every keyframe so far, then every keyframe's
+    // vector in the new words.
+    int total = 0;
+    for (const Keyframe& kf : keyframes_) total += kf.descriptors.rows;
+    const int step = (total + kTrainingDescriptors - 1) / kTrainingDescriptors;
+    std::vector<cv::Mat> training;
+    for (const Keyframe& kf : keyframes_) {
+      if (kf.descriptors.empty()) continue;
+      cv::Mat rows;
+      for (int r = 0; r < kf.descriptors.rows; r += step) rows.push_back(kf.descriptors.row(r));
+      training.push_back(rows);
     }
-    return;
+    vocabulary_ = Vocabulary::train(training, VocabularyOptions{});
+    next_training_ = 2 * described_;
+    bow_ = BowDatabase();
+    bow_keyframe_.clear();
+    for (Keyframe& kf : keyframes_) kf.bow_entry = -1;
+    indexed_ = 0;
   }
-  // Trained on every step-th descriptor of every keyframe so far, then every keyframe's vector
-  // again in the new words.
-  std::vector<std::size_t> described;
-  int total = 0;
-  for (std::size_t k = 0; k <= index; ++k) {
-    if (keyframes_[k].descriptors.empty()) continue;
-    described.push_back(k);
-    total += keyframes_[k].descriptors.rows;
-  }
-  const int step = (total + kTrainingDescriptors - 1) / kTrainingDescriptors;
-  std::vector<cv::Mat> training;
-  for (const std::size_t k : described) {
-    cv::Mat rows;
-    for (int r = 0; r < keyframes_[k].descriptors.rows; r += step)
-      rows.push_back(keyframes_[k].descriptors.row(r));
-    training.push_back(rows);
-  }
-  vocabulary_ = Vocabulary::train(training, VocabularyOptions{});
-  bow_ = BowDatabase();
-  bow_keyframe_.clear();
-  for (const std::size_t k : described) {
-    keyframes_[k].bow_entry = bow_.add(vocabulary_->transform(keyframes_[k].descriptors));
-    bow_keyframe_.push_back(static_cast<int>(k));
+  for (; indexed_ < keyframes_.size(); ++indexed_) {
+    Keyframe& kf = keyframes_[indexed_];
+    if (kf.descriptors.empty()) continue;
+    kf.bow_entry = bow_.add(vocabulary_->transform(kf.descriptors));
+    bow_keyframe_.push_back(static_cast<int>(indexed_));
   }
 }
 
@@ -416,7 +407,8 @@ std::vector<LoopEvent> LoopCloser::add_keyframe(std::int64_t image_t_ns, std::in
     for (const cv::KeyPoint& k : keypoints)
       p_c.push_back(p_c_all[static_cast<std::size_t>(k.class_id)]);
     describe_corners(image->second, &query);
-    index_appearance(keyframes_.size() - 1);
+    if (!query.descriptors.empty()) ++described_;
+    update_appearance();
     images_.erase(images_.begin(), std::next(image));
 
     const bool resting = !loops_.empty() && static_cast<double>(t_ns - loops_.back().t_ns) * 1e-9 <
@@ -497,9 +489,9 @@ void LoopCloser::load_map(const std::vector<MapKeyframe>& map) {
     kf.descriptors = m.descriptors.clone();
     kf.xy = m.xy;
     kf.loaded = true;
+    if (!kf.descriptors.empty()) ++described_;
     keyframes_.push_back(std::move(kf));
     ++loaded_;
-    index_appearance(keyframes_.size() - 1);
   }
   segment_next_ = !map.empty();
 }

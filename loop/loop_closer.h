@@ -171,9 +171,10 @@ class LoopCloser {
                                                   double radius, bool ratio) const;
   /// Corners and descriptors of a keyframe's image (for its role as a candidate).
   void describe_corners(const Image& image, Keyframe* kf) const;
-  /// Gives keyframe k (the newest) its bag-of-words entry, training the vocabulary first once
-  /// vocabulary_keyframes keyframes have descriptors and each time that count doubles.
-  void index_appearance(std::size_t k);
+  /// While the graph has more than one component: trains the vocabulary (the first time, and
+  /// each time the keyframes with descriptors have doubled since) and gives every keyframe not
+  /// yet indexed its bag-of-words entry.
+  void update_appearance();
   /// A loop to another component: kept as a hypothesis, or (with merge_loops - 1 agreeing ones
   /// before it) added to the graph, joining the two. Returns the loops added.
   std::vector<LoopEvent> propose_merge(const Match& m, LoopEvent event);
@@ -189,8 +190,10 @@ class LoopCloser {
   std::vector<int> bow_keyframe_;  ///< per bow_ entry: its keyframe
   std::vector<MergeHypothesis> hypotheses_;
   std::vector<LoopEvent> loops_;
-  int described_ = 0;  ///< keyframes with descriptors
-  int loaded_ = 0;     ///< keyframes from a map (the first ones)
+  int described_ = 0;        ///< keyframes with descriptors
+  int next_training_ = 0;    ///< described_ at which the vocabulary is trained again
+  std::size_t indexed_ = 0;  ///< keyframes_ before this have their bag-of-words entry (if any)
+  int loaded_ = 0;           ///< keyframes from a map (the first ones)
   int candidates_matched_ = 0;
   bool bridge_next_ = false;
   bool segment_next_ = false;

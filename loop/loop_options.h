@@ -33,8 +33,9 @@ struct LoopOptions {
   /// loop per revisit second is enough to pull the graph, and each loop costs a graph solve.
   double min_interval_s = 1.0;
   /// Place recognition by appearance, for keyframes the graph's poses cannot place (those of
-  /// an older segment, after a reset the odometry did not bridge): a bag of words trained on
-  /// the first this many keyframes with descriptors (0: no appearance search).
+  /// an older segment, after a reset the odometry did not bridge, or of a loaded map): a bag of
+  /// words, trained once there are two components and at least this many keyframes with
+  /// descriptors (0: no appearance search).
   int vocabulary_keyframes = 50;
   /// An old keyframe is an appearance candidate when its score against the new one is at
   /// least this share of the new one's score against the keyframe before it.

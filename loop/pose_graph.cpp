@@ -134,6 +134,13 @@ bool PoseGraph::connected(int a, int b) const {
   return component(segment(a)) == component(segment(b));
 }
 
+int PoseGraph::components() const {
+  int n = 0;
+  for (std::size_t s = 0; s < segment_parent_.size(); ++s)
+    n += component(static_cast<int>(s)) == static_cast<int>(s) ? 1 : 0;
+  return n;
+}
+
 bool PoseGraph::has_loop(int k) const {
   return component_loops_[static_cast<std::size_t>(component(segment(k)))];
 }

@@ -81,6 +81,8 @@ class PoseGraph {
   int segment(int k) const { return nodes_.at(static_cast<std::size_t>(k)).segment; }
   /// Nodes a and b are in the same component (a chain of loops ties their segments).
   bool connected(int a, int b) const;
+  /// Components of the graph (0 without nodes).
+  int components() const;
   /// An id of node k's component (its root segment; it changes when components join).
   int component_of(int k) const { return component(segment(k)); }
   /// Node k's component holds a loop edge (its corrected poses may differ from the odometry).

@@ -222,10 +222,11 @@ TEST(LoopClosure, RevisitsAreLoopsWithinTheirSigmaAndTheEstimatorIsUntouched) {
 // The camera blind from 8 to 9.6 s resets the estimator. Continued (the IMU carries the pose
 // across, failure.continue_after_reset): the graph ties the keyframes across the gap by its
 // loose gap sigmas only, and the revisits after it are loops to keyframes before it. Restarted
-// in a frame of its own: a new graph, no loop across the gap, and trajectory_loop.tum repeats
-// trajectory.tum after the reset until that graph's first loop. Measured, continued: 5 loops,
-// all across the gap, keyframes 0.95 cm against trajectory.tum's 2.53 cm (its poses after the
-// re-initialization); restarted: 1 loop, none across.
+// in a frame of its own: a new segment of the graph, which loops found by appearance join to
+// the first (trajectory_loop.tum repeats trajectory.tum after the reset until then). Measured,
+// continued: 5 loops, all across the gap, keyframes 0.95 cm against trajectory.tum's 2.53 cm
+// (its poses after the re-initialization); restarted: 5 loops across the gap, 2 of them
+// joining the segments (at 11.5 s), keyframes 1.08 cm against trajectory.tum's 2.1 m.
 TEST(LoopClosure, AResetIsBridgedInTheGraphOrStartsANewOne) {
   const fs::path dir = fresh_dir("vins_loop_closure_reset_test");
   LoopRun run = loop_run(dir, 20.0);
@@ -305,7 +306,7 @@ double aligned_rmse(const std::vector<factors::NavState>& poses, const Similarit
 // loops found by appearance join the second run's keyframes to the map, and from then on they
 // are in the map's frame, so the first run's alignment to the truth fits them too. Without the
 // map the second run is in a frame of its own. Measured: 51 map keyframes, 2 loops joining;
-// with the first run's alignment the second run's keyframes are 1.38 cm from the truth (with
+// with the first run's alignment the second run's keyframes are 1.32 cm from the truth (with
 // their own alignment 0.74 cm: the map is held as saved, and the joining loops err by a few
 // mm); without the map 3.7 m.
 TEST(LoopClosure, AMapSavedByOneRunRelocalizesTheNext) {

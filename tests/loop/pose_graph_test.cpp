@@ -434,6 +434,7 @@ TEST(PoseGraph, ALoopJoinsANewSegmentIntoTheOlderFrame) {
   EXPECT_EQ(g.segment(30), 1);
   EXPECT_FALSE(g.connected(0, 30));
   EXPECT_TRUE(g.connected(30, 59));
+  EXPECT_EQ(g.components(), 2);
   EXPECT_FALSE(g.has_loop(59));
   // A loop inside the first segment moves nothing of the second (nothing ties them).
   g.add_loop(0, 29, c.true_relative(0, 29));
@@ -445,6 +446,7 @@ TEST(PoseGraph, ALoopJoinsANewSegmentIntoTheOlderFrame) {
 
   g.add_loop(5, 40, c.true_relative(5, 40));
   EXPECT_TRUE(g.connected(0, 59));
+  EXPECT_EQ(g.components(), 1);
   EXPECT_TRUE(g.has_loop(59));
   for (int k = 0; k < 60; ++k) EXPECT_LT(max_abs_diff(g.corrected(k), c.truth[k]), 1e-9) << k;
   ASSERT_TRUE(g.optimize());
