@@ -37,7 +37,8 @@ void LoopOutput::add_final_poses(const std::vector<estimator::FinalPose>& poses,
 
 void LoopOutput::write_pose(const factors::NavState& state) {
   factors::NavState out = state;
-  // Passed through untouched while the graph (since a reset that started it anew) has no loop.
+  // Passed through untouched while the newest keyframe's component (a reset the IMU did not
+  // bridge starts one) has no loop.
   if (closer_.corrects()) {
     const Eigen::Isometry3d C = closer_.correct(estimator::body_pose(state));
     out.p_w_b = C.translation();
@@ -91,6 +92,7 @@ JsonValue LoopOutput::json() const {
     l.set("correction_m", e.correction_m);
     l.set("correction_deg", e.correction_deg);
     l.set("joins_segments", e.joins_segments);
+    l.set("old_from_map", e.old_from_map);
     // [x, y, z, qx, qy, qz, qw], TUM's order.
     const Eigen::Quaterniond q(e.T_old_new.rotation());
     JsonValue pose = JsonValue::array();

@@ -46,7 +46,8 @@ class LoopOutput {
   int map_keyframes_loaded() const { return closer_.map_keyframes(); }
 
   /// A reset: continued (the IMU carried the pose across it), the next keyframe is tied to the
-  /// ones before loosely; otherwise the odometry's frame changed and a new graph starts.
+  /// ones before loosely; otherwise the odometry's frame changed and the next keyframe starts a
+  /// new segment of the graph.
   void reset(bool continued) {
     if (continued) {
       closer_.bridge();

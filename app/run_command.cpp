@@ -32,8 +32,8 @@ int run_command(const std::vector<std::string>& args) {
       "with loop closure: relocalize in a map an earlier run saved (--save-map); "
       "once joined to it, trajectory_loop.tum and keyframes_loop.tum are in its frame");
   parser.add_value("save-map", "FILE",
-                   "with loop closure: save the keyframes of the pose graph's largest part (a "
-                   "loaded map's included) as a map for --load-map");
+                   "with loop closure: save the keyframes of the pose graph's largest part (the "
+                   "loaded map's, with --load-map) as a map for --load-map");
   return run_guarded("run", parser, args, [&parser]() {
     RunRequest request;
     request.config = config::load_config(parser.get("config"), parser.get_all("set"));

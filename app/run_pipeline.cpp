@@ -421,6 +421,7 @@ JsonValue run_pipeline(const RunRequest& request) {
 
   std::optional<LoopOutput> loop_output;
   if (cfg.loop.enable) loop_output.emplace(cfg.loop, camera, out_dir, map, request.save_map);
+  std::vector<loop::MapKeyframe>().swap(map);  // the loop closer holds its own copy
 
   frontend::FeatureTracker tracker(cfg.tracker, camera, usable_pixels);
   std::optional<frontend::TrackWriter> track_writer;

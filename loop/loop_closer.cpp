@@ -318,7 +318,13 @@ std::vector<LoopEvent> LoopCloser::propose_merge(const Match& m, LoopEvent event
   const Keyframe& query = keyframes_.back();
   const Keyframe& old = keyframes_[static_cast<std::size_t>(m.keyframe)];
   const Eigen::Isometry3d C_q = graph_.corrected(query.node);
-  const Eigen::Isometry3d T_wold_wnew = graph_.corrected(old.node) * m.T_old_new * C_q.inverse();
+  // Where a loop puts the new component's frame in the old one's, under the graph's current
+  // poses (a join elsewhere may have moved either since an earlier loop was found).
+  const auto offset = [&](int old_node, int new_node, const Eigen::Isometry3d& T_old_new) {
+    return Eigen::Isometry3d(graph_.corrected(old_node) * T_old_new *
+                             graph_.corrected(new_node).inverse());
+  };
+  const Eigen::Isometry3d T_wold_wnew = offset(old.node, query.node, m.T_old_new);
   // Both frames are gravity-aligned: their offset must be a yaw.
   const double tilt_deg =
       std::acos(std::clamp(T_wold_wnew.linear()(2, 2), -1.0, 1.0)) * factors::kRadToDeg;
@@ -328,7 +334,6 @@ std::vector<LoopEvent> LoopCloser::propose_merge(const Match& m, LoopEvent event
   h.old_node = old.node;
   h.new_node = query.node;
   h.T_old_new = m.T_old_new;
-  h.T_wold_wnew = T_wold_wnew;
   h.event = event;
   // The earlier hypotheses between the same two components that place this keyframe where
   // this loop does.
@@ -338,7 +343,7 @@ std::vector<LoopEvent> LoopCloser::propose_merge(const Match& m, LoopEvent event
     if (!graph_.connected(other.old_node, old.node) ||
         !graph_.connected(other.new_node, query.node))
       continue;
-    const Eigen::Isometry3d a = other.T_wold_wnew * C_q;
+    const Eigen::Isometry3d a = offset(other.old_node, other.new_node, other.T_old_new) * C_q;
     const Eigen::Isometry3d b = T_wold_wnew * C_q;
     if ((a.translation() - b.translation()).norm() > kMergeAgreementM ||
         factors::rotation_angle_deg(a.rotation(), b.rotation()) > kMergeAgreementDeg)
@@ -442,6 +447,7 @@ std::vector<LoopEvent> LoopCloser::add_keyframe(std::int64_t image_t_ns, std::in
     event.correction_deg = factors::rotation_angle_deg(C_loop.rotation(), C_q.rotation());
     event.T_old_new = m.T_old_new;
     event.joins_segments = !graph_.connected(old.node, query.node);
+    event.old_from_map = old.loaded;
     return event;
   };
   std::vector<LoopEvent> added;
@@ -507,6 +513,8 @@ std::vector<MapKeyframe> LoopCloser::map() const {
       largest = component;
     }
   }
+  // A loaded map stays the map: the run's keyframes are added once they are in its frame.
+  if (loaded_ > 0) largest = graph_.component_of(keyframes_.front().node);
   std::vector<MapKeyframe> out;
   for (const Keyframe& kf : keyframes_) {
     if (kf.descriptors.empty() || graph_.component_of(kf.node) != largest) continue;

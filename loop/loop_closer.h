@@ -45,9 +45,11 @@ struct LoopEvent {
   double correction_deg = 0.0;
   /// The measured pose of the newer keyframe's body in the old one's.
   Eigen::Isometry3d T_old_new = Eigen::Isometry3d::Identity();
-  /// Found by appearance in an older segment; the loop joined the two segments (correction_*
-  /// is then how far the newer segment's frame moved).
+  /// Found by appearance in another component; the loop joined the two (correction_* is then
+  /// how far apart the two components' frames put the newer keyframe).
   bool joins_segments = false;
+  /// The old keyframe is a loaded map's (old_t_ns is then that run's stamp).
+  bool old_from_map = false;
 };
 
 /// A keyframe's corrected pose (after the latest optimization).
@@ -72,7 +74,8 @@ class LoopCloser {
   /// A keyframe the window is done with: its image stamp, row stamp, odometry pose (body in
   /// world), its points and the camera extrinsic. It becomes a node of the graph; a loop to an
   /// old keyframe is searched for it, and when accepted the graph is optimized. Returns the
-  /// loops accepted (one per keyframe at most, or the loops that join two segments).
+  /// loops accepted: at most one within the keyframe's component, and the loops that join it to
+  /// another (those agreeing earlier ones first, then its own).
   std::vector<LoopEvent> add_keyframe(std::int64_t image_t_ns, std::int64_t t_ns,
                                       const Eigen::Isometry3d& T_w_b,
                                       const std::vector<LoopPoint>& points,
@@ -90,8 +93,9 @@ class LoopCloser {
   /// appearance until loops join this run's keyframes to them, in the map's frame from then on.
   void load_map(const std::vector<MapKeyframe>& map);
 
-  /// The map to save: the keyframes with descriptors of the graph's largest component (loaded
-  /// ones included), with their corrected poses.
+  /// The map to save, the keyframes with descriptors and their corrected poses: with a loaded
+  /// map, its component (the map itself when the run never joined it: the run's keyframes are
+  /// in another frame); otherwise the graph's largest component.
   std::vector<MapKeyframe> map() const;
 
   /// Keyframes loaded from a map.
@@ -109,6 +113,8 @@ class LoopCloser {
     bridge_next_ = false;
   }
 
+  /// The loops in the order they were accepted (a joining loop's event can be older than the
+  /// one before it: it waited for an agreeing one).
   const std::vector<LoopEvent>& loops() const { return loops_; }
   /// This run's keyframes (not the map's).
   int keyframes() const { return static_cast<int>(keyframes_.size()) - loaded_; }
@@ -147,7 +153,6 @@ class LoopCloser {
   struct MergeHypothesis {
     int old_node = 0, new_node = 0;
     Eigen::Isometry3d T_old_new = Eigen::Isometry3d::Identity();
-    Eigen::Isometry3d T_wold_wnew = Eigen::Isometry3d::Identity();  ///< the frames' offset
     LoopEvent event;
   };
 

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <iterator>
 #include <stdexcept>
+#include <utility>
 
 #include "datasets/input_error.h"
 
@@ -123,9 +124,12 @@ void write_map(const std::string& path, const std::vector<MapKeyframe>& keyframe
 
 std::vector<MapKeyframe> read_map(const std::string& path) {
   using datasets::InputErrorKind;
-  if (!std::filesystem::is_regular_file(path))
+  if (!std::filesystem::exists(path))
     throw datasets::InputError(InputErrorKind::kMissingPath, path, 0, "file does not exist");
+  if (!std::filesystem::is_regular_file(path))
+    throw datasets::InputError(InputErrorKind::kMissingPath, path, 0, "not a file");
   std::ifstream file(path, std::ios::binary);
+  if (!file) throw datasets::InputError(InputErrorKind::kMissingPath, path, 0, "cannot read");
   Reader r(path, std::string(std::istreambuf_iterator<char>(file), {}));
   if (r.left() < kMagicBytes || std::memcmp(r.take(kMagicBytes), kMagic, kMagicBytes) != 0)
     r.fail(InputErrorKind::kMalformedRow, "not a vins-drt map (vins run --save-map writes them)");
@@ -135,7 +139,6 @@ std::vector<MapKeyframe> read_map(const std::string& path) {
                                               ", this build reads version " +
                                               std::to_string(kMapVersion));
   const std::uint64_t count = r.u64();
-  if (count == 0) r.fail(InputErrorKind::kNoData, "the map holds no keyframe");
   std::vector<MapKeyframe> out;
   for (std::uint64_t k = 0; k < count; ++k) {
     r.at_keyframe(static_cast<long long>(k));

@@ -30,12 +30,13 @@ struct MapKeyframe {
 
 inline constexpr std::uint32_t kMapVersion = 1;
 
-/// Writes the keyframes to path, replacing it. Throws std::runtime_error "PATH: cannot write"
+/// Writes the keyframes to path, replacing it (none: a map of no keyframe, which reads back as
+/// such: a run that never initialized saves one). Throws std::runtime_error "PATH: cannot write"
 /// when the file cannot be written.
 void write_map(const std::string& path, const std::vector<MapKeyframe>& keyframes);
 
 /// Reads a map. Throws datasets::InputError naming the file (and the keyframe) when it does
-/// not exist, is not a map, is of another version, holds no keyframe, is truncated or has bytes
+/// not exist or cannot be read, is not a map, is of another version, is truncated or has bytes
 /// after its last keyframe, or holds a pose or a corner that is not finite or a rotation that
 /// is not a unit quaternion. (Stamps are the runs' own: a map that grew over several runs need
 /// not have them in order.)

@@ -44,7 +44,7 @@ constexpr std::array<std::uint64_t, 256> make_spread_table() {
 }
 constexpr std::array<std::uint64_t, 256> kSpreadByte = make_spread_table();
 
-int distance(const std::array<std::uint64_t, 4>& a, const std::array<std::uint64_t, 4>& b) {
+int hamming_words(const std::array<std::uint64_t, 4>& a, const std::array<std::uint64_t, 4>& b) {
   return popcount64(a[0] ^ b[0]) + popcount64(a[1] ^ b[1]) + popcount64(a[2] ^ b[2]) +
          popcount64(a[3] ^ b[3]);
 }
@@ -64,7 +64,7 @@ void check_matrix(const cv::Mat& m) {
 }  // namespace
 
 int hamming256(const unsigned char* a, const unsigned char* b) {
-  return distance(load(a), load(b));
+  return hamming_words(load(a), load(b));
 }
 
 Vocabulary Vocabulary::train(const std::vector<cv::Mat>& images, const VocabularyOptions& options) {
@@ -117,7 +117,7 @@ void Vocabulary::split(int node, const std::vector<Descriptor>& data, const std:
   while (static_cast<int>(centres.size()) < k) {
     double total = 0.0;
     for (std::size_t i = 0; i < idx.size(); ++i) {
-      const double d = distance(data[static_cast<std::size_t>(idx[i])], centres.back());
+      const double d = hamming_words(data[static_cast<std::size_t>(idx[i])], centres.back());
       nearest[i] = std::min(nearest[i], d * d);
       total += nearest[i];
     }
@@ -145,7 +145,7 @@ void Vocabulary::split(int node, const std::vector<Descriptor>& data, const std:
     for (std::size_t i = 0; i < idx.size(); ++i) {
       int best = 0, best_d = 257;
       for (std::size_t c = 0; c < centres.size(); ++c) {
-        const int d = distance(data[static_cast<std::size_t>(idx[i])], centres[c]);
+        const int d = hamming_words(data[static_cast<std::size_t>(idx[i])], centres[c]);
         if (d < best_d) {
           best_d = d;
           best = static_cast<int>(c);
@@ -217,7 +217,7 @@ int Vocabulary::word(const unsigned char* descriptor) const {
   while (!nodes_[static_cast<std::size_t>(node)].children.empty()) {
     int best = -1, best_d = 257;
     for (const int c : nodes_[static_cast<std::size_t>(node)].children) {
-      const int dc = distance(d, nodes_[static_cast<std::size_t>(c)].centre);
+      const int dc = hamming_words(d, nodes_[static_cast<std::size_t>(c)].centre);
       if (dc < best_d) {
         best_d = dc;
         best = c;

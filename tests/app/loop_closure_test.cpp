@@ -117,8 +117,9 @@ LoopErrors loop_errors(const JsonValue& summary, const fs::path& data, double ga
     const JsonValue& l = loops->at(i);
     const auto t_new = static_cast<std::int64_t>(l.find("t_ns")->number());
     const auto t_old = static_cast<std::int64_t>(l.find("old_t_ns")->number());
-    // min_gap_s (5 s) within a segment; none to another segment, which no odometry ties.
-    if (!l.find("joins_segments")->boolean()) {
+    // min_gap_s (5 s) within a segment; none to another segment, which no odometry ties, or
+    // to a map's keyframe (its stamp is another run's).
+    if (!l.find("joins_segments")->boolean() && !l.find("old_from_map")->boolean()) {
       EXPECT_GE(t_new - t_old, 4'999'000'000LL) << "loop " << i;
     }
     EXPECT_GE(l.find("inliers")->number(), 25.0) << "loop " << i;
@@ -387,8 +388,12 @@ TEST(LoopClosure, AMapOfAnotherPlaceIsNotJoined) {
   RunRequest second = vins::test::sim_config_request(other.string());
   second.config = here.request.config;
   second.load_map = map;
+  second.save_map = (dir / "again.bin").string();
   second.output_dir = (dir / "second").string();
   const JsonValue b = run_pipeline(second);
+  // Saved again, the map is the loaded one: the run's keyframes, never in its frame, are not
+  // added.
+  EXPECT_EQ(loop::read_map(second.save_map).size(), loop::read_map(map).size());
   const JsonValue* loop = b.find("loop");
   // Without the map, the same run matches its own geometric candidates only.
   RunRequest alone = second;

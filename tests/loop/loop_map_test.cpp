@@ -90,6 +90,10 @@ TEST_F(LoopMapFile, ARoundTripKeepsEveryValue) {
   }
   // 13 + 4 + 8 header bytes; per keyframe 8 + 56 + 56 + 4, and 48 per corner (2 + 3 + 4).
   EXPECT_EQ(read_bytes(dir_ / "m.bin").size(), 25u + 3u * 124u + 9u * 48u);
+  // A map of no keyframe (a run that never initialized saves one) reads back as such.
+  write_map((dir_ / "empty.bin").string(), {});
+  EXPECT_EQ(read_bytes(dir_ / "empty.bin").size(), 25u);
+  EXPECT_TRUE(read_map((dir_ / "empty.bin").string()).empty());
 }
 
 TEST_F(LoopMapFile, EachDamageHasItsMessage) {
@@ -115,7 +119,6 @@ TEST_F(LoopMapFile, EachDamageHasItsMessage) {
        {f + ": not a vins-drt map (vins run --save-map writes them)", 11}},
       {with(13, std::string("\x02\0\0\0", 4)),
        {f + ": map version 2, this build reads version 1", 11}},
-      {good.substr(0, 17) + std::string(8, '\0'), {f + ": the map holds no keyframe", 17}},
       {good.substr(0, 20), {f + ": truncated (the file ends inside it)", 11}},
       {good.substr(0, good.size() - 5),
        {f + ": keyframe 2: truncated (the file ends inside it)", 11}},
@@ -131,6 +134,13 @@ TEST_F(LoopMapFile, EachDamageHasItsMessage) {
       {with(149, nan_bits), {f + ": keyframe 0: corner 0 is not finite", 12}},
   };
   for (const auto& [bytes, expected] : cases) EXPECT_EQ(error_of(f, bytes), expected);
+  try {
+    read_map(dir_.string());
+    ADD_FAILURE() << "no error";
+  } catch (const datasets::InputError& e) {
+    EXPECT_EQ(std::string(e.what()), dir_.string() + ": not a file");
+    EXPECT_EQ(e.exit_code(), 10);
+  }
   try {
     read_map((dir_ / "none.bin").string());
     ADD_FAILURE() << "no error";
