@@ -899,7 +899,18 @@ void format_loop(const JsonValue& loop, std::ostream& out) {
   out << "loop closure  " << count("keyframes") << " keyframes, " << count("loops_accepted")
       << " loops";
   if (count("loops_joining_segments") > 0)
-    out << " (" << count("loops_joining_segments") << " joining segments a reset had split)";
+    out << " (" << count("loops_joining_segments") << " joining segments)";
+  if (count("map_keyframes_loaded") > 0) {
+    bool joined = false;
+    if (const JsonValue* loops = loop.find("loops"))
+      for (std::size_t i = 0; i < loops->size(); ++i)
+        joined = joined || (loops->at(i).find("old_from_map")->boolean() &&
+                            loops->at(i).find("joins_segments")->boolean());
+    out << ", map of " << count("map_keyframes_loaded") << " keyframes loaded"
+        << (joined ? " and joined" : ", never joined (another place?)");
+  }
+  if (loop.find("map_keyframes_saved"))
+    out << ", " << count("map_keyframes_saved") << " keyframes saved as the map";
   out.precision(4);
   for (const auto& [key, file] :
        {std::pair<const char*, const char*>{"evaluation_keyframes", "keyframes_loop.tum"},

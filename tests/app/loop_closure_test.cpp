@@ -348,6 +348,12 @@ TEST(LoopClosure, AMapSavedByOneRunRelocalizesTheNext) {
   EXPECT_EQ(b_keyframes.size(), static_cast<std::size_t>(loop->find("keyframes")->number()));
   EXPECT_GT(b_keyframes.front().t_ns, dataset.images().front().t_ns + 10'000'000'000LL);
   EXPECT_EQ(loop::read_map((dir / "grown.bin").string()).size(), saved + b_keyframes.size());
+  const std::string line = format_run_summary(b);
+  EXPECT_NE(line.find("(2 joining segments), map of " + std::to_string(saved) +
+                      " keyframes loaded and joined, " +
+                      std::to_string(saved + b_keyframes.size()) + " keyframes saved as the map"),
+            std::string::npos)
+      << line;
   const double in_map_frame = aligned_rmse(b_keyframes, map_frame, truth);
   const double own = ate_of(loop, "evaluation_keyframes");
   std::cout << "map keyframes " << saved << "; second run in the map's frame " << in_map_frame
@@ -394,6 +400,9 @@ TEST(LoopClosure, AMapOfAnotherPlaceIsNotJoined) {
   // Saved again, the map is the loaded one: the run's keyframes, never in its frame, are not
   // added.
   EXPECT_EQ(loop::read_map(second.save_map).size(), loop::read_map(map).size());
+  EXPECT_NE(format_run_summary(b).find(" keyframes loaded, never joined (another place?)"),
+            std::string::npos)
+      << format_run_summary(b);
   const JsonValue* loop = b.find("loop");
   // Without the map, the same run matches its own geometric candidates only.
   RunRequest alone = second;
