@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include <opencv2/calib3d.hpp>
 
@@ -38,6 +39,17 @@ constexpr int kLastTrainingKeyframes = 6400;
 constexpr int kTrainingDescriptors = 20000;
 /// Merge hypotheses kept while they wait for agreeing loops (the oldest go first).
 constexpr std::size_t kMaxHypotheses = 20;
+
+/// The keyframes of the n smallest (key, keyframe) pairs, smallest first.
+std::vector<int> smallest_first(std::vector<std::pair<double, int>> ranked, int n) {
+  std::sort(ranked.begin(), ranked.end());
+  std::vector<int> out;
+  for (const auto& r : ranked) {
+    if (static_cast<int>(out.size()) == n) break;
+    out.push_back(r.second);
+  }
+  return out;
+}
 
 Eigen::Vector3d optical_axis(const Eigen::Isometry3d& T_w_b, const Eigen::Isometry3d& T_b_c) {
   return T_w_b.rotation() * T_b_c.rotation() * Eigen::Vector3d::UnitZ();
@@ -130,13 +142,7 @@ std::vector<int> LoopCloser::candidates(const Keyframe& query,
       continue;
     ranked.emplace_back(d, static_cast<int>(k));
   }
-  std::sort(ranked.begin(), ranked.end());
-  std::vector<int> out;
-  for (const auto& r : ranked) {
-    if (static_cast<int>(out.size()) == options_.max_candidates) break;
-    out.push_back(r.second);
-  }
-  return out;
+  return smallest_first(std::move(ranked), options_.max_candidates);
 }
 
 std::vector<std::pair<int, int>> LoopCloser::guided_matches(const std::vector<Eigen::Vector3d>& p_c,
@@ -272,13 +278,7 @@ std::vector<int> LoopCloser::appearance_candidates(const Keyframe& query) const 
     if (score < options_.min_appearance_score * reference) continue;
     ranked.emplace_back(-score, k);
   }
-  std::sort(ranked.begin(), ranked.end());
-  std::vector<int> out;
-  for (const auto& r : ranked) {
-    if (static_cast<int>(out.size()) == options_.max_candidates) break;
-    out.push_back(r.second);
-  }
-  return out;
+  return smallest_first(std::move(ranked), options_.max_candidates);
 }
 
 void LoopCloser::update_appearance() {
