@@ -1,5 +1,6 @@
 #include "loop/loop_map.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -18,6 +19,16 @@ constexpr std::size_t kMagicBytes = sizeof(kMagic) - 1;
 /// More corners than any keyframe keeps (orb_features is at most 5000, plus its tracked
 /// points): a count beyond it is a damaged file, not an allocation to attempt.
 constexpr std::uint32_t kMaxCorners = 100000;
+
+/// FNV-1a, 64 bits: the map's checksum.
+std::uint64_t fnv1a64(const char* p, std::size_t n) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (std::size_t i = 0; i < n; ++i) {
+    h ^= static_cast<unsigned char>(p[i]);
+    h *= 0x100000001b3ULL;
+  }
+  return h;
+}
 
 void put_u64(std::string* out, std::uint64_t v) {
   for (int i = 0; i < 8; ++i) out->push_back(static_cast<char>((v >> (8 * i)) & 0xff));
@@ -50,7 +61,7 @@ class Reader {
   void at_keyframe(long long k) { keyframe_ = k; }
 
   const char* take(std::size_t n) {
-    if (bytes_.size() - pos_ < n)
+    if (end() - pos_ < n)
       fail(datasets::InputErrorKind::kMalformedRow, "truncated (the file ends inside it)");
     const char* p = bytes_.data() + pos_;
     pos_ += n;
@@ -89,13 +100,26 @@ class Reader {
     T.translation() = Eigen::Vector3d(v[0], v[1], v[2]);
     return T;
   }
-  std::size_t left() const { return bytes_.size() - pos_; }
+  std::size_t left() const { return end() - pos_; }
+  /// The checksum at the end is right: from then on it is not data.
+  bool sealed() {
+    if (bytes_.size() < pos_ + 8) return false;
+    const std::size_t body = bytes_.size() - 8;
+    const auto* p = reinterpret_cast<const unsigned char*>(bytes_.data() + body);
+    std::uint64_t stored = 0;
+    for (int i = 7; i >= 0; --i) stored = (stored << 8) | p[i];
+    if (stored != fnv1a64(bytes_.data(), body)) return false;
+    end_ = body;
+    return true;
+  }
 
  private:
   std::string path_;
   std::string bytes_;
   std::size_t pos_ = 0;
+  std::size_t end_ = std::string::npos;  ///< the data's end (before the checksum once sealed)
   long long keyframe_ = -1;
+  std::size_t end() const { return std::min(end_, bytes_.size()); }
 };
 
 }  // namespace
@@ -116,6 +140,7 @@ void write_map(const std::string& path, const std::vector<MapKeyframe>& keyframe
           reinterpret_cast<const char*>(k.descriptors.ptr<unsigned char>(static_cast<int>(c))), 32);
     }
   }
+  put_u64(&out, fnv1a64(out.data(), out.size()));
   std::ofstream file(path, std::ios::binary | std::ios::trunc);
   file.write(out.data(), static_cast<std::streamsize>(out.size()));
   file.close();
@@ -138,6 +163,9 @@ std::vector<MapKeyframe> read_map(const std::string& path) {
     r.fail(InputErrorKind::kMalformedRow, "map version " + std::to_string(version) +
                                               ", this build reads version " +
                                               std::to_string(kMapVersion));
+  if (!r.sealed())
+    r.fail(InputErrorKind::kMalformedRow,
+           "its checksum does not match its content (a truncated or altered file)");
   const std::uint64_t count = r.u64();
   std::vector<MapKeyframe> out;
   for (std::uint64_t k = 0; k < count; ++k) {

@@ -6,7 +6,8 @@
 // The file is binary, little-endian whatever the machine:
 //   "vins-drt map\n" (13 bytes), u32 version (1), u64 keyframe count, then per keyframe
 //   i64 t_ns; f64 x 7 T_w_b (x y z qx qy qz qw); f64 x 7 T_b_c; u32 corner count; per corner
-//   f64 x 2 (its normalized-plane coordinates) and its 32-byte ORB descriptor.
+//   f64 x 2 (its normalized-plane coordinates) and its 32-byte ORB descriptor; then u64, the
+//   FNV-1a (64-bit) hash of every byte before it, so that a changed bit anywhere is found.
 #pragma once
 
 #include <cstdint>
@@ -36,10 +37,10 @@ inline constexpr std::uint32_t kMapVersion = 1;
 void write_map(const std::string& path, const std::vector<MapKeyframe>& keyframes);
 
 /// Reads a map. Throws datasets::InputError naming the file (and the keyframe) when it does
-/// not exist or cannot be read, is not a map, is of another version, is truncated or has bytes
-/// after its last keyframe, or holds a pose or a corner that is not finite or a rotation that
-/// is not a unit quaternion. (Stamps are the runs' own: a map that grew over several runs need
-/// not have them in order.)
+/// not exist or cannot be read, is not a map, is of another version, does not match its checksum
+/// (truncated or altered), is truncated inside a keyframe or has bytes after its last one, or
+/// holds a pose or a corner that is not finite or a rotation that is not a unit quaternion. (Stamps
+/// are the runs' own: a map that grew over several runs need not have them in order.)
 std::vector<MapKeyframe> read_map(const std::string& path);
 
 }  // namespace vins::loop

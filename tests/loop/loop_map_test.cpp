@@ -42,6 +42,19 @@ std::vector<MapKeyframe> sample_map() {
   return out;
 }
 
+/// body with its FNV-1a checksum appended, as write_map seals a map: a damaged body that still
+/// passes the checksum, to reach the structural checks behind it.
+std::string sealed(const std::string& body) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (const char c : body) {
+    h ^= static_cast<unsigned char>(c);
+    h *= 0x100000001b3ULL;
+  }
+  std::string out = body;
+  for (int i = 0; i < 8; ++i) out.push_back(static_cast<char>((h >> (8 * i)) & 0xff));
+  return out;
+}
+
 std::string read_bytes(const fs::path& p) {
   std::ifstream f(p, std::ios::binary);
   return {std::istreambuf_iterator<char>(f), {}};
@@ -88,23 +101,28 @@ TEST_F(LoopMapFile, ARoundTripKeepsEveryValue) {
     ASSERT_EQ(back[k].descriptors.rows, map[k].descriptors.rows);
     EXPECT_EQ(cv::norm(back[k].descriptors, map[k].descriptors, cv::NORM_INF), 0.0);
   }
-  // 13 + 4 + 8 header bytes; per keyframe 8 + 56 + 56 + 4, and 48 per corner (2 + 3 + 4).
-  EXPECT_EQ(read_bytes(dir_ / "m.bin").size(), 25u + 3u * 124u + 9u * 48u);
+  // 13 + 4 + 8 header bytes; per keyframe 8 + 56 + 56 + 4, and 48 per corner (2 + 3 + 4); the
+  // 8-byte checksum.
+  EXPECT_EQ(read_bytes(dir_ / "m.bin").size(), 25u + 3u * 124u + 9u * 48u + 8u);
   // A map of no keyframe (a run that never initialized saves one) reads back as such.
   write_map((dir_ / "empty.bin").string(), {});
-  EXPECT_EQ(read_bytes(dir_ / "empty.bin").size(), 25u);
+  EXPECT_EQ(read_bytes(dir_ / "empty.bin").size(), 33u);
   EXPECT_TRUE(read_map((dir_ / "empty.bin").string()).empty());
 }
 
 TEST_F(LoopMapFile, EachDamageHasItsMessage) {
   write_map((dir_ / "m.bin").string(), sample_map());
   const std::string good = read_bytes(dir_ / "m.bin");
+  ASSERT_EQ(sealed(good.substr(0, good.size() - 8)), good);
+  const std::string body = good.substr(0, good.size() - 8);
   const std::string f = (dir_ / "bad.bin").string();
   const auto with = [&](std::size_t at, const std::string& bytes) {
-    std::string b = good;
+    std::string b = body;
     b.replace(at, bytes.size(), bytes);
     return b;
   };
+  const std::string checksum =
+      f + ": its checksum does not match its content (a truncated or altered file)";
   const std::string nan_bits = [] {
     const double nan = std::numeric_limits<double>::quiet_NaN();
     std::string s(8, '\0');
@@ -119,19 +137,26 @@ TEST_F(LoopMapFile, EachDamageHasItsMessage) {
        {f + ": not a vins-drt map (vins run --save-map writes them)", 11}},
       {with(13, std::string("\x02\0\0\0", 4)),
        {f + ": map version 2, this build reads version 1", 11}},
-      {good.substr(0, 20), {f + ": truncated (the file ends inside it)", 11}},
-      {good.substr(0, good.size() - 5),
+      // Truncated, extended, or one bit of a descriptor flipped: the checksum.
+      {good.substr(0, 20), {checksum, 11}},
+      {good.substr(0, good.size() - 5), {checksum, 11}},
+      {good + "xy", {checksum, 11}},
+      {with(200, std::string(1, static_cast<char>(body[200] ^ 0x10))) + good.substr(body.size()),
+       {checksum, 11}},
+      // Damage behind a right checksum (a writer's bug): the structure's own checks.
+      {sealed(good.substr(0, 20)), {f + ": truncated (the file ends inside it)", 11}},
+      {sealed(body.substr(0, body.size() - 5)),
        {f + ": keyframe 2: truncated (the file ends inside it)", 11}},
-      {good + "xy", {f + ": 2 bytes after the last keyframe (a damaged file)", 11}},
-      {with(33, nan_bits), {f + ": keyframe 0: T_w_b is not finite", 12}},
-      {with(81, std::string(8, '\0')),
+      {sealed(body + "xy"), {f + ": 2 bytes after the last keyframe (a damaged file)", 11}},
+      {sealed(with(33, nan_bits)), {f + ": keyframe 0: T_w_b is not finite", 12}},
+      {sealed(with(81, std::string(8, '\0'))),
        {f + ": keyframe 0: T_w_b has a rotation quaternion of norm " +
             std::to_string(std::sqrt(
                 1.0 - std::pow(Eigen::Quaterniond(sample_map()[0].T_w_b.linear()).w(), 2))),
         11}},
-      {with(145, std::string("\xff\xff\x01\0", 4)),
+      {sealed(with(145, std::string("\xff\xff\x01\0", 4))),
        {f + ": keyframe 0: 131071 corners, more than 100000 (a damaged file)", 11}},
-      {with(149, nan_bits), {f + ": keyframe 0: corner 0 is not finite", 12}},
+      {sealed(with(149, nan_bits)), {f + ": keyframe 0: corner 0 is not finite", 12}},
   };
   for (const auto& [bytes, expected] : cases) EXPECT_EQ(error_of(f, bytes), expected);
   try {
