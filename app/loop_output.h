@@ -42,9 +42,6 @@ class LoopOutput {
   /// A row of trajectory.tum: written corrected to trajectory_loop.tum.
   void write_pose(const factors::NavState& state);
 
-  /// Keyframes loaded from the map, and written to the saved one (at finish()).
-  int map_keyframes_loaded() const { return closer_.map_keyframes(); }
-
   /// A reset: continued (the IMU carried the pose across it), the next keyframe is tied to the
   /// ones before loosely; otherwise the odometry's frame changed and the next keyframe starts a
   /// new segment of the graph.

@@ -62,6 +62,13 @@ struct Places {
     }
     return matrix_of(rows);
   }
+
+  /// n images, of the places in turn.
+  std::vector<cv::Mat> images(int n, std::mt19937* rng) const {
+    std::vector<cv::Mat> out;
+    for (int i = 0; i < n; ++i) out.push_back(image(i % static_cast<int>(textures.size()), rng));
+    return out;
+  }
 };
 
 TEST(Vocabulary, HammingCountsDifferingBits) {
@@ -113,9 +120,7 @@ TEST(Vocabulary, CopiesOfOneTextureShareAWord) {
 
 TEST(Vocabulary, TrainingIsDeterministic) {
   std::mt19937 rng(7);
-  const Places places(10, 60, &rng);
-  std::vector<cv::Mat> images;
-  for (int i = 0; i < 30; ++i) images.push_back(places.image(i % 10, &rng));
+  const std::vector<cv::Mat> images = Places(10, 60, &rng).images(30, &rng);
   const Vocabulary a = Vocabulary::train(images, VocabularyOptions{});
   const Vocabulary b = Vocabulary::train(images, VocabularyOptions{});
   ASSERT_EQ(a.words(), b.words());
@@ -128,9 +133,7 @@ TEST(Vocabulary, TrainingIsDeterministic) {
 
 TEST(Vocabulary, VectorsAreNormalizedAndTheScoreIsTheirL1Overlap) {
   std::mt19937 rng(11);
-  const Places places(10, 60, &rng);
-  std::vector<cv::Mat> images;
-  for (int i = 0; i < 30; ++i) images.push_back(places.image(i % 10, &rng));
+  const std::vector<cv::Mat> images = Places(10, 60, &rng).images(30, &rng);
   const Vocabulary v = Vocabulary::train(images, VocabularyOptions{});
   const BowVector a = v.transform(images[0]);
   const BowVector b = v.transform(images[1]);
