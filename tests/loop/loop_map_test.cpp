@@ -13,6 +13,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include "datasets/input_error.h"
 
@@ -79,7 +80,11 @@ std::pair<std::string, int> error_of(const fs::path& p, const std::string& bytes
 class LoopMapFile : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / "vins_loop_map_test";
+    // One folder per test and process: CTest runs the tests of this file side by side.
+    dir_ = fs::temp_directory_path() /
+           ("vins_loop_map_test_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
+            std::to_string(::getpid()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
