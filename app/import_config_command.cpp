@@ -20,8 +20,9 @@ int import_config_command(const std::vector<std::string>& args) {
       "OpenVINS's kalibr_imucam_chain / kalibr_imu_chain) or a Basalt calibration.json into a\n"
       "vins-drt config for `vins run --config`, and prints one line per key: the vins-drt key\n"
       "it became, or why it was not converted. Stereo, vision-only and camera models vins-drt\n"
-      "does not have (SCARAMUZZA, fov) are errors; MEI / omni cameras are read as omni, Kalibr's\n"
-      "and Basalt's ds and eucm as ds and eucm.");
+      "does not have (SCARAMUZZA, Basalt's pinhole-radtan8 and bal) are errors; MEI / omni\n"
+      "cameras are read as omni, Kalibr's and Basalt's ds and eucm as ds and eucm, and their\n"
+      "fov as pinhole with fov distortion.");
   parser.add_value("vins", "FILE", "a VINS-Mono or VINS-Fusion config");
   parser.add_value("kalibr-camchain", "FILE", "a Kalibr camchain-imucam yaml (needs --kalibr-imu)");
   parser.add_value("kalibr-imu", "FILE", "a Kalibr IMU yaml (needs --kalibr-camchain)");

@@ -94,7 +94,10 @@ JsonValue describe(const datasets::EurocDataset& data, bool images_checked, doub
                                      ? "none"
                                      : frontend::to_string(c.distortion_model));
   camera.set("intrinsics", numbers(c.intrinsics));
-  camera.set("distortion", numbers(c.distortion));
+  // The fov model's one coefficient, w, as the sensor.yaml gives it.
+  camera.set("distortion", c.distortion_model == frontend::DistortionModel::kFov
+                               ? numbers(c.distortion.head<1>())
+                               : numbers(c.distortion));
   camera.set("rate_hz", cam.rate_hz);
   camera.set("T_b_c_translation_m", numbers(cam.T_b_c.translation()));
   camera.set("T_b_c_rotation_deg",

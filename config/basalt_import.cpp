@@ -46,6 +46,7 @@ const std::map<std::string, std::vector<std::string>>& camera_types() {
       {"eucm", {"fx", "fy", "cx", "cy", "alpha", "beta"}},
       {"ucm", {"fx", "fy", "cx", "cy", "alpha"}},
       {"kb4", {"fx", "fy", "cx", "cy", "k1", "k2", "k3", "k4"}},
+      {"fov", {"fx", "fy", "cx", "cy", "w"}},
   };
   return types;
 }
@@ -141,7 +142,7 @@ class BasaltImporter {
     if (names == camera_types().end()) {
       file_.fail(cam + ".camera_type", "'" + type +
                                            "' is not supported: vins-drt reads Basalt's pinhole, "
-                                           "ds, eucm, ucm and kb4 cameras");
+                                           "ds, eucm, ucm, kb4 and fov cameras");
     }
     require_map(cam + ".intrinsics", "a map of the " + type + " camera's parameters");
     std::map<std::string, double> v;
@@ -169,6 +170,9 @@ class BasaltImporter {
     } else if (type == "kb4") {
       k.distortion_model = frontend::DistortionModel::kEquidistant;
       remark = "pinhole with Kannala-Brandt (equidistant) distortion";
+    } else if (type == "fov") {
+      k.distortion_model = frontend::DistortionModel::kFov;
+      remark = "pinhole with fov (Devernay-Faugeras) distortion";
     }
     out_.convert(file_, cam + ".camera_type", "camera.model", type, remark);
     if (type == "pinhole") out_.write_key("camera.distortion", "camera_type pinhole: none");
@@ -194,6 +198,11 @@ class BasaltImporter {
       out_.convert(file_, cam + ".intrinsics", "camera.distortion", list_text(k.distortion),
                    "k1, k2, k3, k4");
       out_.write_key("camera.distortion_model", "camera_type kb4");
+    } else if (type == "fov") {
+      k.distortion[0] = v["w"];
+      out_.convert(file_, cam + ".intrinsics.w", "camera.distortion",
+                   "[" + shortest_text(k.distortion[0]) + "]", "w");
+      out_.write_key("camera.distortion_model", "camera_type fov");
     }
     note_other_cameras("intrinsics", count);
 

@@ -32,7 +32,8 @@ class KeyVisitor {
   virtual void boolean(const std::string& key, bool& value) = 0;
   virtual void choice(const std::string& key, int& value,
                       const std::vector<std::string>& names) = 0;
-  virtual void vector4(const std::string& key, Eigen::Vector4d& value) = 0;
+  /// The first `count` entries of a 4-vector (the rest are held as zero).
+  virtual void vector4(const std::string& key, Eigen::Vector4d& value, std::size_t count) = 0;
   virtual void pose(const std::string& key, Eigen::Isometry3d& value) = 0;
   virtual void string_list(const std::string& key, std::vector<std::string>& value,
                            const std::vector<std::string>& allowed) = 0;
@@ -58,9 +59,11 @@ void visit_camera(KeyVisitor& v, Config& c) {
   v.number("camera.alpha", c.camera.alpha);
   v.number("camera.beta", c.camera.beta);
   enum_choice(v, "camera.distortion_model", c.camera.distortion_model,
-              {"radial-tangential", "equidistant"});
-  v.vector4("camera.intrinsics", c.camera.intrinsics);
-  v.vector4("camera.distortion", c.camera.distortion);
+              {"radial-tangential", "equidistant", "fov"});
+  v.vector4("camera.intrinsics", c.camera.intrinsics, 4);
+  // The fov model has one coefficient, w.
+  v.vector4("camera.distortion", c.camera.distortion,
+            c.camera.distortion_model == frontend::DistortionModel::kFov ? 1 : 4);
   v.pose("camera.T_b_c", c.T_b_c);
 }
 
@@ -262,11 +265,12 @@ class Reader : public KeyVisitor {
     }
     value = static_cast<int>(it - names.begin());
   }
-  void vector4(const std::string& key, Eigen::Vector4d& value) override {
+  void vector4(const std::string& key, Eigen::Vector4d& value, std::size_t count) override {
     const Leaf* leaf = take(key);
     if (!leaf) return;
-    const std::vector<double> v = as_numbers(*leaf, key, 4);
-    value = Eigen::Vector4d(v[0], v[1], v[2], v[3]);
+    const std::vector<double> v = as_numbers(*leaf, key, count);
+    value.setZero();
+    for (std::size_t i = 0; i < count; ++i) value[static_cast<int>(i)] = v[i];
   }
   void pose(const std::string& key, Eigen::Isometry3d& value) override {
     const Leaf* leaf = take(key);
@@ -352,7 +356,8 @@ class Reader : public KeyVisitor {
   }
   std::vector<double> as_numbers(const Leaf& leaf, const std::string& key, std::size_t n) const {
     if (!leaf.node.IsSequence() || leaf.node.size() != n) {
-      fail(leaf, key, "expected a list of " + std::to_string(n) + " numbers");
+      fail(leaf, key,
+           "expected a list of " + std::to_string(n) + (n == 1 ? " number" : " numbers"));
     }
     std::vector<double> out;
     for (const auto& item : leaf.node) {
@@ -387,8 +392,8 @@ class Writer : public KeyVisitor {
   void choice(const std::string& key, int& value, const std::vector<std::string>& names) override {
     emit(key, names.at(static_cast<std::size_t>(value)));
   }
-  void vector4(const std::string& key, Eigen::Vector4d& value) override {
-    emit(key, list(value.data(), 4));
+  void vector4(const std::string& key, Eigen::Vector4d& value, std::size_t count) override {
+    emit(key, list(value.data(), static_cast<int>(count)));
   }
   void pose(const std::string& key, Eigen::Isometry3d& value) override {
     // One matrix row per line, aligned under the first.
@@ -456,7 +461,7 @@ class KeyLister : public KeyVisitor {
   void choice(const std::string& k, int&, const std::vector<std::string>&) override {
     keys.push_back(k);
   }
-  void vector4(const std::string& k, Eigen::Vector4d&) override { keys.push_back(k); }
+  void vector4(const std::string& k, Eigen::Vector4d&, std::size_t) override { keys.push_back(k); }
   void pose(const std::string& k, Eigen::Isometry3d&) override { keys.push_back(k); }
   void string_list(const std::string& k, std::vector<std::string>&,
                    const std::vector<std::string>&) override {

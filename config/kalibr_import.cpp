@@ -127,14 +127,19 @@ class KalibrImporter {
       } else if (distortion == "equidistant") {
         c.camera.distortion_model = frontend::DistortionModel::kEquidistant;
       } else if (distortion == "fov") {
-        camchain_.fail("cam0.distortion_model",
-                       "fov is not supported: vins-drt has radtan and equidistant distortion");
+        if (c.camera.projection != frontend::ProjectionModel::kPinhole) {
+          camchain_.fail("cam0.distortion_model",
+                         "fov distortion is for pinhole cameras, not " + model);
+        }
+        c.camera.distortion_model = frontend::DistortionModel::kFov;
       } else {
         camchain_.fail("cam0.distortion_model",
-                       "expected radtan, equidistant or none, got '" + distortion + "'");
+                       "expected radtan, equidistant, fov or none, got '" + distortion + "'");
       }
       out_.convert(camchain_, "cam0.distortion_model", "camera.distortion_model", distortion,
-                   distortion == "equidistant" ? "equidistant" : "radial-tangential");
+                   distortion == "none" || distortion == "radtan"
+                       ? "radial-tangential"
+                       : frontend::to_string(c.camera.distortion_model));
       if (distortion == "none") {
         c.camera.distortion.setZero();
         if (camchain_.has("cam0.distortion_coeffs")) {
@@ -142,6 +147,11 @@ class KalibrImporter {
                     "cam0.distortion_coeffs: not converted (distortion_model none: zero)");
         }
         out_.write_key("camera.distortion", "distortion_model none");
+      } else if (c.camera.distortion_model == frontend::DistortionModel::kFov) {
+        const std::vector<double> d = camchain_.numbers("cam0.distortion_coeffs", 1);
+        c.camera.distortion = Eigen::Vector4d(d[0], 0.0, 0.0, 0.0);
+        out_.convert(camchain_, "cam0.distortion_coeffs", "camera.distortion",
+                     "[" + shortest_text(d[0]) + "]", "w");
       } else {
         const std::vector<double> d = camchain_.numbers("cam0.distortion_coeffs", 4);
         c.camera.distortion = Eigen::Vector4d(d[0], d[1], d[2], d[3]);

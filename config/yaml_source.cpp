@@ -241,12 +241,12 @@ bool YamlFile::flag(const std::string& key) const {
 
 std::vector<double> YamlFile::numbers(const std::string& key, std::size_t n) const {
   const Leaf& l = leaf(key);
-  if (!l.node.IsSequence() || l.node.size() != n) {
-    fail(key, "expected a list of " + std::to_string(n) + " numbers");
-  }
+  const std::string shape =
+      "expected a list of " + std::to_string(n) + (n == 1 ? " number" : " numbers");
+  if (!l.node.IsSequence() || l.node.size() != n) fail(key, shape);
   std::vector<double> out;
   for (const auto& item : l.node) {
-    if (!item.IsScalar()) fail(key, "expected a list of " + std::to_string(n) + " numbers");
+    if (!item.IsScalar()) fail(key, shape);
     out.push_back(parse_number(key, item.Scalar()));
   }
   return out;

@@ -73,6 +73,9 @@ void write_camera_sensor_yaml(const std::string& path, const frontend::CameraCal
   if (frontend::has_no_distortion(c.projection)) {
     out << "distortion_model: none\n"
         << "distortion_coefficients: []\n";
+  } else if (c.distortion_model == frontend::DistortionModel::kFov) {
+    out << "distortion_model: fov\n"
+        << "distortion_coefficients: [" << number_text(c.distortion[0]) << "] #w\n";
   } else {
     out << "distortion_model: " << frontend::to_string(c.distortion_model) << "\n"
         << "distortion_coefficients: [" << number_text(c.distortion[0]) << ", "

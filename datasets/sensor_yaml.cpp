@@ -288,8 +288,9 @@ frontend::DistortionModel distortion_model(const SensorFile& file) {
   if (name == "equidistant" || name == "fisheye" || name == "kannala-brandt") {
     return frontend::DistortionModel::kEquidistant;
   }
+  if (name == "fov") return frontend::DistortionModel::kFov;
   file.fail("distortion_model",
-            "'" + name + "' is not supported (use 'radial-tangential' or 'equidistant')");
+            "'" + name + "' is not supported (use 'radial-tangential', 'equidistant' or 'fov')");
 }
 
 }  // namespace
@@ -371,8 +372,14 @@ CameraSensor read_camera_sensor(const std::string& path) {
     sensor.calib.distortion.setZero();
   } else {
     sensor.calib.distortion_model = distortion_model(file);
-    const std::vector<double> d = file.numbers("distortion_coefficients", 4, "numbers");
-    for (std::size_t i = 0; i < 4; ++i) sensor.calib.distortion[static_cast<int>(i)] = d[i];
+    // The fov model has one coefficient, w.
+    const bool fov = sensor.calib.distortion_model == frontend::DistortionModel::kFov;
+    const std::vector<double> d =
+        file.numbers("distortion_coefficients", fov ? 1 : 4, fov ? "number (w)" : "numbers");
+    sensor.calib.distortion.setZero();
+    for (std::size_t i = 0; i < d.size(); ++i) {
+      sensor.calib.distortion[static_cast<int>(i)] = d[i];
+    }
   }
   // The camera model's own checks (principal point inside the image, invertible distortion).
   const std::vector<std::string> errors = sensor.calib.validate();

@@ -82,6 +82,42 @@ bool equidistant_theta(const Eigen::Vector4d& k, double theta_d_target, double* 
   return false;
 }
 
+/// The angular models' image radius r_d (on the distorted normalized plane) of a ray theta off
+/// the axis; optional derivative d(r_d)/d(theta).
+double angular_radius(const CameraCalibration& c, double theta, double* deriv) {
+  if (c.distortion_model == DistortionModel::kFov) {
+    const double w = c.distortion[0];
+    const double a = 2.0 * std::tan(0.5 * w);
+    const double s = std::sin(theta), co = std::cos(theta);
+    if (deriv != nullptr) *deriv = a / (w * (co * co + a * a * s * s));
+    return std::atan2(a * s, co) / w;
+  }
+  return equidistant_theta_d(c.distortion, theta, deriv);
+}
+
+/// Inverts angular_radius for theta in [0, pi); false where no ray has the radius r_d.
+bool angular_theta(const CameraCalibration& c, double r_d, double* theta) {
+  if (c.distortion_model == DistortionModel::kFov) {
+    const double w = c.distortion[0];
+    const double phi = w * r_d;
+    if (!(phi >= 0.0 && phi < M_PI)) {
+      *theta = std::numeric_limits<double>::quiet_NaN();
+      return false;
+    }
+    *theta = std::atan2(std::sin(phi), 2.0 * std::tan(0.5 * w) * std::cos(phi));
+    return true;
+  }
+  return equidistant_theta(c.distortion, r_d, theta);
+}
+
+/// d(r_d)/d(theta) of an angular model on the axis: the pixels per unit of the normalized plane
+/// there (1 for the equidistant model, 2 tan(w / 2) / w for fov).
+double angular_axis_slope(const CameraCalibration& c) {
+  double slope = 1.0;
+  angular_radius(c, 0.0, &slope);
+  return slope;
+}
+
 /// Pixel -> distorted normalized point.
 Eigen::Vector2d pixel_to_distorted(const Eigen::Vector4d& in, const Eigen::Vector2d& uv) {
   return {(uv.x() - in[2]) / in[0], (uv.y() - in[3]) / in[1]};
@@ -113,11 +149,11 @@ bool lift_bearing_impl(const CameraCalibration& c, const Eigen::Vector2d& uv, Ei
   }
   const double theta_d = pd.norm();
   if (theta_d < 1e-12) {
-    *f = Eigen::Vector3d(pd.x(), pd.y(), 1.0).normalized();
+    *f = Eigen::Vector3d(pd.x(), pd.y(), angular_axis_slope(c)).normalized();
     return true;
   }
   double theta = 0.0;
-  const bool ok = equidistant_theta(c.distortion, theta_d, &theta);
+  const bool ok = angular_theta(c, theta_d, &theta);
   const double s = std::sin(theta) / theta_d;
   *f = Eigen::Vector3d(s * pd.x(), s * pd.y(), std::cos(theta));
   return ok;
@@ -135,9 +171,8 @@ Eigen::Vector2d project_bearing(const CameraCalibration& c, const Eigen::Vector3
     const double rho = f.head<2>().norm();
     const double theta = std::atan2(rho, f.z());
     pd = rho < 1e-12 * std::abs(f.z())
-             ? Eigen::Vector2d(f.head<2>() / f.z())
-             : Eigen::Vector2d(f.head<2>() *
-                               (equidistant_theta_d(c.distortion, theta, nullptr) / rho));
+             ? Eigen::Vector2d(f.head<2>() * (angular_axis_slope(c) / f.z()))
+             : Eigen::Vector2d(f.head<2>() * (angular_radius(c, theta, nullptr) / rho));
   }
   return {c.intrinsics[0] * pd.x() + c.intrinsics[2], c.intrinsics[1] * pd.y() + c.intrinsics[3]};
 }
@@ -230,9 +265,14 @@ DistortionModel parse_distortion_model(const std::string& name) {
       name == "kannala_brandt") {
     return DistortionModel::kEquidistant;
   }
+  if (name == "fov") return DistortionModel::kFov;
   throw std::invalid_argument("unknown distortion model '" + name +
-                              "' (expected radial-tangential/radtan or "
-                              "equidistant/fisheye/kannala-brandt)");
+                              "' (expected radial-tangential/radtan, "
+                              "equidistant/fisheye/kannala-brandt or fov)");
+}
+
+bool is_angular(DistortionModel model) {
+  return model == DistortionModel::kEquidistant || model == DistortionModel::kFov;
 }
 
 bool has_no_distortion(ProjectionModel model) {
@@ -254,7 +294,26 @@ std::string to_string(ProjectionModel model) {
 }
 
 std::string to_string(DistortionModel model) {
-  return model == DistortionModel::kRadialTangential ? "radial-tangential" : "equidistant";
+  switch (model) {
+    case DistortionModel::kEquidistant:
+      return "equidistant";
+    case DistortionModel::kFov:
+      return "fov";
+    case DistortionModel::kRadialTangential:
+      break;
+  }
+  return "radial-tangential";
+}
+
+double CameraCalibration::image_scale() const {
+  if (projection == ProjectionModel::kOmni || projection == ProjectionModel::kDoubleSphere) {
+    return 1.0 / (1.0 + xi);
+  }
+  if (projection == ProjectionModel::kPinhole && distortion_model == DistortionModel::kFov &&
+      distortion[0] != 0.0) {
+    return angular_axis_slope(*this);
+  }
+  return 1.0;
 }
 
 std::vector<std::string> CameraCalibration::validate() const {
@@ -297,6 +356,13 @@ std::vector<std::string> CameraCalibration::validate() const {
     }
   } else if (alpha != 0.0) {
     e.push_back("alpha is for ds and eucm cameras only (0 otherwise)");
+  }
+  if (distortion_model == DistortionModel::kFov && distortion.allFinite()) {
+    if (!(distortion[0] > 0.0 && distortion[0] < M_PI)) {
+      e.push_back("distortion w must be in (0, pi) for the fov model");
+    } else if (!distortion.tail<3>().isZero(0.0)) {
+      e.push_back("distortion must be [w, 0, 0, 0] for the fov model (one coefficient)");
+    }
   }
   if (projection == ProjectionModel::kEucm) {
     if (!(beta > 0.0 && beta <= 100.0)) e.push_back("beta must be in (0, 100]");
@@ -419,28 +485,31 @@ Eigen::Vector2d RadialTangentialCamera::lift(const Eigen::Vector2d& uv) const {
   return xy;
 }
 
-EquidistantCamera::EquidistantCamera(const CameraCalibration& calib) : calib_(calib) {
-  require_valid(calib_, ProjectionModel::kPinhole, DistortionModel::kEquidistant);
+AngularCamera::AngularCamera(const CameraCalibration& calib) : calib_(calib) {
+  require_valid(calib_, ProjectionModel::kPinhole,
+                is_angular(calib_.distortion_model) ? calib_.distortion_model
+                                                    : DistortionModel::kEquidistant);
+  axis_slope_ = angular_axis_slope(calib_);
 }
 
-Eigen::Vector2d EquidistantCamera::project(const Eigen::Vector3d& p_c,
-                                           Eigen::Matrix<double, 2, 3>* J) const {
+Eigen::Vector2d AngularCamera::project(const Eigen::Vector3d& p_c,
+                                       Eigen::Matrix<double, 2, 3>* J) const {
   const Eigen::Vector4d& in = calib_.intrinsics;
   const double X = p_c.x(), Y = p_c.y(), Z = p_c.z();
   const double rho2 = X * X + Y * Y;
   const double rho = std::sqrt(rho2);
   if (rho < 1e-9 * std::abs(Z)) {
-    // On the optical axis the model is a pinhole to first order (theta_d / rho -> 1 / Z).
+    // On the optical axis the model is a pinhole to first order (r_d / rho -> slope / Z).
+    const double fu = in[0] * axis_slope_, fv = in[1] * axis_slope_;
     const double inv_z = 1.0 / Z;
     if (J != nullptr) {
-      *J << in[0] * inv_z, 0.0, -in[0] * X * inv_z * inv_z, 0.0, in[1] * inv_z,
-          -in[1] * Y * inv_z * inv_z;
+      *J << fu * inv_z, 0.0, -fu * X * inv_z * inv_z, 0.0, fv * inv_z, -fv * Y * inv_z * inv_z;
     }
-    return {in[0] * X * inv_z + in[2], in[1] * Y * inv_z + in[3]};
+    return {fu * X * inv_z + in[2], fv * Y * inv_z + in[3]};
   }
   const double theta = std::atan2(rho, Z);
   double dthd_dtheta = 0.0;
-  const double theta_d = equidistant_theta_d(calib_.distortion, theta, &dthd_dtheta);
+  const double theta_d = angular_radius(calib_, theta, &dthd_dtheta);
   const double s = theta_d / rho;  // (xd, yd) = s (X, Y)
   if (J != nullptr) {
     // d(theta)/d(X, Y, Z) = (Z X / (rho n2), Z Y / (rho n2), -rho / n2), n2 = rho^2 + Z^2.
@@ -461,19 +530,19 @@ Eigen::Vector2d EquidistantCamera::project(const Eigen::Vector3d& p_c,
   return {in[0] * s * X + in[2], in[1] * s * Y + in[3]};
 }
 
-Eigen::Vector2d EquidistantCamera::lift(const Eigen::Vector2d& uv) const {
+Eigen::Vector2d AngularCamera::lift(const Eigen::Vector2d& uv) const {
   const Eigen::Vector2d pd = pixel_to_distorted(calib_.intrinsics, uv);
   const double theta_d = pd.norm();
-  if (theta_d < 1e-12) return pd;
+  if (theta_d < 1e-12) return pd / axis_slope_;
   double theta = 0.0;
-  equidistant_theta(calib_.distortion, theta_d, &theta);
+  angular_theta(calib_, theta_d, &theta);
   if (!(theta < M_PI / 2.0)) {
     return Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
   }
   return pd * (std::tan(theta) / theta_d);
 }
 
-Eigen::Vector3d EquidistantCamera::lift_bearing(const Eigen::Vector2d& uv) const {
+Eigen::Vector3d AngularCamera::lift_bearing(const Eigen::Vector2d& uv) const {
   Eigen::Vector3d f;
   lift_bearing_impl(calib_, uv, &f);
   return f;
@@ -604,9 +673,7 @@ std::unique_ptr<CameraModel> make_camera(const CameraCalibration& calib) {
     return std::make_unique<DoubleSphereCamera>(calib);
   }
   if (calib.projection == ProjectionModel::kEucm) return std::make_unique<EucmCamera>(calib);
-  if (calib.distortion_model == DistortionModel::kEquidistant) {
-    return std::make_unique<EquidistantCamera>(calib);
-  }
+  if (is_angular(calib.distortion_model)) return std::make_unique<AngularCamera>(calib);
   return std::make_unique<RadialTangentialCamera>(calib);
 }
 

@@ -13,6 +13,12 @@
 //  - equidistant / Kannala-Brandt (OpenCV fisheye): theta = atan2(sqrt(X^2 + Y^2), Z),
 //    theta_d = theta (1 + k1 theta^2 + k2 theta^4 + k3 theta^6 + k4 theta^8),
 //    (xd, yd) = theta_d (X, Y) / sqrt(X^2 + Y^2), u = fu xd + cu, v = fv yd + cv.
+//  - fov (Devernay and Faugeras 2001; Kalibr's pinhole-fov, Basalt's fov, PTAM's and DSO's
+//    ATAN / FOV camera), one coefficient w: for r = sqrt(x^2 + y^2) on the normalized plane,
+//    r_d = atan(2 r tan(w / 2)) / w, (xd, yd) = (x, y) r_d / r. Written in the angle theta off
+//    the axis, r_d = atan2(2 tan(w / 2) sin theta, cos theta) / w, which goes on beyond 90 deg
+//    (as Basalt's does) up to r_d = pi / w at theta = pi, and inverts in closed form:
+//    theta = atan2(sin(w r_d), 2 tan(w / 2) cos(w r_d)).
 //  - double sphere (Usenko, Demmel and Cremers 2018; Kalibr's ds), no distortion:
 //    d1 = |p|, zeta = xi d1 + Z, d2 = sqrt(X^2 + Y^2 + zeta^2),
 //    (u, v) = (fu X, fv Y) / (alpha d2 + (1 - alpha) zeta) + (cu, cv).
@@ -20,7 +26,8 @@
 //    d = sqrt(beta (X^2 + Y^2) + Z^2), (u, v) = (fu X, fv Y) / (alpha d + (1 - alpha) Z) + (cu,
 //    cv). Both are inverted in closed form, and see the rays within an angle of the axis where the
 //    image radius still grows with the angle (CameraCalibration::max_ray_angle()).
-// lift() inverts the distortion with Newton iterations to ~1e-14 on the normalized plane.
+// lift() inverts the radial-tangential and equidistant distortions with Newton iterations to
+// ~1e-14 on the normalized plane.
 #pragma once
 
 #include <memory>
@@ -32,7 +39,15 @@
 namespace vins::frontend {
 
 /// Which distortion model a camera uses.
-enum class DistortionModel { kRadialTangential, kEquidistant };
+enum class DistortionModel {
+  kRadialTangential,  ///< k1, k2, p1, p2
+  kEquidistant,       ///< k1, k2, k3, k4 on theta (Kannala-Brandt)
+  kFov,               ///< w (Devernay-Faugeras); the other three coefficients are 0
+};
+
+/// Whether the model's image radius is a function of the ray's angle off the axis, defined
+/// beyond 90 deg (equidistant, fov) rather than a distortion of the normalized plane.
+bool is_angular(DistortionModel model);
 
 /// How a camera maps rays to the plane before the distortion.
 enum class ProjectionModel {
@@ -50,10 +65,10 @@ bool has_no_distortion(ProjectionModel model);
 std::string to_string(ProjectionModel model);
 
 /// Parses a Kalibr/config name ("radial-tangential", "radtan", "equidistant", "fisheye",
-/// "kannala-brandt"); throws std::invalid_argument naming the accepted names otherwise.
+/// "kannala-brandt", "fov"); throws std::invalid_argument naming the accepted names otherwise.
 DistortionModel parse_distortion_model(const std::string& name);
 
-/// Canonical Kalibr name of a model ("radial-tangential" or "equidistant").
+/// Canonical Kalibr name of a model ("radial-tangential", "equidistant" or "fov").
 std::string to_string(DistortionModel model);
 
 /// Intrinsic calibration of one camera (EuRoC sensor.yaml / Kalibr layout).
@@ -62,7 +77,7 @@ struct CameraCalibration {
   int height = 480;                                                ///< image height [px]
   Eigen::Vector4d intrinsics{458.654, 457.296, 367.215, 248.375};  ///< fu, fv, cu, cv [px]
   DistortionModel distortion_model = DistortionModel::kRadialTangential;
-  /// radial-tangential: k1, k2, p1, p2; equidistant: k1, k2, k3, k4.
+  /// radial-tangential: k1, k2, p1, p2; equidistant: k1, k2, k3, k4; fov: w, 0, 0, 0.
   Eigen::Vector4d distortion{-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05};
   ProjectionModel projection = ProjectionModel::kPinhole;
   /// omni: the mirror parameter, in [0, 10]; double sphere: the shift of the second sphere, in
@@ -72,21 +87,17 @@ struct CameraCalibration {
   double beta = 1.0;   ///< extended unified: in (0, 100]; 1 for the others
 
   /// Whether pixel distances follow the angle between rays (an equidistant fisheye: r = f theta,
-  /// to first order; an omni camera) rather than the normalized plane (a pinhole: r = f tan
-  /// theta). The window's parallax is measured the way the image shows it.
+  /// to first order; a fov camera; an omni camera) rather than the normalized plane (a pinhole:
+  /// r = f tan theta). The window's parallax is measured the way the image shows it.
   bool pixels_follow_angle() const {
-    return projection != ProjectionModel::kPinhole ||
-           distortion_model == DistortionModel::kEquidistant;
+    return projection != ProjectionModel::kPinhole || is_angular(distortion_model);
   }
 
-  /// Pixels per unit of the normalized plane at the image centre: 1 for a pinhole and an
-  /// extended unified camera, 1 / (1 + xi) for omni and the double sphere (whose fu, fv count on
-  /// the plane of the sphere's projection), times fu or fv.
-  double image_scale() const {
-    return projection == ProjectionModel::kOmni || projection == ProjectionModel::kDoubleSphere
-               ? 1.0 / (1.0 + xi)
-               : 1.0;
-  }
+  /// Pixels per unit of the normalized plane at the image centre, times fu or fv: 1 for a
+  /// pinhole with radial-tangential or equidistant distortion and an extended unified camera,
+  /// 2 tan(w / 2) / w for fov, 1 / (1 + xi) for omni and the double sphere (whose fu, fv count
+  /// on the plane of the sphere's projection).
+  double image_scale() const;
 
   /// Double sphere, extended unified: the largest angle between a ray and the optical axis that
   /// the model sees, where the image radius stops growing with the angle or the projection's
@@ -149,19 +160,23 @@ class RadialTangentialCamera final : public CameraModel {
   CameraCalibration calib_;
 };
 
-/// Equidistant / Kannala-Brandt fisheye (k1..k4 on theta).
-class EquidistantCamera final : public CameraModel {
+/// A pinhole whose image radius is a function of the ray's angle theta off the axis: the
+/// equidistant / Kannala-Brandt fisheye (k1..k4 on theta) or the fov model (w).
+class AngularCamera final : public CameraModel {
  public:
-  /// Throws std::invalid_argument if calib is invalid or not equidistant.
-  explicit EquidistantCamera(const CameraCalibration& calib);
+  /// Throws std::invalid_argument if calib is invalid or not pinhole with equidistant or fov
+  /// distortion.
+  explicit AngularCamera(const CameraCalibration& calib);
   Eigen::Vector2d project(const Eigen::Vector3d& p_c,
                           Eigen::Matrix<double, 2, 3>* J = nullptr) const override;
+  /// NaN beyond 90 deg off the axis (use lift_bearing).
   Eigen::Vector2d lift(const Eigen::Vector2d& uv) const override;
   Eigen::Vector3d lift_bearing(const Eigen::Vector2d& uv) const override;
   const CameraCalibration& calibration() const override { return calib_; }
 
  private:
   CameraCalibration calib_;
+  double axis_slope_ = 1.0;  ///< d(r_d)/d(theta) on the axis
 };
 
 /// The unified omnidirectional model (Mei & Rives) with radial-tangential distortion.

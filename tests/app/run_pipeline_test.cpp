@@ -335,11 +335,11 @@ TEST(RunPipeline, AnOmniCameraIsTrackedThroughItsModel) {
   fs::remove_all(dir);
 }
 
-// The double sphere and the extended unified model (Kalibr's ds and eucm): rendered through the
-// model, carried by the sensor.yaml (the model's two parameters leading the intrinsics,
-// distortion_model none) and read back by the run. Both are TUM-VI-like 512x512 fisheyes (the
-// double sphere sees beyond 90 deg in the corners).
-TEST(RunPipeline, DoubleSphereAndEucmCamerasAreTrackedThroughTheirModels) {
+// The double sphere, the extended unified model (Kalibr's ds and eucm) and the fov model:
+// rendered through the model, carried by the sensor.yaml (the model's two parameters leading the
+// intrinsics, distortion_model none; fov's one coefficient) and read back by the run. All are
+// TUM-VI-like 512x512 fisheyes (the double sphere and fov see beyond 90 deg in the corners).
+TEST(RunPipeline, DoubleSphereEucmAndFovCamerasAreTrackedThroughTheirModels) {
   const fs::path dir =
       fs::temp_directory_path() / ("vins_run_pipeline_ds_" + std::to_string(getpid()));
   fs::remove_all(dir);
@@ -360,8 +360,14 @@ TEST(RunPipeline, DoubleSphereAndEucmCamerasAreTrackedThroughTheirModels) {
   eucm.alpha = 0.6;
   eucm.beta = 1.05;
   eucm.intrinsics << 190.0, 190.0, 254.3, 256.4;
-  for (const frontend::CameraCalibration& camera : {ds, eucm}) {
-    const std::string name = frontend::to_string(camera.projection);
+  frontend::CameraCalibration fov = o.camera;
+  fov.distortion_model = frontend::DistortionModel::kFov;
+  fov.distortion << 0.95, 0.0, 0.0, 0.0;
+  fov.intrinsics << 190.0, 190.5, 254.3, 256.4;
+  for (const frontend::CameraCalibration& camera : {ds, eucm, fov}) {
+    const std::string name = camera.distortion_model == frontend::DistortionModel::kFov
+                                 ? "fov"
+                                 : frontend::to_string(camera.projection);
     o.camera = camera;
     fs::remove_all(dir / "data");
     datasets::Simulator(o).write((dir / "data").string());
@@ -372,6 +378,8 @@ TEST(RunPipeline, DoubleSphereAndEucmCamerasAreTrackedThroughTheirModels) {
     EXPECT_EQ(read.alpha, camera.alpha);
     EXPECT_EQ(read.beta, camera.beta);
     EXPECT_EQ(read.intrinsics, camera.intrinsics);
+    EXPECT_EQ(read.distortion_model, camera.distortion_model);
+    EXPECT_EQ(read.distortion, camera.distortion);
 
     RunRequest request;
     request.config =

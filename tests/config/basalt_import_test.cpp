@@ -223,8 +223,16 @@ TEST_F(BasaltImportTest, EveryCameraTypeVinsDrtHas) {
       R"("camera_type": "pinhole",
                 "intrinsics": {"fx": 190.0, "fy": 190.0, "cx": 254.0, "cy": 256.0})"));
   EXPECT_EQ(pinhole.config.camera.distortion, Eigen::Vector4d::Zero());
+  // fov: pinhole with the one-coefficient fov distortion.
+  const ImportedConfig fov = import(with_camera(
+      R"("camera_type": "fov",
+                "intrinsics": {"fx": 190.0, "fy": 190.5, "cx": 255.0, "cy": 256.5, "w": 0.95})"));
+  EXPECT_EQ(fov.config.camera.projection, vins::frontend::ProjectionModel::kPinhole);
+  EXPECT_EQ(fov.config.camera.distortion_model, vins::frontend::DistortionModel::kFov);
+  EXPECT_EQ(fov.config.camera.distortion, Eigen::Vector4d(0.95, 0.0, 0.0, 0.0));
+  EXPECT_TRUE(reports(fov, "value0.intrinsics.0.intrinsics.w = [0.95] -> camera.distortion (w)"));
   // Each written config reads back as vins run reads it.
-  for (const ImportedConfig* i : {&t265, &unified, &eucm, &pinhole}) {
+  for (const ImportedConfig* i : {&t265, &unified, &eucm, &pinhole, &fov}) {
     const std::string text = vins::config::to_yaml(i->config, i->yaml);
     EXPECT_EQ(vins::config::to_yaml(vins::config::load_config(write("c.yaml", text))),
               vins::config::to_yaml(i->config))
@@ -234,9 +242,11 @@ TEST_F(BasaltImportTest, EveryCameraTypeVinsDrtHas) {
 
 TEST_F(BasaltImportTest, EachProblemIsOneLineNamingFileKeyAndLine) {
   EXPECT_EQ(error_of(R"({"value1": {}})"), "DIR/calibration.json: value0: missing required key");
-  EXPECT_EQ(error_of(edited(kTumviDs, R"("camera_type": "ds")", R"("camera_type": "fov")")),
-            "DIR/calibration.json: value0.intrinsics.0.camera_type (line 25): 'fov' is not "
-            "supported: vins-drt reads Basalt's pinhole, ds, eucm, ucm and kb4 cameras");
+  EXPECT_EQ(
+      error_of(edited(kTumviDs, R"("camera_type": "ds")", R"("camera_type": "pinhole-radtan8")")),
+      "DIR/calibration.json: value0.intrinsics.0.camera_type (line 25): 'pinhole-radtan8' "
+      "is not supported: vins-drt reads Basalt's pinhole, ds, eucm, ucm, kb4 and fov "
+      "cameras");
   EXPECT_EQ(error_of(edited(kTumviDs, R"("xi": -0.17213086034353243,)", "")),
             "DIR/calibration.json: value0.intrinsics.0.intrinsics.xi: missing required key");
   EXPECT_EQ(error_of(edited(kTumviDs, R"("alpha": 0.5931177593944744)", R"("alpha": 1.5931)")),

@@ -369,6 +369,36 @@ TEST(ConfigMissingFile, ADeviceIsNoConfigFile) {
   }
 }
 
+TEST_F(ConfigFileTest, FovDistortionIsOneCoefficient) {
+  const std::string imu = std::string(kMinimal).substr(std::string(kMinimal).find("imu:"));
+  const std::string fov =
+      "camera:\n"
+      "  width: 752\n"
+      "  height: 480\n"
+      "  distortion_model: fov\n"
+      "  intrinsics: [430, 429, 370, 245]\n"
+      "  distortion: [0.92]\n"
+      "  T_b_c: [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]\n" +
+      imu;
+  const Config c = load_config(write(fov));
+  EXPECT_EQ(c.camera.distortion_model, vins::frontend::DistortionModel::kFov);
+  EXPECT_EQ(c.camera.distortion, Eigen::Vector4d(0.92, 0.0, 0.0, 0.0));
+  // The effective config writes the one coefficient and reads back to the same camera.
+  const std::string written = vins::config::to_yaml(c);
+  EXPECT_NE(written.find("distortion: [0.92]"), std::string::npos) << written;
+  EXPECT_EQ(vins::config::to_yaml(load_config(write(written))), written);
+
+  EXPECT_EQ(error_of(fov, {"camera.distortion=[0.92, 0, 0, 0]"}),
+            "--set: camera.distortion: expected a list of 1 number");
+  EXPECT_EQ(error_of(fov, {"camera.distortion=[3.5]"}),
+            "--set: camera.distortion: w must be in (0, pi) for the fov model");
+  EXPECT_EQ(error_of(fov, {"camera.model=omni", "camera.xi=1"}),
+            "FILE: camera.distortion_model (line 4): must be radial-tangential for an omni camera");
+  // Another model reads the file's one coefficient as a list of the wrong length.
+  EXPECT_EQ(error_of(fov, {"camera.distortion_model=radial-tangential"}),
+            "FILE: camera.distortion (line 6): expected a list of 4 numbers");
+}
+
 // A value nested thousands of levels deep overflowed the parser's stack; more than 64 levels is
 // refused before parsing, at the line where it starts.
 TEST_F(ConfigFileTest, DoubleSphereAndEucmCamerasNeedTheirParametersAndNoDistortion) {

@@ -241,6 +241,21 @@ TEST_F(KalibrImportTest, EquidistantAndUndistortedCameras) {
   EXPECT_EQ(undistorted.config.camera.distortion, Eigen::Vector4d::Zero());
   EXPECT_TRUE(
       reports(undistorted, "cam0.distortion_coeffs: not converted (distortion_model none: zero)"));
+  // pinhole-fov: one coefficient, w.
+  std::string fov = edited(base, "distortion_model: radtan", "distortion_model: fov");
+  fov = edited(fov, "distortion_coeffs: [-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05]",
+               "distortion_coeffs: [0.921]");
+  const ImportedConfig imported = import(fov, kImu);
+  EXPECT_EQ(imported.config.camera.distortion_model, vins::frontend::DistortionModel::kFov);
+  EXPECT_EQ(imported.config.camera.distortion, Eigen::Vector4d(0.921, 0.0, 0.0, 0.0));
+  EXPECT_TRUE(reports(imported, "cam0.distortion_coeffs = [0.921] -> camera.distortion (w)"));
+  const std::string text = vins::config::to_yaml(imported.config, imported.yaml);
+  EXPECT_NE(text.find("distortion: [0.921]"), std::string::npos) << text;
+  EXPECT_EQ(vins::config::to_yaml(vins::config::load_config(write("fov.yaml", text))),
+            vins::config::to_yaml(imported.config));
+  EXPECT_EQ(error_of(edited(fov, "[0.921]", "[3.2]")),
+            "DIR/camchain.yaml: cam0.distortion_coeffs (line 9): w must be in (0, pi) for the fov "
+            "model (as camera.distortion)");
 }
 
 TEST_F(KalibrImportTest, EachProblemIsOneLineNamingFileKeyAndLine) {
@@ -256,8 +271,10 @@ TEST_F(KalibrImportTest, EachProblemIsOneLineNamingFileKeyAndLine) {
       {edited(good, "camera_model: pinhole", "camera_model: omni"),
        "DIR/camchain.yaml: cam0.intrinsics (line 11): expected a list of 5 numbers"},
       {edited(good, "distortion_model: radtan", "distortion_model: fov"),
-       "DIR/camchain.yaml: cam0.distortion_model (line 10): fov is not supported: vins-drt has "
-       "radtan and equidistant distortion"},
+       "DIR/camchain.yaml: cam0.distortion_coeffs (line 9): expected a list of 1 number"},
+      {edited(good, "distortion_model: radtan", "distortion_model: kb4"),
+       "DIR/camchain.yaml: cam0.distortion_model (line 10): expected radtan, equidistant, fov or "
+       "none, got 'kb4'"},
       {edited(good, "resolution: [752, 480]", "resolution: [752.5, 480]"),
        "DIR/camchain.yaml: cam0.resolution (line 12): expected two integers [width, height]"},
       {edited(good, "intrinsics: [458.654, 457.296, 367.215, 248.375]", "intrinsics: [458.654]"),

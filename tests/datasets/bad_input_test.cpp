@@ -380,7 +380,20 @@ std::vector<BadCase> bad_cases() {
        [](const fs::path& m) { replace_text(m / kCamYaml, "radial-tangential", "omnidir"); },
        K::kCalibration,
        "{M}/cam0/sensor.yaml: key 'distortion_model': 'omnidir' is not supported (use "
-       "'radial-tangential' or 'equidistant')"},
+       "'radial-tangential', 'equidistant' or 'fov')"},
+      {"FovWithFourCoefficients", "distortion_model: fov with the 4 radtan coefficients",
+       [](const fs::path& m) { replace_text(m / kCamYaml, "radial-tangential", "fov"); },
+       K::kCalibration,
+       "{M}/cam0/sensor.yaml: key 'distortion_coefficients': expected 1 number (w), found 4"},
+      {"FovWOutOfRange", "distortion_model: fov, w = 3.5",
+       [](const fs::path& m) {
+         replace_text(m / kCamYaml, "radial-tangential", "fov");
+         replace_text(m / kCamYaml, "[-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05]",
+                      "[3.5]");
+       },
+       K::kCalibration,
+       "{M}/cam0/sensor.yaml: invalid camera calibration: distortion w must be in (0, pi) for the "
+       "fov model"},
       {"CameraModelUnsupported", "camera_model: fov",
        [](const fs::path& m) {
          replace_text(m / kCamYaml, "camera_model: pinhole", "camera_model: fov");

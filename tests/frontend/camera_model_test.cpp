@@ -76,6 +76,26 @@ CameraCalibration eucm_calibration() {
   return c;
 }
 
+/// A fov (Devernay-Faugeras) camera on the EuRoC image size, about 100 deg across.
+CameraCalibration fov_calibration() {
+  CameraCalibration c;
+  c.intrinsics << 430.0, 429.0, 370.0, 245.0;
+  c.distortion_model = DistortionModel::kFov;
+  c.distortion << 0.92, 0.0, 0.0, 0.0;
+  return c;
+}
+
+/// A wide fov camera (512x512, as Basalt's fov calibrates fisheyes): corners beyond 90 deg.
+CameraCalibration wide_fov_calibration() {
+  CameraCalibration c;
+  c.width = 512;
+  c.height = 512;
+  c.intrinsics << 190.0, 190.5, 255.0, 256.5;
+  c.distortion_model = DistortionModel::kFov;
+  c.distortion << 0.95, 0.0, 0.0, 0.0;
+  return c;
+}
+
 /// The omni camera with zero distortion that an extended unified camera with beta = 1 is:
 /// xi = alpha / (1 - alpha), focal lengths / (1 - alpha).
 CameraCalibration omni_of_unit_beta_eucm(const CameraCalibration& eucm) {
@@ -235,6 +255,57 @@ TEST(CameraModel, WideFisheyeBearingsBeyondNinetyDegrees) {
   const Eigen::Vector2d xy = cam->lift(Eigen::Vector2d(300.0, 200.0));
   EXPECT_LT((cam->project(Eigen::Vector3d(xy.x(), xy.y(), 1.0)) - Eigen::Vector2d(300, 200)).norm(),
             1e-9);
+}
+
+TEST(CameraModel, FovRoundTripWholeImage) {
+  const auto cam = make_camera(fov_calibration());
+  EXPECT_LT(max_round_trip_error(*cam, false), 1e-6);
+  EXPECT_LT(max_round_trip_error(*cam, true), 1e-6);
+  const auto wide = make_camera(wide_fov_calibration());
+  EXPECT_LT(max_round_trip_error(*wide, true), 1e-6);
+  // The wide camera's corner looks backwards: a bearing, but no point on the normalized plane.
+  const Eigen::Vector3d corner = wide->lift_bearing(Eigen::Vector2d(0.0, 0.0));
+  EXPECT_LT(corner.z(), 0.0);
+  EXPECT_NEAR(corner.norm(), 1.0, 1e-12);
+  EXPECT_TRUE(std::isnan(wide->lift(Eigen::Vector2d(0.0, 0.0)).x()));
+  // Radii of pi / w and beyond belong to no ray.
+  const double beyond = wide_fov_calibration().intrinsics[0] * M_PI / 0.95;
+  EXPECT_TRUE(std::isnan(wide->lift_bearing(Eigen::Vector2d(255.0 + beyond, 256.5)).x()));
+}
+
+TEST(CameraModel, FovIsDevernayFaugerasOnTheNormalizedPlane) {
+  // Kalibr's pinhole-fov: r_d = atan(2 r tan(w / 2)) / w on the plane, the point scaled by
+  // r_d / r. Here written out again, independently of the model's angle form.
+  const CameraCalibration c = fov_calibration();
+  const auto cam = make_camera(c);
+  const double w = c.distortion[0];
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> xy(-1.2, 1.2);
+  for (int i = 0; i < 100; ++i) {
+    const Eigen::Vector2d m(xy(rng), xy(rng));
+    const double r = m.norm();
+    const double scale = std::atan(2.0 * r * std::tan(0.5 * w)) / (w * r);
+    const Eigen::Vector2d expected(c.intrinsics[0] * scale * m.x() + c.intrinsics[2],
+                                   c.intrinsics[1] * scale * m.y() + c.intrinsics[3]);
+    EXPECT_LT((cam->project(Eigen::Vector3d(m.x(), m.y(), 1.0) * 3.0) - expected).norm(), 1e-9)
+        << m.transpose();
+  }
+  // At the centre a pixel is 2 tan(w / 2) / w units of the plane's fu.
+  EXPECT_NEAR(c.image_scale(), 2.0 * std::tan(0.5 * w) / w, 1e-15);
+  EXPECT_NEAR(cam->focal_length(), 429.5 * 2.0 * std::tan(0.5 * w) / w, 1e-9);
+  EXPECT_TRUE(c.pixels_follow_angle());
+  // A small w is the pinhole.
+  CameraCalibration small = c;
+  small.distortion[0] = 1e-4;
+  CameraCalibration pinhole = c;
+  pinhole.distortion_model = DistortionModel::kRadialTangential;
+  pinhole.distortion.setZero();
+  const auto a = make_camera(small);
+  const auto b = make_camera(pinhole);
+  for (const Eigen::Vector3d& p : {Eigen::Vector3d(0.4, -0.3, 1.0), Eigen::Vector3d(-0.8, 0.5, 2.0),
+                                   Eigen::Vector3d(0, 0, 1)}) {
+    EXPECT_LT((a->project(p) - b->project(p)).norm(), 1e-5) << p.transpose();
+  }
 }
 
 TEST(CameraModel, ClosedFormModelsRoundTripWholeImage) {
@@ -415,7 +486,7 @@ TEST(CameraModel, PublishedDoubleSphereCalibrationsAgreeWithKalibrs) {
 TEST(CameraModel, LiftOfPrincipalPointIsTheAxis) {
   for (const CameraCalibration& c :
        {euroc_calibration(), moderate_fisheye_calibration(), omni_calibration(),
-        double_sphere_calibration(), eucm_calibration()}) {
+        double_sphere_calibration(), eucm_calibration(), fov_calibration()}) {
     const auto cam = make_camera(c);
     const Eigen::Vector2d pp(c.intrinsics[2], c.intrinsics[3]);
     EXPECT_LT(cam->lift(pp).norm(), 1e-12);
@@ -452,6 +523,8 @@ TEST(CameraModel, ProjectionJacobianMatchesNumeric) {
   check_jacobian(*make_camera(omni_calibration()), &rng);
   check_jacobian(*make_camera(double_sphere_calibration()), &rng);
   check_jacobian(*make_camera(eucm_calibration()), &rng);
+  check_jacobian(*make_camera(fov_calibration()), &rng);
+  check_jacobian(*make_camera(wide_fov_calibration()), &rng);
 }
 
 TEST(CameraModel, ProjectMatchesOpenCv) {
@@ -557,7 +630,7 @@ TEST(CameraModel, ValidateRejectsBadCalibrations) {
   EXPECT_NE(e[0].find("not invertible"), std::string::npos) << e[0];
 
   // Asking a model class for the other model's calibration is an error.
-  EXPECT_THROW(EquidistantCamera{CameraCalibration{}}, std::invalid_argument);
+  EXPECT_THROW(AngularCamera{CameraCalibration{}}, std::invalid_argument);
   EXPECT_THROW(RadialTangentialCamera{moderate_fisheye_calibration()}, std::invalid_argument);
   EXPECT_THROW(RadialTangentialCamera{omni_calibration()}, std::invalid_argument);
   EXPECT_THROW(OmniCamera{CameraCalibration{}}, std::invalid_argument);
@@ -610,6 +683,26 @@ TEST(CameraModel, ValidateRejectsBadCalibrations) {
   EXPECT_THROW(EucmCamera{double_sphere_calibration()}, std::invalid_argument);
   EXPECT_EQ(to_string(ProjectionModel::kDoubleSphere), "ds");
   EXPECT_EQ(to_string(ProjectionModel::kEucm), "eucm");
+
+  // fov: w in (0, pi), one coefficient, pinhole only.
+  for (const double w : {0.0, -0.5, M_PI, 3.5}) {
+    c = fov_calibration();
+    c.distortion[0] = w;
+    EXPECT_EQ(c.validate(),
+              std::vector<std::string>({"distortion w must be in (0, pi) for the fov model"}))
+        << w;
+  }
+  c = fov_calibration();
+  c.distortion[1] = 0.01;
+  EXPECT_EQ(c.validate(), std::vector<std::string>({"distortion must be [w, 0, 0, 0] for the fov "
+                                                    "model (one coefficient)"}));
+  c = omni_calibration();
+  c.distortion_model = DistortionModel::kFov;
+  c.distortion << 0.9, 0.0, 0.0, 0.0;
+  EXPECT_EQ(c.validate(), std::vector<std::string>(
+                              {"distortion_model must be radial-tangential for an omni camera"}));
+  EXPECT_THROW(RadialTangentialCamera{fov_calibration()}, std::invalid_argument);
+  EXPECT_NO_THROW(AngularCamera{fov_calibration()});
 }
 
 TEST(CameraModel, ParseDistortionModelNames) {
@@ -617,8 +710,13 @@ TEST(CameraModel, ParseDistortionModelNames) {
   EXPECT_EQ(parse_distortion_model("radtan"), DistortionModel::kRadialTangential);
   EXPECT_EQ(parse_distortion_model("equidistant"), DistortionModel::kEquidistant);
   EXPECT_EQ(parse_distortion_model("fisheye"), DistortionModel::kEquidistant);
+  EXPECT_EQ(parse_distortion_model("fov"), DistortionModel::kFov);
   EXPECT_THROW(parse_distortion_model("omni"), std::invalid_argument);
   EXPECT_EQ(to_string(DistortionModel::kEquidistant), "equidistant");
+  EXPECT_EQ(to_string(DistortionModel::kFov), "fov");
+  EXPECT_FALSE(is_angular(DistortionModel::kRadialTangential));
+  EXPECT_TRUE(is_angular(DistortionModel::kEquidistant));
+  EXPECT_TRUE(is_angular(DistortionModel::kFov));
 }
 
 }  // namespace
