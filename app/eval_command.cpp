@@ -67,12 +67,76 @@ std::string file_name(const std::string& path) {
   return std::filesystem::path(path).filename().string();
 }
 
+/// evaluate(), its EvalError turned into the InputError of the file it is about.
+EvalResult evaluate_files(const datasets::TrajectoryFile& gt, const datasets::TrajectoryFile& est,
+                          const EvalOptions& options) {
+  try {
+    return evaluate(gt.states, est.states, options);
+  } catch (const EvalError& e) {
+    const bool about_gt = e.subject() == EvalError::Subject::kGroundTruth;
+    throw datasets::InputError(datasets::InputErrorKind::kNoData, about_gt ? gt.path : est.path, 0,
+                               std::string(e.what()) + " [ground truth: " + gt.describe() +
+                                   "; estimate: " + est.describe() + "]");
+  }
+}
+
+/// Several estimates of one ground truth: the comparison table (or JSON), and the comparison
+/// plot. The later estimates take the first one's RPE lengths, so that their drifts are over
+/// the same segments.
+int compare_estimates(const ArgParser& parser, EvalOptions options) {
+  const auto gt = datasets::read_trajectory(parser.get("groundtruth"));
+  std::vector<datasets::TrajectoryFile> estimates;
+  std::vector<EvalResult> results;
+  std::vector<std::string> labels;
+  for (const std::string& path : parser.get_all("estimate")) {
+    estimates.push_back(datasets::read_trajectory(path));
+    results.push_back(evaluate_files(gt, estimates.back(), options));
+    labels.push_back(path);
+    if (options.rpe_lengths_m.empty()) {
+      for (const RpeEntry& e : results.front().rpe) {
+        if (e.kind == RpeEntry::Kind::kDistance) options.rpe_lengths_m.push_back(e.delta);
+      }
+    }
+  }
+  if (parser.has("plot")) {
+    std::vector<std::string> names;
+    for (std::size_t i = 0; i < labels.size(); ++i) {
+      names.push_back(std::to_string(i + 1) + ": " + file_name(labels[i]));
+    }
+    write_png(render_comparison_plot(results, names, "estimates vs " + file_name(gt.path)),
+              parser.get("plot"));
+  }
+  if (parser.has("json")) {
+    JsonValue j = JsonValue::object();
+    j.set("groundtruth", file_json(gt));
+    JsonValue list = JsonValue::array();
+    for (std::size_t i = 0; i < results.size(); ++i) {
+      JsonValue one = to_json(results[i]);
+      one.set("estimate", file_json(estimates[i]));
+      list.push(one);
+    }
+    j.set("estimates", list);
+    if (parser.has("plot")) j.set("plot", parser.get("plot"));
+    std::cout << j.dump(2) << '\n';
+    return 0;
+  }
+  std::cout << "ground truth " << gt.path << "\n             " << gt.describe() << '\n';
+  for (std::size_t i = 0; i < estimates.size(); ++i) {
+    std::cout << "estimate " << i + 1 << std::string(i + 1 < 10 ? 3 : 2, ' ') << estimates[i].path
+              << "\n             " << estimates[i].describe() << '\n';
+  }
+  std::cout << format_comparison(results, labels);
+  if (parser.has("plot")) std::cout << "plot         " << parser.get("plot") << '\n';
+  return 0;
+}
+
 }  // namespace
 
 int eval_command(const std::vector<std::string>& args) {
   ArgParser parser(
       "eval",
-      "Compares an estimated trajectory with ground truth. Both files may be EuRoC "
+      "Compares an estimated trajectory with ground truth (or several, side by side: repeat "
+      "--estimate). Both files may be EuRoC "
       "state csv (state_groundtruth_estimate0, or our trajectory.csv; integer ns) or "
       "TUM text (t x y z qx qy qz qw; t in seconds or nanoseconds, detected). Poses "
       "are body (IMU) poses; they are associated by nearest timestamp, aligned, and "
@@ -83,7 +147,10 @@ int eval_command(const std::vector<std::string>& args) {
       "few poses match in time, the message says why: s vs ns, time offset, --max-dt; or sim3 "
       "on an estimate that does not move).");
   parser.add_value("groundtruth", "FILE", "ground-truth trajectory (EuRoC csv or TUM)", true);
-  parser.add_value("estimate", "FILE", "estimated trajectory (EuRoC csv or TUM)", true);
+  parser.add_value("estimate", "FILE",
+                   "estimated trajectory (EuRoC csv or TUM); repeat it to compare several in one "
+                   "table and plot",
+                   true, true);
   parser.add_value("align", "MODE",
                    "se3 | sim3 (reports scale) | posyaw (4-DoF: position + yaw, default; right "
                    "for VIO) | none");
@@ -138,21 +205,20 @@ int eval_command(const std::vector<std::string>& args) {
                                                  kMaxRpeDeltaS, "0.001 .. 1e6 s");
     }
     if (parser.has("plot")) check_png_path(parser.get("plot"));
+    if (parser.get_all("estimate").size() > 1) {
+      if (parser.has("covariance")) {
+        throw UsageError(
+            "option '--covariance' needs a single '--estimate' (the covariances "
+            "of one trajectory)");
+      }
+      return compare_estimates(parser, options);
+    }
     const auto gt = datasets::read_trajectory(parser.get("groundtruth"));
     const auto est = datasets::read_trajectory(parser.get("estimate"));
     const std::vector<datasets::PoseCovariance> covariances =
         parser.has("covariance") ? datasets::read_pose_covariance(parser.get("covariance"))
                                  : std::vector<datasets::PoseCovariance>{};
-    EvalResult result;
-    try {
-      result = evaluate(gt.states, est.states, options);
-    } catch (const EvalError& e) {
-      const bool about_gt = e.subject() == EvalError::Subject::kGroundTruth;
-      throw datasets::InputError(datasets::InputErrorKind::kNoData, about_gt ? gt.path : est.path,
-                                 0,
-                                 std::string(e.what()) + " [ground truth: " + gt.describe() +
-                                     "; estimate: " + est.describe() + "]");
-    }
+    const EvalResult result = evaluate_files(gt, est, options);
     std::optional<NeesResult> consistency;
     if (parser.has("covariance")) {
       try {

@@ -7,6 +7,7 @@
 #include <map>
 #include <numeric>
 #include <sstream>
+#include <stdexcept>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
@@ -647,6 +648,49 @@ std::string format_summary_line(const EvalResult& r) {
       << fmt("%.1f", 100.0 * r.coverage) << " % coverage), drift "
       << (std::isfinite(r.drift_pct) ? fmt("%.2f", r.drift_pct) + " %" : std::string("-"))
       << ", Sim3 scale " << fmt("%.4f", r.sim3_scale);
+  return out.str();
+}
+
+std::string format_comparison(const std::vector<EvalResult>& results,
+                              const std::vector<std::string>& labels) {
+  if (results.empty() || labels.size() != results.size()) {
+    throw std::invalid_argument("format_comparison: one label per result");
+  }
+  const EvalResult& first = results.front();
+  std::string lengths, deltas;
+  for (const RpeEntry& e : first.rpe) {
+    std::string& list = e.kind == RpeEntry::Kind::kDistance ? lengths : deltas;
+    list += (list.empty() ? "" : ", ") + fmt("%.4g", e.delta);
+  }
+  std::ostringstream out;
+  out << "comparison   " << to_string(first.align) << " alignment; drift over the segments of "
+      << (lengths.empty() ? std::string("-") : lengths + " m") << "; RPE over "
+      << (deltas.empty() ? std::string("-") : deltas + " s") << "\n";
+  // The time RPEs' columns, each as wide as its heading.
+  std::vector<std::string> rpe_headings;
+  for (const RpeEntry& e : first.rpe) {
+    if (e.kind == RpeEntry::Kind::kTime)
+      rpe_headings.push_back("RPE " + fmt("%.4g", e.delta) + " s [m]");
+  }
+  out << "  #  poses  coverage  ATE rmse [m]  ATE max [m]  rot rmse [deg]  drift [%]";
+  for (const std::string& h : rpe_headings) out << "  " << h;
+  out << "  Sim3 scale  estimate\n";
+  for (std::size_t i = 0; i < results.size(); ++i) {
+    const EvalResult& r = results[i];
+    out << fmt("%3.0f", static_cast<double>(i + 1))
+        << fmt("  %5.0f", static_cast<double>(r.matched)) << fmt("   %5.1f %%", 100.0 * r.coverage)
+        << fmt("  %12.4f", r.ate_m.rmse) << fmt("  %11.4f", r.ate_m.max)
+        << fmt("  %14.3f", r.rot_deg.rmse)
+        << (std::isfinite(r.drift_pct) ? fmt("  %9.3f", r.drift_pct) : std::string("          -"));
+    std::size_t column = 0;
+    for (const RpeEntry& e : r.rpe) {
+      if (e.kind != RpeEntry::Kind::kTime || column >= rpe_headings.size()) continue;
+      const std::string value = e.trans_m.count > 0 ? fmt("%.4f", e.trans_m.mean) : "-";
+      const std::size_t width = rpe_headings[column++].size();
+      out << "  " << std::string(width > value.size() ? width - value.size() : 0, ' ') << value;
+    }
+    out << fmt("  %10.5f", r.sim3_scale) << "  " << labels[i] << "\n";
+  }
   return out.str();
 }
 

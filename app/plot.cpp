@@ -353,6 +353,73 @@ cv::Mat render_eval_plot(const EvalResult& r, const std::string& title) {
   return img;
 }
 
+cv::Mat render_comparison_plot(const std::vector<EvalResult>& results,
+                               const std::vector<std::string>& labels, const std::string& title) {
+  if (results.empty() || labels.size() != results.size()) {
+    throw std::invalid_argument("render_comparison_plot: one label per result");
+  }
+  // The estimates' colours, in order (BGR), repeated beyond six.
+  // (not the start marker's green).
+  const std::vector<cv::Scalar> palette = {kEstimateColor,           cv::Scalar(20, 140, 230),
+                                           cv::Scalar(160, 60, 160), cv::Scalar(40, 40, 210),
+                                           cv::Scalar(140, 140, 0),  cv::Scalar(0, 170, 200)};
+  cv::Mat img(1200, 1600, CV_8UC3, kWhite);
+  draw_title(img, title,
+             std::to_string(results.size()) + " estimates, " + to_string(results.front().align) +
+                 " aligned");
+  // One time origin for all: the earliest matched ground-truth pose.
+  double t0 = std::numeric_limits<double>::infinity();
+  for (const EvalResult& r : results) {
+    if (!r.matches.empty()) t0 = std::min(t0, static_cast<double>(r.matches.front().t_ns) * 1e-9);
+  }
+  if (!std::isfinite(t0)) t0 = 0.0;
+  const auto t_of = [&](const MatchedPose& m) { return static_cast<double>(m.t_ns) * 1e-9 - t0; };
+
+  // The ground truth of the estimate that matches the most poses.
+  const EvalResult* longest = &results.front();
+  for (const EvalResult& r : results) {
+    if (r.matches.size() > longest->matches.size()) longest = &r;
+  }
+  std::vector<PositionTrack> tracks = {{kGroundTruthColor, "ground truth", {}, {}}};
+  for (const MatchedPose& m : longest->matches) {
+    tracks.front().t.push_back(t_of(m));
+    tracks.front().p.push_back(m.p_gt);
+  }
+  Panel pos;
+  pos.outer = cv::Rect(0, 810, 800, 390);
+  pos.title = "position error";
+  pos.xlabel = "time [s]";
+  pos.ylabel = "error [m]";
+  Panel rot;
+  rot.outer = cv::Rect(800, 810, 800, 390);
+  rot.title = "rotation error";
+  rot.xlabel = "time [s]";
+  rot.ylabel = "error [deg]";
+  for (std::size_t i = 0; i < results.size(); ++i) {
+    const EvalResult& r = results[i];
+    const cv::Scalar& color = palette[i % palette.size()];
+    PositionTrack est{color, labels[i], {}, {}};
+    std::vector<cv::Point2d> pe, re;
+    for (const MatchedPose& m : r.matches) {
+      est.t.push_back(t_of(m));
+      est.p.push_back(m.p_est);
+      pe.emplace_back(t_of(m), m.pos_err_m);
+      re.emplace_back(t_of(m), m.rot_err_deg);
+    }
+    tracks.push_back(est);
+    pos.series.push_back(
+        make_series(pe, color, labels[i] + ": rmse " + format_value("%.4f m", r.ate_m.rmse)));
+    rot.series.push_back(
+        make_series(re, color, labels[i] + ": rmse " + format_value("%.3f deg", r.rot_deg.rmse)));
+  }
+  draw_position_panels(img, tracks);
+  pos.series.push_back(make_series({{0.0, 0.0}}, kWhite, "", 1));  // keep 0 in range
+  rot.series.push_back(make_series({{0.0, 0.0}}, kWhite, "", 1));
+  draw_panel(img, pos);
+  draw_panel(img, rot);
+  return img;
+}
+
 cv::Mat render_trajectory_plot(const std::vector<factors::NavState>& states,
                                const std::string& title) {
   cv::Mat img(800, 1600, CV_8UC3, kWhite);

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <sys/wait.h>
@@ -65,15 +66,19 @@ class EvalCliTest : public ::testing::Test {
     return r;
   }
 
-  /// The V1_02 ground truth at 20 Hz, yaw-rotated and shifted, as TUM with ns timestamps.
-  std::string write_transformed_estimate() {
+  /// The V1_02 ground truth at 20 Hz, yaw-rotated and shifted, as TUM with ns timestamps; with
+  /// zigzag_m, every other pose moved that far along x, the others as far back.
+  std::string write_transformed_estimate(double zigzag_m = 0.0,
+                                         const std::string& name = "est_ns.tum") {
     const auto gt = datasets::read_euroc_state_csv(kGroundTruth);
     const Eigen::Matrix3d R = Eigen::AngleAxisd(0.9, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-    const std::string path = (dir_ / "est_ns.tum").string();
+    const std::string path = (dir_ / name).string();
     std::ofstream out(path);
     out.precision(12);
     for (std::size_t i = 0; i < gt.size(); i += 10) {
-      const Eigen::Vector3d p = R * gt[i].p_w_b + Eigen::Vector3d(5, -3, 1);
+      const double zigzag = (i / 10) % 2 == 0 ? zigzag_m : -zigzag_m;
+      const Eigen::Vector3d p =
+          R * (gt[i].p_w_b + Eigen::Vector3d(zigzag, 0, 0)) + Eigen::Vector3d(5, -3, 1);
       const Eigen::Quaterniond q = Eigen::Quaterniond(R) * gt[i].q_w_b;
       out << gt[i].t_ns << ' ' << p.x() << ' ' << p.y() << ' ' << p.z() << ' ' << q.x() << ' '
           << q.y() << ' ' << q.z() << ' ' << q.w() << '\n';
@@ -204,6 +209,72 @@ TEST_F(EvalCliTest, PlotIsWritten) {
   EXPECT_EQ(not_png.exit_code, 10);
   EXPECT_EQ(not_png.err, "vins eval: error: " + txt +
                              ": a plot is written as PNG: give a file name ending in .png\n");
+}
+
+/// The numbers after every "key": in a JSON text, in order.
+std::vector<double> json_numbers(const std::string& json, const std::string& key) {
+  std::vector<double> values;
+  const std::string pattern = "\"" + key + "\":";
+  for (auto at = json.find(pattern); at != std::string::npos; at = json.find(pattern, at + 1)) {
+    values.push_back(std::strtod(json.c_str() + at + pattern.size(), nullptr));
+  }
+  return values;
+}
+
+// Several --estimate: one table row per estimate, one JSON object per estimate, and a plot with
+// them all; the later estimates get the first one's RPE lengths.
+TEST_F(EvalCliTest, SeveralEstimatesAreComparedSideBySide) {
+  const std::string exact = write_transformed_estimate();
+  const std::string zigzag = write_transformed_estimate(0.01, "zigzag.tum");
+  const std::string both =
+      "--groundtruth '" + kGroundTruth + "' --estimate '" + exact + "' --estimate '" + zigzag + "'";
+  const RunResult r = run(both);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("estimate 1   " + exact + "\n"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("estimate 2   " + zigzag + "\n"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("comparison   posyaw alignment; drift over the segments of "),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("  #  poses  coverage  ATE rmse [m]  ATE max [m]  rot rmse [deg]  drift "
+                       "[%]  RPE 1 s [m]  Sim3 scale  estimate\n"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("  1   1671   100.0 %        0.0000       0.0000           0.000"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("  2   1671   100.0 %        0.0100       0.0100           0.000"),
+            std::string::npos)
+      << r.out;
+
+  const RunResult j = run(both + " --json");
+  ASSERT_EQ(j.exit_code, 0) << j.err;
+  const std::vector<double> ate = json_numbers(j.out, "ate_rmse_m");
+  ASSERT_EQ(ate.size(), 2u) << j.out;
+  EXPECT_LT(ate[0], 1e-6);
+  EXPECT_NEAR(ate[1], 0.01, 1e-4);
+  EXPECT_EQ(json_numbers(j.out, "poses"), std::vector<double>({16702, 1671, 1671}));
+  // The same segments for both (10-50 % of the first one's path).
+  const std::vector<double> lengths = json_numbers(j.out, "delta_m");
+  ASSERT_EQ(lengths.size(), 10u) << j.out;
+  for (std::size_t i = 0; i < 5; ++i) EXPECT_EQ(lengths[i], lengths[i + 5]) << i;
+
+  const std::string png = (dir_ / "compare.png").string();
+  ASSERT_EQ(run(both + " --plot '" + png + "'").exit_code, 0);
+  const cv::Mat image = cv::imread(png);
+  ASSERT_FALSE(image.empty());
+  EXPECT_EQ(image.cols, 1600);
+  EXPECT_EQ(image.rows, 1200);
+
+  EXPECT_EQ(run(both + " --covariance c.csv").err,
+            "vins eval: option '--covariance' needs a single '--estimate' (the covariances of one "
+            "trajectory) (see 'vins eval --help')\n");
+  const std::string bad = (dir_ / "bad.tum").string();
+  std::ofstream(bad) << "1.0 0 0 0 0 0 0 1\n2.0 0 0 0 0 0 1\n";
+  const RunResult malformed = run(both + " --estimate '" + bad + "'");
+  EXPECT_EQ(malformed.exit_code, 11);
+  EXPECT_EQ(malformed.err, "vins eval: error: " + bad +
+                               ":2: expected 8 space-separated columns (t tx ty tz qx qy qz qw), "
+                               "got 7\n");
 }
 
 TEST_F(EvalCliTest, TooFewPosesAreNamedAsSuch) {

@@ -1,5 +1,6 @@
 // Plots and degenerate inputs of the evaluation: static trajectories, tiny paths.
 #include <cmath>
+#include <stdexcept>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
@@ -78,6 +79,23 @@ TEST(EvalPlot, FiguresHaveTheDocumentedSizeAndContent) {
   EXPECT_GT(dark_pixels(alone), 10000);
   EXPECT_GT(dark_pixels(render_trajectory_plot({}, "empty")), 1000);  // axes and title only
   EXPECT_THROW(write_png(figure, "/nonexistent_dir/x.png"), std::runtime_error);
+
+  // Two estimates side by side: the first in blue, the second in orange.
+  auto other = gt;
+  for (std::size_t i = 0; i < other.size(); ++i)
+    other[i].p_w_b.y() -= 0.002 * static_cast<double>(i);
+  const EvalResult r2 = evaluate(gt, other, EvalOptions{});
+  const cv::Mat both = render_comparison_plot({r, r2}, {"1: drift in x", "2: drift in y"}, "two");
+  EXPECT_EQ(both.cols, 1600);
+  EXPECT_EQ(both.rows, 1200);
+  cv::Mat orange;
+  cv::inRange(both, cv::Scalar(0, 100, 190), cv::Scalar(60, 180, 255), orange);
+  cv::inRange(both, cv::Scalar(150, 60, 0), cv::Scalar(255, 160, 80), blue);
+  EXPECT_GT(cv::countNonZero(orange), 2000);
+  EXPECT_GT(cv::countNonZero(blue), 2000);
+  cv::inRange(figure, cv::Scalar(0, 100, 190), cv::Scalar(60, 180, 255), orange);
+  EXPECT_LT(cv::countNonZero(orange), 50);  // the single-estimate figure has no orange
+  EXPECT_THROW(render_comparison_plot({r, r2}, {"one label"}, "x"), std::invalid_argument);
 }
 
 }  // namespace
