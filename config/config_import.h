@@ -40,8 +40,8 @@ ImportedConfig import_kalibr_config(const std::string& camchain, const std::stri
 
 /// Reads and converts a Basalt calibration (calibration.json, cereal's "value0"): the first
 /// camera's type and intrinsics (pinhole, ds, eucm, ucm as eucm with beta 1, kb4 as
-/// equidistant), resolution and T_imu_cam, the IMU noise and bias densities, cam_time_offset_ns.
-/// Throws ConfigError like import_vins_config().
+/// equidistant, fov), resolution and T_imu_cam, the IMU noise and bias densities,
+/// cam_time_offset_ns. Throws ConfigError like import_vins_config().
 ImportedConfig import_basalt_config(const std::string& path);
 
 }  // namespace vins::config

@@ -42,7 +42,8 @@ struct ImuSensor {
   Eigen::Matrix4d T_BS_file = Eigen::Matrix4d::Identity();  ///< T_BS exactly as in the file
 };
 
-/// Reads a camera sensor.yaml (pinhole; radial-tangential or equidistant). Throws InputError:
+/// Reads a camera sensor.yaml (pinhole with radial-tangential, equidistant or fov distortion;
+/// omni; ds; eucm). Throws InputError:
 /// kMissingPath if the file is missing, kCalibration for malformed YAML or a missing/invalid key.
 CameraSensor read_camera_sensor(const std::string& path);
 

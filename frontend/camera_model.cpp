@@ -358,8 +358,10 @@ std::vector<std::string> CameraCalibration::validate() const {
     e.push_back("alpha is for ds and eucm cameras only (0 otherwise)");
   }
   if (distortion_model == DistortionModel::kFov && distortion.allFinite()) {
-    if (!(distortion[0] > 0.0 && distortion[0] < M_PI)) {
-      e.push_back("distortion w must be in (0, pi) for the fov model");
+    // Up to 3 rad (172 deg): towards pi the centre's magnification 2 tan(w / 2) / w grows
+    // without bound (9.4 at 3 rad), which no lens is calibrated to.
+    if (!(distortion[0] > 0.0 && distortion[0] <= 3.0)) {
+      e.push_back("distortion w must be in (0, 3] for the fov model");
     } else if (!distortion.tail<3>().isZero(0.0)) {
       e.push_back("distortion must be [w, 0, 0, 0] for the fov model (one coefficient)");
     }
@@ -391,6 +393,17 @@ std::vector<std::string> CameraCalibration::validate() const {
         // undistortion itself holds there.
         Eigen::Vector2d m;
         if (radtan_undistort(distortion, pixel_to_distorted(intrinsics, uv), &m)) continue;
+      }
+      if (distortion_model == DistortionModel::kFov &&
+          !(pixel_to_distorted(intrinsics, uv).norm() * distortion[0] < M_PI)) {
+        // Radii of pi / w and beyond belong to no ray.
+        std::ostringstream msg;
+        msg << "pixel " << uv.x() << ", " << uv.y()
+            << " lies beyond the fov model's image circle (radius pi / w on the normalized "
+               "plane, "
+            << M_PI / distortion[0] * 0.5 * (intrinsics[0] + intrinsics[1]) << " px)";
+        e.push_back(msg.str());
+        return e;
       }
       if (!ok || !f.allFinite() || (project_bearing(*this, f) - uv).norm() > 1e-6) {
         std::ostringstream msg;

@@ -88,7 +88,10 @@ struct CameraCalibration {
 
   /// Whether pixel distances follow the angle between rays (an equidistant fisheye: r = f theta,
   /// to first order; a fov camera; an omni camera) rather than the normalized plane (a pinhole:
-  /// r = f tan theta). The window's parallax is measured the way the image shows it.
+  /// r = f tan theta). The window's parallax is measured the way the image shows it. For fov
+  /// the pixels per radian are constant at w = 2 atan(1 / 2) = 0.93 (typical calibrations:
+  /// 0.9-1.0); for a small w the camera is close to a pinhole, and angles then measure its
+  /// parallax a little differently from its pixels (3x at 60 deg off the axis for w = 0.3).
   bool pixels_follow_angle() const {
     return projection != ProjectionModel::kPinhole || is_angular(distortion_model);
   }

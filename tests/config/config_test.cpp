@@ -391,7 +391,7 @@ TEST_F(ConfigFileTest, FovDistortionIsOneCoefficient) {
   EXPECT_EQ(error_of(fov, {"camera.distortion=[0.92, 0, 0, 0]"}),
             "--set: camera.distortion: expected a list of 1 number");
   EXPECT_EQ(error_of(fov, {"camera.distortion=[3.5]"}),
-            "--set: camera.distortion: w must be in (0, pi) for the fov model");
+            "--set: camera.distortion: w must be in (0, 3] for the fov model");
   EXPECT_EQ(error_of(fov, {"camera.model=omni", "camera.xi=1"}),
             "FILE: camera.distortion_model (line 4): must be radial-tangential for an omni camera");
   // Another model reads the file's one coefficient as a list of the wrong length.

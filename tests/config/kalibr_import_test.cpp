@@ -254,7 +254,7 @@ TEST_F(KalibrImportTest, EquidistantAndUndistortedCameras) {
   EXPECT_EQ(vins::config::to_yaml(vins::config::load_config(write("fov.yaml", text))),
             vins::config::to_yaml(imported.config));
   EXPECT_EQ(error_of(edited(fov, "[0.921]", "[3.2]")),
-            "DIR/camchain.yaml: cam0.distortion_coeffs (line 9): w must be in (0, pi) for the fov "
+            "DIR/camchain.yaml: cam0.distortion_coeffs (line 9): w must be in (0, 3] for the fov "
             "model (as camera.distortion)");
 }
 

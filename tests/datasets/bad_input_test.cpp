@@ -392,7 +392,7 @@ std::vector<BadCase> bad_cases() {
                       "[3.5]");
        },
        K::kCalibration,
-       "{M}/cam0/sensor.yaml: invalid camera calibration: distortion w must be in (0, pi) for the "
+       "{M}/cam0/sensor.yaml: invalid camera calibration: distortion w must be in (0, 3] for the "
        "fov model"},
       {"CameraModelUnsupported", "camera_model: fov",
        [](const fs::path& m) {

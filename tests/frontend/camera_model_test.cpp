@@ -684,14 +684,24 @@ TEST(CameraModel, ValidateRejectsBadCalibrations) {
   EXPECT_EQ(to_string(ProjectionModel::kDoubleSphere), "ds");
   EXPECT_EQ(to_string(ProjectionModel::kEucm), "eucm");
 
-  // fov: w in (0, pi), one coefficient, pinhole only.
-  for (const double w : {0.0, -0.5, M_PI, 3.5}) {
+  // fov: w in (0, 3], one coefficient, pinhole only.
+  for (const double w : {0.0, -0.5, 3.01, M_PI, 3.5}) {
     c = fov_calibration();
     c.distortion[0] = w;
     EXPECT_EQ(c.validate(),
-              std::vector<std::string>({"distortion w must be in (0, pi) for the fov model"}))
+              std::vector<std::string>({"distortion w must be in (0, 3] for the fov model"}))
         << w;
   }
+  c = fov_calibration();
+  c.distortion[0] = 3.0;
+  c.intrinsics.head<2>() *= 1.2;  // the image circle (pi / w) then covers the corners
+  EXPECT_EQ(c.validate(), std::vector<std::string>());
+  // The wide camera's corners with w = 3: beyond the image circle, pi / w on the plane.
+  c = wide_fov_calibration();
+  c.distortion[0] = 3.0;
+  EXPECT_EQ(c.validate(), std::vector<std::string>({"pixel 0, 0 lies beyond the fov model's image "
+                                                    "circle (radius pi / w on the normalized "
+                                                    "plane, 199.229 px)"}));
   c = fov_calibration();
   c.distortion[1] = 0.01;
   EXPECT_EQ(c.validate(), std::vector<std::string>({"distortion must be [w, 0, 0, 0] for the fov "
