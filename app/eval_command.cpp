@@ -1,6 +1,7 @@
 // `vins eval`: compare an estimated trajectory with ground truth (ATE, RPE, drift, plot).
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <optional>
 #include <sstream>
@@ -10,6 +11,7 @@
 #include "app/evaluation.h"
 #include "app/json.h"
 #include "app/plot.h"
+#include "datasets/euroc_writer.h"
 #include "datasets/input_error.h"
 #include "datasets/trajectory_io.h"
 
@@ -67,6 +69,32 @@ std::string file_name(const std::string& path) {
   return std::filesystem::path(path).filename().string();
 }
 
+/// The matched poses of each result, one csv row each: the estimate's number (1-based), the
+/// ground-truth stamp, the ground-truth and aligned estimate positions and rotations, and the
+/// position and rotation errors. Quaternions with w >= 0; numbers in the shortest text that
+/// reads back.
+void write_errors(std::ofstream& out, const std::string& path,
+                  const std::vector<EvalResult>& results) {
+  out << "estimate,t_ns,gt_x_m,gt_y_m,gt_z_m,gt_qw,gt_qx,gt_qy,gt_qz,est_x_m,est_y_m,est_z_m,"
+         "est_qw,est_qx,est_qy,est_qz,pos_err_m,rot_err_deg\n";
+  for (std::size_t i = 0; i < results.size(); ++i) {
+    for (const MatchedPose& m : results[i].matches) {
+      out << i + 1 << ',' << m.t_ns;
+      for (int k = 0; k < 3; ++k) out << ',' << datasets::number_text(m.p_gt[k]);
+      const auto write_rotation = [&](const Eigen::Quaterniond& q) {
+        const Eigen::Vector4d c = (q.w() < 0.0 ? -1.0 : 1.0) * q.coeffs();  // x y z w
+        for (const int k : {3, 0, 1, 2}) out << ',' << datasets::number_text(c[k]);
+      };
+      write_rotation(m.q_gt);
+      for (int k = 0; k < 3; ++k) out << ',' << datasets::number_text(m.p_est[k]);
+      write_rotation(m.q_est);
+      out << ',' << datasets::number_text(m.pos_err_m) << ','
+          << datasets::number_text(m.rot_err_deg) << '\n';
+    }
+  }
+  datasets::check_written(out, path);
+}
+
 /// evaluate(), its EvalError turned into the InputError of the file it is about.
 EvalResult evaluate_files(const datasets::TrajectoryFile& gt, const datasets::TrajectoryFile& est,
                           const EvalOptions& options) {
@@ -84,6 +112,8 @@ EvalResult evaluate_files(const datasets::TrajectoryFile& gt, const datasets::Tr
 /// plot. The later estimates take the first one's RPE lengths, so that their drifts are over
 /// the same segments.
 int compare_estimates(const ArgParser& parser, EvalOptions options) {
+  std::ofstream errors;
+  if (parser.has("errors")) errors = datasets::open_output(parser.get("errors"));
   const auto gt = datasets::read_trajectory(parser.get("groundtruth"));
   std::vector<datasets::TrajectoryFile> estimates;
   std::vector<EvalResult> results;
@@ -98,6 +128,7 @@ int compare_estimates(const ArgParser& parser, EvalOptions options) {
       }
     }
   }
+  if (parser.has("errors")) write_errors(errors, parser.get("errors"), results);
   if (parser.has("plot")) {
     std::vector<std::string> names;
     for (std::size_t i = 0; i < labels.size(); ++i) {
@@ -117,6 +148,7 @@ int compare_estimates(const ArgParser& parser, EvalOptions options) {
     }
     j.set("estimates", list);
     if (parser.has("plot")) j.set("plot", parser.get("plot"));
+    if (parser.has("errors")) j.set("errors", parser.get("errors"));
     std::cout << j.dump(2) << '\n';
     return 0;
   }
@@ -127,6 +159,7 @@ int compare_estimates(const ArgParser& parser, EvalOptions options) {
   }
   std::cout << format_comparison(results, labels);
   if (parser.has("plot")) std::cout << "plot         " << parser.get("plot") << '\n';
+  if (parser.has("errors")) std::cout << "errors       " << parser.get("errors") << '\n';
   return 0;
 }
 
@@ -170,6 +203,10 @@ int eval_command(const std::vector<std::string>& args) {
                    "output.write_covariance): also report their NEES, the consistency of the "
                    "covariances with the errors (3 when consistent)");
   parser.add_value("plot", "PNG", "write a figure: top-down, x/y/z over time, error over time");
+  parser.add_value("errors", "CSV",
+                   "write every matched pose: the estimate's number, the ground-truth stamp "
+                   "[ns], ground-truth and aligned estimate position [m] and rotation (w x y z), "
+                   "position [m] and rotation [deg] error");
   parser.add_flag("json", "print one JSON object instead of the table");
   return run_guarded("eval", parser, args, [&]() {
     EvalOptions options;
@@ -213,6 +250,8 @@ int eval_command(const std::vector<std::string>& args) {
       }
       return compare_estimates(parser, options);
     }
+    std::ofstream errors;
+    if (parser.has("errors")) errors = datasets::open_output(parser.get("errors"));
     const auto gt = datasets::read_trajectory(parser.get("groundtruth"));
     const auto est = datasets::read_trajectory(parser.get("estimate"));
     const std::vector<datasets::PoseCovariance> covariances =
@@ -228,6 +267,7 @@ int eval_command(const std::vector<std::string>& args) {
                                    std::string(e.what()) + " [estimate: " + est.describe() + "]");
       }
     }
+    if (parser.has("errors")) write_errors(errors, parser.get("errors"), {result});
     if (parser.has("plot")) {
       write_png(render_eval_plot(result, file_name(est.path) + " vs " + file_name(gt.path)),
                 parser.get("plot"));
@@ -238,6 +278,7 @@ int eval_command(const std::vector<std::string>& args) {
       j.set("estimate", file_json(est));
       if (consistency) j.set("nees", to_json(*consistency));
       if (parser.has("plot")) j.set("plot", parser.get("plot"));
+      if (parser.has("errors")) j.set("errors", parser.get("errors"));
       std::cout << j.dump(2) << '\n';
       return 0;
     }
@@ -246,6 +287,7 @@ int eval_command(const std::vector<std::string>& args) {
               << format_report(result);
     if (consistency) std::cout << format_nees_line(*consistency) << '\n';
     if (parser.has("plot")) std::cout << "plot         " << parser.get("plot") << '\n';
+    if (parser.has("errors")) std::cout << "errors       " << parser.get("errors") << '\n';
     return 0;
   });
 }

@@ -27,8 +27,8 @@ void check_written(std::ofstream& out, const std::string& path);
 
 /// mav0/cam0/sensor.yaml: T_BS = T_b_c, the rate, resolution, camera model (pinhole; omni with
 /// Kalibr's [xi, fu, fv, cu, cv]; ds with [xi, alpha, fu, fv, cu, cv] and eucm with [alpha,
-/// beta, fu, fv, cu, cv], both with distortion_model none), intrinsics and distortion, with
-/// `comment`.
+/// beta, fu, fv, cu, cv], both with distortion_model none), intrinsics and distortion (fov: the
+/// one coefficient [w]), with `comment`.
 void write_camera_sensor_yaml(const std::string& path, const frontend::CameraCalibration& camera,
                               const Eigen::Matrix4d& T_b_c, double rate_hz,
                               const std::string& comment);

@@ -1,4 +1,5 @@
 // Runs the `vins eval` binary: exit codes, detected formats, --json keys, --plot.
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -258,6 +259,37 @@ TEST_F(EvalCliTest, SeveralEstimatesAreComparedSideBySide) {
   ASSERT_EQ(lengths.size(), 10u) << j.out;
   for (std::size_t i = 0; i < 5; ++i) EXPECT_EQ(lengths[i], lengths[i + 5]) << i;
 
+  // --errors: every matched pose of both, numbered.
+  const std::string csv = (dir_ / "errors.csv").string();
+  const RunResult e = run(both + " --errors '" + csv + "'");
+  ASSERT_EQ(e.exit_code, 0) << e.err;
+  EXPECT_NE(e.out.find("errors       " + csv + "\n"), std::string::npos) << e.out;
+  std::ifstream rows(csv);
+  std::string line;
+  std::getline(rows, line);
+  EXPECT_EQ(line,
+            "estimate,t_ns,gt_x_m,gt_y_m,gt_z_m,gt_qw,gt_qx,gt_qy,gt_qz,est_x_m,est_y_m,est_z_m,"
+            "est_qw,est_qx,est_qy,est_qz,pos_err_m,rot_err_deg");
+  std::vector<int> count(3, 0);
+  double worst_exact = 0.0, least_zigzag = 1.0;
+  while (std::getline(rows, line)) {
+    std::vector<double> f;
+    std::stringstream fields(line);
+    for (std::string item; std::getline(fields, item, ',');) f.push_back(std::stod(item));
+    ASSERT_EQ(f.size(), 18u) << line;
+    const int which = static_cast<int>(f[0]);
+    ASSERT_TRUE(which == 1 || which == 2) << line;
+    ++count[which];
+    EXPECT_GE(f[5], 0.0) << line;   // ground-truth qw
+    EXPECT_GE(f[12], 0.0) << line;  // estimate qw
+    if (which == 1) worst_exact = std::max(worst_exact, f[16]);
+    if (which == 2) least_zigzag = std::min(least_zigzag, f[16]);
+  }
+  EXPECT_EQ(count[1], 1671);
+  EXPECT_EQ(count[2], 1671);
+  EXPECT_LT(worst_exact, 1e-6);
+  EXPECT_NEAR(least_zigzag, 0.01, 1e-4);
+
   const std::string png = (dir_ / "compare.png").string();
   ASSERT_EQ(run(both + " --plot '" + png + "'").exit_code, 0);
   const cv::Mat image = cv::imread(png);
@@ -404,6 +436,11 @@ TEST_F(EvalCliTest, BadInputsAndUsageExitCodes) {
   EXPECT_EQ(malformed.err, "vins eval: error: " + bad +
                                ":2: expected 8 space-separated columns (t tx ty tz qx qy qz qw), "
                                "got 7\n");
+  const std::string unwritable = (dir_ / "no_such_dir" / "e.csv").string();
+  const RunResult no_errors = run("--groundtruth '" + kGroundTruth + "' --estimate '" +
+                                  kGroundTruth + "' --errors '" + unwritable + "'");
+  EXPECT_EQ(no_errors.exit_code, 10);
+  EXPECT_EQ(no_errors.err, "vins eval: error: " + unwritable + ": cannot create file\n");
   const std::string nan = (dir_ / "nan.tum").string();
   std::ofstream(nan) << "1.0 0 0 0 0 0 0 1\n2.0 0 0 nan 0 0 0 1\n";
   EXPECT_EQ(run("--groundtruth '" + kGroundTruth + "' --estimate '" + nan + "'").exit_code, 12);
