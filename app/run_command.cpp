@@ -25,6 +25,11 @@ int run_command(const std::vector<std::string>& args) {
   parser.add_flag("save-track-images",
                   "write tracks.csv and tracks/<t_ns>.png overlays of the tracks");
   parser.add_flag("no-eval", "do not evaluate against the dataset's ground truth");
+  parser.add_flag("pipelined",
+                  "decode and track the next image on a second thread while the estimator "
+                  "works on this one: faster on two cores, deterministic, but the tracker's gyro "
+                  "prediction uses the estimator's state one frame older, so the results differ "
+                  "slightly from a run without it");
   parser.add_value("write-calibration", "FILE",
                    "write the config with the calibrated T_b_c and time offset (for --config)");
   parser.add_value(
@@ -50,6 +55,7 @@ int run_command(const std::vector<std::string>& args) {
     request.save_tracks = parser.has("save-tracks");
     request.save_track_images = parser.has("save-track-images");
     request.evaluate = !parser.has("no-eval");
+    request.pipelined = parser.has("pipelined");
     request.write_calibration = parser.get("write-calibration", "");
     request.load_map = parser.get("load-map", "");
     request.save_map = parser.get("save-map", "");

@@ -5,10 +5,13 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <future>
 #include <map>
 #include <memory>
 #include <optional>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -307,17 +310,14 @@ class SmoothedWriter {
   double lag_max_s_ = 0.0;
 };
 
-/// Predicted pixels of the previous image's tracks at image time t_ns: each bearing turned by
-/// the camera rotation the gyro measured in between (the tracker's search seeds). Empty when
-/// the IMU does not cover the interval; tracks that would leave the image or turn behind the
-/// camera get no seed.
-std::map<std::uint64_t, Eigen::Vector2d> rotated_tracks(const frontend::FrameFeatures& previous,
-                                                        const frontend::CameraModel& camera,
-                                                        const estimator::Estimator& estimator,
-                                                        std::int64_t t_ns) {
+/// Predicted pixels of the previous image's tracks at the next image: each bearing turned by
+/// the camera rotation q_c0_c1 the gyro measured in between (the tracker's search seeds). Empty
+/// without a rotation (the IMU does not cover the interval); tracks that would leave the image
+/// or turn behind the camera get no seed.
+std::map<std::uint64_t, Eigen::Vector2d> rotated_tracks(
+    const frontend::FrameFeatures& previous, const frontend::CameraModel& camera,
+    const std::optional<Eigen::Quaterniond>& q_c0_c1) {
   std::map<std::uint64_t, Eigen::Vector2d> seeds;
-  const std::optional<Eigen::Quaterniond> q_c0_c1 =
-      estimator.predict_camera_rotation(previous.t_ns, t_ns);
   if (!q_c0_c1) return seeds;
   const Eigen::Matrix3d R_c1_c0 = q_c0_c1->conjugate().toRotationMatrix();
   for (const frontend::FeatureObservation& f : previous.features) {
@@ -480,6 +480,41 @@ JsonValue run_pipeline(const RunRequest& request) {
   };
   std::size_t resets_seen = 0;  // resets before the newest initialization
 
+  // Whether image i is processed: in the range, and its IMU time within the IMU's span.
+  const auto imu_covers = [&](std::size_t i) {
+    const std::int64_t t_imu = images[i].t_ns + td_ns;
+    return !imu.empty() && t_imu >= imu.front().t_ns && t_imu <= imu.back().t_ns;
+  };
+  // Decoding and tracking one image: the frontend, run in turn or, pipelined, for the next
+  // image on a second thread. `predict` gives the camera rotation since `seed_from`'s image
+  // (null: no gyro prediction). It owns the tracker while it runs.
+  struct FrontendFrame {
+    std::size_t index = 0;
+    cv::Mat gray;
+    frontend::FrameFeatures features;
+    bool published = false;
+    estimator::StageTimings timings;  // decode, tracking
+  };
+  const auto run_frontend = [&data, &images, &tracker, &camera](
+                                std::size_t i, const frontend::FrameFeatures* seed_from,
+                                const std::function<std::optional<Eigen::Quaterniond>()>& predict) {
+    FrontendFrame f;
+    f.index = i;
+    {
+      const ScopedStageTime t(f.timings, "decode");
+      f.gray = data.load_image(i);
+    }
+    {
+      const ScopedStageTime t(f.timings, "tracking");
+      if (seed_from) tracker.set_predictions(rotated_tracks(*seed_from, *camera, predict()));
+      f.features = tracker.track(images[i].t_ns, f.gray);
+    }
+    f.published = tracker.last_published();
+    return f;
+  };
+  // Pipelined: the next image's frontend, started before this image's estimator step.
+  std::future<FrontendFrame> pending;
+
   try {
     for (std::size_t i = 0; i < images.size(); ++i) {
       const std::int64_t t_img = images[i].t_ns;
@@ -489,7 +524,7 @@ JsonValue run_pipeline(const RunRequest& request) {
         break;
       }
       const std::int64_t t_imu = t_img + td_ns;
-      if (imu.empty() || t_imu < imu.front().t_ns || t_imu > imu.back().t_ns) {
+      if (!imu_covers(i)) {
         ++skipped_outside_imu;
         continue;
       }
@@ -506,26 +541,44 @@ JsonValue run_pipeline(const RunRequest& request) {
         }
         ++imu_index;
       }
-      cv::Mat gray;
-      {
-        const ScopedStageTime t(app_timings, "decode");
-        gray = data.load_image(i);
+      FrontendFrame front;
+      if (pending.valid()) {
+        front = pending.get();  // an image's bad input is its error here, as in turn
+        if (front.index != i) throw std::logic_error("pipelined frontend out of step");
+      } else {
+        front =
+            run_frontend(i, cfg.tracker.gyro_prediction && have_previous ? &previous : nullptr,
+                         [&]() { return estimator.predict_camera_rotation(previous.t_ns, t_img); });
       }
-      frontend::FrameFeatures features;
-      {
-        const ScopedStageTime t(app_timings, "tracking");
-        if (cfg.tracker.gyro_prediction && have_previous)
-          tracker.set_predictions(rotated_tracks(previous, *camera, estimator, t_img));
-        features = tracker.track(t_img, gray);
+      for (const auto& [stage, samples] : front.timings.all()) {
+        for (const double ms : samples) app_timings.add(stage, ms);
       }
+      const cv::Mat gray = front.gray;
+      frontend::FrameFeatures features = std::move(front.features);
       if (cfg.tracker.gyro_prediction) {
         previous = features;
         have_previous = true;
       }
+      if (request.pipelined) {
+        // The next processed image's frontend, seeded with the estimator's state as it is now
+        // (before this image's step), runs while the estimator works on this image.
+        std::size_t next = i + 1;
+        while (next < images.size() && in_range(images[next]) && !imu_covers(next)) ++next;
+        if (next < images.size() && in_range(images[next])) {
+          const bool seed = cfg.tracker.gyro_prediction;
+          pending =
+              std::async(std::launch::async, [&run_frontend, &imu, next, seed, from = features,
+                                              predictor = estimator.rotation_predictor(),
+                                              t_next = images[next].t_ns]() {
+                return run_frontend(next, seed ? &from : nullptr,
+                                    [&]() { return predictor.predict(imu, from.t_ns, t_next); });
+              });
+        }
+      }
       if (track_writer) track_writer->write(features, gray);
       if (processed++ == 0) first_processed_t = t_img;
       last_processed_t = t_img;
-      if (tracker.last_published()) {
+      if (front.published) {
         ++published;
         if (request.replace_observations) features = request.replace_observations(features);
         if (calib_options.rolling_shutter_readout_s > 0.0) {
@@ -585,6 +638,7 @@ JsonValue run_pipeline(const RunRequest& request) {
     }
     throw;
   }
+  if (pending.valid()) pending.wait();  // an interruption: the next image's frontend ends first
   progress.finish();
   write_window();
 
@@ -602,6 +656,7 @@ JsonValue run_pipeline(const RunRequest& request) {
   summary.set("frames_processed", static_cast<unsigned long long>(processed));
   summary.set("frames_published", static_cast<unsigned long long>(published));
   summary.set("interrupted", interrupted);
+  summary.set("pipelined", request.pipelined);
   summary.set("mean_features",
               published ? static_cast<double>(features_sum) / static_cast<double>(published) : 0.0);
   summary.set("poses_written", static_cast<unsigned long long>(estimate.size()));

@@ -43,6 +43,10 @@ struct RunRequest {
   /// If set: asked before each frame; true stops the run there, and every output is written for
   /// the frames processed (summary.json "interrupted": true).
   std::function<bool()> stop_requested;
+  /// Decode and track the next image on a second thread while the estimator works on this one
+  /// (vins run --pipelined). Deterministic, but the tracker's gyro prediction then uses the
+  /// estimator's state one frame older, so the results differ slightly from a default run.
+  bool pipelined = false;
 };
 
 /// With a camera in the config (not `camera: from_dataset`), what stands in for a dataset's

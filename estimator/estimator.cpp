@@ -202,19 +202,31 @@ factors::NavState Estimator::publish(const factors::NavState& world) {
   return out;
 }
 
-std::optional<Eigen::Quaterniond> Estimator::predict_camera_rotation(std::int64_t t0_ns,
-                                                                     std::int64_t t1_ns) const {
-  if (!extrinsic_ready_) return std::nullopt;  // calibrate mode: R_bc not known yet
-  const std::int64_t a = t0_ns + cut_offset_ns(), b = t1_ns + cut_offset_ns();
-  if (imu_.empty() || b <= a || imu_.front().t_ns > a || imu_.back().t_ns < b) return std::nullopt;
-  const Eigen::Vector3d bg =
-      initialized_ && !window_.empty() ? window_.newest().state.bg : Eigen::Vector3d::Zero();
+std::optional<Eigen::Quaterniond> RotationPredictor::predict(
+    const std::vector<factors::ImuSample>& imu, std::int64_t t0_ns, std::int64_t t1_ns) const {
+  if (!ready) return std::nullopt;  // calibrate mode: R_bc not known yet
+  const std::int64_t a = t0_ns + cut_offset_ns, b = t1_ns + cut_offset_ns;
+  if (imu.empty() || b <= a || imu.front().t_ns > a || imu.back().t_ns < b) return std::nullopt;
   // The one IMU integrator (midpoint, interpolated at both ends); only its rotation is used.
   const Eigen::Quaterniond q_b0_b =
-      factors::ImuPreintegration::from_samples(imu_, a, b, noise_, Eigen::Vector3d::Zero(), bg)
+      factors::ImuPreintegration::from_samples(imu, a, b, noise, Eigen::Vector3d::Zero(), bg)
           .gamma();
-  const Eigen::Quaterniond q_b_c(calib_.T_b_c.linear());
   return (q_b_c.conjugate() * q_b0_b * q_b_c).normalized();
+}
+
+RotationPredictor Estimator::rotation_predictor() const {
+  RotationPredictor p;
+  p.ready = extrinsic_ready_;
+  p.cut_offset_ns = cut_offset_ns();
+  p.bg = initialized_ && !window_.empty() ? window_.newest().state.bg : Eigen::Vector3d::Zero();
+  p.q_b_c = Eigen::Quaterniond(calib_.T_b_c.linear());
+  p.noise = noise_;
+  return p;
+}
+
+std::optional<Eigen::Quaterniond> Estimator::predict_camera_rotation(std::int64_t t0_ns,
+                                                                     std::int64_t t1_ns) const {
+  return rotation_predictor().predict(imu_, t0_ns, t1_ns);
 }
 
 factors::ImuPreintegration Estimator::preintegrate(std::int64_t t0_ns, std::int64_t t1_ns,

@@ -77,6 +77,22 @@ struct InitEvent {
   int attempts = 0;       ///< initialize() calls up to and including the successful one
 };
 
+/// What the camera-rotation prediction takes from the estimator at one moment, so that it can be
+/// evaluated later on any buffer of the same IMU samples (the pipelined run predicts the next
+/// image's rotation while the estimator works on this one).
+struct RotationPredictor {
+  bool ready = false;  ///< false while `calibration.extrinsic: calibrate` has no R_bc yet
+  std::int64_t cut_offset_ns = 0;                             ///< image stamp -> IMU time
+  Eigen::Vector3d bg = Eigen::Vector3d::Zero();               ///< gyro bias
+  Eigen::Quaterniond q_b_c = Eigen::Quaterniond::Identity();  ///< extrinsic rotation
+  factors::ImuNoiseOptions noise;
+
+  /// R_c0_c1 from the time-sorted samples `imu` (midpoint rule); nullopt unless ready and `imu`
+  /// covers [t0, t1] shifted to IMU time.
+  std::optional<Eigen::Quaterniond> predict(const std::vector<factors::ImuSample>& imu,
+                                            std::int64_t t0_ns, std::int64_t t1_ns) const;
+};
+
 /// Orchestrates initializer, window, feature manager, optimizer, marginalizer and failure
 /// detector. Deterministic: the same calls give bit-identical results.
 class Estimator {
@@ -102,6 +118,9 @@ class Estimator {
   /// tracker's next search.
   std::optional<Eigen::Quaterniond> predict_camera_rotation(std::int64_t t0_ns,
                                                             std::int64_t t1_ns) const;
+  /// predict_camera_rotation's inputs as they are now: RotationPredictor::predict on the
+  /// buffered samples is predict_camera_rotation.
+  RotationPredictor rotation_predictor() const;
 
   /// True while tracking.
   bool initialized() const { return initialized_; }

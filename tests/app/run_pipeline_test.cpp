@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -21,6 +22,7 @@
 #include "config/config.h"
 #include "datasets/csv.h"
 #include "datasets/euroc_reader.h"
+#include "datasets/input_error.h"
 #include "datasets/simulator.h"
 #include "datasets/trajectory_io.h"
 
@@ -468,6 +470,74 @@ TEST(RunPipeline, AStopRequestEndsTheRunWithEveryOutputWritten) {
   EXPECT_NE(format_run_summary(summary).find("frames        60 of 121 processed (interrupted), "),
             std::string::npos)
       << format_run_summary(summary);
+  fs::remove_all(dir);
+}
+
+// --pipelined: the next image's frontend on a second thread. The same input gives the same
+// output; the accuracy is the default run's (the gyro prediction's one-frame-older bias changes
+// the tracks' search seeds only); a bad image stops the run at the same frame, with every row
+// before it written; a stop request still ends the run after the frame at hand.
+TEST(RunPipeline, APipelinedRunIsDeterministicAndAsAccurate) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("vins_run_pipeline_pipelined_" + std::to_string(getpid()));
+  RunRequest request = simulated_request(dir, "figure8", 2, 10.0);
+  request.evaluate = true;
+  request.config.loop.enable = true;  // the loop closer takes each image from the main thread
+  request.output_dir = (dir / "default").string();
+  const JsonValue in_turn = run_pipeline(request);
+  request.pipelined = true;
+  request.output_dir = (dir / "pipelined").string();
+  const JsonValue pipelined = run_pipeline(request);
+  request.output_dir = (dir / "again").string();
+  run_pipeline(request);
+  EXPECT_FALSE(in_turn.find("pipelined")->boolean());
+  EXPECT_TRUE(pipelined.find("pipelined")->boolean());
+  for (const char* file : {"trajectory.tum", "trajectory_loop.tum", "keyframes_loop.tum"}) {
+    EXPECT_EQ(file_text(dir / "pipelined" / file), file_text(dir / "again" / file)) << file;
+  }
+  EXPECT_EQ(number(pipelined, "frames_processed"), number(in_turn, "frames_processed"));
+  EXPECT_EQ(number(pipelined, "poses_written"), number(in_turn, "poses_written"));
+  EXPECT_EQ(pipelined.find("resets")->size(), 0u);
+  const double ate = number(*in_turn.find("evaluation"), "ate_rmse_m");
+  const double ate_pipelined = number(*pipelined.find("evaluation"), "ate_rmse_m");
+  std::printf("figure8 10 s: ATE %.4f cm in turn, %.4f cm pipelined\n", 100 * ate,
+              100 * ate_pipelined);
+  EXPECT_NEAR(ate_pipelined, ate, 0.05 * ate);
+
+  // Image 150 (7.45 s) cannot be decoded: both runs stop there with the same rows written.
+  std::ifstream list(dir / "data" / "mav0" / "cam0" / "data.csv");
+  std::string line;
+  for (int k = 0; k <= 150; ++k) std::getline(list, line);  // the header, then rows 0..149
+  std::getline(list, line);
+  const std::string name =
+      line.substr(line.find(',') + 1, line.find_last_not_of("\r\n") - line.find(','));
+  std::ofstream(dir / "data" / "mav0" / "cam0" / "data" / name) << "not a png";
+  const auto rows = [](const fs::path& file) {
+    const std::string text = file_text(file);
+    return std::count(text.begin(), text.end(), '\n');
+  };
+  std::string errors[2];
+  for (const bool pipelined_run : {false, true}) {
+    request.pipelined = pipelined_run;
+    request.output_dir = (dir / (pipelined_run ? "broken_pipelined" : "broken")).string();
+    try {
+      run_pipeline(request);
+    } catch (const datasets::InputError& e) {
+      errors[pipelined_run] = e.what();
+    }
+  }
+  EXPECT_NE(errors[0].find(name), std::string::npos) << errors[0];
+  EXPECT_EQ(errors[1], errors[0]);
+  EXPECT_EQ(rows(dir / "broken_pipelined" / "trajectory.tum"),
+            rows(dir / "broken" / "trajectory.tum"));
+  EXPECT_GT(rows(dir / "broken" / "trajectory.tum"), 100);
+
+  int asked = 0;
+  request.stop_requested = [&asked]() { return ++asked > 60; };
+  request.output_dir = (dir / "stopped").string();
+  const JsonValue stopped = run_pipeline(request);
+  EXPECT_TRUE(stopped.find("interrupted")->boolean());
+  EXPECT_EQ(number(stopped, "frames_processed"), 60.0);
   fs::remove_all(dir);
 }
 
