@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <limits>
 #include <stdexcept>
+#include <utility>
 
 #include <Eigen/Core>
 #include <opencv2/imgcodecs.hpp>
@@ -306,6 +307,22 @@ void draw_position_panels(cv::Mat& img, const std::vector<PositionTrack>& tracks
   }
 }
 
+/// The position (left) and rotation (right) error panels below the position panels, without
+/// series.
+std::pair<Panel, Panel> error_panels() {
+  Panel pos;
+  pos.outer = cv::Rect(0, 810, 800, 390);
+  pos.title = "position error";
+  pos.xlabel = "time [s]";
+  pos.ylabel = "error [m]";
+  Panel rot;
+  rot.outer = cv::Rect(800, 810, 800, 390);
+  rot.title = "rotation error";
+  rot.xlabel = "time [s]";
+  rot.ylabel = "error [deg]";
+  return {pos, rot};
+}
+
 }  // namespace
 
 cv::Mat render_eval_plot(const EvalResult& r, const std::string& title) {
@@ -324,16 +341,7 @@ cv::Mat render_eval_plot(const EvalResult& r, const std::string& title) {
   }
   draw_position_panels(img, {gt, est});
 
-  Panel pos;
-  pos.outer = cv::Rect(0, 810, 800, 390);
-  pos.title = "position error";
-  pos.xlabel = "time [s]";
-  pos.ylabel = "error [m]";
-  Panel rot;
-  rot.outer = cv::Rect(800, 810, 800, 390);
-  rot.title = "rotation error";
-  rot.xlabel = "time [s]";
-  rot.ylabel = "error [deg]";
+  auto [pos, rot] = error_panels();
   std::vector<cv::Point2d> pe, re;
   for (const auto& m : r.matches) {
     pe.emplace_back(t_of(m), m.pos_err_m);
@@ -385,16 +393,7 @@ cv::Mat render_comparison_plot(const std::vector<EvalResult>& results,
     tracks.front().t.push_back(t_of(m));
     tracks.front().p.push_back(m.p_gt);
   }
-  Panel pos;
-  pos.outer = cv::Rect(0, 810, 800, 390);
-  pos.title = "position error";
-  pos.xlabel = "time [s]";
-  pos.ylabel = "error [m]";
-  Panel rot;
-  rot.outer = cv::Rect(800, 810, 800, 390);
-  rot.title = "rotation error";
-  rot.xlabel = "time [s]";
-  rot.ylabel = "error [deg]";
+  auto [pos, rot] = error_panels();
   for (std::size_t i = 0; i < results.size(); ++i) {
     const EvalResult& r = results[i];
     const cv::Scalar& color = palette[i % palette.size()];
