@@ -201,7 +201,11 @@ std::vector<Check> checks_for(const std::string& name, const JsonValue& row) {
   std::vector<Check> checks;
   checks.push_back(
       {"issue 3: rendering >= 30 frames per CPU second", num(sim, "fps_cpu"), ">=", 30});
-  checks.push_back({"issue 8: real-time factor (thread CPU) >= 3", num(run, "rtf_cpu"), ">=", 3});
+  const JsonValue* pipelined = run.find("pipelined");
+  checks.push_back({pipelined && pipelined->boolean()
+                        ? "issue 8: real-time factor (CPU of both threads, pipelined) >= 3"
+                        : "issue 8: real-time factor (thread CPU) >= 3",
+                    num(run, "rtf_cpu"), ">=", 3});
   checks.push_back({"issue 8: every camera frame processed (unprocessed frames)",
                     num(run, "frames") - num(run, "frames_processed"), "==", 0});
   if (name == "figure8") {
@@ -233,7 +237,7 @@ struct BenchRow {
 
 /// Simulates, runs and evaluates one sequence.
 BenchRow bench_one(const SequenceSpec& spec, const config::Config& cfg, const fs::path& work,
-                   bool keep, bool tty) {
+                   bool keep, bool tty, bool pipelined) {
   const fs::path data_dir = work / spec.name / "data";
   const fs::path run_dir = work / spec.name / "run";
   std::error_code ec;
@@ -304,10 +308,13 @@ BenchRow bench_one(const SequenceSpec& spec, const config::Config& cfg, const fs
   request.output_dir = run_dir.string();
   request.show_progress = tty;
   request.evaluate = false;
+  request.pipelined = pipelined;
   const Stopwatch run_clock;
   const JsonValue summary = run_pipeline(request);
-  const double run_cpu = run_clock.thread_cpu();
+  const double run_thread_cpu = run_clock.thread_cpu();
   const double run_process_cpu = run_clock.process_cpu();
+  // Pipelined, the frontend runs on a second thread: the CPU time of both counts.
+  const double run_cpu = pipelined ? run_process_cpu : run_thread_cpu;
   const double run_wall = run_clock.wall();
 
   const double processed = num(summary, "frames_processed");
@@ -327,7 +334,8 @@ BenchRow bench_one(const SequenceSpec& spec, const config::Config& cfg, const fs
   run.set("init_attempts", num(summary, "init_attempts"));
   run.set("resets", resets ? static_cast<unsigned long long>(resets->size()) : 0ULL);
   if (resets) run.set("reset_events", *resets);
-  run.set("thread_cpu_s", run_cpu);
+  run.set("pipelined", pipelined);
+  run.set("thread_cpu_s", run_thread_cpu);
   run.set("process_cpu_s", run_process_cpu);
   run.set("wall_s", run_wall);
   run.set("data_span_s", span);
@@ -417,7 +425,8 @@ std::string format_table(const std::vector<BenchRow>& rows) {
   out << "\n(init: s after the first frame to the first pose; +mot: relative to the start of "
          "motion;\n smoothed: trajectory_smoothed.tum, each pose when the window is done with it;"
          "\n ATE%d / drift%: posyaw alignment, % of the distance travelled; ms and RTF: "
-         "whole run_pipeline\n on one thread, PNG decode included; sim fps: render + PNG write "
+         "whole run_pipeline\n on one thread (pipelined: CPU of both threads), PNG decode "
+         "included; sim fps: render + PNG write "
          "per CPU second)\n\ntargets:\n";
   for (const BenchRow& r : rows) {
     for (const Check& c : r.checks) {
@@ -633,6 +642,9 @@ int bench_command(const std::vector<std::string>& args) {
   parser.add_value("only", "NAME", "run only this sequence of the suite", false, true);
   parser.add_flag("json", "print only the JSON object");
   parser.add_flag("keep", "keep the simulated datasets (WORK/<sequence>/data)");
+  parser.add_flag("pipelined",
+                  "run each sequence as vins run --pipelined (the frontend on a second thread; "
+                  "the CPU figures then count both threads); not for the calibration suite");
   return run_guarded("bench", parser, args, [&parser]() {
     const std::string suite = parser.get("suite", "full");
     if (suite != "full" && suite != "quick" && suite != "calibration" &&
@@ -650,6 +662,9 @@ int bench_command(const std::vector<std::string>& args) {
                            "' applies to the calibration suite only");
         }
       }
+    }
+    if (suite == "calibration" && parser.has("pipelined")) {
+      throw UsageError("option '--pipelined' does not apply to the calibration suite");
     }
     std::optional<CalibrationBenchOptions> calibration;
     if (suite == "calibration") calibration = calibration_options(parser);
@@ -688,11 +703,12 @@ int bench_command(const std::vector<std::string>& args) {
     const bool tty = ::isatty(STDERR_FILENO) != 0;
     const std::string date = utc_now();
     JsonValue result = result_header(suite, date, config_path);
+    result.set("pipelined", parser.has("pipelined"));
     std::vector<BenchRow> rows;
     JsonValue sequences = JsonValue::array();
     bool all_met = true;
     for (const SequenceSpec& spec : specs) {
-      rows.push_back(bench_one(spec, cfg, work, parser.has("keep"), tty));
+      rows.push_back(bench_one(spec, cfg, work, parser.has("keep"), tty, parser.has("pipelined")));
       for (const Check& c : rows.back().checks) all_met = all_met && passes(c);
       sequences.push(rows.back().json);
     }
@@ -706,7 +722,7 @@ int bench_command(const std::vector<std::string>& args) {
       std::cout << result.dump(2) << '\n';
     } else {
       std::cout << "vins bench (" << suite << " suite, " << date << ", config " << config_path
-                << ")\n\n"
+                << (parser.has("pipelined") ? ", pipelined" : "") << ")\n\n"
                 << (suite == "loop" ? format_loop_table(rows) : format_table(rows))
                 << "\nJSON: " << (work / "bench_results.json").string() << '\n';
     }

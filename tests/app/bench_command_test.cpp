@@ -47,6 +47,32 @@ TEST(BenchCommand, QuickSuiteReportsConsistentFigures) {
   fs::remove_all(work);
 }
 
+// --pipelined: each run as vins run --pipelined, its CPU figures counting both threads.
+TEST(BenchCommand, APipelinedSuiteCountsTheCpuOfBothThreads) {
+  const fs::path work = fs::temp_directory_path() / "vins_bench_pipelined_test";
+  fs::remove_all(work);
+  const vins::test::CliResult r =
+      run_vins("bench --suite quick --pipelined --work " + work.string() + " --config " +
+               std::string(VINS_SOURCE_DIR) + "/config/sim/sim_mono_imu.yaml --shared-data " +
+               std::string(VINS_SHARED_DATA_DIR));
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("(quick suite, "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(", pipelined)\n"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("issue 8: real-time factor (CPU of both threads, pipelined) >= 3"),
+            std::string::npos)
+      << r.out;
+  const std::string json = read_file(work / "bench_results.json");
+  EXPECT_NE(json.find("\"pipelined\": true"), std::string::npos) << json;
+  EXPECT_EQ(json.find("\"pipelined\": false"), std::string::npos) << json;
+  EXPECT_EQ(json_number(json, "frames_processed"), 201.0);
+  const double process_cpu_s = json_number(json, "process_cpu_s");
+  ASSERT_GT(process_cpu_s, 0.0);
+  EXPECT_GE(process_cpu_s, json_number(json, "thread_cpu_s"));
+  EXPECT_NEAR(json_number(json, "rtf_cpu"), 10.0 / process_cpu_s, 1e-6);
+  EXPECT_EQ(json_number(json, "resets"), 0.0);
+  fs::remove_all(work);
+}
+
 /// The JSON text from the object of `name` on (its members come first: json_number finds them).
 std::string case_json(const std::string& json, const std::string& name) {
   const auto at = json.find("\"case\": \"" + name + "\"");
@@ -143,6 +169,8 @@ TEST(BenchCommand, CalibrationOptionsAreChecked) {
   const std::vector<Case> cases = {
       {"--suite quick --seed 3", 2,
        "vins bench: option '--seed' applies to the calibration suite only"},
+      {"--suite calibration --pipelined", 2,
+       "vins bench: option '--pipelined' does not apply to the calibration suite"},
       {"--suite quick --tracks exact", 2,
        "vins bench: option '--tracks' applies to the calibration suite only"},
       {"--suite calibration --seed x1", 2,
