@@ -63,14 +63,52 @@ double equidistant_theta_d(const Eigen::Vector4d& k, double theta, double* dthet
   return theta * poly;
 }
 
-/// Solves theta_d(theta) = theta_d_target for theta >= 0 (on the increasing branch) by Newton.
-bool equidistant_theta(const Eigen::Vector4d& k, double theta_d_target, double* theta) {
-  double t = theta_d_target;
+/// The end of the equidistant model's first increasing branch: the first angle in (0, pi] where
+/// d(theta_d)/d(theta) stops being positive (pi if it never does), found by a scan and bisection.
+/// Beyond it the image radius folds back; only rays before it are seen.
+double equidistant_branch_end(const Eigen::Vector4d& k) {
+  constexpr int kSteps = 4096;
+  const auto rising = [&k](double theta) {
+    double deriv = 0.0;
+    equidistant_theta_d(k, theta, &deriv);
+    return deriv > 0.0;
+  };
+  double good = 0.0;
+  for (int i = 1; i <= kSteps; ++i) {
+    const double theta = M_PI * i / kSteps;
+    if (rising(theta)) {
+      good = theta;
+      continue;
+    }
+    double bad = theta;
+    for (int it = 0; it < 60; ++it) {
+      const double mid = 0.5 * (good + bad);
+      (rising(mid) ? good : bad) = mid;
+    }
+    return good;
+  }
+  return M_PI;
+}
+
+/// Solves theta_d(theta) = theta_d_target for theta in [0, branch_end], the increasing branch
+/// (equidistant_branch_end), by Newton's method kept inside a shrinking bracket (a step that
+/// would leave it bisects instead). False beyond the branch's largest radius.
+bool equidistant_theta(const Eigen::Vector4d& k, double theta_d_target, double branch_end,
+                       double* theta) {
+  if (!(theta_d_target >= 0.0 && theta_d_target <= equidistant_theta_d(k, branch_end, nullptr))) {
+    *theta = std::numeric_limits<double>::quiet_NaN();
+    return false;
+  }
+  double lo = 0.0, hi = branch_end;
+  double t = std::min(theta_d_target, branch_end);
   for (int it = 0; it < kMaxNewtonIterations; ++it) {
     double deriv = 0.0;
     const double r = equidistant_theta_d(k, t, &deriv) - theta_d_target;
-    if (!(std::abs(deriv) > 1e-300)) break;
-    const double step = r / deriv;
+    (r < 0.0 ? lo : hi) = t;
+    double step = std::abs(deriv) > 1e-300 ? r / deriv : 0.0;
+    if (!(std::abs(deriv) > 1e-300) || !(t - step >= lo && t - step <= hi)) {
+      step = t - 0.5 * (lo + hi);  // outside the bracket (or flat): bisect
+    }
     t -= step;
     if (std::abs(step) < kNewtonStepTolerance) {
       *theta = t;
@@ -95,8 +133,16 @@ double angular_radius(const CameraCalibration& c, double theta, double* deriv) {
   return equidistant_theta_d(c.distortion, theta, deriv);
 }
 
-/// Inverts angular_radius for theta in [0, pi); false where no ray has the radius r_d.
-bool angular_theta(const CameraCalibration& c, double r_d, double* theta) {
+/// The end of an angular model's increasing branch (pi for fov, equidistant_branch_end for the
+/// equidistant model): the largest angle it sees.
+double angular_branch_end(const CameraCalibration& c) {
+  return c.distortion_model == DistortionModel::kEquidistant ? equidistant_branch_end(c.distortion)
+                                                             : M_PI;
+}
+
+/// Inverts angular_radius for theta in [0, branch_end] (angular_branch_end); false where no ray
+/// has the radius r_d.
+bool angular_theta(const CameraCalibration& c, double r_d, double branch_end, double* theta) {
   if (c.distortion_model == DistortionModel::kFov) {
     const double w = c.distortion[0];
     const double phi = w * r_d;
@@ -107,7 +153,7 @@ bool angular_theta(const CameraCalibration& c, double r_d, double* theta) {
     *theta = std::atan2(std::sin(phi), 2.0 * std::tan(0.5 * w) * std::cos(phi));
     return true;
   }
-  return equidistant_theta(c.distortion, r_d, theta);
+  return equidistant_theta(c.distortion, r_d, branch_end, theta);
 }
 
 /// d(r_d)/d(theta) of an angular model on the axis: the pixels per unit of the normalized plane
@@ -123,8 +169,10 @@ Eigen::Vector2d pixel_to_distorted(const Eigen::Vector4d& in, const Eigen::Vecto
   return {(uv.x() - in[2]) / in[0], (uv.y() - in[3]) / in[1]};
 }
 
-/// Lifts uv to a unit bearing for either model; returns false when the inversion fails.
-bool lift_bearing_impl(const CameraCalibration& c, const Eigen::Vector2d& uv, Eigen::Vector3d* f) {
+/// Lifts uv to a unit bearing for the distorted models (the angular ones on their increasing
+/// branch, up to branch_end); returns false when the inversion fails.
+bool lift_bearing_impl(const CameraCalibration& c, double branch_end, const Eigen::Vector2d& uv,
+                       Eigen::Vector3d* f) {
   const Eigen::Vector2d pd = pixel_to_distorted(c.intrinsics, uv);
   if (c.projection == ProjectionModel::kOmni) {
     // Undistort, then back onto the unit sphere: s = (e m, e - xi) with
@@ -153,7 +201,7 @@ bool lift_bearing_impl(const CameraCalibration& c, const Eigen::Vector2d& uv, Ei
     return true;
   }
   double theta = 0.0;
-  const bool ok = angular_theta(c, theta_d, &theta);
+  const bool ok = angular_theta(c, theta_d, branch_end, &theta);
   const double s = std::sin(theta) / theta_d;
   *f = Eigen::Vector3d(s * pd.x(), s * pd.y(), std::cos(theta));
   return ok;
@@ -376,7 +424,9 @@ std::vector<std::string> CameraCalibration::validate() const {
   if (!e.empty() || has_no_distortion(projection)) return e;
 
   // The distortion must be invertible over the whole image: every border pixel (the
-  // extreme radii) must lift and project back to itself.
+  // extreme radii) must lift and project back to itself, an angular model's on its increasing
+  // branch (then every pixel inside is on it too).
+  const double branch_end = is_angular(distortion_model) ? angular_branch_end(*this) : M_PI;
   const int samples = 64;
   for (int side = 0; side < 4; ++side) {
     for (int i = 0; i <= samples; ++i) {
@@ -387,7 +437,7 @@ std::vector<std::string> CameraCalibration::validate() const {
                                  : side == 2 ? Eigen::Vector2d(0.0, s * h)
                                              : Eigen::Vector2d(w, s * h);
       Eigen::Vector3d f;
-      const bool ok = lift_bearing_impl(*this, uv, &f);
+      const bool ok = lift_bearing_impl(*this, branch_end, uv, &f);
       if (projection == ProjectionModel::kOmni && !f.allFinite()) {
         // Outside the image circle (xi > 1): no ray, not a distortion that folds. Check that the
         // undistortion itself holds there.
@@ -503,6 +553,7 @@ AngularCamera::AngularCamera(const CameraCalibration& calib) : calib_(calib) {
                 is_angular(calib_.distortion_model) ? calib_.distortion_model
                                                     : DistortionModel::kEquidistant);
   axis_slope_ = angular_axis_slope(calib_);
+  branch_end_ = angular_branch_end(calib_);
 }
 
 Eigen::Vector2d AngularCamera::project(const Eigen::Vector3d& p_c,
@@ -521,6 +572,8 @@ Eigen::Vector2d AngularCamera::project(const Eigen::Vector3d& p_c,
     return {fu * X * inv_z + in[2], fv * Y * inv_z + in[3]};
   }
   const double theta = std::atan2(rho, Z);
+  // Beyond the increasing branch the image radius folds back onto seen rays.
+  if (theta > branch_end_) return unseen(J);
   double dthd_dtheta = 0.0;
   const double theta_d = angular_radius(calib_, theta, &dthd_dtheta);
   const double s = theta_d / rho;  // (xd, yd) = s (X, Y)
@@ -548,7 +601,7 @@ Eigen::Vector2d AngularCamera::lift(const Eigen::Vector2d& uv) const {
   const double theta_d = pd.norm();
   if (theta_d < 1e-12) return pd / axis_slope_;
   double theta = 0.0;
-  angular_theta(calib_, theta_d, &theta);
+  angular_theta(calib_, theta_d, branch_end_, &theta);
   if (!(theta < M_PI / 2.0)) {
     return Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
   }
@@ -557,7 +610,7 @@ Eigen::Vector2d AngularCamera::lift(const Eigen::Vector2d& uv) const {
 
 Eigen::Vector3d AngularCamera::lift_bearing(const Eigen::Vector2d& uv) const {
   Eigen::Vector3d f;
-  lift_bearing_impl(calib_, uv, &f);
+  lift_bearing_impl(calib_, branch_end_, uv, &f);
   return f;
 }
 
@@ -592,7 +645,7 @@ Eigen::Vector2d OmniCamera::lift(const Eigen::Vector2d& uv) const {
 
 Eigen::Vector3d OmniCamera::lift_bearing(const Eigen::Vector2d& uv) const {
   Eigen::Vector3d f;
-  lift_bearing_impl(calib_, uv, &f);
+  lift_bearing_impl(calib_, M_PI, uv, &f);
   return f;
 }
 

@@ -170,6 +170,8 @@ class AngularCamera final : public CameraModel {
   /// Throws std::invalid_argument if calib is invalid or not pinhole with equidistant or fov
   /// distortion.
   explicit AngularCamera(const CameraCalibration& calib);
+  /// NaN for a point beyond the angle where the image radius stops growing (an equidistant
+  /// polynomial that folds back inside pi).
   Eigen::Vector2d project(const Eigen::Vector3d& p_c,
                           Eigen::Matrix<double, 2, 3>* J = nullptr) const override;
   /// NaN beyond 90 deg off the axis (use lift_bearing).
@@ -180,6 +182,9 @@ class AngularCamera final : public CameraModel {
  private:
   CameraCalibration calib_;
   double axis_slope_ = 1.0;  ///< d(r_d)/d(theta) on the axis
+  /// The largest angle seen: where the image radius stops growing (pi for fov and for the
+  /// usual equidistant calibrations).
+  double branch_end_ = 0.0;
 };
 
 /// The unified omnidirectional model (Mei & Rives) with radial-tangential distortion.
