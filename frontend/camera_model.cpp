@@ -32,15 +32,24 @@ Eigen::Vector2d radtan_distort(const Eigen::Vector4d& d, const Eigen::Vector2d& 
 
 /// Inverts radtan_distort by Newton's method from p = pd. Returns false if not converged or
 /// if the solution sits where the distortion folds over (non-positive Jacobian determinant).
+/// A step that would raise the residual above 1e-10 (a strong distortion far from the axis,
+/// where the full step overshoots onto another branch) is halved until it does not.
 bool radtan_undistort(const Eigen::Vector4d& d, const Eigen::Vector2d& pd, Eigen::Vector2d* p) {
+  constexpr double kBacktrackResidual = 1e-10;  // on the normalized plane
+  constexpr int kMaxHalvings = 40;
   Eigen::Vector2d x = pd;
   Eigen::Matrix2d J;
   for (int it = 0; it < kMaxNewtonIterations; ++it) {
     const Eigen::Vector2d r = radtan_distort(d, x, &J) - pd;
     const double det = J(0, 0) * J(1, 1) - J(0, 1) * J(1, 0);
     if (!(std::abs(det) > 1e-300)) break;
-    const Eigen::Vector2d step((J(1, 1) * r.x() - J(0, 1) * r.y()) / det,
-                               (-J(1, 0) * r.x() + J(0, 0) * r.y()) / det);
+    Eigen::Vector2d step((J(1, 1) * r.x() - J(0, 1) * r.y()) / det,
+                         (-J(1, 0) * r.x() + J(0, 0) * r.y()) / det);
+    for (int h = 0; h < kMaxHalvings; ++h) {
+      const double after = (radtan_distort(d, x - step, nullptr) - pd).norm();
+      if (!(after > kBacktrackResidual && after > r.norm())) break;
+      step *= 0.5;
+    }
     x -= step;
     if (step.squaredNorm() < kNewtonStepTolerance * kNewtonStepTolerance) {
       *p = x;
@@ -51,6 +60,19 @@ bool radtan_undistort(const Eigen::Vector4d& d, const Eigen::Vector2d& pd, Eigen
   }
   *p = x;
   return false;
+}
+
+/// Whether the undistorted point m lies on the distortion's first sheet: the Jacobian's
+/// determinant stays positive along the segment from the axis to m (32 samples). A polynomial
+/// that folds back and rises again maps far points onto radii that nearer ones also reach.
+bool radtan_on_first_sheet(const Eigen::Vector4d& d, const Eigen::Vector2d& m) {
+  constexpr int kSamples = 32;
+  Eigen::Matrix2d J;
+  for (int i = 1; i <= kSamples; ++i) {
+    radtan_distort(d, m * (static_cast<double>(i) / kSamples), &J);
+    if (!(J(0, 0) * J(1, 1) - J(0, 1) * J(1, 0) > 0.0)) return false;
+  }
+  return true;
 }
 
 /// theta_d(theta) of the equidistant model; optional derivative d(theta_d)/d(theta).
@@ -91,8 +113,10 @@ double equidistant_branch_end(const Eigen::Vector4d& k) {
 }
 
 /// Solves theta_d(theta) = theta_d_target for theta in [0, branch_end], the increasing branch
-/// (equidistant_branch_end), by Newton's method kept inside a shrinking bracket (a step that
-/// would leave it bisects instead). False beyond the branch's largest radius.
+/// (equidistant_branch_end), by Newton's method kept inside a shrinking bracket: a step that
+/// would leave it, or that is over half the one before last (Newton zig-zagging across an
+/// S-shaped polynomial), bisects instead (Numerical Recipes' rtsafe). False beyond the branch's
+/// largest radius.
 bool equidistant_theta(const Eigen::Vector4d& k, double theta_d_target, double branch_end,
                        double* theta) {
   if (!(theta_d_target >= 0.0 && theta_d_target <= equidistant_theta_d(k, branch_end, nullptr))) {
@@ -101,14 +125,22 @@ bool equidistant_theta(const Eigen::Vector4d& k, double theta_d_target, double b
   }
   double lo = 0.0, hi = branch_end;
   double t = std::min(theta_d_target, branch_end);
-  for (int it = 0; it < kMaxNewtonIterations; ++it) {
+  double last_step = hi - lo, step_before = last_step;
+  // The cap is for the bisections, which gain a bit each.
+  constexpr int kMaxIterations = 100;
+  for (int it = 0; it < kMaxIterations; ++it) {
     double deriv = 0.0;
     const double r = equidistant_theta_d(k, t, &deriv) - theta_d_target;
-    (r < 0.0 ? lo : hi) = t;
-    double step = std::abs(deriv) > 1e-300 ? r / deriv : 0.0;
-    if (!(std::abs(deriv) > 1e-300) || !(t - step >= lo && t - step <= hi)) {
-      step = t - 0.5 * (lo + hi);  // outside the bracket (or flat): bisect
+    double step = 0.0;
+    if (r != 0.0) {
+      (r < 0.0 ? lo : hi) = t;
+      const double next = t - r / deriv;
+      const bool newton = std::abs(deriv) > 1e-300 && next > lo && next < hi &&
+                          std::abs(r / deriv) <= 0.5 * std::abs(step_before);
+      step = newton ? r / deriv : t - 0.5 * (lo + hi);
     }
+    step_before = last_step;
+    last_step = step;
     t -= step;
     if (std::abs(step) < kNewtonStepTolerance) {
       *theta = t;
@@ -438,12 +470,16 @@ std::vector<std::string> CameraCalibration::validate() const {
                                              : Eigen::Vector2d(w, s * h);
       Eigen::Vector3d f;
       const bool ok = lift_bearing_impl(*this, branch_end, uv, &f);
-      if (projection == ProjectionModel::kOmni && !f.allFinite()) {
-        // Outside the image circle (xi > 1): no ray, not a distortion that folds. Check that the
-        // undistortion itself holds there.
+      // A radial-tangential distortion (pinhole or omni) must undistort the pixel onto its first
+      // sheet; then every pixel inside is on it too.
+      bool first_sheet = true;
+      if (!is_angular(distortion_model)) {
         Eigen::Vector2d m;
-        if (radtan_undistort(distortion, pixel_to_distorted(intrinsics, uv), &m)) continue;
+        first_sheet = radtan_undistort(distortion, pixel_to_distorted(intrinsics, uv), &m) &&
+                      radtan_on_first_sheet(distortion, m);
       }
+      // Outside an omni image circle (xi > 1): no ray, not a distortion that folds.
+      if (projection == ProjectionModel::kOmni && !f.allFinite() && first_sheet) continue;
       if (distortion_model == DistortionModel::kFov &&
           !(pixel_to_distorted(intrinsics, uv).norm() * distortion[0] < M_PI)) {
         // Radii of pi / w and beyond belong to no ray.
@@ -455,7 +491,7 @@ std::vector<std::string> CameraCalibration::validate() const {
         e.push_back(msg.str());
         return e;
       }
-      if (!ok || !f.allFinite() || (project_bearing(*this, f) - uv).norm() > 1e-6) {
+      if (!ok || !first_sheet || !f.allFinite() || (project_bearing(*this, f) - uv).norm() > 1e-6) {
         std::ostringstream msg;
         msg << "distortion coefficients are not invertible over the image (pixel " << uv.x() << ", "
             << uv.y() << " has no unique undistorted position)";

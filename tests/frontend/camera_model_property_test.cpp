@@ -28,13 +28,13 @@ CameraCalibration random_calibration(const std::string& kind, std::mt19937* rng)
       c.height * uniform(0.45, 0.55);
   c.distortion.setZero();
   if (kind == "radtan") {
-    c.distortion << uniform(-0.4, 0.2), uniform(-0.1, 0.1), uniform(-2e-3, 2e-3),
-        uniform(-2e-3, 2e-3);
+    c.distortion << uniform(-0.8, 0.4), uniform(-0.5, 0.8), uniform(-2e-2, 2e-2),
+        uniform(-2e-2, 2e-2);
   } else if (kind == "equidistant") {
     c.distortion_model = DistortionModel::kEquidistant;
     c.intrinsics.head<2>() *= 0.4;
-    c.distortion << uniform(-0.05, 0.05), uniform(-0.02, 0.02), uniform(-0.01, 0.01),
-        uniform(-0.005, 0.005);
+    c.distortion << uniform(-0.3, 0.3), uniform(-0.2, 0.2), uniform(-0.1, 0.1),
+        uniform(-0.05, 0.05);
   } else if (kind == "fov") {
     c.distortion_model = DistortionModel::kFov;
     c.intrinsics.head<2>() *= 0.5;
@@ -43,8 +43,8 @@ CameraCalibration random_calibration(const std::string& kind, std::mt19937* rng)
     c.projection = ProjectionModel::kOmni;
     c.xi = uniform(0.0, 2.0);
     c.intrinsics.head<2>() *= 1.0 + c.xi;
-    c.distortion << uniform(-0.3, 0.1), uniform(-0.05, 0.05), uniform(-1e-3, 1e-3),
-        uniform(-1e-3, 1e-3);
+    c.distortion << uniform(-0.8, 0.4), uniform(-0.5, 0.8), uniform(-2e-2, 2e-2),
+        uniform(-2e-2, 2e-2);
   } else if (kind == "ds") {
     c.projection = ProjectionModel::kDoubleSphere;
     c.xi = uniform(-0.5, 1.0);
@@ -84,13 +84,14 @@ Property check(const std::string& kind, int trials, std::uint32_t seed) {
         const double e = (cam->project(2.0 * f) - uv).norm();
         if (e > out.worst_px) {
           out.worst_px = e;
-          char text[320];
-          std::snprintf(text, sizeof(text),
-                        "%dx%d, intrinsics %.9g %.9g %.9g %.9g, distortion %.9g %.9g %.9g %.9g, "
-                        "xi %.9g alpha %.9g beta %.9g, pixel %g %g",
-                        c.width, c.height, c.intrinsics[0], c.intrinsics[1], c.intrinsics[2],
-                        c.intrinsics[3], c.distortion[0], c.distortion[1], c.distortion[2],
-                        c.distortion[3], c.xi, c.alpha, c.beta, uv.x(), uv.y());
+          char text[512];
+          std::snprintf(
+              text, sizeof(text),
+              "%dx%d, intrinsics %.17g %.17g %.17g %.17g, distortion %.17g %.17g %.17g %.17g, "
+              "xi %.17g alpha %.17g beta %.17g, pixel %.17g %.17g",
+              c.width, c.height, c.intrinsics[0], c.intrinsics[1], c.intrinsics[2], c.intrinsics[3],
+              c.distortion[0], c.distortion[1], c.distortion[2], c.distortion[3], c.xi, c.alpha,
+              c.beta, uv.x(), uv.y());
           out.worst_case = text;
         }
         const Eigen::Vector2d xy = cam->lift(uv);
@@ -126,8 +127,8 @@ Property check(const std::string& kind, int trials, std::uint32_t seed) {
 
 TEST(CameraModelProperty, EveryValidCalibrationRoundTripsWithItsJacobian) {
   for (const std::string kind : {"radtan", "equidistant", "fov", "omni", "ds", "eucm"}) {
-    const Property p = check(kind, 1000, 17);
-    EXPECT_GE(p.valid, 200) << kind;  // enough of them accepted for the property to mean much
+    const Property p = check(kind, 3000, 23);
+    EXPECT_GE(p.valid, 1000) << kind;  // enough of them accepted for the property to mean much
     EXPECT_LT(p.worst_px, 1e-6) << kind << ": " << p.worst_case;
     EXPECT_LT(p.worst_plane, 1e-6) << kind;
     EXPECT_LT(p.worst_jacobian, 1e-4) << kind;
