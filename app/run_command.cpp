@@ -29,7 +29,7 @@ int run_command(const std::vector<std::string>& args) {
                   "decode and track the next image on a second thread while the estimator "
                   "works on this one: faster on two cores, deterministic, but the tracker's gyro "
                   "prediction uses the estimator's state one frame older, so the results differ "
-                  "slightly from a run without it");
+                  "slightly from a run without it (not with tracker.gyro_prediction: false)");
   parser.add_value("write-calibration", "FILE",
                    "write the config with the calibrated T_b_c and time offset (for --config)");
   parser.add_value(

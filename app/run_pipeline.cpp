@@ -543,6 +543,9 @@ JsonValue run_pipeline(const RunRequest& request) {
       }
       FrontendFrame front;
       if (pending.valid()) {
+        // The time this thread waits for the frontend; its decode and tracking ran beside the
+        // estimator's previous step, so in pipelined runs they overlap `frame`.
+        const ScopedStageTime wait(app_timings, "frontend_wait");
         front = pending.get();  // an image's bad input is its error here, as in turn
         if (front.index != i) throw std::logic_error("pipelined frontend out of step");
       } else {

@@ -45,7 +45,8 @@ struct RunRequest {
   std::function<bool()> stop_requested;
   /// Decode and track the next image on a second thread while the estimator works on this one
   /// (vins run --pipelined). Deterministic, but the tracker's gyro prediction then uses the
-  /// estimator's state one frame older, so the results differ slightly from a default run.
+  /// estimator's state one frame older, so the results differ slightly from a default run
+  /// (with tracker.gyro_prediction off they are the same).
   bool pipelined = false;
 };
 

@@ -503,6 +503,23 @@ TEST(RunPipeline, APipelinedRunIsDeterministicAndAsAccurate) {
   std::printf("figure8 10 s: ATE %.4f cm in turn, %.4f cm pipelined\n", 100 * ate,
               100 * ate_pipelined);
   EXPECT_NEAR(ate_pipelined, ate, 0.05 * ate);
+  ASSERT_NE(pipelined.find("timing_ms")->find("frontend_wait"), nullptr);
+  EXPECT_EQ(number(*pipelined.find("timing_ms")->find("frontend_wait"), "count"),
+            number(pipelined, "frames_processed") - 1);  // every frame but the first
+
+  // Without the gyro prediction the frontend takes nothing from the estimator: the outputs are
+  // the default run's, bit for bit.
+  request.config.tracker.gyro_prediction = false;
+  for (const bool pipelined_run : {false, true}) {
+    request.pipelined = pipelined_run;
+    request.output_dir = (dir / (pipelined_run ? "unseeded_pipelined" : "unseeded")).string();
+    run_pipeline(request);
+  }
+  for (const char* file : {"trajectory.tum", "trajectory_loop.tum", "keyframes_loop.tum"}) {
+    EXPECT_EQ(file_text(dir / "unseeded_pipelined" / file), file_text(dir / "unseeded" / file))
+        << file;
+  }
+  request.config.tracker.gyro_prediction = true;
 
   // Image 150 (7.45 s) cannot be decoded: both runs stop there with the same rows written.
   std::ifstream list(dir / "data" / "mav0" / "cam0" / "data.csv");
