@@ -65,6 +65,48 @@ JsonValue numbers(const Eigen::VectorXd& v) {
   return a;
 }
 
+/// The camera's field of view [deg]: horizontal and vertical (the angles off the optical axis of
+/// the image's left and right, top and bottom edges on the principal point's row and column,
+/// added: a fisheye can exceed 180; NaN, null in JSON, where an edge pixel has no ray), the
+/// largest angle off the axis of a pixel (over the border, and along the principal point's row
+/// and column in 1 px steps, which reach an image circle's edge), and whether some border pixel
+/// has no ray (an image circle inside the image).
+JsonValue field_of_view(const frontend::CameraCalibration& c) {
+  const auto camera = frontend::make_camera(c);
+  const auto off_axis_deg = [&](double u, double v) {
+    const Eigen::Vector3d f = camera->lift_bearing(Eigen::Vector2d(u, v));
+    return std::atan2(f.head<2>().norm(), f.z()) * factors::kRadToDeg;
+  };
+  const double w = c.width - 1.0, h = c.height - 1.0;
+  const double cu = std::clamp(c.intrinsics[2], 0.0, w), cv = std::clamp(c.intrinsics[3], 0.0, h);
+  double max_off_axis = 0.0;
+  bool circle = false;
+  constexpr int kSamples = 64;
+  for (int i = 0; i <= kSamples; ++i) {
+    const double s = static_cast<double>(i) / kSamples;
+    for (const Eigen::Vector2d& uv : {Eigen::Vector2d(s * w, 0.0), Eigen::Vector2d(s * w, h),
+                                      Eigen::Vector2d(0.0, s * h), Eigen::Vector2d(w, s * h)}) {
+      const double a = off_axis_deg(uv.x(), uv.y());
+      if (std::isfinite(a)) max_off_axis = std::max(max_off_axis, a);
+      circle = circle || !std::isfinite(a);
+    }
+  }
+  for (double u = 0.0; u <= w; u += 1.0) {
+    const double a = off_axis_deg(u, cv);
+    if (std::isfinite(a)) max_off_axis = std::max(max_off_axis, a);
+  }
+  for (double v = 0.0; v <= h; v += 1.0) {
+    const double a = off_axis_deg(cu, v);
+    if (std::isfinite(a)) max_off_axis = std::max(max_off_axis, a);
+  }
+  JsonValue fov = JsonValue::object();
+  fov.set("horizontal", off_axis_deg(0.0, cv) + off_axis_deg(w, cv));
+  fov.set("vertical", off_axis_deg(cu, 0.0) + off_axis_deg(cu, h));
+  fov.set("max_off_axis", max_off_axis);
+  fov.set("image_circle", circle);
+  return fov;
+}
+
 /// Everything `info` reports, as JSON (the text form is printed from it).
 JsonValue describe(const datasets::EurocDataset& data, bool images_checked, double max_gap_s) {
   const auto& images = data.images();
@@ -94,6 +136,7 @@ JsonValue describe(const datasets::EurocDataset& data, bool images_checked, doub
                                      ? "none"
                                      : frontend::to_string(c.distortion_model));
   camera.set("intrinsics", numbers(c.intrinsics));
+  camera.set("fov_deg", field_of_view(c));
   // The fov model's one coefficient, w, as the sensor.yaml gives it.
   camera.set("distortion", c.distortion_model == frontend::DistortionModel::kFov
                                ? numbers(c.distortion.head<1>())
@@ -218,9 +261,21 @@ std::string format(const JsonValue& j) {
   }
   if (!parameters.empty()) out << " (" << parameters << ")";
   out << ", fu fv cu cv " << list(*cam.find("intrinsics"), "%.3f") << ", distortion "
-      << list(*cam.find("distortion"), "%.6g") << "\n             T_b_c: rotation "
-      << fmt("%.3f", num(cam, "T_b_c_rotation_deg")) << " deg, translation ("
-      << list(*cam.find("T_b_c_translation_m"), "%.4f") << ") m\n";
+      << list(*cam.find("distortion"), "%.6g") << '\n';
+  // "-" where an edge has no ray (an image circle inside the sensor).
+  const auto angle = [&](const char* key) {
+    const double a = num(*cam.find("fov_deg"), key);
+    return std::isfinite(a) ? fmt("%.1f", a) : std::string("-");
+  };
+  const JsonValue* circle = cam.find("fov_deg")->find("image_circle");
+  out << "             field of view " << angle("horizontal") << " x " << angle("vertical")
+      << " deg"
+      << (circle && circle->boolean() ? " (an image circle inside the image: some border pixels "
+                                        "have no ray)"
+                                      : "")
+      << ", " << angle("max_off_axis") << " deg off the axis at most\n"
+      << "             T_b_c: rotation " << fmt("%.3f", num(cam, "T_b_c_rotation_deg"))
+      << " deg, translation (" << list(*cam.find("T_b_c_translation_m"), "%.4f") << ") m\n";
   out << "images       " << static_cast<long long>(num(im, "count")) << " over "
       << fmt("%.2f", num(im, "span_s")) << " s from "
       << fmt("%.3f", num(im, "first_t_ns") / kNsPerS) << " s, "

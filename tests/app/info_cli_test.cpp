@@ -29,6 +29,7 @@ TEST(InfoCli, TheRealClipIsDescribedAsRunReadsIt) {
                 "\n"
                 "camera       752x480 pinhole radial-tangential, fu fv cu cv 458.654, 457.296, "
                 "367.215, 248.375, distortion -0.283408, 0.0739591, 0.00019359, 1.76187e-05\n"
+                "             field of view 93.0 x 59.6 deg, 53.9 deg off the axis at most\n"
                 "             T_b_c: rotation 89.155 deg, translation (-0.0216, -0.0647, 0.0098) "
                 "m\n"
                 "images       95 over 4.70 s from 1403715273.262 s, 20.00 Hz measured (median), "
@@ -136,7 +137,9 @@ TEST_F(InfoSimCli, ADoubleSphereCameraIsDescribedWithItsParameters) {
   const auto r = run_vins("info --check-images --dataset " + (dir_ / "ds").string());
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("camera       512x512 ds none (xi -0.18, alpha 0.59), fu fv cu cv 158.300, "
-                       "158.200, 254.300, 256.400, distortion 0, 0, 0, 0\n"),
+                       "158.200, 254.300, 256.400, distortion 0, 0, 0, 0\n"
+                       "             field of view 151.4 x 151.5 deg, 114.9 deg off the axis at "
+                       "most\n"),
             std::string::npos)
       << r.out;
   EXPECT_NE(r.out.find("check        all 21 images decoded, 512x512\n"), std::string::npos)
@@ -144,9 +147,29 @@ TEST_F(InfoSimCli, ADoubleSphereCameraIsDescribedWithItsParameters) {
   const auto j = run_vins("info --json --dataset " + (dir_ / "ds").string());
   ASSERT_EQ(j.code, 0) << j.out;
   for (const char* key : {"\"projection\": \"ds\"", "\"xi\": -0.18", "\"alpha\": 0.59",
-                          "\"distortion_model\": \"none\""}) {
+                          "\"distortion_model\": \"none\"", "\"image_circle\": false"}) {
     EXPECT_NE(j.out.find(key), std::string::npos) << key << "\n" << j.out;
   }
+
+  // With alpha 0.7 and f 120 px the image circle lies inside the image: the edges on the
+  // principal point's row and column have no ray, and the circle's edge is 104.9 deg off the axis.
+  std::string text = read_file(config);
+  text.replace(text.find("alpha: 0.59"), 11, "alpha: 0.7");
+  text.replace(text.find("[158.3, 158.2,"), 14, "[120, 120,");
+  std::ofstream(config) << text;
+  ASSERT_EQ(run_vins("sim --trajectory figure8 --duration 1 --seed 1 --quiet --output " +
+                     (dir_ / "circle").string() + " --camera-config " + config.string())
+                .code,
+            0);
+  const auto circle = run_vins("info --dataset " + (dir_ / "circle").string());
+  EXPECT_NE(
+      circle.out.find("             field of view - x - deg (an image circle inside the image: "
+                      "some border pixels have no ray), 104.9 deg off the axis at most\n"),
+      std::string::npos)
+      << circle.out;
+  const auto circle_json = run_vins("info --json --dataset " + (dir_ / "circle").string());
+  EXPECT_NE(circle_json.out.find("\"horizontal\": null"), std::string::npos) << circle_json.out;
+  EXPECT_NE(circle_json.out.find("\"image_circle\": true"), std::string::npos) << circle_json.out;
 }
 
 // An IMU gap over imu.max_gap_s is run's error (exit 18); a config that accepts it passes.
