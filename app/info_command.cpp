@@ -69,8 +69,8 @@ JsonValue numbers(const Eigen::VectorXd& v) {
 /// the image's left and right, top and bottom edges on the principal point's row and column,
 /// added: a fisheye can exceed 180; NaN, null in JSON, where an edge pixel has no ray), the
 /// largest angle off the axis of a pixel (over the border, and along the principal point's row
-/// and column in 1 px steps, which reach an image circle's edge), and whether some border pixel
-/// has no ray (an image circle inside the image).
+/// and column in 1 px steps, at most 4096, which reach an image circle's edge), and whether some
+/// border pixel has no ray (an image circle inside the image).
 JsonValue field_of_view(const frontend::CameraCalibration& c) {
   const auto camera = frontend::make_camera(c);
   const auto off_axis_deg = [&](double u, double v) {
@@ -91,11 +91,13 @@ JsonValue field_of_view(const frontend::CameraCalibration& c) {
       circle = circle || !std::isfinite(a);
     }
   }
-  for (double u = 0.0; u <= w; u += 1.0) {
+  // 1 px steps (at most 4096 of them per line).
+  const double du = std::max(1.0, w / 4096.0), dv = std::max(1.0, h / 4096.0);
+  for (double u = 0.0; u <= w; u += du) {
     const double a = off_axis_deg(u, cv);
     if (std::isfinite(a)) max_off_axis = std::max(max_off_axis, a);
   }
-  for (double v = 0.0; v <= h; v += 1.0) {
+  for (double v = 0.0; v <= h; v += dv) {
     const double a = off_axis_deg(cu, v);
     if (std::isfinite(a)) max_off_axis = std::max(max_off_axis, a);
   }
