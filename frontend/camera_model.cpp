@@ -114,9 +114,10 @@ double equidistant_branch_end(const Eigen::Vector4d& k) {
 
 /// Solves theta_d(theta) = theta_d_target for theta in [0, branch_end], the increasing branch
 /// (equidistant_branch_end), by Newton's method kept inside a shrinking bracket: a step that
-/// would leave it, or that is over half the one before last (Newton zig-zagging across an
-/// S-shaped polynomial), bisects instead (Numerical Recipes' rtsafe). False beyond the branch's
-/// largest radius.
+/// would leave it (landing on its ends is allowed: a converged iterate's last step rounds onto
+/// them), or that is over half the one before last (Newton zig-zagging across an S-shaped
+/// polynomial), bisects instead (Numerical Recipes' rtsafe). False beyond the branch's largest
+/// radius.
 bool equidistant_theta(const Eigen::Vector4d& k, double theta_d_target, double branch_end,
                        double* theta) {
   if (!(theta_d_target >= 0.0 && theta_d_target <= equidistant_theta_d(k, branch_end, nullptr))) {
@@ -135,7 +136,7 @@ bool equidistant_theta(const Eigen::Vector4d& k, double theta_d_target, double b
     if (r != 0.0) {
       (r < 0.0 ? lo : hi) = t;
       const double next = t - r / deriv;
-      const bool newton = std::abs(deriv) > 1e-300 && next > lo && next < hi &&
+      const bool newton = std::abs(deriv) > 1e-300 && next >= lo && next <= hi &&
                           std::abs(r / deriv) <= 0.5 * std::abs(step_before);
       step = newton ? r / deriv : t - 0.5 * (lo + hi);
     }
