@@ -476,7 +476,8 @@ std::string format_loop_table(const std::vector<BenchRow>& rows) {
          "odometry finalized them (the smoothed\n rows at their stamps); kf loop "
          "keyframes_loop.tum, the keyframes after the last graph solve;\n joins: the loops "
          "that joined two segments (a reset the IMU did not bridge had split them);\n feat: "
-         "tracker.max_features; ms: whole run_pipeline on one thread, loop closure included)\n";
+         "tracker.max_features; ms: whole run_pipeline on one thread (pipelined: CPU of both "
+         "threads),\n loop closure included)\n";
   return out.str();
 }
 

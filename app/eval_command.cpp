@@ -19,6 +19,8 @@ namespace vins::app {
 
 namespace {
 
+namespace fs = std::filesystem;
+
 /// Parses "a,b,c" into positive numbers within [min, max] (`range` says so in words); throws
 /// UsageError naming the option.
 std::vector<double> parse_positive_list(const std::string& option, const std::string& text,
@@ -73,8 +75,8 @@ std::string file_name(const std::string& path) {
 /// ground-truth stamp, the ground-truth and aligned estimate positions and rotations, and the
 /// position and rotation errors. Quaternions with w >= 0; numbers in the shortest text that
 /// reads back.
-void write_errors(std::ofstream& out, const std::string& path,
-                  const std::vector<EvalResult>& results) {
+void write_errors(const std::string& path, const std::vector<EvalResult>& results) {
+  std::ofstream out = datasets::open_output(path);
   out << "estimate,t_ns,gt_x_m,gt_y_m,gt_z_m,gt_qw,gt_qx,gt_qy,gt_qz,est_x_m,est_y_m,est_z_m,"
          "est_qw,est_qx,est_qy,est_qz,pos_err_m,rot_err_deg\n";
   for (std::size_t i = 0; i < results.size(); ++i) {
@@ -95,6 +97,28 @@ void write_errors(std::ofstream& out, const std::string& path,
   datasets::check_written(out, path);
 }
 
+/// Checks, before anything is read, that `path` can take the --errors csv: its folder exists, it
+/// is not a folder, and it is none of the trajectories read (it is written after them).
+void check_errors_path(const std::string& path, const std::vector<std::string>& inputs) {
+  const fs::path p(path);
+  std::error_code ec;
+  const fs::path folder = p.parent_path();
+  if (!folder.empty() && !fs::is_directory(folder, ec)) {
+    throw datasets::InputError(datasets::InputErrorKind::kMissingPath, path, 0,
+                               "folder " + folder.string() + " does not exist");
+  }
+  if (fs::is_directory(p, ec)) {
+    throw datasets::InputError(datasets::InputErrorKind::kMissingPath, path, 0,
+                               "is a folder, not a file name");
+  }
+  for (const std::string& input : inputs) {
+    if (fs::exists(p, ec) && fs::equivalent(p, input, ec)) {
+      throw datasets::InputError(datasets::InputErrorKind::kMissingPath, path, 0,
+                                 "is one of the trajectories read: --errors needs another file");
+    }
+  }
+}
+
 /// evaluate(), its EvalError turned into the InputError of the file it is about.
 EvalResult evaluate_files(const datasets::TrajectoryFile& gt, const datasets::TrajectoryFile& est,
                           const EvalOptions& options) {
@@ -112,8 +136,6 @@ EvalResult evaluate_files(const datasets::TrajectoryFile& gt, const datasets::Tr
 /// plot. The later estimates take the first one's RPE lengths, so that their drifts are over
 /// the same segments.
 int compare_estimates(const ArgParser& parser, EvalOptions options) {
-  std::ofstream errors;
-  if (parser.has("errors")) errors = datasets::open_output(parser.get("errors"));
   const auto gt = datasets::read_trajectory(parser.get("groundtruth"));
   std::vector<datasets::TrajectoryFile> estimates;
   std::vector<EvalResult> results;
@@ -122,13 +144,18 @@ int compare_estimates(const ArgParser& parser, EvalOptions options) {
     estimates.push_back(datasets::read_trajectory(path));
     results.push_back(evaluate_files(gt, estimates.back(), options));
     labels.push_back(path);
-    if (options.rpe_lengths_m.empty()) {
+    if (results.size() == 1 && options.rpe_lengths_m.empty()) {
+      // The first estimate's default lengths, for all (those within the accepted range; none
+      // when its path was too short for any: then each estimate takes its own).
       for (const RpeEntry& e : results.front().rpe) {
-        if (e.kind == RpeEntry::Kind::kDistance) options.rpe_lengths_m.push_back(e.delta);
+        if (e.kind == RpeEntry::Kind::kDistance && e.delta >= kMinRpeLengthM &&
+            e.delta <= kMaxRpeLengthM) {
+          options.rpe_lengths_m.push_back(e.delta);
+        }
       }
     }
   }
-  if (parser.has("errors")) write_errors(errors, parser.get("errors"), results);
+  if (parser.has("errors")) write_errors(parser.get("errors"), results);
   if (parser.has("plot")) {
     std::vector<std::string> names;
     for (std::size_t i = 0; i < labels.size(); ++i) {
@@ -242,6 +269,12 @@ int eval_command(const std::vector<std::string>& args) {
                                                  kMaxRpeDeltaS, "0.001 .. 1e6 s");
     }
     if (parser.has("plot")) check_png_path(parser.get("plot"));
+    if (parser.has("errors")) {
+      std::vector<std::string> inputs = parser.get_all("estimate");
+      inputs.push_back(parser.get("groundtruth"));
+      if (parser.has("covariance")) inputs.push_back(parser.get("covariance"));
+      check_errors_path(parser.get("errors"), inputs);
+    }
     if (parser.get_all("estimate").size() > 1) {
       if (parser.has("covariance")) {
         throw UsageError(
@@ -250,8 +283,6 @@ int eval_command(const std::vector<std::string>& args) {
       }
       return compare_estimates(parser, options);
     }
-    std::ofstream errors;
-    if (parser.has("errors")) errors = datasets::open_output(parser.get("errors"));
     const auto gt = datasets::read_trajectory(parser.get("groundtruth"));
     const auto est = datasets::read_trajectory(parser.get("estimate"));
     const std::vector<datasets::PoseCovariance> covariances =
@@ -267,7 +298,7 @@ int eval_command(const std::vector<std::string>& args) {
                                    std::string(e.what()) + " [estimate: " + est.describe() + "]");
       }
     }
-    if (parser.has("errors")) write_errors(errors, parser.get("errors"), {result});
+    if (parser.has("errors")) write_errors(parser.get("errors"), {result});
     if (parser.has("plot")) {
       write_png(render_eval_plot(result, file_name(est.path) + " vs " + file_name(gt.path)),
                 parser.get("plot"));

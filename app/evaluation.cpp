@@ -657,15 +657,28 @@ std::string format_comparison(const std::vector<EvalResult>& results,
     throw std::invalid_argument("format_comparison: one label per result");
   }
   const EvalResult& first = results.front();
-  std::string lengths, deltas;
+  const auto segment_lengths = [](const EvalResult& r) {
+    std::string list;
+    for (const RpeEntry& e : r.rpe) {
+      if (e.kind == RpeEntry::Kind::kDistance)
+        list += (list.empty() ? "" : ", ") + fmt("%.4g", e.delta);
+    }
+    return list;
+  };
+  const std::string lengths = segment_lengths(first);
+  bool shared = true;
+  for (const EvalResult& r : results) shared = shared && segment_lengths(r) == lengths;
+  std::string deltas;
   for (const RpeEntry& e : first.rpe) {
-    std::string& list = e.kind == RpeEntry::Kind::kDistance ? lengths : deltas;
-    list += (list.empty() ? "" : ", ") + fmt("%.4g", e.delta);
+    if (e.kind == RpeEntry::Kind::kTime)
+      deltas += (deltas.empty() ? "" : ", ") + fmt("%.4g", e.delta);
   }
   std::ostringstream out;
-  out << "comparison   " << to_string(first.align) << " alignment; drift over the segments of "
-      << (lengths.empty() ? std::string("-") : lengths + " m") << "; RPE over "
-      << (deltas.empty() ? std::string("-") : deltas + " s") << "\n";
+  out << "comparison   " << to_string(first.align) << " alignment; drift over "
+      << (!shared           ? std::string("each estimate's own segments")
+          : lengths.empty() ? std::string("no segment")
+                            : "the segments of " + lengths + " m")
+      << "; RPE over " << (deltas.empty() ? std::string("-") : deltas + " s") << "\n";
   // The time RPEs' columns, each as wide as its heading.
   std::vector<std::string> rpe_headings;
   for (const RpeEntry& e : first.rpe) {

@@ -257,8 +257,8 @@ JsonValue to_json(const EvalResult& result);
 /// Several estimates of one ground truth side by side, one row each (labels[i] names
 /// results[i], last on its row): poses, coverage, ATE rmse and max, rotation rmse, drift, the
 /// time RPEs' mean translation and the Sim3 scale, under a line with the alignment and the RPE
-/// segments. The results should share their options (vins eval gives the later ones the first
-/// one's RPE lengths).
+/// segments (or "each estimate's own segments" when their lengths differ). vins eval gives the
+/// later results the first one's RPE lengths.
 std::string format_comparison(const std::vector<EvalResult>& results,
                               const std::vector<std::string>& labels);
 

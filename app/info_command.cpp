@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <iostream>
+#include <limits>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -69,12 +70,15 @@ JsonValue numbers(const Eigen::VectorXd& v) {
 /// the image's left and right, top and bottom edges on the principal point's row and column,
 /// added: a fisheye can exceed 180; NaN, null in JSON, where an edge pixel has no ray), the
 /// largest angle off the axis of a pixel (over the border, and along the principal point's row
-/// and column in 1 px steps, at most 4096, which reach an image circle's edge), and whether some
-/// border pixel has no ray (an image circle inside the image).
+/// and column out to an image circle's edge), and whether some border pixel has no ray (an
+/// image circle inside the image).
 JsonValue field_of_view(const frontend::CameraCalibration& c) {
   const auto camera = frontend::make_camera(c);
+  const auto bearing = [&](double u, double v) {
+    return camera->lift_bearing(Eigen::Vector2d(u, v));
+  };
   const auto off_axis_deg = [&](double u, double v) {
-    const Eigen::Vector3d f = camera->lift_bearing(Eigen::Vector2d(u, v));
+    const Eigen::Vector3d f = bearing(u, v);
     return std::atan2(f.head<2>().norm(), f.z()) * factors::kRadToDeg;
   };
   const double w = c.width - 1.0, h = c.height - 1.0;
@@ -91,19 +95,42 @@ JsonValue field_of_view(const frontend::CameraCalibration& c) {
       circle = circle || !std::isfinite(a);
     }
   }
-  // 1 px steps (at most 4096 of them per line).
-  const double du = std::max(1.0, w / 4096.0), dv = std::max(1.0, h / 4096.0);
-  for (double u = 0.0; u <= w; u += du) {
-    const double a = off_axis_deg(u, cv);
-    if (std::isfinite(a)) max_off_axis = std::max(max_off_axis, a);
+  // Along the principal point's row and column, outwards in 1 px steps (at most 4096 per half
+  // line); where the rays end (an image circle), the edge is found by bisection.
+  const Eigen::Vector2d centre(cu, cv);
+  for (const Eigen::Vector2d& end : {Eigen::Vector2d(0.0, cv), Eigen::Vector2d(w, cv),
+                                     Eigen::Vector2d(cu, 0.0), Eigen::Vector2d(cu, h)}) {
+    const double length = (end - centre).norm();
+    if (!(length > 0.0)) continue;
+    const int steps = static_cast<int>(std::min(4096.0, std::ceil(length)));
+    double seen = 0.0;  // fraction of the half line with a ray
+    for (int k = 1; k <= steps; ++k) {
+      const double s = static_cast<double>(k) / steps;
+      const Eigen::Vector2d uv = centre + s * (end - centre);
+      if (!std::isfinite(off_axis_deg(uv.x(), uv.y()))) {
+        double not_seen = s;
+        for (int it = 0; it < 50; ++it) {
+          const double mid = 0.5 * (seen + not_seen);
+          const Eigen::Vector2d m = centre + mid * (end - centre);
+          (std::isfinite(off_axis_deg(m.x(), m.y())) ? seen : not_seen) = mid;
+        }
+        break;
+      }
+      seen = s;
+    }
+    const Eigen::Vector2d edge = centre + seen * (end - centre);
+    max_off_axis = std::max(max_off_axis, off_axis_deg(edge.x(), edge.y()));
   }
-  for (double v = 0.0; v <= h; v += dv) {
-    const double a = off_axis_deg(cu, v);
-    if (std::isfinite(a)) max_off_axis = std::max(max_off_axis, a);
-  }
+  // The angle of an edge pixel off the axis, signed by the side of the axis its ray is on
+  // (component `k` of the bearing): the field of view is the difference across the image.
+  const auto signed_deg = [&](double u, double v, int k) {
+    const Eigen::Vector3d f = bearing(u, v);
+    return std::copysign(std::atan2(f.head<2>().norm(), f.z()), f[k]) * factors::kRadToDeg;
+  };
+  const double nan = std::numeric_limits<double>::quiet_NaN();
   JsonValue fov = JsonValue::object();
-  fov.set("horizontal", off_axis_deg(0.0, cv) + off_axis_deg(w, cv));
-  fov.set("vertical", off_axis_deg(cu, 0.0) + off_axis_deg(cu, h));
+  fov.set("horizontal", w > 0.0 ? signed_deg(w, cv, 0) - signed_deg(0.0, cv, 0) : nan);
+  fov.set("vertical", h > 0.0 ? signed_deg(cu, h, 1) - signed_deg(cu, 0.0, 1) : nan);
   fov.set("max_off_axis", max_off_axis);
   fov.set("image_circle", circle);
   return fov;

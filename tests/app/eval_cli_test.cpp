@@ -297,6 +297,20 @@ TEST_F(EvalCliTest, SeveralEstimatesAreComparedSideBySide) {
   EXPECT_EQ(image.cols, 1600);
   EXPECT_EQ(image.rows, 1200);
 
+  // --errors is checked before anything is read: never one of the inputs, and nothing is left
+  // behind by a run that fails.
+  const std::string before = slurp(zigzag);
+  EXPECT_EQ(run(both + " --errors '" + zigzag + "'").err,
+            "vins eval: error: " + zigzag +
+                ": is one of the trajectories read: --errors needs another file\n");
+  EXPECT_EQ(slurp(zigzag), before);
+  const std::string left = (dir_ / "left.csv").string();
+  EXPECT_EQ(
+      run(both + " --estimate '" + (dir_ / "missing.tum").string() + "' --errors '" + left + "'")
+          .exit_code,
+      10);
+  EXPECT_FALSE(fs::exists(left));
+
   EXPECT_EQ(run(both + " --covariance c.csv").err,
             "vins eval: option '--covariance' needs a single '--estimate' (the covariances of one "
             "trajectory) (see 'vins eval --help')\n");
@@ -440,7 +454,8 @@ TEST_F(EvalCliTest, BadInputsAndUsageExitCodes) {
   const RunResult no_errors = run("--groundtruth '" + kGroundTruth + "' --estimate '" +
                                   kGroundTruth + "' --errors '" + unwritable + "'");
   EXPECT_EQ(no_errors.exit_code, 10);
-  EXPECT_EQ(no_errors.err, "vins eval: error: " + unwritable + ": cannot create file\n");
+  EXPECT_EQ(no_errors.err, "vins eval: error: " + unwritable + ": folder " +
+                               (dir_ / "no_such_dir").string() + " does not exist\n");
   const std::string nan = (dir_ / "nan.tum").string();
   std::ofstream(nan) << "1.0 0 0 0 0 0 0 1\n2.0 0 0 nan 0 0 0 1\n";
   EXPECT_EQ(run("--groundtruth '" + kGroundTruth + "' --estimate '" + nan + "'").exit_code, 12);

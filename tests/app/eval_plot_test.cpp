@@ -96,6 +96,20 @@ TEST(EvalPlot, FiguresHaveTheDocumentedSizeAndContent) {
   cv::inRange(figure, cv::Scalar(0, 100, 190), cv::Scalar(60, 180, 255), orange);
   EXPECT_LT(cv::countNonZero(orange), 50);  // the single-estimate figure has no orange
   EXPECT_THROW(render_comparison_plot({r, r2}, {"one label"}, "x"), std::invalid_argument);
+
+  // The table's first line names the shared segments, or says they differ.
+  EvalOptions half;
+  half.rpe_lengths_m = {0.5, 1.0};
+  EvalOptions two;
+  two.rpe_lengths_m = {2.0};
+  const std::string same =
+      format_comparison({evaluate(gt, est, half), evaluate(gt, other, half)}, {"a", "b"});
+  EXPECT_EQ(same.substr(0, same.find('\n')),
+            "comparison   posyaw alignment; drift over the segments of 0.5, 1 m; RPE over 1 s");
+  const std::string differ =
+      format_comparison({evaluate(gt, est, half), evaluate(gt, other, two)}, {"a", "b"});
+  EXPECT_EQ(differ.substr(0, differ.find('\n')),
+            "comparison   posyaw alignment; drift over each estimate's own segments; RPE over 1 s");
 }
 
 }  // namespace

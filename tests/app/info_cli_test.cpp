@@ -152,7 +152,7 @@ TEST_F(InfoSimCli, ADoubleSphereCameraIsDescribedWithItsParameters) {
   }
 
   // With alpha 0.7 and f 120 px the image circle lies inside the image: the edges on the
-  // principal point's row and column have no ray, and the circle's edge is 104.9 deg off the axis.
+  // principal point's row and column have no ray, and the circle's edge is 106.0 deg off the axis.
   std::string text = read_file(config);
   text.replace(text.find("alpha: 0.59"), 11, "alpha: 0.7");
   text.replace(text.find("[158.3, 158.2,"), 14, "[120, 120,");
@@ -164,7 +164,7 @@ TEST_F(InfoSimCli, ADoubleSphereCameraIsDescribedWithItsParameters) {
   const auto circle = run_vins("info --dataset " + (dir_ / "circle").string());
   EXPECT_NE(
       circle.out.find("             field of view - x - deg (an image circle inside the image: "
-                      "some border pixels have no ray), 104.9 deg off the axis at most\n"),
+                      "some border pixels have no ray), 106.0 deg off the axis at most\n"),
       std::string::npos)
       << circle.out;
   const auto circle_json = run_vins("info --json --dataset " + (dir_ / "circle").string());
