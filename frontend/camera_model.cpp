@@ -39,21 +39,25 @@ bool radtan_undistort(const Eigen::Vector4d& d, const Eigen::Vector2d& pd, Eigen
   constexpr int kMaxHalvings = 40;
   Eigen::Vector2d x = pd;
   Eigen::Matrix2d J;
+  Eigen::Vector2d r = radtan_distort(d, x, &J) - pd;
   for (int it = 0; it < kMaxNewtonIterations; ++it) {
-    const Eigen::Vector2d r = radtan_distort(d, x, &J) - pd;
     const double det = J(0, 0) * J(1, 1) - J(0, 1) * J(1, 0);
     if (!(std::abs(det) > 1e-300)) break;
     Eigen::Vector2d step((J(1, 1) * r.x() - J(0, 1) * r.y()) / det,
                          (-J(1, 0) * r.x() + J(0, 0) * r.y()) / det);
+    // The residual and Jacobian where the step lands, which the next iteration starts from.
+    Eigen::Matrix2d J_next;
+    Eigen::Vector2d r_next = radtan_distort(d, x - step, &J_next) - pd;
     for (int h = 0; h < kMaxHalvings; ++h) {
-      const double after = (radtan_distort(d, x - step, nullptr) - pd).norm();
-      if (!(after > kBacktrackResidual && after > r.norm())) break;
+      if (!(r_next.norm() > kBacktrackResidual && r_next.norm() > r.norm())) break;
       step *= 0.5;
+      r_next = radtan_distort(d, x - step, &J_next) - pd;
     }
     x -= step;
+    r = r_next;
+    J = J_next;
     if (step.squaredNorm() < kNewtonStepTolerance * kNewtonStepTolerance) {
       *p = x;
-      radtan_distort(d, x, &J);
       return J(0, 0) * J(1, 1) - J(0, 1) * J(1, 0) > 0.0 && std::isfinite(x.x()) &&
              std::isfinite(x.y());
     }
