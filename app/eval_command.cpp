@@ -79,14 +79,14 @@ void write_errors(const std::string& path, const std::vector<EvalResult>& result
   std::ofstream out = datasets::open_output(path);
   out << "estimate,t_ns,gt_x_m,gt_y_m,gt_z_m,gt_qw,gt_qx,gt_qy,gt_qz,est_x_m,est_y_m,est_z_m,"
          "est_qw,est_qx,est_qy,est_qz,pos_err_m,rot_err_deg\n";
+  const auto write_rotation = [&out](const Eigen::Quaterniond& q) {
+    const Eigen::Vector4d c = (q.w() < 0.0 ? -1.0 : 1.0) * q.coeffs();  // x y z w
+    for (const int k : {3, 0, 1, 2}) out << ',' << datasets::number_text(c[k]);
+  };
   for (std::size_t i = 0; i < results.size(); ++i) {
     for (const MatchedPose& m : results[i].matches) {
       out << i + 1 << ',' << m.t_ns;
       for (int k = 0; k < 3; ++k) out << ',' << datasets::number_text(m.p_gt[k]);
-      const auto write_rotation = [&](const Eigen::Quaterniond& q) {
-        const Eigen::Vector4d c = (q.w() < 0.0 ? -1.0 : 1.0) * q.coeffs();  // x y z w
-        for (const int k : {3, 0, 1, 2}) out << ',' << datasets::number_text(c[k]);
-      };
       write_rotation(m.q_gt);
       for (int k = 0; k < 3; ++k) out << ',' << datasets::number_text(m.p_est[k]);
       write_rotation(m.q_est);
@@ -98,7 +98,7 @@ void write_errors(const std::string& path, const std::vector<EvalResult>& result
 }
 
 /// Checks, before anything is read, that `path` can take the --errors csv: its folder exists, it
-/// is not a folder, and it is none of the trajectories read (it is written after them).
+/// is not a folder, and it is none of the files read (it is written after them).
 void check_errors_path(const std::string& path, const std::vector<std::string>& inputs) {
   const fs::path p(path);
   std::error_code ec;
@@ -114,7 +114,7 @@ void check_errors_path(const std::string& path, const std::vector<std::string>& 
   for (const std::string& input : inputs) {
     if (fs::exists(p, ec) && fs::equivalent(p, input, ec)) {
       throw datasets::InputError(datasets::InputErrorKind::kMissingPath, path, 0,
-                                 "is one of the trajectories read: --errors needs another file");
+                                 "is one of the files read: --errors needs another file");
     }
   }
 }

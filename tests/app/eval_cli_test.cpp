@@ -300,9 +300,9 @@ TEST_F(EvalCliTest, SeveralEstimatesAreComparedSideBySide) {
   // --errors is checked before anything is read: never one of the inputs, and nothing is left
   // behind by a run that fails.
   const std::string before = slurp(zigzag);
-  EXPECT_EQ(run(both + " --errors '" + zigzag + "'").err,
-            "vins eval: error: " + zigzag +
-                ": is one of the trajectories read: --errors needs another file\n");
+  EXPECT_EQ(
+      run(both + " --errors '" + zigzag + "'").err,
+      "vins eval: error: " + zigzag + ": is one of the files read: --errors needs another file\n");
   EXPECT_EQ(slurp(zigzag), before);
   const std::string left = (dir_ / "left.csv").string();
   EXPECT_EQ(
